@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.25)
+project(poise VERSION 0.1.0 DESCRIPTION "Point-of-interest state estimation for flexible motion systems"
+        LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+# RelWithDebInfo defaults to -O2; the numerical kernels want -O3 and the host's FMA.
+string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+
+set(POISE_TOP_LEVEL OFF)
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(POISE_TOP_LEVEL ON)
+endif()
+option(POISE_BUILD_TESTS "Build the tests" ${POISE_TOP_LEVEL})
+option(POISE_BUILD_BENCH "Build the benchmarks" ${POISE_TOP_LEVEL})
+option(POISE_BUILD_PYTHON "Build the Python module" ${POISE_TOP_LEVEL})
+option(POISE_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(POISE_NATIVE "Optimize for the build machine (-march=native)" ON)
+
+if(POISE_NATIVE)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)
+endif()
+if(POISE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+set(BLA_VENDOR OpenBLAS)
+find_package(LAPACK REQUIRED)
+
+include(cmake/PoiseLayer.cmake)
+
+if(POISE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# Layers, in the order the data flows; each links only the layers before it.
+add_subdirectory(src/core)
+add_subdirectory(src/linalg)
+add_subdirectory(src/stage)
+add_subdirectory(src/ident)
+add_subdirectory(src/observer)
+add_subdirectory(src/validate)
+add_subdirectory(src/io)
+add_subdirectory(src/cli)
+
+if(POISE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+if(POISE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

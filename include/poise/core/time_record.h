@@ -1,0 +1,34 @@
+/// @file
+/// A sampled experiment record: the hand-over from the stage (or a user's files) to the
+/// identification and validation layers.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "poise/core/state_space.h"
+
+namespace poise {
+
+/// One experiment, sampled at fs_hz, each signal laid out samples × channels:
+/// r (excitation, N × 1 or N × nr), u (actuator inputs, N × nu), y (sensors, N × ny) and
+/// optionally z (performance outputs, N × nz) and d (disturbances, N × nd; empty when unknown).
+/// For periodic (multisine) experiments `period` is the number of samples per period
+/// (0: not periodic) and `excited` the 0-based index of the excited input among [u; d]
+/// (std::nullopt: unknown / several).
+struct TimeRecord {
+  double fs_hz = 0.0;
+  Index period = 0;
+  std::optional<Index> excited;
+  Matrix r, u, y, z, d;
+  std::vector<Channel> u_channels, y_channels, z_channels, d_channels;
+
+  Index num_samples() const { return u.rows(); }
+  /// Checks that every signal has num_samples() rows, finite entries, fs_hz > 0, channel
+  /// labels (when given) of the right count, and when period > 0 that the record is a whole
+  /// number of periods; throws InvalidArgument naming the signal otherwise.
+  void validate() const;
+};
+
+}  // namespace poise

@@ -1,0 +1,25 @@
+/// @file
+/// Whole-or-nothing file output: data is written to a temporary file beside the target and
+/// renamed over it only when complete, so a failure never leaves a half-written file.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace poise {
+
+/// Writes @p contents to @p path atomically (temporary file + fsync + rename). Creates missing
+/// parent directories. Throws std::runtime_error naming the path on failure.
+void write_file_atomic(const std::filesystem::path& path, const std::string& contents);
+
+/// Calls @p writer with a temporary path beside @p path (for libraries that write files
+/// themselves, e.g. matio), then renames it over @p path; the temporary is removed if
+/// @p writer throws.
+void write_file_atomic_with(const std::filesystem::path& path,
+                            const std::function<void(const std::filesystem::path& tmp)>& writer);
+
+/// Reads a whole file; throws InvalidArgument naming the path when it cannot be read.
+std::string read_file(const std::filesystem::path& path);
+
+}  // namespace poise

@@ -1,0 +1,105 @@
+/// @file
+/// Algebraic Riccati equations (continuous CARE and discrete DARE), generalized forms.
+///
+/// CARE:  AᵀXE + EᵀXA − (EᵀXB + S) R⁻¹ (BᵀXE + Sᵀ) + Q = 0,         K = R⁻¹(BᵀXE + Sᵀ)
+/// DARE:  AᵀXA − EᵀXE − (AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ) + Q = 0,  K = (R + BᵀXB)⁻¹(BᵀXA + Sᵀ)
+///
+/// with A, E n×n, B n×m, Q n×n symmetric, R m×m symmetric positive definite, S n×m. The
+/// stabilizing solution X makes A − BK (continuous: the pencil (A − BK, E)) stable.
+///
+/// Method: the method of SLICOT SB02OD [1] and of scipy [2]: the extended (2n+m) pencil is
+/// balanced, reduced by a QR compression of its last m columns to a 2n×2n pencil, and
+/// ordered QZ (LAPACK dgges with a stable-selection callback, dtgsen) gives the stable deflating
+/// subspace [U1; U2]; X = U2 U1⁻¹ (then symmetrized). R is normalized to the identity first
+/// (R = LLᵀ, B → B L⁻ᵀ, S → S L⁻ᵀ) so that badly scaled problems (R ~ 1e-22) are solved as given.
+///
+/// [1] P. Van Dooren, "A generalized eigenvalue approach for solving Riccati equations",
+///     SIAM J. Sci. Stat. Comput. 2(2), 1981. doi:10.1137/0902010
+/// [2] W. F. Arnold, A. J. Laub, "Generalized eigenproblem algorithms and software for
+///     algebraic Riccati equations", Proc. IEEE 72(12), 1984. doi:10.1109/PROC.1984.13083
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "poise/core/error.h"
+#include "poise/core/types.h"
+
+namespace poise {
+
+/// How a Riccati solve ended.
+enum class RiccatiStatus {
+  kSuccess,               ///< stabilizing X found and the closed loop checked stable
+  kNotStabilizable,       ///< (A, B) not stabilizable or (Q, A) not detectable: no n stable
+                          ///< deflating eigenvalues could be selected
+  kEigenvaluesOnBoundary, ///< the Hamiltonian/symplectic pencil has eigenvalues on the
+                          ///< imaginary axis / unit circle (within tolerance)
+  kSingularR,             ///< R (or R + BᵀXB) is singular / not positive definite to working
+                          ///< precision
+  kSingularU1,            ///< the basis U1 of the stable subspace is singular: no solution
+  kIllConditioned,        ///< a solution was found but its residual or condition is poor
+  kLapackFailure,         ///< a LAPACK routine reported failure (see message)
+};
+
+/// Human-readable name of a status ("success", "not stabilizable", ...).
+const char* to_string(RiccatiStatus status);
+
+/// Options for the Riccati solvers; defaults suit almost every problem.
+struct RiccatiOptions {
+  bool balance = true;            ///< symplectic/structure-preserving balancing of the pencil
+  bool normalize_r = true;        ///< scale R to the identity before forming the pencil
+  double boundary_tol = 1e-10;    ///< relative distance to the axis/circle counted as "on" it
+  double residual_tol = 1e-8;     ///< relative residual above which the status is
+                                  ///< kIllConditioned
+  /// Throws InvalidArgument when a field is out of range.
+  void validate() const;
+};
+
+/// The outcome of a Riccati solve.
+struct RiccatiResult {
+  RiccatiStatus status = RiccatiStatus::kLapackFailure;
+  std::string message;        ///< why it failed, or "" on success
+  Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure)
+  Matrix K;                   ///< m×n gain (see the equations above)
+  CVector closed_loop_poles;  ///< eigenvalues of A − BK (generalized: of (A − BK, E))
+  /// ‖res‖_F / (‖Q‖_F + 2‖A‖_F‖X‖_F‖E‖_F + ‖X‖_F²‖G‖_F) with G = B R⁻¹ Bᵀ
+  /// (discrete: the analogous scale with ‖A‖²).
+  double residual = 0.0;
+  /// Reciprocal condition estimate of U1 (small: X is sensitive).
+  double rcond = 0.0;
+  bool ok() const { return status == RiccatiStatus::kSuccess; }
+};
+
+/// Solves the CARE above; never throws for data-dependent failures (see status). Throws
+/// InvalidArgument for bad shapes, non-finite entries, non-symmetric Q or R, R not positive
+/// definite, naming the matrix ("Q: expected 4×4 symmetric, got 4×3").
+RiccatiResult solve_care(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                         const std::optional<Matrix>& E = std::nullopt,
+                         const std::optional<Matrix>& S = std::nullopt,
+                         const RiccatiOptions& options = {});
+/// Solves the DARE above; same conventions as solve_care.
+RiccatiResult solve_dare(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                         const std::optional<Matrix>& E = std::nullopt,
+                         const std::optional<Matrix>& S = std::nullopt,
+                         const RiccatiOptions& options = {});
+
+/// Thrown by the convenience wrappers when the pair is not stabilizable/detectable.
+class NotStabilizableError : public ComputationError {
+ public:
+  using ComputationError::ComputationError;
+};
+/// Thrown by the convenience wrappers for every other failed status.
+class RiccatiError : public ComputationError {
+ public:
+  using ComputationError::ComputationError;
+};
+
+/// X of solve_care/solve_dare, or throws NotStabilizableError / RiccatiError on failure.
+Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                            const std::optional<Matrix>& E = std::nullopt,
+                            const std::optional<Matrix>& S = std::nullopt);
+Matrix solve_discrete_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                          const std::optional<Matrix>& E = std::nullopt,
+                          const std::optional<Matrix>& S = std::nullopt);
+
+}  // namespace poise

@@ -1,0 +1,6 @@
+find_package(CLI11 REQUIRED)
+file(GLOB _cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_executable(poise_cli ${_cli_srcs})
+set_target_properties(poise_cli PROPERTIES OUTPUT_NAME poise)
+target_link_libraries(poise_cli PRIVATE poise_io CLI11::CLI11)
+target_compile_definitions(poise_cli PRIVATE POISE_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,65 @@
+// poise: the command-line front end. Every error ends as one line on stderr and an exit code:
+// 0 success, 1 a computation that failed, 2 bad usage or input.
+#include <algorithm>
+#include <iostream>
+
+#include "command.h"
+#include "poise/core/error.h"
+
+namespace poise::cli {
+
+std::vector<Command>& commands() {
+  static std::vector<Command> registry;
+  return registry;
+}
+
+bool register_command(Command command) {
+  commands().push_back(std::move(command));
+  return true;
+}
+
+void progress(const GlobalOptions& global, const std::string& message) {
+  if (!global.quiet) std::cerr << "poise: " << message << std::endl;
+}
+
+}  // namespace poise::cli
+
+int main(int argc, char** argv) {
+  using namespace poise::cli;
+  CLI::App app{"poise: point-of-interest state estimation for flexible motion systems.\n"
+               "Identify a low-order model of a flexible stage, design a disturbance observer "
+               "for an unmeasured point of interest, and validate it.",
+               "poise"};
+  app.set_version_flag("--version", std::string("poise ") + POISE_VERSION);
+  app.require_subcommand(1);
+  GlobalOptions global;
+  app.add_flag("-q,--quiet", global.quiet, "Print no progress on stderr");
+
+  auto& registry = commands();
+  std::sort(registry.begin(), registry.end(),
+            [](const Command& a, const Command& b) { return a.order < b.order; });
+  for (auto& command : registry) command.setup(app, global);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "poise: " << e.what() << " (see poise --help)" << std::endl;
+    return kExitUsage;
+  } catch (const UsageError& e) {
+    std::cerr << "poise: " << e.what() << std::endl;
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "poise: " << e.what() << std::endl;
+    return kExitUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "poise: " << e.what() << std::endl;
+    return kExitComputation;
+  }
+  return kExitOk;
+}

@@ -1,0 +1,1 @@
+poise_layer(core DEPS Eigen3::Eigen LAPACK::LAPACK)

@@ -1,0 +1,1 @@
+poise_layer(linalg DEPS poise_core)

@@ -1,0 +1,1 @@
+poise_layer(validate DEPS poise_core poise_linalg poise_stage poise_ident poise_observer)
