@@ -1,0 +1,39 @@
+/// @file
+/// Identification experiments on the virtual stage: one closed-loop SIMO multisine experiment
+/// per input of [u; d] (every actuator, and the identification actuator at the disturbance
+/// location), as in section 5.1 of the paper (METHOD.md §3).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "poise/core/time_record.h"
+#include "poise/ident/multisine.h"
+
+namespace poise {
+
+class Stage;
+
+/// Options of the simulated experiments.
+struct ExperimentOptions {
+  Index transient_periods = 2;     ///< periods simulated first and discarded
+  Index periods = 10;              ///< P: periods kept in every record
+  double sensor_noise_m = 1e-9;    ///< standard deviation of the white noise on y (m)
+  double z_sensor_noise_m = 1e-9;  ///< standard deviation of the white noise on z (m)
+  std::uint64_t seed = 1;          ///< experiment e uses seed + e
+  /// Multiplier of the multisine per input of [u; d] (m entries; empty: 1 for all).
+  Vector input_scale;
+  /// The inputs of [u; d] to excite (0-based); empty: all, in order.
+  std::vector<Index> inputs;
+  void validate() const;
+};
+
+/// Runs one closed-loop experiment per selected input: transient_periods + periods periods of
+/// @p excitation added at that input, the transient periods cut off. Each record has
+/// period = N, excited = the input index, r = the excitation (scaled) over the kept periods,
+/// and the stage's u, y, z, d with their channel labels.
+std::vector<TimeRecord> run_identification_experiments(const Stage& stage,
+                                                       const Multisine& excitation,
+                                                       const ExperimentOptions& options = {});
+
+}  // namespace poise

@@ -1,0 +1,135 @@
+/// @file
+/// Structured low-order parametric models fitted to a non-parametric FRF (eq. (15) of the paper,
+/// METHOD.md §3).
+///
+///     P1(s) = M_inv / s² + D
+///     P2(s) = M_inv / s² + D + Σ_{i=1}^{k} c_i b_iᵀ / (s² + 2 ζ_i ω_i s + ω_i²)
+///
+/// with M_inv, D ∈ ℝ^{p×m} (p = ny + nz outputs, m = nu + nd inputs), rank M_inv = r (the
+/// number of rigid-body modes), and rank-1 real residues c_i b_iᵀ.
+///
+/// Cost (weighted least squares in the frequency domain, over the lines f_k of the FRF):
+///
+///     V(θ) = Σ_k w_k ‖P̂(f_k) − P(j 2π f_k; θ)‖²_F.
+///
+/// The weight is common to all elements at a line, so for fixed poles the linear parameters
+/// (M_inv, D, residues) solve one real least-squares problem with a shared regressor matrix, and
+/// the rank constraints reduce to truncated SVDs of the unconstrained solution (exact for P1;
+/// for P2 by block-coordinate descent over the constrained blocks after eliminating D).
+///
+/// P2 (variable projection [1]): the 2k nonlinear parameters ω_i, ζ_i are found by
+/// Levenberg–Marquardt (Eigen's unsupported LevenbergMarquardt, forward-difference Jacobian) on
+/// the cost with the linear parameters projected out (unconstrained residues); the start values
+/// are the k largest peaks of the relative residual of the P1 fit, with damping from the peak's
+/// half-power bandwidth. The rank-constrained linear step is applied at the end.
+///
+/// Realization (minimal, states 2r + 2k): M_inv = U Σ Vᵀ (rank r) gives r double integrators
+/// q̈ = Σ^{1/2} Vᵀ w, output U Σ^{1/2} q; each mode gives η̈ = −ω² η − 2ζω η̇ + bᵀ w, output
+/// c η; D is the feedthrough. Inputs and outputs carry the FRF's channel labels and groups.
+///
+/// [1] G. H. Golub, V. Pereyra, "Separable nonlinear least squares: the variable projection
+///     method and its applications", Inverse Problems 19(2), 2003, doi:10.1088/0266-5611/19/2/201.
+/// [2] R. Pintelon, J. Schoukens, System Identification: A Frequency Domain Approach, 2nd ed.,
+///     Wiley–IEEE Press, 2012, ch. 9 (frequency-domain LS and the role of weights).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "poise/core/standard_plant.h"
+#include "poise/ident/frf_estimate.h"
+
+namespace poise {
+
+/// Options of the parametric fits.
+struct FitOptions {
+  /// k: flexible modes in the model (fit_modal requires k ≥ 1; fit_rigid_compliance ignores it).
+  Index num_modes = 0;
+  /// r = rank of M_inv; default min(3, p, m) (heave, roll, pitch).
+  std::optional<Index> rigid_rank;
+  /// Per-line weight w_k (size = number of lines), ≥ 0. Empty: the default low-frequency
+  /// emphasis w_k = (f_1/f_k) / ‖P̂(f_k)‖²_F: relative error, times a weight decreasing as 1/f
+  /// from 1 at the lowest line f_1.
+  Vector weight;
+  /// Multiply the weight by the inverse of the element-averaged FRF variance,
+  /// 1 / mean_ij var(P̂_ij(f_k)) (requires the covariance).
+  bool inverse_variance_weight = false;
+  /// Only lines with f_min_hz ≤ f ≤ f_max_hz take part (≤ 0: no limit).
+  double f_min_hz = 0.0;
+  double f_max_hz = 0.0;
+  /// Remove the half-sample delay of sampled data before fitting: P̂(f) ← P̂(f)·e^{jπ f/fs}
+  /// (requires FrfEstimate::fs_hz > 0). The FRF between the sampled applied input and output
+  /// of a continuous plant behind a zero-order hold is, to first order in f/fs, the continuous
+  /// FRF delayed by Ts/2 (for P(s) = 1/s²: exactly e^{−jωTs/2}·(1 − O((ωTs)²))), so the
+  /// continuous model is fitted to the compensated data; its ZOH discretization then matches
+  /// the measured sampled behaviour. Set false for data that is not ZOH-sampled.
+  bool compensate_hold_delay = true;
+  /// Start values of the mode frequencies (Hz), k entries; empty: found at the FRF peaks.
+  Vector initial_freq_hz;
+  int max_iterations = 100;  ///< Levenberg–Marquardt iterations (function evaluations / (2k+1))
+  double tolerance = 1e-10;  ///< relative reduction of the cost below which LM stops
+  void validate() const;
+};
+
+/// How the fit ended.
+enum class FitStatus {
+  kConverged,       ///< linear solution (P1), or LM met its tolerance
+  kMaxIterations,   ///< LM stopped at max_iterations; the result is the best found
+  kIllConditioned,  ///< the regressor matrix is numerically rank deficient (too few lines,
+                    ///< or coinciding poles); the result is a minimum-norm solution
+  kFailed,          ///< LM could not improve the start values
+};
+
+/// A fitted flexible mode.
+struct FittedMode {
+  double freq_hz = 0.0;  ///< undamped natural frequency ω/2π
+  double damping = 0.0;  ///< ζ
+  Vector c;              ///< output shape (p), scaled so that ‖c‖ = ‖b‖
+  Vector b;              ///< input shape (m)
+};
+
+/// What a fit reports.
+struct FitReport {
+  FitStatus status = FitStatus::kConverged;
+  std::string message;
+  int iterations = 0;         ///< LM iterations (0 for P1)
+  double cost = 0.0;          ///< V(θ) at the result (with the rank constraints)
+  double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1
+  Index rigid_rank = 0;
+  /// All singular values of the unconstrained M_inv estimate (an aid to choose the rank r).
+  Vector rigid_singular_values;
+  std::vector<FittedMode> modes;  ///< k modes, by increasing frequency
+  /// Per element (p × m), over the lines used in the fit: the fraction of lines where
+  /// |P̂_ij − P_ij| ≤ 95 % radius, the largest ratio |P̂_ij − P_ij| / radius, and the RMS
+  /// relative error |P̂_ij − P_ij| / |P̂_ij|. The bound figures are empty without covariance.
+  Matrix fraction_within_bound;
+  Matrix max_error_to_bound;
+  Matrix rms_relative_error;
+  /// An aid to choose the number of modes: frequencies (Hz) of the largest local maxima of the
+  /// relative residual ‖P̂ − P‖_F / ‖P̂‖_F of this fit, largest first (at most 5).
+  Vector residual_peaks_hz;
+};
+
+/// A fitted model and its report.
+struct FitResult {
+  StandardPlant model;
+  FitReport report;
+};
+
+/// P1 = M_inv/s² + D by weighted linear least squares, rank M_inv = r by truncated SVD (exact
+/// for the common per-line weight). Throws InvalidArgument for bad options or an FRF without
+/// inputs in group "u" / outputs in group "y".
+FitResult fit_rigid_compliance(const FrfEstimate& frf, const FitOptions& options = {});
+
+/// P2 = P1 + k resonant modes by variable projection (see the file comment).
+FitResult fit_modal(const FrfEstimate& frf, const FitOptions& options);
+
+/// The realization described in the file comment, from the fitted parameters: M_inv (p×m, its
+/// rank-r part used), D (p×m) and the modes; channels from @p inputs and @p outputs.
+StandardPlant realize_modal_model(const Matrix& M_inv, Index rigid_rank, const Matrix& D,
+                                  const std::vector<FittedMode>& modes,
+                                  const std::vector<Channel>& inputs,
+                                  const std::vector<Channel>& outputs);
+
+}  // namespace poise
