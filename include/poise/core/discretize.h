@@ -15,8 +15,9 @@ enum class DiscretizationMethod {
 ///
 /// Zero-order hold: Ad = e^{A Ts}, Bd = ∫₀^Ts e^{Aτ} dτ B, computed together as the exponential
 /// of the block matrix [[A, B], [0, 0]]·Ts (Eigen's scaling-and-squaring Padé expm).
-/// Tustin: Ad = (I − A Ts/2)⁻¹(I + A Ts/2), Bd = (I − A Ts/2)⁻¹ B √Ts, Cd = √Ts C (I − A Ts/2)⁻¹,
-/// Dd = D + C (I − A Ts/2)⁻¹ B Ts/2.
+/// Tustin (as scipy.signal.cont2discrete, alpha = 1/2): Ad = (I − A Ts/2)⁻¹(I + A Ts/2),
+/// Bd = (I − A Ts/2)⁻¹ B Ts, Cd = C (I − A Ts/2)⁻¹,
+/// Dd = D + C Bd / 2.
 StateSpace c2d(const StateSpace& sys, double ts,
                DiscretizationMethod method = DiscretizationMethod::kZeroOrderHold);
 

@@ -63,7 +63,7 @@ double confidence_radius_factor(Index periods, double level = 0.95);
 /// Frequency response G(jω) = C (jωI − A)⁻¹ B + D (continuous) or C (e^{jωTs}I − A)⁻¹ B + D
 /// (discrete) at the frequencies @p freq_hz (Hz).
 ///
-/// Method: A is reduced once to upper Hessenberg form H = QᵀAQ (LAPACK dgehrd/dorghr); per
+/// Method: A is reduced once to upper Hessenberg form H = QᵀAQ (Householder); per
 /// frequency the shifted Hessenberg system (sI − H) X = QᵀB is solved in O(n²·m) by Givens
 /// elimination, instead of an O(n³) dense LU. Frequencies at a pole give Inf entries.
 FrfData frequency_response(const StateSpace& sys, const Vector& freq_hz);

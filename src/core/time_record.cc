@@ -1,0 +1,51 @@
+#include "poise/core/time_record.h"
+
+#include <cmath>
+
+#include "poise/core/error.h"
+
+namespace poise {
+
+void TimeRecord::validate() const {
+  POISE_THROW_UNLESS(std::isfinite(fs_hz) && fs_hz > 0.0,
+                     "fs: expected a positive sample rate in Hz, got " + std::to_string(fs_hz));
+  const Index n = num_samples();
+  POISE_THROW_UNLESS(n > 0, "u: expected at least one sample");
+  POISE_THROW_UNLESS(u.cols() > 0, "u: expected at least one input channel");
+  POISE_THROW_UNLESS(y.cols() > 0, "y: expected at least one sensor channel");
+  const auto check = [n](const char* name, const Matrix& m, bool optional) {
+    if (optional && m.size() == 0) return;
+    if (m.rows() != n)
+      throw InvalidArgument(std::string(name) + ": expected " + std::to_string(n) +
+                            " samples (as u), got " + std::to_string(m.rows()));
+    require_finite(name, m);
+  };
+  check("u", u, false);
+  check("y", y, false);
+  check("r", r, true);
+  check("z", z, true);
+  check("d", d, true);
+  const auto labels = [](const char* name, const std::vector<Channel>& c, const Matrix& m) {
+    if (!c.empty() && static_cast<Index>(c.size()) != m.cols())
+      throw InvalidArgument(std::string(name) + "_names: expected " + std::to_string(m.cols()) +
+                            " names, got " + std::to_string(c.size()));
+  };
+  labels("u", u_channels, u);
+  labels("y", y_channels, y);
+  labels("z", z_channels, z);
+  labels("d", d_channels, d);
+  POISE_THROW_UNLESS(period >= 0, "period: expected ≥ 0 samples, got " + std::to_string(period));
+  if (period > 0) {
+    POISE_THROW_UNLESS(n % period == 0, "period: the record of " + std::to_string(n) +
+                                            " samples is not a whole number of periods of " +
+                                            std::to_string(period) + " samples");
+  }
+  if (excited) {
+    const Index ninputs = u.cols() + d.cols();
+    POISE_THROW_UNLESS(*excited >= 0 && *excited < ninputs,
+                       "excited: expected an input index in [0, " + std::to_string(ninputs) +
+                           "), got " + std::to_string(*excited));
+  }
+}
+
+}  // namespace poise
