@@ -51,6 +51,9 @@ struct RiccatiOptions {
   double boundary_tol = 1e-10;    ///< relative distance to the axis/circle counted as "on" it
   double residual_tol = 1e-8;     ///< relative residual above which the status is
                                   ///< kIllConditioned
+  /// Newton (Kleinman / Hewer) refinement steps in correction form after the Schur solution;
+  /// a step is kept only when it lowers the relative residual (0 switches refinement off).
+  int newton_steps = 1;
   /// Throws InvalidArgument when a field is out of range.
   void validate() const;
 };

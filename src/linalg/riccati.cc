@@ -1,0 +1,565 @@
+// Algebraic Riccati equations by the generalized-eigenvalue (deflating subspace) method.
+//
+// [1] P. Van Dooren, "A generalized eigenvalue approach for solving Riccati equations",
+//     SIAM J. Sci. Stat. Comput. 2(2), 121–135, 1981. doi:10.1137/0902010
+// [2] W. F. Arnold, A. J. Laub, "Generalized eigenproblem algorithms and software for algebraic
+//     Riccati equations", Proc. IEEE 72(12), 1746–1754, 1984. doi:10.1109/PROC.1984.13083
+// [3] P. Benner, "Symplectic balancing of Hamiltonian matrices", SIAM J. Sci. Comput. 22(5),
+//     1885–1904, 2001. doi:10.1137/S1064827500367993
+// [4] D. L. Kleinman, "On an iterative technique for Riccati equation computations",
+//     IEEE Trans. Autom. Control 13(1), 114–115, 1968. doi:10.1109/TAC.1968.1098829
+// [5] G. A. Hewer, "An iterative technique for the computation of the steady state gains for the
+//     discrete optimal regulator", IEEE Trans. Autom. Control 16(4), 382–384, 1971.
+//     doi:10.1109/TAC.1971.1099755
+//
+// Steps (continuous and discrete share everything but the pencil and the selection):
+//  1. validate; R = L Lᵀ (Cholesky) and B ← B L⁻ᵀ, S ← S L⁻ᵀ, R ← I (normalization);
+//  2. the extended (2n+m) pencil H − λJ of [1] (eq. (9) there, in the notation of [2]);
+//  3. balancing: LAPACK dgebal on |H| + |J| (diagonal removed), made symplectic-structure
+//     preserving by the constraint D = diag(T, T⁻¹, D_m) of [3] (powers of two: exact);
+//  4. QR compression of the last m columns to a 2n×2n pencil;
+//  5. ordered QZ (dgges, stable eigenvalues first) → right deflating basis [Z1; Z2];
+//  6. X E = U2 U1⁻¹ (unbalanced), one LU solve, symmetrized;
+//  7. verification: gain, closed-loop poles, relative residual; one Newton step [4], [5] in
+//     correction form (a Lyapunov/Stein solve with the closed loop) when it lowers the residual.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "lapack.h"
+#include "poise/linalg/lyapunov.h"
+#include "poise/linalg/riccati.h"
+
+namespace poise {
+
+const char* to_string(RiccatiStatus status) {
+  switch (status) {
+    case RiccatiStatus::kSuccess: return "success";
+    case RiccatiStatus::kNotStabilizable: return "not stabilizable";
+    case RiccatiStatus::kEigenvaluesOnBoundary: return "eigenvalues on boundary";
+    case RiccatiStatus::kSingularR: return "singular R";
+    case RiccatiStatus::kSingularU1: return "singular U1";
+    case RiccatiStatus::kIllConditioned: return "ill-conditioned";
+    case RiccatiStatus::kLapackFailure: return "LAPACK failure";
+  }
+  return "unknown";
+}
+
+void RiccatiOptions::validate() const {
+  POISE_THROW_UNLESS(std::isfinite(boundary_tol) && boundary_tol >= 0.0 && boundary_tol < 1.0,
+                     "RiccatiOptions::boundary_tol: expected a value in [0, 1), got " +
+                         std::to_string(boundary_tol));
+  POISE_THROW_UNLESS(std::isfinite(residual_tol) && residual_tol > 0.0,
+                     "RiccatiOptions::residual_tol: expected a positive value, got " +
+                         std::to_string(residual_tol));
+  POISE_THROW_UNLESS(newton_steps >= 0 && newton_steps <= 10,
+                     "RiccatiOptions::newton_steps: expected 0..10, got " +
+                         std::to_string(newton_steps));
+}
+
+namespace detail {
+
+int real_schur(const Matrix& A, Matrix& T, Matrix& U) {
+  const int n = static_cast<int>(A.rows());
+  T = A;
+  U.resize(n, n);
+  if (n == 0) return 0;
+  int sdim = 0, info = 0, lwork = -1;
+  Vector wr(n), wi(n);
+  double wq = 0.0;
+  dgees_("V", "N", nullptr, &n, T.data(), &n, &sdim, wr.data(), wi.data(), U.data(), &n, &wq,
+         &lwork, nullptr, &info, 1, 1);
+  lwork = std::max(static_cast<int>(wq), 3 * n);
+  std::vector<double> work(lwork);
+  dgees_("V", "N", nullptr, &n, T.data(), &n, &sdim, wr.data(), wi.data(), U.data(), &n,
+         work.data(), &lwork, nullptr, &info, 1, 1);
+  return info;
+}
+
+CVector eigenvalues(const Matrix& A, int* info_out) {
+  const int n = static_cast<int>(A.rows());
+  CVector ev(n);
+  if (n == 0) return ev;
+  Matrix M = A;
+  Vector wr(n), wi(n);
+  int info = 0, lwork = -1, one = 1;
+  double wq = 0.0, dummy = 0.0;
+  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &wq,
+         &lwork, &info, 1, 1);
+  lwork = std::max(static_cast<int>(wq), 3 * n);
+  std::vector<double> work(lwork);
+  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one,
+         work.data(), &lwork, &info, 1, 1);
+  for (int i = 0; i < n; ++i) ev(i) = Complex(wr(i), wi(i));
+  if (info_out) *info_out = info;
+  return ev;
+}
+
+}  // namespace detail
+
+namespace {
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+enum class Kind { kContinuous, kDiscrete };
+
+// dgges selection callbacks: λ = (αr + iαi)/β with β ≥ 0. Infinite eigenvalues (β = 0) are
+// never selected.
+int select_left_half(const double* ar, const double* /*ai*/, const double* beta) {
+  return (*beta > 0.0 && *ar < 0.0) ? 1 : 0;
+}
+int select_inside_unit_circle(const double* ar, const double* ai, const double* beta) {
+  return (std::hypot(*ar, *ai) < *beta) ? 1 : 0;
+}
+
+void require_symmetric_shape(const std::string& name, const Matrix& M, Index n) {
+  if (M.rows() != n || M.cols() != n) {
+    throw InvalidArgument(name + ": expected " + shape_string(n, n) + " symmetric, got " +
+                          shape_string(M.rows(), M.cols()));
+  }
+  require_finite(name, M);
+  require_symmetric(name, M, 1e-10);
+}
+
+// Is λ on the stability boundary? Continuous: |Re λ| ≤ tol·|λ| (damping below tol) or
+// |λ| ≤ tol·ρ with ρ the spectral scale (a numerically zero eigenvalue). Discrete:
+// ||λ| − 1| ≤ tol.
+bool on_boundary(Kind kind, Complex lambda, double rho, double tol) {
+  if (kind == Kind::kContinuous) {
+    const double mag = std::abs(lambda);
+    return std::abs(lambda.real()) <= tol * mag || mag <= tol * rho;
+  }
+  return std::abs(std::abs(lambda) - 1.0) <= tol;
+}
+
+bool is_stable(Kind kind, Complex lambda) {
+  return kind == Kind::kContinuous ? lambda.real() < 0.0 : std::abs(lambda) < 1.0;
+}
+
+std::string complex_string(Complex z) {
+  std::ostringstream os;
+  os.precision(6);
+  os << z.real() << (z.imag() < 0 ? " - " : " + ") << std::abs(z.imag()) << "i";
+  return os.str();
+}
+
+// The problem data after validation, in the user's coordinates.
+struct Problem {
+  Kind kind;
+  Index n = 0, m = 0;
+  const Matrix* A;
+  const Matrix* B;
+  const Matrix* Q;
+  const Matrix* R;
+  const Matrix* E = nullptr;  // null: identity
+  const Matrix* S = nullptr;  // null: zero
+};
+
+// Gain, residual and closed-loop poles of a candidate X (user coordinates).
+struct Evaluation {
+  bool gain_ok = false;     // R (CARE) / R + BᵀXB (DARE) factorized
+  Matrix K;
+  Matrix Ac;                // A − B K
+  Matrix residual_matrix;
+  double residual = std::numeric_limits<double>::infinity();
+};
+
+Evaluation evaluate(const Problem& p, const Matrix& X) {
+  Evaluation ev;
+  const Matrix& A = *p.A;
+  const Matrix& B = *p.B;
+  const Matrix& Q = *p.Q;
+  const Matrix& R = *p.R;
+  if (p.kind == Kind::kContinuous) {
+    // Res = AᵀXE + EᵀXA − F ᵀR⁻¹F + Q with F = BᵀXE + Sᵀ.
+    const Matrix XE = p.E ? Matrix(X * *p.E) : X;
+    Matrix F = B.transpose() * XE;
+    if (p.S) F += p.S->transpose();
+    Eigen::LLT<Matrix> llt(R);
+    if (llt.info() != Eigen::Success) return ev;
+    ev.K = llt.solve(F);
+    ev.gain_ok = ev.K.allFinite();
+    const Matrix AtXE = A.transpose() * XE;
+    const Matrix FtK = F.transpose() * ev.K;
+    ev.residual_matrix = AtXE + AtXE.transpose() - FtK + Q;
+    const double scale = Q.norm() + 2.0 * AtXE.norm() + FtK.norm();
+    ev.residual = scale > 0.0 ? ev.residual_matrix.norm() / scale : ev.residual_matrix.norm();
+  } else {
+    // Res = AᵀXA − EᵀXE − FᵀW⁻¹F + Q with F = BᵀXA + Sᵀ, W = R + BᵀXB.
+    const Matrix XB = X * B;
+    Matrix W = R + B.transpose() * XB;
+    W = 0.5 * (W + W.transpose()).eval();
+    Matrix F = XB.transpose() * A;
+    if (p.S) F += p.S->transpose();
+    Eigen::LLT<Matrix> llt(W);
+    if (llt.info() != Eigen::Success) return ev;
+    ev.K = llt.solve(F);
+    ev.gain_ok = ev.K.allFinite();
+    const Matrix AtXA = A.transpose() * X * A;
+    const Matrix EtXE = p.E ? Matrix(p.E->transpose() * X * *p.E) : X;
+    const Matrix FtK = F.transpose() * ev.K;
+    ev.residual_matrix = AtXA - EtXE - FtK + Q;
+    const double scale = Q.norm() + AtXA.norm() + EtXE.norm() + FtK.norm();
+    ev.residual = scale > 0.0 ? ev.residual_matrix.norm() / scale : ev.residual_matrix.norm();
+  }
+  ev.residual_matrix = 0.5 * (ev.residual_matrix + ev.residual_matrix.transpose()).eval();
+  ev.Ac = A - B * ev.K;
+  if (!std::isfinite(ev.residual)) ev.gain_ok = false;
+  return ev;
+}
+
+// Closed-loop poles: eigenvalues of (A − BK, E).
+CVector closed_loop_poles(const Problem& p, const Matrix& Ac, int* info) {
+  if (!p.E) return detail::eigenvalues(Ac, info);
+  return detail::eigenvalues(p.E->partialPivLu().solve(Ac), info);
+}
+
+// One Newton correction (Kleinman / Hewer, correction form): solve the linearized equation
+// (continuous) Acᵀ Δ E + Eᵀ Δ Ac = −Res(X), (discrete) Acᵀ Δ Ac − Eᵀ Δ E = −Res(X),
+// transformed by E⁻ᵀ·E⁻¹ to a standard Lyapunov/Stein equation in Δ with Âc = Ac E⁻¹.
+bool newton_correction(const Problem& p, const Evaluation& ev, Matrix& Delta) {
+  Matrix Ahat = ev.Ac;
+  Matrix RHS = ev.residual_matrix;
+  if (p.E) {
+    const auto luT = p.E->transpose().partialPivLu();
+    Ahat = luT.solve(ev.Ac.transpose()).transpose();   // Ac E⁻¹
+    RHS = luT.solve(luT.solve(RHS).transpose());       // E⁻ᵀ Res E⁻¹ (Res symmetric)
+    RHS = 0.5 * (RHS + RHS.transpose()).eval();
+  }
+  try {
+    if (p.kind == Kind::kContinuous) {
+      // Âᵀ Δ + Δ Â + Res = 0, i.e. solve_continuous_lyapunov(Âᵀ, Res).
+      Delta = solve_continuous_lyapunov(Ahat.transpose(), RHS);
+    } else {
+      // Âᵀ Δ Â − Δ + Res = 0, i.e. solve_discrete_lyapunov(Âᵀ, Res).
+      Delta = solve_discrete_lyapunov(Ahat.transpose(), RHS);
+    }
+  } catch (const ComputationError&) {
+    return false;
+  }
+  return Delta.allFinite();
+}
+
+RiccatiResult fail(RiccatiStatus status, std::string message) {
+  RiccatiResult r;
+  r.status = status;
+  r.message = std::move(message);
+  return r;
+}
+
+RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
+                        const Matrix& R, const std::optional<Matrix>& E,
+                        const std::optional<Matrix>& S, const RiccatiOptions& options) {
+  options.validate();
+  // ---- 1. Validation -------------------------------------------------------------------
+  const Index n = require_square("A", A);
+  POISE_THROW_UNLESS(n >= 1, "A: expected a non-empty square matrix, got " +
+                                 shape_string(A.rows(), A.cols()));
+  require_finite("A", A);
+  if (B.rows() != n || B.cols() < 1) {
+    throw InvalidArgument("B: expected " + std::to_string(n) + "×m with m ≥ 1, got " +
+                          shape_string(B.rows(), B.cols()));
+  }
+  const Index m = B.cols();
+  require_finite("B", B);
+  require_symmetric_shape("Q", Q, n);
+  require_symmetric_shape("R", R, m);
+  if (E) {
+    require_shape("E", *E, n, n);
+    require_finite("E", *E);
+    const auto lu = E->partialPivLu();
+    const double rc = lu.rcond();
+    POISE_THROW_UNLESS(rc > kEps, "E: expected a nonsingular " + shape_string(n, n) +
+                                      " matrix, got one with reciprocal condition " +
+                                      std::to_string(rc));
+  }
+  if (S) {
+    require_shape("S", *S, n, m);
+    require_finite("S", *S);
+  }
+
+  Problem p{kind, n, m, &A, &B, &Q, &R, E ? &*E : nullptr, S ? &*S : nullptr};
+
+  // R = L Lᵀ. The continuous equation needs R > 0; the discrete one only R ≥ 0 (the extended
+  // pencil needs no R⁻¹, DAREX examples 1.3 and 1.4 have a singular R).
+  Eigen::LLT<Matrix> llt_r(R);
+  bool r_pd = llt_r.info() == Eigen::Success;
+  if (r_pd) {
+    const Vector d = llt_r.matrixL().toDenseMatrix().diagonal();
+    const double dmax = d.cwiseAbs().maxCoeff(), dmin = d.cwiseAbs().minCoeff();
+    r_pd = dmin > 0.0 && (dmin / dmax) * (dmin / dmax) > kEps * static_cast<double>(m);
+  }
+  if (!r_pd) {
+    const Eigen::SelfAdjointEigenSolver<Matrix> es(R, Eigen::EigenvaluesOnly);
+    const double emax = es.eigenvalues().cwiseAbs().maxCoeff();
+    const double emin = es.eigenvalues().minCoeff();
+    const bool psd = emin >= -std::sqrt(kEps) * emax;
+    if (kind == Kind::kContinuous) {
+      POISE_THROW_UNLESS(emin > 0.0, "R: expected " + shape_string(m, m) +
+                                         " symmetric positive definite, got smallest "
+                                         "eigenvalue " + std::to_string(emin));
+      return fail(RiccatiStatus::kSingularR,
+                  "R is singular to working precision (eigenvalues from " +
+                      std::to_string(emin) + " to " + std::to_string(emax) + ")");
+    }
+    POISE_THROW_UNLESS(psd, "R: expected " + shape_string(m, m) +
+                                " symmetric positive semidefinite, got smallest eigenvalue " +
+                                std::to_string(emin));
+  }
+
+  // Normalized B, S, R (B̄ = B L⁻ᵀ, S̄ = S L⁻ᵀ, R̄ = I).
+  const bool normalize = options.normalize_r && r_pd;
+  Matrix Bn, Sn, Rn;
+  if (normalize) {
+    const auto L = llt_r.matrixL();
+    Bn = L.solve(B.transpose()).transpose();
+    Sn = S ? Matrix(L.solve(S->transpose()).transpose()) : Matrix::Zero(n, m);
+    Rn = Matrix::Identity(m, m);
+  } else {
+    Bn = B;
+    Sn = S ? *S : Matrix::Zero(n, m);
+    Rn = R;
+  }
+
+  // ---- 2. Extended pencil, [1] eq. (9) / [2] -------------------------------------------
+  //  continuous: H = [ A  0  B ; −Q −Aᵀ −S ; Sᵀ Bᵀ R ],  J = diag(E, Eᵀ, 0)
+  //  discrete:   H = [ A  0  B ; −Q  Eᵀ −S ; Sᵀ 0  R ],  J = [ E 0 0 ; 0 Aᵀ 0 ; 0 −Bᵀ 0 ]
+  const Index N = 2 * n + m;
+  Matrix H = Matrix::Zero(N, N), J = Matrix::Zero(N, N);
+  const Matrix Ed = E ? *E : Matrix::Identity(n, n);
+  H.block(0, 0, n, n) = A;
+  H.block(0, 2 * n, n, m) = Bn;
+  H.block(n, 0, n, n) = -Q;
+  H.block(n, 2 * n, n, m) = -Sn;
+  H.block(2 * n, 0, m, n) = Sn.transpose();
+  H.block(2 * n, 2 * n, m, m) = Rn;
+  J.block(0, 0, n, n) = Ed;
+  if (kind == Kind::kContinuous) {
+    H.block(n, n, n, n) = -A.transpose();
+    H.block(2 * n, n, m, n) = Bn.transpose();
+    J.block(n, n, n, n) = Ed.transpose();
+  } else {
+    H.block(n, n, n, n) = Ed.transpose();
+    J.block(n, n, n, n) = A.transpose();
+    J.block(2 * n, n, m, n) = -Bn.transpose();
+  }
+
+  // ---- 3. Structure-preserving balancing [3] -------------------------------------------
+  // dgebal (scaling only) on M = |H| + |J| without its diagonal gives D with D⁻¹ M D
+  // balanced. To keep the Hamiltonian/symplectic structure, the state and costate scalings are
+  // tied: T = diag(2^s) with s = round((log2 d_costate − log2 d_state)/2), D = diag(T, T⁻¹, D_m),
+  // applied as H ← D H D⁻¹. Then X = T X̃ T (X̃ from the balanced pencil).
+  Vector tscale = Vector::Ones(n);
+  if (options.balance) {
+    Matrix M = H.cwiseAbs() + J.cwiseAbs();
+    M.diagonal().setZero();
+    const int Ni = static_cast<int>(N);
+    int ilo = 0, ihi = 0, info = 0;
+    Vector scale(N);
+    dgebal_("S", &Ni, M.data(), &Ni, &ilo, &ihi, scale.data(), &info, 1);
+    if (info == 0 && scale.allFinite() && (scale.array() > 0.0).all()) {
+      Vector D(N);
+      for (Index i = 0; i < n; ++i) {
+        const double s =
+            std::round((std::log2(scale(n + i)) - std::log2(scale(i))) / 2.0);
+        D(i) = std::exp2(s);
+        D(n + i) = std::exp2(-s);
+        tscale(i) = D(i);
+      }
+      for (Index i = 0; i < m; ++i) D(2 * n + i) = scale(2 * n + i);
+      if ((D.array() != 1.0).any()) {
+        for (Index j = 0; j < N; ++j)
+          for (Index i = 0; i < N; ++i) {
+            const double f = D(i) / D(j);
+            H(i, j) *= f;
+            J(i, j) *= f;
+          }
+      }
+    }
+  }
+
+  // ---- 4. QR compression of the last m columns -----------------------------------------
+  // With Qc the orthogonal factor of H(:, 2n:), the last 2n rows of Qcᵀ [H J](:, 0:2n) are a
+  // 2n×2n pencil with the same finite deflating subspaces (the m columns of the input are
+  // eliminated without forming R⁻¹).
+  const Eigen::HouseholderQR<Matrix> qr(H.rightCols(m));
+  Matrix Hc = (qr.householderQ().adjoint() * H.leftCols(2 * n)).bottomRows(2 * n);
+  Matrix Jc = (qr.householderQ().adjoint() * J.leftCols(2 * n)).bottomRows(2 * n);
+
+  // ---- 5. Ordered QZ -------------------------------------------------------------------
+  const int n2 = static_cast<int>(2 * n);
+  int sdim = 0, info = 0, lwork = -1, one = 1;
+  Vector alphar(n2), alphai(n2), beta(n2);
+  Matrix Z(n2, n2);
+  std::vector<int> bwork(n2);
+  double wq = 0.0, dummy = 0.0;
+  const poise_lapack_selctg sel =
+      kind == Kind::kContinuous ? &select_left_half : &select_inside_unit_circle;
+  dgges_("N", "V", "S", sel, &n2, Hc.data(), &n2, Jc.data(), &n2, &sdim, alphar.data(),
+         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, &wq, &lwork, bwork.data(),
+         &info, 1, 1, 1);
+  lwork = std::max(static_cast<int>(wq), 8 * n2 + 16);
+  std::vector<double> work(lwork);
+  dgges_("N", "V", "S", sel, &n2, Hc.data(), &n2, Jc.data(), &n2, &sdim, alphar.data(),
+         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, work.data(), &lwork,
+         bwork.data(), &info, 1, 1, 1);
+  if (info != 0 && info != n2 + 2) {
+    return fail(RiccatiStatus::kLapackFailure,
+                "dgges failed with info = " + std::to_string(info) +
+                    (info == n2 + 3 ? " (reordering failed: eigenvalues too close to separate)"
+                                    : " (QZ iteration did not converge)"));
+  }
+  // Eigenvalues of the pencil; the boundary test is relative to the spectral scale ρ.
+  std::vector<Complex> lambda;
+  double rho = 0.0;
+  for (int i = 0; i < n2; ++i) {
+    if (beta(i) > 0.0) {
+      lambda.emplace_back(alphar(i) / beta(i), alphai(i) / beta(i));
+      rho = std::max(rho, std::abs(lambda.back()));
+    }
+  }
+  Index n_boundary = 0;
+  Complex worst{};
+  for (const Complex& l : lambda)
+    if (on_boundary(kind, l, rho, options.boundary_tol)) {
+      ++n_boundary;
+      worst = l;
+    }
+  const char* region = kind == Kind::kContinuous ? "imaginary axis" : "unit circle";
+  if (n_boundary > 0) {
+    return fail(RiccatiStatus::kEigenvaluesOnBoundary,
+                std::to_string(n_boundary) + " eigenvalue(s) of the " +
+                    (kind == Kind::kContinuous ? "Hamiltonian" : "symplectic") +
+                    " pencil on the " + region + " (e.g. " + complex_string(worst) +
+                    "): no stabilizing solution");
+  }
+  if (info == n2 + 2 || sdim != n) {
+    return fail(RiccatiStatus::kNotStabilizable,
+                "found " + std::to_string(sdim) + " stable eigenvalues of the pencil, need " +
+                    std::to_string(n) + ": (A, B) not stabilizable or (Q, A) not detectable");
+  }
+
+  // ---- 6. X E = U2 U1⁻¹ ----------------------------------------------------------------
+  // Balanced basis [Z1; Z2]; unbalanced U1 = T⁻¹ Z1, U2 = T Z2. Without E:
+  // X = T (Z2 Z1⁻¹) T. With E: X = U2 (E U1)⁻¹ = T Z2 (E T⁻¹ Z1)⁻¹.
+  const Matrix Z1 = Z.topLeftCorner(n, n);
+  const Matrix Z2 = Z.bottomLeftCorner(n, n);
+  Matrix W = Z1;
+  if (E) W = *E * (tscale.cwiseInverse().asDiagonal() * Z1);
+  const Eigen::PartialPivLU<Matrix> lu(W.transpose());
+  RiccatiResult res;
+  res.rcond = lu.rcond();
+  if (!(res.rcond > kEps)) {
+    RiccatiResult f = fail(RiccatiStatus::kSingularU1,
+                           "the basis U1 of the stable deflating subspace is singular "
+                           "(rcond " + std::to_string(res.rcond) +
+                               "): (A, B) is not stabilizable or the solution is unbounded");
+    f.rcond = res.rcond;
+    return f;
+  }
+  Matrix X = lu.solve(Z2.transpose()).transpose();  // X̃ = Z2 W⁻¹
+  X = tscale.asDiagonal() * X;                          // T Z2 W⁻¹
+  if (!E) X = X * tscale.asDiagonal();                  // T Z2 Z1⁻¹ T
+  X = 0.5 * (X + X.transpose()).eval();
+  if (!X.allFinite()) {
+    return fail(RiccatiStatus::kSingularU1, "X has non-finite entries: U1 numerically singular");
+  }
+
+  // ---- 7. Verification and refinement --------------------------------------------------
+  Evaluation ev = evaluate(p, X);
+  if (!ev.gain_ok) {
+    return fail(RiccatiStatus::kSingularR,
+                kind == Kind::kContinuous
+                    ? "the gain could not be formed (R singular to working precision)"
+                    : "R + BᵀXB is not positive definite: singular to working precision");
+  }
+  for (int step = 0; step < options.newton_steps; ++step) {
+    if (ev.residual <= 4.0 * kEps) break;  // nothing to gain
+    Matrix Delta;
+    if (!newton_correction(p, ev, Delta)) break;
+    Matrix X1 = X + Delta;
+    X1 = 0.5 * (X1 + X1.transpose()).eval();
+    Evaluation ev1 = evaluate(p, X1);
+    if (!ev1.gain_ok || !(ev1.residual < ev.residual)) break;
+    X = std::move(X1);
+    ev = std::move(ev1);
+  }
+
+  int einfo = 0;
+  res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
+  if (einfo != 0) {
+    return fail(RiccatiStatus::kLapackFailure,
+                "dgeev failed on the closed loop with info = " + std::to_string(einfo));
+  }
+  double cl_rho = 0.0;
+  for (Index i = 0; i < res.closed_loop_poles.size(); ++i)
+    cl_rho = std::max(cl_rho, std::abs(res.closed_loop_poles(i)));
+  for (Index i = 0; i < res.closed_loop_poles.size(); ++i) {
+    const Complex l = res.closed_loop_poles(i);
+    if (!is_stable(kind, l)) {
+      RiccatiResult f = fail(RiccatiStatus::kNotStabilizable,
+                             std::string("the computed X does not stabilize the closed loop "
+                                         "(pole at ") +
+                                 complex_string(l) +
+                                 "): (A, B) not stabilizable or (Q, A) not detectable");
+      f.rcond = res.rcond;
+      f.residual = ev.residual;
+      return f;
+    }
+    if (on_boundary(kind, l, cl_rho, options.boundary_tol)) {
+      RiccatiResult f = fail(RiccatiStatus::kEigenvaluesOnBoundary,
+                             std::string("closed-loop pole ") + complex_string(l) +
+                                 " lies on the " + region + " within tolerance");
+      f.rcond = res.rcond;
+      f.residual = ev.residual;
+      return f;
+    }
+  }
+  res.X = std::move(X);
+  res.K = std::move(ev.K);
+  res.residual = ev.residual;
+  if (!(res.residual <= options.residual_tol)) {
+    res.status = RiccatiStatus::kIllConditioned;
+    res.message = "relative residual " + std::to_string(res.residual) + " above tolerance " +
+                  std::to_string(options.residual_tol) + " (rcond of U1 " +
+                  std::to_string(res.rcond) + ")";
+    return res;
+  }
+  res.status = RiccatiStatus::kSuccess;
+  return res;
+}
+
+Matrix throw_unless_ok(RiccatiResult&& r, const char* what) {
+  if (r.ok()) return std::move(r.X);
+  const std::string msg = std::string(what) + ": " + to_string(r.status) + ": " + r.message;
+  if (r.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
+  throw RiccatiError(msg);
+}
+
+}  // namespace
+
+RiccatiResult solve_care(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                         const std::optional<Matrix>& E, const std::optional<Matrix>& S,
+                         const RiccatiOptions& options) {
+  return solve_are(Kind::kContinuous, A, B, Q, R, E, S, options);
+}
+
+RiccatiResult solve_dare(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                         const std::optional<Matrix>& E, const std::optional<Matrix>& S,
+                         const RiccatiOptions& options) {
+  return solve_are(Kind::kDiscrete, A, B, Q, R, E, S, options);
+}
+
+Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                            const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
+  return throw_unless_ok(solve_care(A, B, Q, R, E, S), "solve_continuous_are");
+}
+
+Matrix solve_discrete_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
+                          const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
+  return throw_unless_ok(solve_dare(A, B, Q, R, E, S), "solve_discrete_are");
+}
+
+}  // namespace poise
