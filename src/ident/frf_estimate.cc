@@ -1,0 +1,387 @@
+// Closed-loop FRF estimation from SIMO experiments: periodic (averaging over periods) and the
+// Local Polynomial Method. See include/poise/ident/frf_estimate.h for the equations.
+#include "poise/ident/frf_estimate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <unsupported/Eigen/FFT>
+
+#include "poise/core/error.h"
+
+namespace poise {
+namespace {
+
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string rec_name(size_t e) { return "experiments[" + std::to_string(e) + "]"; }
+
+// Channel labels of a record with the standard-plant groups filled in.
+std::vector<Channel> labels(const std::vector<Channel>& given, const std::string& prefix, Index n,
+                            const std::string& group) {
+  if (given.empty()) return make_channels(prefix, n, group);
+  std::vector<Channel> out = given;
+  for (auto& c : out) c.group = group;
+  return out;
+}
+
+// The common layout of a set of experiments: W = [y; z; u; d] columns.
+struct Layout {
+  Index ny = 0, nz = 0, nu = 0, nd = 0;
+  Index p() const { return ny + nz; }
+  Index m() const { return nu + nd; }
+  double fs = 0.0;
+  std::vector<Channel> inputs, outputs;
+};
+
+Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
+  POISE_THROW_UNLESS(!ex.empty(), "experiments: expected one record per input of [u; d], got none");
+  Layout L;
+  const TimeRecord& r0 = ex.front();
+  L.ny = r0.y.cols();
+  L.nz = r0.z.cols();
+  L.nu = r0.u.cols();
+  L.nd = r0.d.cols();
+  L.fs = r0.fs_hz;
+  for (size_t e = 0; e < ex.size(); ++e) {
+    const TimeRecord& r = ex[e];
+    try {
+      r.validate();
+    } catch (const InvalidArgument& err) {
+      throw InvalidArgument(rec_name(e) + ": " + err.what());
+    }
+    POISE_THROW_UNLESS(r.u.cols() == L.nu && r.y.cols() == L.ny && r.z.cols() == L.nz &&
+                           r.d.cols() == L.nd,
+                       rec_name(e) + ": channel counts (u " + std::to_string(r.u.cols()) + ", d " +
+                           std::to_string(r.d.cols()) + ", y " + std::to_string(r.y.cols()) +
+                           ", z " + std::to_string(r.z.cols()) +
+                           ") differ from experiments[0]");
+    POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(e) + ".fs_hz: " + num(r.fs_hz) +
+                                            " differs from experiments[0] (" + num(L.fs) + ")");
+    POISE_THROW_UNLESS(r.r.rows() == r.num_samples() && r.r.cols() >= 1,
+                       rec_name(e) + ".r: expected the excitation, " +
+                           shape_string(r.num_samples(), 1) + ", got " +
+                           shape_string(r.r.rows(), r.r.cols()));
+    if (need_period) {
+      POISE_THROW_UNLESS(r.period > 0, rec_name(e) + ".period: expected > 0 (periodic record)");
+      POISE_THROW_UNLESS(r.period == r0.period, rec_name(e) + ".period: " +
+                                                    std::to_string(r.period) +
+                                                    " differs from experiments[0]");
+    }
+    if (r.excited)
+      POISE_THROW_UNLESS(*r.excited >= 0 && *r.excited < L.m(),
+                         rec_name(e) + ".excited: expected an index into [u; d] below " +
+                             std::to_string(L.m()) + ", got " + std::to_string(*r.excited));
+  }
+  POISE_THROW_UNLESS(L.nu > 0 && L.ny > 0, "experiments: records need u and y channels");
+  POISE_THROW_UNLESS(static_cast<Index>(ex.size()) == L.m(),
+                     "experiments: expected one record per input of [u; d] (" +
+                         std::to_string(L.m()) + "), got " + std::to_string(ex.size()));
+  L.inputs = labels(r0.u_channels, "u", L.nu, "u");
+  auto d = labels(r0.d_channels, "d", L.nd, "d");
+  L.inputs.insert(L.inputs.end(), d.begin(), d.end());
+  L.outputs = labels(r0.y_channels, "y", L.ny, "y");
+  auto z = labels(r0.z_channels, "z", L.nz, "z");
+  L.outputs.insert(L.outputs.end(), z.begin(), z.end());
+  return L;
+}
+
+// Column c of W = [y; z; u; d] of a record.
+const double* signal_column(const TimeRecord& r, const Layout& L, Index c) {
+  if (c < L.ny) return r.y.col(c).data();
+  c -= L.ny;
+  if (c < L.nz) return r.z.col(c).data();
+  c -= L.nz;
+  if (c < L.nu) return r.u.col(c).data();
+  c -= L.nu;
+  return r.d.col(c).data();
+}
+
+// Stacks the per-experiment means Wbar_e (p+m) and covariances C_e ((p+m)²) of one line into
+// P̂ = Ŷ Û⁻¹ and cov(vec P̂) = Σ_e (a_e a_eᴴ) ⊗ (T C_e Tᴴ), a_e = (row e of Û⁻¹)ᵀ, T = [I, −P̂].
+void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C, Index p, Index m,
+                double freq_hz, CMatrix& P, CMatrix& cov) {
+  CMatrix Y(p, m), U(m, m);
+  for (Index e = 0; e < m; ++e) {
+    Y.col(e) = Wbar[static_cast<size_t>(e)].head(p);
+    U.col(e) = Wbar[static_cast<size_t>(e)].tail(m);
+  }
+  Eigen::PartialPivLU<CMatrix> lu(U);
+  // Reciprocal condition number estimate of Û (1-norm): refuse a numerically singular stack.
+  const double rcond = lu.rcond();
+  if (!(rcond > 1e-13)) {
+    throw ComputationError("estimate_frf: the stacked input spectra U are singular at " +
+                           num(freq_hz) + " Hz (rcond " + num(rcond) +
+                           "): every input of [u; d] must be excited in one experiment");
+  }
+  const CMatrix Uinv = lu.inverse();
+  P = Y * Uinv;
+  CMatrix T(p, p + m);
+  T.leftCols(p).setIdentity();
+  T.rightCols(m) = -P;
+  cov.setZero(p * m, p * m);
+  for (Index e = 0; e < m; ++e) {
+    const CMatrix S = T * C[static_cast<size_t>(e)] * T.adjoint();
+    const CVector a = Uinv.row(e).transpose();
+    for (Index j2 = 0; j2 < m; ++j2)
+      for (Index j1 = 0; j1 < m; ++j1)
+        cov.block(p * j1, p * j2, p, p) += (a(j1) * std::conj(a(j2))) * S;
+  }
+  // Hermitian to rounding.
+  cov = (0.5 * (cov + cov.adjoint())).eval();
+}
+
+}  // namespace
+
+void FrfOptions::validate() const {
+  POISE_THROW_UNLESS(transient_periods >= 0, "FrfOptions.transient_periods: expected ≥ 0, got " +
+                                                 std::to_string(transient_periods));
+  POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
+                     "FrfOptions.level: expected in (0, 1), got " + num(level));
+  POISE_THROW_UNLESS(line_threshold > 0.0 && line_threshold < 1.0,
+                     "FrfOptions.line_threshold: expected in (0, 1), got " + num(line_threshold));
+}
+
+void LpmOptions::validate() const {
+  POISE_THROW_UNLESS(half_width >= 1, "LpmOptions.half_width: expected ≥ 1, got " +
+                                          std::to_string(half_width));
+  POISE_THROW_UNLESS(degree >= 0, "LpmOptions.degree: expected ≥ 0, got " + std::to_string(degree));
+  POISE_THROW_UNLESS(2 * half_width + 1 - 2 * (degree + 1) >= 1,
+                     "LpmOptions: 2·half_width + 1 − 2·(degree + 1) must be ≥ 1 (residual degrees "
+                     "of freedom), got half_width " + std::to_string(half_width) + ", degree " +
+                         std::to_string(degree));
+  POISE_THROW_UNLESS(step >= 1, "LpmOptions.step: expected ≥ 1, got " + std::to_string(step));
+  POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
+                     "LpmOptions.level: expected in (0, 1), got " + num(level));
+}
+
+Matrix FrfEstimate::bound(Index k) const {
+  POISE_THROW_UNLESS(k >= 0 && k < frf.num_frequencies(),
+                     "FrfEstimate::bound: line index " + std::to_string(k) + " out of range");
+  return radius_factor * frf.variance(k).cwiseMax(0.0).cwiseSqrt();
+}
+
+FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& options) {
+  options.validate();
+  const Layout L = check_records(experiments, true);
+  const Index N = experiments.front().period;
+  const Index p = L.p(), m = L.m(), nw = p + m;
+  const double f0 = L.fs / static_cast<double>(N);
+
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<Complex> buf(static_cast<size_t>(N / 2 + 1));
+
+  // Excited lines from the excitation of each record (one period after the transient).
+  std::vector<Index> bins;
+  for (size_t e = 0; e < experiments.size(); ++e) {
+    const TimeRecord& r = experiments[e];
+    const Index total = r.num_samples() / N;
+    POISE_THROW_UNLESS(total >= options.transient_periods + 2,
+                       rec_name(e) + ": " + std::to_string(total) + " periods, need transient (" +
+                           std::to_string(options.transient_periods) + ") + 2");
+    Vector rr = r.r.col(0);
+    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);  // several excitation columns: their sum
+    fft.fwd(buf.data(), rr.data() + options.transient_periods * N, N);
+    double peak = 0.0;
+    for (Index k = 1; k < (N + 1) / 2; ++k) peak = std::max(peak, std::abs(buf[static_cast<size_t>(k)]));
+    POISE_THROW_UNLESS(peak > 0.0, rec_name(e) + ".r: the excitation is zero");
+    std::vector<Index> b;
+    for (Index k = 1; k < (N + 1) / 2; ++k)
+      if (std::abs(buf[static_cast<size_t>(k)]) > options.line_threshold * peak) b.push_back(k);
+    if (e == 0) {
+      bins = b;
+    } else {
+      POISE_THROW_UNLESS(b == bins, rec_name(e) + ".r: excites other lines than experiments[0] (" +
+                                        std::to_string(b.size()) + " vs " +
+                                        std::to_string(bins.size()) + " lines)");
+    }
+  }
+  const Index nl = static_cast<Index>(bins.size());
+  // Diagnostic bins: not excited, in [1, 2·k_max].
+  std::vector<Index> quiet;
+  {
+    size_t i = 0;
+    for (Index k = 1; k <= std::min<Index>(2 * bins.back(), (N - 1) / 2); ++k) {
+      while (i < bins.size() && bins[i] < k) ++i;
+      if (i < bins.size() && bins[i] == k) continue;
+      quiet.push_back(k);
+    }
+  }
+
+  FrfEstimate est;
+  est.fs_hz = L.fs;
+  est.level = options.level;
+  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl), std::vector<CVector>(static_cast<size_t>(m)));
+  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl), std::vector<CMatrix>(static_cast<size_t>(m)));
+  Matrix sig_level(p, m), noise_level(p, m);
+  Index periods = -1;
+
+  for (size_t e = 0; e < experiments.size(); ++e) {
+    const TimeRecord& r = experiments[e];
+    const Index P = r.num_samples() / N - options.transient_periods;
+    POISE_THROW_UNLESS(periods < 0 || P == periods,
+                       rec_name(e) + ": " + std::to_string(P) + " periods after the transient, "
+                       "experiments[0] has " + std::to_string(periods));
+    periods = P;
+    // spectra(l, q) per signal column: nl × P complex, plus the quiet bins of the outputs.
+    std::vector<CMatrix> spec(static_cast<size_t>(nw), CMatrix(nl, P));
+    CMatrix quiet_mean = CMatrix::Zero(static_cast<Index>(quiet.size()), p);
+    const double scale = 2.0 / static_cast<double>(N);  // amplitude spectrum
+    for (Index c = 0; c < nw; ++c) {
+      const double* x = signal_column(r, L, c);
+      for (Index q = 0; q < P; ++q) {
+        fft.fwd(buf.data(), x + (options.transient_periods + q) * N, N);
+        for (Index l = 0; l < nl; ++l) spec[static_cast<size_t>(c)](l, q) = scale * buf[static_cast<size_t>(bins[static_cast<size_t>(l)])];
+        if (c < p)
+          for (size_t i = 0; i < quiet.size(); ++i)
+            quiet_mean(static_cast<Index>(i), c) += (scale / static_cast<double>(P)) * buf[static_cast<size_t>(quiet[i])];
+      }
+    }
+    for (Index l = 0; l < nl; ++l) {
+      CMatrix Wq(nw, P);
+      for (Index c = 0; c < nw; ++c) Wq.row(c) = spec[static_cast<size_t>(c)].row(l);
+      const CVector mean = Wq.rowwise().mean();
+      const CMatrix D = Wq.colwise() - mean;
+      means[static_cast<size_t>(l)][e] = mean;
+      covs[static_cast<size_t>(l)][e] = (D * D.adjoint()) / static_cast<double>(P * (P - 1));
+    }
+    for (Index i = 0; i < p; ++i) {
+      double s2 = 0.0;
+      for (Index l = 0; l < nl; ++l) s2 += std::norm(spec[static_cast<size_t>(i)].row(l).mean());
+      sig_level(i, static_cast<Index>(e)) = std::sqrt(s2 / static_cast<double>(nl));
+      noise_level(i, static_cast<Index>(e)) =
+          quiet.empty() ? 0.0
+                        : std::sqrt(quiet_mean.col(i).squaredNorm() / static_cast<double>(quiet.size()));
+    }
+    // Periodicity check on the outputs: the change between the first two periods against the
+    // change between the last two. Noise alone gives a ratio near 1; a dying transient more.
+    if (P >= 4) {
+      double first = 0.0, last = 0.0;
+      for (Index c = 0; c < p; ++c) {
+        const double* x = signal_column(r, L, c) + options.transient_periods * N;
+        for (Index n = 0; n < N; ++n) {
+          first += std::pow(x[N + n] - x[n], 2);
+          last += std::pow(x[(P - 1) * N + n] - x[(P - 2) * N + n], 2);
+        }
+      }
+      if (first > 2.0 * last && first > 0.0) {
+        std::ostringstream os;
+        os << rec_name(e) << ": the first two periods differ " << std::sqrt(first / std::max(last, 1e-300))
+           << "× more (RMS) than the last two: the transient has not died out (drop more "
+              "transient periods)";
+        est.warnings.push_back(os.str());
+      }
+    }
+  }
+
+  Vector freq(nl);
+  std::vector<CMatrix> G(static_cast<size_t>(nl)), cov(static_cast<size_t>(nl));
+  for (Index l = 0; l < nl; ++l) {
+    freq(l) = static_cast<double>(bins[static_cast<size_t>(l)]) * f0;
+    stack_line(means[static_cast<size_t>(l)], covs[static_cast<size_t>(l)], p, m, freq(l),
+               G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
+  }
+  est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
+  est.frf.set_covariance(std::move(cov));
+  est.periods = periods;
+  est.radius_factor = confidence_radius_factor(periods, options.level);
+  est.noise_level = noise_level.cwiseQuotient(sig_level.cwiseMax(1e-300));
+  return est;
+}
+
+FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const LpmOptions& options) {
+  options.validate();
+  const Layout L = check_records(experiments, false);
+  const Index Ns = experiments.front().num_samples();
+  for (size_t e = 0; e < experiments.size(); ++e)
+    POISE_THROW_UNLESS(experiments[e].num_samples() == Ns,
+                       rec_name(e) + ": " + std::to_string(experiments[e].num_samples()) +
+                           " samples, experiments[0] has " + std::to_string(Ns));
+  const Index p = L.p(), m = L.m(), nw = p + m;
+  const Index n = options.half_width, R = options.degree;
+  const Index width = 2 * n + 1, npar = 2 * (R + 1), q = width - npar;
+  const double df = L.fs / static_cast<double>(Ns);
+  const Index kmax_all = (Ns - 1) / 2;  // highest bin below Nyquist
+  POISE_THROW_UNLESS(kmax_all >= width, "experiments: records too short for the LPM window (" +
+                                            std::to_string(Ns) + " samples)");
+  Index k_lo = 1, k_hi = kmax_all;
+  if (options.f_min_hz > 0.0) k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(options.f_min_hz / df - 1e-9)));
+  if (options.f_max_hz > 0.0) k_hi = std::min<Index>(kmax_all, static_cast<Index>(std::floor(options.f_max_hz / df + 1e-9)));
+  POISE_THROW_UNLESS(k_hi >= k_lo, "LpmOptions: no DFT bin in the band");
+  std::vector<Index> bins;
+  for (Index k = k_lo; k <= k_hi; k += options.step) bins.push_back(k);
+  const Index nl = static_cast<Index>(bins.size());
+
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<Complex> buf(static_cast<size_t>(Ns / 2 + 1));
+  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl), std::vector<CVector>(static_cast<size_t>(m)));
+  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl), std::vector<CMatrix>(static_cast<size_t>(m)));
+  const double scale = 2.0 / static_cast<double>(Ns);
+
+  for (size_t e = 0; e < experiments.size(); ++e) {
+    const TimeRecord& r = experiments[e];
+    Vector rr = r.r.col(0);
+    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
+    fft.fwd(buf.data(), rr.data(), Ns);
+    CVector Rk = scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1);
+    CMatrix W(Ns / 2 + 1, nw);
+    for (Index c = 0; c < nw; ++c) {
+      fft.fwd(buf.data(), signal_column(r, L, c), Ns);
+      W.col(c) = scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1);
+    }
+    for (Index l = 0; l < nl; ++l) {
+      const Index k = bins[static_cast<size_t>(l)];
+      // Window of 2n+1 bins around k, shifted inside [1, kmax] at the band edges.
+      const Index start = std::clamp<Index>(k - n, 1, kmax_all - width + 1);
+      CMatrix K(width, npar);
+      for (Index s = 0; s < width; ++s) {
+        const double x = static_cast<double>(start + s - k) / static_cast<double>(n);
+        double pw = 1.0;
+        for (Index t = 0; t <= R; ++t) {
+          K(s, t) = pw * Rk(start + s);
+          K(s, R + 1 + t) = pw;
+          pw *= x;
+        }
+      }
+      Eigen::ColPivHouseholderQR<CMatrix> qr(K);
+      POISE_THROW_UNLESS(qr.rank() == npar,
+                         rec_name(e) + ".r: the reference has no energy around " +
+                             num(static_cast<double>(k) * df) + " Hz (LPM regressor rank deficient)");
+      const CMatrix Wwin = W.middleRows(start, width);
+      const CMatrix Theta = qr.solve(Wwin);
+      const CMatrix E = Wwin - K * Theta;
+      // [(KᴴK)⁻¹]_00 from the R factor: (KᴴK)⁻¹ = Π R⁻¹ R⁻ᴴ Πᵀ.
+      const CMatrix KhK = K.adjoint() * K;
+      const CMatrix KhKinv = KhK.ldlt().solve(CMatrix::Identity(npar, npar));
+      const double g00 = std::real(KhKinv(0, 0));
+      const CMatrix Cv = (E.adjoint() * E).transpose() / static_cast<double>(q);
+      means[static_cast<size_t>(l)][e] = Theta.row(0).transpose();
+      covs[static_cast<size_t>(l)][e] = Cv * g00;
+    }
+  }
+
+  FrfEstimate est;
+  est.fs_hz = L.fs;
+  est.level = options.level;
+  Vector freq(nl);
+  std::vector<CMatrix> G(static_cast<size_t>(nl)), cov(static_cast<size_t>(nl));
+  for (Index l = 0; l < nl; ++l) {
+    freq(l) = static_cast<double>(bins[static_cast<size_t>(l)]) * df;
+    stack_line(means[static_cast<size_t>(l)], covs[static_cast<size_t>(l)], p, m, freq(l),
+               G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
+  }
+  est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
+  est.frf.set_covariance(std::move(cov));
+  est.periods = q + 1;
+  est.radius_factor = confidence_radius_factor(q + 1, options.level);
+  return est;
+}
+
+}  // namespace poise
