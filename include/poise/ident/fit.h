@@ -20,8 +20,9 @@
 /// P2 (variable projection [1]): the 2k nonlinear parameters ω_i, ζ_i are found by
 /// Levenberg–Marquardt (Eigen's unsupported LevenbergMarquardt, forward-difference Jacobian) on
 /// the cost with the linear parameters projected out (unconstrained residues); the start values
-/// are the k largest peaks of the relative residual of the P1 fit, with damping from the peak's
-/// half-power bandwidth. The rank-constrained linear step is applied at the end.
+/// come from a greedy grid search at the FRF lines (mode after mode: every line of the band as
+/// the frequency, ζ ∈ {0.003, 0.01, 0.03, 0.1}, the projected cost of each evaluated, the best
+/// kept). A second LM pass polishes with the rank constraints in the projection.
 ///
 /// Realization (minimal, states 2r + 2k): M_inv = U Σ Vᵀ (rank r) gives r double integrators
 /// q̈ = Σ^{1/2} Vᵀ w, output U Σ^{1/2} q; each mode gives η̈ = −ω² η − 2ζω η̇ + bᵀ w, output
@@ -58,13 +59,17 @@ struct FitOptions {
   /// Only lines with f_min_hz ≤ f ≤ f_max_hz take part (≤ 0: no limit).
   double f_min_hz = 0.0;
   double f_max_hz = 0.0;
-  /// Remove the half-sample delay of sampled data before fitting: P̂(f) ← P̂(f)·e^{jπ f/fs}
-  /// (requires FrfEstimate::fs_hz > 0). The FRF between the sampled applied input and output
-  /// of a continuous plant behind a zero-order hold is, to first order in f/fs, the continuous
-  /// FRF delayed by Ts/2 (for P(s) = 1/s²: exactly e^{−jωTs/2}·(1 − O((ωTs)²))), so the
-  /// continuous model is fitted to the compensated data; its ZOH discretization then matches
-  /// the measured sampled behaviour. Set false for data that is not ZOH-sampled.
-  bool compensate_hold_delay = true;
+  /// Fit the zero-order-hold discretization of the continuous model (at FrfEstimate::fs_hz,
+  /// when > 0) to the data instead of the continuous model itself. An FRF measured between the
+  /// sampled applied input and the sampled output of a continuous plant behind a zero-order hold
+  /// is the FRF of the ZOH-discretized plant (for 1/s² it differs from the continuous one by
+  /// e^{−jωTs/2}·(1 − (ωTs)²/24 + …)); for fixed poles ZOH discretization is linear in M_inv, D
+  /// and the residues, so the fit stays separable: the basis functions 1/s², 1 and
+  /// 1/(s² + 2ζωs + ω²) are replaced by their ZOH equivalents T²(z+1)/(2(z−1)²), 1 and
+  /// C(zI − A_d)⁻¹B_d at z = e^{jωTs}. The returned model is the continuous one (its ZOH
+  /// discretization, as used by a discrete observer, matches the data). The report compares in
+  /// the same (sampled) domain. false: fit the continuous model directly.
+  bool sampled_zoh = true;
   /// Start values of the mode frequencies (Hz), k entries; empty: found at the FRF peaks.
   Vector initial_freq_hz;
   int max_iterations = 100;  ///< Levenberg–Marquardt iterations (function evaluations / (2k+1))

@@ -1,0 +1,197 @@
+#include "poise/ident/fit.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "poise/core/discretize.h"
+#include "poise/core/error.h"
+#include "poise/ident/frf_estimate.h"
+#include "poise/ident/multisine.h"
+#include "test_loop.h"
+
+namespace poise {
+namespace {
+
+std::vector<Channel> io(const std::string& a, Index na, const std::string& b, Index nb) {
+  auto c = make_channels(a, na, a);
+  auto d = make_channels(b, nb, b);
+  c.insert(c.end(), d.begin(), d.end());
+  return c;
+}
+
+// A 4×4 modal model (3 sensors + POI, 3 actuators + hood): rank-3 M_inv, full D, one mode.
+struct Truth {
+  Matrix M, D;
+  FittedMode mode;
+  StandardPlant plant(bool with_mode) const {
+    std::vector<FittedMode> modes;
+    if (with_mode) modes.push_back(mode);
+    return realize_modal_model(M, 3, D, modes, io("u", 3, "d", 1), io("y", 3, "z", 1));
+  }
+};
+
+Truth make_truth() {
+  Truth t;
+  Matrix Cr(4, 3), Br(4, 3);
+  Cr << 1, 0.2, -0.3, 1, -0.25, 0.1, 1, 0.05, 0.3, 1, 0.0, 0.0;
+  Br << 1, 0.2, -0.3, 1, -0.25, 0.1, 1, 0.05, 0.3, 1, 0.02, -0.01;
+  const Vector inv_mass = (Vector(3) << 1.0 / 20.0, 1.0 / 2.0, 1.0 / 3.0).finished();
+  t.M = Cr * inv_mass.asDiagonal() * Br.transpose();
+  t.D = Matrix(4, 4);
+  t.D << 1, 2, 3, 4, 2, 5, 1, 0, 3, 1, 6, 2, 4, 0, 2, 7;
+  t.D *= -2e-9;
+  t.mode.freq_hz = 120.0;
+  t.mode.damping = 0.015;
+  t.mode.b = Vector(4);
+  t.mode.b << 0.8, -0.5, 0.3, 1.0;
+  t.mode.c = Vector(4);
+  t.mode.c << 0.4, 0.7, -0.6, -1.0;
+  return t;
+}
+
+FrfEstimate exact_frf(const StandardPlant& plant, const Vector& f) {
+  FrfEstimate est;
+  est.frf = frequency_response(plant.system(), f);
+  est.fs_hz = 0.0;
+  return est;
+}
+
+Vector lines(double f0, double f1, double df) {
+  const Index n = static_cast<Index>(std::round((f1 - f0) / df)) + 1;
+  return Vector::LinSpaced(n, f0, f0 + df * static_cast<double>(n - 1));
+}
+
+TEST(FitRigidCompliance, RecoversAnExactP1) {
+  const Truth t = make_truth();
+  const auto est = exact_frf(t.plant(false), lines(1, 150, 1));
+  const FitResult res = fit_rigid_compliance(est);
+  EXPECT_EQ(res.report.status, FitStatus::kConverged);
+  EXPECT_EQ(res.model.nx(), 6);
+  EXPECT_EQ(res.model.nu(), 3);
+  EXPECT_EQ(res.model.nd(), 1);
+  EXPECT_EQ(res.model.ny(), 3);
+  EXPECT_EQ(res.model.nz(), 1);
+  EXPECT_LT((res.model.system().D() - t.D).norm(), 1e-9 * t.D.norm());
+  // M_inv = C A B, the s²-asymptote of the realization.
+  const Matrix Mfit = res.model.system().C() * res.model.A() * res.model.system().B();
+  EXPECT_LT((Mfit - t.M).norm(), 1e-9 * t.M.norm());
+  const FrfData back = frequency_response_like(res.model.system(), est.frf);
+  for (Index k = 0; k < back.num_frequencies(); ++k)
+    EXPECT_LT((back.at(k) - est.frf.at(k)).norm(), 1e-9 * est.frf.at(k).norm()) << k;
+  ASSERT_EQ(res.report.rigid_singular_values.size(), 4);
+  EXPECT_LT(res.report.rigid_singular_values(3), 1e-9 * res.report.rigid_singular_values(0));
+}
+
+TEST(FitModal, RoundTripRecoversTheParameters) {
+  const Truth t = make_truth();
+  const auto est = exact_frf(t.plant(true), lines(1, 150, 1));
+  FitOptions opt;
+  opt.num_modes = 1;
+  const FitResult res = fit_modal(est, opt);
+  EXPECT_EQ(res.report.status, FitStatus::kConverged) << res.report.message;
+  EXPECT_EQ(res.model.nx(), 8);
+  ASSERT_EQ(res.report.modes.size(), 1u);
+  const FittedMode& md = res.report.modes[0];
+  EXPECT_NEAR(md.freq_hz, 120.0, 1e-6);
+  EXPECT_NEAR(md.damping, 0.015, 1e-7);
+  const Matrix R = md.c * md.b.transpose();
+  const Matrix Rt = t.mode.c * t.mode.b.transpose();
+  EXPECT_LT((R - Rt).norm(), 1e-6 * Rt.norm());
+  EXPECT_LT((res.model.system().D() - t.D).norm(), 1e-6 * t.D.norm());
+  EXPECT_LT(res.report.cost, 1e-12 * res.report.initial_cost + 1e-20);
+  const FrfData back = frequency_response_like(res.model.system(), est.frf);
+  for (Index k = 0; k < back.num_frequencies(); ++k)
+    EXPECT_LT((back.at(k) - est.frf.at(k)).norm(), 1e-6 * est.frf.at(k).norm()) << k;
+}
+
+TEST(FitModal, ResonanceAndLowFrequencyBoundsOnMeasuredLoop) {
+  using namespace testing_loop;
+  const StandardPlant plant = test_plant();
+  MultisineSpec spec;
+  spec.fs_hz = kFs;
+  spec.f0_hz = 1;
+  spec.f_min_hz = 1;
+  spec.f_max_hz = 150;
+  const Multisine ms = design_multisine(spec);
+  LoopParams lp;
+  lp.periods = 12;
+  const auto records = run_loop_experiments(plant, ms, lp);
+  FrfOptions fo;
+  fo.transient_periods = 2;
+  const FrfEstimate est = estimate_frf(records, fo);
+
+  FitOptions o2;
+  o2.num_modes = 1;
+  o2.rigid_rank = 2;
+  o2.inverse_variance_weight = true;
+  const FitResult p2 = fit_modal(est, o2);
+  ASSERT_EQ(p2.report.modes.size(), 1u);
+  EXPECT_NEAR(p2.report.modes[0].freq_hz, kModeHz, 0.01 * kModeHz);
+  EXPECT_NEAR(p2.report.modes[0].damping, kModeZeta, 0.2 * kModeZeta);
+
+  FitOptions o1;
+  o1.rigid_rank = 2;
+  o1.f_max_hz = 20;
+  o1.inverse_variance_weight = true;
+  const FitResult p1 = fit_rigid_compliance(est, o1);
+  EXPECT_EQ(p1.model.nx(), 4);
+  EXPECT_EQ(p2.model.nx(), 6);
+
+  // Fraction of (line, element) pairs at f ≤ f_hi where the ZOH discretization of the model
+  // (what the fit matches, and what a discrete observer uses) lies in the 95 % disc.
+  auto inside = [](const FitResult& res, const FrfEstimate& e, double f_hi) {
+    double in = 0.0, n = 0.0;
+    const FrfData model = frequency_response_like(c2d(res.model.system(), 1.0 / e.fs_hz), e.frf);
+    for (Index k = 0; k < e.frf.num_frequencies() && e.frf.freq_hz()(k) <= f_hi; ++k) {
+      const Matrix b = e.bound(k);
+      for (Index i = 0; i < 3; ++i)
+        for (Index j = 0; j < 3; ++j) {
+          in += std::abs(e.frf.at(k)(i, j) - model.at(k)(i, j)) <= b(i, j) ? 1.0 : 0.0;
+          n += 1.0;
+        }
+    }
+    return in / n;
+  };
+  // P2 has the plant's structure: within the bounds over the whole band, even at this very high
+  // signal-to-noise ratio (relative bounds ≈ 1e-6 at low frequency).
+  EXPECT_GT(inside(p2, est, 150.0), 0.85);
+  // P1 lacks the mode: its structural error, ≈ 2ζ(f/f_mode)³ relative at low frequency (the
+  // mode's damping term, which a real P1 cannot carry), is below the uncertainty of a
+  // measurement at a realistic SNR (sensor noise 0.3 µm here) at low frequency, not at 1e-6.
+  EXPECT_LT(inside(p1, est, 8.0), 0.5);
+  LoopParams noisy = lp;
+  noisy.noise_y = 3e-7;
+  noisy.noise_z = 3e-7;
+  const FrfEstimate est_noisy = estimate_frf(run_loop_experiments(plant, ms, noisy), fo);
+  const FitResult p1n = fit_rigid_compliance(est_noisy, o1);
+  const FitResult p2n = fit_modal(est_noisy, o2);
+  EXPECT_GT(inside(p1n, est_noisy, 10.0), 0.85) << inside(p1n, est_noisy, 10.0);
+  EXPECT_GT(inside(p2n, est_noisy, 10.0), 0.85) << inside(p2n, est_noisy, 10.0);
+  // The aid to choose the number of modes: P1's residual peaks near the missing mode.
+  FitOptions o1full;
+  o1full.rigid_rank = 2;
+  const FitResult p1full = fit_rigid_compliance(est, o1full);
+  ASSERT_GT(p1full.report.residual_peaks_hz.size(), 0);
+  EXPECT_NEAR(p1full.report.residual_peaks_hz(0), kModeHz, 6.0);
+}
+
+TEST(Fit, RefusesBadOptions) {
+  const Truth t = make_truth();
+  const auto est = exact_frf(t.plant(true), lines(1, 150, 1));
+  FitOptions opt;
+  EXPECT_THROW(fit_modal(est, opt), InvalidArgument);  // num_modes 0
+  opt.num_modes = 1;
+  opt.rigid_rank = 5;
+  EXPECT_THROW(fit_modal(est, opt), InvalidArgument);
+  opt.rigid_rank.reset();
+  opt.weight = Vector::Ones(3);
+  EXPECT_THROW(fit_modal(est, opt), InvalidArgument);
+  opt.weight.resize(0);
+  opt.inverse_variance_weight = true;  // no covariance
+  EXPECT_THROW(fit_modal(est, opt), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace poise
