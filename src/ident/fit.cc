@@ -71,7 +71,7 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
     } else {
       const double n2 = g.squaredNorm();
       const double f1 = frf.freq_hz()(fd.lines[0]);
-      w = n2 > 0.0 ? (f1 / f) / n2 : 0.0;
+      w = n2 > 0.0 ? (f1 / f) * (f1 / f) / n2 : 0.0;
     }
     if (opt.inverse_variance_weight) {
       const double v = frf.variance(k).mean();
