@@ -291,8 +291,9 @@ double frequency_parameter(const PlateModelSpec& spec, double omega_rad_s) {
 
 ModalSolution solve_modes(const PlateModel& model, Index num_flexible, Index dense_limit) {
   const Index n = model.num_dofs();
-  POISE_THROW_UNLESS(num_flexible >= 1 && num_flexible + 3 <= n / 2,
-                     "solve_modes: num_flexible: expected in [1, " + std::to_string(n / 2 - 3) +
+  const Index max_flexible = n <= dense_limit ? n - 3 : n / 2 - 3;
+  POISE_THROW_UNLESS(num_flexible >= 1 && num_flexible <= max_flexible,
+                     "solve_modes: num_flexible: expected in [1, " + std::to_string(max_flexible) +
                          "], got " + std::to_string(num_flexible));
   const SparseMatrix& K = model.K();
   const SparseMatrix& M = model.M();

@@ -80,7 +80,7 @@ class Stage {
   /// The continuous modal standard plant with inputs [u (nu actuator forces, N);
   /// d (1 force at config().disturbance, N)] and outputs [y (ny sensor positions, m);
   /// z (1 out-of-plane position at config().poi, m)], channel groups "u", "d", "y", "z",
-  /// names u1.., d, y1.., z. @p num_flexible keeps only the first flexible modes
+  /// names u1.., d1, y1.., z1. @p num_flexible keeps only the first flexible modes
   /// (default: all retained). No feedthrough (D = 0).
   StandardPlant standard_plant(std::optional<Index> num_flexible = std::nullopt) const;
   /// The same with the disturbance and the POI at other places (the moving hood).
@@ -101,8 +101,12 @@ class Stage {
   ///     C_j(s) = k_j (1 + ω_i/s) (1 + s/ω_z)/(1 + s/ω_p) · ω_lp²/(s² + 2·0.7 ω_lp s + ω_lp²)
   /// with ω_c = 2π bandwidth_hz, ω_i = integrator_ratio ω_c, ω_z = ω_c/√lead_ratio,
   /// ω_p = ω_c √lead_ratio, ω_lp = lowpass_ratio ω_c, and k_j such that |C_j P_j(jω_c)| = 1
-  /// on the rigid-body plant P_j = 1/(m_j s²).
+  /// on the rigid-body plant P_j = 1/(m_j s²); times the notch
+  ///     N_j(s) = (s² + 2·0.02 ω_n s + ω_n²)/(s² + 2·0.4 ω_n s + ω_n²)   (−26 dB at ω_n)
+  /// when notch_hz()(j) > 0 (see StageConfig::auto_notch).
   StateSpace dof_controller_continuous(Index dof) const;
+  /// The notch frequency of each loop (z, Rx, Ry) in Hz, 0 where there is none.
+  const Vector& notch_hz() const { return notch_hz_; }
   /// The same discretized at ts = 1/fs_hz (Tustin with pre-warping at ω_c), SISO.
   StateSpace dof_controller(Index dof) const;
   /// The complete discrete controller (ts = 1/fs_hz): input e = r − y (ny), output u (nu),
@@ -119,6 +123,7 @@ class Stage {
   Vector omega_, zeta_;
   Matrix shapes_;  // nodal mode shapes, n_dofs × n_modes
   double mass_ = 0.0, inertia_x_ = 0.0, inertia_y_ = 0.0;
+  Vector notch_hz_ = Vector::Zero(3);
 };
 
 }  // namespace poise

@@ -83,10 +83,17 @@ struct StageConfig {
   /// control.integrator_ratio: integrator corner f_i = ratio · f_c. Default 0.1.
   double integrator_ratio = 0.1;
   /// control.lead_ratio: the lead zero sits at f_c/√ratio and its pole at f_c·√ratio (maximum
-  /// phase lead at f_c). Default 9 (zero f_c/3, pole 3 f_c).
-  double lead_ratio = 9.0;
-  /// control.lowpass_ratio: second-order low-pass (ζ = 0.7) at ratio · f_c. Default 6.
-  double lowpass_ratio = 6.0;
+  /// phase lead at f_c). Default 16 (zero f_c/4, pole 4 f_c, 62° lead).
+  double lead_ratio = 16.0;
+  /// control.lowpass_ratio: second-order low-pass (ζ = 0.7) at ratio · f_c. Default 10.
+  double lowpass_ratio = 10.0;
+  /// control.auto_notch: per loop, a notch at the flexible mode whose estimated resonance peak
+  /// in the loop gain, |C(jω_i)|/(m_j ω_i²) · |r_i|/(2ζ_i) with r_i the mode's residue relative
+  /// to the rigid-body one, is the largest, when that peak exceeds notch_threshold. Default true.
+  bool auto_notch = true;
+  /// control.notch_threshold: estimated peak loop gain above which a loop gets its notch.
+  /// Default 0.3.
+  double notch_threshold = 0.3;
 
   /// Throws InvalidArgument naming the key, what was expected and what came, e.g.
   /// "plate.thickness_m: expected > 0, got -0.01",
