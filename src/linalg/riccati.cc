@@ -102,6 +102,7 @@ CVector eigenvalues(const Matrix& A, int* info_out) {
 namespace {
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+constexpr double kNewtonThreshold = 4.0 * kEps;  // ≈ 9e-16
 
 enum class Kind { kContinuous, kDiscrete };
 
@@ -218,27 +219,34 @@ CVector closed_loop_poles(const Problem& p, const Matrix& Ac, int* info) {
 
 // One Newton correction (Kleinman / Hewer, correction form): solve the linearized equation
 // (continuous) Acᵀ Δ E + Eᵀ Δ Ac = −Res(X), (discrete) Acᵀ Δ Ac − Eᵀ Δ E = −Res(X),
-// transformed by E⁻ᵀ·E⁻¹ to a standard Lyapunov/Stein equation in Δ with Âc = Ac E⁻¹.
-bool newton_correction(const Problem& p, const Evaluation& ev, Matrix& Delta) {
+// transformed by E⁻ᵀ·E⁻¹ to a standard Lyapunov/Stein equation in Δ with Â = Ac E⁻¹.
+// It is solved in the balanced state coordinates (Δ = T Δ̃ T, Â → T Â T⁻¹, Res → T⁻¹ Res T⁻¹):
+// in SI units the entries of X span many decades, and a norm-wise accurate solve in the
+// user's coordinates would bury the small ones.
+bool newton_correction(const Problem& p, const Evaluation& ev, const Vector& t, Matrix& Delta) {
   Matrix Ahat = ev.Ac;
   Matrix RHS = ev.residual_matrix;
   if (p.E) {
     const auto luT = p.E->transpose().partialPivLu();
     Ahat = luT.solve(ev.Ac.transpose()).transpose();   // Ac E⁻¹
     RHS = luT.solve(luT.solve(RHS).transpose());       // E⁻ᵀ Res E⁻¹ (Res symmetric)
-    RHS = 0.5 * (RHS + RHS.transpose()).eval();
   }
+  const Vector ti = t.cwiseInverse();
+  Ahat = t.asDiagonal() * Ahat * ti.asDiagonal();
+  RHS = ti.asDiagonal() * RHS * ti.asDiagonal();
+  RHS = 0.5 * (RHS + RHS.transpose()).eval();
   try {
     if (p.kind == Kind::kContinuous) {
-      // Âᵀ Δ + Δ Â + Res = 0, i.e. solve_continuous_lyapunov(Âᵀ, Res).
+      // Âᵀ Δ̃ + Δ̃ Â + Res̃ = 0, i.e. solve_continuous_lyapunov(Âᵀ, Res̃).
       Delta = solve_continuous_lyapunov(Ahat.transpose(), RHS);
     } else {
-      // Âᵀ Δ Â − Δ + Res = 0, i.e. solve_discrete_lyapunov(Âᵀ, Res).
+      // Âᵀ Δ̃ Â − Δ̃ + Res̃ = 0, i.e. solve_discrete_lyapunov(Âᵀ, Res̃).
       Delta = solve_discrete_lyapunov(Ahat.transpose(), RHS);
     }
   } catch (const ComputationError&) {
     return false;
   }
+  Delta = t.asDiagonal() * Delta * t.asDiagonal();
   return Delta.allFinite();
 }
 
@@ -476,15 +484,19 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
                     : "R + BᵀXB is not positive definite: singular to working precision");
   }
   for (int step = 0; step < options.newton_steps; ++step) {
-    if (ev.residual <= 4.0 * kEps) break;  // nothing to gain
+    // At the rounding level of the residual itself a step buys nothing (and costs a Schur
+    // form); steps stop as soon as one fails to halve the residual.
+    if (ev.residual <= kNewtonThreshold) break;
     Matrix Delta;
-    if (!newton_correction(p, ev, Delta)) break;
+    if (!newton_correction(p, ev, tscale, Delta)) break;
     Matrix X1 = X + Delta;
     X1 = 0.5 * (X1 + X1.transpose()).eval();
     Evaluation ev1 = evaluate(p, X1);
     if (!ev1.gain_ok || !(ev1.residual < ev.residual)) break;
+    const bool stagnating = ev1.residual > 0.5 * ev.residual;
     X = std::move(X1);
     ev = std::move(ev1);
+    if (stagnating) break;
   }
 
   int einfo = 0;

@@ -48,12 +48,17 @@ const char* to_string(RiccatiStatus status);
 struct RiccatiOptions {
   bool balance = true;            ///< symplectic/structure-preserving balancing of the pencil
   bool normalize_r = true;        ///< scale R to the identity before forming the pencil
-  double boundary_tol = 1e-10;    ///< relative distance to the axis/circle counted as "on" it
+  /// Relative distance to the axis/circle counted as "on" it: continuous |Re λ| ≤ tol·|λ|
+  /// (or |λ| ≤ tol·ρ, ρ the largest |λ|), discrete ||λ| − 1| ≤ tol. Small on purpose: CAREX
+  /// example 2.8 has genuine closed-loop poles with |Re λ|/|λ| = 5e-13.
+  double boundary_tol = 1e-14;
   double residual_tol = 1e-8;     ///< relative residual above which the status is
                                   ///< kIllConditioned
-  /// Newton (Kleinman / Hewer) refinement steps in correction form after the Schur solution;
-  /// a step is kept only when it lowers the relative residual (0 switches refinement off).
-  int newton_steps = 1;
+  /// At most this many Newton (Kleinman / Hewer) refinement steps in correction form after the
+  /// Schur solution. Steps are taken only while the relative residual is above 4·eps, kept
+  /// only when they lower it, and stop after the first that does not halve it (0 switches
+  /// refinement off).
+  int newton_steps = 5;
   /// Throws InvalidArgument when a field is out of range.
   void validate() const;
 };
