@@ -1,0 +1,79 @@
+/// @file
+/// Files of the identification chain (docs/formats.md): experiment records (MAT v5 / v7.3 and
+/// CSV, one file per experiment), FRF estimates with their covariance and 95 % bounds (MAT and
+/// JSON), and fitted models (JSON and MAT).
+///
+/// Every reader refuses, with an InvalidArgument whose message names the file and the variable:
+/// a missing variable, a non-numeric or complex one where a real one is expected, NaN or Inf,
+/// wrong sizes (rows differing from u, r not one column, names not matching the columns), a
+/// record that is not a whole number of periods, an `excited` that names no input.
+/// Writers are whole-or-nothing (poise::write_file_atomic / write_file_atomic_with).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "poise/core/standard_plant.h"
+#include "poise/core/time_record.h"
+#include "poise/ident/fit.h"
+#include "poise/ident/frf_estimate.h"
+
+namespace poise {
+
+/// MAT-file versions: v5 (MATLAB's default `save`, readable everywhere) and v7.3 (HDF5).
+enum class MatVersion { kV5, kV73 };
+
+/// Reads one experiment from a MAT-file with the variables `fs` (Hz, scalar), `period`
+/// (samples per period, scalar; 0 or absent: not periodic), `excited` (name of the excited
+/// input, or its 1-based index into [u; d]; optional), `r` (N×1), `u` (N×nu), `y` (N×ny), and
+/// optionally `z` (N×nz), `d` (N×nd) and `u_names`, `d_names`, `y_names`, `z_names` (cell arrays
+/// of strings). Numeric classes other than double are converted.
+TimeRecord read_time_record_mat(const std::filesystem::path& path);
+
+/// Reads one experiment from a CSV file: `#`-comment header lines `# fs_hz = …`,
+/// `# period = …`, `# excited = …`, then one header row of column names `r` and
+/// `<group>:<name>` (group u, d, y or z), then one row per sample (docs/formats.md).
+TimeRecord read_time_record_csv(const std::filesystem::path& path);
+
+/// By extension: .mat → read_time_record_mat, .csv → read_time_record_csv.
+TimeRecord read_time_record(const std::filesystem::path& path);
+
+/// Writes the layout read_time_record_mat reads (excited as the input's name).
+void write_time_record_mat(const std::filesystem::path& path, const TimeRecord& record,
+                           MatVersion version = MatVersion::kV5);
+/// Writes the layout read_time_record_csv reads (full double precision).
+void write_time_record_csv(const std::filesystem::path& path, const TimeRecord& record);
+/// By extension (.mat or .csv).
+void write_time_record(const std::filesystem::path& path, const TimeRecord& record);
+
+/// FRF estimate to JSON: freq_hz, inputs/outputs (name, group), response and bound as
+/// [line][output][input] (response as [re, im] pairs), covariance per line as re/im matrices of
+/// size (p·m)², periods, level, radius_factor, fs_hz, noise_level, warnings.
+void save_frf_json(const std::filesystem::path& path, const FrfEstimate& frf);
+FrfEstimate load_frf_json(const std::filesystem::path& path);
+/// FRF estimate to MAT: `freq_hz` (K×1), `G` (p×m×K complex), `bound` (p×m×K), `covariance`
+/// ((p·m)×(p·m)×K complex), `periods`, `level`, `radius_factor`, `fs`, `input_names`,
+/// `input_groups`, `output_names`, `output_groups` (cells), `noise_level` (p×m).
+void save_frf_mat(const std::filesystem::path& path, const FrfEstimate& frf,
+                  MatVersion version = MatVersion::kV5);
+FrfEstimate load_frf_mat(const std::filesystem::path& path);
+/// By extension (.json or .mat).
+void save_frf(const std::filesystem::path& path, const FrfEstimate& frf);
+FrfEstimate load_frf(const std::filesystem::path& path);
+
+/// A fitted model to JSON: the state-space matrices A, B, C, D (row-major nested arrays), ts,
+/// input/output channels (name, group), and, when @p report is given, the fit report (status,
+/// message, cost, rigid rank and singular values, modes with freq_hz, damping, b, c, and the
+/// per-element figures).
+void save_model_json(const std::filesystem::path& path, const StandardPlant& model,
+                     const FitReport* report = nullptr);
+StandardPlant load_model_json(const std::filesystem::path& path);
+/// The same to MAT: A, B, C, D, ts, input_names/groups, output_names/groups, and with a report
+/// `mode_freq_hz`, `mode_damping`, `fraction_within_bound`, `rms_relative_error`.
+void save_model_mat(const std::filesystem::path& path, const StandardPlant& model,
+                    const FitReport* report = nullptr, MatVersion version = MatVersion::kV5);
+/// By extension (.json or .mat).
+void save_model(const std::filesystem::path& path, const StandardPlant& model,
+                const FitReport* report = nullptr);
+
+}  // namespace poise

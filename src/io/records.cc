@@ -1,0 +1,876 @@
+// Experiment records, FRF estimates and fitted models in MAT (matio), CSV and JSON files.
+// Layouts are documented in docs/formats.md and include/poise/io/records.h.
+#include "poise/io/records.h"
+
+#include <matio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "poise/core/error.h"
+#include "poise/io/atomic_file.h"
+
+namespace poise {
+namespace {
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string lower_ext(const fs::path& p) {
+  std::string e = p.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+  return e;
+}
+
+[[noreturn]] void fail(const fs::path& file, const std::string& what) {
+  throw InvalidArgument(file.string() + ": " + what);
+}
+
+// ---------------------------------------------------------------------------------------------
+// MAT reading
+
+struct MatCloser {
+  void operator()(mat_t* m) const { if (m) Mat_Close(m); }
+};
+struct VarFree {
+  void operator()(matvar_t* v) const { if (v) Mat_VarFree(v); }
+};
+using MatPtr = std::unique_ptr<mat_t, MatCloser>;
+using VarPtr = std::unique_ptr<matvar_t, VarFree>;
+
+template <typename T>
+void copy_numeric(const void* data, size_t n, double* out) {
+  const T* p = static_cast<const T*>(data);
+  for (size_t i = 0; i < n; ++i) out[i] = static_cast<double>(p[i]);
+}
+
+bool is_numeric(const matvar_t* v) {
+  switch (v->class_type) {
+    case MAT_C_DOUBLE: case MAT_C_SINGLE: case MAT_C_INT8: case MAT_C_UINT8: case MAT_C_INT16:
+    case MAT_C_UINT16: case MAT_C_INT32: case MAT_C_UINT32: case MAT_C_INT64: case MAT_C_UINT64:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// A real 2-D numeric variable as a Matrix (column-major, as MATLAB stores it).
+Matrix to_matrix(const fs::path& file, const std::string& name, const matvar_t* v) {
+  if (!is_numeric(v)) fail(file, "variable '" + name + "': expected a numeric array");
+  if (v->isComplex) fail(file, "variable '" + name + "': expected real values, got complex");
+  if (v->rank != 2) fail(file, "variable '" + name + "': expected a 2-D array, got rank " + std::to_string(v->rank));
+  const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
+  Matrix M(rows, cols);
+  const size_t n = static_cast<size_t>(rows * cols);
+  if (n == 0) return M;
+  if (!v->data) fail(file, "variable '" + name + "': no data");
+  switch (v->data_type) {
+    case MAT_T_DOUBLE: copy_numeric<double>(v->data, n, M.data()); break;
+    case MAT_T_SINGLE: copy_numeric<float>(v->data, n, M.data()); break;
+    case MAT_T_INT8: copy_numeric<int8_t>(v->data, n, M.data()); break;
+    case MAT_T_UINT8: copy_numeric<uint8_t>(v->data, n, M.data()); break;
+    case MAT_T_INT16: copy_numeric<int16_t>(v->data, n, M.data()); break;
+    case MAT_T_UINT16: copy_numeric<uint16_t>(v->data, n, M.data()); break;
+    case MAT_T_INT32: copy_numeric<int32_t>(v->data, n, M.data()); break;
+    case MAT_T_UINT32: copy_numeric<uint32_t>(v->data, n, M.data()); break;
+    case MAT_T_INT64: copy_numeric<int64_t>(v->data, n, M.data()); break;
+    case MAT_T_UINT64: copy_numeric<uint64_t>(v->data, n, M.data()); break;
+    default: fail(file, "variable '" + name + "': unsupported numeric storage type");
+  }
+  for (Index i = 0; i < M.size(); ++i)
+    if (!std::isfinite(M.data()[i]))
+      fail(file, "variable '" + name + "': entry " + std::to_string(i + 1) + " is not finite (NaN or Inf)");
+  return M;
+}
+
+std::string to_string_var(const fs::path& file, const std::string& name, const matvar_t* v) {
+  if (v->class_type != MAT_C_CHAR) fail(file, "variable '" + name + "': expected a string");
+  const size_t n = static_cast<size_t>(v->nbytes) / std::max<size_t>(1, static_cast<size_t>(v->data_size));
+  std::string s;
+  if (!v->data) return s;
+  if (v->data_size == 2) {
+    const uint16_t* p = static_cast<const uint16_t*>(v->data);
+    for (size_t i = 0; i < n; ++i) s.push_back(static_cast<char>(p[i] & 0x7f));
+  } else if (v->data_size == 4) {
+    const uint32_t* p = static_cast<const uint32_t*>(v->data);
+    for (size_t i = 0; i < n; ++i) s.push_back(static_cast<char>(p[i] & 0x7f));
+  } else {
+    s.assign(static_cast<const char*>(v->data), n);
+  }
+  return s;
+}
+
+std::vector<std::string> to_names(const fs::path& file, const std::string& name, matvar_t* v) {
+  std::vector<std::string> out;
+  if (v->class_type == MAT_C_CHAR) {  // a char matrix: one name per row
+    const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
+    const std::string all = to_string_var(file, name, v);
+    for (Index r = 0; r < rows; ++r) {
+      std::string s;
+      for (Index c = 0; c < cols; ++c) s.push_back(all[static_cast<size_t>(r + rows * c)]);
+      while (!s.empty() && s.back() == ' ') s.pop_back();
+      out.push_back(s);
+    }
+    return out;
+  }
+  if (v->class_type != MAT_C_CELL) fail(file, "variable '" + name + "': expected a cell array of strings");
+  const size_t n = static_cast<size_t>(v->dims[0] * v->dims[1]);
+  for (size_t i = 0; i < n; ++i) {
+    matvar_t* c = Mat_VarGetCell(v, static_cast<int>(i));
+    if (!c) fail(file, "variable '" + name + "': cell " + std::to_string(i + 1) + " is empty");
+    out.push_back(to_string_var(file, name + "{" + std::to_string(i + 1) + "}", c));
+  }
+  return out;
+}
+
+class MatReader {
+ public:
+  explicit MatReader(const fs::path& path) : path_(path) {
+    if (!fs::exists(path)) fail(path, "no such file");
+    mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
+    if (!mat_) fail(path, "not a MAT-file matio can read (v5 or v7.3 expected)");
+  }
+  VarPtr get(const std::string& name, bool required) {
+    VarPtr v(Mat_VarRead(mat_.get(), name.c_str()));
+    if (!v && required) fail(path_, "missing variable '" + name + "'");
+    return v;
+  }
+  Matrix matrix(const std::string& name, bool required) {
+    VarPtr v = get(name, required);
+    return v ? to_matrix(path_, name, v.get()) : Matrix();
+  }
+  std::optional<double> scalar(const std::string& name, bool required) {
+    VarPtr v = get(name, required);
+    if (!v) return std::nullopt;
+    const Matrix m = to_matrix(path_, name, v.get());
+    if (m.size() != 1) fail(path_, "variable '" + name + "': expected a scalar, got " + shape_string(m.rows(), m.cols()));
+    return m(0, 0);
+  }
+  std::vector<std::string> names(const std::string& name) {
+    VarPtr v = get(name, false);
+    return v ? to_names(path_, name, v.get()) : std::vector<std::string>{};
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  MatPtr mat_;
+};
+
+std::vector<Channel> channels_from(const std::vector<std::string>& names, const std::string& prefix,
+                                   Index n, const std::string& group) {
+  if (names.empty()) return make_channels(prefix, n, group);
+  std::vector<Channel> c;
+  for (const auto& s : names) c.push_back({s, group});
+  return c;
+}
+
+// Resolves `excited` (a name or a 1-based index) against [u; d].
+Index resolve_excited(const fs::path& file, const TimeRecord& rec, const std::string& name_or_index) {
+  const Index m = rec.u.cols() + rec.d.cols();
+  std::vector<Channel> in = rec.u_channels;
+  in.insert(in.end(), rec.d_channels.begin(), rec.d_channels.end());
+  for (size_t i = 0; i < in.size(); ++i)
+    if (in[i].name == name_or_index) return static_cast<Index>(i);
+  char* end = nullptr;
+  const double v = std::strtod(name_or_index.c_str(), &end);
+  if (end && *end == '\0' && !name_or_index.empty()) {
+    if (v != std::floor(v) || v < 1 || v > static_cast<double>(m))
+      fail(file, "variable 'excited': expected a 1-based input index in 1 … " + std::to_string(m) +
+                     ", got " + name_or_index);
+    return static_cast<Index>(v) - 1;
+  }
+  fail(file, "variable 'excited': '" + name_or_index + "' names no input of [u; d]");
+}
+
+void finish_record(const fs::path& file, TimeRecord& rec) {
+  const auto check_rows = [&](const char* name, const Matrix& m) {
+    if (m.size() && m.rows() != rec.u.rows())
+      fail(file, std::string("variable '") + name + "': expected " + std::to_string(rec.u.rows()) +
+                     " rows (samples, as u), got " + std::to_string(m.rows()));
+  };
+  check_rows("y", rec.y);
+  check_rows("r", rec.r);
+  check_rows("z", rec.z);
+  check_rows("d", rec.d);
+  if (rec.r.size() && rec.r.cols() != 1)
+    fail(file, "variable 'r': expected samples × 1, got " + shape_string(rec.r.rows(), rec.r.cols()));
+  try {
+    rec.validate();
+  } catch (const InvalidArgument& e) {
+    fail(file, e.what());
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// MAT writing
+
+class MatWriter {
+ public:
+  MatWriter(const fs::path& tmp, MatVersion v) : path_(tmp) {
+    mat_.reset(Mat_CreateVer(tmp.string().c_str(), nullptr, v == MatVersion::kV73 ? MAT_FT_MAT73 : MAT_FT_MAT5));
+    if (!mat_) throw std::runtime_error(tmp.string() + ": cannot create the MAT-file");
+  }
+  void matrix(const std::string& name, const Matrix& M) {
+    size_t dims[2] = {static_cast<size_t>(M.rows()), static_cast<size_t>(M.cols())};
+    Matrix copy = M;
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
+  }
+  void scalar(const std::string& name, double v) { matrix(name, Matrix::Constant(1, 1, v)); }
+  void array3(const std::string& name, std::vector<double> data, size_t d0, size_t d1, size_t d2) {
+    size_t dims[3] = {d0, d1, d2};
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(), MAT_F_DONT_COPY_DATA), name);
+  }
+  void complex3(const std::string& name, std::vector<double> re, std::vector<double> im, size_t d0,
+                size_t d1, size_t d2) {
+    size_t dims[3] = {d0, d1, d2};
+    mat_complex_split_t z{re.data(), im.data()};
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, &z, MAT_F_DONT_COPY_DATA | MAT_F_COMPLEX), name);
+  }
+  void string(const std::string& name, const std::string& s) {
+    size_t dims[2] = {1, s.size()};
+    std::string copy = s;
+    write(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UTF8, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
+  }
+  void names(const std::string& name, const std::vector<std::string>& items) {
+    size_t dims[2] = {1, items.size()};
+    matvar_t* cell = Mat_VarCreate(name.c_str(), MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
+    std::vector<std::string> store = items;
+    for (size_t i = 0; i < store.size(); ++i) {
+      size_t sd[2] = {1, store[i].size()};
+      matvar_t* c = Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, sd, store[i].data(), 0);  // copied
+      Mat_VarSetCell(cell, static_cast<int>(i), c);
+    }
+    write(cell, name);
+  }
+
+ private:
+  void write(matvar_t* v, const std::string& name) {
+    if (!v) throw std::runtime_error(path_.string() + ": cannot create variable '" + name + "'");
+    const int err = Mat_VarWrite(mat_.get(), v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+    if (err) throw std::runtime_error(path_.string() + ": cannot write variable '" + name + "'");
+  }
+  fs::path path_;
+  MatPtr mat_;
+};
+
+std::vector<std::string> names_of(const std::vector<Channel>& c) {
+  std::vector<std::string> s;
+  for (const auto& x : c) s.push_back(x.name);
+  return s;
+}
+std::vector<std::string> groups_of(const std::vector<Channel>& c) {
+  std::vector<std::string> s;
+  for (const auto& x : c) s.push_back(x.group);
+  return s;
+}
+
+std::vector<Channel> labels_or_default(const std::vector<Channel>& c, const std::string& prefix,
+                                       Index n) {
+  return c.empty() ? make_channels(prefix, n, prefix) : c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON helpers
+
+json matrix_json(const Matrix& M) {
+  json a = json::array();
+  for (Index i = 0; i < M.rows(); ++i) {
+    json row = json::array();
+    for (Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    a.push_back(row);
+  }
+  return a;
+}
+
+Matrix json_matrix(const fs::path& file, const json& a, const std::string& name) {
+  if (!a.is_array()) fail(file, "'" + name + "': expected an array of rows");
+  const Index rows = static_cast<Index>(a.size());
+  const Index cols = rows ? static_cast<Index>(a[0].size()) : 0;
+  Matrix M(rows, cols);
+  for (Index i = 0; i < rows; ++i) {
+    if (!a[static_cast<size_t>(i)].is_array() || static_cast<Index>(a[static_cast<size_t>(i)].size()) != cols)
+      fail(file, "'" + name + "': row " + std::to_string(i) + " has the wrong length");
+    for (Index j = 0; j < cols; ++j) {
+      const json& x = a[static_cast<size_t>(i)][static_cast<size_t>(j)];
+      if (!x.is_number()) fail(file, "'" + name + "': entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is not a number");
+      M(i, j) = x.get<double>();
+    }
+  }
+  return M;
+}
+
+json channels_json(const std::vector<Channel>& c) {
+  json a = json::array();
+  for (const auto& x : c) a.push_back({{"name", x.name}, {"group", x.group}});
+  return a;
+}
+
+std::vector<Channel> json_channels(const fs::path& file, const json& a, const std::string& name) {
+  if (!a.is_array()) fail(file, "'" + name + "': expected an array of {name, group}");
+  std::vector<Channel> c;
+  for (const auto& x : a) c.push_back({x.at("name").get<std::string>(), x.at("group").get<std::string>()});
+  return c;
+}
+
+json parse_json_file(const fs::path& path) {
+  try {
+    return json::parse(read_file(path));
+  } catch (const json::exception& e) {
+    fail(path, std::string("not valid JSON: ") + e.what());
+  }
+}
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Records
+
+TimeRecord read_time_record_mat(const fs::path& path) {
+  MatReader in(path);
+  TimeRecord rec;
+  rec.fs_hz = *in.scalar("fs", true);
+  if (auto p = in.scalar("period", false)) {
+    if (*p < 0 || *p != std::floor(*p)) fail(path, "variable 'period': expected a whole number of samples ≥ 0");
+    rec.period = static_cast<Index>(*p);
+  }
+  rec.u = in.matrix("u", true);
+  rec.y = in.matrix("y", true);
+  rec.r = in.matrix("r", rec.period > 0);
+  rec.z = in.matrix("z", false);
+  rec.d = in.matrix("d", false);
+  rec.u_channels = channels_from(in.names("u_names"), "u", rec.u.cols(), "u");
+  rec.y_channels = channels_from(in.names("y_names"), "y", rec.y.cols(), "y");
+  rec.z_channels = channels_from(in.names("z_names"), "z", rec.z.cols(), "z");
+  rec.d_channels = channels_from(in.names("d_names"), "d", rec.d.cols(), "d");
+  const auto check_names = [&](const char* n, const std::vector<Channel>& c, const Matrix& m) {
+    if (static_cast<Index>(c.size()) != m.cols())
+      fail(path, std::string("variable '") + n + "_names': expected " + std::to_string(m.cols()) +
+                     " names (one per column of " + n + "), got " + std::to_string(c.size()));
+  };
+  check_names("u", rec.u_channels, rec.u);
+  check_names("y", rec.y_channels, rec.y);
+  check_names("z", rec.z_channels, rec.z);
+  check_names("d", rec.d_channels, rec.d);
+  if (VarPtr e = in.get("excited", false)) {
+    if (e->class_type == MAT_C_CHAR) {
+      rec.excited = resolve_excited(path, rec, to_string_var(path, "excited", e.get()));
+    } else {
+      const Matrix m = to_matrix(path, "excited", e.get());
+      if (m.size() != 1) fail(path, "variable 'excited': expected a scalar index or a name");
+      rec.excited = resolve_excited(path, rec, fmt(m(0, 0)));
+    }
+  }
+  if (rec.u.rows() == 0) fail(path, "variable 'u': no samples");
+  finish_record(path, rec);
+  return rec;
+}
+
+TimeRecord read_time_record_csv(const fs::path& path) {
+  std::istringstream in(read_file(path));
+  TimeRecord rec;
+  std::string line, excited;
+  std::vector<std::string> cols;
+  bool have_fs = false;
+  Index lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      const auto eq = line.find('=');
+      if (eq == std::string::npos) continue;
+      auto trim = [](std::string s) {
+        s.erase(0, s.find_first_not_of(" \t#"));
+        s.erase(s.find_last_not_of(" \t") + 1);
+        return s;
+      };
+      const std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
+      try {
+        if (key == "fs_hz") { rec.fs_hz = std::stod(val); have_fs = true; }
+        else if (key == "period") rec.period = static_cast<Index>(std::stoll(val));
+        else if (key == "excited") excited = val;
+      } catch (const std::exception&) {
+        fail(path, "line " + std::to_string(lineno) + ": cannot read the value of '" + key + "'");
+      }
+      continue;
+    }
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      c.erase(0, c.find_first_not_of(" \t"));
+      c.erase(c.find_last_not_of(" \t") + 1);
+      cols.push_back(c);
+    }
+    break;
+  }
+  if (!have_fs) fail(path, "missing header line '# fs_hz = …'");
+  if (cols.empty()) fail(path, "missing the column-name row");
+  // Column roles.
+  struct Col { char group; std::string name; };
+  std::vector<Col> roles;
+  for (const auto& c : cols) {
+    if (c == "r") { roles.push_back({'r', "r"}); continue; }
+    const auto colon = c.find(':');
+    if (colon != 1 || std::string("udyz").find(c[0]) == std::string::npos)
+      fail(path, "column '" + c + "': expected 'r' or '<group>:<name>' with group u, d, y or z");
+    roles.push_back({c[0], c.substr(2)});
+  }
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<double> row;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(c.c_str(), &end);
+      if (end == c.c_str()) fail(path, "line " + std::to_string(lineno) + ": '" + c + "' is not a number");
+      if (!std::isfinite(v)) fail(path, "line " + std::to_string(lineno) + ", column '" + cols[row.size() < cols.size() ? row.size() : 0] + "': not finite (NaN or Inf)");
+      row.push_back(v);
+    }
+    if (row.size() != cols.size())
+      fail(path, "line " + std::to_string(lineno) + ": expected " + std::to_string(cols.size()) +
+                     " values, got " + std::to_string(row.size()));
+    rows.push_back(std::move(row));
+  }
+  const Index N = static_cast<Index>(rows.size());
+  if (N == 0) fail(path, "no samples");
+  auto count = [&](char g) { return static_cast<Index>(std::count_if(roles.begin(), roles.end(), [g](const Col& c) { return c.group == g; })); };
+  if (count('r') > 1) fail(path, "column 'r': appears more than once");
+  if (count('u') == 0) fail(path, "missing variable 'u' (no column u:<name>)");
+  if (count('y') == 0) fail(path, "missing variable 'y' (no column y:<name>)");
+  if (rec.period > 0 && count('r') == 0) fail(path, "missing variable 'r' (the excitation of a periodic record)");
+  rec.r.resize(count('r') ? N : 0, count('r') ? 1 : 0);
+  rec.u.resize(N, count('u'));
+  rec.d.resize(count('d') ? N : 0, count('d'));
+  rec.y.resize(N, count('y'));
+  rec.z.resize(count('z') ? N : 0, count('z'));
+  Index iu = 0, id = 0, iy = 0, iz = 0;
+  for (size_t c = 0; c < roles.size(); ++c) {
+    Matrix* M = nullptr;
+    Index j = 0;
+    switch (roles[c].group) {
+      case 'r': M = &rec.r; j = 0; break;
+      case 'u': M = &rec.u; j = iu++; rec.u_channels.push_back({roles[c].name, "u"}); break;
+      case 'd': M = &rec.d; j = id++; rec.d_channels.push_back({roles[c].name, "d"}); break;
+      case 'y': M = &rec.y; j = iy++; rec.y_channels.push_back({roles[c].name, "y"}); break;
+      case 'z': M = &rec.z; j = iz++; rec.z_channels.push_back({roles[c].name, "z"}); break;
+    }
+    for (Index n = 0; n < N; ++n) (*M)(n, j) = rows[static_cast<size_t>(n)][c];
+  }
+  if (!excited.empty()) rec.excited = resolve_excited(path, rec, excited);
+  finish_record(path, rec);
+  return rec;
+}
+
+TimeRecord read_time_record(const fs::path& path) {
+  const std::string e = lower_ext(path);
+  if (e == ".mat") return read_time_record_mat(path);
+  if (e == ".csv") return read_time_record_csv(path);
+  fail(path, "unknown record format (expected .mat or .csv)");
+}
+
+void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersion version) {
+  rec.validate();
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    MatWriter w(tmp, version);
+    w.scalar("fs", rec.fs_hz);
+    w.scalar("period", static_cast<double>(rec.period));
+    const auto u = labels_or_default(rec.u_channels, "u", rec.u.cols());
+    const auto d = labels_or_default(rec.d_channels, "d", rec.d.cols());
+    if (rec.excited) {
+      const Index e = *rec.excited;
+      w.string("excited", e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name);
+    }
+    if (rec.r.size()) w.matrix("r", rec.r);
+    w.matrix("u", rec.u);
+    w.matrix("y", rec.y);
+    w.names("u_names", names_of(u));
+    w.names("y_names", names_of(labels_or_default(rec.y_channels, "y", rec.y.cols())));
+    if (rec.z.size()) {
+      w.matrix("z", rec.z);
+      w.names("z_names", names_of(labels_or_default(rec.z_channels, "z", rec.z.cols())));
+    }
+    if (rec.d.size()) {
+      w.matrix("d", rec.d);
+      w.names("d_names", names_of(d));
+    }
+  });
+}
+
+void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
+  rec.validate();
+  std::ostringstream os;
+  os.precision(17);
+  os << "# poise time record\n# fs_hz = " << fmt(rec.fs_hz) << "\n# period = " << rec.period << "\n";
+  const auto u = labels_or_default(rec.u_channels, "u", rec.u.cols());
+  const auto d = labels_or_default(rec.d_channels, "d", rec.d.cols());
+  const auto y = labels_or_default(rec.y_channels, "y", rec.y.cols());
+  const auto z = labels_or_default(rec.z_channels, "z", rec.z.cols());
+  if (rec.excited) {
+    const Index e = *rec.excited;
+    os << "# excited = " << (e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name) << "\n";
+  }
+  std::vector<std::string> head;
+  std::vector<std::pair<const Matrix*, Index>> src;
+  if (rec.r.size()) { head.push_back("r"); src.push_back({&rec.r, 0}); }
+  for (Index j = 0; j < rec.u.cols(); ++j) { head.push_back("u:" + u[static_cast<size_t>(j)].name); src.push_back({&rec.u, j}); }
+  for (Index j = 0; j < rec.d.cols(); ++j) { head.push_back("d:" + d[static_cast<size_t>(j)].name); src.push_back({&rec.d, j}); }
+  for (Index j = 0; j < rec.y.cols(); ++j) { head.push_back("y:" + y[static_cast<size_t>(j)].name); src.push_back({&rec.y, j}); }
+  for (Index j = 0; j < rec.z.cols(); ++j) { head.push_back("z:" + z[static_cast<size_t>(j)].name); src.push_back({&rec.z, j}); }
+  for (size_t i = 0; i < head.size(); ++i) os << (i ? "," : "") << head[i];
+  os << "\n";
+  for (Index n = 0; n < rec.num_samples(); ++n) {
+    for (size_t i = 0; i < src.size(); ++i) os << (i ? "," : "") << (*src[i].first)(n, src[i].second);
+    os << "\n";
+  }
+  write_file_atomic(path, os.str());
+}
+
+void write_time_record(const fs::path& path, const TimeRecord& rec) {
+  const std::string e = lower_ext(path);
+  if (e == ".mat") return write_time_record_mat(path, rec);
+  if (e == ".csv") return write_time_record_csv(path, rec);
+  throw InvalidArgument(path.string() + ": unknown record format (expected .mat or .csv)");
+}
+
+// ---------------------------------------------------------------------------------------------
+// FRF
+
+void save_frf_json(const fs::path& path, const FrfEstimate& est) {
+  const FrfData& f = est.frf;
+  json j;
+  j["format"] = "poise.frf";
+  j["version"] = 1;
+  j["fs_hz"] = est.fs_hz;
+  j["periods"] = est.periods;
+  j["level"] = est.level;
+  j["radius_factor"] = est.radius_factor;
+  j["inputs"] = channels_json(f.inputs());
+  j["outputs"] = channels_json(f.outputs());
+  j["freq_hz"] = std::vector<double>(f.freq_hz().data(), f.freq_hz().data() + f.num_frequencies());
+  json resp = json::array(), bound = json::array(), cov = json::array();
+  for (Index k = 0; k < f.num_frequencies(); ++k) {
+    json g = json::array();
+    for (Index i = 0; i < f.num_outputs(); ++i) {
+      json row = json::array();
+      for (Index m = 0; m < f.num_inputs(); ++m) row.push_back({f.at(k)(i, m).real(), f.at(k)(i, m).imag()});
+      g.push_back(row);
+    }
+    resp.push_back(g);
+    if (f.has_covariance()) {
+      bound.push_back(matrix_json(est.bound(k)));
+      cov.push_back({{"re", matrix_json(f.covariance(k).real())}, {"im", matrix_json(f.covariance(k).imag())}});
+    }
+  }
+  j["response"] = resp;
+  if (f.has_covariance()) {
+    j["bound"] = bound;
+    j["covariance"] = cov;
+  }
+  if (est.noise_level.size()) j["noise_level"] = matrix_json(est.noise_level);
+  j["warnings"] = est.warnings;
+  write_file_atomic(path, j.dump(1) + "\n");
+}
+
+FrfEstimate load_frf_json(const fs::path& path) {
+  const json j = parse_json_file(path);
+  try {
+    if (j.value("format", "") != "poise.frf") fail(path, "'format': expected \"poise.frf\"");
+    FrfEstimate est;
+    est.fs_hz = j.value("fs_hz", 0.0);
+    est.periods = j.at("periods").get<Index>();
+    est.level = j.value("level", 0.95);
+    est.radius_factor = j.value("radius_factor", 0.0);
+    const auto in = json_channels(path, j.at("inputs"), "inputs");
+    const auto out = json_channels(path, j.at("outputs"), "outputs");
+    const std::vector<double> fv = j.at("freq_hz").get<std::vector<double>>();
+    const Index K = static_cast<Index>(fv.size()), p = static_cast<Index>(out.size()), m = static_cast<Index>(in.size());
+    const json& resp = j.at("response");
+    if (static_cast<Index>(resp.size()) != K) fail(path, "'response': expected " + std::to_string(K) + " lines");
+    std::vector<CMatrix> G;
+    for (Index k = 0; k < K; ++k) {
+      CMatrix g(p, m);
+      const json& a = resp[static_cast<size_t>(k)];
+      if (static_cast<Index>(a.size()) != p) fail(path, "'response'[" + std::to_string(k) + "]: expected " + std::to_string(p) + " rows");
+      for (Index i = 0; i < p; ++i) {
+        if (static_cast<Index>(a[static_cast<size_t>(i)].size()) != m) fail(path, "'response'[" + std::to_string(k) + "]: expected " + std::to_string(m) + " columns");
+        for (Index c = 0; c < m; ++c) {
+          const json& z = a[static_cast<size_t>(i)][static_cast<size_t>(c)];
+          g(i, c) = Complex(z.at(0).get<double>(), z.at(1).get<double>());
+        }
+      }
+      require_finite(path.string() + ": 'response'", g);
+      G.push_back(g);
+    }
+    est.frf = FrfData(Eigen::Map<const Vector>(fv.data(), K), std::move(G), in, out);
+    if (j.contains("covariance")) {
+      std::vector<CMatrix> C;
+      const json& cv = j.at("covariance");
+      if (static_cast<Index>(cv.size()) != K) fail(path, "'covariance': expected " + std::to_string(K) + " lines");
+      for (Index k = 0; k < K; ++k) {
+        const Matrix re = json_matrix(path, cv[static_cast<size_t>(k)].at("re"), "covariance.re");
+        const Matrix im = json_matrix(path, cv[static_cast<size_t>(k)].at("im"), "covariance.im");
+        if (re.rows() != p * m || re.cols() != p * m || im.rows() != p * m || im.cols() != p * m)
+          fail(path, "'covariance'[" + std::to_string(k) + "]: expected " + shape_string(p * m, p * m));
+        CMatrix c(p * m, p * m);
+        c.real() = re;
+        c.imag() = im;
+        C.push_back(c);
+      }
+      est.frf.set_covariance(std::move(C));
+    }
+    if (j.contains("noise_level")) est.noise_level = json_matrix(path, j.at("noise_level"), "noise_level");
+    if (j.contains("warnings")) est.warnings = j.at("warnings").get<std::vector<std::string>>();
+    return est;
+  } catch (const json::exception& e) {
+    fail(path, std::string("malformed FRF file: ") + e.what());
+  }
+}
+
+void save_frf_mat(const fs::path& path, const FrfEstimate& est, MatVersion version) {
+  const FrfData& f = est.frf;
+  const size_t K = static_cast<size_t>(f.num_frequencies()), p = static_cast<size_t>(f.num_outputs()),
+               m = static_cast<size_t>(f.num_inputs());
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    MatWriter w(tmp, version);
+    w.matrix("freq_hz", f.freq_hz());
+    std::vector<double> re(p * m * K), im(p * m * K), b(p * m * K);
+    for (size_t k = 0; k < K; ++k) {
+      const Matrix bk = f.has_covariance() ? est.bound(static_cast<Index>(k)) : Matrix::Zero(static_cast<Index>(p), static_cast<Index>(m));
+      for (size_t j = 0; j < m; ++j)
+        for (size_t i = 0; i < p; ++i) {
+          const size_t idx = i + p * j + p * m * k;
+          re[idx] = f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).real();
+          im[idx] = f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).imag();
+          b[idx] = bk(static_cast<Index>(i), static_cast<Index>(j));
+        }
+    }
+    w.complex3("G", re, im, p, m, K);
+    if (f.has_covariance()) {
+      w.array3("bound", b, p, m, K);
+      const size_t q = p * m;
+      std::vector<double> cr(q * q * K), ci(q * q * K);
+      for (size_t k = 0; k < K; ++k)
+        for (size_t c = 0; c < q; ++c)
+          for (size_t r = 0; r < q; ++r) {
+            const Complex v = f.covariance(static_cast<Index>(k))(static_cast<Index>(r), static_cast<Index>(c));
+            cr[r + q * c + q * q * k] = v.real();
+            ci[r + q * c + q * q * k] = v.imag();
+          }
+      w.complex3("covariance", cr, ci, q, q, K);
+    }
+    w.scalar("periods", static_cast<double>(est.periods));
+    w.scalar("level", est.level);
+    w.scalar("radius_factor", est.radius_factor);
+    w.scalar("fs", est.fs_hz);
+    w.names("input_names", names_of(f.inputs()));
+    w.names("input_groups", groups_of(f.inputs()));
+    w.names("output_names", names_of(f.outputs()));
+    w.names("output_groups", groups_of(f.outputs()));
+    if (est.noise_level.size()) w.matrix("noise_level", est.noise_level);
+  });
+}
+
+FrfEstimate load_frf_mat(const fs::path& path) {
+  MatReader in(path);
+  FrfEstimate est;
+  const Matrix fm = in.matrix("freq_hz", true);
+  const Vector freq = fm.reshaped();
+  const auto in_names = in.names("input_names"), in_groups = in.names("input_groups");
+  const auto out_names = in.names("output_names"), out_groups = in.names("output_groups");
+  if (in_names.size() != in_groups.size() || out_names.size() != out_groups.size())
+    fail(path, "variables 'input_groups'/'output_groups': expected one group per name");
+  std::vector<Channel> ins, outs;
+  for (size_t i = 0; i < in_names.size(); ++i) ins.push_back({in_names[i], in_groups[i]});
+  for (size_t i = 0; i < out_names.size(); ++i) outs.push_back({out_names[i], out_groups[i]});
+  const Index p = static_cast<Index>(outs.size()), m = static_cast<Index>(ins.size()), K = freq.size();
+  auto read3c = [&](const std::string& name, Index d0, Index d1, bool required) -> std::vector<CMatrix> {
+    VarPtr v = in.get(name, required);
+    if (!v) return {};
+    const Index k3 = v->rank >= 3 ? static_cast<Index>(v->dims[2]) : 1;
+    if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE || static_cast<Index>(v->dims[0]) != d0 ||
+        static_cast<Index>(v->dims[1]) != d1 || k3 != K)
+      fail(path, "variable '" + name + "': expected a double " + std::to_string(d0) + "×" + std::to_string(d1) + "×" + std::to_string(K) + " array");
+    std::vector<CMatrix> out;
+    const double* re = nullptr; const double* im = nullptr;
+    if (v->isComplex) {
+      auto* z = static_cast<mat_complex_split_t*>(v->data);
+      re = static_cast<const double*>(z->Re);
+      im = static_cast<const double*>(z->Im);
+    } else {
+      re = static_cast<const double*>(v->data);
+    }
+    for (Index k = 0; k < K; ++k) {
+      CMatrix g(d0, d1);
+      for (Index j = 0; j < d1; ++j)
+        for (Index i = 0; i < d0; ++i) {
+          const size_t idx = static_cast<size_t>(i + d0 * j + d0 * d1 * k);
+          g(i, j) = Complex(re[idx], im ? im[idx] : 0.0);
+        }
+      require_finite(path.string() + ": variable '" + name + "'", g);
+      out.push_back(g);
+    }
+    return out;
+  };
+  est.frf = FrfData(freq, read3c("G", p, m, true), ins, outs);
+  auto cov = read3c("covariance", p * m, p * m, false);
+  if (!cov.empty()) est.frf.set_covariance(std::move(cov));
+  est.periods = static_cast<Index>(in.scalar("periods", true).value());
+  est.level = in.scalar("level", false).value_or(0.95);
+  est.radius_factor = in.scalar("radius_factor", false).value_or(0.0);
+  est.fs_hz = in.scalar("fs", false).value_or(0.0);
+  est.noise_level = in.matrix("noise_level", false);
+  return est;
+}
+
+void save_frf(const fs::path& path, const FrfEstimate& frf) {
+  const std::string e = lower_ext(path);
+  if (e == ".json") return save_frf_json(path, frf);
+  if (e == ".mat") return save_frf_mat(path, frf);
+  throw InvalidArgument(path.string() + ": unknown FRF format (expected .json or .mat)");
+}
+
+FrfEstimate load_frf(const fs::path& path) {
+  const std::string e = lower_ext(path);
+  if (e == ".json") return load_frf_json(path);
+  if (e == ".mat") return load_frf_mat(path);
+  fail(path, "unknown FRF format (expected .json or .mat)");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Models
+
+namespace {
+const char* status_name(FitStatus s) {
+  switch (s) {
+    case FitStatus::kConverged: return "converged";
+    case FitStatus::kMaxIterations: return "max_iterations";
+    case FitStatus::kIllConditioned: return "ill_conditioned";
+    case FitStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+}  // namespace
+
+void save_model_json(const fs::path& path, const StandardPlant& model, const FitReport* report) {
+  const StateSpace& s = model.system();
+  json j;
+  j["format"] = "poise.model";
+  j["version"] = 1;
+  j["kind"] = "standard_plant";
+  j["ts"] = s.ts();
+  j["A"] = matrix_json(s.A());
+  j["B"] = matrix_json(s.B());
+  j["C"] = matrix_json(s.C());
+  j["D"] = matrix_json(s.D());
+  j["inputs"] = channels_json(s.inputs());
+  j["outputs"] = channels_json(s.outputs());
+  if (report) {
+    json r;
+    r["status"] = status_name(report->status);
+    r["message"] = report->message;
+    r["iterations"] = report->iterations;
+    r["cost"] = report->cost;
+    r["initial_cost"] = report->initial_cost;
+    r["rigid_rank"] = report->rigid_rank;
+    r["rigid_singular_values"] = std::vector<double>(report->rigid_singular_values.data(),
+                                                     report->rigid_singular_values.data() + report->rigid_singular_values.size());
+    json modes = json::array();
+    for (const auto& md : report->modes)
+      modes.push_back({{"freq_hz", md.freq_hz}, {"damping", md.damping},
+                       {"b", std::vector<double>(md.b.data(), md.b.data() + md.b.size())},
+                       {"c", std::vector<double>(md.c.data(), md.c.data() + md.c.size())}});
+    r["modes"] = modes;
+    if (report->fraction_within_bound.size()) {
+      r["fraction_within_bound"] = matrix_json(report->fraction_within_bound);
+      r["max_error_to_bound"] = matrix_json(report->max_error_to_bound);
+    }
+    r["rms_relative_error"] = matrix_json(report->rms_relative_error);
+    r["residual_peaks_hz"] = std::vector<double>(report->residual_peaks_hz.data(),
+                                                 report->residual_peaks_hz.data() + report->residual_peaks_hz.size());
+    j["fit"] = r;
+  }
+  write_file_atomic(path, j.dump(1) + "\n");
+}
+
+StandardPlant load_model_json(const fs::path& path) {
+  const json j = parse_json_file(path);
+  try {
+    if (j.value("format", "") != "poise.model") fail(path, "'format': expected \"poise.model\"");
+    const Matrix A = json_matrix(path, j.at("A"), "A");
+    Matrix B = json_matrix(path, j.at("B"), "B");
+    Matrix C = json_matrix(path, j.at("C"), "C");
+    const Matrix D = json_matrix(path, j.at("D"), "D");
+    const auto in = json_channels(path, j.at("inputs"), "inputs");
+    const auto out = json_channels(path, j.at("outputs"), "outputs");
+    // A model without states stores B and C as empty arrays: give them their shapes.
+    if (A.rows() == 0) {
+      B.resize(0, D.cols());
+      C.resize(D.rows(), 0);
+    }
+    try {
+      return StandardPlant(StateSpace(A, B, C, D, j.value("ts", 0.0), in, out));
+    } catch (const InvalidArgument& e) {
+      fail(path, e.what());
+    }
+  } catch (const json::exception& e) {
+    fail(path, std::string("malformed model file: ") + e.what());
+  }
+}
+
+void save_model_mat(const fs::path& path, const StandardPlant& model, const FitReport* report,
+                    MatVersion version) {
+  const StateSpace& s = model.system();
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    MatWriter w(tmp, version);
+    w.matrix("A", s.A());
+    w.matrix("B", s.B());
+    w.matrix("C", s.C());
+    w.matrix("D", s.D());
+    w.scalar("ts", s.ts());
+    w.names("input_names", names_of(s.inputs()));
+    w.names("input_groups", groups_of(s.inputs()));
+    w.names("output_names", names_of(s.outputs()));
+    w.names("output_groups", groups_of(s.outputs()));
+    if (report) {
+      Vector f(static_cast<Index>(report->modes.size())), z(f.size());
+      for (Index i = 0; i < f.size(); ++i) {
+        f(i) = report->modes[static_cast<size_t>(i)].freq_hz;
+        z(i) = report->modes[static_cast<size_t>(i)].damping;
+      }
+      w.matrix("mode_freq_hz", f);
+      w.matrix("mode_damping", z);
+      if (report->fraction_within_bound.size()) w.matrix("fraction_within_bound", report->fraction_within_bound);
+      w.matrix("rms_relative_error", report->rms_relative_error);
+      w.string("fit_status", status_name(report->status));
+    }
+  });
+}
+
+void save_model(const fs::path& path, const StandardPlant& model, const FitReport* report) {
+  const std::string e = lower_ext(path);
+  if (e == ".json") return save_model_json(path, model, report);
+  if (e == ".mat") return save_model_mat(path, model, report);
+  throw InvalidArgument(path.string() + ": unknown model format (expected .json or .mat)");
+}
+
+}  // namespace poise

@@ -1,0 +1,223 @@
+#include "poise/io/records.h"
+
+#include <gtest/gtest.h>
+#include <matio.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "poise/core/error.h"
+
+namespace poise {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path tmpdir() {
+  const fs::path d = fs::path(POISE_BINARY_DIR) / "test_tmp" / "records";
+  fs::create_directories(d);
+  return d;
+}
+
+TimeRecord sample_record(Index periods = 3, Index N = 8) {
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> nd;
+  TimeRecord r;
+  r.fs_hz = 1000;
+  r.period = N;
+  const Index n = periods * N;
+  auto fill = [&](Index c) {
+    Matrix M(n, c);
+    for (Index i = 0; i < M.size(); ++i) M.data()[i] = nd(g);
+    return M;
+  };
+  r.r = fill(1);
+  r.u = fill(2);
+  r.y = fill(3);
+  r.z = fill(1);
+  r.d = fill(1);
+  r.u_channels = {{"ux", "u"}, {"uy", "u"}};
+  r.y_channels = {{"s1", "y"}, {"s2", "y"}, {"s3", "y"}};
+  r.z_channels = {{"poi", "z"}};
+  r.d_channels = {{"hood", "d"}};
+  r.excited = 2;  // hood
+  return r;
+}
+
+void expect_same(const TimeRecord& a, const TimeRecord& b) {
+  EXPECT_EQ(a.fs_hz, b.fs_hz);
+  EXPECT_EQ(a.period, b.period);
+  EXPECT_EQ(a.excited, b.excited);
+  EXPECT_EQ(a.r, b.r);
+  EXPECT_EQ(a.u, b.u);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.d, b.d);
+  EXPECT_EQ(a.u_channels, b.u_channels);
+  EXPECT_EQ(a.y_channels, b.y_channels);
+  EXPECT_EQ(a.z_channels, b.z_channels);
+  EXPECT_EQ(a.d_channels, b.d_channels);
+}
+
+TEST(Records, MatV5AndV73RoundTrip) {
+  const TimeRecord r = sample_record();
+  for (MatVersion v : {MatVersion::kV5, MatVersion::kV73}) {
+    const fs::path p = tmpdir() / (v == MatVersion::kV5 ? "rec5.mat" : "rec73.mat");
+    write_time_record_mat(p, r, v);
+    expect_same(read_time_record(p), r);
+  }
+}
+
+TEST(Records, CsvRoundTrip) {
+  const TimeRecord r = sample_record();
+  const fs::path p = tmpdir() / "rec.csv";
+  write_time_record(p, r);
+  expect_same(read_time_record(p), r);
+}
+
+// A MAT-file with exactly the given variables (fs, period, u, y, r ...), written with matio.
+void write_raw(const fs::path& p, const std::vector<std::pair<std::string, Matrix>>& vars,
+               const std::string& excited = "") {
+  mat_t* m = Mat_CreateVer(p.string().c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  for (auto [name, M] : vars) {
+    size_t dims[2] = {static_cast<size_t>(M.rows()), static_cast<size_t>(M.cols())};
+    matvar_t* v = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, M.data(), 0);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  if (!excited.empty()) {
+    size_t dims[2] = {1, excited.size()};
+    std::string s = excited;
+    matvar_t* v = Mat_VarCreate("excited", MAT_C_CHAR, MAT_T_UINT8, 2, dims, s.data(), 0);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+}
+
+void expect_refused(const fs::path& p, const std::string& what) {
+  try {
+    read_time_record(p);
+    FAIL() << "accepted " << p;
+  } catch (const InvalidArgument& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(p.filename().string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find(what), std::string::npos) << msg;
+  }
+}
+
+TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
+  const Matrix fs = Matrix::Constant(1, 1, 1000), per = Matrix::Constant(1, 1, 8);
+  const Matrix r = Matrix::Ones(24, 1), u = Matrix::Ones(24, 2), y = Matrix::Ones(24, 3);
+  const fs::path d = tmpdir();
+  write_raw(d / "ok.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}}, "u2");
+  EXPECT_EQ(*read_time_record(d / "ok.mat").excited, 1);
+  write_raw(d / "missing_y.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}});
+  expect_refused(d / "missing_y.mat", "'y'");
+  write_raw(d / "missing_fs.mat", {{"period", per}, {"r", r}, {"u", u}, {"y", y}});
+  expect_refused(d / "missing_fs.mat", "'fs'");
+  Matrix ynan = y;
+  ynan(7, 2) = std::nan("");
+  write_raw(d / "nan.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", ynan}});
+  expect_refused(d / "nan.mat", "'y'");
+  write_raw(d / "rows.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", Matrix::Ones(23, 3)}});
+  expect_refused(d / "rows.mat", "'y'");
+  write_raw(d / "rcols.mat", {{"fs", fs}, {"period", per}, {"r", Matrix::Ones(24, 2)}, {"u", u}, {"y", y}});
+  expect_refused(d / "rcols.mat", "'r'");
+  write_raw(d / "periods.mat", {{"fs", fs}, {"period", Matrix::Constant(1, 1, 7)}, {"r", r}, {"u", u}, {"y", y}});
+  expect_refused(d / "periods.mat", "period");
+  write_raw(d / "excited.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}}, "u9");
+  expect_refused(d / "excited.mat", "excited");
+  write_raw(d / "excited_idx.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"excited", Matrix::Constant(1, 1, 3)}});
+  expect_refused(d / "excited_idx.mat", "excited");
+  { std::ofstream(d / "garbage.mat") << "not a mat file"; }
+  EXPECT_THROW(read_time_record(d / "garbage.mat"), InvalidArgument);
+  EXPECT_THROW(read_time_record(d / "does_not_exist.mat"), InvalidArgument);
+}
+
+TEST(Records, BadCsvFilesAreRefused) {
+  const fs::path d = tmpdir();
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(d / name) << text;
+    return d / name;
+  };
+  expect_refused(write("nofs.csv", "# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n"), "fs_hz");
+  expect_refused(write("nan.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,nan,6\n"), "not finite");
+  expect_refused(write("short.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5\n"), "line 5");
+  expect_refused(write("noy.csv", "# fs_hz = 100\n# period = 2\nr,u:u1\n1,2\n4,5\n"), "'y'");
+  expect_refused(write("periods.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n7,8,9\n"), "period");
+  expect_refused(write("badcol.csv", "# fs_hz = 100\nr,q:u1,y:y1\n1,2,3\n"), "q:u1");
+  const TimeRecord ok = read_time_record(write("ok.csv", "# fs_hz = 100\n# period = 1\n# excited = 1\nr,u:a,y:b\n1,2,3\n4,5,6\n"));
+  EXPECT_EQ(ok.num_samples(), 2);
+  EXPECT_EQ(*ok.excited, 0);
+  EXPECT_EQ(ok.u_channels[0].name, "a");
+}
+
+FrfEstimate sample_frf() {
+  FrfEstimate e;
+  Vector f(3);
+  f << 1, 2, 3;
+  std::vector<CMatrix> G, C;
+  for (int k = 0; k < 3; ++k) {
+    CMatrix g = CMatrix::Random(2, 3);
+    G.push_back(g);
+    CMatrix a = CMatrix::Random(6, 6);
+    C.push_back(a * a.adjoint());
+  }
+  e.frf = FrfData(f, G, {{"u1", "u"}, {"u2", "u"}, {"d", "d"}}, {{"y1", "y"}, {"z", "z"}});
+  e.frf.set_covariance(C);
+  e.periods = 10;
+  e.level = 0.95;
+  e.radius_factor = confidence_radius_factor(10);
+  e.fs_hz = 1000;
+  e.noise_level = Matrix::Constant(2, 3, 1e-3);
+  e.warnings = {"a warning"};
+  return e;
+}
+
+TEST(Records, FrfJsonAndMatRoundTrip) {
+  const FrfEstimate e = sample_frf();
+  for (const char* name : {"frf.json", "frf.mat"}) {
+    const fs::path p = tmpdir() / name;
+    save_frf(p, e);
+    const FrfEstimate b = load_frf(p);
+    EXPECT_EQ(b.frf.freq_hz(), e.frf.freq_hz()) << name;
+    EXPECT_EQ(b.frf.inputs(), e.frf.inputs());
+    EXPECT_EQ(b.frf.outputs(), e.frf.outputs());
+    for (Index k = 0; k < 3; ++k) {
+      EXPECT_LT((b.frf.at(k) - e.frf.at(k)).norm(), 1e-15);
+      EXPECT_LT((b.frf.covariance(k) - e.frf.covariance(k)).norm(), 1e-14);
+      EXPECT_LT((b.bound(k) - e.bound(k)).norm(), 1e-14);
+    }
+    EXPECT_EQ(b.periods, 10);
+    EXPECT_DOUBLE_EQ(b.fs_hz, 1000);
+    EXPECT_EQ(b.noise_level, e.noise_level);
+  }
+  EXPECT_THROW(load_frf(tmpdir() / "frf.txt"), InvalidArgument);
+}
+
+TEST(Records, ModelJsonRoundTripAndMat) {
+  Matrix A(2, 2), B(2, 3), C(2, 2), D = Matrix::Zero(2, 3);
+  A << 0, 1, -4, -0.1;
+  B << 0, 0, 0, 1, 2, 3;
+  C << 1, 0, 0.5, 0;
+  const StandardPlant m(StateSpace(A, B, C, D, 0.0, {{"u1", "u"}, {"u2", "u"}, {"d", "d"}}, {{"y1", "y"}, {"z", "z"}}));
+  FitReport rep;
+  rep.modes.push_back({0.3, 0.01, Vector::Ones(3), Vector::Ones(2)});
+  rep.rms_relative_error = Matrix::Zero(2, 3);
+  const fs::path p = tmpdir() / "model.json";
+  save_model(p, m, &rep);
+  const StandardPlant b = load_model_json(p);
+  EXPECT_EQ(b.system().A(), A);
+  EXPECT_EQ(b.system().B(), B);
+  EXPECT_EQ(b.nd(), 1);
+  EXPECT_EQ(b.nz(), 1);
+  save_model(tmpdir() / "model.mat", m, &rep);
+  EXPECT_TRUE(fs::exists(tmpdir() / "model.mat"));
+}
+
+}  // namespace
+}  // namespace poise
