@@ -1,0 +1,66 @@
+// Closed-loop SIMO multisine experiments on the virtual stage (one per input of [u; d]).
+#include "poise/ident/experiment.h"
+
+#include <sstream>
+
+#include "poise/core/error.h"
+#include "poise/stage/simulate.h"
+#include "poise/stage/stage.h"
+
+namespace poise {
+
+void ExperimentOptions::validate() const {
+  POISE_THROW_UNLESS(transient_periods >= 0, "ExperimentOptions.transient_periods: expected ≥ 0, got " +
+                                                 std::to_string(transient_periods));
+  POISE_THROW_UNLESS(periods >= 2, "ExperimentOptions.periods: expected ≥ 2 (a variance needs two), got " +
+                                       std::to_string(periods));
+  POISE_THROW_UNLESS(sensor_noise_m >= 0.0 && z_sensor_noise_m >= 0.0,
+                     "ExperimentOptions: sensor noise levels must be ≥ 0");
+}
+
+std::vector<TimeRecord> run_identification_experiments(const Stage& stage, const Multisine& excitation,
+                                                       const ExperimentOptions& options) {
+  options.validate();
+  const Index m = stage.nu() + 1;  // [u; d]: the actuators and the identification actuator at the hood
+  POISE_THROW_UNLESS(excitation.period > 0 && excitation.signal.size() == excitation.period,
+                     "excitation: expected a designed multisine (signal of one period)");
+  POISE_THROW_UNLESS(excitation.fs_hz == stage.config().fs_hz,
+                     "excitation.fs_hz: " + std::to_string(excitation.fs_hz) +
+                         " Hz differs from the stage's control.fs_hz " + std::to_string(stage.config().fs_hz));
+  POISE_THROW_UNLESS(options.input_scale.size() == 0 || options.input_scale.size() == m,
+                     "ExperimentOptions.input_scale: expected " + std::to_string(m) +
+                         " entries (one per input of [u; d]), got " + std::to_string(options.input_scale.size()));
+  std::vector<Index> inputs = options.inputs;
+  if (inputs.empty())
+    for (Index j = 0; j < m; ++j) inputs.push_back(j);
+  for (Index j : inputs)
+    POISE_THROW_UNLESS(j >= 0 && j < m, "ExperimentOptions.inputs: index " + std::to_string(j) +
+                                            " outside [0, " + std::to_string(m) + ")");
+  const Index N = excitation.period;
+  const Index total = options.transient_periods + options.periods;
+  std::vector<TimeRecord> out;
+  for (Index j : inputs) {
+    SimulationScenario sc;
+    sc.num_samples = total * N;
+    sc.seed = options.seed + static_cast<std::uint64_t>(j);
+    sc.sensor_noise_m = options.sensor_noise_m;
+    sc.z_sensor_noise_m = options.z_sensor_noise_m;
+    const double scale = options.input_scale.size() ? options.input_scale(j) : 1.0;
+    sc.excitation = scale * excitation.repeat(total);
+    sc.excited_input = j;
+    sc.period = N;
+    TimeRecord rec = simulate_closed_loop(stage, sc);
+    const Index keep = options.periods * N;
+    rec.r = rec.r.bottomRows(keep).eval();
+    rec.u = rec.u.bottomRows(keep).eval();
+    rec.y = rec.y.bottomRows(keep).eval();
+    if (rec.z.size()) rec.z = rec.z.bottomRows(keep).eval();
+    if (rec.d.size()) rec.d = rec.d.bottomRows(keep).eval();
+    rec.period = N;
+    rec.excited = j;
+    out.push_back(std::move(rec));
+  }
+  return out;
+}
+
+}  // namespace poise
