@@ -1,0 +1,253 @@
+// The stage configuration file in TOML (see poise/io/stage_config.h).
+#include "poise/io/stage_config.h"
+
+#include <charconv>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <toml++/toml.h>
+
+#include "poise/core/error.h"
+
+namespace poise {
+namespace {
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::array: return "array";
+    case toml::node_type::table: return "table";
+    default: return "date/time";
+  }
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InvalidArgument(source_ + ": " + key + ": " + what);
+  }
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_floating_point()) return v->get();
+    if (auto v = n.as_integer()) return static_cast<double>(v->get());
+    fail(key, "expected a number, got " + type_name(n));
+  }
+  int integer(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_integer()) {
+      const auto x = v->get();
+      if (x < -1000000000 || x > 1000000000) fail(key, "integer out of range");
+      return static_cast<int>(x);
+    }
+    fail(key, "expected an integer, got " + type_name(n));
+  }
+  bool boolean(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_boolean()) return v->get();
+    fail(key, "expected true or false, got " + type_name(n));
+  }
+  PlatePoint point(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 2) fail(key, "expected [x_m, y_m], got " + type_name(n));
+    return {number(*a->get(0), key + "[0]"), number(*a->get(1), key + "[1]")};
+  }
+  std::vector<PlatePoint> points(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a) fail(key, "expected an array of [x_m, y_m] points, got " + type_name(n));
+    std::vector<PlatePoint> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      out.push_back(point(*a->get(i), key + "[" + std::to_string(i) + "]"));
+    }
+    return out;
+  }
+  std::vector<double> numbers(const toml::node& n, const std::string& key) const {
+    const toml::array* a = n.as_array();
+    if (!a) fail(key, "expected an array of numbers, got " + type_name(n));
+    std::vector<double> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      out.push_back(number(*a->get(i), key + "[" + std::to_string(i) + "]"));
+    }
+    return out;
+  }
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+};
+
+using Setter = std::function<void(const Reader&, const toml::node&, const std::string&, StageConfig&)>;
+
+const std::map<std::string, std::map<std::string, Setter>>& schema() {
+  static const std::map<std::string, std::map<std::string, Setter>> s = [] {
+    std::map<std::string, std::map<std::string, Setter>> m;
+    auto num = [](double StageConfig::*f) {
+      return Setter([f](const Reader& r, const toml::node& n, const std::string& k,
+                        StageConfig& c) { c.*f = r.number(n, k); });
+    };
+    auto integer = [](int StageConfig::*f) {
+      return Setter([f](const Reader& r, const toml::node& n, const std::string& k,
+                        StageConfig& c) { c.*f = r.integer(n, k); });
+    };
+    auto boolean = [](bool StageConfig::*f) {
+      return Setter([f](const Reader& r, const toml::node& n, const std::string& k,
+                        StageConfig& c) { c.*f = r.boolean(n, k); });
+    };
+    auto point = [](PlatePoint StageConfig::*f) {
+      return Setter([f](const Reader& r, const toml::node& n, const std::string& k,
+                        StageConfig& c) { c.*f = r.point(n, k); });
+    };
+    auto points = [](std::vector<PlatePoint> StageConfig::*f) {
+      return Setter([f](const Reader& r, const toml::node& n, const std::string& k,
+                        StageConfig& c) { c.*f = r.points(n, k); });
+    };
+    m["plate"] = {{"length_x_m", num(&StageConfig::length_x_m)},
+                  {"length_y_m", num(&StageConfig::length_y_m)},
+                  {"thickness_m", num(&StageConfig::thickness_m)},
+                  {"youngs_modulus_pa", num(&StageConfig::youngs_modulus_pa)},
+                  {"poisson_ratio", num(&StageConfig::poisson_ratio)},
+                  {"density_kg_m3", num(&StageConfig::density_kg_m3)},
+                  {"rotary_inertia", boolean(&StageConfig::rotary_inertia)}};
+    m["mesh"] = {{"elements_x", integer(&StageConfig::elements_x)},
+                 {"elements_y", integer(&StageConfig::elements_y)}};
+    m["modes"] = {{"num_flexible_modes", integer(&StageConfig::num_flexible_modes)},
+                  {"damping_ratio", num(&StageConfig::damping_ratio)},
+                  {"damping_per_mode",
+                   Setter([](const Reader& r, const toml::node& n, const std::string& k,
+                             StageConfig& c) { c.damping_per_mode = r.numbers(n, k); })}};
+    m["geometry"] = {{"actuators", points(&StageConfig::actuators)},
+                     {"sensors", points(&StageConfig::sensors)},
+                     {"poi", point(&StageConfig::poi)},
+                     {"disturbance", point(&StageConfig::disturbance)}};
+    m["control"] = {{"fs_hz", num(&StageConfig::fs_hz)},
+                    {"bandwidth_hz", num(&StageConfig::bandwidth_hz)},
+                    {"computational_delay", boolean(&StageConfig::computational_delay)},
+                    {"integrator_ratio", num(&StageConfig::integrator_ratio)},
+                    {"lead_ratio", num(&StageConfig::lead_ratio)},
+                    {"lowpass_ratio", num(&StageConfig::lowpass_ratio)},
+                    {"auto_notch", boolean(&StageConfig::auto_notch)},
+                    {"notch_threshold", num(&StageConfig::notch_threshold)}};
+    return m;
+  }();
+  return s;
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  std::string s(buf, res.ptr);
+  // TOML needs a float to look like one when the value must stay a float on re-reading;
+  // integers are accepted for every number key, so "10000" is fine as it is.
+  return s;
+}
+
+std::string fmt(PlatePoint p) { return "[" + fmt(p.x_m) + ", " + fmt(p.y_m) + "]"; }
+
+std::string fmt(const std::vector<PlatePoint>& pts) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < pts.size(); ++i) s += (i ? ", " : "") + fmt(pts[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+StageConfig stage_config_from_toml(const std::string& text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+       << e.description();
+    throw InvalidArgument(os.str());
+  }
+  const Reader reader(source_name);
+  StageConfig config = default_stage_config();
+  const auto& sch = schema();
+  for (auto&& [section_key, node] : root) {
+    const std::string section(section_key.str());
+    const auto it = sch.find(section);
+    if (it == sch.end()) {
+      throw InvalidArgument(source_name + ": unknown " +
+                            std::string(node.is_table() ? "section [" + section + "]"
+                                                        : "key " + section));
+    }
+    const toml::table* table = node.as_table();
+    if (!table) reader.fail(section, "expected a section [" + section + "], got " + type_name(node));
+    for (auto&& [key_name, value] : *table) {
+      const std::string key(key_name.str());
+      const auto kt = it->second.find(key);
+      if (kt == it->second.end()) {
+        throw InvalidArgument(source_name + ": unknown key " + section + "." + key);
+      }
+      kt->second(reader, value, section + "." + key, config);
+    }
+  }
+  try {
+    config.validate();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(source_name + ": " + e.what());
+  }
+  return config;
+}
+
+StageConfig stage_config_from_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("stage config: cannot read " + path);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return stage_config_from_toml(os.str(), path);
+}
+
+std::string stage_config_to_toml(const StageConfig& c) {
+  std::ostringstream o;
+  o << "# poise stage configuration: an equivalent homogeneous plate (Kirchhoff, BFS elements),\n"
+       "# its modes, the actuator/sensor geometry and the rigid-body feedback. Coordinates in\n"
+       "# metres from the plate centre; every key is optional (missing keys take the defaults).\n\n";
+  o << "[plate]\n"
+    << "length_x_m = " << fmt(c.length_x_m) << "          # side along x (m)\n"
+    << "length_y_m = " << fmt(c.length_y_m) << "          # side along y (m)\n"
+    << "thickness_m = " << fmt(c.thickness_m) << "        # thickness h (m)\n"
+    << "youngs_modulus_pa = " << fmt(c.youngs_modulus_pa)
+    << "  # equivalent E (Pa): D = E h^3 / (12 (1 - nu^2))\n"
+    << "poisson_ratio = " << fmt(c.poisson_ratio) << "       # nu, in (-1, 0.5)\n"
+    << "density_kg_m3 = " << fmt(c.density_kg_m3) << "       # equivalent density (kg/m^3)\n"
+    << "rotary_inertia = " << (c.rotary_inertia ? "true" : "false")
+    << "     # rho h^3/12 rotary inertia in the mass matrix\n\n";
+  o << "[mesh]\n"
+    << "elements_x = " << c.elements_x << "  # BFS elements along x (>= 2)\n"
+    << "elements_y = " << c.elements_y << "  # BFS elements along y (>= 2)\n\n";
+  o << "[modes]\n"
+    << "num_flexible_modes = " << c.num_flexible_modes << "  # flexible modes retained\n"
+    << "damping_ratio = " << fmt(c.damping_ratio) << "      # modal damping of every flexible mode\n"
+    << "damping_per_mode = [";
+  for (std::size_t i = 0; i < c.damping_per_mode.size(); ++i) {
+    o << (i ? ", " : "") << fmt(c.damping_per_mode[i]);
+  }
+  o << "]  # overrides for the first flexible modes\n\n";
+  o << "[geometry]\n"
+    << "actuators = " << fmt(c.actuators) << "  # force actuators [x_m, y_m] (>= 3)\n"
+    << "sensors = " << fmt(c.sensors) << "  # position sensors [x_m, y_m] (>= 3)\n"
+    << "poi = " << fmt(c.poi) << "  # point of interest (output z)\n"
+    << "disturbance = " << fmt(c.disturbance) << "  # where the disturbance force d acts\n\n";
+  o << "[control]\n"
+    << "fs_hz = " << fmt(c.fs_hz) << "              # sample rate (Hz)\n"
+    << "bandwidth_hz = " << fmt(c.bandwidth_hz) << "          # crossover of each rigid-body loop (Hz)\n"
+    << "computational_delay = " << (c.computational_delay ? "true" : "false")
+    << "  # apply the controller output one sample late\n"
+    << "integrator_ratio = " << fmt(c.integrator_ratio) << "     # integrator corner / bandwidth\n"
+    << "lead_ratio = " << fmt(c.lead_ratio) << "            # lead pole / lead zero\n"
+    << "lowpass_ratio = " << fmt(c.lowpass_ratio) << "         # 2nd-order low-pass / bandwidth\n"
+    << "auto_notch = " << (c.auto_notch ? "true" : "false")
+    << "         # notch the most dangerous resonance of each loop\n"
+    << "notch_threshold = " << fmt(c.notch_threshold)
+    << "      # estimated peak loop gain that calls for a notch\n";
+  return o.str();
+}
+
+}  // namespace poise
