@@ -1,0 +1,64 @@
+// poise frf: non-parametric closed-loop FRF with 95 % bounds from experiment record files.
+#include <iostream>
+
+#include "command.h"
+#include "poise/core/error.h"
+#include "poise/ident/frf_estimate.h"
+#include "poise/io/records.h"
+
+namespace poise::cli {
+namespace {
+
+void setup(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "frf", "Estimate the closed-loop FRF P = Y U^-1 line by line from SIMO experiment files "
+             "(one per input of [u; d]), with covariance and 95 % bounds; periodic records by "
+             "period averaging, others by the Local Polynomial Method (--lpm).");
+  struct Args {
+    std::vector<std::string> files;
+    std::string out = "frf.json";
+    FrfOptions opt;
+    bool lpm = false;
+    LpmOptions lpm_opt;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("records", a->files, "Experiment files (.mat or .csv), one per input of [u; d]")->required();
+  cmd->add_option("--transient", a->opt.transient_periods, "Periods dropped at the start of each record")->capture_default_str();
+  cmd->add_option("--level", a->opt.level, "Confidence level of the bounds")->capture_default_str();
+  cmd->add_flag("--lpm", a->lpm, "Local Polynomial Method (non-periodic records)");
+  cmd->add_option("--half-width", a->lpm_opt.half_width, "LPM: window half-width n (bins)")->capture_default_str();
+  cmd->add_option("--degree", a->lpm_opt.degree, "LPM: polynomial degree R")->capture_default_str();
+  cmd->add_option("--fmin", a->lpm_opt.f_min_hz, "LPM: lowest frequency (Hz)");
+  cmd->add_option("--fmax", a->lpm_opt.f_max_hz, "LPM: highest frequency (Hz)");
+  cmd->add_option("--step", a->lpm_opt.step, "LPM: every step-th bin")->capture_default_str();
+  cmd->add_option("-o,--out", a->out, "Output FRF file (.json or .mat)")->capture_default_str();
+  cmd->footer(
+      "Example:\n"
+      "  poise frf exp/experiment_*.mat --out frf.json\n"
+      "  -> frf.json: freq_hz, response [line][output][input], bound, covariance, periods;\n"
+      "     prints the number of lines and the median 95 % radius relative to |P|.\n"
+      "  poise frf --lpm --fmin 1 --fmax 200 --step 4 noise_*.csv --out frf_lpm.mat");
+  cmd->callback([a, &global]() {
+    std::vector<TimeRecord> records;
+    for (const auto& f : a->files) records.push_back(read_time_record(f));
+    FrfEstimate est;
+    if (a->lpm) {
+      a->lpm_opt.level = a->opt.level;
+      est = estimate_frf_lpm(records, a->lpm_opt);
+    } else {
+      est = estimate_frf(records, a->opt);
+    }
+    for (const auto& w : est.warnings) progress(global, "warning: " + w);
+    save_frf(a->out, est);
+    progress(global, std::to_string(est.frf.num_frequencies()) + " lines, " +
+                         std::to_string(est.frf.num_outputs()) + " outputs × " +
+                         std::to_string(est.frf.num_inputs()) + " inputs, radius factor " +
+                         std::to_string(est.radius_factor));
+    std::cout << a->out << std::endl;
+  });
+}
+
+const bool registered = register_command({"frf", 22, setup});
+
+}  // namespace
+}  // namespace poise::cli
