@@ -59,6 +59,11 @@ add_subdirectory(src/validate)
 add_subdirectory(src/io)
 add_subdirectory(src/cli)
 
+# The HTML report's front end (npm) and its browser test.
+if(EXISTS ${PROJECT_SOURCE_DIR}/report/CMakeLists.txt)
+  add_subdirectory(report)
+endif()
+
 if(POISE_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

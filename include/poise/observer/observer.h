@@ -1,0 +1,176 @@
+/// @file
+/// The augmented disturbance observer of section 4 of [1] (METHOD.md §4): a Luenberger
+/// observer on a standard plant P̃ augmented with a model of the disturbance, with the gain of a
+/// Kalman filter tuned by one knob r.
+///
+/// Disturbance model (9): d = H e, realized as x_a' = A_a x_a + B_a d*, d = C_a x_a + D_a d*
+/// with d* white noise of intensity Q. The augmented plant (12) has the state [x; x_a]:
+///
+///     [x ]'   [Ã  B̃d C_a] [x ]   [B̃u]     [B̃d D_a]
+///     [x_a]  = [0  A_a    ] [x_a] + [0 ] u + [B_a   ] d*,
+///     y = [C̃y  D̃yd C_a] [x; x_a] + D̃yu u,   z = [C̃z  D̃zd C_a] [x; x_a] + D̃zu u,
+///     d = [0  C_a] [x; x_a].
+///
+/// Gain (13)–(14): 0 = X Aᵀ + A X − X C̃yᵀ R⁻¹ C̃y X + Qn, L = X C̃yᵀ R⁻¹, with
+/// Qn = B̃d,aug Q B̃d,augᵀ + Q_s and Q_s = B̃u,aug q_s B̃u,augᵀ (actuator force noise of intensity
+/// q_s). Q_s is needed: one disturbance force cannot drive the three rigid-body double
+/// integrators, so (A, Qn^{1/2}) with noise on d alone is not stabilizable and (13) has no
+/// stabilizing solution.
+///
+/// Discrete implementation (what runs at the sample rate): the augmented model is discretized
+/// with a zero-order hold at Ts; the process noise covariance is Qd = ∫₀^Ts e^{Aτ} Qn e^{Aᵀτ} dτ
+/// (Van Loan), the sensor noise covariance Rd = R/Ts; the filter DARE gives the a-priori
+/// covariance P and the current-estimator gain M = P C̃yᵀ (C̃y P C̃yᵀ + Rd)⁻¹. With u(k−1) the
+/// input held over [t_{k−1}, t_k) and y(k) the sensors sampled at t_k:
+///
+///     x̂⁻(k) = Ad x̂(k−1) + Bd u(k−1)                         (predict)
+///     x̂(k)  = x̂⁻(k) + M (y(k) − C̃y x̂⁻(k) − D̃yu u(k−1))       (correct with the current y)
+///     ẑ(k)  = C̃z x̂(k) + D̃zu u(k−1),   d̂(k) = C_d x̂(k).
+///
+/// The feedthrough of a fitted compliance acts on the held input u(k−1): the sampled plant has
+/// no instantaneous path from u(k), which is computed from y(k).
+///
+/// [1] Inferential motion control with a disturbance observer for a prototype wafer stage
+///     (IFAC paper restated in docs/method.md).
+#pragma once
+
+#include <string>
+
+#include "poise/core/standard_plant.h"
+#include "poise/linalg/riccati.h"
+
+namespace poise {
+
+/// The shaping filter H of the disturbance, d = H d* (9), for all nd disturbance channels.
+struct DisturbanceModel {
+  Matrix Aa, Ba, Ca, Da;  ///< na×na, na×nw, nd×na, nd×nw
+  std::string kind;       ///< "integrator", "double integrator", "resonator", "low-pass", "custom"
+
+  /// A random walk per channel (the paper's choice): A_a = 0, B_a = C_a = I, D_a = 0.
+  static DisturbanceModel integrator(Index nd);
+  /// Two integrators per channel: a ramp-like disturbance.
+  static DisturbanceModel double_integrator(Index nd);
+  /// A lightly damped resonator per channel at @p freq_hz: a disturbance near that frequency.
+  static DisturbanceModel resonator(Index nd, double freq_hz, double damping = 0.01);
+  /// A first-order low-pass per channel with corner @p freq_hz (a coloured, bounded disturbance).
+  static DisturbanceModel low_pass(Index nd, double freq_hz);
+  /// Any LTI filter (continuous): inputs d* (nw), outputs d (nd).
+  static DisturbanceModel custom(const Matrix& Aa, const Matrix& Ba, const Matrix& Ca,
+                                 const Matrix& Da);
+  Index num_states() const { return Aa.rows(); }
+  Index num_noise_inputs() const { return Ba.cols(); }
+  Index num_disturbances() const { return Ca.rows(); }
+  /// Throws InvalidArgument naming the matrix when the blocks do not fit together.
+  void validate() const;
+};
+
+/// The tuning: noise intensities of the Kalman design (continuous-time, SI units).
+struct ObserverTuning {
+  /// r: sensor noise intensity (m²·s), R = r·I. 1 nm white noise sampled at 10 kHz is
+  /// r = σ² Ts = 1e-22 m²·s. Lower r: higher gain.
+  double r = 1e-22;
+  /// Optional full R (ny×ny, symmetric positive definite); overrides r when non-empty.
+  Matrix R;
+  /// Q: intensity of d* (nw×nw); default (empty): q·I with q below.
+  Matrix Q;
+  double q = 1.0;  ///< N²/s for the integrator model: a random walk of 1 N/√s
+  /// q_s: intensity of white actuator force noise (N²·s) per actuator, Q_s = B̃u q_s B̃uᵀ.
+  /// Must be > 0 for a stabilizing solution when the disturbance cannot drive all modes.
+  double q_s = 1e-8;
+  /// Throws InvalidArgument for r ≤ 0, q < 0, q_s < 0, wrong sizes.
+  void validate(Index ny, Index nw) const;
+};
+
+/// The augmented plant of (12).
+struct AugmentedPlant {
+  Matrix A, Bu, Bw, Cy, Cz, Cd, Dyu, Dzu;  ///< Bw: from d*, Cd: d = Cd [x; x_a]
+  Index nx = 0, na = 0;                    ///< plant and disturbance-model states
+};
+
+/// Builds (12) from a continuous standard plant and a disturbance model with
+/// model.num_disturbances() == plant.nd(). Throws InvalidArgument otherwise.
+AugmentedPlant augment(const StandardPlant& plant, const DisturbanceModel& model);
+
+/// How an observer design ended.
+enum class ObserverStatus {
+  kSuccess,
+  kNotDetectable,       ///< a mode of the augmented pair (A, C̃y) cannot be seen from y
+  kNotStabilizable,     ///< the noise does not reach a marginal mode (q_s = 0?)
+  kRiccatiFailure,      ///< the Riccati solver failed (see message)
+};
+
+/// An immutable observer design: the continuous gain (13)–(14) and its discrete
+/// current-estimator twin at the sample time ts.
+struct ObserverDesign {
+  ObserverStatus status = ObserverStatus::kRiccatiFailure;
+  std::string message;
+  AugmentedPlant plant;      ///< continuous augmented model
+  ObserverTuning tuning;
+  DisturbanceModel disturbance;
+  // Continuous design.
+  Matrix X;                  ///< CARE solution (error covariance)
+  Matrix L;                  ///< continuous gain, n×ny
+  CVector poles;             ///< eig(A − L C̃y)
+  RiccatiResult care;
+  // Discrete design (ts > 0).
+  double ts = 0.0;
+  Matrix Ad, Bud, Qd;        ///< ZOH model and process noise covariance
+  Matrix P;                  ///< a-priori covariance (DARE)
+  Matrix M;                  ///< current-estimator gain, n×ny
+  CVector discrete_poles;    ///< eig(Ad − Ad M C̃y)
+  RiccatiResult dare;
+  bool ok() const { return status == ObserverStatus::kSuccess; }
+  Index num_states() const { return plant.A.rows(); }
+  Index nu() const { return plant.Bu.cols(); }
+  Index ny() const { return plant.Cy.rows(); }
+  Index nz() const { return plant.Cz.rows(); }
+  Index nd() const { return plant.Cd.rows(); }
+};
+
+/// Designs the observer (continuous and, for ts > 0, discrete). Data-dependent failures come
+/// back in the status: an undetectable augmentation names the mode (its frequency) and the
+/// disturbance channel that no sensor sees. Throws InvalidArgument for caller mistakes (a
+/// discrete plant, r ≤ 0, sizes).
+ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceModel& model,
+                               const ObserverTuning& tuning, double ts);
+
+/// Thrown by observer() when a design failed.
+class ObserverDesignError : public ComputationError {
+ public:
+  using ComputationError::ComputationError;
+};
+/// design_observer, throwing ObserverDesignError on a failed status.
+ObserverDesign observer(const StandardPlant& plant, const DisturbanceModel& model,
+                        const ObserverTuning& tuning, double ts);
+
+/// The continuous observer (11) as a StateSpace: inputs [u; y], outputs [ẑ; d̂].
+StateSpace continuous_observer_system(const ObserverDesign& design);
+/// The discrete current estimator as a StateSpace (ts = design.ts): inputs [u(k−1); y(k)],
+/// outputs [ẑ(k); d̂(k)]; its state is x̂(k−1).
+StateSpace discrete_observer_system(const ObserverDesign& design);
+
+/// The real-time observer: preallocated at construction; step() never allocates.
+class ObserverRuntime {
+ public:
+  explicit ObserverRuntime(const ObserverDesign& design);
+  /// Sets x̂ to @p x0 (empty: zero).
+  void reset(const Vector& x0 = Vector());
+  /// One sample: @p u_prev the input held over the last interval (nu), @p y the sensors now
+  /// (ny). Updates the estimate; read it with z_hat() and d_hat(). No allocation.
+  void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
+  const Vector& z_hat() const { return z_hat_; }
+  const Vector& d_hat() const { return d_hat_; }
+  const Vector& state() const { return x_; }
+
+  /// Runs the observer over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny).
+  /// Returns [ẑ d̂] (N×(nz+nd)), using u(k−1) at step k (u(−1) = 0).
+  Matrix run(const Matrix& u, const Matrix& y);
+
+ private:
+  // Immutable model, copied once.
+  Matrix Ad_, Bud_, Cy_, Dyu_, Cz_, Dzu_, Cd_, M_;
+  // Workspace.
+  Vector x_, x_pred_, innov_, z_hat_, d_hat_;
+};
+
+}  // namespace poise

@@ -1,0 +1,126 @@
+/// @file
+/// Validation of point-of-interest estimators on the closed loop (METHOD.md §1, §5): the
+/// transfer from the disturbance d to the estimation error e_ẑ = z − ẑ (7) in the frequency
+/// domain, the sensor-noise price of a high gain, the r trade-off, and time-domain runs with
+/// the moving average (MA, (2)) and moving standard deviation (MSD, (3)) of e_ẑ.
+///
+/// The estimators compared are the rigid-body map ẑ_RB = T y (4) and discrete observers
+/// (ObserverDesign). The loop is sampled at Ts: the plant P̃ (continuous, inputs [u; d],
+/// outputs [y; z]) behind a zero-order hold, the discrete controller u = −K y (with a one-sample
+/// delay when configured), and each observer driven by u(k−1) and y(k).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "poise/core/frf.h"
+#include "poise/core/standard_plant.h"
+#include "poise/core/time_record.h"
+#include "poise/ident/frf_estimate.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/simulate.h"
+#include "poise/stage/stage.h"
+
+namespace poise {
+
+/// The sampled feedback loop an estimator runs in.
+struct LoopModel {
+  StandardPlant plant;     ///< continuous true plant (inputs [u; d], outputs [y; z])
+  StateSpace controller;   ///< discrete, input e = r − y (ny), output u (nu)
+  bool computational_delay = false;
+  double ts = 0.0;
+  Matrix T;                ///< nz×ny rigid-body map, ẑ_RB = T y
+};
+
+/// The loop of the virtual stage: its full modal plant, its controller and T.
+LoopModel stage_loop(const Stage& stage);
+
+/// |d → e_ẑ| and the other transfers, per estimator, at a set of frequencies.
+struct ErrorResponse {
+  Vector freq_hz;
+  std::vector<std::string> names;     ///< "rb", then the observer names
+  std::vector<CVector> d_to_ez;       ///< complex d → e_ẑ (first disturbance, first z), m/N
+  std::vector<CVector> d_to_dhat;     ///< d → d̂ (observers only; empty vector for rb)
+  /// 95 % bounds of |d → e_ẑ| (from measured FRFs only; empty otherwise): lower, upper.
+  std::vector<Vector> lower, upper;
+};
+
+/// d → e_ẑ with the true (model) loop, for ẑ_RB and each observer (exact, from the sampled
+/// plant's frequency response). Observers need a discrete design at the loop's ts.
+ErrorResponse disturbance_error_response(const LoopModel& loop,
+                                         const std::vector<const ObserverDesign*>& observers,
+                                         const std::vector<std::string>& names,
+                                         const Vector& freq_hz);
+
+/// d → e_ẑ from a measured FRF P̂ (inputs [u; d], outputs [y; z], with covariance) in place of
+/// the plant: the paper's Fig. 7. The 95 % bounds of |d → e_ẑ| come from @p draws Monte-Carlo
+/// samples of P̂ from its circular complex Gaussian covariance (seeded).
+ErrorResponse disturbance_error_response_measured(
+    const FrfEstimate& measured, const LoopModel& loop,
+    const std::vector<const ObserverDesign*>& observers, const std::vector<std::string>& names,
+    Index draws = 400, std::uint64_t seed = 1);
+
+/// RMS of e_ẑ caused by white sensor noise of standard deviation @p sigma_m on every sensor
+/// (per sample), for one estimator (nullptr: ẑ_RB), by integrating |noise → e_ẑ|² over
+/// 0..fs/2 on @p lines lines.
+double noise_error_rms(const LoopModel& loop, const ObserverDesign* observer, double sigma_m,
+                       Index lines = 8000);
+
+/// RMS of e_ẑ caused by a random-walk disturbance of intensity @p q (N²/s, PSD q/ω²) over
+/// f_min_hz..fs/2 (the band below f_min_hz is left out: a random walk has unbounded power there).
+double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observer, double q,
+                             double f_min_hz = 0.1, Index lines = 8000);
+
+/// One point of the r trade-off.
+struct TradeoffPoint {
+  double r = 0;
+  bool ok = false;               ///< the design succeeded
+  double noise_rms = 0;          ///< noise_error_rms at the given σ
+  double disturbance_rms = 0;    ///< disturbance_error_rms at the given q
+  double total_rms = 0;          ///< √(noise² + disturbance²)
+  double gain_1hz = 0;           ///< |d → e_ẑ| at 1 Hz (m/N)
+};
+struct Tradeoff {
+  std::vector<TradeoffPoint> points;
+  double recommended_r = 0;      ///< the r of the smallest total_rms
+  double rb_noise_rms = 0, rb_disturbance_rms = 0;
+};
+/// Designs an observer for each r in @p r_values on @p model and evaluates it in @p loop.
+Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
+                 const DisturbanceModel& disturbance, ObserverTuning tuning,
+                 const Vector& r_values, double sigma_m, double q);
+
+/// Moving average (2) and moving standard deviation (3) of e over a centred window of
+/// @p window samples, for every sample where the window fits (N − window + 1 values).
+struct MovingStats {
+  Vector ma, msd;
+};
+MovingStats moving_stats(const Vector& e, Index window);
+
+/// Metrics of one estimator in one run.
+struct EstimateMetrics {
+  double rms_ez = 0;       ///< RMS of e_ẑ after the transient (m)
+  double max_abs_ma = 0;   ///< max |MA| (m)
+  double max_msd = 0;      ///< max MSD (m)
+  double d_rel_error = 0;  ///< RMS(d̂ − d)/RMS(d) (observers; 0 for ẑ_RB)
+};
+
+/// A time-domain validation run: the record, the estimates and the metrics.
+struct TimeDomainRun {
+  std::string name;
+  TimeRecord record;
+  std::vector<std::string> names;      ///< "rb", observers
+  std::vector<Vector> z_hat, d_hat;    ///< per estimator (d_hat empty for rb)
+  std::vector<EstimateMetrics> metrics;
+  Index transient = 0;                 ///< samples left out of the metrics
+  Index window = 0;                    ///< MA/MSD window (samples)
+};
+
+/// Runs @p scenario on the stage and the estimators on its record.
+TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
+                              const std::string& name,
+                              const std::vector<const ObserverDesign*>& observers,
+                              const std::vector<std::string>& names, Index transient,
+                              Index window);
+
+}  // namespace poise

@@ -1,0 +1,47 @@
+// poise demo: the whole chain on the built-in prototype stage.
+#include <filesystem>
+#include <iostream>
+
+#include "command.h"
+#include "poise/io/atomic_file.h"
+#include "poise/io/demo.h"
+#include "poise/io/stage_config.h"
+
+namespace poise::cli {
+namespace {
+
+void setup(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "demo",
+      "Run the whole chain on the built-in stage: closed-loop multisine experiments, FRF with "
+      "95 % bounds, models P1 and P2, two observers, frequency- and time-domain validation.");
+  struct Args {
+    std::string out = "out/demo";
+    std::string config;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("--out", args->out, "Output directory (summary.json, data.json, report.html)")
+      ->capture_default_str();
+  cmd->add_option("--config", args->config, "Stage configuration (TOML); default: built-in stage");
+  cmd->add_flag("--json", args->json, "Print summary.json on stdout");
+  cmd->footer(
+      "Example:\n  poise demo --out out/demo\n  poise demo --config my_stage.toml --out out/mine\n"
+      "Writes DIR/summary.json (documented keys, docs/formats.md) and DIR/data.json.");
+  cmd->callback([args, &global]() {
+    DemoOptions options;
+    if (!args->config.empty()) options.stage = stage_config_from_file(args->config);
+    const DemoOutput result =
+        run_demo(options, [&](const std::string& s) { progress(global, s); });
+    const std::filesystem::path dir(args->out);
+    write_file_atomic(dir / "data.json", result.data.dump());
+    write_file_atomic(dir / "summary.json", result.summary.dump(2) + "\n");
+    if (args->json) std::cout << result.summary.dump(2) << std::endl;
+    std::cout << (dir / "summary.json").string() << std::endl;
+  });
+}
+
+const bool registered = register_command({"demo", 80, setup});
+
+}  // namespace
+}  // namespace poise::cli

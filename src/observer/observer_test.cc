@@ -1,0 +1,218 @@
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+#include "poise/core/error.h"
+#include "poise/core/frf.h"
+#include "poise/linalg/gains.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/simulate.h"
+#include "poise/stage/stage.h"
+
+// Allocation counter for the zero-allocation test of ObserverRuntime::step.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace poise {
+namespace {
+
+const Stage& default_stage() {
+  static const Stage stage(default_stage_config());
+  return stage;
+}
+
+// A small continuous standard plant: two rigid modes (heave, pitch) and one flexible mode,
+// two actuators, two sensors, one disturbance.
+StandardPlant small_plant() {
+  const double m = 12.0, J = 0.4, w = 2 * M_PI * 120.0, zeta = 0.01;
+  Matrix A = Matrix::Zero(6, 6);
+  A(0, 1) = 1;
+  A(2, 3) = 1;
+  A(4, 5) = 1;
+  A(5, 4) = -w * w;
+  A(5, 5) = -2 * zeta * w;
+  Matrix Bu(6, 2), Bd(6, 1), Cy(2, 6), Cz(1, 6);
+  Bu << 0, 0, 1 / m, 1 / m, 0, 0, 0.25 / J, -0.25 / J, 0, 0, 0.2, 0.2;
+  Bd << 0, 1 / m, 0, 0.05 / J, 0, -0.25;
+  Cy << 1, 0, 0.28, 0, 0.1, 0, 1, 0, -0.28, 0, 0.1, 0;
+  Cz << 1, 0, 0.05, 0, -0.2, 0;
+  return StandardPlant::from_blocks(A, Bu, Bd, Cy, Cz, Matrix::Zero(2, 2), Matrix::Zero(2, 1),
+                                    Matrix::Zero(1, 2), Matrix::Zero(1, 1));
+}
+
+TEST(Augment, BlocksFollowEquation12) {
+  const auto p = small_plant();
+  const auto a = augment(p, DisturbanceModel::integrator(1));
+  ASSERT_EQ(a.A.rows(), 7);
+  EXPECT_EQ(a.nx, 6);
+  EXPECT_EQ(a.na, 1);
+  EXPECT_TRUE(a.A.topRightCorner(6, 1).isApprox(p.Bd()));
+  EXPECT_EQ(a.A(6, 6), 0.0);
+  EXPECT_EQ(a.Bw(6, 0), 1.0);
+  EXPECT_EQ(a.Cd(0, 6), 1.0);
+  EXPECT_EQ(a.Bu(6, 0), 0.0);
+  EXPECT_THROW(augment(p, DisturbanceModel::integrator(2)), InvalidArgument);
+}
+
+TEST(Design, ContinuousGainIsTheKalmanGainAndStable) {
+  const auto p = small_plant();
+  ObserverTuning t;
+  t.r = 1e-22;
+  t.q = 1.0;
+  t.q_s = 1e-8;
+  const auto d = observer(p, DisturbanceModel::integrator(1), t, 1e-4);
+  ASSERT_TRUE(d.ok()) << d.message;
+  for (Index i = 0; i < d.poles.size(); ++i) EXPECT_LT(d.poles(i).real(), 0.0);
+  for (Index i = 0; i < d.discrete_poles.size(); ++i) EXPECT_LT(std::abs(d.discrete_poles(i)), 1.0);
+  // L from lqe with G = I and the same Qn.
+  const auto& a = d.plant;
+  const Matrix Qn = a.Bw * a.Bw.transpose() * t.q + t.q_s * a.Bu * a.Bu.transpose();
+  const auto k = lqe(a.A, Matrix::Identity(7, 7), a.Cy, Qn, t.r * Matrix::Identity(2, 2));
+  EXPECT_LT((k.K - d.L).norm(), 1e-6 * d.L.norm());
+  // Relative residual of (13).
+  const Matrix res = d.X * a.A.transpose() + a.A * d.X -
+                     d.X * a.Cy.transpose() * a.Cy * d.X / t.r + Qn;
+  const double scale = Qn.norm() + 2 * a.A.norm() * d.X.norm() +
+                       d.X.squaredNorm() * a.Cy.squaredNorm() / t.r;
+  EXPECT_LT(res.norm() / scale, 1e-10);
+}
+
+TEST(Design, DiscreteAgreesWithContinuousBelowATenthOfTheSampleRate) {
+  const auto p = small_plant();
+  ObserverTuning t;
+  t.r = 1e-20;
+  const double ts = 1e-4;
+  const auto d = observer(p, DisturbanceModel::integrator(1), t, ts);
+  const StateSpace oc = continuous_observer_system(d);
+  const StateSpace od = discrete_observer_system(d);
+  // Compare the y → [ẑ; d̂] transfer (the u path of the discrete observer carries the held
+  // input, one sample later by construction).
+  const Vector f = logspace_hz(0.5, 1000.0, 30);
+  const auto fc = frequency_response(oc.subsystem({2, 3}, {0, 1}), f);
+  const auto fd = frequency_response(od.subsystem({2, 3}, {0, 1}), f);
+  // Sampling costs a half-sample delay, so the two agree to first order in ωTs: the relative
+  // difference stays below ωTs (twice the half-sample figure) up to a tenth of the sample rate,
+  // and levels off towards DC at the small difference between the discrete and the continuous
+  // Kalman gains (1e-3).
+  for (Index k = 0; k < f.size(); ++k) {
+    const double err = (fc.at(k) - fd.at(k)).norm() / fc.at(k).norm();
+    const double wts = 2 * M_PI * f(k) * ts;
+    EXPECT_LT(err, 1e-3 + wts) << f(k) << " Hz";
+  }
+}
+
+TEST(Design, BadDesignsAreRefusedClearly) {
+  const auto p = small_plant();
+  ObserverTuning t;
+  t.r = 0.0;
+  EXPECT_THROW(design_observer(p, DisturbanceModel::integrator(1), t, 1e-4), InvalidArgument);
+  t.r = -1;
+  try {
+    design_observer(p, DisturbanceModel::integrator(1), t, 1e-4);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("r: expected a positive"), std::string::npos);
+  }
+  t.r = 1e-22;
+  // A disturbance that reaches no sensor.
+  const auto q = StandardPlant::from_blocks(p.A(), p.Bu(), Matrix::Zero(6, 1), p.Cy(), p.Cz(),
+                                            p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
+  const auto d1 = design_observer(q, DisturbanceModel::integrator(1), t, 1e-4);
+  EXPECT_EQ(d1.status, ObserverStatus::kNotDetectable);
+  EXPECT_NE(d1.message.find("d1 reaches no sensor"), std::string::npos) << d1.message;
+  EXPECT_THROW(observer(q, DisturbanceModel::integrator(1), t, 1e-4), ObserverDesignError);
+  // Sensors that cannot see the rigid-body mode: the augmentation is not detectable.
+  Matrix Cy = p.Cy();
+  Cy.col(0).setZero();
+  const auto blind = StandardPlant::from_blocks(p.A(), p.Bu(), p.Bd(), Cy, p.Cz(), p.Dyu(),
+                                                p.Dyd(), p.Dzu(), p.Dzd());
+  const auto d2 = design_observer(blind, DisturbanceModel::integrator(1), t, 1e-4);
+  EXPECT_EQ(d2.status, ObserverStatus::kNotDetectable);
+  EXPECT_NE(d2.message.find("not detectable"), std::string::npos) << d2.message;
+  // Without actuator noise one disturbance force cannot drive both rigid-body double
+  // integrators: the filter Riccati equation has no stabilizing solution.
+  t.q_s = 0.0;
+  const auto d3 = design_observer(p, DisturbanceModel::integrator(1), t, 1e-4);
+  EXPECT_EQ(d3.status, ObserverStatus::kNotStabilizable) << d3.message;
+}
+
+TEST(Runtime, StepDoesNotAllocate) {
+  const auto d = observer(small_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
+  ObserverRuntime rt(d);
+  Vector u = Vector::Constant(2, 0.1), y = Vector::Constant(2, 1e-9);
+  rt.step(u, y);
+  const long before = g_allocations.load();
+  for (int k = 0; k < 1000; ++k) rt.step(u, y);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(rt.z_hat().allFinite());
+}
+
+TEST(Runtime, MatchesTheDiscreteObserverSystem) {
+  const auto d = observer(small_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
+  ObserverRuntime rt(d);
+  Matrix u = Matrix::Random(200, 2), y = 1e-6 * Matrix::Random(200, 2);
+  const Matrix out = rt.run(u, y);
+  // The StateSpace form fed with [u(k−1), y(k)].
+  const StateSpace od = discrete_observer_system(d);
+  Vector xi = Vector::Zero(od.num_states());
+  Vector in(4);
+  for (Index k = 0; k < 200; ++k) {
+    in << (k > 0 ? u(k - 1, 0) : 0.0), (k > 0 ? u(k - 1, 1) : 0.0), y(k, 0), y(k, 1);
+    const Vector o = od.C() * xi + od.D() * in;
+    EXPECT_NEAR(o(0), out(k, 0), 1e-9 * (1e-6 + std::abs(out(k, 0))));
+    EXPECT_NEAR(o(1), out(k, 1), 1e-9 * (1.0 + std::abs(out(k, 1))));
+    xi = od.A() * xi + od.B() * in;
+  }
+}
+
+TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {
+  const Stage& stage = default_stage();
+  const StandardPlant plant = stage.standard_plant();
+  const double fs = stage.config().fs_hz;
+  ObserverTuning t;
+  t.r = 1e-22;  // 1 nm at 10 kHz
+  const auto d = observer(plant, DisturbanceModel::integrator(1), t, 1.0 / fs);
+  SimulationScenario sc;
+  sc.num_samples = 5000;
+  sc.sensor_noise_m = 1e-9;
+  sc.disturbance.constant_n = 1.0;
+  const TimeRecord rec = simulate_closed_loop(stage, sc);
+  ObserverRuntime rt(d);
+  const Matrix est = rt.run(rec.u, rec.y);
+  const Index settle = 2500;
+  const Vector ez = rec.z.col(0).tail(rec.num_samples() - settle) -
+                    est.col(0).tail(rec.num_samples() - settle);
+  const Vector ez_rb = rec.z.col(0).tail(rec.num_samples() - settle) -
+                       (rec.y * stage.rigid_body_T().transpose()).col(0).tail(
+                           rec.num_samples() - settle);
+  const double rms = std::sqrt(ez.squaredNorm() / ez.size());
+  const double rms_rb = std::sqrt(ez_rb.squaredNorm() / ez_rb.size());
+  const double mean = ez.mean();
+  // The rigid-body estimate carries the static deflection; the observer only noise.
+  EXPECT_LT(rms, 3e-9) << "observer RMS " << rms << " rigid-body RMS " << rms_rb;
+  EXPECT_LT(std::abs(mean), 1e-9);
+  EXPECT_GT(rms_rb, 10 * rms);
+  // d̂ converges to the applied force.
+  EXPECT_NEAR(est.col(1).tail(1000).mean(), 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace poise

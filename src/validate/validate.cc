@@ -1,0 +1,365 @@
+#include "poise/validate/validate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "poise/core/discretize.h"
+#include "poise/core/error.h"
+
+namespace poise {
+
+LoopModel stage_loop(const Stage& stage) {
+  LoopModel loop;
+  loop.plant = stage.standard_plant();
+  loop.controller = stage.controller();
+  loop.computational_delay = stage.config().computational_delay;
+  loop.ts = 1.0 / stage.config().fs_hz;
+  loop.T = stage.rigid_body_T();
+  return loop;
+}
+
+namespace {
+
+// Everything the loop algebra needs at one frequency.
+struct LoopAt {
+  CMatrix P;   // sampled plant, (ny+nz)×(nu+nd)
+  CMatrix K;   // controller incl. delay, nu×ny
+  Complex zinv;
+};
+
+// The frequency responses of the loop pieces at the given frequencies.
+struct LoopFrf {
+  FrfData plant, controller;
+  std::vector<FrfData> observers;
+};
+
+LoopFrf loop_frf(const LoopModel& loop, const std::vector<const ObserverDesign*>& observers,
+                 const Vector& f, bool with_plant = true) {
+  LoopFrf out;
+  if (with_plant) out.plant = frequency_response(c2d(loop.plant.system(), loop.ts), f);
+  out.controller = frequency_response(loop.controller, f);
+  for (const ObserverDesign* o : observers) {
+    POISE_THROW_UNLESS(o != nullptr && o->ok(), "observers: expected successful designs");
+    POISE_THROW_UNLESS(std::abs(o->ts - loop.ts) <= 1e-12 * loop.ts,
+                       "observers: expected designs at the loop's sample time " +
+                           std::to_string(loop.ts) + " s, got " + std::to_string(o->ts) + " s");
+    out.observers.push_back(frequency_response(discrete_observer_system(*o), f));
+  }
+  return out;
+}
+
+// d → [e_rb, e_obs..., dhat_obs...] at one frequency for the first disturbance and first z.
+struct DisturbancePaths {
+  Complex e_rb;
+  std::vector<Complex> e_obs, dhat;
+};
+
+DisturbancePaths disturbance_paths(const CMatrix& P, const CMatrix& K, Complex zinv,
+                                   const std::vector<CMatrix>& O, const Matrix& T, Index nu,
+                                   Index ny, Index nz, bool delay) {
+  const Index nd = P.cols() - nu;
+  const CMatrix Kd = delay ? CMatrix(K * zinv) : K;
+  const CMatrix Pyu = P.topLeftCorner(ny, nu), Pyd = P.topRightCorner(ny, nd);
+  const CMatrix Pzu = P.bottomLeftCorner(nz, nu), Pzd = P.bottomRightCorner(nz, nd);
+  const CMatrix Sy =
+      (CMatrix::Identity(ny, ny) + Pyu * Kd).partialPivLu().solve(Pyd);  // y per d
+  const CMatrix U = -Kd * Sy;
+  const CMatrix Z = Pzu * U + Pzd;
+  DisturbancePaths r;
+  r.e_rb = (Z - T.cast<Complex>() * Sy)(0, 0);
+  for (const CMatrix& o : O) {
+    const CMatrix est = o.leftCols(nu) * (zinv * U) + o.rightCols(ny) * Sy;
+    r.e_obs.push_back((Z - est.topRows(nz))(0, 0));
+    r.dhat.push_back(est(nz, 0));
+  }
+  return r;
+}
+
+}  // namespace
+
+ErrorResponse disturbance_error_response(const LoopModel& loop,
+                                         const std::vector<const ObserverDesign*>& observers,
+                                         const std::vector<std::string>& names,
+                                         const Vector& freq_hz) {
+  POISE_THROW_UNLESS(names.size() == observers.size(),
+                     "names: expected one name per observer");
+  POISE_THROW_UNLESS(loop.plant.nd() > 0 && loop.plant.nz() > 0,
+                     "loop: the plant needs a disturbance input and a performance output");
+  const LoopFrf fr = loop_frf(loop, observers, freq_hz);
+  const Index nu = loop.plant.nu(), ny = loop.plant.ny(), nz = loop.plant.nz();
+  ErrorResponse out;
+  out.freq_hz = freq_hz;
+  out.names.push_back("rb");
+  for (const auto& n : names) out.names.push_back(n);
+  const Index nf = freq_hz.size(), no = static_cast<Index>(observers.size());
+  out.d_to_ez.assign(static_cast<size_t>(no + 1), CVector(nf));
+  out.d_to_dhat.assign(static_cast<size_t>(no + 1), CVector(nf));
+  out.d_to_dhat[0].resize(0);
+  for (Index k = 0; k < nf; ++k) {
+    const Complex zinv = std::exp(Complex(0, -2 * M_PI * freq_hz(k) * loop.ts));
+    std::vector<CMatrix> O;
+    for (const auto& o : fr.observers) O.push_back(o.at(k));
+    const auto paths = disturbance_paths(fr.plant.at(k), fr.controller.at(k), zinv, O, loop.T,
+                                         nu, ny, nz, loop.computational_delay);
+    out.d_to_ez[0](k) = paths.e_rb;
+    for (Index i = 0; i < no; ++i) {
+      out.d_to_ez[static_cast<size_t>(i + 1)](k) = paths.e_obs[static_cast<size_t>(i)];
+      out.d_to_dhat[static_cast<size_t>(i + 1)](k) = paths.dhat[static_cast<size_t>(i)];
+    }
+  }
+  return out;
+}
+
+ErrorResponse disturbance_error_response_measured(
+    const FrfEstimate& measured, const LoopModel& loop,
+    const std::vector<const ObserverDesign*>& observers, const std::vector<std::string>& names,
+    Index draws, std::uint64_t seed) {
+  POISE_THROW_UNLESS(names.size() == observers.size(),
+                     "names: expected one name per observer");
+  const FrfData& frf = measured.frf;
+  const Index nu = loop.plant.nu(), ny = loop.plant.ny(), nz = loop.plant.nz();
+  const Index p = frf.num_outputs(), m = frf.num_inputs();
+  POISE_THROW_UNLESS(p == ny + nz && m == nu + loop.plant.nd(),
+                     "measured: expected an FRF of " + shape_string(ny + nz, m) +
+                         " (outputs [y; z], inputs [u; d]), got " + shape_string(p, m));
+  POISE_THROW_UNLESS(frf.has_covariance(), "measured: the FRF carries no covariance");
+  POISE_THROW_UNLESS(draws >= 20, "draws: expected at least 20 Monte-Carlo draws");
+  const Vector& f = frf.freq_hz();
+  const LoopFrf fr = loop_frf(loop, observers, f, /*with_plant=*/false);
+  const Index nf = f.size(), no = static_cast<Index>(observers.size());
+  ErrorResponse out;
+  out.freq_hz = f;
+  out.names.push_back("rb");
+  for (const auto& n : names) out.names.push_back(n);
+  out.d_to_ez.assign(static_cast<size_t>(no + 1), CVector(nf));
+  out.d_to_dhat.assign(static_cast<size_t>(no + 1), CVector(nf));
+  out.d_to_dhat[0].resize(0);
+  out.lower.assign(static_cast<size_t>(no + 1), Vector(nf));
+  out.upper.assign(static_cast<size_t>(no + 1), Vector(nf));
+  std::mt19937_64 gen(seed);
+  std::normal_distribution<double> nd;
+  std::vector<std::vector<double>> mags(static_cast<size_t>(no + 1),
+                                        std::vector<double>(static_cast<size_t>(draws)));
+  for (Index k = 0; k < nf; ++k) {
+    const Complex zinv = std::exp(Complex(0, -2 * M_PI * f(k) * loop.ts));
+    std::vector<CMatrix> O;
+    for (const auto& o : fr.observers) O.push_back(o.at(k));
+    const auto nominal = disturbance_paths(frf.at(k), fr.controller.at(k), zinv, O, loop.T, nu,
+                                           ny, nz, loop.computational_delay);
+    out.d_to_ez[0](k) = nominal.e_rb;
+    for (Index i = 0; i < no; ++i) {
+      out.d_to_ez[static_cast<size_t>(i + 1)](k) = nominal.e_obs[static_cast<size_t>(i)];
+      out.d_to_dhat[static_cast<size_t>(i + 1)](k) = nominal.dhat[static_cast<size_t>(i)];
+    }
+    // Circular complex Gaussian draws of vec P̂ with covariance C = V Λ Vᴴ.
+    Eigen::SelfAdjointEigenSolver<CMatrix> es(frf.covariance(k));
+    const Vector lambda = es.eigenvalues().cwiseMax(0.0);
+    const CMatrix S = es.eigenvectors() * lambda.cwiseSqrt().asDiagonal();
+    for (Index t = 0; t < draws; ++t) {
+      CVector w(p * m);
+      for (Index i = 0; i < p * m; ++i) w(i) = Complex(nd(gen), nd(gen)) / std::sqrt(2.0);
+      const CVector e = S * w;
+      CMatrix Pk = frf.at(k);
+      for (Index j = 0; j < m; ++j)
+        for (Index i = 0; i < p; ++i) Pk(i, j) += e(i + p * j);
+      const auto paths = disturbance_paths(Pk, fr.controller.at(k), zinv, O, loop.T, nu, ny, nz,
+                                           loop.computational_delay);
+      mags[0][static_cast<size_t>(t)] = std::abs(paths.e_rb);
+      for (Index i = 0; i < no; ++i)
+        mags[static_cast<size_t>(i + 1)][static_cast<size_t>(t)] =
+            std::abs(paths.e_obs[static_cast<size_t>(i)]);
+    }
+    for (Index i = 0; i <= no; ++i) {
+      auto& v = mags[static_cast<size_t>(i)];
+      std::sort(v.begin(), v.end());
+      const auto at = [&](double q) {
+        return v[static_cast<size_t>(std::clamp<double>(std::round(q * (draws - 1)), 0, draws - 1))];
+      };
+      out.lower[static_cast<size_t>(i)](k) = at(0.025);
+      out.upper[static_cast<size_t>(i)](k) = at(0.975);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// Σ_j |noise_j → e_ẑ|² at each frequency of f.
+Vector noise_power(const LoopModel& loop, const ObserverDesign* obs, const Vector& f) {
+  std::vector<const ObserverDesign*> list;
+  if (obs) list.push_back(obs);
+  const LoopFrf fr = loop_frf(loop, list, f);
+  const Index nu = loop.plant.nu(), ny = loop.plant.ny(), nz = loop.plant.nz();
+  Vector power(f.size());
+  for (Index k = 0; k < f.size(); ++k) {
+    const Complex zinv = std::exp(Complex(0, -2 * M_PI * f(k) * loop.ts));
+    const CMatrix P = fr.plant.at(k);
+    const CMatrix Kd = loop.computational_delay ? CMatrix(fr.controller.at(k) * zinv)
+                                                : fr.controller.at(k);
+    const CMatrix Pyu = P.topLeftCorner(ny, nu), Pzu = P.bottomLeftCorner(nz, nu);
+    // u = −(I + Kd Pyu)⁻¹ Kd n;  y_meas = Pyu u + n;  z = Pzu u.
+    const CMatrix Un = -(CMatrix::Identity(nu, nu) + Kd * Pyu).partialPivLu().solve(Kd);
+    const CMatrix Ymeas = Pyu * Un + CMatrix::Identity(ny, ny);
+    const CMatrix Z = Pzu * Un;
+    CMatrix E;
+    if (obs) {
+      const CMatrix& o = fr.observers[0].at(k);
+      E = Z - (o.leftCols(nu) * (zinv * Un) + o.rightCols(ny) * Ymeas).topRows(nz);
+    } else {
+      E = Z - loop.T.cast<Complex>() * Ymeas;
+    }
+    power(k) = E.row(0).squaredNorm();
+  }
+  return power;
+}
+
+double disturbance_power_at(const LoopModel& loop, const ObserverDesign* obs, const Vector& f,
+                            Vector& out) {
+  std::vector<const ObserverDesign*> list;
+  std::vector<std::string> names;
+  if (obs) {
+    list.push_back(obs);
+    names.push_back("observer");
+  }
+  const ErrorResponse r = disturbance_error_response(loop, list, names, f);
+  out = r.d_to_ez.back().cwiseAbs2();
+  return 0.0;
+}
+
+}  // namespace
+
+double noise_error_rms(const LoopModel& loop, const ObserverDesign* observer, double sigma_m,
+                       Index lines) {
+  POISE_THROW_UNLESS(sigma_m >= 0, "sigma_m: expected ≥ 0");
+  POISE_THROW_UNLESS(lines >= 100, "lines: expected at least 100");
+  const double nyquist = 0.5 / loop.ts;
+  Vector f(lines);
+  for (Index i = 0; i < lines; ++i) f(i) = (i + 0.5) * nyquist / static_cast<double>(lines);
+  const Vector pw = noise_power(loop, observer, f);
+  // var = σ² · (2/fs) ∫₀^{fs/2} Σ|H|² df (midpoint rule).
+  const double var = sigma_m * sigma_m * 2.0 * loop.ts * pw.sum() * (nyquist / lines);
+  return std::sqrt(var);
+}
+
+double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observer, double q,
+                             double f_min_hz, Index lines) {
+  POISE_THROW_UNLESS(q >= 0, "q: expected ≥ 0");
+  POISE_THROW_UNLESS(f_min_hz > 0, "f_min_hz: expected > 0");
+  const double nyquist = 0.5 / loop.ts;
+  const Vector f = logspace_hz(f_min_hz, nyquist * 0.999, lines);
+  Vector h2;
+  disturbance_power_at(loop, observer, f, h2);
+  // var = 2 q ∫ |H(f)|²/(2πf)² df (trapezoid on the log grid).
+  double integral = 0;
+  for (Index i = 0; i + 1 < f.size(); ++i) {
+    const double g0 = h2(i) / std::pow(2 * M_PI * f(i), 2);
+    const double g1 = h2(i + 1) / std::pow(2 * M_PI * f(i + 1), 2);
+    integral += 0.5 * (g0 + g1) * (f(i + 1) - f(i));
+  }
+  return std::sqrt(2.0 * q * integral);
+}
+
+Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
+                 const DisturbanceModel& disturbance, ObserverTuning tuning,
+                 const Vector& r_values, double sigma_m, double q) {
+  Tradeoff out;
+  out.rb_noise_rms = noise_error_rms(loop, nullptr, sigma_m);
+  out.rb_disturbance_rms = disturbance_error_rms(loop, nullptr, q);
+  double best = std::numeric_limits<double>::infinity();
+  Vector f1(1);
+  f1 << 1.0;
+  for (Index i = 0; i < r_values.size(); ++i) {
+    TradeoffPoint pt;
+    pt.r = r_values(i);
+    tuning.r = pt.r;
+    const ObserverDesign d = design_observer(model, disturbance, tuning, loop.ts);
+    pt.ok = d.ok();
+    if (pt.ok) {
+      pt.noise_rms = noise_error_rms(loop, &d, sigma_m);
+      pt.disturbance_rms = disturbance_error_rms(loop, &d, q);
+      pt.total_rms = std::hypot(pt.noise_rms, pt.disturbance_rms);
+      pt.gain_1hz = std::abs(disturbance_error_response(loop, {&d}, {"o"}, f1).d_to_ez[1](0));
+      if (pt.total_rms < best) {
+        best = pt.total_rms;
+        out.recommended_r = pt.r;
+      }
+    }
+    out.points.push_back(pt);
+  }
+  return out;
+}
+
+MovingStats moving_stats(const Vector& e, Index window) {
+  POISE_THROW_UNLESS(window >= 1, "window: expected at least 1 sample");
+  POISE_THROW_UNLESS(e.size() >= window, "window: longer than the signal");
+  const Index n = e.size() - window + 1;
+  const double mean = e.mean();
+  // Running sums of the centred signal (centring keeps MSD² = E[e²] − MA² accurate).
+  Vector c1(e.size() + 1), c2(e.size() + 1);
+  c1(0) = c2(0) = 0;
+  for (Index i = 0; i < e.size(); ++i) {
+    const double v = e(i) - mean;
+    c1(i + 1) = c1(i) + v;
+    c2(i + 1) = c2(i) + v * v;
+  }
+  MovingStats s{Vector(n), Vector(n)};
+  for (Index k = 0; k < n; ++k) {
+    const double m1 = (c1(k + window) - c1(k)) / window;
+    const double m2 = (c2(k + window) - c2(k)) / window;
+    s.ma(k) = m1 + mean;
+    s.msd(k) = std::sqrt(std::max(0.0, m2 - m1 * m1));
+  }
+  return s;
+}
+
+namespace {
+EstimateMetrics metrics_of(const Vector& ez, Index window) {
+  EstimateMetrics m;
+  m.rms_ez = std::sqrt(ez.squaredNorm() / static_cast<double>(ez.size()));
+  const MovingStats s = moving_stats(ez, std::min<Index>(window, ez.size()));
+  m.max_abs_ma = s.ma.cwiseAbs().maxCoeff();
+  m.max_msd = s.msd.maxCoeff();
+  return m;
+}
+}  // namespace
+
+TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
+                              const std::string& name,
+                              const std::vector<const ObserverDesign*>& observers,
+                              const std::vector<std::string>& names, Index transient,
+                              Index window) {
+  POISE_THROW_UNLESS(names.size() == observers.size(),
+                     "names: expected one name per observer");
+  POISE_THROW_UNLESS(transient >= 0 && transient + window <= scenario.num_samples,
+                     "transient: expected 0 ≤ transient and transient + window ≤ num_samples");
+  TimeDomainRun run;
+  run.name = name;
+  run.transient = transient;
+  run.window = window;
+  run.record = simulate_closed_loop(stage, scenario);
+  const TimeRecord& rec = run.record;
+  const Index N = rec.num_samples(), keep = N - transient;
+  const Vector z = rec.z.col(0);
+  const Vector d = rec.d.col(0);
+  const Vector d_keep = d.tail(keep);
+  const double d_rms = std::sqrt(d_keep.squaredNorm() / keep);
+  run.names.push_back("rb");
+  run.z_hat.push_back((rec.y * stage.rigid_body_T().transpose()).col(0));
+  run.d_hat.push_back(Vector());
+  run.metrics.push_back(metrics_of((z - run.z_hat[0]).tail(keep), window));
+  for (size_t i = 0; i < observers.size(); ++i) {
+    ObserverRuntime rt(*observers[i]);
+    const Matrix est = rt.run(rec.u, rec.y);
+    run.names.push_back(names[i]);
+    run.z_hat.push_back(est.col(0));
+    run.d_hat.push_back(est.col(est.cols() - 1));
+    EstimateMetrics m = metrics_of((z - est.col(0)).tail(keep), window);
+    const Vector dd = (est.col(est.cols() - 1) - d).tail(keep);
+    m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms : 0.0;
+    run.metrics.push_back(m);
+  }
+  return run;
+}
+
+}  // namespace poise
