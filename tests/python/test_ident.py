@@ -1,0 +1,79 @@
+"""Identification layer from Python: multisine spectrum, FRF coverage on the virtual stage,
+P2 resonance, files."""
+import os
+import tempfile
+
+import numpy as np
+import pytest
+
+import poise
+
+
+def test_multisine_energy_only_on_lines():
+    ms = poise.design_multisine(fs_hz=2000, f0_hz=2, f_min_hz=3, f_max_hz=200,
+                                lines=poise.LineSet.RANDOM_ODD, crest_iterations=10)
+    X = np.fft.rfft(ms.signal)
+    on = np.zeros(X.size, bool)
+    on[list(ms.line_bins)] = True
+    assert np.sum(np.abs(X[~on]) ** 2) < 1e-24 * np.sum(np.abs(X[on]) ** 2)
+    np.testing.assert_allclose(np.abs(X[list(ms.line_bins)]), ms.period / 2 * ms.amplitudes, rtol=1e-9)
+    assert ms.crest_factor == pytest.approx(np.max(np.abs(ms.signal)) / np.sqrt(np.mean(ms.signal ** 2)))
+    with pytest.raises(ValueError, match="f0_hz"):
+        poise.design_multisine(f0_hz=3.0)
+    with pytest.raises(ValueError, match="unknown option"):
+        poise.design_multisine(nonsense=1)
+
+
+@pytest.fixture(scope="module")
+def identified():
+    stage = poise.Stage()
+    ms = poise.design_multisine(fs_hz=10000, f0_hz=2, f_max_hz=150)
+    opt = poise.ExperimentOptions()
+    opt.periods = 6
+    opt.transient_periods = 1
+    records = poise.run_identification_experiments(stage, ms, opt)
+    est = poise.estimate_frf(records)
+    sysd = poise.c2d(stage.standard_plant()["system"], 1e-4)
+    truth = poise.frequency_response(sysd, freq_hz=est.frf.freq_hz)
+    return stage, records, est, truth
+
+
+def test_true_frf_inside_bounds(identified):
+    stage, records, est, truth = identified
+    assert len(records) == stage.nu + 1
+    err = np.abs(est.frf.response - truth.response)
+    inside = np.mean(err <= est.bounds)
+    assert 0.88 < inside < 0.995, inside
+
+
+def test_p2_resonance(identified):
+    stage, _, est, _ = identified
+    opt = poise.FitOptions()
+    opt.num_modes = 1
+    res = poise.fit_modal(est, opt)
+    f1 = stage.modes_hz()[0]
+    assert res.report.modes[0].freq_hz == pytest.approx(f1, rel=0.01)
+    assert res.model["A"].shape == (8, 8)
+    assert res.model["nd"] == 1 and res.model["nz"] == 1
+    p1 = poise.fit_rigid_compliance(est)
+    assert p1.model["A"].shape == (6, 6)
+    assert p1.report.status == poise.FitStatus.CONVERGED
+
+
+def test_files_round_trip(identified):
+    _, records, est, _ = identified
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "rec.mat")
+        poise.write_time_record(p, records[0])
+        back = poise.read_time_record(p)
+        np.testing.assert_array_equal(back.y, records[0].y)
+        assert back.excited == 0
+        q = os.path.join(d, "frf.json")
+        poise.save_frf(q, est)
+        e2 = poise.load_frf(q)
+        np.testing.assert_allclose(e2.frf.response, est.frf.response, rtol=1e-15)
+        bad = os.path.join(d, "bad.csv")
+        with open(bad, "w") as f:
+            f.write("# fs_hz = 100\nr,u:u1\n1,2\n")
+        with pytest.raises(ValueError, match="bad.csv"):
+            poise.read_time_record(bad)
