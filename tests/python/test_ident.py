@@ -77,3 +77,32 @@ def test_files_round_trip(identified):
             f.write("# fs_hz = 100\nr,u:u1\n1,2\n")
         with pytest.raises(ValueError, match="bad.csv"):
             poise.read_time_record(bad)
+
+
+def test_cli_chain():
+    """poise excite → experiment → frf → fit, end to end, on a short excitation."""
+    import subprocess
+    build = os.environ.get("POISE_BUILD_DIR")
+    exe = os.path.abspath(os.path.join(build, "bin", "poise")) if build else None
+    if not exe or not os.path.exists(exe):
+        pytest.skip("poise executable not built")
+    with tempfile.TemporaryDirectory() as d:
+        run = lambda *a: subprocess.run([exe, "-q", *a], cwd=d, capture_output=True, text=True)
+        assert run("excite", "--f0", "5", "--out", "ex.json").returncode == 0
+        r = run("experiment", "--excitation", "ex.json", "--periods", "4", "--transient", "1",
+                "--format", "csv", "--out", "exp")
+        assert r.returncode == 0, r.stderr
+        files = r.stdout.split()
+        assert len(files) == 5
+        r = run("frf", *files, "--out", "frf.mat")
+        assert r.returncode == 0, r.stderr
+        r = run("fit", "--frf", "frf.mat", "--modes", "1", "--out", "p2.json")
+        assert r.returncode == 0, r.stderr
+        import json
+        with open(os.path.join(d, "p2.json")) as f:
+            model = json.load(f)
+        assert len(model["A"]) == 8
+        assert model["fit"]["modes"][0]["freq_hz"] == pytest.approx(poise.Stage().modes_hz()[0], rel=0.01)
+        bad = run("frf", files[0], "--out", "x.json")  # one record for five inputs
+        assert bad.returncode == 2 and "experiments" in bad.stderr
+        assert not os.path.exists(os.path.join(d, "x.json"))
