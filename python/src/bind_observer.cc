@@ -1,7 +1,111 @@
+// Python bindings of the observer layer: disturbance models, tuning, design, runtime, and the
+// demo pipeline (as JSON-compatible dictionaries).
 #include "bindings.h"
+#include "poise/io/demo.h"
+#include "poise/observer/observer.h"
 
 namespace poise::python {
 
-void bind_observer(py::module_& m) { (void)m; }
+void bind_observer(py::module_& m) {
+  py::class_<DisturbanceModel>(m, "DisturbanceModel",
+                               "Shaping filter d = H d* of the disturbance (eq. (9)).")
+      .def_static("integrator", &DisturbanceModel::integrator, py::arg("nd") = 1)
+      .def_static("double_integrator", &DisturbanceModel::double_integrator, py::arg("nd") = 1)
+      .def_static("resonator", &DisturbanceModel::resonator, py::arg("nd"), py::arg("freq_hz"),
+                  py::arg("damping") = 0.01)
+      .def_static("low_pass", &DisturbanceModel::low_pass, py::arg("nd"), py::arg("freq_hz"))
+      .def_static("custom", &DisturbanceModel::custom, py::arg("Aa"), py::arg("Ba"),
+                  py::arg("Ca"), py::arg("Da"))
+      .def_readonly("kind", &DisturbanceModel::kind)
+      .def_readonly("Aa", &DisturbanceModel::Aa)
+      .def_readonly("Ba", &DisturbanceModel::Ba)
+      .def_readonly("Ca", &DisturbanceModel::Ca)
+      .def_readonly("Da", &DisturbanceModel::Da);
+
+  py::class_<ObserverTuning>(m, "ObserverTuning", "Noise intensities of the Kalman design (SI).")
+      .def(py::init([](double r, double q, double q_s) {
+             ObserverTuning t;
+             t.r = r;
+             t.q = q;
+             t.q_s = q_s;
+             return t;
+           }),
+           py::arg("r") = 1e-22, py::arg("q") = 1.0, py::arg("q_s") = 1e-8)
+      .def_readwrite("r", &ObserverTuning::r)
+      .def_readwrite("q", &ObserverTuning::q)
+      .def_readwrite("q_s", &ObserverTuning::q_s)
+      .def_readwrite("R", &ObserverTuning::R)
+      .def_readwrite("Q", &ObserverTuning::Q);
+
+  py::enum_<ObserverStatus>(m, "ObserverStatus")
+      .value("success", ObserverStatus::kSuccess)
+      .value("not_detectable", ObserverStatus::kNotDetectable)
+      .value("not_stabilizable", ObserverStatus::kNotStabilizable)
+      .value("riccati_failure", ObserverStatus::kRiccatiFailure);
+
+  py::class_<ObserverDesign>(m, "ObserverDesign",
+                             "An observer design: continuous gain L and discrete gain M.")
+      .def_readonly("status", &ObserverDesign::status)
+      .def_readonly("message", &ObserverDesign::message)
+      .def_readonly("L", &ObserverDesign::L)
+      .def_readonly("X", &ObserverDesign::X)
+      .def_readonly("poles", &ObserverDesign::poles)
+      .def_readonly("ts", &ObserverDesign::ts)
+      .def_readonly("Ad", &ObserverDesign::Ad)
+      .def_readonly("Bd", &ObserverDesign::Bud)
+      .def_readonly("M", &ObserverDesign::M)
+      .def_readonly("P", &ObserverDesign::P)
+      .def_readonly("discrete_poles", &ObserverDesign::discrete_poles)
+      .def_property_readonly("nstates", &ObserverDesign::num_states)
+      .def("ok", &ObserverDesign::ok)
+      .def("continuous_system", &continuous_observer_system)
+      .def("discrete_system", &discrete_observer_system);
+
+  static py::exception<ObserverDesignError> design_error(m, "ObserverDesignError",
+                                                         PyExc_RuntimeError);
+  m.def(
+      "design_observer",
+      [](const StateSpace& plant, const DisturbanceModel& model, const ObserverTuning& tuning,
+         double ts, bool check) {
+        ObserverDesign d = design_observer(StandardPlant(plant), model, tuning, ts);
+        if (check && !d.ok()) throw ObserverDesignError("observer design failed: " + d.message);
+        return d;
+      },
+      py::arg("plant"), py::arg("model"), py::arg("tuning"), py::arg("ts"),
+      py::arg("check") = true,
+      "Designs the augmented disturbance observer for a standard plant (a StateSpace whose "
+      "channels carry the groups u, d, y, z). Raises ObserverDesignError on a failed status "
+      "unless check=False.");
+
+  py::class_<ObserverRuntime>(m, "ObserverRuntime", "The real-time current estimator.")
+      .def(py::init<const ObserverDesign&>(), py::arg("design"))
+      .def("reset", &ObserverRuntime::reset, py::arg("x0") = Vector())
+      .def("step",
+           [](ObserverRuntime& rt, const Vector& u_prev, const Vector& y) {
+             rt.step(u_prev, y);
+             return py::make_tuple(rt.z_hat(), rt.d_hat());
+           },
+           py::arg("u_prev"), py::arg("y"),
+           "One sample with the held input u(k−1) and the sensors y(k); returns (z_hat, d_hat).")
+      .def("run", &ObserverRuntime::run, py::arg("u"), py::arg("y"),
+           "Runs over a record (samples × channels); returns [z_hat d_hat] per sample.");
+
+  m.def(
+      "run_demo",
+      [](bool quick) {
+        DemoOptions o;
+        if (quick) {
+          o.periods = 4;
+          o.run_s = 0.6;
+          o.r_points = 5;
+        }
+        const DemoOutput out = run_demo(o);
+        py::module_ json = py::module_::import("json");
+        return py::make_tuple(json.attr("loads")(out.summary.dump()),
+                              json.attr("loads")(out.data.dump()));
+      },
+      py::arg("quick") = false,
+      "Runs the demo on the built-in stage; returns (summary, data) dictionaries.");
+}
 
 }  // namespace poise::python

@@ -19,18 +19,26 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::string out = "out/demo";
     std::string config;
     bool json = false;
+    bool quick = false;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--out", args->out, "Output directory (summary.json, data.json, report.html)")
       ->capture_default_str();
   cmd->add_option("--config", args->config, "Stage configuration (TOML); default: built-in stage");
   cmd->add_flag("--json", args->json, "Print summary.json on stdout");
+  cmd->add_flag("--quick", args->quick,
+                "Fewer periods and shorter runs (the test suite's end-to-end run)");
   cmd->footer(
       "Example:\n  poise demo --out out/demo\n  poise demo --config my_stage.toml --out out/mine\n"
       "Writes DIR/summary.json (documented keys, docs/formats.md) and DIR/data.json.");
   cmd->callback([args, &global]() {
     DemoOptions options;
     if (!args->config.empty()) options.stage = stage_config_from_file(args->config);
+    if (args->quick) {
+      options.periods = 4;
+      options.run_s = 0.6;
+      options.r_points = 5;
+    }
     const DemoOutput result =
         run_demo(options, [&](const std::string& s) { progress(global, s); });
     const std::filesystem::path dir(args->out);

@@ -329,50 +329,54 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
   POISE_THROW_UNLESS(d.ok(), "design: the observer design failed: " + d.message);
   POISE_THROW_UNLESS(d.ts > 0 && d.M.size() > 0,
                      "design: the runtime needs a discrete design (ts > 0)");
-  Ad_ = d.Ad;
-  Bud_ = d.Bud;
-  Cy_ = d.plant.Cy;
-  Dyu_ = d.plant.Dyu;
-  Cz_ = d.plant.Cz;
+  n_ = d.num_states();
+  nu_ = d.nu();
+  ny_ = d.ny();
+  nz_ = d.nz();
+  nd_ = d.nd();
+  const Matrix IMC = Matrix::Identity(n_, n_) - d.M * d.plant.Cy;
+  W_.resize(n_, n_ + nu_ + ny_);
+  W_ << IMC * d.Ad, IMC * d.Bud - d.M * d.plant.Dyu, d.M;
+  Cout_.resize(nz_ + nd_, n_);
+  Cout_ << d.plant.Cz, d.plant.Cd;
   Dzu_ = d.plant.Dzu;
-  Cd_ = d.plant.Cd;
-  M_ = d.M;
-  const Index n = Ad_.rows();
-  x_ = Vector::Zero(n);
-  x_pred_ = Vector::Zero(n);
-  innov_ = Vector::Zero(Cy_.rows());
-  z_hat_ = Vector::Zero(Cz_.rows());
-  d_hat_ = Vector::Zero(Cd_.rows());
+  v_ = Vector::Zero(n_ + nu_ + ny_);
+  x_ = Vector::Zero(n_);
+  out_ = Vector::Zero(nz_ + nd_);
+  z_hat_ = Vector::Zero(nz_);
+  d_hat_ = Vector::Zero(nd_);
 }
 
 void ObserverRuntime::reset(const Vector& x0) {
   if (x0.size() == 0) {
     x_.setZero();
   } else {
-    require_shape("x0", Matrix(x0), x_.size(), 1);
+    require_shape("x0", Matrix(x0), n_, 1);
     x_ = x0;
   }
 }
 
 void ObserverRuntime::step(const Eigen::Ref<const Vector>& u_prev,
                            const Eigen::Ref<const Vector>& y) {
-  // Each product writes into preallocated storage (noalias: no temporaries).
-  x_pred_.noalias() = Ad_ * x_;
-  x_pred_.noalias() += Bud_ * u_prev;
-  innov_ = y;
-  innov_.noalias() -= Cy_ * x_pred_;
-  innov_.noalias() -= Dyu_ * u_prev;
-  x_ = x_pred_;
-  x_.noalias() += M_ * innov_;
-  z_hat_.noalias() = Cz_ * x_;
+  if (u_prev.size() != nu_ || y.size() != ny_)
+    throw InvalidArgument("step: expected u_prev of " + std::to_string(nu_) + " and y of " +
+                          std::to_string(ny_) + " entries, got " + std::to_string(u_prev.size()) +
+                          " and " + std::to_string(y.size()));
+  // One product into preallocated storage (noalias: no temporaries).
+  v_.head(n_) = x_;
+  v_.segment(n_, nu_) = u_prev;
+  v_.tail(ny_) = y;
+  x_.noalias() = W_ * v_;
+  out_.noalias() = Cout_ * x_;
+  z_hat_ = out_.head(nz_);
   z_hat_.noalias() += Dzu_ * u_prev;
-  d_hat_.noalias() = Cd_ * x_;
+  d_hat_ = out_.tail(nd_);
 }
 
 Matrix ObserverRuntime::run(const Matrix& u, const Matrix& y) {
-  require_shape("u", u, -1, Bud_.cols());
-  require_shape("y", y, u.rows(), Cy_.rows());
-  const Index N = u.rows(), nz = Cz_.rows(), nd = Cd_.rows();
+  require_shape("u", u, -1, nu_);
+  require_shape("y", y, u.rows(), ny_);
+  const Index N = u.rows(), nz = nz_, nd = nd_;
   Matrix out(N, nz + nd);
   Vector u_prev = Vector::Zero(u.cols()), yk(y.cols());
   for (Index k = 0; k < N; ++k) {

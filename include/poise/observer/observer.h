@@ -150,6 +150,11 @@ StateSpace continuous_observer_system(const ObserverDesign& design);
 StateSpace discrete_observer_system(const ObserverDesign& design);
 
 /// The real-time observer: preallocated at construction; step() never allocates.
+///
+/// The predict and correct steps are folded into one matrix–vector product,
+///     x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)],  Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
+///     [ẑ(k); d̂(k)] = [C̃z; C_d] x̂(k) + [D̃zu; 0] u(k−1),
+/// n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds per step.
 class ObserverRuntime {
  public:
   explicit ObserverRuntime(const ObserverDesign& design);
@@ -165,12 +170,17 @@ class ObserverRuntime {
   /// Runs the observer over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny).
   /// Returns [ẑ d̂] (N×(nz+nd)), using u(k−1) at step k (u(−1) = 0).
   Matrix run(const Matrix& u, const Matrix& y);
+  /// Multiply–adds of one step (the floating-point work, for benchmarks).
+  Index flops_per_step() const { return W_.size() + Cout_.size() + Dzu_.size(); }
 
  private:
-  // Immutable model, copied once.
-  Matrix Ad_, Bud_, Cy_, Dyu_, Cz_, Dzu_, Cd_, M_;
+  Index n_ = 0, nu_ = 0, ny_ = 0, nz_ = 0, nd_ = 0;
+  Matrix W_;     // [Φ Γ M], n × (n + nu + ny)
+  Matrix Cout_;  // [C̃z; C_d], (nz + nd) × n
+  Matrix Dzu_;   // nz × nu
   // Workspace.
-  Vector x_, x_pred_, innov_, z_hat_, d_hat_;
+  Vector v_;     // [x̂(k−1); u(k−1); y(k)]
+  Vector x_, out_, z_hat_, d_hat_;
 };
 
 }  // namespace poise

@@ -1,0 +1,94 @@
+// The observer step of the P2 observer of the default stage against the floating-point work
+// it must do at the machine's measured FMA rate (target: within 2×), and `poise demo` end to end.
+#include <benchmark/benchmark.h>
+
+#include <immintrin.h>
+
+#include "poise/ident/experiment.h"
+#include "poise/ident/fit.h"
+#include "poise/ident/frf_estimate.h"
+#include "poise/ident/multisine.h"
+#include "poise/io/demo.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/stage.h"
+
+namespace {
+
+// The P2 observer of the default stage, identified as in the demo (built once).
+const poise::ObserverDesign& p2_observer() {
+  static const poise::ObserverDesign design = [] {
+    const poise::Stage stage(poise::default_stage_config());
+    poise::MultisineSpec ms;
+    const auto excitation = poise::design_multisine(ms);
+    poise::ExperimentOptions eo;
+    eo.transient_periods = 1;
+    eo.periods = 4;
+    const auto frf = poise::estimate_frf(poise::run_identification_experiments(stage, excitation, eo));
+    poise::FitOptions fo;
+    fo.num_modes = 1;
+    const auto p2 = poise::fit_modal(frf, fo);
+    poise::ObserverTuning t;
+    t.r = 1e-21;
+    return poise::observer(p2.model, poise::DisturbanceModel::integrator(1), t,
+                           1.0 / stage.config().fs_hz);
+  }();
+  return design;
+}
+
+void BM_ObserverStepP2(benchmark::State& state) {
+  poise::ObserverRuntime rt(p2_observer());
+  poise::Vector u = poise::Vector::Constant(4, 0.1);
+  poise::Vector y = poise::Vector::Constant(4, 1e-9);
+  for (auto _ : state) {
+    rt.step(u, y);
+    benchmark::DoNotOptimize(rt.z_hat().data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
+  state.counters["steps/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ObserverStepP2);
+
+// Peak double-precision FMA throughput of one core: independent accumulators in the widest
+// vector registers the build targets (AVX-512, AVX2 or scalar).
+void BM_FmaRate(benchmark::State& state) {
+  constexpr int kChains = 12;
+  const long kIter = 1 << 14;
+#if defined(__AVX512F__)
+  using V = __m512d;
+  constexpr int kLanes = 8;
+  auto fma = [](V a, V b, V c) { return _mm512_fmadd_pd(a, b, c); };
+  auto set = [](double x) { return _mm512_set1_pd(x); };
+#elif defined(__FMA__)
+  using V = __m256d;
+  constexpr int kLanes = 4;
+  auto fma = [](V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); };
+  auto set = [](double x) { return _mm256_set1_pd(x); };
+#else
+  using V = double;
+  constexpr int kLanes = 1;
+  auto fma = [](V a, V b, V c) { return a * b + c; };
+  auto set = [](double x) { return x; };
+#endif
+  V acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = set(1.0 + i * 1e-3);
+  const V a = set(0.999999), b = set(1e-7);
+  for (auto _ : state) {
+    for (long it = 0; it < kIter; ++it)
+      for (int i = 0; i < kChains; ++i) acc[i] = fma(acc[i], a, b);
+    for (int i = 0; i < kChains; ++i) benchmark::DoNotOptimize(acc[i]);
+  }
+  state.counters["fma/s"] = benchmark::Counter(double(kIter) * kChains * kLanes,
+                                               benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_FmaRate);
+
+void BM_DemoEndToEnd(benchmark::State& state) {
+  for (auto _ : state) {
+    auto out = poise::run_demo(poise::DemoOptions{});
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_DemoEndToEnd)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace

@@ -1,0 +1,99 @@
+"""End to end: `poise demo --quick` on the built-in stage reproduces the paper's findings
+(docs/method.md, "What the demo shows"), each checked on summary.json."""
+import json
+import os
+import subprocess
+
+import pytest
+
+BUILD = os.environ.get("POISE_BUILD_DIR", "build")
+POISE = os.path.join(BUILD, "bin", "poise")
+
+
+@pytest.fixture(scope="module")
+def summary(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    proc = subprocess.run([POISE, "demo", "--quick", "--quiet", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "summary.json") as f:
+        s = json.load(f)
+    assert (out / "data.json").exists()
+    return s
+
+
+def at(s, name, f_hz):
+    fr = s["frequency_response"]
+    return fr["d_to_ez_abs"][name][fr["freq_hz"].index(f_hz)]
+
+
+def test_documented_keys_are_present(summary):
+    s = summary
+    assert s["stage"]["fs_hz"] == 10000
+    modes = s["stage"]["modes_hz"]
+    assert modes == sorted(modes) and len(modes) >= 20
+    assert s["stage"]["first_flexible_mode_hz"] == modes[0]
+    assert s["identification"]["band_hz"] == [1.0, 150.0]
+    assert s["identification"]["P1"]["states"] == 6
+    assert s["identification"]["P2"]["states"] == 8
+    for m in ("P1", "P2"):
+        assert s["observers"][m]["r"] > 0
+        assert s["observers"][m]["states"] == s["identification"][m]["states"] + 1
+    for f in (1, 10, 40, 100, 140):
+        assert f in s["frequency_response"]["freq_hz"]
+    for case in ("constant", "sine_10hz", "sine_140hz"):
+        for est in ("rb", "P1", "P2"):
+            for k in ("rms_ez", "max_abs_ma", "max_msd"):
+                assert s["time_domain"][case][est][k] >= 0
+        for m in ("P1", "P2"):
+            assert s["time_domain"][case]["d_estimate_rel_error"][m] >= 0
+
+
+def test_observers_beat_rigid_body_at_low_frequency(summary):
+    for f in (1, 10):
+        for m in ("P1", "P2"):
+            assert at(summary, m, f) < at(summary, "rb", f) / 4, (m, f)
+
+
+def test_observers_beat_rigid_body_for_constant_and_10hz_disturbances(summary):
+    for case in ("constant", "sine_10hz"):
+        td = summary["time_domain"][case]
+        for m in ("P1", "P2"):
+            assert td[m]["rms_ez"] < td["rb"]["rms_ez"] / 4, (case, m)
+            assert td[m]["max_abs_ma"] < td["rb"]["max_abs_ma"] / 4, (case, m)
+
+
+def test_disturbance_estimate_accurate_static_and_10hz_less_so_at_140hz(summary):
+    td = summary["time_domain"]
+    err = {c: td[c]["d_estimate_rel_error"]["P2"] for c in td}
+    assert err["constant"] < 0.2
+    assert err["sine_10hz"] < 0.2
+    assert err["sine_140hz"] > 2 * max(err["constant"], err["sine_10hz"])
+
+
+def test_p2_captures_the_first_resonance(summary):
+    f_true = summary["stage"]["first_flexible_mode_hz"]
+    f_fit = summary["identification"]["P2"]["resonance_hz"]
+    assert abs(f_fit - f_true) < 0.01 * f_true
+    assert 100 <= f_true <= 140
+
+
+def test_p2_helps_where_p1_does_not(summary):
+    # P1 is worse than the rigid-body estimate somewhere in 40–140 Hz; P2 improves there.
+    band = [f for f in summary["frequency_response"]["freq_hz"] if 40 <= f <= 140]
+    worse = [f for f in band if at(summary, "P1", f) > at(summary, "rb", f)]
+    assert worse, "P1 never worse than rb in 40–140 Hz"
+    for f in worse:
+        assert at(summary, "P2", f) < at(summary, "P1", f), f
+
+
+def test_bad_config_is_refused_with_exit_code_2(tmp_path):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[plate]\nthickness_m = -0.01\n")
+    out = tmp_path / "out"
+    proc = subprocess.run([POISE, "demo", "--quiet", "--config", str(cfg), "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "thickness_m" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists()

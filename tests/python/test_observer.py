@@ -1,0 +1,71 @@
+"""The observer from Python: design on a small standard plant, agreement with scipy on a
+well-scaled case, the real-time runtime, and refusals."""
+import numpy as np
+import pytest
+import scipy.linalg
+
+import poise
+
+
+def small_plant():
+    m, j, w, zeta = 12.0, 0.4, 2 * np.pi * 120.0, 0.01
+    a = np.zeros((6, 6))
+    a[0, 1] = a[2, 3] = a[4, 5] = 1
+    a[5, 4], a[5, 5] = -w * w, -2 * zeta * w
+    bu = np.array([[0, 0], [1 / m, 1 / m], [0, 0], [0.25 / j, -0.25 / j], [0, 0], [0.2, 0.2]])
+    bd = np.array([[0], [1 / m], [0], [0.05 / j], [0], [-0.25]])
+    cy = np.array([[1, 0, 0.28, 0, 0.1, 0], [1, 0, -0.28, 0, 0.1, 0]])
+    cz = np.array([[1, 0, 0.05, 0, -0.2, 0]])
+    return poise.StateSpace(a, np.hstack([bu, bd]), np.vstack([cy, cz]), np.zeros((3, 3)),
+                            inputs=["u1", "u2", "d1"], input_groups=["u", "u", "d"],
+                            outputs=["y1", "y2", "z1"], output_groups=["y", "y", "z"])
+
+
+def test_design_matches_scipy_on_a_well_scaled_case():
+    plant = small_plant()
+    tuning = poise.ObserverTuning(r=1e-6, q=1.0, q_s=1e-2)
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1), tuning, 1e-4)
+    assert d.ok() and d.nstates == 7
+    # The same CARE with scipy on the augmented model built by hand (eq. (12)).
+    a = np.zeros((7, 7))
+    a[:6, :6] = plant.A
+    a[:6, 6] = plant.B[:, 2]
+    cy = np.hstack([plant.C[:2], np.zeros((2, 1))])
+    bw = np.zeros((7, 1))
+    bw[6, 0] = 1
+    bu = np.vstack([plant.B[:, :2], np.zeros((1, 2))])
+    qn = bw @ bw.T * tuning.q + tuning.q_s * bu @ bu.T
+    x = scipy.linalg.solve_continuous_are(a.T, cy.T, qn, tuning.r * np.eye(2))
+    np.testing.assert_allclose(d.X, x, rtol=1e-6, atol=1e-9 * np.abs(x).max())
+    np.testing.assert_allclose(d.L, x @ cy.T / tuning.r, rtol=1e-6,
+                               atol=1e-9 * np.abs(d.L).max())
+
+
+def test_runtime_estimates_a_constant_disturbance_on_the_exact_model():
+    plant = small_plant()
+    ts = 1e-4
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(r=1e-22), ts)
+    # Simulate the plant open loop with zero input and a constant 1 N disturbance (sampled).
+    sysd = poise.c2d(plant, ts)
+    n = 4000
+    uu = np.zeros((n, 3))
+    uu[:, 2] = 1.0
+    out = poise.lsim(sysd, uu)
+    rt = poise.ObserverRuntime(d)
+    est = rt.run(np.zeros((n, 2)), out[:, :2])
+    assert abs(est[-1, 1] - 1.0) < 1e-3           # d_hat
+    assert abs(est[-1, 0] - out[-1, 2]) < 1e-6 * abs(out[-1, 2])  # z_hat
+
+
+def test_bad_designs_are_refused():
+    plant = small_plant()
+    with pytest.raises(ValueError, match="r: expected a positive"):
+        poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(r=0.0), 1e-4)
+    with pytest.raises(poise.ObserverDesignError, match="not stabilizable|stabiliz"):
+        poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(q_s=0.0), 1e-4)
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(q_s=0.0), 1e-4, check=False)
+    assert d.status == poise.ObserverStatus.not_stabilizable
