@@ -79,9 +79,9 @@ struct FrfEstimate {
   double level = 0.95;
   /// factor in radius = factor·σ̂ (confidence_radius_factor(periods, level)).
   double radius_factor = 0.0;
-  /// Diagnostic, p × m: RMS over the non-excited bins inside the excited band of the
-  /// period-averaged output spectra |V̄_i(k)| in experiment j, divided by the RMS of the same
-  /// output over the excited lines. Much larger than 1/√(P·SNR) indicates nonlinear distortion
+  /// Diagnostic, p × m: RMS over the non-excited bins 1 … 2·k_max (k_max the highest excited
+  /// bin) of the period-averaged output spectra |V̄_i(k)| in experiment j, divided by the RMS of
+  /// the same output over the excited lines (0 when there is no such bin). Much larger than 1/√(P·SNR) indicates nonlinear distortion
   /// or leakage (a transient). Empty for the LPM.
   Matrix noise_level;
   /// Non-fatal findings, e.g. "experiment 2 (u2): periods 1–2 differ 12× more than the last
