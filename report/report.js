@@ -1,0 +1,445 @@
+/* poise report renderer: builds every section of report.html from the embedded data.json
+ * (schema in docs/report.md) with plotly.js. Sections whose data are absent say so instead of
+ * failing. After the plots are drawn, #poise-status records how many plots rendered and how many
+ * script errors occurred (read by the browser test in tests/report/). */
+(function () {
+  "use strict";
+
+  var COLORS = { meas: "#222222", rb: "#8c6bb1", P1: "#e07b00", P2: "#1a9a7a", d: "#222222" };
+  var NAMES = { rb: "ẑ_RB (rigid body)", P1: "observer P1", P2: "observer P2" };
+  var FONT = { family: "DejaVu Sans, Liberation Sans, Helvetica, Arial, sans-serif", size: 12, color: "#1d2330" };
+  var CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+  var plotPromises = [];
+  var plotDivs = [];
+
+  function err(msg) { window.poiseErrors.push(msg); }
+
+  function el(tag, attrs, children) {
+    var e = document.createElement(tag);
+    if (attrs) for (var k in attrs) {
+      if (k === "text") e.textContent = attrs[k];
+      else if (k === "html") e.innerHTML = attrs[k];
+      else e.setAttribute(k, attrs[k]);
+    }
+    (children || []).forEach(function (c) { e.appendChild(typeof c === "string" ? document.createTextNode(c) : c); });
+    return e;
+  }
+
+  function fmt(v) {
+    if (v === null || v === undefined) return "–";
+    if (typeof v !== "number") return String(v);
+    if (!isFinite(v)) return String(v);
+    if (v === 0) return "0";
+    var a = Math.abs(v);
+    if (Number.isInteger(v) && a < 1e7) return String(v);
+    if (a >= 1e-2 && a < 1e5) return String(Number(v.toPrecision(4)));
+    var e = v.toExponential(3).split("e"), sup = { "-": "⁻", "0": "⁰", "1": "¹", "2": "²", "3": "³", "4": "⁴", "5": "⁵", "6": "⁶", "7": "⁷", "8": "⁸", "9": "⁹" };
+    return e[0] + "·10" + e[1].replace("+", "").split("").map(function (c) { return sup[c] || c; }).join("");
+  }
+
+  function isObj(x) { return x !== null && typeof x === "object" && !Array.isArray(x); }
+
+  /* A section with a heading, an entry in the table of contents and a body. */
+  function section(id, title) {
+    var s = el("section", { id: id });
+    s.appendChild(el("h2", { text: title }));
+    document.getElementById("content").appendChild(s);
+    document.getElementById("toc").appendChild(el("a", { href: "#" + id, text: title }));
+    return s;
+  }
+  function explain(parent, text) { parent.appendChild(el("p", { "class": "explain", html: text })); }
+  function missing(parent, what) { parent.appendChild(el("p", { "class": "missing", text: what + " is not in this data file." })); }
+  function facts(parent, items) {
+    var d = el("div", { "class": "facts" });
+    items.forEach(function (it) { d.appendChild(el("span", {}, [el("b", { text: it[0] + ": " }), String(it[1])])); });
+    parent.appendChild(d);
+  }
+
+  function baseLayout(extra) {
+    var l = { font: FONT, margin: { l: 72, r: 24, t: 30, b: 52 }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
+              hovermode: "closest", legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", font: { size: 12 } } };
+    for (var k in extra) l[k] = extra[k];
+    return l;
+  }
+  function axis(title, type, extra) {
+    var a = { title: { text: title }, type: type || "linear", showgrid: true, gridcolor: "#e6e9ef", zeroline: false,
+              linecolor: "#9aa3b0", mirror: true, ticks: "outside", exponentformat: "power" };
+    for (var k in extra) a[k] = extra[k];
+    return a;
+  }
+
+  /* Adds a plot div to parent and draws it; every plot is counted for #poise-status. */
+  function plot(parent, traces, layout, height) {
+    var div = el("div", { "class": "plot" });
+    div.style.height = (height || 380) + "px";
+    parent.appendChild(div);
+    plotDivs.push(div);
+    try {
+      plotPromises.push(Promise.resolve(Plotly.newPlot(div, traces, layout, CONFIG)).catch(function (e) { err("plot: " + e); }));
+    } catch (e) { err("plot: " + e); }
+    return div;
+  }
+
+  function cabs(re, im) { return re.map(function (r, i) { return Math.hypot(r, im[i]); }); }
+  /* Phase in degrees, wrapped to (−270°, 90°] so that the −180° of a mass line stays in one piece. */
+  function cphase(re, im) {
+    return re.map(function (r, i) {
+      var p = Math.atan2(im[i], r) * 180 / Math.PI;
+      return p > 90 ? p - 360 : p;
+    });
+  }
+  /* Breaks a wrapped phase line where it jumps by more than 180° so no vertical lines are drawn. */
+  function gapWraps(x, y) {
+    var xs = [], ys = [];
+    for (var i = 0; i < y.length; i++) {
+      if (i > 0 && Math.abs(y[i] - y[i - 1]) > 180) { xs.push(null); ys.push(null); }
+      xs.push(x[i]); ys.push(y[i]);
+    }
+    return [xs, ys];
+  }
+  function band(x, lo, hi, color, name, group, yaxis, show) {
+    var common = { x: x, mode: "lines", line: { width: 0, color: color }, hoverinfo: "skip", legendgroup: group, yaxis: yaxis || "y" };
+    return [
+      Object.assign({ y: lo, showlegend: false, name: name }, common),
+      Object.assign({ y: hi, fill: "tonexty", fillcolor: hexA(color, 0.18), name: name, showlegend: show !== false }, common)
+    ];
+  }
+  function hexA(hex, a) {
+    var n = parseInt(hex.slice(1), 16);
+    return "rgba(" + ((n >> 16) & 255) + "," + ((n >> 8) & 255) + "," + (n & 255) + "," + a + ")";
+  }
+  function pretty(name) {
+    return String(name).replace(/_/g, " ").replace(/(\d+)hz/gi, "$1 Hz");
+  }
+  function table(parent, head, rows) {
+    var t = el("table");
+    var tr = el("tr");
+    head.forEach(function (h, i) { tr.appendChild(el("th", { "class": i === 0 ? "k" : "", text: h })); });
+    t.appendChild(tr);
+    rows.forEach(function (r) {
+      var row = el("tr");
+      r.forEach(function (c, i) { row.appendChild(el("td", { "class": i === 0 ? "k" : "", text: c })); });
+      t.appendChild(row);
+    });
+    parent.appendChild(t);
+    return t;
+  }
+
+  /* ---------------------------------------------------------------- sections */
+
+  function stageSection(D) {
+    var s = section("stage", "The stage");
+    var st = D.stage;
+    if (!isObj(st)) return missing(s, "The stage description");
+    explain(s, "The flexible plate whose point of interest (POI) is estimated: its modes, and where the actuators, " +
+               "sensors, POI and the disturbance (hood) sit on the plate. Coordinates are plate coordinates with the origin at the centre.");
+    var pl = st.plate || {};
+    facts(s, [["sample rate", fmt(st.fs_hz) + " Hz"], ["mass", fmt(st.mass_kg) + " kg"],
+              ["plate", fmt(pl.length_x_m) + " m × " + fmt(pl.length_y_m) + " m × " + fmt(pl.thickness_m) + " m"],
+              ["rigid-body modes", st.rigid_modes], ["flexible modes", (st.modes_hz || []).length]]);
+    var two = el("div", { "class": "two" });
+    s.appendChild(two);
+    var left = el("div"), right = el("div");
+    two.appendChild(left); two.appendChild(right);
+    left.appendChild(el("h3", { text: "Modes" }));
+    var rows = [];
+    for (var r = 0; r < (st.rigid_modes || 0); r++) rows.push(["rigid " + (r + 1), "0 (free)"]);
+    (st.modes_hz || []).forEach(function (f, i) { rows.push(["flexible " + (i + 1), fmt(f)]); });
+    table(left, ["mode", "frequency (Hz)"], rows);
+
+    right.appendChild(el("h3", { text: "Plate sketch" }));
+    var lx = pl.length_x_m || 1, ly = pl.length_y_m || 1;
+    var traces = [{ x: [-lx / 2, lx / 2, lx / 2, -lx / 2, -lx / 2], y: [-ly / 2, -ly / 2, ly / 2, ly / 2, -ly / 2],
+                    mode: "lines", fill: "toself", fillcolor: "#eef2f7", line: { color: "#5a6373", width: 2 },
+                    name: "plate", hoverinfo: "skip", showlegend: false }];
+    function pts(list, prefix, name, symbol, color, size) {
+      if (!Array.isArray(list) || !list.length) return;
+      if (!Array.isArray(list[0])) list = [list];
+      traces.push({ x: list.map(function (p) { return p[0]; }), y: list.map(function (p) { return p[1]; }),
+                    mode: "markers+text", name: name, text: list.map(function (_, i) { return prefix + (list.length > 1 || prefix.length < 2 ? (i + 1) : ""); }),
+                    textposition: "top center", textfont: { size: 11, color: color },
+                    marker: { symbol: symbol, size: size, color: color, line: { color: "#fff", width: 1 } },
+                    hovertemplate: name + "<br>x = %{x} m<br>y = %{y} m<extra></extra>" });
+    }
+    pts(st.actuators, "u", "actuators", "triangle-up", "#1f5fa8", 14);
+    pts(st.sensors, "y", "sensors", "circle", "#1a9a7a", 12);
+    pts(st.disturbance, "d", "disturbance (hood)", "square", "#c0392b", 13);
+    pts(st.poi, "POI", "point of interest", "star", "#e07b00", 18);
+    plot(right, traces, baseLayout({
+      xaxis: axis("x (m)", "linear", { range: [-lx * 0.6, lx * 0.6] }),
+      yaxis: axis("y (m)", "linear", { range: [-ly * 0.6, ly * 0.6], scaleanchor: "x", scaleratio: 1 }),
+      legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 64, r: 10, t: 10, b: 50 } }), 400);
+  }
+
+  function excitationSection(D) {
+    var s = section("excitation", "The excitation");
+    var ex = D.excitation;
+    if (!isObj(ex)) return missing(s, "The excitation");
+    explain(s, "A periodic multisine excites the stage only at the listed frequency lines, so the FRF is estimated " +
+               "on exactly those lines; a low crest factor (peak over RMS) puts more energy into the lines for the same actuator peak.");
+    facts(s, [["crest factor", fmt(ex.crest_factor)], ["lines", (ex.freq_hz || []).length],
+              ["period", fmt(ex.period) + " samples" + (ex.fs_hz ? " (" + fmt(ex.period / ex.fs_hz) + " s)" : "")],
+              ["sample rate", fmt(ex.fs_hz) + " Hz"]]);
+    if (Array.isArray(ex.freq_hz) && Array.isArray(ex.amplitude)) {
+      var xs = [], ys = [];
+      ex.freq_hz.forEach(function (f, i) { xs.push(f, f, null); ys.push(0, ex.amplitude[i], null); });
+      plot(s, [{ x: xs, y: ys, mode: "lines", line: { color: "#1f5fa8", width: 1.5 }, name: "line amplitude", hoverinfo: "skip", showlegend: false },
+               { x: ex.freq_hz, y: ex.amplitude, mode: "markers", marker: { color: "#1f5fa8", size: 5 }, name: "amplitude",
+                 hovertemplate: "%{x} Hz<br>%{y}<extra></extra>", showlegend: false }],
+           baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("amplitude per line", "linear", { rangemode: "tozero" }),
+                        margin: { l: 72, r: 24, t: 16, b: 52 } }), 300);
+    }
+    if (Array.isArray(ex.signal)) {
+      var t = Array.isArray(ex.signal_t) ? ex.signal_t : ex.signal.map(function (_, i) { return i; });
+      plot(s, [{ x: t, y: ex.signal, mode: "lines", line: { color: "#17324f", width: 1 }, name: "signal" }],
+           baseLayout({ xaxis: axis(Array.isArray(ex.signal_t) ? "time (s)" : "sample", "linear"),
+                        yaxis: axis("excitation (normalized)", "linear"), showlegend: false, margin: { l: 72, r: 24, t: 16, b: 52 } }), 260);
+    }
+  }
+
+  function frfSection(D) {
+    var s = section("frf", "Frequency response and model fits (Fig. 6)");
+    var F = D.frf, M = D.models || {};
+    if (!isObj(F)) return missing(s, "The FRF estimate");
+    explain(s, "The measured frequency response of every actuator/disturbance input to every sensor/POI output, with its 95 % " +
+               "uncertainty band (from " + fmt(F.periods) + " periods), and the P1 and P2 model fits overlaid. Choose the element below; " +
+               "click a panel in the grid further down to select it.");
+    var fr = [["lines", (F.freq_hz || []).length], ["inputs", (F.inputs || []).join(", ")], ["outputs", (F.outputs || []).join(", ")]];
+    if (isObj(M.P1)) fr.push(["P1 states", M.P1.states]);
+    if (isObj(M.P2)) fr.push(["P2 states", M.P2.states + (M.P2.resonance_hz ? " (resonance " + fmt(M.P2.resonance_hz) + " Hz, ζ = " + fmt(M.P2.damping) + ")" : "")]);
+    facts(s, fr);
+    var outs = F.outputs || [], ins = F.inputs || [];
+    var ctl = el("div", { "class": "controls" }, ["FRF element (output ← input):"]);
+    var sel = el("select", { id: "frf-element" });
+    outs.forEach(function (o, i) { ins.forEach(function (u, j) { sel.appendChild(el("option", { value: i + "," + j, text: o + " ← " + u })); }); });
+    ctl.appendChild(sel);
+    s.appendChild(ctl);
+
+    function bodeTraces(i, j) {
+      var f = F.freq_hz, re = F.re[i][j], im = F.im[i][j];
+      var mag = cabs(re, im), ph = cphase(re, im), b = F.bound ? F.bound[i][j] : null;
+      var tr = [];
+      if (b) {
+        var lo = mag.map(function (m, k) { return Math.max(m - b[k], m * 1e-2); });
+        var hi = mag.map(function (m, k) { return m + b[k]; });
+        tr = tr.concat(band(f, lo, hi, "#5a6373", "95 % band", "band", "y"));
+        var plo = ph.map(function (p, k) { return b[k] < mag[k] ? p - Math.asin(b[k] / mag[k]) * 180 / Math.PI : p - 180; });
+        var phi = ph.map(function (p, k) { return b[k] < mag[k] ? p + Math.asin(b[k] / mag[k]) * 180 / Math.PI : p + 180; });
+        tr = tr.concat(band(f, plo, phi, "#5a6373", "95 % band", "band", "y2", false));
+      }
+      tr.push({ x: f, y: mag, mode: "markers", marker: { size: 4, color: COLORS.meas }, name: "measured", legendgroup: "meas",
+                hovertemplate: "%{x} Hz<br>%{y:.3e} m/N<extra>measured</extra>" });
+      tr.push({ x: f, y: ph, yaxis: "y2", mode: "markers", marker: { size: 4, color: COLORS.meas }, name: "measured", legendgroup: "meas",
+                showlegend: false, hovertemplate: "%{x} Hz<br>%{y:.1f}°<extra>measured</extra>" });
+      ["P1", "P2"].forEach(function (m) {
+        if (!isObj(M[m]) || !M.freq_hz) return;
+        var mm = cabs(M[m].re[i][j], M[m].im[i][j]), mp = gapWraps(M.freq_hz, cphase(M[m].re[i][j], M[m].im[i][j]));
+        tr.push({ x: M.freq_hz, y: mm, mode: "lines", line: { color: COLORS[m], width: 2 }, name: m + " fit", legendgroup: m,
+                  hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + m + "</extra>" });
+        tr.push({ x: mp[0], y: mp[1], yaxis: "y2", mode: "lines", line: { color: COLORS[m], width: 2 }, name: m + " fit", legendgroup: m,
+                  showlegend: false, hovertemplate: "%{x:.4g} Hz<br>%{y:.1f}°<extra>" + m + "</extra>" });
+      });
+      return tr;
+    }
+    function bodeLayout(i, j) {
+      return baseLayout({
+        annotations: [{ text: "<b>" + outs[i] + " ← " + ins[j] + "</b>", xref: "x domain", yref: "y domain", x: 0.99, y: 0.98,
+                        xanchor: "right", yanchor: "top", showarrow: false, font: { size: 14 }, bgcolor: "rgba(255,255,255,0.8)" }],
+        xaxis: axis("frequency (Hz)", "log", { anchor: "y2" }),
+        yaxis: axis("magnitude (m/N)", "log", { domain: [0.40, 1] }),
+        yaxis2: axis("phase (°)", "linear", { domain: [0, 0.32], anchor: "x", range: [-280, 100], tickvals: [-270, -180, -90, 0, 90] }),
+        margin: { l: 76, r: 24, t: 40, b: 52 } });
+    }
+    var bode = plot(s, bodeTraces(0, 0), bodeLayout(0, 0), 560);
+    function select(v) {
+      var ij = v.split(",").map(Number);
+      try { Plotly.react(bode, bodeTraces(ij[0], ij[1]), bodeLayout(ij[0], ij[1]), CONFIG); } catch (e) { err("bode: " + e); }
+    }
+    sel.addEventListener("change", function () { select(sel.value); });
+
+    // The grid of magnitudes: one panel per element, measured points and the P2 (else P1) fit.
+    s.appendChild(el("h3", { text: "All elements: magnitude (m/N) against frequency (Hz)" }));
+    var fit = isObj(M.P2) ? "P2" : (isObj(M.P1) ? "P1" : null);
+    var gt = [], gl = baseLayout({ grid: { rows: outs.length, columns: ins.length, pattern: "independent", xgap: 0.06, ygap: 0.09 },
+                                   showlegend: false, margin: { l: 56, r: 14, t: 30, b: 40 }, annotations: [] });
+    outs.forEach(function (o, i) {
+      ins.forEach(function (u, j) {
+        var k = i * ins.length + j + 1, sx = k === 1 ? "" : String(k);
+        gt.push({ x: F.freq_hz, y: cabs(F.re[i][j], F.im[i][j]), xaxis: "x" + sx, yaxis: "y" + sx, mode: "markers",
+                  marker: { size: 2.5, color: COLORS.meas }, name: o + " ← " + u, customdata: F.freq_hz.map(function () { return i + "," + j; }),
+                  hovertemplate: o + " ← " + u + "<br>%{x} Hz<br>%{y:.3e} m/N<extra></extra>" });
+        if (fit) gt.push({ x: M.freq_hz, y: cabs(M[fit].re[i][j], M[fit].im[i][j]), xaxis: "x" + sx, yaxis: "y" + sx, mode: "lines",
+                           line: { color: COLORS[fit], width: 1.5 }, hoverinfo: "skip" });
+        gl["xaxis" + sx] = axis("", "log", { showticklabels: i === outs.length - 1, tickfont: { size: 9 }, dtick: 1 });
+        gl["yaxis" + sx] = axis("", "log", { tickfont: { size: 9 }, dtick: 2 });
+        gl.annotations.push({ text: o + " ← " + u, xref: "x" + sx + " domain", yref: "y" + sx + " domain", x: 0.98, y: 0.98,
+                              xanchor: "right", yanchor: "top", showarrow: false, font: { size: 10, color: "#5a6373" } });
+      });
+    });
+    var grid = plot(s, gt, gl, Math.max(300, 150 * outs.length));
+    explain(s, "Black points: measured FRF; " + (fit ? "line: the " + fit + " fit." : "no model fits in this file."));
+    if (grid.on) grid.on("plotly_click", function (ev) {
+      var p = ev.points && ev.points[0];
+      if (p && p.customdata) { sel.value = p.customdata; select(p.customdata); bode.scrollIntoView({ behavior: "smooth" }); }
+    });
+  }
+
+  function errorSection(D) {
+    var s = section("error", "Estimation error |d → e_ẑ| (Figs. 5 and 7)");
+    var E = D.error_response, EM = D.error_response_measured;
+    if (!isObj(E) && !isObj(EM)) return missing(s, "The error response");
+    explain(s, "How much of a disturbance force d at the hood appears in the error e_ẑ = z − ẑ of the POI estimate, in metres " +
+               "per newton: lower is better. ẑ_RB is the rigid-body estimate from the sensors; P1 and P2 are the observers built on the two model fits.");
+    var keys = ["rb", "P1", "P2"];
+    if (isObj(E)) {
+      s.appendChild(el("h3", { text: "True loop (Fig. 5)" }));
+      var tr = keys.filter(function (k) { return Array.isArray(E[k]); }).map(function (k) {
+        return { x: E.freq_hz, y: E[k], mode: "lines", line: { color: COLORS[k], width: 2 }, name: NAMES[k],
+                 hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + NAMES[k] + "</extra>" };
+      });
+      plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log") }), 400);
+    }
+    if (isObj(EM)) {
+      s.appendChild(el("h3", { text: "From measurements, with 95 % bounds (Fig. 7)" }));
+      explain(s, "The same quantity estimated from the closed-loop experiments on the excitation lines; the shaded bands are the 95 % bounds.");
+      var tm = [];
+      keys.forEach(function (k) {
+        var m = EM[k];
+        if (!isObj(m)) return;
+        if (m.lower && m.upper) tm = tm.concat(band(EM.freq_hz, m.lower, m.upper, COLORS[k], NAMES[k] + " 95 %", k, "y", false));
+        tm.push({ x: EM.freq_hz, y: m.abs, mode: "lines+markers", marker: { size: 4, color: COLORS[k] }, line: { color: COLORS[k], width: 1 },
+                  name: NAMES[k], legendgroup: k, hovertemplate: "%{x} Hz<br>%{y:.3e} m/N<extra>" + NAMES[k] + "</extra>" });
+      });
+      plot(s, tm, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log") }), 400);
+    }
+  }
+
+  function tradeoffSection(D) {
+    var s = section("tradeoff", "Choosing r: noise against disturbance");
+    var T = D.tradeoff;
+    if (!isObj(T)) return missing(s, "The trade-off curve");
+    explain(s, "The observer weight r trades the sensor-noise part of the POI error (grows as r falls) against the disturbance part " +
+               "(grows as r rises). Solid: total RMS error; dashed: noise part; dotted: disturbance part. The diamond marks the recommended r.");
+    var tr = [];
+    ["P1", "P2"].forEach(function (k) {
+      var t = T[k];
+      if (!isObj(t)) return;
+      tr.push({ x: t.r, y: t.total_rms, mode: "lines", line: { color: COLORS[k], width: 2.5 }, name: NAMES[k] + " total", legendgroup: k });
+      if (t.noise_rms) tr.push({ x: t.r, y: t.noise_rms, mode: "lines", line: { color: COLORS[k], width: 1.5, dash: "dash" }, name: k + " noise part", legendgroup: k });
+      if (t.disturbance_rms) tr.push({ x: t.r, y: t.disturbance_rms, mode: "lines", line: { color: COLORS[k], width: 1.5, dash: "dot" }, name: k + " disturbance part", legendgroup: k });
+      if (t.recommended_r) {
+        // the total at the recommended r, interpolated in log-log coordinates
+        var lr = Math.log(t.recommended_r), y = null;
+        for (var i = 1; i < t.r.length; i++) {
+          var a = Math.log(t.r[i - 1]), b = Math.log(t.r[i]);
+          if ((lr - a) * (lr - b) <= 0 && a !== b) {
+            var w = (lr - a) / (b - a);
+            y = Math.exp((1 - w) * Math.log(t.total_rms[i - 1]) + w * Math.log(t.total_rms[i]));
+            break;
+          }
+        }
+        if (y !== null) tr.push({ x: [t.recommended_r], y: [y], mode: "markers", marker: { symbol: "diamond", size: 12, color: COLORS[k], line: { color: "#000", width: 1 } },
+                                  name: k + " recommended r = " + fmt(t.recommended_r), legendgroup: k });
+      }
+    });
+    if (isObj(T.rb) && tr.length) {
+      var rs = T.P1 ? T.P1.r : T.P2.r;
+      var tot = Math.hypot(T.rb.noise_rms || 0, T.rb.disturbance_rms || 0);
+      tr.push({ x: [rs[0], rs[rs.length - 1]], y: [tot, tot], mode: "lines", line: { color: COLORS.rb, width: 2, dash: "dashdot" }, name: NAMES.rb + " (no r)" });
+    }
+    plot(s, tr, baseLayout({ xaxis: axis("observer weight r", "log"), yaxis: axis("RMS of e_ẑ (m)", "log"),
+                             legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 72, r: 10, t: 20, b: 52 } }), 420);
+    var rows = [];
+    ["P1", "P2"].forEach(function (k) { if (isObj(T[k])) rows.push([NAMES[k], fmt(T[k].recommended_r)]); });
+    if (rows.length) table(s, ["estimator", "recommended r"], rows);
+  }
+
+  function timeSection(D) {
+    var s = section("time", "Time-domain runs (Fig. 8)");
+    var TD = D.time_domain;
+    if (!isObj(TD)) return missing(s, "The time-domain runs");
+    explain(s, "Simulated closed-loop runs with three disturbances. Top: the POI estimation error e_ẑ of each estimator; " +
+               "bottom: the observers' disturbance estimates d̂ against the true disturbance d.");
+    Object.keys(TD).forEach(function (name) {
+      var r = TD[name];
+      if (!isObj(r)) return;
+      s.appendChild(el("h3", { text: "Disturbance: " + pretty(name) }));
+      var tr = [];
+      ["rb", "P1", "P2"].forEach(function (k) {
+        if (r.ez && Array.isArray(r.ez[k])) tr.push({ x: r.t, y: r.ez[k], mode: "lines", line: { color: COLORS[k], width: 1.3 }, name: "e_ẑ of " + NAMES[k], legendgroup: k });
+      });
+      if (Array.isArray(r.d)) tr.push({ x: r.t, y: r.d, yaxis: "y2", mode: "lines", line: { color: COLORS.d, width: 2 }, name: "d (true)" });
+      ["P1", "P2"].forEach(function (k) {
+        if (r.d_hat && Array.isArray(r.d_hat[k])) tr.push({ x: r.t, y: r.d_hat[k], yaxis: "y2", mode: "lines", line: { color: COLORS[k], width: 1.3, dash: "dash" }, name: "d̂ of " + NAMES[k], legendgroup: k });
+      });
+      plot(s, tr, baseLayout({ xaxis: axis("time (s)", "linear", { anchor: "y2" }),
+                               yaxis: axis("e_ẑ (m)", "linear", { domain: [0.55, 1] }),
+                               yaxis2: axis("d, d̂ (N)", "linear", { domain: [0, 0.45], anchor: "x" }),
+                               margin: { l: 76, r: 24, t: 44, b: 52 } }), 480);
+    });
+  }
+
+  var METRIC_LABELS = { rms_ez: "RMS e_ẑ (m)", max_abs_ma: "max |MA(e_ẑ)| (m)", max_msd: "max MSD(e_ẑ) (m)",
+                        d_rel_error: "‖d̂ − d‖ / ‖d‖" };
+
+  function metricsSection(D) {
+    var s = section("metrics", "Metrics");
+    var Mx = D.metrics;
+    if (!isObj(Mx)) return missing(s, "The metrics");
+    explain(s, "Per run and estimator: the RMS of the POI error, the largest moving average (MA) and moving standard deviation (MSD) " +
+               "of the error, and the relative error of the disturbance estimate.");
+    var keys = [];
+    Object.keys(Mx).forEach(function (run) { Object.keys(Mx[run] || {}).forEach(function (est) {
+      Object.keys(Mx[run][est] || {}).forEach(function (k) { if (keys.indexOf(k) < 0) keys.push(k); }); }); });
+    var rows = [];
+    Object.keys(Mx).forEach(function (run) { Object.keys(Mx[run] || {}).forEach(function (est) {
+      rows.push([pretty(run) + " · " + (NAMES[est] || est)].concat(keys.map(function (k) { return fmt(Mx[run][est][k]); })));
+    }); });
+    table(s, ["run · estimator"].concat(keys.map(function (k) { return METRIC_LABELS[k] || k; })), rows);
+  }
+
+  function settingsSection(D) {
+    var s = section("settings", "Settings used");
+    if (!isObj(D.settings)) return missing(s, "The settings");
+    explain(s, "Every setting of the run, as dotted keys (the same names as in the TOML configuration).");
+    var rows = [];
+    (function walk(o, prefix) {
+      Object.keys(o).forEach(function (k) {
+        var v = o[k], key = prefix ? prefix + "." + k : k;
+        if (isObj(v)) walk(v, key);
+        else rows.push([key, typeof v === "number" ? fmt(v) : (typeof v === "string" ? v : JSON.stringify(v))]);
+      });
+    })(D.settings, "");
+    var t = table(s, ["key", "value"], rows);
+    Array.prototype.forEach.call(t.querySelectorAll("td"), function (td) { td.classList.add("mono"); });
+  }
+
+  /* ---------------------------------------------------------------- main */
+
+  function finish() {
+    var rendered = plotDivs.filter(function (d) { return d.querySelector(".main-svg") !== null; }).length;
+    var st = document.getElementById("poise-status") || el("div", { id: "poise-status", hidden: "hidden" });
+    st.setAttribute("data-plots", String(rendered));
+    st.setAttribute("data-expected", String(plotDivs.length));
+    st.setAttribute("data-errors", String(window.poiseErrors.length));
+    st.textContent = window.poiseErrors.join("\n");
+    document.body.appendChild(st);
+    if (window.poiseErrors.length) document.getElementById("poise-errors").textContent = "Script errors: " + window.poiseErrors.join("; ");
+  }
+
+  var D = {};
+  try {
+    D = JSON.parse(document.getElementById("poise-data").textContent);
+  } catch (e) { err("data: " + e); }
+  document.title = D.title || "poise report";
+  document.getElementById("title").textContent = D.title || "poise report";
+  var sub = [];
+  if (isObj(D.stage)) sub.push((D.stage.modes_hz || []).length + " flexible modes");
+  if (isObj(D.frf)) sub.push((D.frf.outputs || []).length + " × " + (D.frf.inputs || []).length + " FRF on " + (D.frf.freq_hz || []).length + " lines");
+  if (isObj(D.tradeoff)) sub.push("observers P1 and P2");
+  document.getElementById("subtitle").textContent = sub.join(" · ");
+  if (typeof Plotly === "undefined") err("plotly.js is missing");
+  [stageSection, excitationSection, frfSection, errorSection, tradeoffSection, timeSection, metricsSection, settingsSection]
+    .forEach(function (f) { try { f(D); } catch (e) { err(f.name + ": " + (e && e.stack ? e.stack.split("\n")[0] : e)); } });
+  Promise.all(plotPromises).then(finish, finish);
+})();
