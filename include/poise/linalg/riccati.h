@@ -10,8 +10,11 @@
 /// Method: the method of SLICOT SB02OD [1] and of scipy [2]: the extended (2n+m) pencil is
 /// balanced, reduced by a QR compression of its last m columns to a 2n×2n pencil, and
 /// ordered QZ (LAPACK dgges with a stable-selection callback, dtgsen) gives the stable deflating
-/// subspace [U1; U2]; X = U2 U1⁻¹ (then symmetrized). R is normalized to the identity first
+/// subspace [U1; U2]; X E = U2 U1⁻¹ (then symmetrized). R is normalized to the identity first
 /// (R = LLᵀ, B → B L⁻ᵀ, S → S L⁻ᵀ) so that badly scaled problems (R ~ 1e-22) are solved as given.
+/// The result is verified (strictly stable closed loop, relative residual) and refined by Newton
+/// steps in correction form when they lower the residual. The CARE needs R > 0; the DARE accepts
+/// a singular R ≥ 0. Details, accuracy and timing: docs/riccati.md.
 ///
 /// [1] P. Van Dooren, "A generalized eigenvalue approach for solving Riccati equations",
 ///     SIAM J. Sci. Stat. Comput. 2(2), 1981. doi:10.1137/0902010
@@ -67,13 +70,17 @@ struct RiccatiOptions {
 struct RiccatiResult {
   RiccatiStatus status = RiccatiStatus::kLapackFailure;
   std::string message;        ///< why it failed, or "" on success
-  Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure)
+  Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure,
+                              ///< except kIllConditioned, where it holds the best X found)
   Matrix K;                   ///< m×n gain (see the equations above)
   CVector closed_loop_poles;  ///< eigenvalues of A − BK (generalized: of (A − BK, E))
-  /// ‖res‖_F / (‖Q‖_F + 2‖A‖_F‖X‖_F‖E‖_F + ‖X‖_F²‖G‖_F) with G = B R⁻¹ Bᵀ
-  /// (discrete: the analogous scale with ‖A‖²).
+  /// Relative residual, the residual against the terms that cancel:
+  /// CARE ‖Res‖_F / (‖Q‖_F + 2‖AᵀXE‖_F + ‖(EᵀXB + S)R⁻¹(BᵀXE + Sᵀ)‖_F),
+  /// DARE ‖Res‖_F / (‖Q‖_F + ‖AᵀXA‖_F + ‖EᵀXE‖_F + ‖(AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ)‖_F).
+  /// Never smaller than the norm-product version ‖Res‖/(‖Q‖ + 2‖A‖‖X‖‖E‖ + ‖X‖²‖G‖).
   double residual = 0.0;
-  /// Reciprocal condition estimate of U1 (small: X is sensitive).
+  /// Reciprocal condition estimate (LU) of the stable basis actually solved with: U1 of the
+  /// balanced pencil, or E·U1 with E (small: X is sensitive).
   double rcond = 0.0;
   bool ok() const { return status == RiccatiStatus::kSuccess; }
 };
