@@ -117,33 +117,79 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   const double rw_step = std::sqrt(sc.disturbance.random_walk_intensity * ts);
   double random_walk = 0.0;
 
-  Vector q = Vector::Zero(nm), v = Vector::Zero(nm), f(nm), qn(nm);
-  Vector out(ny + 1), e(ny), edof(3), udof(3), uc(nu), u_prev = Vector::Zero(nu), ua(nu),
-      input(nu + 1);
+  // Flat arrays for the inner loop: small dynamic Eigen products cost more in call overhead
+  // than in arithmetic at these sizes.
+  const Index no = ny + 1, ni = nu + 1;
+  std::vector<double> q(nm, 0.0), v(nm, 0.0), f(nm), out(no), e(ny), edof(3), udof(3),
+      uc(nu), u_prev(nu, 0.0), ua(nu), input(ni);
+  std::vector<double> cout_rm(Cout.data(), Cout.data() + Cout.size());  // row-major no×nm
+  std::vector<double> bin_cm(Bin.data(), Bin.data() + Bin.size());      // col-major nm×ni
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> S_rm = S;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> A_rm = Adec;
+  struct FlatCtl {
+    Index n;
+    std::vector<double> A, B, C, x, xn;  // A row-major
+    double D;
+  };
+  std::vector<FlatCtl> fc;
+  for (const DofController& c : ctl) {
+    FlatCtl x;
+    x.n = c.A.rows();
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Arm = c.A;
+    x.A.assign(Arm.data(), Arm.data() + Arm.size());
+    x.B.assign(c.B.data(), c.B.data() + c.B.size());
+    x.C.assign(c.C.data(), c.C.data() + c.C.size());
+    x.x.assign(x.n, 0.0);
+    x.xn.assign(x.n, 0.0);
+    x.D = c.D;
+    fc.push_back(std::move(x));
+  }
+  const double* pa11 = a11.data(); const double* pa12 = a12.data();
+  const double* pa21 = a21.data(); const double* pa22 = a22.data();
+  const double* pg1 = g1.data(); const double* pg2 = g2.data();
   const bool delay = cfg.computational_delay;
+  double* yk = rec.y.data();
+  double* uk = rec.u.data();
   for (Index k = 0; k < N; ++k) {
     const double t = static_cast<double>(k) * ts;
-    out.noalias() = Cout * q;  // sensor positions and the POI
-    for (Index j = 0; j < ny; ++j) {
-      double yj = out(j);
-      if (sc.sensor_noise_m > 0.0) yj += sc.sensor_noise_m * normal(gen);
-      rec.y(k, j) = yj;
-      e(j) = -yj;  // r = 0
+    for (Index j = 0; j < no; ++j) {  // sensor positions and the POI
+      const double* c = cout_rm.data() + j * nm;
+      double acc = 0.0;
+      for (Index i = 0; i < nm; ++i) acc += c[i] * q[i];
+      out[j] = acc;
     }
-    double zk = out(ny);
+    for (Index j = 0; j < ny; ++j) {
+      double yj = out[j];
+      if (sc.sensor_noise_m > 0.0) yj += sc.sensor_noise_m * normal(gen);
+      yk[k + j * N] = yj;
+      e[j] = -yj;  // r = 0
+    }
+    double zk = out[ny];
     if (sc.z_sensor_noise_m > 0.0) zk += sc.z_sensor_noise_m * normal(gen);
     rec.z(k, 0) = zk;
 
-    // Controller: u_dof_j = C_j x_j + D_j e_dof_j;  x_j ← A_j x_j + B_j e_dof_j.
-    edof.noalias() = S * e;
+    // Controller: e_dof = S e; u_dof_j = C_j x_j + D_j e_dof_j; x_j ← A_j x_j + B_j e_dof_j.
     for (Index j = 0; j < 3; ++j) {
-      DofController& c = ctl[j];
-      udof(j) = c.C.row(0).dot(c.x) + c.D * edof(j);
-      c.xn.noalias() = c.A * c.x;
-      c.xn += c.B.col(0) * edof(j);
+      double acc = 0.0;
+      for (Index i = 0; i < ny; ++i) acc += S_rm(j, i) * e[i];
+      edof[j] = acc;
+    }
+    for (Index j = 0; j < 3; ++j) {
+      FlatCtl& c = fc[j];
+      double uj = c.D * edof[j];
+      for (Index i = 0; i < c.n; ++i) uj += c.C[i] * c.x[i];
+      udof[j] = uj;
+      for (Index r = 0; r < c.n; ++r) {
+        double acc = c.B[r] * edof[j];
+        const double* ar = c.A.data() + r * c.n;
+        for (Index i = 0; i < c.n; ++i) acc += ar[i] * c.x[i];
+        c.xn[r] = acc;
+      }
       c.x.swap(c.xn);
     }
-    uc.noalias() = Adec * udof;
+    for (Index j = 0; j < nu; ++j) {
+      uc[j] = A_rm(j, 0) * udof[0] + A_rm(j, 1) * udof[1] + A_rm(j, 2) * udof[2];
+    }
     if (delay) {
       ua = u_prev;
       u_prev = uc;
@@ -156,25 +202,32 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
     }
     if (excited) {
       if (sc.excited_input < nu) {
-        ua(sc.excited_input) += sc.excitation(k, 0);
+        ua[sc.excited_input] += sc.excitation(k, 0);
       } else {
         dk += sc.excitation(k, 0);
       }
     }
-    rec.u.row(k) = ua.transpose();
+    for (Index j = 0; j < nu; ++j) uk[k + j * N] = ua[j];
     rec.d(k, 0) = dk;
     if (rw_step > 0.0) random_walk += rw_step * normal(gen);
 
-    input.head(nu) = ua;
+    for (Index j = 0; j < nu; ++j) input[j] = ua[j];
     if (sc.actuator_noise_n > 0.0) {
-      for (Index j = 0; j < nu; ++j) input(j) += sc.actuator_noise_n * normal(gen);
+      for (Index j = 0; j < nu; ++j) input[j] += sc.actuator_noise_n * normal(gen);
     }
-    input(nu) = dk;
-    f.noalias() = Bin * input;
-    // Exact ZOH step of every modal block.
-    qn = a11.cwiseProduct(q) + a12.cwiseProduct(v) + g1.cwiseProduct(f);
-    v = a21.cwiseProduct(q) + a22.cwiseProduct(v) + g2.cwiseProduct(f);
-    q.swap(qn);
+    input[nu] = dk;
+    // Modal forces f = Bin·[u; d], then the exact ZOH step of every modal block.
+    for (Index i = 0; i < nm; ++i) f[i] = 0.0;
+    for (Index j = 0; j < ni; ++j) {
+      const double* b = bin_cm.data() + j * nm;
+      const double w = input[j];
+      for (Index i = 0; i < nm; ++i) f[i] += b[i] * w;
+    }
+    for (Index i = 0; i < nm; ++i) {
+      const double qi = q[i], vi = v[i];
+      q[i] = pa11[i] * qi + pa12[i] * vi + pg1[i] * f[i];
+      v[i] = pa21[i] * qi + pa22[i] * vi + pg2[i] * f[i];
+    }
   }
   return rec;
 }

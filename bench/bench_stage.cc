@@ -1,0 +1,50 @@
+// Benchmarks of the stage layer (issue targets: building the default stage well under a
+// second; closed-loop simulation of the default stage ≥ 1 M samples/s on one core, and ≥ 50×
+// scipy.signal.dlsim on a state-space model of the same size, see bench/compare_stage.py).
+#include <benchmark/benchmark.h>
+
+#include "poise/stage/simulate.h"
+#include "poise/stage/stage.h"
+
+namespace {
+
+void BM_StageBuildDefault(benchmark::State& state) {
+  const poise::StageConfig config = poise::default_stage_config();
+  for (auto _ : state) {
+    poise::Stage stage(config);
+    benchmark::DoNotOptimize(stage.modes_hz());
+  }
+}
+BENCHMARK(BM_StageBuildDefault)->Unit(benchmark::kMillisecond);
+
+void BM_StageSimulateClosedLoop(benchmark::State& state) {
+  static const poise::Stage stage(poise::default_stage_config());
+  poise::SimulationScenario sc;
+  sc.num_samples = state.range(0);
+  sc.sensor_noise_m = 1e-9;  // default: 4 normal draws per sample
+  sc.disturbance.random_walk_intensity = 1e-2;
+  for (auto _ : state) {
+    auto rec = poise::simulate_closed_loop(stage, sc);
+    benchmark::DoNotOptimize(rec.z.data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(
+      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_StageSimulateClosedLoop)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+void BM_StageSimulateNoiseFree(benchmark::State& state) {
+  static const poise::Stage stage(poise::default_stage_config());
+  poise::SimulationScenario sc;
+  sc.num_samples = state.range(0);
+  sc.sensor_noise_m = 0.0;
+  sc.disturbance.constant_n = 1.0;
+  for (auto _ : state) {
+    auto rec = poise::simulate_closed_loop(stage, sc);
+    benchmark::DoNotOptimize(rec.z.data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(
+      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_StageSimulateNoiseFree)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
