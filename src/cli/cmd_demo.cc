@@ -5,6 +5,7 @@
 #include "command.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/demo.h"
+#include "poise/io/report.h"
 #include "poise/io/stage_config.h"
 
 namespace poise::cli {
@@ -44,8 +45,10 @@ void setup(CLI::App& app, GlobalOptions& global) {
     const std::filesystem::path dir(args->out);
     write_file_atomic(dir / "data.json", result.data.dump());
     write_file_atomic(dir / "summary.json", result.summary.dump(2) + "\n");
+    write_report(result.data, dir / "report.html");
     if (args->json) std::cout << result.summary.dump(2) << std::endl;
-    std::cout << (dir / "summary.json").string() << std::endl;
+    std::cout << "summary: " << (dir / "summary.json").string() << "\n"
+              << "report:  " << (dir / "report.html").string() << std::endl;
   });
 }
 

@@ -294,6 +294,7 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
       }
     }
     D["metrics"][c.key] = T;
+    D["metrics"][c.key].erase("d_estimate_rel_error");  // kept per estimator as d_rel_error
   }
 
   const json settings = {

@@ -19,6 +19,7 @@ def summary(tmp_path_factory):
     with open(out / "summary.json") as f:
         s = json.load(f)
     assert (out / "data.json").exists()
+    assert (out / "report.html").stat().st_size > 100000
     return s
 
 
