@@ -61,8 +61,9 @@ void bind_observer(py::module_& m) {
       .def("continuous_system", &continuous_observer_system)
       .def("discrete_system", &discrete_observer_system);
 
-  static py::exception<ObserverDesignError> design_error(m, "ObserverDesignError",
-                                                         PyExc_RuntimeError);
+  // Registered after the generic ComputationError translator, so it is tried first.
+  py::register_exception<ObserverDesignError>(m, "ObserverDesignError",
+                                              m.attr("ComputationError").ptr());
   m.def(
       "design_observer",
       [](const StateSpace& plant, const DisturbanceModel& model, const ObserverTuning& tuning,

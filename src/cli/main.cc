@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Print no progress on stderr");
+  // Subcommands hand options they do not know to the app, so `poise demo --quiet` works too.
+  app.fallthrough();
 
   auto& registry = commands();
   std::sort(registry.begin(), registry.end(),

@@ -30,7 +30,9 @@ def identified():
     ms = poise.design_multisine(fs_hz=10000, f0_hz=2, f_max_hz=150)
     opt = poise.ExperimentOptions()
     opt.periods = 6
-    opt.transient_periods = 1
+    # 0.5 s periods: one is not enough for the 1 %-damped modes (time constant 0.14 s at
+    # 118 Hz) to die out, and the leftover transient inflates the period-to-period variance.
+    opt.transient_periods = 2
     records = poise.run_identification_experiments(stage, ms, opt)
     est = poise.estimate_frf(records)
     sysd = poise.c2d(stage.standard_plant()["system"], 1e-4)
