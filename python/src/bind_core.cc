@@ -48,6 +48,20 @@ DiscretizationMethod method_from(const std::string& s) {
 
 }  // namespace
 
+py::dict plant_as_dict(const StandardPlant& P) {
+  py::dict d;
+  d["system"] = P.system();
+  d["A"] = Matrix(P.A());
+  d["B"] = Matrix(P.system().B());
+  d["C"] = Matrix(P.system().C());
+  d["D"] = Matrix(P.system().D());
+  d["nu"] = P.nu();
+  d["nd"] = P.nd();
+  d["ny"] = P.ny();
+  d["nz"] = P.nz();
+  return d;
+}
+
 void bind_core(py::module_& m) {
   m.attr("__version__") = "0.1.0";
 

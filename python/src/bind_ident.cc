@@ -12,24 +12,6 @@
 #include "poise/stage/stage.h"
 
 namespace poise::python {
-namespace {
-
-py::dict plant_as_dict(const StandardPlant& P) {
-  py::dict d;
-  d["system"] = P.system();
-  d["A"] = Matrix(P.A());
-  d["B"] = Matrix(P.system().B());
-  d["C"] = Matrix(P.system().C());
-  d["D"] = Matrix(P.system().D());
-  d["nu"] = P.nu();
-  d["nd"] = P.nd();
-  d["ny"] = P.ny();
-  d["nz"] = P.nz();
-  return d;
-}
-
-}  // namespace
-
 void bind_ident(py::module_& m) {
   py::enum_<LineSet>(m, "LineSet")
       .value("ALL", LineSet::kAll)

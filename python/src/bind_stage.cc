@@ -8,24 +8,6 @@
 #include "poise/stage/stage.h"
 
 namespace poise::python {
-namespace {
-
-py::dict plant_dict(const StandardPlant& P) {
-  py::dict d;
-  d["system"] = P.system();
-  d["A"] = Matrix(P.A());
-  d["B"] = Matrix(P.system().B());
-  d["C"] = Matrix(P.system().C());
-  d["D"] = Matrix(P.system().D());
-  d["nu"] = P.nu();
-  d["nd"] = P.nd();
-  d["ny"] = P.ny();
-  d["nz"] = P.nz();
-  return d;
-}
-
-}  // namespace
-
 void bind_stage(py::module_& m) {
   py::class_<PlatePoint>(m, "PlatePoint", "A point on the plate (m), origin at the centre.")
       .def(py::init<>())
@@ -105,13 +87,13 @@ void bind_stage(py::module_& m) {
       .def("mode_shapes_at", &Stage::mode_shapes_at, py::arg("point"))
       .def(
           "standard_plant",
-          [](const Stage& s, std::optional<Index> nf) { return plant_dict(s.standard_plant(nf)); },
+          [](const Stage& s, std::optional<Index> nf) { return plant_as_dict(s.standard_plant(nf)); },
           py::arg("num_flexible") = py::none(),
           "dict: system (StateSpace with groups u, d, y, z), A, B, C, D, nu, nd, ny, nz.")
       .def(
           "standard_plant_at",
           [](const Stage& s, PlatePoint d, PlatePoint z, std::optional<Index> nf) {
-            return plant_dict(s.standard_plant_at(d, z, nf));
+            return plant_as_dict(s.standard_plant_at(d, z, nf));
           },
           py::arg("disturbance"), py::arg("poi"), py::arg("num_flexible") = py::none())
       .def("rigid_body_T", &Stage::rigid_body_T)

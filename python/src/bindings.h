@@ -6,9 +6,17 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+namespace poise {
+class StandardPlant;
+}
+
 namespace poise::python {
 
 namespace py = pybind11;
+
+/// A standard plant as a dict: the labelled `system` (StateSpace), its A, B, C, D and the group
+/// sizes nu, nd, ny, nz (defined in bind_core.cc).
+py::dict plant_as_dict(const StandardPlant& plant);
 
 void bind_errors(py::module_& m);
 void bind_core(py::module_& m);
