@@ -153,15 +153,8 @@ void bind_core(py::module_& m) {
       .def("has_covariance", &FrfData::has_covariance)
       .def("variance",
            [](const FrfData& f) {
-             const Index p = f.num_outputs(), mm = f.num_inputs(), nf = f.num_frequencies();
-             py::array_t<double> a({p, mm, nf});
-             auto r = a.mutable_unchecked<3>();
-             for (Index k = 0; k < nf; ++k) {
-               const Matrix v = f.variance(k);
-               for (Index j = 0; j < mm; ++j)
-                 for (Index i = 0; i < p; ++i) r(i, j, k) = v(i, j);
-             }
-             return a;
+             return frequency_stack(f.num_outputs(), f.num_inputs(), f.num_frequencies(),
+                                    [&](Index k) { return f.variance(k); });
            },
            "Variance of each element, real array (outputs, inputs, frequencies).");
 

@@ -128,15 +128,8 @@ void bind_ident(py::module_& m) {
       .def_property_readonly(
           "bounds",
           [](const FrfEstimate& e) {
-            const Index p = e.frf.num_outputs(), mm = e.frf.num_inputs(), K = e.frf.num_frequencies();
-            py::array_t<double> a({p, mm, K});
-            auto r = a.mutable_unchecked<3>();
-            for (Index k = 0; k < K; ++k) {
-              const Matrix b = e.bound(k);
-              for (Index j = 0; j < mm; ++j)
-                for (Index i = 0; i < p; ++i) r(i, j, k) = b(i, j);
-            }
-            return a;
+            return frequency_stack(e.frf.num_outputs(), e.frf.num_inputs(),
+                                   e.frf.num_frequencies(), [&](Index k) { return e.bound(k); });
           },
           "Radii of the confidence discs, array (outputs, inputs, frequencies).");
   m.def(

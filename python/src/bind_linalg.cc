@@ -147,6 +147,14 @@ EstimatorArgs estimator_args(const char* fname, const py::args& args, const py::
   return e;
 }
 
+// X of a successful solve; otherwise NotStabilizableError or RiccatiError naming @p who.
+Matrix x_or_throw(const char* who, const RiccatiResult& res) {
+  if (res.ok()) return res.X;
+  const std::string msg = std::string(who) + ": " + to_string(res.status) + ": " + res.message;
+  if (res.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
+  throw RiccatiError(msg);
+}
+
 }  // namespace
 
 void bind_linalg(py::module_& m) {
@@ -224,13 +232,7 @@ void bind_linalg(py::module_& m) {
           py::gil_scoped_release release;
           res = solve_care(A, B, Q, R, E, S, make_options(balanced, true, 5));
         }
-        if (!res.ok()) {
-          const std::string msg = std::string("solve_continuous_are: ") + to_string(res.status) +
-                                  ": " + res.message;
-          if (res.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
-          throw RiccatiError(msg);
-        }
-        return res.X;
+        return x_or_throw("solve_continuous_are", res);
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,
@@ -249,13 +251,7 @@ void bind_linalg(py::module_& m) {
           py::gil_scoped_release release;
           res = solve_dare(A, B, Q, R, E, S, make_options(balanced, true, 5));
         }
-        if (!res.ok()) {
-          const std::string msg = std::string("solve_discrete_are: ") + to_string(res.status) +
-                                  ": " + res.message;
-          if (res.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
-          throw RiccatiError(msg);
-        }
-        return res.X;
+        return x_or_throw("solve_discrete_are", res);
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,

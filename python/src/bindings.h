@@ -14,6 +14,20 @@ namespace poise::python {
 
 namespace py = pybind11;
 
+/// A real (p, m, nf) array whose [:, :, k] is the p×m matrix @p at(k): per-frequency data in
+/// python-control's (outputs, inputs, frequencies) layout.
+template <typename At>
+py::array_t<double> frequency_stack(Eigen::Index p, Eigen::Index m, Eigen::Index nf, At at) {
+  py::array_t<double> a({p, m, nf});
+  auto r = a.mutable_unchecked<3>();
+  for (Eigen::Index k = 0; k < nf; ++k) {
+    const Eigen::MatrixXd v = at(k);
+    for (Eigen::Index j = 0; j < m; ++j)
+      for (Eigen::Index i = 0; i < p; ++i) r(i, j, k) = v(i, j);
+  }
+  return a;
+}
+
 /// A standard plant as a dict: the labelled `system` (StateSpace), its A, B, C, D and the group
 /// sizes nu, nd, ny, nz (defined in bind_core.cc).
 py::dict plant_as_dict(const StandardPlant& plant);
