@@ -35,24 +35,33 @@ const poise::ObserverDesign& p2_observer() {
   return design;
 }
 
+// One step per iteration, each on the previous step's state (the recursion of a real-time
+// observer) and on new inputs: a ring of 1024 samples of u(k−1) (±0.1 N) and y(k) (±1 µm).
+// DoNotOptimize/ClobberMemory keep every step's result.
 void BM_ObserverStepP2(benchmark::State& state) {
   poise::ObserverRuntime rt(p2_observer());
-  poise::Vector u = poise::Vector::Constant(4, 0.1);
-  poise::Vector y = poise::Vector::Constant(4, 1e-9);
+  constexpr poise::Index kRing = 1024;
+  const poise::Matrix U = 0.1 * poise::Matrix::Random(4, kRing);
+  const poise::Matrix Y = 1e-6 * poise::Matrix::Random(4, kRing);
+  poise::Index k = 0;
   for (auto _ : state) {
-    rt.step(u, y);
+    rt.step(U.col(k), Y.col(k));
     benchmark::DoNotOptimize(rt.z_hat().data());
+    benchmark::DoNotOptimize(rt.d_hat().data());
     benchmark::ClobberMemory();
+    k = (k + 1) & (kRing - 1);
   }
   state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
   state.counters["steps/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_ObserverStepP2);
 
-// Peak double-precision FMA throughput of one core: independent accumulators in the widest
-// vector registers the build targets (AVX-512, AVX2 or scalar).
+// Peak double-precision FMA throughput of one core: kChains independent accumulators in the
+// widest vector registers the build targets (AVX-512, AVX2 or scalar). The rate is the peak
+// once the chains cover the FMA latency times the number of FMA pipes (8 on a 4-cycle,
+// 2-pipe core); 8, 12 and 16 chains show the plateau (more would spill registers).
+template <int kChains>
 void BM_FmaRate(benchmark::State& state) {
-  constexpr int kChains = 12;
   const long kIter = 1 << 14;
 #if defined(__AVX512F__)
   using V = __m512d;
@@ -81,7 +90,9 @@ void BM_FmaRate(benchmark::State& state) {
   state.counters["fma/s"] = benchmark::Counter(double(kIter) * kChains * kLanes,
                                                benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_FmaRate);
+BENCHMARK_TEMPLATE(BM_FmaRate, 8);
+BENCHMARK_TEMPLATE(BM_FmaRate, 12);
+BENCHMARK_TEMPLATE(BM_FmaRate, 16);
 
 void BM_DemoEndToEnd(benchmark::State& state) {
   for (auto _ : state) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <algorithm>
 
 #include "poise/core/analysis.h"
 #include "poise/core/discretize.h"
@@ -325,6 +326,165 @@ StateSpace discrete_observer_system(const ObserverDesign& d) {
 // ---------------------------------------------------------------------------------------------
 // Runtime.
 
+namespace {
+
+// The step's product r = K [u(k−1); y(k); x̂(k−1)], K with kBlocks packets of kLanes doubles
+// per column (rows zero-padded). kSets independent sets of kBlocks accumulators live in
+// registers; each column costs one broadcast and kBlocks fused multiply–adds, the columns of
+// each part going round-robin over the sets. x̂(k−1), the previous step's result, comes last:
+// after it arrives only ⌈n/kSets⌉ dependent multiply–adds per set and the pairwise sum of the
+// sets remain. The right-hand side is read where it lies (no copies, which would cost more than
+// the arithmetic at these sizes); r is packet-aligned, so the next step's broadcasts of x̂ are
+// forwarded from its stores. Eigen's packet layer maps to AVX-512, AVX, SSE, NEON or plain
+// doubles, whatever the build targets. Two variants with the same arithmetic in the same order
+// (bit-identical results): sizes known at compile time (fully unrolled, for the observers of
+// the default stage) and sizes at run time.
+using Packet = Eigen::internal::packet_traits<double>::type;
+constexpr int kLanes = Eigen::internal::packet_traits<double>::size;
+constexpr int kSets = 4;
+
+struct Dims {
+  Index n, nu, ny, nz, nd;
+};
+// K, its column stride, the sizes, u(k−1), y(k), r (x̂(k−1) in, [x̂(k); ẑ(k); d̂(k); 0…] out),
+// and the copies of x̂(k), ẑ(k), d̂(k).
+using Kernel = void (*)(const double*, Index, const Dims&, const double*, const double*, double*,
+                        double*, double*, double*);
+
+template <int kBlocks>
+struct Accumulators {
+  Packet acc[kSets][kBlocks];
+
+  EIGEN_ALWAYS_INLINE Accumulators() {
+    for (int s = 0; s < kSets; ++s)
+      for (int i = 0; i < kBlocks; ++i) acc[s][i] = Eigen::internal::pset1<Packet>(0.0);
+  }
+  template <int s>
+  EIGEN_ALWAYS_INLINE void column(const double* k, double v) {
+    const Packet b = Eigen::internal::pset1<Packet>(v);
+    for (int i = 0; i < kBlocks; ++i)
+      acc[s][i] =
+          Eigen::internal::pmadd(Eigen::internal::ploadu<Packet>(k + i * kLanes), b, acc[s][i]);
+  }
+  // r = the pairwise sum of the sets.
+  EIGEN_ALWAYS_INLINE void store(double* r) const {
+    using Eigen::internal::padd;
+    for (int i = 0; i < kBlocks; ++i)
+      Eigen::internal::pstore(r + i * kLanes,
+                              padd(padd(acc[0][i], acc[1][i]), padd(acc[2][i], acc[3][i])));
+  }
+};
+
+// Sizes at run time.
+template <int kBlocks>
+struct DynamicGemv {
+  // acc += K(:, 0 .. len) v(0 .. len), K with column stride ld; column j into set j mod kSets.
+  static EIGEN_ALWAYS_INLINE void part(Accumulators<kBlocks>& a, const double* k, Index ld,
+                                       const double* v, Index len) {
+    static_assert(kSets == 4);
+    Index j = 0;
+    for (; j + 4 <= len; j += 4, k += 4 * ld) {
+      a.template column<0>(k, v[j]);
+      a.template column<1>(k + ld, v[j + 1]);
+      a.template column<2>(k + 2 * ld, v[j + 2]);
+      a.template column<3>(k + 3 * ld, v[j + 3]);
+    }
+    switch (len - j) {
+      case 3:
+        a.template column<2>(k + 2 * ld, v[j + 2]);
+        [[fallthrough]];
+      case 2:
+        a.template column<1>(k + ld, v[j + 1]);
+        [[fallthrough]];
+      case 1:
+        a.template column<0>(k, v[j]);
+        break;
+      default:
+        break;
+    }
+  }
+
+  static void run(const double* K, Index ld, const Dims& d, const double* u, const double* y,
+                  double* r, double* x, double* z, double* dh) {
+    Accumulators<kBlocks> a;
+    part(a, K, ld, u, d.nu);
+    part(a, K + d.nu * ld, ld, y, d.ny);
+    part(a, K + (d.nu + d.ny) * ld, ld, r, d.n);
+    a.store(r);
+    for (Index i = 0; i < d.n; ++i) x[i] = r[i];
+    for (Index i = 0; i < d.nz; ++i) z[i] = r[d.n + i];
+    for (Index i = 0; i < d.nd; ++i) dh[i] = r[d.n + d.nz + i];
+  }
+};
+
+// Sizes at compile time: the same columns into the same sets in the same order.
+template <int kNu, int kNy, int kN, int kNz, int kNd>
+struct FixedGemv {
+  static constexpr int kBlocks = (kN + kNz + kNd + kLanes - 1) / kLanes;
+
+  template <int j, int len, int s = 0>
+  static EIGEN_ALWAYS_INLINE void part(Accumulators<kBlocks>& a, const double* k, Index ld,
+                                       const double* v) {
+    // Full groups of kSets columns go to sets 0 … 3; a remainder of m columns to sets m−1 … 0.
+    if constexpr (j < len) {
+      constexpr int full = len / kSets * kSets;
+      constexpr int set = j < full ? j % kSets : j - full;
+      a.template column<set>(k + j * ld, v[j]);
+      part<j + 1, len>(a, k, ld, v);
+    }
+  }
+
+  static void run(const double* K, Index ld, const Dims&, const double* u, const double* y,
+                  double* r, double* x, double* z, double* dh) {
+    Accumulators<kBlocks> a;
+    // The dynamic variant does the remainder columns in the order m−1 … 0; the order of the
+    // multiply–adds within one set is what matters, and each set gets at most one of them.
+    part<0, kNu>(a, K, ld, u);
+    part<0, kNy>(a, K + kNu * ld, ld, y);
+    part<0, kN>(a, K + (kNu + kNy) * ld, ld, r);
+    a.store(r);
+    using Eigen::Map;
+    using Eigen::Matrix;
+    Map<Matrix<double, kN, 1>> xo(x);
+    Map<Matrix<double, kNz, 1>> zo(z);
+    Map<Matrix<double, kNd, 1>> d_o(dh);
+    xo = Map<const Matrix<double, kN, 1>>(r);
+    zo = Map<const Matrix<double, kNz, 1>>(r + kN);
+    d_o = Map<const Matrix<double, kNd, 1>>(r + kN + kNz);
+  }
+};
+
+// The kernel for the sizes: fixed for the observers of the default stage (4 actuators,
+// 4 sensors, one POI, one disturbance; P1 and P2 with a 1- or 2-state disturbance model),
+// dynamic for up to 4 packets per column (32 rows with AVX-512, 16 with AVX), null beyond.
+Kernel small_gemv_kernel(const Dims& d) {
+  if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
+    switch (d.n) {
+      case 7: return &FixedGemv<4, 4, 7, 1, 1>::run;
+      case 8: return &FixedGemv<4, 4, 8, 1, 1>::run;
+      case 9: return &FixedGemv<4, 4, 9, 1, 1>::run;
+      case 10: return &FixedGemv<4, 4, 10, 1, 1>::run;
+      default: break;
+    }
+  }
+  switch ((d.n + d.nz + d.nd + kLanes - 1) / kLanes) {
+    case 1: return &DynamicGemv<1>::run;
+    case 2: return &DynamicGemv<2>::run;
+    case 3: return &DynamicGemv<3>::run;
+    case 4: return &DynamicGemv<4>::run;
+    default: return nullptr;
+  }
+}
+
+[[noreturn]] EIGEN_DONT_INLINE void throw_step_sizes(Index nu, Index ny, Index got_u,
+                                                     Index got_y) {
+  throw InvalidArgument("step: expected u_prev of " + std::to_string(nu) + " and y of " +
+                        std::to_string(ny) + " entries, got " + std::to_string(got_u) + " and " +
+                        std::to_string(got_y));
+}
+
+}  // namespace
+
 ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
   POISE_THROW_UNLESS(d.ok(), "design: the observer design failed: " + d.message);
   POISE_THROW_UNLESS(d.ts > 0 && d.M.size() > 0,
@@ -334,15 +494,24 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
   ny_ = d.ny();
   nz_ = d.nz();
   nd_ = d.nd();
+  const Index cols = n_ + nu_ + ny_, rows = n_ + nz_ + nd_;
+  const Index blocks = (rows + kLanes - 1) / kLanes;
+  kernel_ = reinterpret_cast<void (*)()>(small_gemv_kernel(Dims{n_, nu_, ny_, nz_, nd_}));
+  const Index padded = kernel_ ? blocks * kLanes : rows;
+  // K = [W; [C̃z; C_d] W + [D̃zu 0 0; 0 0 0]] with W = [Γ M Φ] (columns in the order u, y, x̂),
+  // rows padded with zeros.
   const Matrix IMC = Matrix::Identity(n_, n_) - d.M * d.plant.Cy;
-  W_.resize(n_, n_ + nu_ + ny_);
-  W_ << IMC * d.Ad, IMC * d.Bud - d.M * d.plant.Dyu, d.M;
-  Cout_.resize(nz_ + nd_, n_);
-  Cout_ << d.plant.Cz, d.plant.Cd;
-  Dzu_ = d.plant.Dzu;
-  v_ = Vector::Zero(n_ + nu_ + ny_);
+  Matrix W(n_, cols);
+  W << IMC * d.Bud - d.M * d.plant.Dyu, d.M, IMC * d.Ad;
+  Matrix Cout(nz_ + nd_, n_);
+  Cout << d.plant.Cz, d.plant.Cd;
+  K_ = Matrix::Zero(padded, cols);
+  K_.topRows(n_) = W;
+  K_.middleRows(n_, nz_ + nd_) = Cout * W;
+  K_.block(n_, 0, nz_, nu_) += d.plant.Dzu;
+  r_ = Vector::Zero(padded);  // Eigen aligns it to the packet size
+  v_ = Vector::Zero(kernel_ ? 0 : cols);
   x_ = Vector::Zero(n_);
-  out_ = Vector::Zero(nz_ + nd_);
   z_hat_ = Vector::Zero(nz_);
   d_hat_ = Vector::Zero(nd_);
 }
@@ -354,23 +523,32 @@ void ObserverRuntime::reset(const Vector& x0) {
     require_shape("x0", Matrix(x0), n_, 1);
     x_ = x0;
   }
+  r_.setZero();
+  r_.head(n_) = x_;
 }
 
 void ObserverRuntime::step(const Eigen::Ref<const Vector>& u_prev,
                            const Eigen::Ref<const Vector>& y) {
   if (u_prev.size() != nu_ || y.size() != ny_)
-    throw InvalidArgument("step: expected u_prev of " + std::to_string(nu_) + " and y of " +
-                          std::to_string(ny_) + " entries, got " + std::to_string(u_prev.size()) +
-                          " and " + std::to_string(y.size()));
-  // One product into preallocated storage (noalias: no temporaries).
-  v_.head(n_) = x_;
-  v_.segment(n_, nu_) = u_prev;
-  v_.tail(ny_) = y;
-  x_.noalias() = W_ * v_;
-  out_.noalias() = Cout_ * x_;
-  z_hat_ = out_.head(nz_);
-  z_hat_.noalias() += Dzu_ * u_prev;
-  d_hat_ = out_.tail(nd_);
+    throw_step_sizes(nu_, ny_, u_prev.size(), y.size());
+  // r_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
+  // before it writes.
+  if (kernel_) {
+    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), Dims{n_, nu_, ny_, nz_, nd_},
+                                      u_prev.data(), y.data(), r_.data(), x_.data(),
+                                      z_hat_.data(), d_hat_.data());
+  } else {
+    general_product(u_prev, y);
+  }
+}
+
+EIGEN_DONT_INLINE void ObserverRuntime::general_product(const Eigen::Ref<const Vector>& u_prev,
+                                                        const Eigen::Ref<const Vector>& y) {
+  v_ << u_prev, y, r_.head(n_);
+  r_.noalias() = K_ * v_;
+  x_ = r_.head(n_);
+  z_hat_ = r_.segment(n_, nz_);
+  d_hat_ = r_.segment(n_ + nz_, nd_);
 }
 
 Matrix ObserverRuntime::run(const Matrix& u, const Matrix& y) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -181,6 +182,67 @@ TEST(Runtime, MatchesTheDiscreteObserverSystem) {
     EXPECT_NEAR(o(1), out(k, 1), 1e-9 * (1.0 + std::abs(out(k, 1))));
     xi = od.A() * xi + od.B() * in;
   }
+}
+
+// The runtime against the StateSpace form fed with [u(k−1), y(k)]: the same recursion in the
+// unfolded products, equal to rounding.
+void expect_runtime_matches_the_discrete_observer_system(const ObserverDesign& d) {
+  ObserverRuntime rt(d);
+  const Index N = 300, nu = d.nu(), ny = d.ny();
+  Matrix u = Matrix::Random(N, nu), y = 1e-6 * Matrix::Random(N, ny);
+  const Matrix out = rt.run(u, y);
+  const StateSpace od = discrete_observer_system(d);
+  Vector xi = Vector::Zero(od.num_states()), in(nu + ny);
+  double scale = 0.0;
+  for (Index k = 0; k < N; ++k) scale = std::max(scale, out.row(k).cwiseAbs().maxCoeff());
+  for (Index k = 0; k < N; ++k) {
+    in << (k > 0 ? Vector(u.row(k - 1).transpose()) : Vector::Zero(nu)), y.row(k).transpose();
+    const Vector o = od.C() * xi + od.D() * in;
+    for (Index j = 0; j < o.size(); ++j)
+      ASSERT_NEAR(o(j), out(k, j), 1e-9 * scale) << "sample " << k << ", output " << j;
+    xi = od.A() * xi + od.B() * in;
+  }
+  EXPECT_LT((rt.state() - xi).norm(), 1e-9 * xi.norm());
+}
+
+TEST(Runtime, ObserversOfTheDefaultStageSizesMatchTheDiscreteObserverSystem) {
+  // Four actuators and sensors, one POI, one disturbance: the sizes of the P1/P2 observers of
+  // the default stage (the runtime's fixed-size kernels), here on the rigid body plus 0, 1 or 2
+  // flexible modes and a 1- or 2-state disturbance model (n = 7 … 11; 11 takes the kernel
+  // with sizes at run time).
+  const Stage& stage = default_stage();
+  ObserverTuning t;
+  t.r = 1e-21;
+  const double ts = 1.0 / stage.config().fs_hz;
+  for (Index modes : {0, 1, 2}) {
+    const StandardPlant p = stage.standard_plant(modes);
+    SCOPED_TRACE("flexible modes " + std::to_string(modes));
+    expect_runtime_matches_the_discrete_observer_system(
+        observer(p, DisturbanceModel::integrator(1), t, ts));
+    expect_runtime_matches_the_discrete_observer_system(
+        observer(p, DisturbanceModel::low_pass(1, 5.0), t, ts));
+  }
+}
+
+TEST(Runtime, StepIsDeterministicAndResetRestarts) {
+  const Stage& stage = default_stage();
+  ObserverTuning t;
+  t.r = 1e-21;
+  const auto d = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t,
+                          1.0 / stage.config().fs_hz);
+  ObserverRuntime rt(d);
+  Matrix u = Matrix::Random(200, 4), y = 1e-6 * Matrix::Random(200, 4);
+  const Matrix a = rt.run(u, y);
+  rt.reset();
+  const Matrix b = rt.run(u, y);
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_THROW(rt.step(Vector::Zero(3), Vector::Zero(4)), InvalidArgument);
+  // The fixed-size kernel does not allocate either.
+  const Vector uk = Vector::Constant(4, 0.1), yk = Vector::Constant(4, 1e-9);
+  rt.step(uk, yk);
+  const long before = g_allocations.load();
+  for (int k = 0; k < 1000; ++k) rt.step(uk, yk);
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {

@@ -151,10 +151,21 @@ StateSpace discrete_observer_system(const ObserverDesign& design);
 
 /// The real-time observer: preallocated at construction; step() never allocates.
 ///
-/// The predict and correct steps are folded into one matrix–vector product,
-///     x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)],  Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
-///     [ẑ(k); d̂(k)] = [C̃z; C_d] x̂(k) + [D̃zu; 0] u(k−1),
-/// n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds per step.
+/// The predict and correct steps and the outputs are folded into one matrix–vector product,
+///     [x̂(k); ẑ(k); d̂(k)] = K [x̂(k−1); u(k−1); y(k)],
+///     K = [Φ Γ M; C̃z Φ, C̃z Γ + D̃zu, C̃z M; C_d Φ, C_d Γ, C_d M],
+///     Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
+/// (n + nz + nd) × (n + nu + ny), from x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)] and
+/// [ẑ(k); d̂(k)] = [C̃z; C_d] x̂(k) + [D̃zu; 0] u(k−1). The minimal work of a step is
+/// n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds (flops_per_step()); the folded product does
+/// (n + nz + nd)(n + nu + ny), which the rows that pad n + nz + nd to the SIMD width make free.
+///
+/// Method: K is stored column-major with its rows zero-padded to a whole number of SIMD
+/// packets. For up to 32 rows the product runs in a kernel with the accumulators in registers:
+/// every column is one broadcast and one fused multiply–add per packet, the columns spread over
+/// several independent accumulator sets (the x̂ columns, which carry the dependence on the
+/// previous step, last), summed in a fixed order. Larger observers use Eigen's general product.
+/// The result is deterministic; it agrees with the unfolded products to rounding.
 class ObserverRuntime {
  public:
   explicit ObserverRuntime(const ObserverDesign& design);
@@ -170,17 +181,24 @@ class ObserverRuntime {
   /// Runs the observer over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny).
   /// Returns [ẑ d̂] (N×(nz+nd)), using u(k−1) at step k (u(−1) = 0).
   Matrix run(const Matrix& u, const Matrix& y);
-  /// Multiply–adds of one step (the floating-point work, for benchmarks).
-  Index flops_per_step() const { return W_.size() + Cout_.size() + Dzu_.size(); }
+  /// Multiply–adds of one step in the unfolded form, the floating-point work a step must do
+  /// (the reference of the benchmarks): n(n + nu + ny) + (nz + nd)n + nz·nu.
+  Index flops_per_step() const { return n_ * (n_ + nu_ + ny_) + (nz_ + nd_) * n_ + nz_ * nu_; }
+
 
  private:
+  // The step's product for observers too large for the small-size kernel.
+  void general_product(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
+
   Index n_ = 0, nu_ = 0, ny_ = 0, nz_ = 0, nd_ = 0;
-  Matrix W_;     // [Φ Γ M], n × (n + nu + ny)
-  Matrix Cout_;  // [C̃z; C_d], (nz + nd) × n
-  Matrix Dzu_;   // nz × nu
+  Matrix K_;  // padded rows × (nu + ny + n), columns in the order u, y, x̂
+  // The small-size product kernel (its type is private to observer.cc); null: Eigen's
+  // general product.
+  void (*kernel_)() = nullptr;
   // Workspace.
-  Vector v_;     // [x̂(k−1); u(k−1); y(k)]
-  Vector x_, out_, z_hat_, d_hat_;
+  Vector r_;  // [x̂(k); ẑ(k); d̂(k); 0…] (padded rows), read by the next step
+  Vector v_;  // [u(k−1); y(k); x̂(k−1)] for the general product
+  Vector x_, z_hat_, d_hat_;
 };
 
 }  // namespace poise
