@@ -67,28 +67,35 @@ const poise::FrfEstimate& stage_frf() {
   return est;
 }
 
+// Arg: FitOptions::reweight_passes (10: the default; 0: the relative weight, one pass).
 void BM_IdentFitP2_DefaultStage(benchmark::State& state) {
   const auto& est = stage_frf();
   poise::FitOptions opt;
   opt.num_modes = 1;
+  opt.reweight_passes = static_cast<int>(state.range(0));
   double f = 0.0;
+  int passes = 0;
   for (auto _ : state) {
     auto res = poise::fit_modal(est, opt);
     f = res.report.modes[0].freq_hz;
+    passes = res.report.reweight_passes;
     benchmark::DoNotOptimize(res);
   }
   state.counters["mode_hz"] = f;
+  state.counters["passes"] = passes;
 }
-BENCHMARK(BM_IdentFitP2_DefaultStage)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IdentFitP2_DefaultStage)->Arg(10)->Arg(0)->Unit(benchmark::kMillisecond);
 
 void BM_IdentFitP1_DefaultStage(benchmark::State& state) {
   const auto& est = stage_frf();
+  poise::FitOptions opt;
+  opt.reweight_passes = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    auto res = poise::fit_rigid_compliance(est);
+    auto res = poise::fit_rigid_compliance(est, opt);
     benchmark::DoNotOptimize(res);
   }
 }
-BENCHMARK(BM_IdentFitP1_DefaultStage)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IdentFitP1_DefaultStage)->Arg(10)->Arg(0)->Unit(benchmark::kMillisecond);
 
 void BM_IdentDesignMultisine_10000(benchmark::State& state) {
   poise::MultisineSpec spec;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "poise/core/discretize.h"
@@ -109,23 +110,83 @@ TEST(StageIdentification, P2ResonanceWithinOnePercentOfTheFirstMode) {
   EXPECT_NEAR(p2d.report.modes[0].freq_hz, f1, 0.01 * f1);
 }
 
-TEST(StageIdentification, P1AndP2MatchTheLowFrequencyFrf) {
+// Fraction of the (line, element) pairs with lo ≤ f ≤ hi where the ZOH equivalent of @p sys
+// (what the fit matches, and what a discrete observer uses) lies in the 95 % disc of the estimate.
+double fraction_within_bounds(const StateSpace& sys, const FrfEstimate& est, double lo, double hi) {
+  const FrfData model = frequency_response_like(c2d(sys, 1.0 / est.fs_hz), est.frf);
+  double in = 0.0, n = 0.0;
+  for (Index k = 0; k < est.frf.num_frequencies(); ++k) {
+    const double f = est.frf.freq_hz()(k);
+    if (f < lo || f > hi) continue;
+    const Matrix b = est.bound(k);
+    const CMatrix e = est.frf.at(k) - model.at(k);
+    for (Index j = 0; j < e.cols(); ++j)
+      for (Index i = 0; i < e.rows(); ++i) {
+        in += std::abs(e(i, j)) <= b(i, j) ? 1.0 : 0.0;
+        n += 1.0;
+      }
+  }
+  return in / n;
+}
+
+// Largest relative error ‖P_zoh − P_true‖_F / ‖P_true‖_F over the lines f ≤ hi.
+double max_relative_error(const StateSpace& sys, const Identified& id, double hi) {
+  const FrfData model = frequency_response_like(c2d(sys, 1.0 / id.est.fs_hz), id.est.frf);
+  double worst = 0.0;
+  for (Index k = 0; k < id.est.frf.num_frequencies() && id.est.frf.freq_hz()(k) <= hi; ++k)
+    worst = std::max(worst, (model.at(k) - id.truth.at(k)).norm() / id.truth.at(k).norm());
+  return worst;
+}
+
+// The stage's exact low-order model: its rigid modes (and the first @p flexible modes) plus the
+// static compliance Σ c_i b_iᵀ/ω_i² of all other retained modes as feedthrough. (The modal
+// state order is (q, q̇) per mode, rigid modes first.)
+StateSpace exact_low_order(Index flexible) {
+  const StateSpace full = stage().standard_plant().system();
+  const Index n = full.num_states(), nk = 2 * (stage().num_rigid_modes() + flexible);
+  const Matrix Ar = full.A().bottomRightCorner(n - nk, n - nk);
+  const Matrix D = -full.C().rightCols(n - nk) * Ar.partialPivLu().solve(full.B().bottomRows(n - nk));
+  return StateSpace(full.A().topLeftCorner(nk, nk), full.B().topRows(nk), full.C().leftCols(nk), D,
+                    0.0, full.inputs(), full.outputs());
+}
+
+TEST(StageIdentification, P1AndP2WithinTheBoundsAtLowFrequency) {
   const Identified& id = identified();
-  FitOptions o1;
-  const FitResult p1 = fit_rigid_compliance(id.est, o1);
-  EXPECT_EQ(p1.model.nx(), 6);
+  // The default fits over the whole band, 1–150 Hz (default weight with model-error
+  // reweighting), as the demo uses them.
+  const FitResult p1 = fit_rigid_compliance(id.est);
   FitOptions o2;
   o2.num_modes = 1;
   const FitResult p2 = fit_modal(id.est, o2);
-  // Relative error of the model's ZOH equivalent against the true sampled plant up to 10 Hz.
-  // (The 95 % bounds at 1 nm sensor noise are ≈ 2e-5 relative here: tighter than what a model
-  // without the modes at 169 Hz and above can reach, so the check is against the truth.)
-  for (const FitResult* r : {&p1, &p2}) {
-    const FrfData model = frequency_response_like(c2d(r->model.system(), 1e-4), id.est.frf);
-    for (Index k = 0; k < 10; ++k)
-      EXPECT_LT((model.at(k) - id.truth.at(k)).norm(), 2e-3 * id.truth.at(k).norm())
-          << (r == &p1 ? "P1 " : "P2 ") << id.est.frf.freq_hz()(k) << " Hz";
-  }
+  EXPECT_EQ(p1.model.nx(), 6);
+  EXPECT_GT(p1.report.reweight_passes, 0);
+  EXPECT_GT(p2.report.reweight_passes, 0);
+  // 1–5 Hz (5 lines × 25 elements): P1 and P2 inside the 95 % discs on at least 90 % of the
+  // pairs (exceeding 5 % of them is chance). Measured 100 % for both; with the relative weight
+  // alone 38 % (P1) and 50 % (P2). The bounds are conservative here (E|P̂ − P|²/σ̂² ≈ 0.1,
+  // docs/identification.md), so the error against the truth is checked as well.
+  EXPECT_GE(fraction_within_bounds(p1.model.system(), id.est, 1.0, 5.0), 0.9);
+  EXPECT_GE(fraction_within_bounds(p2.model.system(), id.est, 1.0, 5.0), 0.9);
+  // P2 up to 8 Hz (200 pairs): measured 97 % (relative weight: 32 %).
+  EXPECT_GE(fraction_within_bounds(p2.model.system(), id.est, 1.0, 8.0), 0.9);
+  // Against the true sampled plant up to 5 Hz: measured 5.3e-6 (P1) and 1.7e-6 (P2); the
+  // relative weight alone gave 2.3e-4 and 1.0e-4.
+  EXPECT_LT(max_relative_error(p1.model.system(), id, 5.0), 2e-5);
+  EXPECT_LT(max_relative_error(p2.model.system(), id, 5.0), 1e-5);
+  EXPECT_LT(max_relative_error(p2.model.system(), id, 10.0), 2e-5);
+  // The limit is the structure, not the fit: the exact P1 (true rigid part and static
+  // compliance) leaves the bounds above ≈ 5 Hz as the fitted one does (6–10 Hz: 18 % and 22 %
+  // measured), the exact 1-mode model above ≈ 8 Hz (11–20 Hz: 3 % and 5 %).
+  const StateSpace exact1 = exact_low_order(0), exact2 = exact_low_order(1);
+  EXPECT_GE(fraction_within_bounds(exact1, id.est, 1.0, 5.0), 0.9);
+  EXPECT_LT(fraction_within_bounds(exact1, id.est, 6.0, 10.0), 0.5);
+  EXPECT_LT(fraction_within_bounds(p1.model.system(), id.est, 6.0, 10.0), 0.5);
+  EXPECT_LT(fraction_within_bounds(exact2, id.est, 11.0, 20.0), 0.5);
+  EXPECT_LT(fraction_within_bounds(p2.model.system(), id.est, 11.0, 20.0), 0.5);
+  // The static compliance from the hood to the POI, the figure that sets an observer's static
+  // error, within 1 % of the stage's.
+  const double dz = exact1.D()(stage().ny(), stage().nu());
+  EXPECT_NEAR(p1.model.system().D()(stage().ny(), stage().nu()), dz, 0.01 * std::abs(dz));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <sstream>
 
@@ -32,6 +33,9 @@ struct FitData {
   Vector weight;                 // K
   double ts = 0.0;               // > 0: fit the ZOH discretization
   std::vector<Matrix> bound;     // K (empty without covariance)
+  Vector emphasis;               // K: (f_1/f_k)², the low-frequency emphasis of the default weight
+  Vector mean_variance;          // K: mean_ij var(P̂_ij(f_k)) (empty without covariance)
+  bool reweight = false;         // the default weight with model-error reweighting applies
 };
 
 FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
@@ -57,6 +61,10 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
   POISE_THROW_UNLESS(K >= 2, "FitOptions: fewer than 2 lines with f > 0 in [f_min_hz, f_max_hz]");
   fd.freq_hz.resize(K);
   fd.weight.resize(K);
+  fd.emphasis.resize(K);
+  fd.reweight = opt.weight.size() == 0 && !opt.inverse_variance_weight && frf.has_covariance() &&
+                opt.reweight_passes > 0;
+  if (frf.has_covariance()) fd.mean_variance.resize(K);
   fd.ts = opt.sampled_zoh && est.fs_hz > 0.0 ? 1.0 / est.fs_hz : 0.0;
   for (Index i = 0; i < K; ++i) {
     const Index k = fd.lines[static_cast<size_t>(i)];
@@ -65,16 +73,19 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
     CMatrix g = frf.at(k);
     require_finite("frf", g);
     fd.G.push_back(g);
+    const double f1 = frf.freq_hz()(fd.lines[0]);
+    fd.emphasis(i) = (f1 / f) * (f1 / f);
+    if (frf.has_covariance()) fd.mean_variance(i) = frf.variance(k).mean();
     double w;
     if (opt.weight.size() > 0) {
       w = opt.weight(k);
     } else {
+      // First pass of the default weight: the relative error (the model error is not known yet).
       const double n2 = g.squaredNorm();
-      const double f1 = frf.freq_hz()(fd.lines[0]);
-      w = n2 > 0.0 ? (f1 / f) * (f1 / f) / n2 : 0.0;
+      w = n2 > 0.0 ? fd.emphasis(i) / n2 : 0.0;
     }
     if (opt.inverse_variance_weight) {
-      const double v = frf.variance(k).mean();
+      const double v = fd.mean_variance(i);
       w = v > 0.0 ? w / v : 0.0;
     }
     fd.weight(i) = w;
@@ -236,7 +247,27 @@ CMatrix model_at(double f, const Matrix& theta, const std::vector<Pole>& poles, 
   return G;
 }
 
-// Per-element figures of the report and the relative-residual peaks.
+// The default weight with the model error of the fit (θ, poles): w_k = (f_1/f_k)² / (σ̄_k² + ē_k²)
+// (see FitOptions::weight). Returns the largest relative change against fd.weight in @p change.
+Vector model_error_weight(const FitData& fd, const Matrix& theta, const std::vector<Pole>& poles,
+                          double& change) {
+  const Index K = fd.freq_hz.size();
+  const double pm = static_cast<double>(fd.p * fd.m);
+  Vector w(K);
+  change = 0.0;
+  for (Index k = 0; k < K; ++k) {
+    const CMatrix& g = fd.G[static_cast<size_t>(k)];
+    const double e2 = (g - model_at(fd.freq_hz(k), theta, poles, fd.p, fd.m, fd.ts)).squaredNorm() / pm;
+    // Floor: a relative error of 1e-10, so that an exact, noise-free line cannot take all weight.
+    const double den = std::max(fd.mean_variance(k) + e2, 1e-20 * g.squaredNorm() / pm);
+    w(k) = den > 0.0 ? fd.emphasis(k) / den : 0.0;
+    const double old = fd.weight(k);
+    change = std::max(change, old > 0.0 ? std::abs(w(k) - old) / old : (w(k) > 0.0 ? INFINITY : 0.0));
+  }
+  return w;
+}
+
+// Per-element figures of the report and the residual peaks.
 void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>& poles,
                  FitReport& rep) {
   const Index p = fd.p, m = fd.m, K = fd.freq_hz.size();
@@ -246,11 +277,11 @@ void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>
     rep.fraction_within_bound = Matrix::Zero(p, m);
     rep.max_error_to_bound = Matrix::Zero(p, m);
   }
-  Vector rel(K);
+  Vector res(K);  // ‖P̂ − P‖_F per line
   for (Index k = 0; k < K; ++k) {
     const CMatrix& g = fd.G[static_cast<size_t>(k)];
     const CMatrix e = g - model_at(fd.freq_hz(k), theta, poles, p, m, fd.ts);
-    rel(k) = e.norm() / std::max(g.norm(), 1e-300);
+    res(k) = e.norm();
     for (Index j = 0; j < m; ++j)
       for (Index i = 0; i < p; ++i) {
         const double ae = std::abs(e(i, j));
@@ -265,12 +296,14 @@ void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>
   }
   rep.rms_relative_error = (rep.rms_relative_error / static_cast<double>(K)).cwiseSqrt();
   if (with_bound) rep.fraction_within_bound /= static_cast<double>(K);
-  // Local maxima of the relative residual, largest first.
+  // Local maxima of the residual ‖P̂ − P‖_F, largest first. (Not relative to ‖P̂‖: a missing
+  // resonance raises P̂ and the residual alike, and a low-order model that fits the low
+  // frequencies to their noise level has a relative residual that only grows with frequency.)
   std::vector<std::pair<double, double>> peaks;
   for (Index k = 0; k < K; ++k) {
-    const bool left = k == 0 || rel(k) > rel(k - 1);
-    const bool right = k == K - 1 || rel(k) >= rel(k + 1);
-    if (left && right && k > 0 && k < K - 1) peaks.emplace_back(rel(k), fd.freq_hz(k));
+    const bool left = k == 0 || res(k) > res(k - 1);
+    const bool right = k == K - 1 || res(k) >= res(k + 1);
+    if (left && right && k > 0 && k < K - 1) peaks.emplace_back(res(k), fd.freq_hz(k));
   }
   std::sort(peaks.begin(), peaks.end(), [](auto& a, auto& b) { return a.first > b.first; });
   const Index np = std::min<Index>(5, static_cast<Index>(peaks.size()));
@@ -360,6 +393,10 @@ void FitOptions::validate() const {
     POISE_THROW_UNLESS(std::isfinite(weight(k)) && weight(k) >= 0.0,
                        "FitOptions.weight: entry " + std::to_string(k) + " must be finite and ≥ 0");
   POISE_THROW_UNLESS(max_iterations > 0, "FitOptions.max_iterations: expected > 0");
+  POISE_THROW_UNLESS(reweight_passes >= 0, "FitOptions.reweight_passes: expected ≥ 0, got " +
+                                               std::to_string(reweight_passes));
+  POISE_THROW_UNLESS(reweight_tolerance > 0.0, "FitOptions.reweight_tolerance: expected > 0, got " +
+                                                   num(reweight_tolerance));
   POISE_THROW_UNLESS(tolerance > 0.0, "FitOptions.tolerance: expected > 0");
   POISE_THROW_UNLESS(initial_freq_hz.size() == 0 || initial_freq_hz.size() == num_modes,
                      "FitOptions.initial_freq_hz: expected " + std::to_string(num_modes) +
@@ -406,27 +443,38 @@ StandardPlant realize_modal_model(const Matrix& M_inv, Index rigid_rank, const M
 }
 
 FitResult fit_rigid_compliance(const FrfEstimate& est, const FitOptions& options) {
-  const FitData fd = prepare(est, options);
+  FitData fd = prepare(est, options);
   const Index r = rigid_rank_of(options, fd.p, fd.m);
-  const LinearProblem lp(fd, r);
-  const LinearSolution sol = lp.solve({}, true);
+  LinearSolution sol = LinearProblem(fd, r).solve({}, true);
   FitReport rep;
+  rep.initial_cost = sol.cost;
+  // Model-error reweighting (FitOptions::weight): each pass one linear solve.
+  for (int pass = 0; fd.reweight && pass < options.reweight_passes; ++pass) {
+    double change = 0.0;
+    Vector w = model_error_weight(fd, sol.theta, {}, change);
+    if (change < options.reweight_tolerance) break;
+    fd.weight = std::move(w);
+    sol = LinearProblem(fd, r).solve({}, true);
+    ++rep.reweight_passes;
+  }
   rep.status = sol.full_rank ? FitStatus::kConverged : FitStatus::kIllConditioned;
   rep.message = sol.full_rank ? "linear least squares, rank-" + std::to_string(r) + " M_inv by truncated SVD"
                               : "the regressor [1/s², 1] is rank deficient on these lines";
-  rep.initial_cost = sol.cost;
+  if (rep.reweight_passes > 0)
+    rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
   return finish(est, fd, sol, {}, r, std::move(rep));
 }
 
 FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
   POISE_THROW_UNLESS(options.num_modes >= 1, "FitOptions.num_modes: fit_modal needs ≥ 1 mode, got " +
                                                  std::to_string(options.num_modes));
-  const FitData fd = prepare(est, options);
+  FitData fd = prepare(est, options);
   const Index r = rigid_rank_of(options, fd.p, fd.m);
   const Index k = options.num_modes, K = fd.freq_hz.size();
   POISE_THROW_UNLESS(2 * K >= 2 + k + 2 * k, "FitOptions: too few lines (" + std::to_string(K) +
                                                   ") for " + std::to_string(k) + " modes");
-  const LinearProblem lp(fd, r);
+  // The linear problem of the current weights (rebuilt by every reweighting pass).
+  auto lp_ptr = std::make_unique<LinearProblem>(fd, r);
 
   // Start values: the given frequencies, or a greedy grid search: mode after mode, every line
   // of the band as the frequency and a few damping ratios, the variable-projection cost
@@ -441,7 +489,7 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
         for (double z : zetas) {
           std::vector<Pole> trial = start;
           trial.push_back({2.0 * M_PI * options.initial_freq_hz(i), z});
-          const double c = lp.solve(trial, false).cost_free;
+          const double c = lp_ptr->solve(trial, false).cost_free;
           if (c < best_c) best_c = c, best_p = trial.back();
         }
       } else {
@@ -452,7 +500,7 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
             bool clash = false;
             for (const auto& pl : start) clash |= std::abs(pl.w - trial.back().w) < 1e-9 * pl.w;
             if (clash) continue;
-            const double c = lp.solve(trial, false).cost_free;
+            const double c = lp_ptr->solve(trial, false).cost_free;
             if (c < best_c) best_c = c, best_p = trial.back();
           }
         }
@@ -461,15 +509,14 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
     }
   }
 
-  const Index nvalues = lp.Y().size();
-  auto run_lm = [&](std::vector<Pole> init, bool constrained, int max_iter, int& iters,
-                    int& status) {
+  auto run_lm = [&](const LinearProblem& lp, const std::vector<Pole>& init, bool constrained,
+                    int max_iter, int& iters, int& status) {
     Eigen::VectorXd x(2 * k);
     for (Index i = 0; i < k; ++i) {
       x(2 * i) = std::log(init[static_cast<size_t>(i)].w);
       x(2 * i + 1) = std::log(init[static_cast<size_t>(i)].zeta);
     }
-    VarProFunctor fn{&lp, k, nvalues, constrained};
+    VarProFunctor fn{&lp, k, static_cast<Index>(lp.Y().size()), constrained};
     Eigen::NumericalDiff<VarProFunctor> nd(fn);
     Eigen::LevenbergMarquardt<Eigen::NumericalDiff<VarProFunctor>, double> lm(nd);
     lm.parameters.maxfev = max_iter * static_cast<Index>(2 * k + 1);
@@ -479,23 +526,50 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
     iters = static_cast<int>(lm.iter);
     return VarProFunctor::poles_of(x, k);
   };
+  // LM without, then with the rank constraints in the projection, from @p init; the better of
+  // the two (and of @p init itself) is kept.
+  int iters = 0, status = 0;
+  auto refine = [&](const LinearProblem& lp, const std::vector<Pole>& init, std::vector<Pole>& poles,
+                    LinearSolution& sol) {
+    int it1 = 0, st1 = 0, it2 = 0, st2 = 0;
+    const std::vector<Pole> best = run_lm(lp, init, false, options.max_iterations, it1, st1);
+    std::vector<Pole> polished = run_lm(lp, best, true, options.max_iterations, it2, st2);
+    poles = polished;
+    sol = lp.solve(polished, true);
+    iters += it1;
+    status = st1;
+    const LinearSolution sol_best = lp.solve(best, true);
+    if (!(sol.cost <= sol_best.cost)) {
+      sol = sol_best;
+      poles = best;
+    } else {
+      iters += it2;
+      status = st2;
+    }
+    const LinearSolution sol_init = lp.solve(init, true);
+    if (sol_init.cost < sol.cost) {
+      sol = sol_init;
+      poles = init;
+    }
+  };
 
   FitReport rep;
-  rep.initial_cost = lp.solve(start, true).cost;
-  int iters = 0, status = 0;
-  const std::vector<Pole> best = run_lm(start, false, options.max_iterations, iters, status);
-  // Polish with the rank constraints in the projection.
-  int it2 = 0, st2 = 0;
-  std::vector<Pole> polished = run_lm(best, true, options.max_iterations, it2, st2);
-  LinearSolution sol = lp.solve(polished, true);
-  const LinearSolution sol_best = lp.solve(best, true);
-  if (!(sol.cost <= sol_best.cost)) {
-    sol = sol_best;
-    polished = best;
-  } else {
-    iters += it2;
-    status = st2;
+  rep.initial_cost = lp_ptr->solve(start, true).cost;
+  std::vector<Pole> polished;
+  LinearSolution sol;
+  refine(*lp_ptr, start, polished, sol);
+  // Model-error reweighting (FitOptions::weight): LM again from the previous poles.
+  for (int pass = 0; fd.reweight && pass < options.reweight_passes; ++pass) {
+    double change = 0.0;
+    Vector w = model_error_weight(fd, sol.theta, polished, change);
+    if (change < options.reweight_tolerance) break;
+    fd.weight = std::move(w);
+    lp_ptr = std::make_unique<LinearProblem>(fd, r);
+    const std::vector<Pole> init = polished;
+    refine(*lp_ptr, init, polished, sol);
+    ++rep.reweight_passes;
   }
+  const LinearProblem& lp = *lp_ptr;
   // Order the modes by frequency.
   std::vector<size_t> order(polished.size());
   std::iota(order.begin(), order.end(), 0);
@@ -516,6 +590,8 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
     case S::GtolTooSmall:
       rep.status = FitStatus::kConverged;
       rep.message = "Levenberg–Marquardt converged (status " + std::to_string(status) + ")";
+      if (rep.reweight_passes > 0)
+        rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
       break;
     case S::TooManyFunctionEvaluation:
       rep.status = FitStatus::kMaxIterations;

@@ -12,6 +12,11 @@
 ///
 ///     V(θ) = Σ_k w_k ‖P̂(f_k) − P(j 2π f_k; θ)‖²_F.
 ///
+/// The default weight is a 1/f² low-frequency emphasis over the expected squared error of each
+/// line, its noise variance plus the model error of the previous pass (iteratively reweighted
+/// least squares, see FitOptions::weight): lines that the low-order structure cannot follow
+/// then keep a bounded share of the cost.
+///
 /// The weight is common to all elements at a line, so for fixed poles the linear parameters
 /// (M_inv, D, residues) solve one real least-squares problem with a shared regressor matrix, and
 /// the rank constraints reduce to truncated SVDs of the unconstrained solution (exact for P1;
@@ -49,14 +54,32 @@ struct FitOptions {
   Index num_modes = 0;
   /// r = rank of M_inv; default min(3, p, m) (heave, roll, pitch).
   std::optional<Index> rigid_rank;
-  /// Per-line weight w_k (size = number of lines of the FRF), ≥ 0. Empty: the default
-  /// low-frequency emphasis w_k = (f_1/f_k)² / ‖P̂(f_k)‖²_F: the relative error, times a weight
-  /// decreasing as 1/f² from 1 at the lowest fitted line f_1. (On the default stage, 1–150 Hz,
-  /// this keeps P1 and P2 within 0.1 % of the true FRF below 10 Hz while P2 still locks on the
-  /// first resonance; a 1/f emphasis leaves 0.3 % at 1 Hz.)
+  /// Per-line weight w_k (size = number of lines of the FRF), ≥ 0. Empty: the default weight,
+  /// a low-frequency emphasis (f_1/f_k)² (1 at the lowest fitted line f_1) over the expected
+  /// squared error of the line:
+  ///
+  ///     w_k = (f_1/f_k)² / (σ̄_k² + ē_k²),   σ̄_k² = mean_ij var(P̂_ij(f_k)),
+  ///     ē_k² = mean_ij |P̂_ij(f_k) − P_ij(f_k; θ)|²  of the previous pass,
+  ///
+  /// when the FRF has a covariance (else, and in the first pass, σ̄_k² + ē_k² is replaced by
+  /// ‖P̂(f_k)‖²_F: the relative error). The model-error term ē_k² is what makes the weight
+  /// right for a low-order model: lines where the structure cannot follow the data (P1 at and
+  /// above the first resonance, P2 near the next modes) are weighted by their own misfit instead
+  /// of pulling M_inv and D away from the low-frequency lines, which are then fitted down to
+  /// their noise level. (On the default stage, 1–150 Hz: P1's relative error against the true
+  /// FRF below 5 Hz drops from 2e-4 with the relative weight to 5e-6, P2's from 1e-4 to 2e-6,
+  /// and P2 stays on the first resonance; docs/identification.md.) See reweight_passes.
   Vector weight;
-  /// Multiply the weight by the inverse of the element-averaged FRF variance,
-  /// 1 / mean_ij var(P̂_ij(f_k)) (requires the covariance).
+  /// Passes of the model-error reweighting of the default weight after the first (relative
+  /// weight) fit; 0: the relative weight only. Used only with the default weight, an FRF with
+  /// covariance and inverse_variance_weight off. P2: the passes restart Levenberg–Marquardt
+  /// from the previous poles (no new grid search).
+  int reweight_passes = 10;
+  /// The reweighting stops when no weight would change by more than this (relative) fraction.
+  double reweight_tolerance = 0.05;
+  /// Multiply the weight (the given one, or the relative default without reweighting) by the
+  /// inverse of the element-averaged FRF variance, 1 / mean_ij var(P̂_ij(f_k)) (requires the
+  /// covariance).
   bool inverse_variance_weight = false;
   /// Only lines with f_min_hz ≤ f ≤ f_max_hz take part (≤ 0: no limit).
   double f_min_hz = 0.0;
@@ -101,8 +124,9 @@ struct FitReport {
   FitStatus status = FitStatus::kConverged;
   std::string message;
   int iterations = 0;         ///< LM iterations (0 for P1)
-  double cost = 0.0;          ///< V(θ) at the result (with the rank constraints)
-  double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1
+  double cost = 0.0;          ///< V(θ) at the result (with the rank constraints, final weights)
+  double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1, first-pass weights
+  int reweight_passes = 0;    ///< model-error reweighting passes done (FitOptions::reweight_passes)
   Index rigid_rank = 0;
   /// All singular values of the unconstrained M_inv estimate (an aid to choose the rank r).
   Vector rigid_singular_values;
@@ -114,7 +138,8 @@ struct FitReport {
   Matrix max_error_to_bound;
   Matrix rms_relative_error;
   /// An aid to choose the number of modes: frequencies (Hz) of the largest local maxima of the
-  /// relative residual ‖P̂ − P‖_F / ‖P̂‖_F of this fit, largest first (at most 5).
+  /// residual ‖P̂(f_k) − P(f_k)‖_F of this fit over the interior lines, largest first (at most
+  /// 5). A model that lacks a resonance in the band has its largest peak there.
   Vector residual_peaks_hz;
 };
 
