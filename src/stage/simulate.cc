@@ -80,7 +80,7 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   Matrix Bin(nm, nu + 1);   // modal force = Bin · [u; d]
   for (Index j = 0; j < nu; ++j) Bin.col(j) = stage.mode_shapes_at(cfg.actuators[j]);
   Bin.col(nu) = stage.mode_shapes_at(cfg.disturbance);
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Cout(ny + 1, nm);
+  Matrix Cout(ny + 1, nm);
   for (Index j = 0; j < ny; ++j) Cout.row(j) = stage.mode_shapes_at(cfg.sensors[j]).transpose();
   Cout.row(ny) = stage.mode_shapes_at(cfg.poi).transpose();
 
@@ -118,29 +118,43 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   double random_walk = 0.0;
 
   // Flat arrays for the inner loop: small dynamic Eigen products cost more in call overhead
-  // than in arithmetic at these sizes.
+  // than in arithmetic at these sizes. The products are laid out for vector registers: the
+  // outputs y and z as one sum of columns of C (rows padded to kW) times the modal positions,
+  // over kAcc independent partial sums (the sum of n_modes products is otherwise one chain of
+  // dependent additions); each DOF controller with its state padded to kW, A and B as kW-long
+  // columns. The compiler vectorizes the fixed-length kW loops.
+  constexpr Index kW = 8, kAcc = 4;
   const Index no = ny + 1, ni = nu + 1;
-  std::vector<double> q(nm, 0.0), v(nm, 0.0), f(nm), out(no), e(ny), edof(3), udof(3),
+  const Index ob = (no + kW - 1) / kW;                 // kW-row blocks of the outputs
+  std::vector<double> cout_cm(static_cast<std::size_t>(ob * kW * nm), 0.0);  // (ob·kW) × nm
+  for (Index i = 0; i < nm; ++i)
+    for (Index j = 0; j < no; ++j) cout_cm[i * ob * kW + j] = Cout(j, i);
+  std::vector<double> q(nm, 0.0), v(nm, 0.0), f(nm), out(ob * kW), e(ny), edof(3), udof(3),
       uc(nu), u_prev(nu, 0.0), ua(nu), input(ni);
-  std::vector<double> cout_rm(Cout.data(), Cout.data() + Cout.size());  // row-major no×nm
   std::vector<double> bin_cm(Bin.data(), Bin.data() + Bin.size());      // col-major nm×ni
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> S_rm = S;
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> A_rm = Adec;
   struct FlatCtl {
-    Index n;
-    std::vector<double> A, B, C, x, xn;  // A row-major
+    Index n, nb;                   // states, kW-blocks of the padded state
+    std::vector<double> A, B, C;   // A column-major (nb·kW) × n, B (nb·kW), C (n)
+    std::vector<double> x, xn;     // (nb·kW), the padding stays zero
     double D;
   };
   std::vector<FlatCtl> fc;
   for (const DofController& c : ctl) {
     FlatCtl x;
     x.n = c.A.rows();
-    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Arm = c.A;
-    x.A.assign(Arm.data(), Arm.data() + Arm.size());
-    x.B.assign(c.B.data(), c.B.data() + c.B.size());
+    x.nb = (x.n + kW - 1) / kW;
+    const Index w = x.nb * kW;
+    x.A.assign(static_cast<std::size_t>(w * x.n), 0.0);
+    x.B.assign(static_cast<std::size_t>(w), 0.0);
+    for (Index i = 0; i < x.n; ++i) {
+      for (Index r = 0; r < x.n; ++r) x.A[i * w + r] = c.A(r, i);
+      x.B[i] = c.B(i, 0);
+    }
     x.C.assign(c.C.data(), c.C.data() + c.C.size());
-    x.x.assign(x.n, 0.0);
-    x.xn.assign(x.n, 0.0);
+    x.x.assign(w, 0.0);
+    x.xn.assign(w, 0.0);
     x.D = c.D;
     fc.push_back(std::move(x));
   }
@@ -150,13 +164,33 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   const bool delay = cfg.computational_delay;
   double* yk = rec.y.data();
   double* uk = rec.u.data();
+
+  double* zr = rec.z.data();
+  double* dr = rec.d.data();
+  const double* exc = excited ? sc.excitation.data() : nullptr;
   for (Index k = 0; k < N; ++k) {
     const double t = static_cast<double>(k) * ts;
-    for (Index j = 0; j < no; ++j) {  // sensor positions and the POI
-      const double* c = cout_rm.data() + j * nm;
-      double acc = 0.0;
-      for (Index i = 0; i < nm; ++i) acc += c[i] * q[i];
-      out[j] = acc;
+    // Sensor positions and the POI: out = Σ_i C(:, i) q_i, the columns over kAcc partial sums
+    // (column i into sum i mod kAcc), added in a fixed order.
+    for (Index b = 0; b < ob; ++b) {
+      double acc[kAcc][kW] = {};
+      const double* cb = cout_cm.data() + b * kW;
+      const Index stride = ob * kW;
+      Index i = 0;
+      for (; i + kAcc <= nm; i += kAcc) {
+        for (Index a = 0; a < kAcc; ++a) {
+          const double* c = cb + (i + a) * stride;
+          const double qi = q[i + a];
+          for (Index l = 0; l < kW; ++l) acc[a][l] += c[l] * qi;
+        }
+      }
+      for (Index a = 0; i < nm; ++i, ++a) {
+        const double* c = cb + i * stride;
+        const double qi = q[i];
+        for (Index l = 0; l < kW; ++l) acc[a][l] += c[l] * qi;
+      }
+      for (Index l = 0; l < kW; ++l)
+        out[b * kW + l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
     }
     for (Index j = 0; j < ny; ++j) {
       double yj = out[j];
@@ -166,7 +200,7 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
     }
     double zk = out[ny];
     if (sc.z_sensor_noise_m > 0.0) zk += sc.z_sensor_noise_m * normal(gen);
-    rec.z(k, 0) = zk;
+    zr[k] = zk;
 
     // Controller: e_dof = S e; u_dof_j = C_j x_j + D_j e_dof_j; x_j ← A_j x_j + B_j e_dof_j.
     for (Index j = 0; j < 3; ++j) {
@@ -179,11 +213,17 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
       double uj = c.D * edof[j];
       for (Index i = 0; i < c.n; ++i) uj += c.C[i] * c.x[i];
       udof[j] = uj;
-      for (Index r = 0; r < c.n; ++r) {
-        double acc = c.B[r] * edof[j];
-        const double* ar = c.A.data() + r * c.n;
-        for (Index i = 0; i < c.n; ++i) acc += ar[i] * c.x[i];
-        c.xn[r] = acc;
+      const Index w = c.nb * kW;
+      for (Index b = 0; b < c.nb; ++b) {
+        double acc[kW];
+        const double* bb = c.B.data() + b * kW;
+        for (Index l = 0; l < kW; ++l) acc[l] = bb[l] * edof[j];
+        for (Index i = 0; i < c.n; ++i) {
+          const double* a = c.A.data() + i * w + b * kW;
+          const double xi = c.x[i];
+          for (Index l = 0; l < kW; ++l) acc[l] += a[l] * xi;
+        }
+        for (Index l = 0; l < kW; ++l) c.xn[b * kW + l] = acc[l];
       }
       c.x.swap(c.xn);
     }
@@ -202,13 +242,13 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
     }
     if (excited) {
       if (sc.excited_input < nu) {
-        ua[sc.excited_input] += sc.excitation(k, 0);
+        ua[sc.excited_input] += exc[k];
       } else {
-        dk += sc.excitation(k, 0);
+        dk += exc[k];
       }
     }
     for (Index j = 0; j < nu; ++j) uk[k + j * N] = ua[j];
-    rec.d(k, 0) = dk;
+    dr[k] = dk;
     if (rw_step > 0.0) random_walk += rw_step * normal(gen);
 
     for (Index j = 0; j < nu; ++j) input[j] = ua[j];
