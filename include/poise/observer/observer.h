@@ -160,12 +160,15 @@ StateSpace discrete_observer_system(const ObserverDesign& design);
 /// n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds (flops_per_step()); the folded product does
 /// (n + nz + nd)(n + nu + ny), which the rows that pad n + nz + nd to the SIMD width make free.
 ///
-/// Method: K is stored column-major with its rows zero-padded to a whole number of SIMD
-/// packets. For up to 32 rows the product runs in a kernel with the accumulators in registers:
-/// every column is one broadcast and one fused multiply–add per packet, the columns spread over
-/// several independent accumulator sets (the x̂ columns, which carry the dependence on the
-/// previous step, last), summed in a fixed order. Larger observers use Eigen's general product.
-/// The result is deterministic; it agrees with the unfolded products to rounding.
+/// Method: K is stored column-major, its columns in the order u, y, x̂ and its rows zero-padded
+/// to a whole number of SIMD packets. For up to four packets per column (32 rows with AVX-512,
+/// 16 with AVX) the product runs in a kernel with the accumulators in registers: every column is
+/// one broadcast and one fused multiply–add per packet, the columns spread over four independent
+/// accumulator sets (the x̂ columns, which carry the dependence on the previous step, last),
+/// summed in a fixed order; the sizes of the default stage's P1/P2 observers (4 actuators,
+/// 4 sensors, one POI, one disturbance) have fully unrolled instances with the same arithmetic.
+/// Larger observers use Eigen's general product. The result is deterministic; it agrees with
+/// the unfolded products to rounding.
 class ObserverRuntime {
  public:
   explicit ObserverRuntime(const ObserverDesign& design);
@@ -184,7 +187,6 @@ class ObserverRuntime {
   /// Multiply–adds of one step in the unfolded form, the floating-point work a step must do
   /// (the reference of the benchmarks): n(n + nu + ny) + (nz + nd)n + nz·nu.
   Index flops_per_step() const { return n_ * (n_ + nu_ + ny_) + (nz_ + nd_) * n_ + nz_ * nu_; }
-
 
  private:
   // The step's product for observers too large for the small-size kernel.
