@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <sstream>
 
 #include "poise/core/analysis.h"
 #include "poise/core/discretize.h"
@@ -105,6 +106,67 @@ TEST(FrequencyResponse, MatchesDenseSolveContinuousAndDiscrete) {
       const CMatrix ref = dense_response(sys, f(k));
       EXPECT_LT((frf.at(k) - ref).norm(), 1e-10 * ref.norm()) << "ts " << ts << " f " << f(k);
     }
+  }
+}
+
+// A badly scaled realization: T A T⁻¹, T B, C T⁻¹ with T = diag(10^e), e from −4 to 4 (state
+// units from 0.1 mm to 10 km in the same model), lightly damped. The exact response is that of
+// the well-scaled realization, computed in long double. The Hessenberg solve must be as accurate
+// as the dense LU of sI − A on the same badly scaled matrices (within a factor of 10), and the
+// lanes of one batch (8 frequencies) must not influence each other: a frequency evaluated alone
+// gives the same result.
+TEST(FrequencyResponse, BadlyScaledSystemAsAccurateAsDenseSolve) {
+  using CMatrixL = Eigen::Matrix<std::complex<long double>, Eigen::Dynamic, Eigen::Dynamic>;
+  const Index n = 24, m = 3, p = 4;
+  std::mt19937 gen(11);
+  // Lightly damped modes (ζ = 0.002, 1 Hz to 2 kHz) in a random basis.
+  Matrix A0 = Matrix::Zero(n, n);
+  for (Index i = 0; i < n / 2; ++i) {
+    const double w = 2 * M_PI * std::pow(10.0, 3.3 * i / (n / 2 - 1.0));
+    A0(2 * i, 2 * i + 1) = w;
+    A0(2 * i + 1, 2 * i) = -w;
+    A0(2 * i + 1, 2 * i + 1) = -2 * 0.002 * w;
+  }
+  const Matrix V = randn(n, n, gen) + 4.0 * Matrix::Identity(n, n);
+  const Matrix A = V * A0 * V.inverse();
+  const Matrix B = randn(n, m, gen), C = randn(p, n, gen), D = randn(p, m, gen);
+  Vector t(n);
+  for (Index i = 0; i < n; ++i) t(i) = std::pow(10.0, -4.0 + 8.0 * i / (n - 1.0));
+  const StateSpace scaled(t.asDiagonal() * A * t.cwiseInverse().asDiagonal(),
+                          t.asDiagonal() * B, C * t.cwiseInverse().asDiagonal(), D);
+  // Frequencies on and between the resonances.
+  Vector f(61);
+  for (Index k = 0; k < f.size(); ++k) f(k) = std::pow(10.0, 3.3 * k / (f.size() - 1.0)) * 1.0001;
+  const FrfData frf = frequency_response(scaled, f);
+  double worst_hess = 0, worst_dense = 0;
+  for (Index k = 0; k < f.size(); ++k) {
+    const std::complex<long double> s(0.0L, 2.0L * M_PI * f(k));
+    const CMatrixL Ml = s * CMatrixL::Identity(n, n) - A.cast<std::complex<long double>>();
+    const CMatrixL Gl = C.cast<std::complex<long double>>() *
+                            Ml.fullPivLu().solve(B.cast<std::complex<long double>>()) +
+                        D.cast<std::complex<long double>>();
+    const CMatrix exact = Gl.cast<Complex>();
+    const CMatrix Md = Complex(0.0, 2 * M_PI * f(k)) * CMatrix::Identity(n, n) -
+                       scaled.A().cast<Complex>();
+    const CMatrix dense = scaled.C().cast<Complex>() *
+                              Md.partialPivLu().solve(scaled.B().cast<Complex>()) +
+                          D.cast<Complex>();
+    worst_hess = std::max(worst_hess, (frf.at(k) - exact).norm() / exact.norm());
+    worst_dense = std::max(worst_dense, (dense - exact).norm() / exact.norm());
+  }
+  const auto sci = [](double x) {
+    std::ostringstream os;
+    os << x;
+    return os.str();
+  };
+  RecordProperty("hessenberg_rel_error", sci(worst_hess));
+  RecordProperty("dense_rel_error", sci(worst_dense));
+  EXPECT_LT(worst_hess, std::max(10.0 * worst_dense, 1e-13))
+      << "Hessenberg " << worst_hess << ", dense LU " << worst_dense;
+  for (Index k : {Index(0), Index(13), Index(60)}) {
+    Vector one(1);
+    one(0) = f(k);
+    EXPECT_EQ((frequency_response(scaled, one).at(0) - frf.at(k)).norm(), 0.0) << "f " << f(k);
   }
 }
 

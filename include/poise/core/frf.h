@@ -63,9 +63,11 @@ double confidence_radius_factor(Index periods, double level = 0.95);
 /// Frequency response G(jω) = C (jωI − A)⁻¹ B + D (continuous) or C (e^{jωTs}I − A)⁻¹ B + D
 /// (discrete) at the frequencies @p freq_hz (Hz).
 ///
-/// Method: A is reduced once to upper Hessenberg form H = QᵀAQ (Householder); per
-/// frequency the shifted Hessenberg system (sI − H) X = QᵀB is solved in O(n²·m) by Givens
-/// elimination, instead of an O(n³) dense LU. Frequencies at a pole give Inf entries.
+/// Method: A is balanced (LAPACK dgebal, diagonal scaling T by powers of two) and reduced once
+/// to upper Hessenberg form H = Qᵀ T⁻¹ A T Q (Householder); per frequency the shifted
+/// Hessenberg system (sI − H) X = Qᵀ T⁻¹ B is solved in O(n²·m) by Gaussian elimination with
+/// adjacent-row partial pivoting, for 8 frequencies at once (one per SIMD lane), instead of an
+/// O(n³) dense LU; then G = (C T Q) X + D. Frequencies at a pole give Inf entries.
 FrfData frequency_response(const StateSpace& sys, const Vector& freq_hz);
 
 /// Evaluates @p sys at the frequencies of @p data with the same channel labels as @p sys.
