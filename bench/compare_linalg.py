@@ -129,8 +129,10 @@ def main():
     problems = {(k, n): make_problem(n, k == "DARE") for k in ("CARE", "DARE") for n in SIZES}
     cpp = poise_cpp_times(args.build)
     octave = octave_times(problems)
+    load = os.getloadavg()
     print("Riccati solvers, median CPU time per call (µs), single-threaded OpenBLAS; "
-          "speed-up = other / poise C++")
+          "speed-up = other / poise C++; load average at start "
+          f"{load[0]:.1f} {load[1]:.1f} {load[2]:.1f}")
     print("| eq | n | m | poise C++ | poise from Python | scipy | Octave care/dare | "
           "scipy / poise | Octave / poise |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")

@@ -48,8 +48,10 @@ struct Case {
 void report(const char* kind, const Case& c, const RiccatiResult& r, double res, double fe) {
   char fwd[32] = "-";
   if (c.X) std::snprintf(fwd, sizeof fwd, "%.2e", fe);
-  std::printf("%s %-9s status=%-16s residual=%.2e forward=%s rcond=%.1e\n", kind,
-              c.name.c_str(), to_string(r.status), res, fwd, r.rcond);
+  const char* method = r.method == RiccatiMethod::kSchurQz ? "QZ"
+                       : r.method == RiccatiMethod::kSignFunction ? "sign" : "doubling";
+  std::printf("%s %-9s status=%-16s residual=%.2e forward=%s rcond=%.1e method=%s\n", kind,
+              c.name.c_str(), to_string(r.status), res, fwd, r.rcond, method);
 }
 
 // ---- CAREX ---------------------------------------------------------------------------------

@@ -11,6 +11,14 @@
 // [5] G. A. Hewer, "An iterative technique for the computation of the steady state gains for the
 //     discrete optimal regulator", IEEE Trans. Autom. Control 16(4), 382–384, 1971.
 //     doi:10.1109/TAC.1971.1099755
+// [6] J. D. Roberts, "Linear model reduction and solution of the algebraic Riccati equation by
+//     use of the sign function", Int. J. Control 32(4), 677–687, 1980 (reprint of a 1971
+//     report).
+// [7] R. Byers, "Solving the algebraic Riccati equation with the matrix sign function", Linear
+//     Algebra Appl. 85, 267–279, 1987. doi:10.1016/0024-3795(87)90222-9
+// [8] W.-W. Lin, S.-F. Xu, "Convergence analysis of structure-preserving doubling algorithms
+//     for Riccati-type matrix equations", SIAM J. Matrix Anal. Appl. 28(1), 26–39, 2006.
+//     doi:10.1137/040617650
 //
 // Steps (continuous and discrete share everything but the pencil and the selection):
 //  1. validate; R = L Lᵀ (Cholesky) and B ← B L⁻ᵀ, S ← S L⁻ᵀ, R ← I (normalization);
@@ -22,6 +30,9 @@
 //  6. X E = U2 U1⁻¹ (unbalanced), one LU solve, symmetrized;
 //  7. verification: gain, closed-loop poles, relative residual; one Newton step [4], [5] in
 //     correction form (a Lyapunov/Stein solve with the closed loop) when it lowers the residual.
+// Before steps 2–6, without E and with R > 0, a fast standard-form iteration (CARE: sign
+// function [6], [7]; DARE: doubling [8]) proposes X; after step 7 it is kept only at a relative
+// residual ≤ 1e-14, otherwise steps 2–7 run.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -257,6 +268,210 @@ RiccatiResult fail(RiccatiStatus status, std::string message) {
   return r;
 }
 
+// Verification and refinement of a candidate X (user coordinates), shared by the fast and the
+// QZ paths: gain, Newton refinement in the scaled coordinates t, closed-loop poles, strict
+// stability, the relative residual and the status.
+RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rcond,
+                     const RiccatiOptions& options) {
+  const Kind kind = p.kind;
+  const char* region = kind == Kind::kContinuous ? "imaginary axis" : "unit circle";
+  RiccatiResult res;
+  res.rcond = rcond;
+  Evaluation ev = evaluate(p, X);
+  if (!ev.gain_ok) {
+    return fail(RiccatiStatus::kSingularR,
+                kind == Kind::kContinuous
+                    ? "the gain could not be formed (R singular to working precision)"
+                    : "R + BᵀXB is not positive definite: singular to working precision");
+  }
+  for (int step = 0; step < options.newton_steps; ++step) {
+    // At the rounding level of the residual itself a step buys nothing (and costs a Schur
+    // form); steps stop as soon as one fails to halve the residual.
+    if (ev.residual <= kNewtonThreshold) break;
+    Matrix Delta;
+    if (!newton_correction(p, ev, tscale, Delta)) break;
+    Matrix X1 = X + Delta;
+    X1 = 0.5 * (X1 + X1.transpose()).eval();
+    Evaluation ev1 = evaluate(p, X1);
+    if (!ev1.gain_ok || !(ev1.residual < ev.residual)) break;
+    const bool stagnating = ev1.residual > 0.5 * ev.residual;
+    X = std::move(X1);
+    ev = std::move(ev1);
+    if (stagnating) break;
+  }
+
+  int einfo = 0;
+  res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
+  if (einfo != 0) {
+    return fail(RiccatiStatus::kLapackFailure,
+                "dgeev failed on the closed loop with info = " + std::to_string(einfo));
+  }
+  double cl_rho = 0.0;
+  for (Index i = 0; i < res.closed_loop_poles.size(); ++i)
+    cl_rho = std::max(cl_rho, std::abs(res.closed_loop_poles(i)));
+  for (Index i = 0; i < res.closed_loop_poles.size(); ++i) {
+    const Complex l = res.closed_loop_poles(i);
+    if (!is_stable(kind, l)) {
+      RiccatiResult f = fail(RiccatiStatus::kNotStabilizable,
+                             std::string("the computed X does not stabilize the closed loop "
+                                         "(pole at ") +
+                                 complex_string(l) +
+                                 "): (A, B) not stabilizable or (Q, A) not detectable");
+      f.rcond = res.rcond;
+      f.residual = ev.residual;
+      return f;
+    }
+    if (on_boundary(kind, l, cl_rho, options.boundary_tol)) {
+      RiccatiResult f = fail(RiccatiStatus::kEigenvaluesOnBoundary,
+                             std::string("closed-loop pole ") + complex_string(l) +
+                                 " lies on the " + region + " within tolerance");
+      f.rcond = res.rcond;
+      f.residual = ev.residual;
+      return f;
+    }
+  }
+  res.X = std::move(X);
+  res.K = std::move(ev.K);
+  res.residual = ev.residual;
+  if (!(res.residual <= options.residual_tol)) {
+    res.status = RiccatiStatus::kIllConditioned;
+    res.message = "relative residual " + std::to_string(res.residual) + " above tolerance " +
+                  std::to_string(options.residual_tol) + " (rcond of U1 " +
+                  std::to_string(res.rcond) + ")";
+    return res;
+  }
+  res.status = RiccatiStatus::kSuccess;
+  return res;
+}
+
+// ---- Fast path: the standard (2n) Hamiltonian / symplectic form, no QZ --------------------
+// With E = I and R normalized to the identity (R = LLᵀ well conditioned, see solve_are) the
+// cross term is removed as usual, Â = A − B̄S̄ᵀ, Q̂ = Q − S̄S̄ᵀ, G = B̄B̄ᵀ, and
+//   CARE: ÂᵀX + XÂ − XGX + Q̂ = 0,      DARE: X = Q̂ + ÂᵀX(I + GX)⁻¹Â.
+// Both are solved by quadratically convergent iterations made of n×n or 2n×2n LU solves and
+// products (level-3 work that Eigen vectorizes), instead of the O((2n)³) QZ iteration, whose
+// unblocked LAPACK code dominates the cost for n ≤ 50. The result is only a candidate: it goes
+// through the same verification and Newton refinement as the QZ solution and is accepted only
+// when its relative residual is at most kFastAcceptResidual (solve_are); otherwise the QZ path
+// runs from scratch. The iterations give up early (return false) when they do not converge.
+
+// Accept the fast path's solution only at this relative residual (after refinement) or below.
+// Measured on the CAREX/DAREX collections and the observer sweep (docs/riccati.md): where the
+// fast path reaches it the QZ path reaches the same digits; the cases it misses (badly scaled,
+// ill-conditioned) fall back.
+constexpr double kFastAcceptResidual = 1e-14;
+constexpr int kMaxFastIterations = 60;
+
+struct StandardForm {
+  Matrix A, G, Q;  // Â, G = B̄B̄ᵀ, Q̂
+};
+
+StandardForm standard_form(const Matrix& A, const Matrix& Bn, const Matrix& Q, const Matrix* Sn) {
+  StandardForm f;
+  f.G = Bn * Bn.transpose();
+  if (Sn) {
+    f.A = A - Bn * Sn->transpose();
+    f.Q = Q - *Sn * Sn->transpose();
+  } else {
+    f.A = A;
+    f.Q = Q;
+  }
+  f.Q = 0.5 * (f.Q + f.Q.transpose()).eval();
+  return f;
+}
+
+// CARE by the matrix sign function [6], [7]: Z₀ = H = [Â −G; −Q̂ −Âᵀ],
+// Z_{k+1} = (Z_k/c_k + c_k Z_k⁻¹)/2 with the determinantal scaling c_k = |det Z_k|^{1/2n} of [7]
+// while far from convergence. sign(H) = S has eigenvalue −1 on the stable invariant subspace
+// span[I; X], so (S + I)[I; X] = 0, i.e. [S12; S22 + I] X = −[S11 + I; S21] (2n×n, least
+// squares by Householder QR, [6] eq. (4.2)).
+bool care_sign_function(const StandardForm& f, Matrix& X) {
+  const Index n = f.A.rows(), N = 2 * n;
+  Matrix Z(N, N);
+  Z << f.A, -f.G, -f.Q, -f.A.transpose();
+  double prev = std::numeric_limits<double>::infinity();
+  bool scale = true, converged = false;
+  for (int k = 0; k < kMaxFastIterations; ++k) {
+    const Eigen::PartialPivLU<Matrix> lu(Z);
+    const Matrix Zi = lu.inverse();
+    if (!Zi.allFinite()) return false;
+    double c = 1.0;
+    if (scale) {
+      // |det Z|^{1/N} from the LU diagonal, in logarithms (det over/underflows).
+      double logdet = 0.0;
+      for (Index i = 0; i < N; ++i) logdet += std::log(std::abs(lu.matrixLU()(i, i)));
+      c = std::exp(logdet / static_cast<double>(N));
+      if (!(c > 0.0) || !std::isfinite(c)) return false;
+    }
+    Matrix Zn = (0.5 / c) * Z + (0.5 * c) * Zi;
+    const double delta = (Zn - Z).lpNorm<1>() / Zn.lpNorm<1>();
+    Z = std::move(Zn);
+    if (!std::isfinite(delta)) return false;
+    if (delta < 1e-2) scale = false;  // near convergence the scaling only slows it down
+    // Quadratic convergence: stop at the rounding level, or as soon as the change stops
+    // decreasing once it is small (rounding noise).
+    if (delta <= 10.0 * static_cast<double>(N) * kEps || (delta < 1e-8 && delta >= prev)) {
+      converged = true;
+      break;
+    }
+    prev = delta;
+  }
+  if (!converged) return false;
+  Matrix M(N, n), rhs(N, n);
+  M << Z.topRightCorner(n, n), Z.bottomRightCorner(n, n) + Matrix::Identity(n, n);
+  rhs << Z.topLeftCorner(n, n) + Matrix::Identity(n, n), Z.bottomLeftCorner(n, n);
+  X = M.householderQr().solve(-rhs);
+  X = 0.5 * (X + X.transpose()).eval();
+  return X.allFinite();
+}
+
+// DARE by the structure-preserving doubling algorithm [8]: A₀ = Â, G₀ = G, H₀ = Q̂,
+//   W = I + G_k H_k,  A_{k+1} = A_k W⁻¹ A_k,  G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ,
+//   H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k,
+// with H_k → X quadratically (the error decays as ρ(Â − GX(I + GX)⁻¹Â)^{2^k}).
+bool dare_doubling(const StandardForm& f, Matrix& X) {
+  const Index n = f.A.rows();
+  Matrix Ak = f.A, Gk = f.G, Hk = f.Q;
+  Matrix W(n, n), V(n, 2 * n), rhs(n, 2 * n);
+  double prev = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kMaxFastIterations; ++k) {
+    W.noalias() = Gk * Hk;
+    W.diagonal().array() += 1.0;
+    const Eigen::PartialPivLU<Matrix> lu(W);
+    rhs << Ak, Gk;
+    V = lu.solve(rhs);  // [W⁻¹A_k, W⁻¹G_k]
+    if (!V.allFinite()) return false;
+    const auto WA = V.leftCols(n);
+    const auto WG = V.rightCols(n);
+    Matrix Hn = Hk;
+    Hn.noalias() += Ak.transpose() * (Hk * WA);
+    Gk.noalias() += Ak * (WG * Ak.transpose());
+    Gk = 0.5 * (Gk + Gk.transpose()).eval();
+    Hn = 0.5 * (Hn + Hn.transpose()).eval();
+    Ak = (Ak * WA).eval();
+    const double delta = (Hn - Hk).lpNorm<1>() / Hn.lpNorm<1>();
+    Hk = std::move(Hn);
+    if (!std::isfinite(delta)) return false;
+    if (delta <= static_cast<double>(n) * kEps || (delta < 1e-8 && delta >= prev)) {
+      X = std::move(Hk);
+      return X.allFinite();
+    }
+    prev = delta;
+  }
+  return false;
+}
+
+// Reciprocal 2-norm condition of U1 of the orthonormal basis [I; X](I + X²)^{-1/2} of the
+// stable subspace: its singular values are (1 + λᵢ²)^{-1/2}, λᵢ the eigenvalues of X. The
+// counterpart of the LU estimate of the QZ path.
+double basis_rcond(const Matrix& X) {
+  const Eigen::SelfAdjointEigenSolver<Matrix> es(X, Eigen::EigenvaluesOnly);
+  if (es.info() != Eigen::Success) return 0.0;
+  const double lmin = es.eigenvalues().cwiseAbs().minCoeff();
+  const double lmax = es.eigenvalues().cwiseAbs().maxCoeff();
+  return std::sqrt((1.0 + lmin * lmin) / (1.0 + lmax * lmax));
+}
+
 RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
                         const Matrix& R, const std::optional<Matrix>& E,
                         const std::optional<Matrix>& S, const RiccatiOptions& options) {
@@ -329,6 +544,27 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
     Bn = B;
     Sn = S ? *S : Matrix::Zero(n, m);
     Rn = R;
+  }
+
+  // ---- 1b. Fast path (standard form, no QZ) ---------------------------------------------
+  // Only with E = I and a normalized, well-conditioned R (then G = B̄B̄ᵀ holds R⁻¹ exactly);
+  // accepted only when the verified, refined solution has a relative residual of at most
+  // kFastAcceptResidual. Everything else (failure to converge, poor residual, instability, the
+  // failure statuses) is decided by the QZ path below.
+  if (options.fast_path && !E && normalize) {
+    const StandardForm f = standard_form(A, Bn, Q, S ? &Sn : nullptr);
+    Matrix X;
+    const bool found =
+        kind == Kind::kContinuous ? care_sign_function(f, X) : dare_doubling(f, X);
+    if (found) {
+      RiccatiResult r = finish(p, std::move(X), Vector::Ones(n), 0.0, options);
+      if (r.ok() && r.residual <= kFastAcceptResidual) {
+        r.rcond = basis_rcond(r.X);
+        r.method = kind == Kind::kContinuous ? RiccatiMethod::kSignFunction
+                                             : RiccatiMethod::kDoubling;
+        return r;
+      }
+    }
   }
 
   // ---- 2. Extended pencil, [1] eq. (9) / [2] -------------------------------------------
@@ -476,71 +712,9 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
   }
 
   // ---- 7. Verification and refinement --------------------------------------------------
-  Evaluation ev = evaluate(p, X);
-  if (!ev.gain_ok) {
-    return fail(RiccatiStatus::kSingularR,
-                kind == Kind::kContinuous
-                    ? "the gain could not be formed (R singular to working precision)"
-                    : "R + BᵀXB is not positive definite: singular to working precision");
-  }
-  for (int step = 0; step < options.newton_steps; ++step) {
-    // At the rounding level of the residual itself a step buys nothing (and costs a Schur
-    // form); steps stop as soon as one fails to halve the residual.
-    if (ev.residual <= kNewtonThreshold) break;
-    Matrix Delta;
-    if (!newton_correction(p, ev, tscale, Delta)) break;
-    Matrix X1 = X + Delta;
-    X1 = 0.5 * (X1 + X1.transpose()).eval();
-    Evaluation ev1 = evaluate(p, X1);
-    if (!ev1.gain_ok || !(ev1.residual < ev.residual)) break;
-    const bool stagnating = ev1.residual > 0.5 * ev.residual;
-    X = std::move(X1);
-    ev = std::move(ev1);
-    if (stagnating) break;
-  }
-
-  int einfo = 0;
-  res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
-  if (einfo != 0) {
-    return fail(RiccatiStatus::kLapackFailure,
-                "dgeev failed on the closed loop with info = " + std::to_string(einfo));
-  }
-  double cl_rho = 0.0;
-  for (Index i = 0; i < res.closed_loop_poles.size(); ++i)
-    cl_rho = std::max(cl_rho, std::abs(res.closed_loop_poles(i)));
-  for (Index i = 0; i < res.closed_loop_poles.size(); ++i) {
-    const Complex l = res.closed_loop_poles(i);
-    if (!is_stable(kind, l)) {
-      RiccatiResult f = fail(RiccatiStatus::kNotStabilizable,
-                             std::string("the computed X does not stabilize the closed loop "
-                                         "(pole at ") +
-                                 complex_string(l) +
-                                 "): (A, B) not stabilizable or (Q, A) not detectable");
-      f.rcond = res.rcond;
-      f.residual = ev.residual;
-      return f;
-    }
-    if (on_boundary(kind, l, cl_rho, options.boundary_tol)) {
-      RiccatiResult f = fail(RiccatiStatus::kEigenvaluesOnBoundary,
-                             std::string("closed-loop pole ") + complex_string(l) +
-                                 " lies on the " + region + " within tolerance");
-      f.rcond = res.rcond;
-      f.residual = ev.residual;
-      return f;
-    }
-  }
-  res.X = std::move(X);
-  res.K = std::move(ev.K);
-  res.residual = ev.residual;
-  if (!(res.residual <= options.residual_tol)) {
-    res.status = RiccatiStatus::kIllConditioned;
-    res.message = "relative residual " + std::to_string(res.residual) + " above tolerance " +
-                  std::to_string(options.residual_tol) + " (rcond of U1 " +
-                  std::to_string(res.rcond) + ")";
-    return res;
-  }
-  res.status = RiccatiStatus::kSuccess;
-  return res;
+  RiccatiResult out = finish(p, std::move(X), tscale, res.rcond, options);
+  out.method = RiccatiMethod::kSchurQz;
+  return out;
 }
 
 Matrix throw_unless_ok(RiccatiResult&& r, const char* what) {

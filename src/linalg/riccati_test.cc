@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
+#include <string>
 
 #include "test_util.h"
 
@@ -77,6 +80,43 @@ TEST_P(RandomDare, StabilizingWithSmallResidual) {
 INSTANTIATE_TEST_SUITE_P(Sizes, RandomDare,
                          ::testing::Values(Sizes{1, 1, 1}, Sizes{2, 1, 1}, Sizes{5, 2, 5},
                                            Sizes{10, 2, 3}, Sizes{30, 6, 30}, Sizes{60, 12, 20}));
+
+// The fast standard-form path (sign function / doubling) and the QZ path give the same X on
+// random well-conditioned problems, with and without a cross term; the fast path is taken there,
+// and fast_path = false forces QZ.
+TEST(FastPath, AgreesWithQzOnRandomProblems) {
+  for (const bool discrete : {false, true})
+    for (const bool cross : {false, true})
+      for (const Index n : {Index(3), Index(10), Index(25)}) {
+        std::mt19937 gen(77 + static_cast<unsigned>(n) + (discrete ? 1000u : 0u));
+        const Index m = std::max<Index>(1, n / 5);
+        Matrix A = randn(n, n, gen);
+        if (discrete) A *= 1.2 / test::max_abs(test::eig(A));
+        const Matrix B = randn(n, m, gen);
+        const Matrix C = randn(n, n, gen);
+        const Matrix Q = C.transpose() * C + Matrix::Identity(n, n);
+        const Matrix R = random_spd(m, gen, 10.0);
+        // A small cross term keeps [Q S; Sᵀ R] positive definite.
+        const std::optional<Matrix> S =
+            cross ? std::optional<Matrix>(0.1 * randn(n, m, gen)) : std::nullopt;
+        RiccatiOptions qz;
+        qz.fast_path = false;
+        const RiccatiResult f = discrete ? solve_dare(A, B, Q, R, std::nullopt, S)
+                                         : solve_care(A, B, Q, R, std::nullopt, S);
+        const RiccatiResult z = discrete ? solve_dare(A, B, Q, R, std::nullopt, S, qz)
+                                         : solve_care(A, B, Q, R, std::nullopt, S, qz);
+        const std::string what = std::string(discrete ? "DARE" : "CARE") +
+                                 (cross ? " with S" : "") + " n=" + std::to_string(n);
+        ASSERT_TRUE(f.ok() && z.ok()) << what << ": " << f.message << " / " << z.message;
+        EXPECT_EQ(f.method, discrete ? RiccatiMethod::kDoubling : RiccatiMethod::kSignFunction)
+            << what;
+        EXPECT_EQ(z.method, RiccatiMethod::kSchurQz) << what;
+        EXPECT_LT((f.X - z.X).norm(), 1e-12 * z.X.norm()) << what;
+        EXPECT_LT((f.K - z.K).norm(), 1e-11 * z.K.norm()) << what;
+        EXPECT_LE(f.residual, 1e-14) << what;
+        EXPECT_GT(f.rcond, 0.0) << what;
+      }
+}
 
 TEST(Care, ScalarClosedForm) {
   // a = b = q = r = 1: 2x − x² + 1 = 0, stabilizing root x = 1 + √2, K = x, pole 1 − x = −√2.

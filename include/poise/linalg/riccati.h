@@ -14,12 +14,21 @@
 /// (R = LLᵀ, B → B L⁻ᵀ, S → S L⁻ᵀ) so that badly scaled problems (R ~ 1e-22) are solved as given.
 /// The result is verified (strictly stable closed loop, relative residual) and refined by Newton
 /// steps in correction form when they lower the residual. The CARE needs R > 0; the DARE accepts
-/// a singular R ≥ 0. Details, accuracy and timing: docs/riccati.md.
+/// a singular R ≥ 0. Without E and with R > 0 a fast standard-form iteration is tried first
+/// (CARE: matrix sign function of the 2n×2n Hamiltonian matrix [3]; DARE: structure-preserving
+/// doubling [4]); its solution is verified and refined the same way and kept only at a relative
+/// residual ≤ 1e-14, otherwise the QZ method above runs (RiccatiOptions::fast_path,
+/// RiccatiResult::method). Details, accuracy and timing: docs/riccati.md.
 ///
 /// [1] P. Van Dooren, "A generalized eigenvalue approach for solving Riccati equations",
 ///     SIAM J. Sci. Stat. Comput. 2(2), 1981. doi:10.1137/0902010
 /// [2] W. F. Arnold, A. J. Laub, "Generalized eigenproblem algorithms and software for
 ///     algebraic Riccati equations", Proc. IEEE 72(12), 1984. doi:10.1109/PROC.1984.13083
+/// [3] R. Byers, "Solving the algebraic Riccati equation with the matrix sign function", Linear
+///     Algebra Appl. 85, 1987. doi:10.1016/0024-3795(87)90222-9
+/// [4] W.-W. Lin, S.-F. Xu, "Convergence analysis of structure-preserving doubling algorithms
+///     for Riccati-type matrix equations", SIAM J. Matrix Anal. Appl. 28(1), 2006.
+///     doi:10.1137/040617650
 #pragma once
 
 #include <optional>
@@ -44,6 +53,13 @@ enum class RiccatiStatus {
   kLapackFailure,         ///< a LAPACK routine reported failure (see message)
 };
 
+/// Which algorithm produced a Riccati solution (see RiccatiOptions::fast_path).
+enum class RiccatiMethod {
+  kSchurQz,       ///< ordered QZ of the balanced extended pencil (the robust path)
+  kSignFunction,  ///< CARE: matrix sign function of the 2n×2n Hamiltonian matrix
+  kDoubling,      ///< DARE: structure-preserving doubling on the n×n standard form
+};
+
 /// Human-readable name of a status ("success", "not stabilizable", ...).
 const char* to_string(RiccatiStatus status);
 
@@ -62,6 +78,11 @@ struct RiccatiOptions {
   /// only when they lower it, and stop after the first that does not halve it (0 switches
   /// refinement off).
   int newton_steps = 5;
+  /// Without E and with R positive definite, first try the fast standard-form iteration
+  /// (CARE: matrix sign function, DARE: structure-preserving doubling) and keep its solution
+  /// only when, verified and refined like the QZ solution, its relative residual is at most
+  /// 1e-14; otherwise (and always with E or a singular R) the ordered QZ method runs.
+  bool fast_path = true;
   /// Throws InvalidArgument when a field is out of range.
   void validate() const;
 };
@@ -81,7 +102,10 @@ struct RiccatiResult {
   double residual = 0.0;
   /// Reciprocal condition estimate (LU) of the stable basis actually solved with: U1 of the
   /// balanced pencil, or E·U1 with E (small: X is sensitive).
+  /// For the fast path: the 2-norm reciprocal condition of U1 of the orthonormal basis
+  /// [I; X](I + X²)^{-1/2}.
   double rcond = 0.0;
+  RiccatiMethod method = RiccatiMethod::kSchurQz;  ///< the algorithm that produced X
   bool ok() const { return status == RiccatiStatus::kSuccess; }
 };
 
