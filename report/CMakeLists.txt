@@ -50,3 +50,16 @@ if(POISE_BUILD_TESTS)
                    --poise $<TARGET_FILE:poise_cli> --out ${PROJECT_BINARY_DIR}/report-test/cli)
   set_tests_properties(report_cli_errors PROPERTIES LABELS report TIMEOUT 120)
 endif()
+
+# The measured-data workflow through the command line (records → FRF → fits → observers →
+# validation, report and exports) with the bad-input cases of those commands, and the
+# documentation's examples run as written (README.md and docs/cli.md, ```sh blocks).
+if(POISE_BUILD_TESTS)
+  foreach(_t IN ITEMS workflow readme)
+    add_test(NAME cli_${_t}
+             COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/cli/${_t}_test.py
+                     --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}
+                     --out ${PROJECT_BINARY_DIR}/cli-test/${_t})
+    set_tests_properties(cli_${_t} PROPERTIES LABELS cli TIMEOUT 600)
+  endforeach()
+endif()

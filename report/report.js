@@ -7,6 +7,25 @@
 
   var COLORS = { meas: "#222222", rb: "#8c6bb1", P1: "#e07b00", P2: "#1a9a7a", d: "#222222" };
   var NAMES = { rb: "ẑ_RB (rigid body)", P1: "observer P1", P2: "observer P2" };
+  var PALETTE = ["#d62728", "#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
+  // The estimators (or models) present in an object keyed by name: ẑ_RB first (when wanted),
+  // then P1 and P2, then any others in their order; array-valued bookkeeping keys are skipped.
+  var NOT_ESTIMATORS = ["freq_hz", "t", "d", "recommended_r"];
+  function keysOf(obj, withRb) {
+    if (!obj || typeof obj !== "object") return [];
+    var ks = Object.keys(obj).filter(function (k) {
+      return NOT_ESTIMATORS.indexOf(k) < 0 && (withRb || k !== "rb") && obj[k] !== null && typeof obj[k] === "object";
+    });
+    var first = ["rb", "P1", "P2"].filter(function (k) { return ks.indexOf(k) >= 0; });
+    return first.concat(ks.filter(function (k) { return first.indexOf(k) < 0; }));
+  }
+  function colorOf(k) {
+    if (COLORS[k]) return COLORS[k];
+    var h = 0;
+    for (var i = 0; i < k.length; i++) h = (h * 31 + k.charCodeAt(i)) >>> 0;
+    return PALETTE[h % PALETTE.length];
+  }
+  function nameOf(k) { return NAMES[k] || ("observer " + k); }
   var FONT = { family: "DejaVu Sans, Liberation Sans, Helvetica, Arial, sans-serif", size: 12, color: "#1d2330" };
   var CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
   var plotPromises = [];
@@ -231,12 +250,12 @@
                 hovertemplate: "%{x} Hz<br>%{y:.3e} m/N<extra>measured</extra>" });
       tr.push({ x: f, y: ph, yaxis: "y2", mode: "markers", marker: { size: 4, color: COLORS.meas }, name: "measured", legendgroup: "meas",
                 showlegend: false, hovertemplate: "%{x} Hz<br>%{y:.1f}°<extra>measured</extra>" });
-      ["P1", "P2"].forEach(function (m) {
+      keysOf(M, false).forEach(function (m) {
         if (!isObj(M[m]) || !M.freq_hz) return;
         var mm = cabs(M[m].re[i][j], M[m].im[i][j]), mp = gapWraps(M.freq_hz, cphase(M[m].re[i][j], M[m].im[i][j]));
-        tr.push({ x: M.freq_hz, y: mm, mode: "lines", line: { color: COLORS[m], width: 2 }, name: m + " fit", legendgroup: m,
+        tr.push({ x: M.freq_hz, y: mm, mode: "lines", line: { color: colorOf(m), width: 2 }, name: m + " fit", legendgroup: m,
                   hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + m + "</extra>" });
-        tr.push({ x: mp[0], y: mp[1], yaxis: "y2", mode: "lines", line: { color: COLORS[m], width: 2 }, name: m + " fit", legendgroup: m,
+        tr.push({ x: mp[0], y: mp[1], yaxis: "y2", mode: "lines", line: { color: colorOf(m), width: 2 }, name: m + " fit", legendgroup: m,
                   showlegend: false, hovertemplate: "%{x:.4g} Hz<br>%{y:.1f}°<extra>" + m + "</extra>" });
       });
       return tr;
@@ -259,7 +278,7 @@
 
     // The grid of magnitudes: one panel per element, measured points and the P2 (else P1) fit.
     s.appendChild(el("h3", { text: "All elements: magnitude (m/N) against frequency (Hz)" }));
-    var fit = isObj(M.P2) ? "P2" : (isObj(M.P1) ? "P1" : null);
+    var fitKeys = keysOf(M, false), fit = fitKeys.length ? fitKeys[fitKeys.length - 1] : null;
     var gt = [], gl = baseLayout({ grid: { rows: outs.length, columns: ins.length, pattern: "independent", xgap: 0.06, ygap: 0.09 },
                                    showlegend: false, margin: { l: 56, r: 14, t: 30, b: 40 }, annotations: [] });
     outs.forEach(function (o, i) {
@@ -269,7 +288,7 @@
                   marker: { size: 2.5, color: COLORS.meas }, name: o + " ← " + u, customdata: F.freq_hz.map(function () { return i + "," + j; }),
                   hovertemplate: o + " ← " + u + "<br>%{x} Hz<br>%{y:.3e} m/N<extra></extra>" });
         if (fit) gt.push({ x: M.freq_hz, y: cabs(M[fit].re[i][j], M[fit].im[i][j]), xaxis: "x" + sx, yaxis: "y" + sx, mode: "lines",
-                           line: { color: COLORS[fit], width: 1.5 }, hoverinfo: "skip" });
+                           line: { color: colorOf(fit), width: 1.5 }, hoverinfo: "skip" });
         gl["xaxis" + sx] = axis("", "log", { showticklabels: i === outs.length - 1, tickfont: { size: 9 }, dtick: 1 });
         gl["yaxis" + sx] = axis("", "log", { tickfont: { size: 9 }, dtick: 2 });
         gl.annotations.push({ text: o + " ← " + u, xref: "x" + sx + " domain", yref: "y" + sx + " domain", x: 0.98, y: 0.98,
@@ -290,12 +309,12 @@
     if (!isObj(E) && !isObj(EM)) return missing(s, "The error response");
     explain(s, "How much of a disturbance force d at the hood appears in the error e_ẑ = z − ẑ of the POI estimate, in metres " +
                "per newton: lower is better. ẑ_RB is the rigid-body estimate from the sensors; P1 and P2 are the observers built on the two model fits.");
-    var keys = ["rb", "P1", "P2"];
+    var keys = keysOf(Object.assign({}, E, EM), true);
     if (isObj(E)) {
       s.appendChild(el("h3", { text: "True loop (Fig. 5)" }));
       var tr = keys.filter(function (k) { return Array.isArray(E[k]); }).map(function (k) {
-        return { x: E.freq_hz, y: E[k], mode: "lines", line: { color: COLORS[k], width: 2 }, name: NAMES[k],
-                 hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + NAMES[k] + "</extra>" };
+        return { x: E.freq_hz, y: E[k], mode: "lines", line: { color: colorOf(k), width: 2 }, name: nameOf(k),
+                 hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + nameOf(k) + "</extra>" };
       });
       plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log") }), 400);
     }
@@ -306,9 +325,9 @@
       keys.forEach(function (k) {
         var m = EM[k];
         if (!isObj(m)) return;
-        if (m.lower && m.upper) tm = tm.concat(band(EM.freq_hz, m.lower, m.upper, COLORS[k], NAMES[k] + " 95 %", k, "y", false));
-        tm.push({ x: EM.freq_hz, y: m.abs, mode: "lines+markers", marker: { size: 4, color: COLORS[k] }, line: { color: COLORS[k], width: 1 },
-                  name: NAMES[k], legendgroup: k, hovertemplate: "%{x} Hz<br>%{y:.3e} m/N<extra>" + NAMES[k] + "</extra>" });
+        if (m.lower && m.upper) tm = tm.concat(band(EM.freq_hz, m.lower, m.upper, colorOf(k), nameOf(k) + " 95 %", k, "y", false));
+        tm.push({ x: EM.freq_hz, y: m.abs, mode: "lines+markers", marker: { size: 4, color: colorOf(k) }, line: { color: colorOf(k), width: 1 },
+                  name: nameOf(k), legendgroup: k, hovertemplate: "%{x} Hz<br>%{y:.3e} m/N<extra>" + nameOf(k) + "</extra>" });
       });
       plot(s, tm, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log") }), 400);
     }
@@ -321,12 +340,12 @@
     explain(s, "The observer weight r trades the sensor-noise part of the POI error (grows as r falls) against the disturbance part " +
                "(grows as r rises). Solid: total RMS error; dashed: noise part; dotted: disturbance part. The diamond marks the recommended r.");
     var tr = [];
-    ["P1", "P2"].forEach(function (k) {
+    keysOf(T, false).forEach(function (k) {
       var t = T[k];
       if (!isObj(t)) return;
-      tr.push({ x: t.r, y: t.total_rms, mode: "lines", line: { color: COLORS[k], width: 2.5 }, name: NAMES[k] + " total", legendgroup: k });
-      if (t.noise_rms) tr.push({ x: t.r, y: t.noise_rms, mode: "lines", line: { color: COLORS[k], width: 1.5, dash: "dash" }, name: k + " noise part", legendgroup: k });
-      if (t.disturbance_rms) tr.push({ x: t.r, y: t.disturbance_rms, mode: "lines", line: { color: COLORS[k], width: 1.5, dash: "dot" }, name: k + " disturbance part", legendgroup: k });
+      tr.push({ x: t.r, y: t.total_rms, mode: "lines", line: { color: colorOf(k), width: 2.5 }, name: nameOf(k) + " total", legendgroup: k });
+      if (t.noise_rms) tr.push({ x: t.r, y: t.noise_rms, mode: "lines", line: { color: colorOf(k), width: 1.5, dash: "dash" }, name: k + " noise part", legendgroup: k });
+      if (t.disturbance_rms) tr.push({ x: t.r, y: t.disturbance_rms, mode: "lines", line: { color: colorOf(k), width: 1.5, dash: "dot" }, name: k + " disturbance part", legendgroup: k });
       if (t.recommended_r) {
         // the total at the recommended r, interpolated in log-log coordinates
         var lr = Math.log(t.recommended_r), y = null;
@@ -338,7 +357,7 @@
             break;
           }
         }
-        if (y !== null) tr.push({ x: [t.recommended_r], y: [y], mode: "markers", marker: { symbol: "diamond", size: 12, color: COLORS[k], line: { color: "#000", width: 1 } },
+        if (y !== null) tr.push({ x: [t.recommended_r], y: [y], mode: "markers", marker: { symbol: "diamond", size: 12, color: colorOf(k), line: { color: "#000", width: 1 } },
                                   name: k + " recommended r = " + fmt(t.recommended_r), legendgroup: k });
       }
     });
@@ -350,7 +369,7 @@
     plot(s, tr, baseLayout({ xaxis: axis("observer weight r", "log"), yaxis: axis("RMS of e_ẑ (m)", "log"),
                              legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 72, r: 10, t: 20, b: 52 } }), 420);
     var rows = [];
-    ["P1", "P2"].forEach(function (k) { if (isObj(T[k])) rows.push([NAMES[k], fmt(T[k].recommended_r)]); });
+    keysOf(T, false).forEach(function (k) { if (isObj(T[k])) rows.push([nameOf(k), fmt(T[k].recommended_r)]); });
     if (rows.length) table(s, ["estimator", "recommended r"], rows);
   }
 
@@ -358,19 +377,20 @@
     var s = section("time", "Time-domain runs (Fig. 8)");
     var TD = D.time_domain;
     if (!isObj(TD)) return missing(s, "The time-domain runs");
-    explain(s, "Simulated closed-loop runs with three disturbances. Top: the POI estimation error e_ẑ of each estimator; " +
-               "bottom: the observers' disturbance estimates d̂ against the true disturbance d.");
+    explain(s, (D.source === "recorded" ? "The estimators run on the recorded experiments (u and y as recorded; z and d where the records hold them)."
+                                         : "Simulated closed-loop runs with three disturbances.") +
+               " Top: the POI estimation error e_ẑ of each estimator; bottom: the observers' disturbance estimates d̂ against the disturbance d.");
     Object.keys(TD).forEach(function (name) {
       var r = TD[name];
       if (!isObj(r)) return;
-      s.appendChild(el("h3", { text: "Disturbance: " + pretty(name) }));
+      s.appendChild(el("h3", { text: (D.source === "recorded" ? "Record: " : "Disturbance: ") + pretty(name) }));
       var tr = [];
-      ["rb", "P1", "P2"].forEach(function (k) {
-        if (r.ez && Array.isArray(r.ez[k])) tr.push({ x: r.t, y: r.ez[k], mode: "lines", line: { color: COLORS[k], width: 1.3 }, name: "e_ẑ of " + NAMES[k], legendgroup: k });
+      keysOf(r.ez, true).forEach(function (k) {
+        if (r.ez && Array.isArray(r.ez[k])) tr.push({ x: r.t, y: r.ez[k], mode: "lines", line: { color: colorOf(k), width: 1.3 }, name: "e_ẑ of " + nameOf(k), legendgroup: k });
       });
       if (Array.isArray(r.d)) tr.push({ x: r.t, y: r.d, yaxis: "y2", mode: "lines", line: { color: COLORS.d, width: 2 }, name: "d (true)" });
-      ["P1", "P2"].forEach(function (k) {
-        if (r.d_hat && Array.isArray(r.d_hat[k])) tr.push({ x: r.t, y: r.d_hat[k], yaxis: "y2", mode: "lines", line: { color: COLORS[k], width: 1.3, dash: "dash" }, name: "d̂ of " + NAMES[k], legendgroup: k });
+      keysOf(r.d_hat, false).forEach(function (k) {
+        if (r.d_hat && Array.isArray(r.d_hat[k])) tr.push({ x: r.t, y: r.d_hat[k], yaxis: "y2", mode: "lines", line: { color: colorOf(k), width: 1.3, dash: "dash" }, name: "d̂ of " + nameOf(k), legendgroup: k });
       });
       plot(s, tr, baseLayout({ xaxis: axis("time (s)", "linear", { anchor: "y2" }),
                                yaxis: axis("e_ẑ (m)", "linear", { domain: [0.55, 1] }),
@@ -393,7 +413,7 @@
       Object.keys(Mx[run][est] || {}).forEach(function (k) { if (keys.indexOf(k) < 0) keys.push(k); }); }); });
     var rows = [];
     Object.keys(Mx).forEach(function (run) { Object.keys(Mx[run] || {}).forEach(function (est) {
-      rows.push([pretty(run) + " · " + (NAMES[est] || est)].concat(keys.map(function (k) { return fmt(Mx[run][est][k]); })));
+      rows.push([pretty(run) + " · " + nameOf(est)].concat(keys.map(function (k) { return fmt(Mx[run][est][k]); })));
     }); });
     table(s, ["run · estimator"].concat(keys.map(function (k) { return METRIC_LABELS[k] || k; })), rows);
   }

@@ -167,6 +167,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("sampled_zoh", &FitOptions::sampled_zoh)
       .def_readwrite("initial_freq_hz", &FitOptions::initial_freq_hz)
       .def_readwrite("max_iterations", &FitOptions::max_iterations)
+      .def_readwrite("reweight_passes", &FitOptions::reweight_passes)
+      .def_readwrite("reweight_tolerance", &FitOptions::reweight_tolerance)
       .def_readwrite("tolerance", &FitOptions::tolerance);
   py::class_<FittedMode>(m, "FittedMode")
       .def_readonly("freq_hz", &FittedMode::freq_hz)
@@ -177,6 +179,7 @@ void bind_ident(py::module_& m) {
       .def_readonly("status", &FitReport::status)
       .def_readonly("message", &FitReport::message)
       .def_readonly("iterations", &FitReport::iterations)
+      .def_readonly("reweight_passes", &FitReport::reweight_passes)
       .def_readonly("cost", &FitReport::cost)
       .def_readonly("initial_cost", &FitReport::initial_cost)
       .def_readonly("rigid_rank", &FitReport::rigid_rank)
@@ -216,6 +219,9 @@ void bind_ident(py::module_& m) {
       "save_model",
       [](const std::string& p, const FitResult& r) { save_model(p, r.model, &r.report); },
       py::arg("path"), py::arg("fit"), "Writes a fitted model with its report (.json or .mat).");
+  m.def(
+      "load_model", [](const std::string& p) { return plant_as_dict(load_model(p)); }, py::arg("path"),
+      "Reads a model file (.json or .mat): dict with system, A, B, C, D, nu, nd, ny, nz.");
 }
 
 }  // namespace poise::python

@@ -2,6 +2,8 @@
 // demo pipeline (as JSON-compatible dictionaries).
 #include "bindings.h"
 #include "poise/io/demo.h"
+#include "poise/io/export_c.h"
+#include "poise/io/observer_file.h"
 #include "poise/observer/observer.h"
 
 namespace poise::python {
@@ -91,6 +93,34 @@ void bind_observer(py::module_& m) {
       .def("run", &ObserverRuntime::run, py::arg("u"), py::arg("y"),
            "Runs over a record (samples × channels); returns [z_hat d_hat] per sample.");
 
+  m.def(
+      "save_observer",
+      [](const std::string& path, const ObserverDesign& d, const StateSpace& plant) {
+        save_observer(path, d, observer_channels(StandardPlant(plant)));
+      },
+      py::arg("path"), py::arg("design"), py::arg("plant"),
+      "Writes a discrete design (.json, .mat with A, B, C, D, Ts for MATLAB, or a .h C header) "
+      "with the channel names of the plant it was designed on.");
+  m.def(
+      "load_observer",
+      [](const std::string& path) {
+        const LoadedObserver o = load_observer(path);
+        py::dict names;
+        const auto list = [](const std::vector<Channel>& c) {
+          py::list l;
+          for (const auto& x : c) l.append(x.name);
+          return l;
+        };
+        names["u"] = list(o.channels.u);
+        names["y"] = list(o.channels.y);
+        names["z"] = list(o.channels.z);
+        names["d"] = list(o.channels.d);
+        return py::make_tuple(o.design, names);
+      },
+      py::arg("path"), "Reads an observer file (.json or .mat); returns (design, channel names).");
+  m.def("observer_c_header", &observer_c_header, py::arg("design"),
+        py::arg("prefix") = "poise_observer",
+        "The discrete observer as a dependency-free C header (text).");
   m.def(
       "run_demo",
       [](bool quick) {

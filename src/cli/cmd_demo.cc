@@ -6,7 +6,7 @@
 #include "poise/io/atomic_file.h"
 #include "poise/io/demo.h"
 #include "poise/io/report.h"
-#include "poise/io/stage_config.h"
+#include "poise/io/config.h"
 
 namespace poise::cli {
 namespace {
@@ -25,7 +25,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   auto args = std::make_shared<Args>();
   cmd->add_option("--out", args->out, "Output directory (summary.json, data.json, report.html)")
       ->capture_default_str();
-  cmd->add_option("--config", args->config, "Stage configuration (TOML); default: built-in stage");
+  cmd->add_option("--config", args->config, "Configuration (TOML, `poise config`; a stage-only file works too); default: built-in stage");
   cmd->add_flag("--json", args->json, "Print summary.json on stdout");
   cmd->add_flag("--quick", args->quick,
                 "Fewer periods and shorter runs (the test suite's end-to-end run)");
@@ -33,15 +33,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "Example:\n  poise demo --out out/demo\n  poise demo --config my_stage.toml --out out/mine\n"
       "Writes DIR/summary.json (documented keys, docs/formats.md) and DIR/data.json.");
   cmd->callback([args, &global]() {
-    DemoOptions options;
-    if (!args->config.empty()) options.stage = stage_config_from_file(args->config);
+    DemoOptions options = args->config.empty() ? DemoOptions{} : config_from_file(args->config);
     if (args->quick) {
       options.periods = 4;
       options.run_s = 0.6;
       options.r_points = 5;
     }
-    const DemoOutput result =
-        run_demo(options, [&](const std::string& s) { progress(global, s); });
+    // Stage, experiments, FRF, fits, r sweep, frequency domain, three time-domain runs.
+    ProgressBar bar(global, 9);
+    const DemoOutput result = run_demo(options, [&](const std::string& s) { bar.step(s); });
+    bar.finish();
     const std::filesystem::path dir(args->out);
     write_file_atomic(dir / "data.json", result.data.dump());
     write_file_atomic(dir / "summary.json", result.summary.dump(2) + "\n");

@@ -10,6 +10,7 @@
 #include "poise/ident/experiment.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/records.h"
+#include "poise/io/config.h"
 #include "poise/io/stage_config.h"
 #include "poise/stage/stage.h"
 
@@ -69,7 +70,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "     and channel names), one line per file on stdout. Next: poise frf exp/*.mat");
   cmd->callback([a, &global]() {
     const Multisine ms = read_excitation(a->excitation);
-    const StageConfig cfg = a->config.empty() ? default_stage_config() : stage_config_from_file(a->config);
+    const StageConfig cfg = a->config.empty() ? default_stage_config() : config_from_file(a->config).stage;
     progress(global, "building the stage");
     const Stage stage(cfg);
     progress(global, "simulating " + std::to_string(stage.nu() + 1) + " experiments");

@@ -33,6 +33,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--continuous", a->continuous,
                 "Fit the continuous model directly (default: its ZOH equivalent at the FRF's fs)");
   cmd->add_option("--max-iterations", a->opt.max_iterations, "Levenberg–Marquardt iterations")->capture_default_str();
+  cmd->add_option("--reweight-passes", a->opt.reweight_passes,
+                  "Passes that reweight each line by its noise variance plus the last model error "
+                  "(0: the relative low-frequency weight alone)")->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output model file (.json or .mat)")->capture_default_str();
   cmd->footer(
       "Example:\n"

@@ -27,11 +27,14 @@ void setup(CLI::App& app, GlobalOptions& /*global*/) {
   auto opt = std::make_shared<ReportOptions>();
   CLI::App* cmd = app.add_subcommand(
       "report",
-      "Write the self-contained HTML report (interactive plots, works offline) from a data file.\n"
+      "Write the self-contained HTML report (interactive plots, works offline) from a data file "
+      "of poise demo or poise validate.");
+  cmd->footer(
       "Examples:\n"
       "  poise demo --out demo            # writes demo/data.json and demo/report.html\n"
-      "  poise report --data demo/data.json --out report.html");
-  cmd->add_option("--data", opt->data, "Report data (data.json as written by poise demo; schema in docs/report.md)")
+      "  poise report --data demo/data.json --out report.html\n"
+      "  poise report --data validation.json --out validation.html   # from poise validate");
+  cmd->add_option("--data", opt->data, "Report data (data.json of poise demo, or poise validate --out; schema in docs/report.md)")
       ->required();
   cmd->add_option("--out", opt->out, "HTML file to write (written whole or not at all)")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "poise/io/config.h"
 #include "poise/io/stage_config.h"
 #include "poise/stage/stage.h"
 
@@ -22,7 +23,7 @@ struct StageOptions {
 };
 
 StageConfig load_config(const std::string& path) {
-  return path.empty() ? default_stage_config() : stage_config_from_file(path);
+  return path.empty() ? default_stage_config() : config_from_file(path).stage;
 }
 
 void run_modes(const StageOptions& opt, GlobalOptions& global) {
@@ -53,6 +54,7 @@ void run_modes(const StageOptions& opt, GlobalOptions& global) {
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* stage = app.add_subcommand("stage", "The virtual prototype wafer stage (flexible plate)");
+  stage->footer("Examples:\n  poise stage modes --json\n  poise stage config > stage.toml");
   stage->require_subcommand(1);
   auto opt = std::make_shared<StageOptions>();
   auto* modes = stage->add_subcommand(
@@ -60,8 +62,17 @@ void setup(CLI::App& app, GlobalOptions& global) {
   modes->add_option("--config", opt->config_path, "Stage configuration file (TOML)")
       ->check(CLI::ExistingFile);
   modes->add_flag("--json", opt->json, "JSON output: {modes_hz: [...], rigid_modes: 3, ...}");
+  modes->footer(
+      "Examples:\n"
+      "  poise stage modes\n"
+      "  poise stage config > stage.toml   # edit, then:\n"
+      "  poise stage modes --config stage.toml --json\n"
+      "  -> {\"modes_hz\": [117.7, ...], \"rigid_modes\": 3, \"mass_kg\": ..., ...}");
   modes->callback([opt, &global] { run_modes(*opt, global); });
   auto* config = stage->add_subcommand("config", "Print the default stage configuration (TOML)");
+  config->footer(
+      "Example:\n  poise stage config > stage.toml\n"
+      "The stage sections of the full configuration (poise config prints all of it).");
   config->callback([] { std::cout << stage_config_to_toml(default_stage_config()) << std::flush; });
 }
 

@@ -44,4 +44,23 @@ class UsageError : public std::runtime_error {
 /// Progress lines on stderr unless --quiet.
 void progress(const GlobalOptions& global, const std::string& message);
 
+/// Progress of a job of known steps on stderr unless --quiet: on a terminal one bar redrawn in
+/// place ("[#####.....] 3/9  12.4 s  fitting P1"), otherwise one plain line per step
+/// ("poise: [3/9] fitting P1"). Call it once at the start of each step.
+class ProgressBar {
+ public:
+  ProgressBar(const GlobalOptions& global, int total_steps);
+  ~ProgressBar();
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+  void step(const std::string& what);
+  /// Ends the bar (a newline on a terminal); further steps print nothing.
+  void finish();
+
+ private:
+  bool quiet_, tty_, open_ = false;
+  int total_, done_ = 0;
+  double start_;
+};
+
 }  // namespace poise::cli

@@ -1,6 +1,10 @@
 // poise: the command-line front end. Every error ends as one line on stderr and an exit code:
 // 0 success, 1 a computation that failed, 2 bad usage or input.
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <iostream>
 
 #include "command.h"
@@ -20,6 +24,49 @@ bool register_command(Command command) {
 
 void progress(const GlobalOptions& global, const std::string& message) {
   if (!global.quiet) std::cerr << "poise: " << message << std::endl;
+}
+
+namespace {
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+ProgressBar::ProgressBar(const GlobalOptions& global, int total_steps)
+    : quiet_(global.quiet), tty_(isatty(STDERR_FILENO) == 1), total_(std::max(1, total_steps)),
+      start_(now_s()) {}
+
+ProgressBar::~ProgressBar() {
+  // Left without finish(): a failure is being reported; end the bar's line for its message.
+  if (open_ && !quiet_) std::cerr << std::endl;
+}
+
+void ProgressBar::step(const std::string& what) {
+  if (quiet_) return;
+  ++done_;
+  total_ = std::max(total_, done_);
+  if (!tty_) {
+    std::cerr << "poise: [" << done_ << "/" << total_ << "] " << what << std::endl;
+    return;
+  }
+  constexpr int kWidth = 24;
+  const int filled = kWidth * (done_ - 1) / total_;
+  char elapsed[32];
+  std::snprintf(elapsed, sizeof elapsed, "%6.1f s", now_s() - start_);
+  std::cerr << "\r\033[K[" << std::string(static_cast<size_t>(filled), '#')
+            << std::string(static_cast<size_t>(kWidth - filled), '.') << "] " << done_ << "/"
+            << total_ << " " << elapsed << "  " << what << std::flush;
+  open_ = true;
+}
+
+void ProgressBar::finish() {
+  if (open_ && !quiet_) {
+    char elapsed[32];
+    std::snprintf(elapsed, sizeof elapsed, "%.1f s", now_s() - start_);
+    std::cerr << "\r\033[K[" << std::string(24, '#') << "] done in " << elapsed << std::endl;
+  }
+  open_ = false;
+  quiet_ = true;
 }
 
 }  // namespace poise::cli

@@ -13,10 +13,12 @@
 #include "poise/observer/observer.h"
 #include "poise/stage/stage.h"
 #include "poise/validate/validate.h"
+#include "json_util.h"
 
 namespace poise {
 
 using nlohmann::json;
+using namespace io_detail;
 
 void DemoOptions::validate() const {
   stage.validate();
@@ -33,36 +35,6 @@ void DemoOptions::validate() const {
 }
 
 namespace {
-
-json to_json(const Vector& v) {
-  json a = json::array();
-  for (Index i = 0; i < v.size(); ++i) a.push_back(v(i));
-  return a;
-}
-
-// Every k-th sample, so that at most max_points remain.
-json decimated(const Vector& v, Index max_points) {
-  const Index step = std::max<Index>(1, (v.size() + max_points - 1) / max_points);
-  json a = json::array();
-  for (Index i = 0; i < v.size(); i += step) a.push_back(v(i));
-  return a;
-}
-
-// [output][input][freq] arrays of the real and imaginary parts.
-json frf_parts(const FrfData& f) {
-  json re = json::array(), im = json::array();
-  for (Index i = 0; i < f.num_outputs(); ++i) {
-    json rr = json::array(), ii = json::array();
-    for (Index j = 0; j < f.num_inputs(); ++j) {
-      const CVector e = f.element(i, j);
-      rr.push_back(to_json(e.real()));
-      ii.push_back(to_json(e.imag()));
-    }
-    re.push_back(rr);
-    im.push_back(ii);
-  }
-  return {{"re", re}, {"im", im}};
-}
 
 json point(PlatePoint p) { return json::array({p.x_m, p.y_m}); }
 
@@ -213,25 +185,7 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
                                                 {"P2", at_freq(er_key, 0, 1) / at_freq(er_key, 2, 1)}};
 
   // FRF and models for the report.
-  D["frf"] = frf_parts(frf.frf);
-  json bound = json::array();
-  for (Index i = 0; i < frf.frf.num_outputs(); ++i) {
-    json row = json::array();
-    for (Index j = 0; j < frf.frf.num_inputs(); ++j) {
-      Vector b(frf.frf.num_frequencies());
-      for (Index k = 0; k < b.size(); ++k) b(k) = frf.bound(k)(i, j);
-      row.push_back(to_json(b));
-    }
-    bound.push_back(row);
-  }
-  D["frf"]["bound"] = bound;
-  D["frf"]["freq_hz"] = to_json(frf.frf.freq_hz());
-  D["frf"]["periods"] = frf.periods;
-  json ins = json::array(), outs = json::array();
-  for (const auto& c : frf.frf.inputs()) ins.push_back(c.name);
-  for (const auto& c : frf.frf.outputs()) outs.push_back(c.name);
-  D["frf"]["inputs"] = ins;
-  D["frf"]["outputs"] = outs;
+  D["frf"] = frf_section(frf);
   const Vector model_f = logspace_hz(0.5, 1000.0, 400);
   D["models"]["freq_hz"] = to_json(model_f);
   // The sampled models (ZOH), as the FRF was measured between sampled signals.

@@ -16,153 +16,15 @@
 
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
+#include "file_util.h"
+
 
 namespace poise {
 namespace {
 
 using json = nlohmann::json;
 namespace fs = std::filesystem;
-
-std::string lower_ext(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e;
-}
-
-[[noreturn]] void fail(const fs::path& file, const std::string& what) {
-  throw InvalidArgument(file.string() + ": " + what);
-}
-
-// ---------------------------------------------------------------------------------------------
-// MAT reading
-
-struct MatCloser {
-  void operator()(mat_t* m) const { if (m) Mat_Close(m); }
-};
-struct VarFree {
-  void operator()(matvar_t* v) const { if (v) Mat_VarFree(v); }
-};
-using MatPtr = std::unique_ptr<mat_t, MatCloser>;
-using VarPtr = std::unique_ptr<matvar_t, VarFree>;
-
-template <typename T>
-void copy_numeric(const void* data, size_t n, double* out) {
-  const T* p = static_cast<const T*>(data);
-  for (size_t i = 0; i < n; ++i) out[i] = static_cast<double>(p[i]);
-}
-
-bool is_numeric(const matvar_t* v) {
-  switch (v->class_type) {
-    case MAT_C_DOUBLE: case MAT_C_SINGLE: case MAT_C_INT8: case MAT_C_UINT8: case MAT_C_INT16:
-    case MAT_C_UINT16: case MAT_C_INT32: case MAT_C_UINT32: case MAT_C_INT64: case MAT_C_UINT64:
-      return true;
-    default:
-      return false;
-  }
-}
-
-// A real 2-D numeric variable as a Matrix (column-major, as MATLAB stores it).
-Matrix to_matrix(const fs::path& file, const std::string& name, const matvar_t* v) {
-  if (!is_numeric(v)) fail(file, "variable '" + name + "': expected a numeric array");
-  if (v->isComplex) fail(file, "variable '" + name + "': expected real values, got complex");
-  if (v->rank != 2) fail(file, "variable '" + name + "': expected a 2-D array, got rank " + std::to_string(v->rank));
-  const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
-  Matrix M(rows, cols);
-  const size_t n = static_cast<size_t>(rows * cols);
-  if (n == 0) return M;
-  if (!v->data) fail(file, "variable '" + name + "': no data");
-  switch (v->data_type) {
-    case MAT_T_DOUBLE: copy_numeric<double>(v->data, n, M.data()); break;
-    case MAT_T_SINGLE: copy_numeric<float>(v->data, n, M.data()); break;
-    case MAT_T_INT8: copy_numeric<int8_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT8: copy_numeric<uint8_t>(v->data, n, M.data()); break;
-    case MAT_T_INT16: copy_numeric<int16_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT16: copy_numeric<uint16_t>(v->data, n, M.data()); break;
-    case MAT_T_INT32: copy_numeric<int32_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT32: copy_numeric<uint32_t>(v->data, n, M.data()); break;
-    case MAT_T_INT64: copy_numeric<int64_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT64: copy_numeric<uint64_t>(v->data, n, M.data()); break;
-    default: fail(file, "variable '" + name + "': unsupported numeric storage type");
-  }
-  for (Index i = 0; i < M.size(); ++i)
-    if (!std::isfinite(M.data()[i]))
-      fail(file, "variable '" + name + "': entry " + std::to_string(i + 1) + " is not finite (NaN or Inf)");
-  return M;
-}
-
-std::string to_string_var(const fs::path& file, const std::string& name, const matvar_t* v) {
-  if (v->class_type != MAT_C_CHAR) fail(file, "variable '" + name + "': expected a string");
-  const size_t n = static_cast<size_t>(v->nbytes) / std::max<size_t>(1, static_cast<size_t>(v->data_size));
-  std::string s;
-  if (!v->data) return s;
-  if (v->data_size == 2) {
-    const uint16_t* p = static_cast<const uint16_t*>(v->data);
-    for (size_t i = 0; i < n; ++i) s.push_back(static_cast<char>(p[i] & 0x7f));
-  } else if (v->data_size == 4) {
-    const uint32_t* p = static_cast<const uint32_t*>(v->data);
-    for (size_t i = 0; i < n; ++i) s.push_back(static_cast<char>(p[i] & 0x7f));
-  } else {
-    s.assign(static_cast<const char*>(v->data), n);
-  }
-  return s;
-}
-
-std::vector<std::string> to_names(const fs::path& file, const std::string& name, matvar_t* v) {
-  std::vector<std::string> out;
-  if (v->class_type == MAT_C_CHAR) {  // a char matrix: one name per row
-    const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
-    const std::string all = to_string_var(file, name, v);
-    for (Index r = 0; r < rows; ++r) {
-      std::string s;
-      for (Index c = 0; c < cols; ++c) s.push_back(all[static_cast<size_t>(r + rows * c)]);
-      while (!s.empty() && s.back() == ' ') s.pop_back();
-      out.push_back(s);
-    }
-    return out;
-  }
-  if (v->class_type != MAT_C_CELL) fail(file, "variable '" + name + "': expected a cell array of strings");
-  const size_t n = static_cast<size_t>(v->dims[0] * v->dims[1]);
-  for (size_t i = 0; i < n; ++i) {
-    matvar_t* c = Mat_VarGetCell(v, static_cast<int>(i));
-    if (!c) fail(file, "variable '" + name + "': cell " + std::to_string(i + 1) + " is empty");
-    out.push_back(to_string_var(file, name + "{" + std::to_string(i + 1) + "}", c));
-  }
-  return out;
-}
-
-class MatReader {
- public:
-  explicit MatReader(const fs::path& path) : path_(path) {
-    if (!fs::exists(path)) fail(path, "no such file");
-    mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
-    if (!mat_) fail(path, "not a MAT-file matio can read (v5 or v7.3 expected)");
-  }
-  VarPtr get(const std::string& name, bool required) {
-    VarPtr v(Mat_VarRead(mat_.get(), name.c_str()));
-    if (!v && required) fail(path_, "missing variable '" + name + "'");
-    return v;
-  }
-  Matrix matrix(const std::string& name, bool required) {
-    VarPtr v = get(name, required);
-    return v ? to_matrix(path_, name, v.get()) : Matrix();
-  }
-  std::optional<double> scalar(const std::string& name, bool required) {
-    VarPtr v = get(name, required);
-    if (!v) return std::nullopt;
-    const Matrix m = to_matrix(path_, name, v.get());
-    if (m.size() != 1) fail(path_, "variable '" + name + "': expected a scalar, got " + shape_string(m.rows(), m.cols()));
-    return m(0, 0);
-  }
-  std::vector<std::string> names(const std::string& name) {
-    VarPtr v = get(name, false);
-    return v ? to_names(path_, name, v.get()) : std::vector<std::string>{};
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-  MatPtr mat_;
-};
+using namespace io_detail;
 
 std::vector<Channel> channels_from(const std::vector<std::string>& names, const std::string& prefix,
                                    Index n, const std::string& group) {
@@ -211,130 +73,6 @@ void finish_record(const fs::path& file, TimeRecord& rec) {
 
 // ---------------------------------------------------------------------------------------------
 // MAT writing
-
-class MatWriter {
- public:
-  MatWriter(const fs::path& tmp, MatVersion v) : path_(tmp) {
-    mat_.reset(Mat_CreateVer(tmp.string().c_str(), nullptr, v == MatVersion::kV73 ? MAT_FT_MAT73 : MAT_FT_MAT5));
-    if (!mat_) throw std::runtime_error(tmp.string() + ": cannot create the MAT-file");
-  }
-  void matrix(const std::string& name, const Matrix& M) {
-    size_t dims[2] = {static_cast<size_t>(M.rows()), static_cast<size_t>(M.cols())};
-    Matrix copy = M;
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
-  }
-  void scalar(const std::string& name, double v) { matrix(name, Matrix::Constant(1, 1, v)); }
-  void array3(const std::string& name, std::vector<double> data, size_t d0, size_t d1, size_t d2) {
-    size_t dims[3] = {d0, d1, d2};
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(), MAT_F_DONT_COPY_DATA), name);
-  }
-  void complex3(const std::string& name, std::vector<double> re, std::vector<double> im, size_t d0,
-                size_t d1, size_t d2) {
-    size_t dims[3] = {d0, d1, d2};
-    mat_complex_split_t z{re.data(), im.data()};
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, &z, MAT_F_DONT_COPY_DATA | MAT_F_COMPLEX), name);
-  }
-  void string(const std::string& name, const std::string& s) {
-    size_t dims[2] = {1, s.size()};
-    std::string copy = s;
-    write(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UTF8, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
-  }
-  void names(const std::string& name, const std::vector<std::string>& items) {
-    size_t dims[2] = {1, items.size()};
-    matvar_t* cell = Mat_VarCreate(name.c_str(), MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0);
-    std::vector<std::string> store = items;
-    for (size_t i = 0; i < store.size(); ++i) {
-      size_t sd[2] = {1, store[i].size()};
-      matvar_t* c = Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, sd, store[i].data(), 0);  // copied
-      Mat_VarSetCell(cell, static_cast<int>(i), c);
-    }
-    write(cell, name);
-  }
-
- private:
-  void write(matvar_t* v, const std::string& name) {
-    if (!v) throw std::runtime_error(path_.string() + ": cannot create variable '" + name + "'");
-    const int err = Mat_VarWrite(mat_.get(), v, MAT_COMPRESSION_NONE);
-    Mat_VarFree(v);
-    if (err) throw std::runtime_error(path_.string() + ": cannot write variable '" + name + "'");
-  }
-  fs::path path_;
-  MatPtr mat_;
-};
-
-std::vector<std::string> names_of(const std::vector<Channel>& c) {
-  std::vector<std::string> s;
-  for (const auto& x : c) s.push_back(x.name);
-  return s;
-}
-std::vector<std::string> groups_of(const std::vector<Channel>& c) {
-  std::vector<std::string> s;
-  for (const auto& x : c) s.push_back(x.group);
-  return s;
-}
-
-std::vector<Channel> labels_or_default(const std::vector<Channel>& c, const std::string& prefix,
-                                       Index n) {
-  return c.empty() ? make_channels(prefix, n, prefix) : c;
-}
-
-// ---------------------------------------------------------------------------------------------
-// JSON helpers
-
-json matrix_json(const Matrix& M) {
-  json a = json::array();
-  for (Index i = 0; i < M.rows(); ++i) {
-    json row = json::array();
-    for (Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    a.push_back(row);
-  }
-  return a;
-}
-
-Matrix json_matrix(const fs::path& file, const json& a, const std::string& name) {
-  if (!a.is_array()) fail(file, "'" + name + "': expected an array of rows");
-  const Index rows = static_cast<Index>(a.size());
-  const Index cols = rows ? static_cast<Index>(a[0].size()) : 0;
-  Matrix M(rows, cols);
-  for (Index i = 0; i < rows; ++i) {
-    if (!a[static_cast<size_t>(i)].is_array() || static_cast<Index>(a[static_cast<size_t>(i)].size()) != cols)
-      fail(file, "'" + name + "': row " + std::to_string(i) + " has the wrong length");
-    for (Index j = 0; j < cols; ++j) {
-      const json& x = a[static_cast<size_t>(i)][static_cast<size_t>(j)];
-      if (!x.is_number()) fail(file, "'" + name + "': entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is not a number");
-      M(i, j) = x.get<double>();
-    }
-  }
-  return M;
-}
-
-json channels_json(const std::vector<Channel>& c) {
-  json a = json::array();
-  for (const auto& x : c) a.push_back({{"name", x.name}, {"group", x.group}});
-  return a;
-}
-
-std::vector<Channel> json_channels(const fs::path& file, const json& a, const std::string& name) {
-  if (!a.is_array()) fail(file, "'" + name + "': expected an array of {name, group}");
-  std::vector<Channel> c;
-  for (const auto& x : a) c.push_back({x.at("name").get<std::string>(), x.at("group").get<std::string>()});
-  return c;
-}
-
-json parse_json_file(const fs::path& path) {
-  try {
-    return json::parse(read_file(path));
-  } catch (const json::exception& e) {
-    fail(path, std::string("not valid JSON: ") + e.what());
-  }
-}
-
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
 
 }  // namespace
 
@@ -789,6 +527,7 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
     r["status"] = status_name(report->status);
     r["message"] = report->message;
     r["iterations"] = report->iterations;
+    r["reweight_passes"] = report->reweight_passes;
     r["cost"] = report->cost;
     r["initial_cost"] = report->initial_cost;
     r["rigid_rank"] = report->rigid_rank;
@@ -846,7 +585,7 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
     w.matrix("B", s.B());
     w.matrix("C", s.C());
     w.matrix("D", s.D());
-    w.scalar("ts", s.ts());
+    w.scalar("Ts", s.ts());
     w.names("input_names", names_of(s.inputs()));
     w.names("input_groups", groups_of(s.inputs()));
     w.names("output_names", names_of(s.outputs()));
@@ -864,6 +603,51 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
       w.string("fit_status", status_name(report->status));
     }
   });
+}
+
+StandardPlant load_model_mat(const fs::path& path) {
+  MatReader r(path);
+  const Matrix A = r.matrix("A", true);
+  Matrix B = r.matrix("B", true), C = r.matrix("C", true);
+  const Matrix D = r.matrix("D", true);
+  std::optional<double> ts = r.scalar("Ts", false);
+  if (!ts) ts = r.scalar("ts", false);
+  if (A.rows() == 0) {
+    B.resize(0, D.cols());
+    C.resize(D.rows(), 0);
+  }
+  const auto channels = [&](const char* side, Index n) {
+    const std::string names_var = std::string(side) + "_names", groups_var = std::string(side) + "_groups";
+    const auto names = r.names(names_var);
+    const auto groups = r.names(groups_var);
+    if (groups.empty())
+      fail(path, "missing variable '" + groups_var + "' (a cell array of 'u'/'d' or 'y'/'z', one per " +
+                     (std::string(side) == "input" ? "column of B" : "row of C") + ")");
+    if (static_cast<Index>(groups.size()) != n)
+      fail(path, "variable '" + groups_var + "': expected " + std::to_string(n) + " entries, got " +
+                     std::to_string(groups.size()));
+    if (!names.empty() && names.size() != groups.size())
+      fail(path, "variable '" + names_var + "': expected " + std::to_string(n) + " entries, got " +
+                     std::to_string(names.size()));
+    std::vector<Channel> c;
+    for (size_t i = 0; i < groups.size(); ++i)
+      c.push_back({names.empty() ? groups[i] + std::to_string(i + 1) : names[i], groups[i]});
+    return c;
+  };
+  const auto in = channels("input", D.cols());
+  const auto out = channels("output", D.rows());
+  try {
+    return StandardPlant(StateSpace(A, B, C, D, ts.value_or(0.0), in, out));
+  } catch (const InvalidArgument& e) {
+    fail(path, e.what());
+  }
+}
+
+StandardPlant load_model(const fs::path& path) {
+  const std::string e = lower_ext(path);
+  if (e == ".json") return load_model_json(path);
+  if (e == ".mat") return load_model_mat(path);
+  throw InvalidArgument(path.string() + ": unknown model format (expected .json or .mat)");
 }
 
 void save_model(const fs::path& path, const StandardPlant& model, const FitReport* report) {

@@ -216,7 +216,35 @@ TEST(Records, ModelJsonRoundTripAndMat) {
   EXPECT_EQ(b.nd(), 1);
   EXPECT_EQ(b.nz(), 1);
   save_model(tmpdir() / "model.mat", m, &rep);
-  EXPECT_TRUE(fs::exists(tmpdir() / "model.mat"));
+  const StandardPlant c = load_model(tmpdir() / "model.mat");
+  EXPECT_EQ(c.system().A(), A);
+  EXPECT_EQ(c.system().B(), B);
+  EXPECT_EQ(c.system().C(), C);
+  EXPECT_EQ(c.system().inputs()[2].name, "d");
+  EXPECT_EQ(c.system().outputs()[1].group, "z");
+  EXPECT_EQ(c.nu(), 2);
+  EXPECT_EQ(c.ny(), 1);
+}
+
+TEST(Records, ModelMatWithoutGroupsIsRefusedByName) {
+  // A MAT-file with A, B, C, D only: the groups (which inputs are u and d) cannot be guessed.
+  const fs::path p = tmpdir() / "model_nogroups.mat";
+  mat_t* mat = Mat_CreateVer(p.string().c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(mat, nullptr);
+  for (const char* name : {"A", "B", "C", "D"}) {
+    double v = 1.0;
+    size_t dims[2] = {1, 1};
+    matvar_t* var = Mat_VarCreate(name, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &v, 0);
+    Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE);
+    Mat_VarFree(var);
+  }
+  Mat_Close(mat);
+  try {
+    load_model(p);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("input_groups"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

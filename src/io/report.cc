@@ -86,9 +86,9 @@ void validate_report_data(const json& data) {
     const json& m = data["models"];
     const std::size_t nf = require_array(member(m, "freq_hz", "models"), "models.freq_hz");
     require_numbers(m["freq_hz"], nf, "models.freq_hz");
-    for (const char* name : {"P1", "P2"}) {
-      if (!m.contains(name)) continue;
-      const std::string where = std::string("models.") + name;
+    for (const auto& [name, model] : m.items()) {
+      if (name == "freq_hz") continue;
+      const std::string where = "models." + name;
       POISE_THROW_UNLESS(m[name].is_object(), where + ": expected an object");
       if (!data.contains("frf")) {  // sizes from the model itself
         const json& re = member(m[name], "re", where);

@@ -11,75 +11,13 @@
 #include <toml++/toml.h>
 
 #include "poise/core/error.h"
+#include "toml_util.h"
 
 namespace poise {
 namespace {
 
-std::string type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::string: return "string";
-    case toml::node_type::integer: return "integer";
-    case toml::node_type::floating_point: return "float";
-    case toml::node_type::boolean: return "boolean";
-    case toml::node_type::array: return "array";
-    case toml::node_type::table: return "table";
-    default: return "date/time";
-  }
-}
-
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InvalidArgument(source_ + ": " + key + ": " + what);
-  }
-
-  double number(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_floating_point()) return v->get();
-    if (auto v = n.as_integer()) return static_cast<double>(v->get());
-    fail(key, "expected a number, got " + type_name(n));
-  }
-  int integer(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_integer()) {
-      const auto x = v->get();
-      if (x < -1000000000 || x > 1000000000) fail(key, "integer out of range");
-      return static_cast<int>(x);
-    }
-    fail(key, "expected an integer, got " + type_name(n));
-  }
-  bool boolean(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_boolean()) return v->get();
-    fail(key, "expected true or false, got " + type_name(n));
-  }
-  PlatePoint point(const toml::node& n, const std::string& key) const {
-    const toml::array* a = n.as_array();
-    if (!a || a->size() != 2) fail(key, "expected [x_m, y_m], got " + type_name(n));
-    return {number(*a->get(0), key + "[0]"), number(*a->get(1), key + "[1]")};
-  }
-  std::vector<PlatePoint> points(const toml::node& n, const std::string& key) const {
-    const toml::array* a = n.as_array();
-    if (!a) fail(key, "expected an array of [x_m, y_m] points, got " + type_name(n));
-    std::vector<PlatePoint> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      out.push_back(point(*a->get(i), key + "[" + std::to_string(i) + "]"));
-    }
-    return out;
-  }
-  std::vector<double> numbers(const toml::node& n, const std::string& key) const {
-    const toml::array* a = n.as_array();
-    if (!a) fail(key, "expected an array of numbers, got " + type_name(n));
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      out.push_back(number(*a->get(i), key + "[" + std::to_string(i) + "]"));
-    }
-    return out;
-  }
-  const std::string& source() const { return source_; }
-
- private:
-  std::string source_;
-};
+using io_detail::Reader;
+using io_detail::type_name;
 
 using Setter = std::function<void(const Reader&, const toml::node&, const std::string&, StageConfig&)>;
 
@@ -156,23 +94,28 @@ std::string fmt(const std::vector<PlatePoint>& pts) {
 
 }  // namespace
 
-StageConfig stage_config_from_toml(const std::string& text, const std::string& source_name) {
-  toml::table root;
+namespace io_detail {
+
+toml::table parse_toml(const std::string& text, const std::string& source_name) {
   try {
-    root = toml::parse(text, source_name);
+    return toml::parse(text, source_name);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
        << e.description();
     throw InvalidArgument(os.str());
   }
+}
+
+void apply_stage_sections(const toml::table& root, const std::string& source_name,
+                          StageConfig& config, const OtherSection& other) {
   const Reader reader(source_name);
-  StageConfig config = default_stage_config();
   const auto& sch = schema();
   for (auto&& [section_key, node] : root) {
     const std::string section(section_key.str());
     const auto it = sch.find(section);
     if (it == sch.end()) {
+      if (other && other(section, node)) continue;
       throw InvalidArgument(source_name + ": unknown " +
                             std::string(node.is_table() ? "section [" + section + "]"
                                                         : "key " + section));
@@ -193,6 +136,13 @@ StageConfig stage_config_from_toml(const std::string& text, const std::string& s
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(source_name + ": " + e.what());
   }
+}
+
+}  // namespace io_detail
+
+StageConfig stage_config_from_toml(const std::string& text, const std::string& source_name) {
+  StageConfig config = default_stage_config();
+  io_detail::apply_stage_sections(io_detail::parse_toml(text, source_name), source_name, config, {});
   return config;
 }
 

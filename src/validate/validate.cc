@@ -324,42 +324,138 @@ EstimateMetrics metrics_of(const Vector& ez, Index window) {
 }
 }  // namespace
 
-TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
-                              const std::string& name,
+TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
                               const std::vector<std::string>& names, Index transient,
                               Index window) {
   POISE_THROW_UNLESS(names.size() == observers.size(),
                      "names: expected one name per observer");
-  POISE_THROW_UNLESS(transient >= 0 && transient + window <= scenario.num_samples,
-                     "transient: expected 0 ≤ transient and transient + window ≤ num_samples");
+  const Index N = rec.num_samples();
+  POISE_THROW_UNLESS(window >= 1 && transient >= 0 && transient + window <= N,
+                     name + ": expected 0 ≤ transient, 1 ≤ window and transient + window ≤ " +
+                         std::to_string(N) + " samples, got transient " + std::to_string(transient) +
+                         " and window " + std::to_string(window));
+  if (T.size())
+    POISE_THROW_UNLESS(T.cols() == rec.y.cols() && T.rows() >= 1,
+                       "T: expected nz × " + std::to_string(rec.y.cols()) + ", got " +
+                           shape_string(T.rows(), T.cols()));
   TimeDomainRun run;
   run.name = name;
   run.transient = transient;
   run.window = window;
-  run.record = simulate_closed_loop(stage, scenario);
-  const TimeRecord& rec = run.record;
-  const Index N = rec.num_samples(), keep = N - transient;
-  const Vector z = rec.z.col(0);
-  const Vector d = rec.d.col(0);
+  run.record = rec;
+  run.has_z = rec.z.cols() > 0;
+  run.has_d = rec.d.cols() > 0;
+  const Index keep = N - transient;
+  const Vector z = run.has_z ? Vector(rec.z.col(0)) : Vector::Zero(N);
+  const Vector d = run.has_d ? Vector(rec.d.col(0)) : Vector::Zero(N);
   const Vector d_keep = d.tail(keep);
   const double d_rms = std::sqrt(d_keep.squaredNorm() / keep);
-  run.names.push_back("rb");
-  run.z_hat.push_back((rec.y * stage.rigid_body_T().transpose()).col(0));
-  run.d_hat.push_back(Vector());
-  run.metrics.push_back(metrics_of((z - run.z_hat[0]).tail(keep), window));
+  const auto metrics = [&](const Vector& z_hat) {
+    return run.has_z ? metrics_of((z - z_hat).tail(keep), window) : EstimateMetrics{};
+  };
+  if (T.size()) {
+    run.names.push_back("rb");
+    run.z_hat.push_back((rec.y * T.transpose()).col(0));
+    run.d_hat.push_back(Vector());
+    run.metrics.push_back(metrics(run.z_hat.back()));
+  }
   for (size_t i = 0; i < observers.size(); ++i) {
-    ObserverRuntime rt(*observers[i]);
+    const ObserverDesign& o = *observers[i];
+    POISE_THROW_UNLESS(o.nu() == rec.u.cols() && o.ny() == rec.y.cols(),
+                       name + ": observer " + names[i] + " expects " + std::to_string(o.nu()) +
+                           " inputs u and " + std::to_string(o.ny()) + " sensors y, the record has " +
+                           std::to_string(rec.u.cols()) + " and " + std::to_string(rec.y.cols()));
+    ObserverRuntime rt(o);
     const Matrix est = rt.run(rec.u, rec.y);
     run.names.push_back(names[i]);
     run.z_hat.push_back(est.col(0));
-    run.d_hat.push_back(est.col(est.cols() - 1));
-    EstimateMetrics m = metrics_of((z - est.col(0)).tail(keep), window);
-    const Vector dd = (est.col(est.cols() - 1) - d).tail(keep);
-    m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms : 0.0;
+    run.d_hat.push_back(o.nd() > 0 ? Vector(est.col(o.nz())) : Vector());
+    EstimateMetrics m = metrics(est.col(0));
+    if (run.has_d && o.nd() > 0) {
+      const Vector dd = (est.col(o.nz()) - d).tail(keep);
+      m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms : 0.0;
+    }
     run.metrics.push_back(m);
   }
   return run;
+}
+
+TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
+                              const std::string& name,
+                              const std::vector<const ObserverDesign*>& observers,
+                              const std::vector<std::string>& names, Index transient,
+                              Index window) {
+  POISE_THROW_UNLESS(transient >= 0 && transient + window <= scenario.num_samples,
+                     "transient: expected 0 ≤ transient and transient + window ≤ num_samples");
+  return estimate_record(simulate_closed_loop(stage, scenario), name, stage.rigid_body_T(),
+                         observers, names, transient, window);
+}
+
+Matrix rigid_body_map(const StandardPlant& model) {
+  POISE_THROW_UNLESS(!model.system().is_discrete(), "model: expected a continuous model");
+  const double f = 1e-3;
+  const FrfData g = frequency_response(model.system(), Vector::Constant(1, f));
+  const double w2 = std::pow(2 * M_PI * f, 2);
+  // s² P(s) at s = jω is −ω² P(jω); the rigid part is real there.
+  const Matrix M = (-w2 * g.at(0)).real();
+  const Index nu = model.nu(), ny = model.ny(), nz = model.nz();
+  const Matrix My = M.topLeftCorner(ny, nu), Mz = M.block(ny, 0, nz, nu);
+  POISE_THROW_UNLESS(nu > 0 && ny > 0 && nz > 0 && My.norm() > 0,
+                     "model: no rigid-body response from u to y (lim s² P_yu(s) = 0), so there "
+                     "is no rigid-body map");
+  // The threshold before compute(): the decomposition's rank-revealing part is built for it.
+  Eigen::CompleteOrthogonalDecomposition<Matrix> cod;
+  cod.setThreshold(1e-9);
+  cod.compute(My);
+  return Mz * cod.pseudoInverse();
+}
+
+ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
+                                                  Index transient_periods, double level) {
+  const TimeRecord& rec = run.record;
+  const std::string& n = run.name;
+  POISE_THROW_UNLESS(rec.period > 0, n + ": expected a periodic record (period > 0)");
+  POISE_THROW_UNLESS(run.has_z, n + ": the record has no z, so e_ẑ = z − ẑ is unknown");
+  POISE_THROW_UNLESS(run.has_d, n + ": the record has no d (the disturbance force)");
+  POISE_THROW_UNLESS(rec.excited && *rec.excited >= rec.u.cols(),
+                     n + ": expected an experiment that excites a disturbance input d");
+  // One SISO-in, multi-output record: input d (the excited one), outputs e_ẑ per estimator.
+  TimeRecord e;
+  e.fs_hz = rec.fs_hz;
+  e.period = rec.period;
+  e.excited = 0;
+  e.r = rec.r;
+  const Index di = *rec.excited - rec.u.cols();
+  // The estimator wants at least one u: the disturbance force takes that place here.
+  e.u = rec.d.col(di);
+  e.u_channels = {{"d", "u"}};
+  e.y.resize(rec.num_samples(), static_cast<Index>(run.names.size()));
+  for (size_t i = 0; i < run.names.size(); ++i) {
+    e.y.col(static_cast<Index>(i)) = rec.z.col(0) - run.z_hat[i];
+    e.y_channels.push_back({"e_" + run.names[i], "y"});
+  }
+  FrfOptions fo;
+  fo.transient_periods = transient_periods;
+  fo.level = level;
+  const FrfEstimate est = estimate_frf({e}, fo);
+  ErrorResponse out;
+  out.freq_hz = est.frf.freq_hz();
+  out.names = run.names;
+  for (size_t i = 0; i < run.names.size(); ++i) {
+    const CVector g = est.frf.element(static_cast<Index>(i), 0);
+    Vector lo(g.size()), hi(g.size());
+    for (Index k = 0; k < g.size(); ++k) {
+      const double b = est.bound(k)(static_cast<Index>(i), 0);
+      lo(k) = std::max(0.0, std::abs(g(k)) - b);
+      hi(k) = std::abs(g(k)) + b;
+    }
+    out.d_to_ez.push_back(g);
+    out.d_to_dhat.push_back(CVector());
+    out.lower.push_back(lo);
+    out.upper.push_back(hi);
+  }
+  return out;
 }
 
 }  // namespace poise

@@ -69,3 +69,28 @@ def test_bad_designs_are_refused():
     d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
                               poise.ObserverTuning(q_s=0.0), 1e-4, check=False)
     assert d.status == poise.ObserverStatus.not_stabilizable
+
+
+def test_observer_files_round_trip(tmp_path):
+    plant = small_plant()
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(r=1e-18), 1e-4)
+    rng = np.random.default_rng(5)
+    u, y = rng.standard_normal((300, 2)), 1e-6 * rng.standard_normal((300, 2))
+    want = poise.ObserverRuntime(d).run(u, y)
+    for name in ("obs.json", "obs.mat"):
+        poise.save_observer(str(tmp_path / name), d, plant)
+        back, names = poise.load_observer(str(tmp_path / name))
+        assert names == {"u": ["u1", "u2"], "y": ["y1", "y2"], "z": ["z1"], "d": ["d1"]}
+        np.testing.assert_array_equal(poise.ObserverRuntime(back).run(u, y), want)
+    # The MAT-file holds the estimator as MATLAB's ss(A, B, C, D, Ts) expects.
+    import scipy.io
+    mat = scipy.io.loadmat(str(tmp_path / "obs.mat"))
+    sysd = d.discrete_system()
+    np.testing.assert_array_equal(mat["A"], sysd.A)
+    np.testing.assert_array_equal(mat["D"], sysd.D)
+    assert mat["Ts"][0, 0] == 1e-4
+    header = poise.observer_c_header(d, "obs")
+    assert "static void obs_step(" in header and "#define OBS_N 7" in header
+    with pytest.raises(ValueError, match="expected .json, .mat or .h"):
+        poise.save_observer(str(tmp_path / "obs.txt"), d, plant)

@@ -68,10 +68,15 @@ FrfEstimate load_frf(const std::filesystem::path& path);
 void save_model_json(const std::filesystem::path& path, const StandardPlant& model,
                      const FitReport* report = nullptr);
 StandardPlant load_model_json(const std::filesystem::path& path);
-/// The same to MAT: A, B, C, D, ts, input_names/groups, output_names/groups, and with a report
+/// The same to MAT: A, B, C, D, Ts (s; 0 for a continuous model), input_names/groups, output_names/groups, and with a report
 /// `mode_freq_hz`, `mode_damping`, `fraction_within_bound`, `rms_relative_error`.
 void save_model_mat(const std::filesystem::path& path, const StandardPlant& model,
                     const FitReport* report = nullptr, MatVersion version = MatVersion::kV5);
+/// Reads what save_model_mat writes (also `ts` for Ts). `input_groups` and `output_groups`
+/// are required (u/d and y/z per column of B and row of C); names default to group + index.
+StandardPlant load_model_mat(const std::filesystem::path& path);
+/// By extension (.json or .mat).
+StandardPlant load_model(const std::filesystem::path& path);
 /// By extension (.json or .mat).
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
                 const FitReport* report = nullptr);

@@ -114,7 +114,19 @@ struct TimeDomainRun {
   std::vector<EstimateMetrics> metrics;
   Index transient = 0;                 ///< samples left out of the metrics
   Index window = 0;                    ///< MA/MSD window (samples)
+  bool has_z = true;                   ///< z was recorded: rms_ez, MA, MSD are meaningful
+  bool has_d = true;                   ///< d was recorded: d_rel_error is meaningful
 };
+
+/// The estimators on a recorded experiment (the simulator's or a user's): ẑ_RB = T y when @p T
+/// (nz×ny) is not empty (named "rb", first), then each observer driven by u(k−1) and y(k).
+/// The metrics of e_ẑ (first z) need z in the record, d_rel_error (first d) needs d; otherwise
+/// they stay 0 and has_z / has_d say so. Throws InvalidArgument naming the record when an
+/// observer's sizes do not match it or the transient and window do not fit.
+TimeDomainRun estimate_record(const TimeRecord& record, const std::string& name, const Matrix& T,
+                              const std::vector<const ObserverDesign*>& observers,
+                              const std::vector<std::string>& names, Index transient,
+                              Index window);
 
 /// Runs @p scenario on the stage and the estimators on its record.
 TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
@@ -122,5 +134,22 @@ TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scen
                               const std::vector<const ObserverDesign*>& observers,
                               const std::vector<std::string>& names, Index transient,
                               Index window);
+
+/// The rigid-body map T (nz×ny) implied by a continuous model with a rigid-body part,
+/// T = M_z M_y⁺ with M = lim s² P(s) evaluated at 1 mHz (M_y: u → y, M_z: u → z), i.e. what
+/// the rigid-body estimate ẑ_RB = T y assumes. Throws InvalidArgument when the model has no
+/// rigid-body response (M_y numerically zero).
+Matrix rigid_body_map(const StandardPlant& model);
+
+/// |d → e_ẑ| measured from a recorded periodic experiment in which the disturbance input was
+/// excited (e.g. the identification actuator at the hood): per estimator, e_ẑ = z − ẑ is
+/// computed from the record (TimeDomainRun of estimate_record) and the FRF from d to e_ẑ is
+/// estimated on the excited lines with the periodic estimator (estimate_frf), so the 95 %
+/// bounds come from the period-to-period scatter. Needs z, d, r and period > 0 in the record.
+/// Returns the ErrorResponse with names, d_to_ez and lower/upper = |d → e_ẑ| ∓ bound
+/// (lower clipped at 0). Throws InvalidArgument naming what the record lacks.
+ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
+                                                  Index transient_periods = 1,
+                                                  double level = 0.95);
 
 }  // namespace poise

@@ -1,0 +1,35 @@
+/// @file
+/// The discrete observer as a dependency-free C header for a real-time target
+/// (`poise export --c observer.h`).
+///
+/// The header holds the observer as static const double arrays (row-major) and one function,
+///     void <prefix>_step(double state[N], const double u_prev[NU], const double y[NY],
+///                        double z_hat[NZ], double d_hat[ND]);
+/// that performs exactly the step of poise::ObserverRuntime (include/poise/observer/observer.h):
+///     x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)],  Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
+///     ẑ(k) = C̃z x̂(k) + D̃zu u(k−1),  d̂(k) = C_d x̂(k).
+/// `state` holds x̂ (N entries, start with zeros) and is updated in place. The header needs only
+/// a C89 compiler (no libm, no allocation); sizes are given as macros <PREFIX>_N, _NU, _NY,
+/// _NZ, _ND and the sample time as <PREFIX>_TS (s). Numbers are written with 17 significant
+/// digits, so the C arrays equal the library's doubles.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "poise/observer/observer.h"
+
+namespace poise {
+
+/// Returns the C header text for @p design. @p prefix names the arrays, the function
+/// (<prefix>_step) and, upper-cased, the macros; it must be a C identifier.
+/// Throws InvalidArgument when the design failed, is not discrete (ts ≤ 0 or no M), or the
+/// prefix is not a C identifier.
+std::string observer_c_header(const ObserverDesign& design,
+                              const std::string& prefix = "poise_observer");
+
+/// Writes observer_c_header(@p design, @p prefix) to @p path atomically.
+void write_observer_c_header(const ObserverDesign& design, const std::filesystem::path& path,
+                             const std::string& prefix = "poise_observer");
+
+}  // namespace poise

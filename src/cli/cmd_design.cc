@@ -1,0 +1,151 @@
+// poise design: the augmented Kalman disturbance observer (METHOD.md §4) for a fitted model.
+#include <cmath>
+#include <limits>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "command.h"
+#include "poise/core/error.h"
+#include "poise/io/observer_file.h"
+#include "poise/io/records.h"
+#include "poise/io/config.h"
+#include "poise/io/stage_config.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/stage.h"
+#include "poise/validate/validate.h"
+
+namespace poise::cli {
+namespace {
+
+struct Args {
+  std::string model, out = "observer.json", disturbance = "integrator", sweep, config;
+  double fs_hz = 0, r = std::numeric_limits<double>::quiet_NaN(), noise_m = 1e-9, q = 1.0, q_s = 1e-8;
+  bool json = false;
+};
+
+// "R_MIN:R_MAX:N" → N log-spaced values.
+Vector parse_sweep(const std::string& s) {
+  double lo = 0, hi = 0;
+  int n = 0;
+  char c1 = 0, c2 = 0;
+  std::istringstream is(s);
+  if (!(is >> lo >> c1 >> hi >> c2 >> n) || c1 != ':' || c2 != ':' || !is.eof() || !(lo > 0) ||
+      !(hi > lo) || n < 2 || n > 1000)
+    throw UsageError("--sweep '" + s + "': expected R_MIN:R_MAX:N with 0 < R_MIN < R_MAX, 2 ≤ N ≤ 1000");
+  Vector r(n);
+  for (int i = 0; i < n; ++i) r(i) = lo * std::pow(hi / lo, double(i) / (n - 1));
+  return r;
+}
+
+void run(const Args& a, const GlobalOptions& global) {
+  if (!(a.fs_hz > 0)) throw UsageError("--fs: expected the sample rate of the observer (Hz) > 0");
+  const StandardPlant model = load_model(a.model);
+  if (model.system().is_discrete())
+    throw UsageError(a.model + ": expected a continuous model (ts = 0), as poise fit writes");
+  const double ts = 1.0 / a.fs_hz;
+  const DisturbanceModel dm = disturbance_model_from_spec(a.disturbance, model.nd());
+  ObserverTuning tuning;
+  tuning.q = a.q;
+  tuning.q_s = a.q_s;
+  if (!(a.noise_m > 0)) throw UsageError("--noise: expected a sensor noise σ > 0 (m)");
+  if (!std::isnan(a.r)) {
+    if (!(a.r > 0) || !std::isfinite(a.r))
+      throw UsageError("--r: expected a sensor noise intensity r > 0 (m²·s), got " + std::to_string(a.r));
+    if (!a.sweep.empty()) throw UsageError("--r and --sweep: give one of them");
+    tuning.r = a.r;
+  } else {
+    tuning.r = a.noise_m * a.noise_m * ts;  // white noise σ sampled at fs: r = σ² Ts
+  }
+  nlohmann::json info;
+  if (!a.sweep.empty()) {
+    const Vector r_values = parse_sweep(a.sweep);
+    const StageConfig cfg = a.config.empty() ? default_stage_config() : config_from_file(a.config).stage;
+    if (std::abs(cfg.fs_hz - a.fs_hz) > 1e-9 * cfg.fs_hz)
+      throw UsageError("--fs " + std::to_string(a.fs_hz) + " differs from the stage's control.fs_hz " +
+                       std::to_string(cfg.fs_hz));
+    progress(global, "building the stage and sweeping " + std::to_string(r_values.size()) + " values of r");
+    const Stage stage(cfg);
+    const LoopModel loop = stage_loop(stage);
+    const Tradeoff t = sweep_r(loop, model, dm, tuning, r_values, a.noise_m, a.q);
+    if (!(t.recommended_r > 0)) throw ComputationError("sweep: no r gave a successful design");
+    std::ostringstream os;
+    os << "r trade-off on the stage (sensor noise " << a.noise_m << " m, q " << a.q << " N²/s):\n"
+       << "  " << std::setw(10) << "r (m²s)" << std::setw(14) << "noise rms" << std::setw(14)
+       << "dist. rms" << std::setw(14) << "total rms" << "\n";
+    nlohmann::json pts = nlohmann::json::array();
+    for (const auto& p : t.points) {
+      os << "  " << std::setw(10) << std::setprecision(3) << p.r;
+      if (p.ok)
+        os << std::setw(14) << p.noise_rms << std::setw(14) << p.disturbance_rms << std::setw(14)
+           << p.total_rms << (p.r == t.recommended_r ? "  <- smallest total" : "") << "\n";
+      else
+        os << "  design failed\n";
+      pts.push_back({{"r", p.r}, {"ok", p.ok}, {"noise_rms", p.noise_rms},
+                     {"disturbance_rms", p.disturbance_rms}, {"total_rms", p.total_rms}});
+    }
+    os << "  rigid-body estimate: noise rms " << t.rb_noise_rms << ", disturbance rms "
+       << t.rb_disturbance_rms;
+    progress(global, os.str());
+    info["sweep"] = pts;
+    tuning.r = t.recommended_r;
+  }
+  const ObserverDesign d = design_observer(model, dm, tuning, ts);
+  if (!d.ok()) throw ComputationError("design: " + d.message);
+  save_observer(a.out, d, observer_channels(model));
+  double max_abs = 0, slowest_hz = 1e300;
+  for (Index i = 0; i < d.discrete_poles.size(); ++i) {
+    max_abs = std::max(max_abs, std::abs(d.discrete_poles(i)));
+    slowest_hz = std::min(slowest_hz, std::abs(std::log(d.discrete_poles(i))) / (2 * M_PI * ts));
+  }
+  info["out"] = a.out;
+  info["r"] = tuning.r;
+  info["states"] = d.num_states();
+  info["max_abs_discrete_pole"] = max_abs;
+  info["slowest_pole_hz"] = slowest_hz;
+  std::ostringstream os;
+  os << d.num_states() << " states (" << d.plant.nx << " plant + " << d.plant.na << " "
+     << dm.kind << "), r = " << tuning.r << " m²·s, largest |pole| " << std::setprecision(8)
+     << max_abs << ", slowest pole " << std::setprecision(4) << slowest_hz << " Hz";
+  progress(global, os.str());
+  if (a.json) std::cout << info.dump(2) << std::endl;
+  else std::cout << a.out << std::endl;
+}
+
+void setup(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "design", "Design the augmented Kalman disturbance observer (d = integrated white noise by "
+                "default) for a fitted model, tuned with r, and write its discrete current "
+                "estimator (JSON, MAT, or a C header).");
+  auto a = std::make_shared<Args>();
+  cmd->add_option("-m,--model", a->model, "Model from `poise fit` (.json or .mat)")->required();
+  cmd->add_option("--fs", a->fs_hz, "Sample rate of the observer (Hz)")->required();
+  cmd->add_option("--r", a->r, "Sensor noise intensity r (m²·s); default σ²/fs from --noise");
+  cmd->add_option("--noise", a->noise_m, "Sensor noise σ per sample (m), sets r = σ²/fs and the sweep's noise")
+      ->capture_default_str();
+  cmd->add_option("--q", a->q, "Intensity of the disturbance's white noise (N²/s for the integrator)")
+      ->capture_default_str();
+  cmd->add_option("--q-s", a->q_s, "Actuator force noise intensity (N²·s)")->capture_default_str();
+  cmd->add_option("--disturbance", a->disturbance,
+                  "integrator, double-integrator, resonator:F[:ZETA] or low-pass:F")->capture_default_str();
+  cmd->add_option("--sweep", a->sweep,
+                  "R_MIN:R_MAX:N: choose r by the noise/disturbance trade-off on the virtual stage");
+  cmd->add_option("--config", a->config, "Stage configuration for --sweep (TOML); default: built-in stage");
+  cmd->add_flag("--json", a->json, "Print the design summary as JSON");
+  cmd->add_option("-o,--out", a->out, "Observer file (.json, .mat or .h)")->capture_default_str();
+  cmd->footer(
+      "Examples:\n"
+      "  poise design --model p2.json --fs 10000 --noise 1e-9 --out observer_p2.json\n"
+      "  poise design --model p2.json --fs 10000 --sweep 1e-26:1e-18:9 --out observer_p2.json\n"
+      "  -> observer_p2.json: Ts, the estimator's A, B, C, D, its parts (Ad, Bd, M, Phi, Gamma,\n"
+      "     Cz, Cd, ...), the tuning and the channel names; prints states and pole figures.\n"
+      "     Next: poise validate, poise export --c observer.h");
+  cmd->callback([a, &global]() { run(*a, global); });
+}
+
+const bool registered = register_command({"design", 24, setup});
+
+}  // namespace
+}  // namespace poise::cli

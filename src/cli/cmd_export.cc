@@ -1,0 +1,75 @@
+// poise export: models, FRFs and observers to MAT or JSON, and observers to a C header.
+#include <filesystem>
+#include <iostream>
+
+#include "command.h"
+#include "poise/core/error.h"
+#include "poise/io/export_c.h"
+#include "poise/io/observer_file.h"
+#include "poise/io/records.h"
+
+namespace poise::cli {
+namespace {
+
+struct Args {
+  std::string observer, model, frf, out, c_header, prefix;
+};
+
+void run(const Args& a, const GlobalOptions& global) {
+  const int sources = !a.observer.empty() + !a.model.empty() + !a.frf.empty();
+  if (sources != 1) throw UsageError("export: give exactly one of --observer, --model, --frf");
+  if (a.out.empty() == a.c_header.empty())
+    throw UsageError("export: give exactly one of --out FILE (.mat or .json) and --c FILE.h");
+  const auto same = [](const std::string& in, const std::string& out) {
+    std::error_code ec;
+    return std::filesystem::equivalent(in, out, ec);
+  };
+  const std::string target = a.out.empty() ? a.c_header : a.out;
+  const std::string source = a.observer + a.model + a.frf;
+  if (same(source, target)) throw UsageError(target + ": would overwrite the input");
+  if (!a.c_header.empty()) {
+    if (a.observer.empty()) throw UsageError("--c: only an observer (--observer FILE) has a C form");
+    const LoadedObserver o = load_observer(a.observer);
+    if (a.prefix.empty()) save_observer(a.c_header, o.design, o.channels);
+    else write_observer_c_header(o.design, a.c_header, a.prefix);
+  } else if (!a.observer.empty()) {
+    const LoadedObserver o = load_observer(a.observer);
+    save_observer(a.out, o.design, o.channels);
+  } else if (!a.model.empty()) {
+    save_model(a.out, load_model(a.model));
+  } else {
+    save_frf(a.out, load_frf(a.frf));
+  }
+  progress(global, "wrote " + target + " from " + source);
+  std::cout << target << std::endl;
+}
+
+void setup(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "export", "Convert a model, an FRF or an observer between JSON and MAT (A, B, C, D, Ts and "
+                "names for MATLAB), or write an observer as a dependency-free C header with a "
+                "step function for a real-time target.");
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--observer", a->observer, "Observer from `poise design` (.json or .mat)");
+  cmd->add_option("--model", a->model, "Model from `poise fit` (.json or .mat)");
+  cmd->add_option("--frf", a->frf, "FRF from `poise frf` (.json or .mat)");
+  cmd->add_option("-o,--out", a->out, "Output file, format by extension: .mat or .json");
+  cmd->add_option("--c", a->c_header, "Output C header (observers only)");
+  cmd->add_option("--prefix", a->prefix,
+                  "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
+  cmd->footer(
+      "Examples:\n"
+      "  poise export --observer observer_p2.json --c observer.h\n"
+      "  -> observer.h: #define OBSERVER_N ..., static const double observer_W[...],\n"
+      "     void observer_step(double state[], const double u_prev[], const double y[],\n"
+      "                        double z_hat[], double d_hat[]);\n"
+      "  poise export --observer observer_p2.json --out observer_p2.mat   # ss(A, B, C, D, Ts)\n"
+      "  poise export --model p2.json --out p2.mat\n"
+      "  poise export --frf frf.json --out frf.mat");
+  cmd->callback([a, &global]() { run(*a, global); });
+}
+
+const bool registered = register_command({"export", 90, setup});
+
+}  // namespace
+}  // namespace poise::cli

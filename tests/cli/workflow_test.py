@@ -1,0 +1,180 @@
+#!/usr/bin/python3
+"""The measured-data workflow end to end with the `poise` binary: records in MAT and CSV files
+(made once by the virtual stage, then used like a user's own measurements) → FRF → P1 and P2
+fits → observers → validation and report → exports; and bad input of each kind: exit code 2,
+one line on stderr naming the file, variable or key, and no output left behind.
+
+usage: workflow_test.py --poise BUILD/bin/poise --out OUT_DIR
+"""
+import argparse
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "report"))
+import browser_test  # noqa: E402  (chromium helpers)
+
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL:", what)
+    return cond
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--poise", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--source", help="source tree (unused; the same arguments as readme_test.py)")
+    args = ap.parse_args()
+    out = os.path.abspath(args.out)
+    shutil.rmtree(out, ignore_errors=True)
+    os.makedirs(out)
+    P = os.path.abspath(args.poise)
+
+    def poise(*argv, code=0):
+        r = subprocess.run([P, "-q"] + list(argv), capture_output=True, text=True, cwd=out)
+        check(r.returncode == code, f"poise {' '.join(argv)}: exit {r.returncode}, expected {code}; stderr: {r.stderr.strip()}")
+        return r
+
+    def refused(argv, needle, outputs=()):
+        for f in outputs:
+            if os.path.exists(os.path.join(out, f)):
+                os.remove(os.path.join(out, f))
+        r = subprocess.run([P] + argv, capture_output=True, text=True, cwd=out)
+        lines = [l for l in r.stderr.splitlines() if l.strip()]
+        check(r.returncode == 2, f"{argv}: exit {r.returncode}, expected 2; stderr {r.stderr.strip()}")
+        check(len(lines) == 1 and needle in lines[0], f"{argv}: expected one stderr line with {needle!r}, got {lines}")
+        for f in outputs:
+            check(not os.path.exists(os.path.join(out, f)), f"{argv}: left {f} behind")
+        check(not [f for f in os.listdir(out) if ".tmp" in f], f"{argv}: temporary files left behind")
+
+    # --- Records: the virtual stage writes them once, in both documented formats -------------
+    poise("excite", "--out", "excitation.json")
+    poise("experiment", "--excitation", "excitation.json", "--periods", "4", "--transient", "1",
+          "--format", "mat", "--out", "mat")
+    poise("experiment", "--excitation", "excitation.json", "--periods", "4", "--transient", "1",
+          "--format", "csv", "--out", "csv")
+    mats = sorted(glob.glob(os.path.join(out, "mat", "*.mat")))
+    csvs = sorted(glob.glob(os.path.join(out, "csv", "*.csv")))
+    check(len(mats) >= 4 and len(mats) == len(csvs), f"one record per input in each format: {len(mats)}, {len(csvs)}")
+    before = {f: open(f, "rb").read() for f in mats + csvs}
+
+    # --- From here on only the files: FRF, fits, observers ----------------------------------
+    poise("frf", *mats, "--transient", "1", "--out", "frf.json")
+    poise("frf", *csvs, "--transient", "1", "--out", "frf_csv.mat")
+    frf = json.load(open(os.path.join(out, "frf.json")))
+    check(len(frf["freq_hz"]) > 100, "FRF has its lines")
+    poise("fit", "--frf", "frf.json", "--modes", "0", "--out", "p1.json")
+    poise("fit", "--frf", "frf_csv.mat", "--modes", "1", "--out", "p2.mat")
+    r = poise("design", "--model", "p1.json", "--fs", "10000", "--noise", "1e-9", "--out", "observer_p1.json", "--json")
+    info = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(info.get("states") == 7 and info.get("max_abs_discrete_pole", 2) < 1, f"P1 observer: {info}")
+    poise("design", "--model", "p2.mat", "--fs", "10000", "--out", "observer_p2.mat")
+
+    # --- Validation on the records and the report -------------------------------------------
+    r = poise("validate", *mats, "--frf", "frf.json", "--model", "P1=p1.json", "--model", "P2=p2.mat",
+              "--observer", "P1=observer_p1.json", "--observer", "P2=observer_p2.mat",
+              "--out", "validation.json", "--report", "report.html", "--json")
+    summary = json.loads(r.stdout) if r.returncode == 0 else {}
+    d_exp = [k for k in summary.get("d_to_ez", {})]
+    check(len(d_exp) == 1 and "_d" in d_exp[0], f"one d-excited record gives |d → e_ẑ|: {d_exp}")
+    if d_exp:
+        e = summary["d_to_ez"][d_exp[0]]
+        f = e["freq_hz"]
+        low = [i for i, x in enumerate(f) if x <= 5]
+        rb = sum(e["rb"][i] for i in low) / len(low)
+        p1 = sum(e["P1"][i] for i in low) / len(low)
+        p2 = sum(e["P2"][i] for i in low) / len(low)
+        print(f"mean |d → e_ẑ| at 1–5 Hz: rb {rb:.3e}, P1 {p1:.3e}, P2 {p2:.3e} m/N")
+        check(p1 < rb / 5 and p2 < rb / 5, "both observers beat ẑ_RB by 5× at low frequency on recorded data")
+        m = summary["records"][d_exp[0]]["metrics"]
+        # Over the whole 1–150 Hz band P1 (no resonance) is not better than ẑ_RB; P2 is.
+        check(m["P2"]["rms_ez"] < m["rb"]["rms_ez"] / 3, f"P2 RMS e_ẑ well below ẑ_RB's on the d experiment: {m}")
+        check("d_rel_error" in m["P2"] and m["P2"]["d_rel_error"] < 1.0, f"d̂ of P2 follows d: {m['P2']}")
+    data = json.load(open(os.path.join(out, "validation.json")))
+    check(data.get("source") == "recorded" and {"frf", "models", "error_response_measured", "time_domain", "metrics"} <= set(data),
+          f"report data sections: {sorted(data)}")
+    poise("report", "--data", "validation.json", "--out", "report2.html")
+    check(open(os.path.join(out, "report.html")).read() == open(os.path.join(out, "report2.html")).read(),
+          "validate --report and poise report write the same page")
+    browser = browser_test.chromium()
+    if browser:
+        url = "file://" + os.path.join(out, "report.html")
+        dom = browser_test.run_browser(browser, ["--dump-dom"], url)
+        m = re.search(r'<div id="poise-status"[^>]*>', dom.stdout)
+        if check(m is not None, "the recorded-data report rendered"):
+            a = dict(re.findall(r'data-([a-z]+)="([^"]*)"', m.group(0)))
+            print(f"recorded-data report: {a['plots']} of {a['expected']} plots, {a['errors']} script errors")
+            check(int(a["errors"]) == 0 and int(a["plots"]) == int(a["expected"]) and int(a["expected"]) >= 3 + len(mats),
+                  f"recorded-data report plots: {a}")
+        browser_test.run_browser(browser, ["--screenshot=" + os.path.join(out, "report.png"), "--window-size=1280,4000"], url)
+
+    # --- Exports ----------------------------------------------------------------------------
+    poise("export", "--observer", "observer_p2.mat", "--c", "observer.h")
+    poise("export", "--observer", "observer_p1.json", "--out", "observer_p1.mat")
+    poise("export", "--model", "p2.mat", "--out", "p2.json")
+    poise("export", "--frf", "frf.json", "--out", "frf.mat")
+    cc = shutil.which("cc")
+    if check(cc is not None, "a C compiler (build-essential) is installed"):
+        with open(os.path.join(out, "use.c"), "w") as f:
+            f.write('#include "observer.h"\nint main(void) { double x[OBSERVER_N] = {0}, u[OBSERVER_NU] = {0},'
+                    ' y[OBSERVER_NY] = {0}, z[OBSERVER_NZ], d[OBSERVER_ND];\n  observer_step(x, u, y, z, d);\n'
+                    '  return z[0] == 0.0 && d[0] == 0.0 ? 0 : 1; }\n')
+        c = subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-o", "use", "use.c"], cwd=out, capture_output=True, text=True)
+        check(c.returncode == 0, f"observer.h compiles: {c.stderr}")
+        if c.returncode == 0:
+            check(subprocess.run([os.path.join(out, "use")]).returncode == 0, "zero in, zero out")
+    p2 = json.load(open(os.path.join(out, "p2.json")))
+    check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")
+
+    # --- Bad input: exit code 2, one line naming the culprit, nothing written ----------------
+    refused(["design", "--model", "missing.json", "--fs", "10000", "--out", "o.json"], "missing.json", ["o.json"])
+    refused(["design", "--model", "p1.json", "--fs", "10000", "--r", "-1", "--out", "o.json"], "--r", ["o.json"])
+    refused(["design", "--model", "p1.json", "--fs", "10000", "--disturbance", "spline", "--out", "o.json"], "spline", ["o.json"])
+    refused(["design", "--model", "p1.json", "--fs", "10000", "--out", "o.txt"], "o.txt", ["o.txt"])
+    bad_obs = os.path.join(out, "bad_observer.json")
+    j = json.load(open(os.path.join(out, "observer_p1.json")))
+    j["M"] = j["M"][1:]
+    json.dump(j, open(bad_obs, "w"))
+    refused(["validate", mats[0], "--observer", bad_obs, "--out", "v.json"], "'M'", ["v.json"])
+    refused(["export", "--observer", bad_obs, "--c", "bad.h"], "'M'", ["bad.h"])
+    refused(["export", "--model", "p1.json", "--c", "p1.h"], "--c", ["p1.h"])
+    refused(["export", "--model", "p1.json", "--out", "p1.json"], "overwrite")
+    with open(os.path.join(out, "bad.toml"), "w") as f:
+        f.write("[observer]\nq = 1\nr_points = 5\nrr = 3\n")
+    refused(["config", "--check", "bad.toml"], "observer.rr")
+    refused(["demo", "--config", "bad.toml", "--out", "demo_bad"], "observer.rr")
+    check(not os.path.exists(os.path.join(out, "demo_bad")), "a refused demo writes nothing")
+    two = os.path.join(out, "two_sensors.csv")
+    with open(csvs[0]) as f:
+        lines = f.read().splitlines()
+    hdr_i = next(i for i, l in enumerate(lines) if not l.startswith("#"))
+    cols = lines[hdr_i].split(",")
+    drop = cols.index(next(c for c in cols if c.startswith("y:")))
+    with open(two, "w") as f:
+        for i, l in enumerate(lines):
+            if i < hdr_i:
+                f.write(l + "\n")
+            else:
+                parts = l.split(",")
+                f.write(",".join(p for k, p in enumerate(parts) if k != drop) + "\n")
+    refused(["validate", two, "--observer", os.path.join(out, "observer_p1.json"), "--out", "v.json"], "two_sensors", ["v.json"])
+
+    # Inputs untouched.
+    for f, b in before.items():
+        check(open(f, "rb").read() == b, f"{f} was modified")
+    print("ok" if not failures else f"{len(failures)} failure(s)")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
