@@ -324,9 +324,16 @@ FrfData frequency_response(const StateSpace& sys, const Vector& freq_hz) {
   {
     const int ni = static_cast<int>(n);
     int ilo = 0, ihi = 0, info = 0;
-    Vector scale(n);
+    // dgebal leaves SCALE unwritten for the rows and columns it does not touch (e.g. the
+    // zero rows of a rigid-body double integrator): start from ones, and keep the balanced
+    // matrix only when it is T⁻¹ A T for the scaling reported.
+    Vector scale = Vector::Ones(n);
     dgebal_("S", &ni, Ab.data(), &ni, &ilo, &ihi, scale.data(), &info, 1);
-    if (info == 0 && scale.allFinite() && (scale.array() > 0.0).all()) {
+    const bool consistent =
+        info == 0 && scale.allFinite() && (scale.array() > 0.0).all() &&
+        (Ab - scale.cwiseInverse().asDiagonal() * sys.A() * scale.asDiagonal()).cwiseAbs().maxCoeff() <=
+            1e-12 * std::max(Ab.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+    if (consistent) {
       t = scale;
     } else {
       Ab = sys.A();
