@@ -104,9 +104,7 @@ void finish_loaded(const fs::path& file, LoadedObserver& o) {
   names(o.channels.d, d.nd(), "d");
   d.status = ObserverStatus::kSuccess;
   d.message = "loaded from " + file.string();
-  const Index n = d.num_states();
   d.discrete_poles = Eigen::EigenSolver<Matrix>(d.Ad - d.Ad * d.M * d.plant.Cy, false).eigenvalues();
-  (void)n;
 }
 
 }  // namespace
