@@ -38,8 +38,8 @@ const poise::ObserverDesign& p2_observer() {
 // One step per iteration, each on the previous step's state (the recursion of a real-time
 // observer) and on new inputs: a ring of 1024 samples of u(k−1) (±0.1 N) and y(k) (±1 µm).
 // DoNotOptimize/ClobberMemory keep every step's result.
-void BM_ObserverStepP2(benchmark::State& state) {
-  poise::ObserverRuntime rt(p2_observer());
+void step_benchmark(benchmark::State& state, poise::ObserverRealization realization) {
+  poise::ObserverRuntime rt(p2_observer(), realization);
   constexpr poise::Index kRing = 1024;
   const poise::Matrix U = 0.1 * poise::Matrix::Random(4, kRing);
   const poise::Matrix Y = 1e-6 * poise::Matrix::Random(4, kRing);
@@ -52,9 +52,20 @@ void BM_ObserverStepP2(benchmark::State& state) {
     k = (k + 1) & (kRing - 1);
   }
   state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
+  state.counters["fma_realization"] = static_cast<double>(rt.realization_flops_per_step());
+  state.counters["modal_cond"] = rt.modal_condition_number();
   state.counters["steps/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
 }
+// The default (modal) realization.
+void BM_ObserverStepP2(benchmark::State& state) {
+  step_benchmark(state, poise::ObserverRealization::kAuto);
+}
 BENCHMARK(BM_ObserverStepP2);
+// The dense folded product, for comparison.
+void BM_ObserverStepP2Dense(benchmark::State& state) {
+  step_benchmark(state, poise::ObserverRealization::kDense);
+}
+BENCHMARK(BM_ObserverStepP2Dense);
 
 // Peak double-precision FMA throughput of one core: kChains independent accumulators in the
 // widest vector registers the build targets (AVX-512, AVX2 or scalar). The rate is the peak

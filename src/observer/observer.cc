@@ -3,6 +3,11 @@
 #include <cmath>
 #include <sstream>
 #include <algorithm>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include "poise/core/analysis.h"
 #include "poise/core/discretize.h"
@@ -476,6 +481,120 @@ Kernel small_gemv_kernel(const Dims& d) {
   }
 }
 
+// ---- The modal realization's step.
+//
+// r holds x̃(k−1) in its first n lanes (padded to kP packets; the lanes n … n + no − 1 hold the
+// u/y part of the output rows from the last step and meet zero coefficients). One step:
+//   w = G [u(k−1); y(k)]                         (the u and y columns, four accumulator sets)
+//   x̃(k) = w + λd ⊙ x̃(k−1) + λo ⊙ swap(x̃(k−1))  (per packet; swap exchanges lanes 2i, 2i+1)
+//   o_i = (Cx_i · x̃(k−1)) + w_{n+i}             (the output rows, one dot product each)
+// Only the two element-wise multiply–adds depend on the previous step.
+
+// Exchanges the neighbouring lanes 2i and 2i+1 of a packet.
+#if defined(EIGEN_VECTORIZE_AVX512)
+constexpr bool kHaveSwapPairs = true;
+// (The masked forms name their pass-through operand: GCC 12's unmasked ones warn about it.)
+EIGEN_ALWAYS_INLINE Packet swap_pairs(const Packet& x) {
+  return _mm512_mask_permute_pd(x, 0xFF, x, 0x55);
+}
+EIGEN_ALWAYS_INLINE double sum_lanes(const Packet& t) {
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d s = _mm256_add_pd(_mm512_mask_extractf64x4_pd(zero, 0xF, t, 0),
+                                  _mm512_mask_extractf64x4_pd(zero, 0xF, t, 1));
+  const __m128d s2 = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd(s, 1));
+  return _mm_cvtsd_f64(_mm_add_sd(s2, _mm_unpackhi_pd(s2, s2)));
+}
+#define POISE_HAVE_SUM_LANES 1
+#elif defined(EIGEN_VECTORIZE_AVX)
+constexpr bool kHaveSwapPairs = true;
+EIGEN_ALWAYS_INLINE Packet swap_pairs(const Packet& x) { return _mm256_permute_pd(x, 0x5); }
+#elif defined(EIGEN_VECTORIZE_SSE2)
+constexpr bool kHaveSwapPairs = true;
+EIGEN_ALWAYS_INLINE Packet swap_pairs(const Packet& x) { return _mm_shuffle_pd(x, x, 1); }
+#elif defined(EIGEN_VECTORIZE_NEON) && defined(__aarch64__)
+constexpr bool kHaveSwapPairs = true;
+EIGEN_ALWAYS_INLINE Packet swap_pairs(const Packet& x) { return vextq_f64(x, x, 1); }
+#else
+constexpr bool kHaveSwapPairs = false;
+EIGEN_ALWAYS_INLINE Packet swap_pairs(const Packet& x) { return x; }
+#endif
+#ifndef POISE_HAVE_SUM_LANES
+EIGEN_ALWAYS_INLINE double sum_lanes(const Packet& t) { return Eigen::internal::predux(t); }
+#endif
+#undef POISE_HAVE_SUM_LANES
+
+// The modal step's coefficients, one packet-aligned buffer with ld = kP·kLanes doubles per
+// column: the u and y columns G (nu + ny columns), λd, λo, then the output rows' Cx_i (no
+// columns). The kernel gets the buffer and the sizes {n, nu, ny, nz, nd} as plain pointers, so
+// nothing is assembled on the stack for a call.
+using ModalKernel = void (*)(const double* coef, const Index* sizes, const double* u,
+                             const double* y, double* r, double* z, double* dh);
+
+template <int kP>
+EIGEN_ALWAYS_INLINE void modal_step(const double* coef, Index n, Index nu, Index ny, Index nz,
+                                    Index nd, const double* u, const double* y, double* r,
+                                    double* z, double* dh) {
+  using namespace Eigen::internal;
+  constexpr Index ld = kP * kLanes;
+  const double* diag = coef + (nu + ny) * ld;
+  const double* off = diag + ld;
+  const double* cx = off + ld;
+  Accumulators<kP> a;
+  DynamicGemv<kP>::part(a, coef, ld, u, nu);
+  DynamicGemv<kP>::part(a, coef + nu * ld, ld, y, ny);
+  Packet x[kP];
+  for (int p = 0; p < kP; ++p) x[p] = pload<Packet>(r + p * kLanes);
+  for (int p = 0; p < kP; ++p) {
+    const Packet w = padd(padd(a.acc[0][p], a.acc[1][p]), padd(a.acc[2][p], a.acc[3][p]));
+    const Packet t = pmadd(pload<Packet>(diag + p * kLanes), x[p], w);
+    pstore(r + p * kLanes, pmadd(pload<Packet>(off + p * kLanes), swap_pairs(x[p]), t));
+  }
+  auto output = [&](Index i) {
+    const double* ci = cx + i * ld;
+    Packet t = pmul(pload<Packet>(ci), x[0]);
+    for (int p = 1; p < kP; ++p) t = pmadd(pload<Packet>(ci + p * kLanes), x[p], t);
+    return sum_lanes(t) + r[n + i];
+  };
+  for (Index i = 0; i < nz; ++i) z[i] = output(i);
+  for (Index i = 0; i < nd; ++i) dh[i] = output(nz + i);
+}
+
+template <int kP>
+void modal_dynamic(const double* coef, const Index* s, const double* u, const double* y,
+                   double* r, double* z, double* dh) {
+  modal_step<kP>(coef, s[0], s[1], s[2], s[3], s[4], u, y, r, z, dh);
+}
+
+// Sizes at compile time (the observers of the default stage): the same arithmetic, unrolled.
+template <int kP, int kN, int kNu, int kNy, int kNz, int kNd>
+void modal_fixed(const double* coef, const Index*, const double* u, const double* y, double* r,
+                 double* z, double* dh) {
+  modal_step<kP>(coef, kN, kNu, kNy, kNz, kNd, u, y, r, z, dh);
+}
+
+constexpr int packets_for(int rows) { return (rows + kLanes - 1) / kLanes; }
+
+ModalKernel modal_kernel(const Dims& d) {
+  if (!kHaveSwapPairs || kLanes < 2) return nullptr;
+  const Index packets = (d.n + d.nz + d.nd + kLanes - 1) / kLanes;
+  if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
+    switch (d.n) {
+      case 7: return &modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>;
+      case 8: return &modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>;
+      case 9: return &modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>;
+      case 10: return &modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>;
+      default: break;
+    }
+  }
+  switch (packets) {
+    case 1: return &modal_dynamic<1>;
+    case 2: return &modal_dynamic<2>;
+    case 3: return &modal_dynamic<3>;
+    case 4: return &modal_dynamic<4>;
+    default: return nullptr;
+  }
+}
+
 [[noreturn]] EIGEN_DONT_INLINE void throw_step_sizes(Index nu, Index ny, Index got_u,
                                                      Index got_y) {
   throw InvalidArgument("step: expected u_prev of " + std::to_string(nu) + " and y of " +
@@ -485,7 +604,7 @@ Kernel small_gemv_kernel(const Dims& d) {
 
 }  // namespace
 
-ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
+ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization realization) {
   POISE_THROW_UNLESS(d.ok(), "design: the observer design failed: " + d.message);
   POISE_THROW_UNLESS(d.ts > 0 && d.M.size() > 0,
                      "design: the runtime needs a discrete design (ts > 0)");
@@ -494,15 +613,145 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
   ny_ = d.ny();
   nz_ = d.nz();
   nd_ = d.nd();
+  sizes_[0] = n_;
+  sizes_[1] = nu_;
+  sizes_[2] = ny_;
+  sizes_[3] = nz_;
+  sizes_[4] = nd_;
+  const Matrix IMC = Matrix::Identity(n_, n_) - d.M * d.plant.Cy;
+  const Matrix Phi = IMC * d.Ad;
+  const Matrix Gamma = IMC * d.Bud - d.M * d.plant.Dyu;
+  std::string why_not_modal = "the dense realization was requested";
+  if (realization != ObserverRealization::kDense) why_not_modal = setup_modal(d, Phi, Gamma);
+  if (!why_not_modal.empty()) {
+    POISE_THROW_UNLESS(realization != ObserverRealization::kModal,
+                       "realization: the modal form is not available: " + why_not_modal);
+    setup_dense(d, Phi, Gamma);
+  }
+  x_ = Vector::Zero(n_);
+  z_hat_ = Vector::Zero(nz_);
+  d_hat_ = Vector::Zero(nd_);
+}
+
+// Returns why the modal form cannot be used (empty: set up).
+std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& Phi,
+                                         const Matrix& Gamma) {
+  const Index no = nz_ + nd_;
+  const auto kernel = modal_kernel(Dims{n_, nu_, ny_, nz_, nd_});
+  if (!kernel) return "no modal kernel for these sizes on this build";
+  // M = V Λ V⁻¹ with Λ's complex pairs first, each at an even position, then the real poles.
+  Matrix V, L;
+  Index pairs = 0;
+  auto decompose = [&](const Matrix& M) {
+    Eigen::EigenSolver<Matrix> es(M);
+    if (es.info() != Eigen::Success) return false;
+    const Matrix V0 = es.pseudoEigenvectors();
+    const Matrix L0 = es.pseudoEigenvalueMatrix();
+    std::vector<Index> order, reals;
+    pairs = 0;
+    for (Index i = 0; i < n_;) {
+      if (i + 1 < n_ && L0(i + 1, i) != 0.0) {
+        order.push_back(i);
+        order.push_back(i + 1);
+        ++pairs;
+        i += 2;
+      } else {
+        reals.push_back(i++);
+      }
+    }
+    order.insert(order.end(), reals.begin(), reals.end());
+    V.resize(n_, n_);
+    L.resize(n_, n_);
+    for (Index j = 0; j < n_; ++j) V.col(j) = V0.col(order[j]);
+    for (Index i = 0; i < n_; ++i)
+      for (Index j = 0; j < n_; ++j) L(i, j) = L0(order[i], order[j]);
+    return V.allFinite() && L.allFinite();
+  };
+  auto pow2 = [](double x) { return std::exp2(std::round(std::log2(x))); };
+  // Eigenvectors to unit length, both columns of a pair by the same factor (Λ is unchanged).
+  auto normalize_columns = [&] {
+    for (Index j = 0; j < n_;) {
+      const Index w = j < 2 * pairs ? 2 : 1;
+      const double c = V.middleCols(j, w).norm() / std::sqrt(double(w));
+      if (!(c > 0.0) || !std::isfinite(c)) return false;
+      V.middleCols(j, w) /= pow2(c);
+      j += w;
+    }
+    return true;
+  };
+  // The states of an observer carry mixed units (m, m/s, N), which makes V badly scaled.
+  // A first decomposition gives the state scaling S (powers of two: a change of units, exact in
+  // floating point) that equilibrates V's rows against its columns; the decomposition of
+  // Φs = S⁻¹ Φ S then gives the realization, x̂ = S Vs x̃. Its accuracy is governed by the
+  // condition number of Vs.
+  if (!decompose(Phi)) return "the eigenvalue decomposition of Φ failed";
+  Vector S = Vector::Ones(n_);
+  for (int sweep = 0; sweep < 4; ++sweep) {
+    if (!normalize_columns()) return "a zero or non-finite eigenvector";
+    for (Index i = 0; i < n_; ++i) {
+      const double rn = V.row(i).norm();
+      if (!(rn > 0.0) || !std::isfinite(rn)) return "a state that no eigenvector reaches";
+      V.row(i) /= pow2(rn);
+      S(i) *= pow2(rn);
+    }
+  }
+  const Matrix Phis = S.cwiseInverse().asDiagonal() * Phi * S.asDiagonal();
+  if (!decompose(Phis)) return "the eigenvalue decomposition of Φ failed";
+  if (!normalize_columns()) return "a zero or non-finite eigenvector";
+  const Vector sv = Eigen::JacobiSVD<Matrix>(V).singularValues();
+  const double cond = sv(0) / sv(n_ - 1);
+  if (!(cond <= 1e6)) {
+    std::ostringstream m;
+    m << "the eigenvector matrix of Φ is ill conditioned (condition number " << cond
+      << " after scaling the states)";
+    return m.str();
+  }
+  const Matrix Vs_inv = Eigen::PartialPivLU<Matrix>(V).inverse();
+  if ((V * L * Vs_inv - Phis).norm() > 1e-12 * Phis.norm())
+    return "V Λ V⁻¹ does not reproduce Φ to 1e-12";
+  // In the design's coordinates: V ← S Vs, V⁻¹ = Vs⁻¹ S⁻¹ (exact scalings).
+  V = S.asDiagonal() * V;
+  const Matrix Vinv = Vs_inv * S.cwiseInverse().asDiagonal();
+  // Λ: the off-diagonal entries of the 2×2 blocks only.
+  for (Index i = 0; i < n_; ++i)
+    for (Index j = 0; j < n_; ++j)
+      if (i != j && !(i < 2 * pairs && (i ^ 1) == j)) L(i, j) = 0.0;
+
+  const Index ld = (n_ + no + kLanes - 1) / kLanes * kLanes, nin = nu_ + ny_;
+  Matrix Co(no, n_);
+  Co << d.plant.Cz, d.plant.Cd;
+  Matrix buf = Matrix::Zero(ld, nin + 2 + no);
+  buf.block(0, 0, n_, nu_) = Vinv * Gamma;
+  buf.block(0, nu_, n_, ny_) = Vinv * d.M;
+  buf.block(n_, 0, no, nu_) = Co * Gamma;
+  buf.block(n_, nu_, no, ny_) = Co * d.M;
+  buf.block(n_, 0, nz_, nu_) += d.plant.Dzu;
+  for (Index i = 0; i < n_; ++i) {
+    buf(i, nin) = L(i, i);
+    if (i < 2 * pairs) buf(i, nin + 1) = L(i, i ^ 1);
+  }
+  buf.block(0, nin + 2, n_, no) = (Co * V * L).transpose();
+  modal_ = buf.reshaped();  // Eigen aligns it to the packet size
+  V_ = V;
+  Vinv_ = Vinv;
+  r_ = Vector::Zero(ld);  // Eigen aligns it to the packet size
+  kernel_ = reinterpret_cast<void (*)()>(kernel);
+  realization_ = ObserverRealization::kModal;
+  realization_flops_ = n_ * (nu_ + ny_) + n_ + 2 * pairs + no * (n_ + nu_ + ny_);
+  modal_cond_ = cond;
+  return {};
+}
+
+void ObserverRuntime::setup_dense(const ObserverDesign& d, const Matrix& Phi,
+                                  const Matrix& Gamma) {
   const Index cols = n_ + nu_ + ny_, rows = n_ + nz_ + nd_;
   const Index blocks = (rows + kLanes - 1) / kLanes;
   kernel_ = reinterpret_cast<void (*)()>(small_gemv_kernel(Dims{n_, nu_, ny_, nz_, nd_}));
   const Index padded = kernel_ ? blocks * kLanes : rows;
   // K = [W; [C̃z; C_d] W + [D̃zu 0 0; 0 0 0]] with W = [Γ M Φ] (columns in the order u, y, x̂),
   // rows padded with zeros.
-  const Matrix IMC = Matrix::Identity(n_, n_) - d.M * d.plant.Cy;
   Matrix W(n_, cols);
-  W << IMC * d.Bud - d.M * d.plant.Dyu, d.M, IMC * d.Ad;
+  W << Gamma, d.M, Phi;
   Matrix Cout(nz_ + nd_, n_);
   Cout << d.plant.Cz, d.plant.Cd;
   K_ = Matrix::Zero(padded, cols);
@@ -511,40 +760,50 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d) {
   K_.block(n_, 0, nz_, nu_) += d.plant.Dzu;
   r_ = Vector::Zero(padded);  // Eigen aligns it to the packet size
   v_ = Vector::Zero(kernel_ ? 0 : cols);
-  x_ = Vector::Zero(n_);
-  z_hat_ = Vector::Zero(nz_);
-  d_hat_ = Vector::Zero(nd_);
+  realization_ = ObserverRealization::kDense;
+  realization_flops_ = flops_per_step();
+  modal_cond_ = 1.0;
 }
 
 void ObserverRuntime::reset(const Vector& x0) {
-  if (x0.size() == 0) {
-    x_.setZero();
-  } else {
-    require_shape("x0", Matrix(x0), n_, 1);
-    x_ = x0;
-  }
   r_.setZero();
-  r_.head(n_) = x_;
+  if (x0.size() != 0) {
+    require_shape("x0", Matrix(x0), n_, 1);
+    r_.head(n_) = realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
+  }
+  x_ = x0.size() ? x0 : Vector::Zero(n_);
+}
+
+const Vector& ObserverRuntime::state() const {
+  if (realization_ == ObserverRealization::kModal) x_.noalias() = V_ * r_.head(n_);
+  return x_;
 }
 
 void ObserverRuntime::step(const Eigen::Ref<const Vector>& u_prev,
                            const Eigen::Ref<const Vector>& y) {
   if (u_prev.size() != nu_ || y.size() != ny_)
     throw_step_sizes(nu_, ny_, u_prev.size(), y.size());
-  // r_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
-  // before it writes.
+  if (realization_ == ObserverRealization::kModal)
+    reinterpret_cast<ModalKernel>(kernel_)(modal_.data(), sizes_, u_prev.data(), y.data(),
+                                           r_.data(), z_hat_.data(), d_hat_.data());
+  else
+    dense_step(u_prev.data(), y.data());
+}
+
+EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const double* y) {
   if (kernel_) {
-    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), Dims{n_, nu_, ny_, nz_, nd_},
-                                      u_prev.data(), y.data(), r_.data(), x_.data(),
-                                      z_hat_.data(), d_hat_.data());
+    // r_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
+    // before it writes.
+    const Dims dims{n_, nu_, ny_, nz_, nd_};
+    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, r_.data(),
+                                      x_.data(), z_hat_.data(), d_hat_.data());
   } else {
     general_product(u_prev, y);
   }
 }
 
-EIGEN_DONT_INLINE void ObserverRuntime::general_product(const Eigen::Ref<const Vector>& u_prev,
-                                                        const Eigen::Ref<const Vector>& y) {
-  v_ << u_prev, y, r_.head(n_);
+void ObserverRuntime::general_product(const double* u_prev, const double* y) {
+  v_ << Eigen::Map<const Vector>(u_prev, nu_), Eigen::Map<const Vector>(y, ny_), r_.head(n_);
   r_.noalias() = K_ * v_;
   x_ = r_.head(n_);
   z_hat_ = r_.segment(n_, nz_);

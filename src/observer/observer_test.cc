@@ -245,6 +245,63 @@ TEST(Runtime, StepIsDeterministicAndResetRestarts) {
   EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
+TEST(Runtime, ModalAndDenseRealizationsAgree) {
+  // The default stage's P2-size observer (rigid body, one flexible mode, an integrator): the
+  // modal form is chosen, well conditioned after scaling the states, and gives the dense
+  // form's estimates, state and reset to rounding.
+  const Stage& stage = default_stage();
+  ObserverTuning t;
+  t.r = 1e-22;
+  const auto d = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t,
+                          1.0 / stage.config().fs_hz);
+  ObserverRuntime modal(d), dense(d, ObserverRealization::kDense);
+  ASSERT_EQ(modal.realization(), ObserverRealization::kModal);
+  ASSERT_EQ(dense.realization(), ObserverRealization::kDense);
+  EXPECT_LT(modal.modal_condition_number(), 1e6);
+  EXPECT_EQ(dense.realization_flops_per_step(), dense.flops_per_step());
+  // n(nu + ny) + n + 2·pairs + (nz + nd)(n + nu + ny) with n = 9, at most four pairs.
+  EXPECT_LE(modal.realization_flops_per_step(), 9 * 8 + 9 + 8 + 2 * 17);
+  EXPECT_LT(modal.realization_flops_per_step(), modal.flops_per_step());
+  const Index N = 2000;
+  const Matrix u = 0.1 * Matrix::Random(N, 4), y = 1e-6 * Matrix::Random(N, 4);
+  const Matrix a = modal.run(u, y), b = dense.run(u, y);
+  for (Index c = 0; c < a.cols(); ++c) {
+    const double scale = b.col(c).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE((a.col(c) - b.col(c)).cwiseAbs().maxCoeff(), 1e-10 * scale) << "output " << c;
+  }
+  EXPECT_LE((modal.state() - dense.state()).norm(), 1e-10 * dense.state().norm());
+  // reset(x0) sets the state in the design's coordinates.
+  const Vector x0 = dense.state();
+  modal.reset(x0);
+  EXPECT_LE((modal.state() - x0).norm(), 1e-13 * x0.norm());
+  modal.step(u.row(0).transpose(), y.row(0).transpose());
+  dense.reset(x0);
+  dense.step(u.row(0).transpose(), y.row(0).transpose());
+  EXPECT_LE(std::abs(modal.z_hat()(0) - dense.z_hat()(0)),
+            1e-10 * std::abs(dense.z_hat()(0)) + 1e-20);
+}
+
+TEST(Runtime, ModalRealizationRefusedBeyondTheKernelSizes) {
+  // 14 flexible modes: 6 + 28 + 1 states and two outputs, more rows than the modal kernels
+  // hold (four SIMD packets). The default falls back to the dense product; asking for the
+  // modal form is refused by name.
+  const Stage& stage = default_stage();
+  ObserverTuning t;
+  t.r = 1e-22;
+  const auto d = observer(stage.standard_plant(14), DisturbanceModel::integrator(1), t,
+                          1.0 / stage.config().fs_hz);
+  ObserverRuntime rt(d);
+  EXPECT_EQ(rt.realization(), ObserverRealization::kDense);
+  try {
+    ObserverRuntime m(d, ObserverRealization::kModal);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("modal"), std::string::npos) << e.what();
+  }
+  expect_runtime_matches_the_discrete_observer_system(d);
+}
+
 TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {
   const Stage& stage = default_stage();
   const StandardPlant plant = stage.standard_plant();

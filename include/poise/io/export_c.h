@@ -5,7 +5,9 @@
 /// The header holds the observer as static const double arrays (row-major) and one function,
 ///     void <prefix>_step(double state[N], const double u_prev[NU], const double y[NY],
 ///                        double z_hat[NZ], double d_hat[ND]);
-/// that performs exactly the step of poise::ObserverRuntime (include/poise/observer/observer.h):
+/// that performs the step of poise::ObserverRuntime in its dense realization
+/// (ObserverRealization::kDense, include/poise/observer/observer.h; the default modal
+/// realization agrees with it to rounding):
 ///     x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)],  Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
 ///     ẑ(k) = C̃z x̂(k) + D̃zu u(k−1),  d̂(k) = C_d x̂(k).
 /// `state` holds x̂ (N entries, start with zeros) and is updated in place. The header needs only

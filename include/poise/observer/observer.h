@@ -149,29 +149,44 @@ StateSpace continuous_observer_system(const ObserverDesign& design);
 /// outputs [ẑ(k); d̂(k)]; its state is x̂(k−1).
 StateSpace discrete_observer_system(const ObserverDesign& design);
 
+/// How ObserverRuntime realizes the discrete current estimator.
+enum class ObserverRealization {
+  kAuto,   ///< modal when its transformation is well conditioned, else dense
+  kModal,  ///< the real modal (block-diagonal) form; throws InvalidArgument if unavailable
+  kDense,  ///< the folded dense product in the design's coordinates
+};
+
 /// The real-time observer: preallocated at construction; step() never allocates.
 ///
-/// The predict and correct steps and the outputs are folded into one matrix–vector product,
-///     [x̂(k); ẑ(k); d̂(k)] = K [x̂(k−1); u(k−1); y(k)],
-///     K = [Φ Γ M; C̃z Φ, C̃z Γ + D̃zu, C̃z M; C_d Φ, C_d Γ, C_d M],
-///     Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
-/// (n + nz + nd) × (n + nu + ny), from x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)] and
-/// [ẑ(k); d̂(k)] = [C̃z; C_d] x̂(k) + [D̃zu; 0] u(k−1). The minimal work of a step is
-/// n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds (flops_per_step()); the folded product does
-/// (n + nz + nd)(n + nu + ny), which the rows that pad n + nz + nd to the SIMD width make free.
+/// The design's estimator is x̂(k) = Φ x̂(k−1) + Γ u(k−1) + M y(k), Φ = (I − M C̃y) Ad,
+/// Γ = (I − M C̃y) Bd − M D̃yu, [ẑ(k); d̂(k)] = Co x̂(k) + [D̃zu; 0] u(k−1), Co = [C̃z; C_d]. Its
+/// work in these coordinates is n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds
+/// (flops_per_step()).
 ///
-/// Method: K is stored column-major, its columns in the order u, y, x̂ and its rows zero-padded
-/// to a whole number of SIMD packets. For up to four packets per column (32 rows with AVX-512,
-/// 16 with AVX) the product runs in a kernel with the accumulators in registers: every column is
-/// one broadcast and one fused multiply–add per packet, the columns spread over four independent
-/// accumulator sets (the x̂ columns, which carry the dependence on the previous step, last),
-/// summed in a fixed order; the sizes of the default stage's P1/P2 observers (4 actuators,
-/// 4 sensors, one POI, one disturbance) have fully unrolled instances with the same arithmetic.
-/// Larger observers use Eigen's general product. The result is deterministic; it agrees with
-/// the unfolded products to rounding.
+/// Modal realization (the default): with Φ = V Λ V⁻¹, Λ real block diagonal (1×1 blocks for
+/// real poles, 2×2 blocks [a b; −b a] for complex pairs, which come first so that each pair
+/// sits in two neighbouring SIMD lanes), the runtime keeps x̃ = V⁻¹ x̂ and steps
+///     x̃(k) = Λ x̃(k−1) + V⁻¹Γ u(k−1) + V⁻¹M y(k),
+///     [ẑ(k); d̂(k)] = Co V Λ x̃(k−1) + (Co Γ + [D̃zu; 0]) u(k−1) + Co M y(k).
+/// The dependence on the previous step, the loop-carried part of a real-time observer, is then
+/// two element-wise fused multiply–adds per SIMD packet (Λ's diagonal, and its off-diagonal
+/// times the pair-swapped state) instead of a dense n × n product; the u and y columns do not
+/// depend on the previous step. The output rows use the previous state through one dot product
+/// each. It is used when V is well conditioned (2-norm condition number ≤ 1e6, and V Λ V⁻¹
+/// reproduces Φ to 1e-12 relative); results agree with the dense form to rounding amplified by
+/// at most that condition number.
+///
+/// Dense realization: one folded matrix–vector product
+///     [x̂(k); ẑ(k); d̂(k)] = K [u(k−1); y(k); x̂(k−1)],
+///     K = [Γ M Φ; Co Γ + [D̃zu; 0], Co M, Co Φ],
+/// K column-major with rows zero-padded to whole SIMD packets; for up to four packets per column
+/// the product runs in a register-blocked kernel (each column one broadcast and one fused
+/// multiply–add per packet, the columns over four independent accumulator sets, the x̂ columns
+/// last). Larger observers use Eigen's general product. Either realization is deterministic.
 class ObserverRuntime {
  public:
-  explicit ObserverRuntime(const ObserverDesign& design);
+  explicit ObserverRuntime(const ObserverDesign& design,
+                           ObserverRealization realization = ObserverRealization::kAuto);
   /// Sets x̂ to @p x0 (empty: zero).
   void reset(const Vector& x0 = Vector());
   /// One sample: @p u_prev the input held over the last interval (nu), @p y the sensors now
@@ -179,28 +194,51 @@ class ObserverRuntime {
   void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
   const Vector& z_hat() const { return z_hat_; }
   const Vector& d_hat() const { return d_hat_; }
-  const Vector& state() const { return x_; }
+  /// x̂(k) in the design's coordinates (for the modal realization computed as V x̃ on call).
+  const Vector& state() const;
 
   /// Runs the observer over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny).
   /// Returns [ẑ d̂] (N×(nz+nd)), using u(k−1) at step k (u(−1) = 0).
   Matrix run(const Matrix& u, const Matrix& y);
-  /// Multiply–adds of one step in the unfolded form, the floating-point work a step must do
-  /// (the reference of the benchmarks): n(n + nu + ny) + (nz + nd)n + nz·nu.
+  /// Multiply–adds of one step in the design's coordinates, the reference of the benchmarks:
+  /// n(n + nu + ny) + (nz + nd)n + nz·nu.
   Index flops_per_step() const { return n_ * (n_ + nu_ + ny_) + (nz_ + nd_) * n_ + nz_ * nu_; }
+  /// The realization in use (kModal or kDense).
+  ObserverRealization realization() const { return realization_; }
+  /// Multiply–adds of one step in the realization in use, without the zero padding: for the
+  /// modal form n(nu + ny) + n + 2·(complex pairs) + (nz + nd)(n + nu + ny); for the dense form
+  /// the same as flops_per_step().
+  Index realization_flops_per_step() const { return realization_flops_; }
+  /// 2-norm condition number of the modal transformation V (1 for the dense realization).
+  double modal_condition_number() const { return modal_cond_; }
 
  private:
-  // The step's product for observers too large for the small-size kernel.
-  void general_product(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
+  // The dense realization's step; its product for observers too large for the small kernel.
+  void dense_step(const double* u_prev, const double* y);
+  void general_product(const double* u_prev, const double* y);
+  // Returns why the modal form is not available (empty: set up).
+  std::string setup_modal(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma);
+  void setup_dense(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma);
 
   Index n_ = 0, nu_ = 0, ny_ = 0, nz_ = 0, nd_ = 0;
-  Matrix K_;  // padded rows × (nu + ny + n), columns in the order u, y, x̂
-  // The small-size product kernel (its type is private to observer.cc); null: Eigen's
-  // general product.
+  Index sizes_[5] = {};  // {n, nu, ny, nz, nd} for the kernels
+  ObserverRealization realization_ = ObserverRealization::kDense;
+  Index realization_flops_ = 0;
+  double modal_cond_ = 1.0;
+  // Dense: K, padded rows × (nu + ny + n), columns in the order u, y, x̂.
+  Matrix K_;
+  // Modal: one buffer of padded columns: the u and y columns [V⁻¹Γ V⁻¹M; CoΓ + [D̃zu; 0], CoM],
+  // Λ's diagonal, its pair off-diagonals, and the output rows' coefficients of x̃(k−1), CoVΛ;
+  // and V, V⁻¹.
+  Vector modal_;
+  Matrix V_, Vinv_;
+  // The small-size kernel (its type is private to observer.cc); null: Eigen's general product.
   void (*kernel_)() = nullptr;
   // Workspace.
-  Vector r_;  // [x̂(k); ẑ(k); d̂(k); 0…] (padded rows), read by the next step
+  Vector r_;  // dense: [x̂(k); ẑ(k); d̂(k); 0…]; modal: [x̃(k); ·; 0…] (padded rows)
   Vector v_;  // [u(k−1); y(k); x̂(k−1)] for the general product
-  Vector x_, z_hat_, d_hat_;
+  mutable Vector x_;
+  Vector z_hat_, d_hat_;
 };
 
 }  // namespace poise
