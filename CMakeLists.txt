@@ -38,6 +38,8 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 set(BLA_VENDOR OpenBLAS)
 find_package(LAPACK REQUIRED)
+# Boost.Random (header-only): the simulator's normal draws.
+find_package(Boost 1.74 REQUIRED)
 
 include(cmake/PoiseLayer.cmake)
 

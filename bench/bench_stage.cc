@@ -30,7 +30,7 @@ void BM_StageSimulateClosedLoop(benchmark::State& state) {
   state.counters["samples/s"] = benchmark::Counter(
       static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_StageSimulateClosedLoop)->Arg(100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageSimulateClosedLoop)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 void BM_StageSimulateNoiseFree(benchmark::State& state) {
   static const poise::Stage stage(poise::default_stage_config());
@@ -45,6 +45,23 @@ void BM_StageSimulateNoiseFree(benchmark::State& state) {
   state.counters["samples/s"] = benchmark::Counter(
       static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_StageSimulateNoiseFree)->Arg(100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StageSimulateNoiseFree)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
+}  // namespace
+namespace {
+// The floor under long records: allocating and first touching a record of the simulator's size
+// (u, y: N×4; z, d, r: N×1) without simulating. Where the kernel's page faults are slow, this is
+// most of BM_StageSimulate*/100000.
+void BM_RecordFirstTouch(benchmark::State& state) {
+  const poise::Index N = state.range(0);
+  for (auto _ : state) {
+    poise::Matrix u(N, 4), y(N, 4), z(N, 1), d(N, 1), r(N, 1);
+    for (poise::Matrix* m : {&u, &y, &z, &d, &r}) {
+      m->setZero();
+      benchmark::DoNotOptimize(m->data());
+    }
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_RecordFirstTouch)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 }  // namespace

@@ -139,12 +139,13 @@ void bind_stage(py::module_& m) {
         }
         py::dict d;
         const Index N = rec.num_samples();
-        d["t"] = Vector(Vector::LinSpaced(N, 0.0, static_cast<double>(N - 1)) / rec.fs_hz);
-        d["r"] = rec.r;
-        d["u"] = rec.u;
-        d["y"] = rec.y;
-        d["z"] = rec.z;
-        d["d"] = rec.d;
+        // The record's matrices are moved into the arrays (no copies).
+        d["t"] = py::cast(Vector(Vector::LinSpaced(N, 0.0, static_cast<double>(N - 1)) / rec.fs_hz));
+        d["r"] = py::cast(std::move(rec.r));
+        d["u"] = py::cast(std::move(rec.u));
+        d["y"] = py::cast(std::move(rec.y));
+        d["z"] = py::cast(std::move(rec.z));
+        d["d"] = py::cast(std::move(rec.d));
         d["fs_hz"] = rec.fs_hz;
         d["period"] = rec.period;
         d["excited"] = rec.excited ? py::object(py::int_(*rec.excited)) : py::object(py::none());

@@ -1,1 +1,1 @@
-poise_layer(stage DEPS poise_core poise_linalg)
+poise_layer(stage DEPS poise_core poise_linalg Boost::headers)

@@ -3,10 +3,17 @@
 #include "poise/stage/simulate.h"
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <boost/random/normal_distribution.hpp>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "poise/core/error.h"
 #include "modal_zoh.h"
@@ -24,6 +31,23 @@ void require_sigma(const std::string& name, double v) {
   if (!(std::isfinite(v) && v >= 0.0)) {
     throw InvalidArgument(name + ": expected ≥ 0, got " + num(v));
   }
+}
+
+// Long records: asks the kernel for transparent huge pages on the 2 MiB-aligned interior of a
+// fresh output buffer, so that it is faulted in 2 MiB at a time instead of 4 KiB (first-touch
+// page faults otherwise cost more than the simulation of the samples they hold). Advisory:
+// without THP (or off Linux) nothing changes.
+void advise_huge_pages(double* data, Index count) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t end = begin + static_cast<std::uintptr_t>(count) * sizeof(double);
+  const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);
+  if (b > a) madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)count;
+#endif
 }
 
 // One SISO discrete controller per rigid-body DOF, as small dense matrices.
@@ -107,167 +131,197 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   rec.y.resize(N, ny);
   rec.z.resize(N, 1);
   rec.d.resize(N, 1);
+  for (Matrix* m : {&rec.u, &rec.y, &rec.z, &rec.d}) advise_huge_pages(m->data(), m->size());
   rec.u_channels = make_channels("u", nu, "u");
   rec.y_channels = make_channels("y", ny, "y");
   rec.z_channels = make_channels("z", 1, "z");
   rec.d_channels = make_channels("d", 1, "d");
 
+  // Boost.Random's normal distribution (the ziggurat method) on the 64-bit Mersenne twister:
+  // about half the cost of std::normal_distribution's polar method, which rejects a fifth of
+  // its draws.
   std::mt19937_64 gen(sc.seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
+  boost::random::normal_distribution<double> normal(0.0, 1.0);
   const double rw_step = std::sqrt(sc.disturbance.random_walk_intensity * ts);
   double random_walk = 0.0;
 
-  // Flat arrays for the inner loop: small dynamic Eigen products cost more in call overhead
-  // than in arithmetic at these sizes. The products are laid out for vector registers: the
-  // outputs y and z as one sum of columns of C (rows padded to kW) times the modal positions,
-  // over kAcc independent partial sums (the sum of n_modes products is otherwise one chain of
-  // dependent additions); each DOF controller with its state padded to kW, A and B as kW-long
-  // columns. The compiler vectorizes the fixed-length kW loops.
+  // The loop. Everything between the modal state and the next modal forces is linear, so the
+  // products are regrouped to keep the sample-to-sample dependence short:
+  //   one pass over the modes gives the sensors y = Cy q, the POI z = cz q and the DOF errors
+  //   W q with W = S Cy (e_dof = S e = −W q − S n): the rows [Cy; cz; W] padded to kW lanes,
+  //   the columns over kAcc independent partial sums;
+  //   u_dof,j = C_j x_j + D_j e_dof,j per DOF, x_j ← A_j x_j + B_j e_dof,j (A, B as kW-lane
+  //   columns), u = A_dec u_dof;
+  //   the modal forces f = G u_dof + h with G = Bu A_dec (n_modes × 3) and h = Bu (excitation on
+  //   u + actuator noise) + bd d, the parts that do not depend on the state;
+  //   the exact ZOH step of every mode on f.
+  // With the computational delay the forces take the previous sample's u_dof. Vectors over the
+  // modes are padded to kW and aligned, so the compiler keeps them in SIMD registers.
   constexpr Index kW = 8, kAcc = 4;
-  const Index no = ny + 1, ni = nu + 1;
-  const Index ob = (no + kW - 1) / kW;                 // kW-row blocks of the outputs
-  std::vector<double> cout_cm(static_cast<std::size_t>(ob * kW * nm), 0.0);  // (ob·kW) × nm
-  for (Index i = 0; i < nm; ++i)
-    for (Index j = 0; j < no; ++j) cout_cm[i * ob * kW + j] = Cout(j, i);
-  std::vector<double> q(nm, 0.0), v(nm, 0.0), f(nm), out(ob * kW), e(ny), edof(3), udof(3),
-      uc(nu), u_prev(nu, 0.0), ua(nu), input(ni);
-  std::vector<double> bin_cm(Bin.data(), Bin.data() + Bin.size());      // col-major nm×ni
+  const Index nmp = (nm + kW - 1) / kW * kW;  // padded number of modes
+  const Index no = ny + 1 + 3;                // rows of the mode pass: y, z, W q
+  const Index ob = (no + kW - 1) / kW, ldc = ob * kW;  // kW-row blocks of those rows
+  using AVec = Eigen::Matrix<double, Eigen::Dynamic, 1>;  // aligned to the packet size
+  const Matrix Wq = S * Cout.topRows(ny);                // 3 × nm
+  AVec cext = AVec::Zero(nm * ldc);                      // column i: [Cy; cz; W](:, i), padded
+  for (Index i = 0; i < nm; ++i) {
+    for (Index j = 0; j <= ny; ++j) cext(i * ldc + j) = Cout(j, i);
+    for (Index j = 0; j < 3; ++j) cext(i * ldc + ny + 1 + j) = Wq(j, i);
+  }
+  std::vector<double> out(static_cast<std::size_t>(ldc));
+  const Matrix Gm = Bin.leftCols(nu) * Adec;  // nm × 3
+  AVec G = AVec::Zero(3 * nmp), Bu = AVec::Zero(nu * nmp), bd = AVec::Zero(nmp);
+  for (Index j = 0; j < 3; ++j) G.segment(j * nmp, nm) = Gm.col(j);
+  for (Index j = 0; j < nu; ++j) Bu.segment(j * nmp, nm) = Bin.col(j);
+  bd.head(nm) = Bin.col(nu);
+  AVec A11 = AVec::Zero(nmp), A12 = AVec::Zero(nmp), A21 = AVec::Zero(nmp),
+       A22 = AVec::Zero(nmp), G1 = AVec::Zero(nmp), G2 = AVec::Zero(nmp);
+  A11.head(nm) = a11;
+  A12.head(nm) = a12;
+  A21.head(nm) = a21;
+  A22.head(nm) = a22;
+  G1.head(nm) = g1;
+  G2.head(nm) = g2;
+  struct FlatCtl {
+    Index n = 0, w = 0;  // states, padded to w = a multiple of kW
+    AVec A, B, C, x, xn;  // A column-major w × n, B (w), C (n), x and x⁺ (w; padding zero)
+    double D = 0.0;
+  };
+  std::vector<FlatCtl> fc(3);
+  for (Index j = 0; j < 3; ++j) {
+    FlatCtl& c = fc[j];
+    c.n = ctl[j].A.rows();
+    c.w = (c.n + kW - 1) / kW * kW;
+    c.A = AVec::Zero(c.w * c.n);
+    c.B = AVec::Zero(c.w);
+    for (Index i = 0; i < c.n; ++i) {
+      for (Index r = 0; r < c.n; ++r) c.A(i * c.w + r) = ctl[j].A(r, i);
+      c.B(i) = ctl[j].B(i, 0);
+    }
+    c.C = ctl[j].C.row(0).transpose();
+    c.x = AVec::Zero(c.w);
+    c.xn = AVec::Zero(c.w);
+    c.D = ctl[j].D;
+  }
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> S_rm = S;
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> A_rm = Adec;
-  struct FlatCtl {
-    Index n, nb;                   // states, kW-blocks of the padded state
-    std::vector<double> A, B, C;   // A column-major (nb·kW) × n, B (nb·kW), C (n)
-    std::vector<double> x, xn;     // (nb·kW), the padding stays zero
-    double D;
-  };
-  std::vector<FlatCtl> fc;
-  for (const DofController& c : ctl) {
-    FlatCtl x;
-    x.n = c.A.rows();
-    x.nb = (x.n + kW - 1) / kW;
-    const Index w = x.nb * kW;
-    x.A.assign(static_cast<std::size_t>(w * x.n), 0.0);
-    x.B.assign(static_cast<std::size_t>(w), 0.0);
-    for (Index i = 0; i < x.n; ++i) {
-      for (Index r = 0; r < x.n; ++r) x.A[i * w + r] = c.A(r, i);
-      x.B[i] = c.B(i, 0);
-    }
-    x.C.assign(c.C.data(), c.C.data() + c.C.size());
-    x.x.assign(w, 0.0);
-    x.xn.assign(w, 0.0);
-    x.D = c.D;
-    fc.push_back(std::move(x));
-  }
-  const double* pa11 = a11.data(); const double* pa12 = a12.data();
-  const double* pa21 = a21.data(); const double* pa22 = a22.data();
-  const double* pg1 = g1.data(); const double* pg2 = g2.data();
   const bool delay = cfg.computational_delay;
+  const bool u_extra = (excited && sc.excited_input < nu) || sc.actuator_noise_n > 0.0;
   double* yk = rec.y.data();
   double* uk = rec.u.data();
-
   double* zr = rec.z.data();
   double* dr = rec.d.data();
   const double* exc = excited ? sc.excitation.data() : nullptr;
+  double udof[3] = {0.0, 0.0, 0.0}, udof_prev[3] = {0.0, 0.0, 0.0};
+  std::vector<double> uprev(nu, 0.0), noise(ny, 0.0), unoise(nu, 0.0), uexc(nu, 0.0);
+  // The loop for kRows padded modes: fixed-size arrays (straight-line SIMD code) for the
+  // common sizes, dynamic beyond.
+  auto run = [&]<int kRows>() {
+  using Arr = Eigen::Array<double, kRows, 1>;
+  const Arr a11v = A11.array(), a12v = A12.array(), a21v = A21.array(), a22v = A22.array(),
+            g1v = G1.array(), g2v = G2.array(), bdv = bd.array();
+  const Arr gc0 = G.segment(0, nmp).array(), gc1 = G.segment(nmp, nmp).array(),
+            gc2 = G.segment(2 * nmp, nmp).array();
+  Arr Q = Arr::Zero(nmp), V = Arr::Zero(nmp), F = Arr::Zero(nmp), H = Arr::Zero(nmp);
   for (Index k = 0; k < N; ++k) {
     const double t = static_cast<double>(k) * ts;
-    // Sensor positions and the POI: out = Σ_i C(:, i) q_i, the columns over kAcc partial sums
-    // (column i into sum i mod kAcc), added in a fixed order.
+    // The noise, in the order of the draws: sensors, POI sensor, random walk, actuators.
+    for (Index j = 0; j < ny; ++j)
+      noise[j] = sc.sensor_noise_m > 0.0 ? sc.sensor_noise_m * normal(gen) : 0.0;
+    const double znoise = sc.z_sensor_noise_m > 0.0 ? sc.z_sensor_noise_m * normal(gen) : 0.0;
+    double dk = sc.disturbance.constant_n + random_walk;
+    for (const Sinusoid& sn : sc.disturbance.sines)
+      dk += sn.amplitude_n * std::sin(2.0 * M_PI * sn.freq_hz * t + sn.phase_rad);
+    for (Index j = 0; j < nu; ++j) uexc[j] = 0.0;
+    if (excited) {
+      if (sc.excited_input < nu)
+        uexc[sc.excited_input] = exc[k];
+      else
+        dk += exc[k];
+    }
+    dr[k] = dk;
+    if (rw_step > 0.0) random_walk += rw_step * normal(gen);
+    if (sc.actuator_noise_n > 0.0)
+      for (Index j = 0; j < nu; ++j) unoise[j] = sc.actuator_noise_n * normal(gen);
+    // The forces' part that does not depend on the state: h = Bu (u_exc + noise) + bd d.
+    H = bdv * dk;
+    if (u_extra)
+      for (Index j = 0; j < nu; ++j)
+        H += Bu.segment(j * nmp, nmp).array() * (uexc[j] + unoise[j]);
+    // S n, the sensor noise in the DOF errors.
+    double sn[3];
+    for (Index j = 0; j < 3; ++j) {
+      double acc = 0.0;
+      for (Index i = 0; i < ny; ++i) acc += S_rm(j, i) * noise[i];
+      sn[j] = acc;
+    }
+
+    // One pass over the modes: out = [Cy; cz; W] q.
     for (Index b = 0; b < ob; ++b) {
       double acc[kAcc][kW] = {};
-      const double* cb = cout_cm.data() + b * kW;
-      const Index stride = ob * kW;
+      const double* cb = cext.data() + b * kW;
       Index i = 0;
-      for (; i + kAcc <= nm; i += kAcc) {
+      for (; i + kAcc <= nm; i += kAcc)
         for (Index a = 0; a < kAcc; ++a) {
-          const double* c = cb + (i + a) * stride;
-          const double qi = q[i + a];
+          const double* c = cb + (i + a) * ldc;
+          const double qi = Q(i + a);
           for (Index l = 0; l < kW; ++l) acc[a][l] += c[l] * qi;
         }
-      }
       for (Index a = 0; i < nm; ++i, ++a) {
-        const double* c = cb + i * stride;
-        const double qi = q[i];
+        const double* c = cb + i * ldc;
+        const double qi = Q(i);
         for (Index l = 0; l < kW; ++l) acc[a][l] += c[l] * qi;
       }
       for (Index l = 0; l < kW; ++l)
         out[b * kW + l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
     }
-    for (Index j = 0; j < ny; ++j) {
-      double yj = out[j];
-      if (sc.sensor_noise_m > 0.0) yj += sc.sensor_noise_m * normal(gen);
-      yk[k + j * N] = yj;
-      e[j] = -yj;  // r = 0
-    }
-    double zk = out[ny];
-    if (sc.z_sensor_noise_m > 0.0) zk += sc.z_sensor_noise_m * normal(gen);
-    zr[k] = zk;
+    for (Index j = 0; j < ny; ++j) yk[k + j * N] = out[j] + noise[j];
+    zr[k] = out[ny] + znoise;
 
-    // Controller: e_dof = S e; u_dof_j = C_j x_j + D_j e_dof_j; x_j ← A_j x_j + B_j e_dof_j.
-    for (Index j = 0; j < 3; ++j) {
-      double acc = 0.0;
-      for (Index i = 0; i < ny; ++i) acc += S_rm(j, i) * e[i];
-      edof[j] = acc;
-    }
+    // The controllers, each state update in kW-lane blocks held in registers.
     for (Index j = 0; j < 3; ++j) {
       FlatCtl& c = fc[j];
-      double uj = c.D * edof[j];
-      for (Index i = 0; i < c.n; ++i) uj += c.C[i] * c.x[i];
-      udof[j] = uj;
-      const Index w = c.nb * kW;
-      for (Index b = 0; b < c.nb; ++b) {
+      const double edof = -(out[ny + 1 + j] + sn[j]);
+      double cx = 0.0;
+      for (Index i = 0; i < c.n; ++i) cx += c.C(i) * c.x(i);
+      udof[j] = cx + c.D * edof;
+      for (Index b = 0; b < c.w; b += kW) {
         double acc[kW];
-        const double* bb = c.B.data() + b * kW;
-        for (Index l = 0; l < kW; ++l) acc[l] = bb[l] * edof[j];
+        const double* bb = c.B.data() + b;
+        for (Index l = 0; l < kW; ++l) acc[l] = bb[l] * edof;
         for (Index i = 0; i < c.n; ++i) {
-          const double* a = c.A.data() + i * w + b * kW;
-          const double xi = c.x[i];
+          const double* a = c.A.data() + i * c.w + b;
+          const double xi = c.x(i);
           for (Index l = 0; l < kW; ++l) acc[l] += a[l] * xi;
         }
-        for (Index l = 0; l < kW; ++l) c.xn[b * kW + l] = acc[l];
+        for (Index l = 0; l < kW; ++l) c.xn(b + l) = acc[l];
       }
       c.x.swap(c.xn);
     }
+    // u = A_dec u_dof (applied now, or one sample late).
+    const double* ud = delay ? udof_prev : udof;
     for (Index j = 0; j < nu; ++j) {
-      uc[j] = A_rm(j, 0) * udof[0] + A_rm(j, 1) * udof[1] + A_rm(j, 2) * udof[2];
+      const double uc = A_rm(j, 0) * udof[0] + A_rm(j, 1) * udof[1] + A_rm(j, 2) * udof[2];
+      uk[k + j * N] = (delay ? uprev[j] : uc) + uexc[j];
+      uprev[j] = uc;
     }
-    if (delay) {
-      ua = u_prev;
-      u_prev = uc;
-    } else {
-      ua = uc;
-    }
-    double dk = sc.disturbance.constant_n + random_walk;
-    for (const Sinusoid& s : sc.disturbance.sines) {
-      dk += s.amplitude_n * std::sin(2.0 * M_PI * s.freq_hz * t + s.phase_rad);
-    }
-    if (excited) {
-      if (sc.excited_input < nu) {
-        ua[sc.excited_input] += exc[k];
-      } else {
-        dk += exc[k];
-      }
-    }
-    for (Index j = 0; j < nu; ++j) uk[k + j * N] = ua[j];
-    dr[k] = dk;
-    if (rw_step > 0.0) random_walk += rw_step * normal(gen);
-
-    for (Index j = 0; j < nu; ++j) input[j] = ua[j];
-    if (sc.actuator_noise_n > 0.0) {
-      for (Index j = 0; j < nu; ++j) input[j] += sc.actuator_noise_n * normal(gen);
-    }
-    input[nu] = dk;
-    // Modal forces f = Bin·[u; d], then the exact ZOH step of every modal block.
-    for (Index i = 0; i < nm; ++i) f[i] = 0.0;
-    for (Index j = 0; j < ni; ++j) {
-      const double* b = bin_cm.data() + j * nm;
-      const double w = input[j];
-      for (Index i = 0; i < nm; ++i) f[i] += b[i] * w;
-    }
-    for (Index i = 0; i < nm; ++i) {
-      const double qi = q[i], vi = v[i];
-      q[i] = pa11[i] * qi + pa12[i] * vi + pg1[i] * f[i];
-      v[i] = pa21[i] * qi + pa22[i] * vi + pg2[i] * f[i];
-    }
+    // f = G u_dof + h, then the exact ZOH step of every mode (Eigen's packets over the
+    // padded modes).
+    F = gc0 * ud[0] + gc1 * ud[1] + gc2 * ud[2] + H;
+    const Arr Qn = a11v * Q + a12v * V + g1v * F;
+    V = a21v * Q + a22v * V + g2v * F;
+    Q = Qn;
+    for (Index j = 0; j < 3; ++j) udof_prev[j] = udof[j];
+  }
+  };
+  switch (nmp / kW) {
+    case 1: run.template operator()<kW>(); break;
+    case 2: run.template operator()<2 * kW>(); break;
+    case 3: run.template operator()<3 * kW>(); break;
+    case 4: run.template operator()<4 * kW>(); break;
+    case 5: run.template operator()<5 * kW>(); break;
+    case 6: run.template operator()<6 * kW>(); break;
+    default: run.template operator()<Eigen::Dynamic>(); break;
   }
   return rec;
 }

@@ -277,6 +277,51 @@ TEST(Simulation, MatchesADenseDiscreteClosedLoop) {
   EXPECT_LT(max_err, 1e-8 * max_z) << max_err << " of " << max_z;
 }
 
+TEST(Simulation, DelayNoiseAndActuatorExcitationMatchTheDenseLoop) {
+  // The other wiring of the loop against the dense reference: the computational delay (the
+  // force of sample k is the controller output of sample k − 1), an excitation on actuator 2
+  // (logged in u), sensor noise (logged in y, seen by the controller) and a constant hood force.
+  StageConfig cfg = default_stage_config();
+  cfg.computational_delay = true;
+  const Stage s(cfg);
+  const Index N = 3000;
+  SimulationScenario sc = quiet(N);
+  sc.sensor_noise_m = 1e-9;
+  sc.disturbance.constant_n = 0.5;
+  sc.excitation = Matrix::Zero(N, 1);
+  for (Index k = 0; k < N; ++k) sc.excitation(k, 0) = 0.2 * std::sin(0.021 * k);
+  sc.excited_input = 1;
+  const TimeRecord rec = simulate_closed_loop(s, sc);
+  const StateSpace Pd = c2d(s.standard_plant().system(), 1.0 / cfg.fs_hz);
+  const StateSpace C = s.controller();
+  Vector x = Vector::Zero(Pd.num_states()), xc = Vector::Zero(C.num_states());
+  Vector u_prev = Vector::Zero(4);
+  double max_err = 0.0, max_z = 0.0, max_u_err = 0.0, ss = 0.0;
+  for (Index k = 0; k < N; ++k) {
+    const Vector yz = Pd.C() * x;
+    const Vector noise = rec.y.row(k).transpose() - yz.head(4);
+    ss += noise.squaredNorm();
+    const Vector e = -rec.y.row(k).transpose();
+    const Vector uc = C.C() * xc + C.D() * e;
+    xc = C.A() * xc + C.B() * e;
+    Vector u = u_prev;
+    u(1) += sc.excitation(k, 0);
+    u_prev = uc;
+    Vector in(5);
+    in << u, 0.5;
+    x = Pd.A() * x + Pd.B() * in;
+    max_err = std::max(max_err, std::abs(rec.z(k, 0) - yz(4)));
+    max_z = std::max(max_z, std::abs(yz(4)));
+    max_u_err = std::max(max_u_err, (rec.u.row(k).transpose() - u).cwiseAbs().maxCoeff());
+    ASSERT_EQ(rec.d(k, 0), 0.5);
+  }
+  EXPECT_GT(max_z, 1e-8);
+  EXPECT_LT(max_err, 1e-8 * max_z) << max_err << " of " << max_z;
+  EXPECT_LT(max_u_err, 1e-9);
+  // The logged sensors carry the noise: σ = 1 nm within the estimate's spread (12 000 draws).
+  EXPECT_NEAR(std::sqrt(ss / (4.0 * N)), 1e-9, 0.05e-9);
+}
+
 TEST(Simulation, SameSeedIsBitIdentical) {
   const Stage& s = default_stage();
   SimulationScenario sc;

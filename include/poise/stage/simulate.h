@@ -30,7 +30,7 @@ struct DisturbanceSignal {
 /// One closed-loop experiment.
 struct SimulationScenario {
   Index num_samples = 0;             ///< N > 0
-  std::uint64_t seed = 1;            ///< seeds the std::mt19937_64 of all noise
+  std::uint64_t seed = 1;            ///< seeds the std::mt19937_64 of all noise (normal draws: Boost.Random, ziggurat)
   double sensor_noise_m = 1e-9;      ///< σ of white noise on each y (m)
   double actuator_noise_n = 0.0;     ///< σ of white noise added to each applied force (not logged in u)
   double z_sensor_noise_m = 0.0;     ///< σ of the identification-only POI sensor (0: log the true z)
