@@ -4,6 +4,8 @@
 
 #include <immintrin.h>
 
+#include <cstdlib>
+
 #include "poise/ident/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
@@ -104,6 +106,33 @@ void BM_FmaRate(benchmark::State& state) {
 BENCHMARK_TEMPLATE(BM_FmaRate, 8);
 BENCHMARK_TEMPLATE(BM_FmaRate, 12);
 BENCHMARK_TEMPLATE(BM_FmaRate, 16);
+
+// The floor of a step whose state lies in memory between calls, as the runtime's does: one
+// packet of state on the heap, reached through a pointer read from memory each step (as a step
+// reads this->r_), one fused multiply–add per step, stored and reloaded by the next step: the
+// store-to-load round trip plus the FMA latency.
+void BM_StoreReloadFmaChain(benchmark::State& state) {
+  double* buf = static_cast<double*>(std::aligned_alloc(64, 64));
+  for (int i = 0; i < 8; ++i) buf[i] = 1.0;
+  double* volatile where = buf;
+#if defined(__AVX512F__)
+  const __m512d a = _mm512_set1_pd(0.999999), b = _mm512_set1_pd(1e-7);
+  for (auto _ : state) {
+    double* x = where;
+    _mm512_store_pd(x, _mm512_fmadd_pd(_mm512_load_pd(x), a, b));
+    benchmark::ClobberMemory();
+  }
+#else
+  for (auto _ : state) {
+    double* x = where;
+    x[0] = x[0] * 0.999999 + 1e-7;
+    benchmark::ClobberMemory();
+  }
+#endif
+  benchmark::DoNotOptimize(buf[0]);
+  std::free(buf);
+}
+BENCHMARK(BM_StoreReloadFmaChain);
 
 void BM_DemoEndToEnd(benchmark::State& state) {
   for (auto _ : state) {

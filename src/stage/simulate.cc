@@ -33,17 +33,29 @@ void require_sigma(const std::string& name, double v) {
   }
 }
 
-// Long records: asks the kernel for transparent huge pages on the 2 MiB-aligned interior of a
-// fresh output buffer, so that it is faulted in 2 MiB at a time instead of 4 KiB (first-touch
-// page faults otherwise cost more than the simulation of the samples they hold). Advisory:
-// without THP (or off Linux) nothing changes.
-void advise_huge_pages(double* data, Index count) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+// Long records: a fresh output buffer is faulted in page by page as the loop first writes it,
+// and on virtual machines each 4 KiB fault can cost more than simulating the samples it holds.
+// So the buffer's page-aligned interior is populated in one call (MADV_POPULATE_WRITE, Linux
+// 5.14), after asking for transparent huge pages on its 2 MiB-aligned part (MADV_HUGEPAGE).
+// Both are advice: where unsupported nothing changes.
+void prefault(double* data, Index count) {
+#if defined(__linux__)
   const auto begin = reinterpret_cast<std::uintptr_t>(data);
   const std::uintptr_t end = begin + static_cast<std::uintptr_t>(count) * sizeof(double);
-  const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);
-  if (b > a) madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+#if defined(MADV_HUGEPAGE)
+  {
+    constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+    const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);
+    if (b > a) madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+  }
+#endif
+#if defined(MADV_POPULATE_WRITE)
+  {
+    constexpr std::uintptr_t kPage = 4096;
+    const std::uintptr_t a = (begin + kPage - 1) & ~(kPage - 1), b = end & ~(kPage - 1);
+    if (b > a + 16 * kPage) madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE);
+  }
+#endif
 #else
   (void)data;
   (void)count;
@@ -131,7 +143,7 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   rec.y.resize(N, ny);
   rec.z.resize(N, 1);
   rec.d.resize(N, 1);
-  for (Matrix* m : {&rec.u, &rec.y, &rec.z, &rec.d}) advise_huge_pages(m->data(), m->size());
+  for (Matrix* m : {&rec.u, &rec.y, &rec.z, &rec.d}) prefault(m->data(), m->size());
   rec.u_channels = make_channels("u", nu, "u");
   rec.y_channels = make_channels("y", ny, "y");
   rec.z_channels = make_channels("z", 1, "z");
