@@ -524,8 +524,8 @@ EIGEN_ALWAYS_INLINE double sum_lanes(const Packet& t) { return Eigen::internal::
 #undef POISE_HAVE_SUM_LANES
 
 // The modal step's coefficients, one packet-aligned buffer with ld = kP·kLanes doubles per
-// column: the u and y columns G (nu + ny columns), λd, λo, then the output rows' Cx_i (no
-// columns). The kernel gets the buffer and the sizes {n, nu, ny, nz, nd} as plain pointers, so
+// column: the u and y columns G (nu + ny columns), λd, λo, the output rows' Cx_i (no columns),
+// then per output a unit packet (kLanes doubles) with a one at lane (n + i) mod kLanes. The kernel gets the buffer and the sizes {n, nu, ny, nz, nd} as plain pointers, so
 // nothing is assembled on the stack for a call.
 using ModalKernel = void (*)(const double* coef, const Index* sizes, const double* u,
                              const double* y, double* r, double* z, double* dh);
@@ -542,18 +542,22 @@ EIGEN_ALWAYS_INLINE void modal_step(const double* coef, Index n, Index nu, Index
   Accumulators<kP> a;
   DynamicGemv<kP>::part(a, coef, ld, u, nu);
   DynamicGemv<kP>::part(a, coef + nu * ld, ld, y, ny);
-  Packet x[kP];
+  Packet x[kP], w[kP];
   for (int p = 0; p < kP; ++p) x[p] = pload<Packet>(r + p * kLanes);
   for (int p = 0; p < kP; ++p) {
-    const Packet w = padd(padd(a.acc[0][p], a.acc[1][p]), padd(a.acc[2][p], a.acc[3][p]));
-    const Packet t = pmadd(pload<Packet>(diag + p * kLanes), x[p], w);
+    w[p] = padd(padd(a.acc[0][p], a.acc[1][p]), padd(a.acc[2][p], a.acc[3][p]));
+    const Packet t = pmadd(pload<Packet>(diag + p * kLanes), x[p], w[p]);
     pstore(r + p * kLanes, pmadd(pload<Packet>(off + p * kLanes), swap_pairs(x[p]), t));
   }
+  // o_i = Σ lanes of (Cx_i ⊙ x̃(k−1) + e_i ⊙ w), e_i the unit packet that picks lane n + i of w:
+  // all in registers (reading w_{n+i} back from r would wait on the store just issued).
+  const double* unit = cx + (nz + nd) * ld;
   auto output = [&](Index i) {
     const double* ci = cx + i * ld;
     Packet t = pmul(pload<Packet>(ci), x[0]);
     for (int p = 1; p < kP; ++p) t = pmadd(pload<Packet>(ci + p * kLanes), x[p], t);
-    return sum_lanes(t) + r[n + i];
+    t = pmadd(pload<Packet>(unit + i * kLanes), w[(n + i) / kLanes], t);
+    return sum_lanes(t);
   };
   for (Index i = 0; i < nz; ++i) z[i] = output(i);
   for (Index i = 0; i < nd; ++i) dh[i] = output(nz + i);
@@ -720,7 +724,7 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
   const Index ld = (n_ + no + kLanes - 1) / kLanes * kLanes, nin = nu_ + ny_;
   Matrix Co(no, n_);
   Co << d.plant.Cz, d.plant.Cd;
-  Matrix buf = Matrix::Zero(ld, nin + 2 + no);
+  Matrix buf = Matrix::Zero(ld, nin + 2 + no + (no * kLanes + ld - 1) / ld);
   buf.block(0, 0, n_, nu_) = Vinv * Gamma;
   buf.block(0, nu_, n_, ny_) = Vinv * d.M;
   buf.block(n_, 0, no, nu_) = Co * Gamma;
@@ -731,6 +735,7 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
     if (i < 2 * pairs) buf(i, nin + 1) = L(i, i ^ 1);
   }
   buf.block(0, nin + 2, n_, no) = (Co * V * L).transpose();
+  for (Index i = 0; i < no; ++i) buf.data()[(nin + 2 + no) * ld + i * kLanes + (n_ + i) % kLanes] = 1.0;
   modal_ = buf.reshaped();  // Eigen aligns it to the packet size
   V_ = V;
   Vinv_ = Vinv;

@@ -224,12 +224,18 @@ TEST(Runtime, ObserversOfTheDefaultStageSizesMatchTheDiscreteObserverSystem) {
   }
 }
 
-TEST(Runtime, StepIsDeterministicAndResetRestarts) {
+// An observer of the default stage's standard plant with @p modes flexible modes and an
+// integrator disturbance model, discrete at the stage's sample rate.
+ObserverDesign stage_observer(Index modes, double r) {
   const Stage& stage = default_stage();
   ObserverTuning t;
-  t.r = 1e-21;
-  const auto d = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t,
-                          1.0 / stage.config().fs_hz);
+  t.r = r;
+  return observer(stage.standard_plant(modes), DisturbanceModel::integrator(1), t,
+                  1.0 / stage.config().fs_hz);
+}
+
+TEST(Runtime, StepIsDeterministicAndResetRestarts) {
+  const auto d = stage_observer(1, 1e-21);
   ObserverRuntime rt(d);
   Matrix u = Matrix::Random(200, 4), y = 1e-6 * Matrix::Random(200, 4);
   const Matrix a = rt.run(u, y);
@@ -249,11 +255,7 @@ TEST(Runtime, ModalAndDenseRealizationsAgree) {
   // The default stage's P2-size observer (rigid body, one flexible mode, an integrator): the
   // modal form is chosen, well conditioned after scaling the states, and gives the dense
   // form's estimates, state and reset to rounding.
-  const Stage& stage = default_stage();
-  ObserverTuning t;
-  t.r = 1e-22;
-  const auto d = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t,
-                          1.0 / stage.config().fs_hz);
+  const auto d = stage_observer(1, 1e-22);
   ObserverRuntime modal(d), dense(d, ObserverRealization::kDense);
   ASSERT_EQ(modal.realization(), ObserverRealization::kModal);
   ASSERT_EQ(dense.realization(), ObserverRealization::kDense);
@@ -286,11 +288,7 @@ TEST(Runtime, ModalRealizationRefusedBeyondTheKernelSizes) {
   // 14 flexible modes: 6 + 28 + 1 states and two outputs, more rows than the modal kernels
   // hold (four SIMD packets). The default falls back to the dense product; asking for the
   // modal form is refused by name.
-  const Stage& stage = default_stage();
-  ObserverTuning t;
-  t.r = 1e-22;
-  const auto d = observer(stage.standard_plant(14), DisturbanceModel::integrator(1), t,
-                          1.0 / stage.config().fs_hz);
+  const auto d = stage_observer(14, 1e-22);
   ObserverRuntime rt(d);
   EXPECT_EQ(rt.realization(), ObserverRealization::kDense);
   try {
