@@ -81,7 +81,27 @@ void bind_observer(py::module_& m) {
       "unless check=False.");
 
   py::class_<ObserverRuntime>(m, "ObserverRuntime", "The real-time current estimator.")
-      .def(py::init<const ObserverDesign&>(), py::arg("design"))
+      .def(py::init([](const ObserverDesign& d, const std::string& realization) {
+             ObserverRealization r = ObserverRealization::kAuto;
+             if (realization == "modal") {
+               r = ObserverRealization::kModal;
+             } else if (realization == "dense") {
+               r = ObserverRealization::kDense;
+             } else if (realization != "auto") {
+               throw InvalidArgument("realization: expected 'auto', 'modal' or 'dense', got '" +
+                                     realization + "'");
+             }
+             return ObserverRuntime(d, r);
+           }),
+           py::arg("design"), py::arg("realization") = "auto",
+           "realization: 'auto' (modal when well conditioned, else dense), 'modal' or 'dense'.")
+      .def_property_readonly("realization",
+                             [](const ObserverRuntime& rt) {
+                               return rt.realization() == ObserverRealization::kModal ? "modal"
+                                                                                      : "dense";
+                             })
+      .def_property_readonly("modal_condition_number", &ObserverRuntime::modal_condition_number)
+      .def_property_readonly("state", [](const ObserverRuntime& rt) { return Vector(rt.state()); })
       .def("reset", &ObserverRuntime::reset, py::arg("x0") = Vector())
       .def("step",
            [](ObserverRuntime& rt, const Vector& u_prev, const Vector& y) {

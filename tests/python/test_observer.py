@@ -58,6 +58,26 @@ def test_runtime_estimates_a_constant_disturbance_on_the_exact_model():
     assert abs(est[-1, 0] - out[-1, 2]) < 1e-6 * abs(out[-1, 2])  # z_hat
 
 
+def test_modal_and_dense_runtimes_agree():
+    plant = small_plant()
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1),
+                              poise.ObserverTuning(r=1e-22), 1e-4)
+    rng = np.random.default_rng(3)
+    u = 0.1 * rng.standard_normal((500, 2))
+    y = 1e-6 * rng.standard_normal((500, 2))
+    modal = poise.ObserverRuntime(d)
+    dense = poise.ObserverRuntime(d, realization="dense")
+    assert modal.realization == "modal"
+    assert dense.realization == "dense"
+    assert modal.modal_condition_number < 1e6
+    a, b = modal.run(u, y), dense.run(u, y)
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * np.abs(b).max())
+    np.testing.assert_allclose(modal.state, dense.state, rtol=0,
+                               atol=1e-10 * np.abs(dense.state).max())
+    with pytest.raises(ValueError, match="realization: expected 'auto', 'modal' or 'dense'"):
+        poise.ObserverRuntime(d, realization="fast")
+
+
 def test_bad_designs_are_refused():
     plant = small_plant()
     with pytest.raises(ValueError, match="r: expected a positive"):
