@@ -66,7 +66,6 @@ void prefault(double* data, Index count) {
 struct DofController {
   Matrix A, B, C;
   double D = 0.0;
-  Vector x, xn;
 };
 
 }  // namespace
@@ -130,8 +129,6 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
     ctl[j].B = c.B();
     ctl[j].C = c.C();
     ctl[j].D = c.D()(0, 0);
-    ctl[j].x = Vector::Zero(c.num_states());
-    ctl[j].xn = ctl[j].x;
   }
 
   TimeRecord rec;
