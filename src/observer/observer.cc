@@ -771,11 +771,10 @@ void ObserverRuntime::setup_dense(const ObserverDesign& d, const Matrix& Phi,
 }
 
 void ObserverRuntime::reset(const Vector& x0) {
+  if (x0.size() != 0) require_shape("x0", Matrix(x0), n_, 1);
   r_.setZero();
-  if (x0.size() != 0) {
-    require_shape("x0", Matrix(x0), n_, 1);
+  if (x0.size() != 0)
     r_.head(n_) = realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
-  }
   x_ = x0.size() ? x0 : Vector::Zero(n_);
 }
 

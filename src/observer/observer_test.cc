@@ -277,6 +277,9 @@ TEST(Runtime, ModalAndDenseRealizationsAgree) {
   const Vector x0 = dense.state();
   modal.reset(x0);
   EXPECT_LE((modal.state() - x0).norm(), 1e-13 * x0.norm());
+  // A wrongly sized x0 is refused and leaves the state as it was.
+  EXPECT_THROW(modal.reset(Vector::Zero(3)), InvalidArgument);
+  EXPECT_LE((modal.state() - x0).norm(), 1e-13 * x0.norm());
   modal.step(u.row(0).transpose(), y.row(0).transpose());
   dense.reset(x0);
   dense.step(u.row(0).transpose(), y.row(0).transpose());

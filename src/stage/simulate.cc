@@ -13,6 +13,7 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 #include "poise/core/error.h"
@@ -51,9 +52,12 @@ void prefault(double* data, Index count) {
 #endif
 #if defined(MADV_POPULATE_WRITE)
   {
-    constexpr std::uintptr_t kPage = 4096;
-    const std::uintptr_t a = (begin + kPage - 1) & ~(kPage - 1), b = end & ~(kPage - 1);
-    if (b > a + 16 * kPage) madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE);
+    const long page = sysconf(_SC_PAGESIZE);
+    if (page > 0 && (page & (page - 1)) == 0) {
+      const auto kPage = static_cast<std::uintptr_t>(page);
+      const std::uintptr_t a = (begin + kPage - 1) & ~(kPage - 1), b = end & ~(kPage - 1);
+      if (b > a + 16 * kPage) madvise(reinterpret_cast<void*>(a), b - a, MADV_POPULATE_WRITE);
+    }
   }
 #endif
 #else
@@ -231,7 +235,8 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
             g1v = G1.array(), g2v = G2.array(), bdv = bd.array();
   const Arr gc0 = G.segment(0, nmp).array(), gc1 = G.segment(nmp, nmp).array(),
             gc2 = G.segment(2 * nmp, nmp).array();
-  Arr Q = Arr::Zero(nmp), V = Arr::Zero(nmp), F = Arr::Zero(nmp), H = Arr::Zero(nmp);
+  Arr Q = Arr::Zero(nmp), Qn = Arr::Zero(nmp), V = Arr::Zero(nmp), F = Arr::Zero(nmp),
+      H = Arr::Zero(nmp);
   for (Index k = 0; k < N; ++k) {
     const double t = static_cast<double>(k) * ts;
     // The noise, in the order of the draws: sensors, POI sensor, random walk, actuators.
@@ -317,9 +322,9 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
     // f = G u_dof + h, then the exact ZOH step of every mode (Eigen's packets over the
     // padded modes).
     F = gc0 * ud[0] + gc1 * ud[1] + gc2 * ud[2] + H;
-    const Arr Qn = a11v * Q + a12v * V + g1v * F;
+    Qn = a11v * Q + a12v * V + g1v * F;
     V = a21v * Q + a22v * V + g2v * F;
-    Q = Qn;
+    Q.swap(Qn);
     for (Index j = 0; j < 3; ++j) udof_prev[j] = udof[j];
   }
   };
