@@ -2,6 +2,7 @@
 // the exact ZOH 2×2 blocks, so a step costs O(n_modes·(n_inputs + n_outputs)), not O(n²).
 #include "poise/stage/simulate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -195,21 +196,31 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   A22.head(nm) = a22;
   G1.head(nm) = g1;
   G2.head(nm) = g2;
+  // Each DOF controller with its state padded to w lanes (a multiple of kW). When a lane is
+  // free (n < w), lane n carries C x: the update computes C x(k+1) = (C A) x(k) + (C B) e(k)
+  // along with the state, so u_dof = x_n + D e needs no dot product after the DOF error.
   struct FlatCtl {
-    Index n = 0, w = 0;  // states, padded to w = a multiple of kW
-    AVec A, B, C, x, xn;  // A column-major w × n, B (w), C (n), x and x⁺ (w; padding zero)
+    Index n = 0, w = 0;    // states, padded lanes
+    bool cx_lane = false;  // lane n holds C x
+    AVec A, B, C, x, xn;   // A column-major w × n, B (w), C (n), x and x⁺ (w; padding zero)
     double D = 0.0;
   };
   std::vector<FlatCtl> fc(3);
   for (Index j = 0; j < 3; ++j) {
     FlatCtl& c = fc[j];
     c.n = ctl[j].A.rows();
-    c.w = (c.n + kW - 1) / kW * kW;
+    c.w = std::max<Index>(kW, (c.n + kW - 1) / kW * kW);
+    c.cx_lane = c.n < c.w;
     c.A = AVec::Zero(c.w * c.n);
     c.B = AVec::Zero(c.w);
     for (Index i = 0; i < c.n; ++i) {
       for (Index r = 0; r < c.n; ++r) c.A(i * c.w + r) = ctl[j].A(r, i);
       c.B(i) = ctl[j].B(i, 0);
+    }
+    if (c.cx_lane) {
+      const Matrix CA = ctl[j].C * ctl[j].A, CB = ctl[j].C * ctl[j].B;
+      for (Index i = 0; i < c.n; ++i) c.A(i * c.w + c.n) = CA(0, i);
+      c.B(c.n) = CB(0, 0);
     }
     c.C = ctl[j].C.row(0).transpose();
     c.x = AVec::Zero(c.w);
@@ -297,7 +308,11 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
       FlatCtl& c = fc[j];
       const double edof = -(out[ny + 1 + j] + sn[j]);
       double cx = 0.0;
-      for (Index i = 0; i < c.n; ++i) cx += c.C(i) * c.x(i);
+      if (c.cx_lane) {
+        cx = c.x(c.n);
+      } else {
+        for (Index i = 0; i < c.n; ++i) cx += c.C(i) * c.x(i);
+      }
       udof[j] = cx + c.D * edof;
       for (Index b = 0; b < c.w; b += kW) {
         double acc[kW];
