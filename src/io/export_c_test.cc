@@ -9,7 +9,7 @@
 #include <random>
 
 #include "poise/core/error.h"
-#include "test_observer.h"
+#include "../observer/test_plant.h"
 
 namespace poise {
 namespace {

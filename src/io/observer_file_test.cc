@@ -10,7 +10,7 @@
 
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
-#include "test_observer.h"
+#include "../observer/test_plant.h"
 
 namespace poise {
 namespace {

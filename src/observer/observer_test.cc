@@ -12,6 +12,7 @@
 #include "poise/observer/observer.h"
 #include "poise/stage/simulate.h"
 #include "poise/stage/stage.h"
+#include "test_plant.h"
 
 // Allocation counter for the zero-allocation test of ObserverRuntime::step.
 namespace {
@@ -42,25 +43,8 @@ const Stage& default_stage() {
 
 // A small continuous standard plant: two rigid modes (heave, pitch) and one flexible mode,
 // two actuators, two sensors, one disturbance.
-StandardPlant small_plant() {
-  const double m = 12.0, J = 0.4, w = 2 * M_PI * 120.0, zeta = 0.01;
-  Matrix A = Matrix::Zero(6, 6);
-  A(0, 1) = 1;
-  A(2, 3) = 1;
-  A(4, 5) = 1;
-  A(5, 4) = -w * w;
-  A(5, 5) = -2 * zeta * w;
-  Matrix Bu(6, 2), Bd(6, 1), Cy(2, 6), Cz(1, 6);
-  Bu << 0, 0, 1 / m, 1 / m, 0, 0, 0.25 / J, -0.25 / J, 0, 0, 0.2, 0.2;
-  Bd << 0, 1 / m, 0, 0.05 / J, 0, -0.25;
-  Cy << 1, 0, 0.28, 0, 0.1, 0, 1, 0, -0.28, 0, 0.1, 0;
-  Cz << 1, 0, 0.05, 0, -0.2, 0;
-  return StandardPlant::from_blocks(A, Bu, Bd, Cy, Cz, Matrix::Zero(2, 2), Matrix::Zero(2, 1),
-                                    Matrix::Zero(1, 2), Matrix::Zero(1, 1));
-}
-
 TEST(Augment, BlocksFollowEquation12) {
-  const auto p = small_plant();
+  const auto p = test_plant();
   const auto a = augment(p, DisturbanceModel::integrator(1));
   ASSERT_EQ(a.A.rows(), 7);
   EXPECT_EQ(a.nx, 6);
@@ -74,7 +58,7 @@ TEST(Augment, BlocksFollowEquation12) {
 }
 
 TEST(Design, ContinuousGainIsTheKalmanGainAndStable) {
-  const auto p = small_plant();
+  const auto p = test_plant();
   ObserverTuning t;
   t.r = 1e-22;
   t.q = 1.0;
@@ -97,7 +81,7 @@ TEST(Design, ContinuousGainIsTheKalmanGainAndStable) {
 }
 
 TEST(Design, DiscreteAgreesWithContinuousBelowATenthOfTheSampleRate) {
-  const auto p = small_plant();
+  const auto p = test_plant();
   ObserverTuning t;
   t.r = 1e-20;
   const double ts = 1e-4;
@@ -121,7 +105,7 @@ TEST(Design, DiscreteAgreesWithContinuousBelowATenthOfTheSampleRate) {
 }
 
 TEST(Design, BadDesignsAreRefusedClearly) {
-  const auto p = small_plant();
+  const auto p = test_plant();
   ObserverTuning t;
   t.r = 0.0;
   EXPECT_THROW(design_observer(p, DisturbanceModel::integrator(1), t, 1e-4), InvalidArgument);
@@ -156,7 +140,7 @@ TEST(Design, BadDesignsAreRefusedClearly) {
 }
 
 TEST(Runtime, StepDoesNotAllocate) {
-  const auto d = observer(small_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
+  const auto d = observer(test_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
   ObserverRuntime rt(d);
   Vector u = Vector::Constant(2, 0.1), y = Vector::Constant(2, 1e-9);
   rt.step(u, y);
@@ -167,7 +151,7 @@ TEST(Runtime, StepDoesNotAllocate) {
 }
 
 TEST(Runtime, MatchesTheDiscreteObserverSystem) {
-  const auto d = observer(small_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
+  const auto d = observer(test_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
   ObserverRuntime rt(d);
   Matrix u = Matrix::Random(200, 2), y = 1e-6 * Matrix::Random(200, 2);
   const Matrix out = rt.run(u, y);

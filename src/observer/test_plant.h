@@ -1,4 +1,4 @@
-// A small standard plant and its discrete observer, shared by the io tests.
+// A small standard plant and its discrete observer, shared by the observer and io tests.
 #pragma once
 
 #include <cmath>
@@ -9,7 +9,8 @@
 namespace poise {
 
 // Heave, pitch and one 120 Hz mode; two actuators, two sensors, one disturbance, one POI.
-inline StandardPlant test_observer_plant() {
+// @p feedthrough gives the POI a direct term from u (Dzu ≠ 0).
+inline StandardPlant test_plant(bool feedthrough = false) {
   const double m = 12.0, J = 0.4, w = 2 * M_PI * 120.0, zeta = 0.01;
   Matrix A = Matrix::Zero(6, 6);
   A(0, 1) = 1;
@@ -22,7 +23,8 @@ inline StandardPlant test_observer_plant() {
   Bd << 0, 1 / m, 0, 0.05 / J, 0, -0.25;
   Cy << 1, 0, 0.28, 0, 0.1, 0, 1, 0, -0.28, 0, 0.1, 0;
   Cz << 1, 0, 0.05, 0, -0.2, 0;
-  Dzu << 1e-9, -2e-9;  // a feedthrough, so the export's Dzu path is exercised
+  Dzu << 1e-9, -2e-9;
+  if (!feedthrough) Dzu.setZero();
   return StandardPlant::from_blocks(A, Bu, Bd, Cy, Cz, Matrix::Zero(2, 2), Matrix::Zero(2, 1),
                                     Dzu, Matrix::Zero(1, 1));
 }
@@ -30,7 +32,8 @@ inline StandardPlant test_observer_plant() {
 inline ObserverDesign test_observer_design() {
   ObserverTuning t;
   t.r = 1e-18;
-  return observer(test_observer_plant(), DisturbanceModel::integrator(1), t, 1e-4);
+  // With the feedthrough, so that the export's Dzu path is exercised.
+  return observer(test_plant(true), DisturbanceModel::integrator(1), t, 1e-4);
 }
 
 }  // namespace poise
