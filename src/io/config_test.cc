@@ -4,17 +4,13 @@
 
 #include "poise/core/error.h"
 #include "poise/io/stage_config.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
 
 std::string error_of(const std::string& toml) {
-  try {
-    config_from_toml(toml, "poise.toml");
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "";
+  return test::invalid_argument_message([&] { config_from_toml(toml, "poise.toml"); });
 }
 
 TEST(Config, DefaultsRoundTripThroughTheirOwnText) {

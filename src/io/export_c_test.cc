@@ -10,6 +10,7 @@
 
 #include "poise/core/error.h"
 #include "../observer/test_plant.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
@@ -17,8 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(ExportC, CompiledHeaderMatchesTheRuntimeSampleBySample) {
-  const fs::path dir = fs::path(POISE_BINARY_DIR) / "test_tmp" / "export_c";
-  fs::create_directories(dir);
+  const fs::path dir = test::scratch_dir("export_c");
   const ObserverDesign d = test_observer_design();
   write_observer_c_header(d, dir / "observer.h");
 

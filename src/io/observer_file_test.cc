@@ -11,17 +11,14 @@
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
 #include "../observer/test_plant.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmpdir() {
-  const fs::path d = fs::path(POISE_BINARY_DIR) / "test_tmp" / "observer_file";
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmpdir() { return test::scratch_dir("observer_file"); }
 
 ObserverChannels named_channels() {
   return {{{"fx", "u"}, {"fy", "u"}}, {{"s1", "y"}, {"s2", "y"}}, {{"poi", "z"}}, {{"hood", "d"}}};

@@ -9,17 +9,14 @@
 #include <random>
 
 #include "poise/core/error.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmpdir() {
-  const fs::path d = fs::path(POISE_BINARY_DIR) / "test_tmp" / "records";
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmpdir() { return test::scratch_dir("records"); }
 
 TimeRecord sample_record(Index periods = 3, Index N = 8) {
   std::mt19937_64 g(5);

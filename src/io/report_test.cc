@@ -7,6 +7,7 @@
 
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
@@ -14,11 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path tmpdir() {
-  const fs::path d = fs::path(POISE_BINARY_DIR) / "test_tmp" / "report";
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmpdir() { return test::scratch_dir("report"); }
 
 // A 2-output, 1-input FRF on 3 lines with a P1 model on 4 frequencies.
 json small_data() {

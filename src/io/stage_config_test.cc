@@ -4,17 +4,14 @@
 #include <gtest/gtest.h>
 
 #include "poise/core/error.h"
+#include "test_util.h"
 
 namespace poise {
 namespace {
 
 std::string error_of(const std::string& text) {
-  try {
-    stage_config_from_toml(text, "stage.toml");
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "no error";
+  return test::invalid_argument_message([&] { stage_config_from_toml(text, "stage.toml"); },
+                                        "no error");
 }
 
 TEST(StageConfigToml, RoundTripOfTheDefaultAndAModifiedConfig) {
