@@ -352,9 +352,9 @@ struct Dims {
   Index n, nu, ny, nz, nd;
 };
 // K, its column stride, the sizes, u(k−1), y(k), r (x̂(k−1) in, [x̂(k); ẑ(k); d̂(k); 0…] out),
-// and the copies of x̂(k), ẑ(k), d̂(k).
+// and the copies of ẑ(k), d̂(k).
 using Kernel = void (*)(const double*, Index, const Dims&, const double*, const double*, double*,
-                        double*, double*, double*);
+                        double*, double*);
 
 template <int kBlocks>
 struct Accumulators {
@@ -410,13 +410,12 @@ struct DynamicGemv {
   }
 
   static void run(const double* K, Index ld, const Dims& d, const double* u, const double* y,
-                  double* r, double* x, double* z, double* dh) {
+                  double* r, double* z, double* dh) {
     Accumulators<kBlocks> a;
     part(a, K, ld, u, d.nu);
     part(a, K + d.nu * ld, ld, y, d.ny);
     part(a, K + (d.nu + d.ny) * ld, ld, r, d.n);
     a.store(r);
-    for (Index i = 0; i < d.n; ++i) x[i] = r[i];
     for (Index i = 0; i < d.nz; ++i) z[i] = r[d.n + i];
     for (Index i = 0; i < d.nd; ++i) dh[i] = r[d.n + d.nz + i];
   }
@@ -440,7 +439,7 @@ struct FixedGemv {
   }
 
   static void run(const double* K, Index ld, const Dims&, const double* u, const double* y,
-                  double* r, double* x, double* z, double* dh) {
+                  double* r, double* z, double* dh) {
     Accumulators<kBlocks> a;
     // The dynamic variant does the remainder columns in the order m−1 … 0; the order of the
     // multiply–adds within one set is what matters, and each set gets at most one of them.
@@ -450,10 +449,8 @@ struct FixedGemv {
     a.store(r);
     using Eigen::Map;
     using Eigen::Matrix;
-    Map<Matrix<double, kN, 1>> xo(x);
     Map<Matrix<double, kNz, 1>> zo(z);
     Map<Matrix<double, kNd, 1>> d_o(dh);
-    xo = Map<const Matrix<double, kN, 1>>(r);
     zo = Map<const Matrix<double, kNz, 1>>(r + kN);
     d_o = Map<const Matrix<double, kNd, 1>>(r + kN + kNz);
   }
@@ -775,11 +772,13 @@ void ObserverRuntime::reset(const Vector& x0) {
   r_.setZero();
   if (x0.size() != 0)
     r_.head(n_) = realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
-  x_ = x0.size() ? x0 : Vector::Zero(n_);
 }
 
 const Vector& ObserverRuntime::state() const {
-  if (realization_ == ObserverRealization::kModal) x_.noalias() = V_ * r_.head(n_);
+  if (realization_ == ObserverRealization::kModal)
+    x_.noalias() = V_ * r_.head(n_);
+  else
+    x_ = r_.head(n_);
   return x_;
 }
 
@@ -800,7 +799,7 @@ EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const d
     // before it writes.
     const Dims dims{n_, nu_, ny_, nz_, nd_};
     reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, r_.data(),
-                                      x_.data(), z_hat_.data(), d_hat_.data());
+                                      z_hat_.data(), d_hat_.data());
   } else {
     general_product(u_prev, y);
   }
@@ -809,7 +808,6 @@ EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const d
 void ObserverRuntime::general_product(const double* u_prev, const double* y) {
   v_ << Eigen::Map<const Vector>(u_prev, nu_), Eigen::Map<const Vector>(y, ny_), r_.head(n_);
   r_.noalias() = K_ * v_;
-  x_ = r_.head(n_);
   z_hat_ = r_.segment(n_, nz_);
   d_hat_ = r_.segment(n_ + nz_, nd_);
 }

@@ -194,9 +194,9 @@ class ObserverRuntime {
   void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
   const Vector& z_hat() const { return z_hat_; }
   const Vector& d_hat() const { return d_hat_; }
-  /// x̂(k) in the design's coordinates (for the modal realization computed as V x̃ on each
-  /// call, into storage of the runtime: the reference shows the state of that call, and
-  /// concurrent calls on one runtime are not safe).
+  /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
+  /// the modal realization) into storage of the runtime: the reference shows the state of that
+  /// call, and concurrent calls on one runtime are not safe.
   const Vector& state() const;
 
   /// Runs the observer over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny).
