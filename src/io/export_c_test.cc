@@ -6,7 +6,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 #include "poise/core/error.h"
 #include "../observer/test_plant.h"
@@ -22,13 +21,8 @@ TEST(ExportC, CompiledHeaderMatchesTheRuntimeSampleBySample) {
   const ObserverDesign d = test_observer_design();
   write_observer_c_header(d, dir / "observer.h");
 
-  // Inputs: random u and sensor signals (what the observer sees does not need to be physical).
   const Index N = 500;
-  std::mt19937_64 g(11);
-  std::normal_distribution<double> nd;
-  Matrix u(N, d.nu()), y(N, d.ny());
-  for (Index i = 0; i < u.size(); ++i) u.data()[i] = nd(g);
-  for (Index i = 0; i < y.size(); ++i) y.data()[i] = 1e-6 * nd(g);
+  const auto [u, y] = test::random_observer_inputs(N, d.nu(), d.ny(), 11);
   {
     std::ofstream in(dir / "in.txt");
     in.precision(17);

@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <random>
 
 #include <nlohmann/json.hpp>
 
@@ -26,12 +25,7 @@ ObserverChannels named_channels() {
 
 // The loaded observer runs exactly like the designed one.
 void expect_same_run(const ObserverDesign& a, const ObserverDesign& b) {
-  const Index N = 200;
-  std::mt19937_64 g(3);
-  std::normal_distribution<double> nd;
-  Matrix u(N, a.nu()), y(N, a.ny());
-  for (Index i = 0; i < u.size(); ++i) u.data()[i] = nd(g);
-  for (Index i = 0; i < y.size(); ++i) y.data()[i] = 1e-6 * nd(g);
+  const auto [u, y] = test::random_observer_inputs(200, a.nu(), a.ny(), 3);
   ObserverRuntime ra(a), rb(b);
   const Matrix ea = ra.run(u, y), eb = rb.run(u, y);
   ASSERT_EQ(ea.rows(), eb.rows());

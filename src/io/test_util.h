@@ -2,10 +2,14 @@
 // refused input.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <random>
 #include <string>
+#include <utility>
 
 #include "poise/core/error.h"
+#include "poise/core/types.h"
 
 namespace poise::test {
 
@@ -25,6 +29,19 @@ std::string invalid_argument_message(F&& f, const std::string& none = "") {
     return e.what();
   }
   return none;
+}
+
+/// Random observer inputs: u (N×nu, unit normal) and y (N×ny, 1e-6 · unit normal), drawn in
+/// that order from a std::mt19937_64 seeded with @p seed (what the observer sees does not need
+/// to be physical).
+inline std::pair<Matrix, Matrix> random_observer_inputs(Index N, Index nu, Index ny,
+                                                        std::uint64_t seed) {
+  std::mt19937_64 g(seed);
+  std::normal_distribution<double> nd;
+  Matrix u(N, nu), y(N, ny);
+  for (Index i = 0; i < u.size(); ++i) u.data()[i] = nd(g);
+  for (Index i = 0; i < y.size(); ++i) y.data()[i] = 1e-6 * nd(g);
+  return {u, y};
 }
 
 }  // namespace poise::test
