@@ -56,23 +56,24 @@ class Reader {
     if (!a || a->size() != 2) fail(key, "expected [x_m, y_m], got " + type_name(n));
     return {number(*a->get(0), key + "[0]"), number(*a->get(1), key + "[1]")};
   }
-  std::vector<PlatePoint> points(const toml::node& n, const std::string& key) const {
+  // An array whose every element @p read converts, each named key[i] in errors.
+  template <class Read>
+  auto elements(const toml::node& n, const std::string& key, const std::string& what,
+                Read read) const {
     const toml::array* a = n.as_array();
-    if (!a) fail(key, "expected an array of [x_m, y_m] points, got " + type_name(n));
-    std::vector<PlatePoint> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      out.push_back(point(*a->get(i), key + "[" + std::to_string(i) + "]"));
-    }
+    if (!a) fail(key, "expected an array of " + what + ", got " + type_name(n));
+    std::vector<decltype(read(n, key))> out;
+    for (std::size_t i = 0; i < a->size(); ++i)
+      out.push_back(read(*a->get(i), key + "[" + std::to_string(i) + "]"));
     return out;
   }
+  std::vector<PlatePoint> points(const toml::node& n, const std::string& key) const {
+    return elements(n, key, "[x_m, y_m] points",
+                    [this](const toml::node& e, const std::string& k) { return point(e, k); });
+  }
   std::vector<double> numbers(const toml::node& n, const std::string& key) const {
-    const toml::array* a = n.as_array();
-    if (!a) fail(key, "expected an array of numbers, got " + type_name(n));
-    std::vector<double> out;
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      out.push_back(number(*a->get(i), key + "[" + std::to_string(i) + "]"));
-    }
-    return out;
+    return elements(n, key, "numbers",
+                    [this](const toml::node& e, const std::string& k) { return number(e, k); });
   }
   const std::string& source() const { return source_; }
 
