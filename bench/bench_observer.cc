@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <cstdlib>
+#include <span>
 
 #include "poise/ident/experiment.h"
 #include "poise/ident/fit.h"
@@ -38,20 +39,35 @@ const poise::ObserverDesign& p2_observer() {
 }
 
 // One step per iteration, each on the previous step's state (the recursion of a real-time
-// observer) and on new inputs: a ring of 1024 samples of u(k−1) (±0.1 N) and y(k) (±1 µm).
-// DoNotOptimize/ClobberMemory keep every step's result.
-void step_benchmark(benchmark::State& state, poise::ObserverRealization realization) {
+// observer) and on new inputs: a ring of 1024 samples of u(k−1) (±0.1 N) and y(k) (±1 µm),
+// passed as a real-time loop passes its buffers (spans of plain arrays) or, for the Eigen
+// overload, as columns of matrices. DoNotOptimize/ClobberMemory keep every step's result.
+enum class StepInputs { kSpans, kEigen };
+void step_benchmark(benchmark::State& state, poise::ObserverRealization realization,
+                    StepInputs inputs = StepInputs::kSpans) {
   poise::ObserverRuntime rt(p2_observer(), realization);
   constexpr poise::Index kRing = 1024;
   const poise::Matrix U = 0.1 * poise::Matrix::Random(4, kRing);
   const poise::Matrix Y = 1e-6 * poise::Matrix::Random(4, kRing);
+  const double* const u = U.data();
+  const double* const y = Y.data();
   poise::Index k = 0;
-  for (auto _ : state) {
-    rt.step(U.col(k), Y.col(k));
-    benchmark::DoNotOptimize(rt.z_hat().data());
-    benchmark::DoNotOptimize(rt.d_hat().data());
-    benchmark::ClobberMemory();
-    k = (k + 1) & (kRing - 1);
+  if (inputs == StepInputs::kSpans) {
+    for (auto _ : state) {
+      rt.step(std::span<const double>(u + 4 * k, 4), std::span<const double>(y + 4 * k, 4));
+      benchmark::DoNotOptimize(rt.z_hat().data());
+      benchmark::DoNotOptimize(rt.d_hat().data());
+      benchmark::ClobberMemory();
+      k = (k + 1) & (kRing - 1);
+    }
+  } else {
+    for (auto _ : state) {
+      rt.step(U.col(k), Y.col(k));
+      benchmark::DoNotOptimize(rt.z_hat().data());
+      benchmark::DoNotOptimize(rt.d_hat().data());
+      benchmark::ClobberMemory();
+      k = (k + 1) & (kRing - 1);
+    }
   }
   state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
   state.counters["fma_realization"] = static_cast<double>(rt.realization_flops_per_step());
@@ -68,6 +84,11 @@ void BM_ObserverStepP2Dense(benchmark::State& state) {
   step_benchmark(state, poise::ObserverRealization::kDense);
 }
 BENCHMARK(BM_ObserverStepP2Dense);
+// The Eigen overload (Eigen::Ref of matrix columns), default realization.
+void BM_ObserverStepP2Eigen(benchmark::State& state) {
+  step_benchmark(state, poise::ObserverRealization::kAuto, StepInputs::kEigen);
+}
+BENCHMARK(BM_ObserverStepP2Eigen);
 
 // Peak double-precision FMA throughput of one core: kChains independent accumulators in the
 // widest vector registers the build targets (AVX-512, AVX2 or scalar). The rate is the peak

@@ -524,8 +524,10 @@ EIGEN_ALWAYS_INLINE double sum_lanes(const Packet& t) { return Eigen::internal::
 // column: the u and y columns G (nu + ny columns), λd, λo, the output rows' Cx_i (no columns),
 // then per output a unit packet (kLanes doubles) with a one at lane (n + i) mod kLanes. The kernel gets the buffer and the sizes {n, nu, ny, nz, nd} as plain pointers, so
 // nothing is assembled on the stack for a call.
-using ModalKernel = void (*)(const double* coef, const Index* sizes, const double* u,
-                             const double* y, double* r, double* z, double* dh);
+// coef points past a header of kModalHeader doubles holding {n, nu, ny, nz, nd}.
+using ModalKernel = void (*)(const double* coef, const double* u, const double* y, double* r,
+                             double* z, double* dh);
+constexpr Index kModalHeader = 8;
 
 template <int kP>
 EIGEN_ALWAYS_INLINE void modal_step(const double* coef, Index n, Index nu, Index ny, Index nz,
@@ -561,38 +563,188 @@ EIGEN_ALWAYS_INLINE void modal_step(const double* coef, Index n, Index nu, Index
 }
 
 template <int kP>
-void modal_dynamic(const double* coef, const Index* s, const double* u, const double* y,
-                   double* r, double* z, double* dh) {
-  modal_step<kP>(coef, s[0], s[1], s[2], s[3], s[4], u, y, r, z, dh);
+void modal_dynamic(const double* coef, const double* u, const double* y, double* r, double* z,
+                   double* dh) {
+  const double* s = coef - kModalHeader;
+  modal_step<kP>(coef, Index(s[0]), Index(s[1]), Index(s[2]), Index(s[3]), Index(s[4]), u, y, r,
+                 z, dh);
 }
 
 // Sizes at compile time (the observers of the default stage): the same arithmetic, unrolled.
 template <int kP, int kN, int kNu, int kNy, int kNz, int kNd>
-void modal_fixed(const double* coef, const Index*, const double* u, const double* y, double* r,
-                 double* z, double* dh) {
+void modal_fixed(const double* coef, const double* u, const double* y, double* r, double* z,
+                 double* dh) {
   modal_step<kP>(coef, kN, kNu, kNy, kNz, kNd, u, y, r, z, dh);
 }
 
 constexpr int packets_for(int rows) { return (rows + kLanes - 1) / kLanes; }
 
-ModalKernel modal_kernel(const Dims& d) {
-  if (!kHaveSwapPairs || kLanes < 2) return nullptr;
+// ---- The split modal step, for the sizes of the default stage's observers (nu = ny = 4,
+// nz = nd = 1) where the build has the reductions below.
+//
+// The u and y columns cost one broadcast and one multiply–add per packet of rows, so rows are
+// worth a packet only when they fill it. The states go in kPc column packets as above; the
+// last kNr < 3 states that would start a packet of their own (the ninth state of P2 with
+// AVX-512), and the two outputs, are rows of dot products with v = [u(k−1); y(k)] instead:
+//   x̃_c(k) = λd ⊙ x̃_c + λo ⊙ swap(x̃_c) + G_c v              (packets of columns)
+//   x̃_r(k) = λd ⊙ x̃_r (+ λo ⊙ swap(x̃_r)) + [g_i · v]_i      (the remainder packet)
+//   [ẑ; d̂] = [c_i · x̃(k−1) + h_i · v]_i                      (two dot products)
+// The dot products are reduced across lanes in pairs. Only the element-wise multiply–adds on
+// x̃ depend on the previous step; the remainder sums do not, so the remainder's recursion is
+// one multiply–add.
+//
+// The coefficient buffer, in packets: G_c (column j, packet p at j·kPc + p), λd (kPx packets),
+// λo (kPc, plus one when two remainder rows may form a pair), the remainder rows g_i (kPv
+// packets each), then per output c_i (kPx packets) and h_i (kPv packets).
+#if defined(EIGEN_VECTORIZE_AVX512) || defined(EIGEN_VECTORIZE_AVX) || \
+    defined(EIGEN_VECTORIZE_SSE2)
+constexpr bool kHaveSplit = true;
+#else
+constexpr bool kHaveSplit = false;
+#endif
+
+// [Σ a, Σ b, 0, …] and [Σ a, 0, …].
+#if defined(EIGEN_VECTORIZE_AVX512)
+EIGEN_ALWAYS_INLINE __m128d sum_pair_lanes(const Packet& a, const Packet& b) {
+  const Packet p = _mm512_add_pd(_mm512_mask_unpacklo_pd(a, 0xFF, a, b),
+                                 _mm512_mask_unpackhi_pd(a, 0xFF, a, b));
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d h = _mm256_add_pd(_mm512_mask_extractf64x4_pd(zero, 0xF, p, 0),
+                                  _mm512_mask_extractf64x4_pd(zero, 0xF, p, 1));
+  return _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd(h, 1));
+}
+EIGEN_ALWAYS_INLINE Packet widen(__m128d s) { return _mm512_zextpd128_pd512(s); }
+#elif defined(EIGEN_VECTORIZE_AVX)
+EIGEN_ALWAYS_INLINE __m128d sum_pair_lanes(const Packet& a, const Packet& b) {
+  const __m256d h = _mm256_hadd_pd(a, b);
+  return _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd(h, 1));
+}
+EIGEN_ALWAYS_INLINE Packet widen(__m128d s) { return _mm256_zextpd128_pd256(s); }
+#elif defined(EIGEN_VECTORIZE_SSE2)
+EIGEN_ALWAYS_INLINE __m128d sum_pair_lanes(const Packet& a, const Packet& b) {
+  return _mm_add_pd(_mm_unpacklo_pd(a, b), _mm_unpackhi_pd(a, b));
+}
+EIGEN_ALWAYS_INLINE Packet widen(__m128d s) { return s; }
+#endif
+
+// The packets of v = [u; y] for nu = ny = 4.
+template <int kPv>
+EIGEN_ALWAYS_INLINE void load_inputs(const double* u, const double* y, Packet* v) {
+#if defined(EIGEN_VECTORIZE_AVX512)
+  static_assert(kPv == 1);
+  const __m512d lo = _mm512_zextpd256_pd512(_mm256_loadu_pd(u));
+  v[0] = _mm512_mask_insertf64x4(lo, 0xFF, lo, _mm256_loadu_pd(y), 1);
+#else
+  constexpr int h = kPv / 2;
+  for (int p = 0; p < h; ++p) {
+    v[p] = Eigen::internal::ploadu<Packet>(u + p * kLanes);
+    v[h + p] = Eigen::internal::ploadu<Packet>(y + p * kLanes);
+  }
+#endif
+}
+
+// The shape of the split step for n states: kPc column packets and kNr remainder rows.
+struct SplitShape {
+  int pc, nr, px, pv, po;  // column packets, remainder rows, state packets, v packets, λo packets
+};
+constexpr SplitShape split_shape(int n, int nv) {
+  const int rem = n % kLanes;
+  const int pc = (n >= kLanes && rem <= 2) ? n / kLanes : (n + kLanes - 1) / kLanes;
+  const int nr = n - pc * kLanes > 0 ? n - pc * kLanes : 0;
+  return {pc, nr, pc + (nr > 0), nv / kLanes, pc + (nr == 2)};
+}
+
+template <int kN>
+void split_modal(const double* coef, const double* u, const double* y, double* r, double* z,
+                 double* dh) {
+  using namespace Eigen::internal;
+  constexpr SplitShape s = split_shape(kN, 8);
+  constexpr int kPc = s.pc, kNr = s.nr, kPx = s.px, kPv = s.pv;
+  constexpr int kSets = kPc <= 2 ? 4 : 2;
+  const double* lam_d = coef + 8 * kPc * kLanes;
+  const double* lam_o = lam_d + kPx * kLanes;
+  const double* rows = lam_o + s.po * kLanes;
+  const double* outs = rows + kNr * kPv * kLanes;
+  Packet v[kPv], x[kPx];
+  load_inputs<kPv>(u, y, v);
+  for (int p = 0; p < kPx; ++p) x[p] = pload<Packet>(r + p * kLanes);
+  // G_c v: column j into set j mod kSets, the first of each set a product.
+  Packet acc[kSets][kPc];
+  auto column = [&](int j, double vj) {
+    const Packet b = pset1<Packet>(vj);
+    for (int p = 0; p < kPc; ++p) {
+      const Packet g = pload<Packet>(coef + (j * kPc + p) * kLanes);
+      acc[j % kSets][p] = j < kSets ? pmul(g, b) : pmadd(g, b, acc[j % kSets][p]);
+    }
+  };
+  for (int j = 0; j < 4; ++j) column(j, u[j]);
+  for (int j = 0; j < 4; ++j) column(4 + j, y[j]);
+  for (int p = 0; p < kPc; ++p) {
+    Packet w = acc[0][p];
+    for (int q = 1; q < kSets; ++q) w = padd(w, acc[q][p]);
+    const Packet t = pmadd(pload<Packet>(lam_d + p * kLanes), x[p], w);
+    pstore(r + p * kLanes, pmadd(pload<Packet>(lam_o + p * kLanes), swap_pairs(x[p]), t));
+  }
+  auto dot_v = [&](const double* h, Packet t) {
+    for (int q = 0; q < kPv; ++q) t = pmadd(pload<Packet>(h + q * kLanes), v[q], t);
+    return t;
+  };
+  if constexpr (kNr > 0) {
+    const Packet t0 = dot_v(rows, pset1<Packet>(0.0));
+    const Packet t1 = kNr == 2 ? dot_v(rows + kPv * kLanes, pset1<Packet>(0.0))
+                               : pset1<Packet>(0.0);
+    Packet t = pmadd(pload<Packet>(lam_d + kPc * kLanes), x[kPc], widen(sum_pair_lanes(t0, t1)));
+    if constexpr (kNr == 2)
+      t = pmadd(pload<Packet>(lam_o + kPc * kLanes), swap_pairs(x[kPc]), t);
+    pstore(r + kPc * kLanes, t);
+  }
+  auto output = [&](int i) {
+    const double* c = outs + i * (kPx + kPv) * kLanes;
+    Packet t = pmul(pload<Packet>(c), x[0]);
+    for (int p = 1; p < kPx; ++p) t = pmadd(pload<Packet>(c + p * kLanes), x[p], t);
+    return dot_v(c + kPx * kLanes, t);
+  };
+  const __m128d o = sum_pair_lanes(output(0), output(1));
+  _mm_storel_pd(z, o);
+  _mm_storeh_pd(dh, o);
+}
+
+// The modal kernel for the sizes and the coefficient layout it reads (split: the split step's
+// for n states; otherwise the packets of modal_step).
+struct ModalChoice {
+  ModalKernel fn = nullptr;
+  bool split = false;
+  SplitShape shape{};
+};
+
+ModalChoice modal_kernel(const Dims& d) {
+  if (!kHaveSwapPairs || kLanes < 2) return {};
   const Index packets = (d.n + d.nz + d.nd + kLanes - 1) / kLanes;
   if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
-    switch (d.n) {
-      case 7: return &modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>;
-      case 8: return &modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>;
-      case 9: return &modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>;
-      case 10: return &modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>;
-      default: break;
+    if constexpr (kHaveSplit) {
+      switch (d.n) {
+        case 7: return {&split_modal<7>, true, split_shape(7, 8)};
+        case 8: return {&split_modal<8>, true, split_shape(8, 8)};
+        case 9: return {&split_modal<9>, true, split_shape(9, 8)};
+        case 10: return {&split_modal<10>, true, split_shape(10, 8)};
+        default: break;
+      }
+    } else {
+      switch (d.n) {
+        case 7: return {&modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>};
+        case 8: return {&modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>};
+        case 9: return {&modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>};
+        case 10: return {&modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>};
+        default: break;
+      }
     }
   }
   switch (packets) {
-    case 1: return &modal_dynamic<1>;
-    case 2: return &modal_dynamic<2>;
-    case 3: return &modal_dynamic<3>;
-    case 4: return &modal_dynamic<4>;
-    default: return nullptr;
+    case 1: return {&modal_dynamic<1>};
+    case 2: return {&modal_dynamic<2>};
+    case 3: return {&modal_dynamic<3>};
+    case 4: return {&modal_dynamic<4>};
+    default: return {};
   }
 }
 
@@ -614,11 +766,6 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization re
   ny_ = d.ny();
   nz_ = d.nz();
   nd_ = d.nd();
-  sizes_[0] = n_;
-  sizes_[1] = nu_;
-  sizes_[2] = ny_;
-  sizes_[3] = nz_;
-  sizes_[4] = nd_;
   const Matrix IMC = Matrix::Identity(n_, n_) - d.M * d.plant.Cy;
   const Matrix Phi = IMC * d.Ad;
   const Matrix Gamma = IMC * d.Bud - d.M * d.plant.Dyu;
@@ -638,8 +785,8 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization re
 std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& Phi,
                                          const Matrix& Gamma) {
   const Index no = nz_ + nd_;
-  const auto kernel = modal_kernel(Dims{n_, nu_, ny_, nz_, nd_});
-  if (!kernel) return "no modal kernel for these sizes on this build";
+  const ModalChoice kernel = modal_kernel(Dims{n_, nu_, ny_, nz_, nd_});
+  if (!kernel.fn) return "no modal kernel for these sizes on this build";
   // M = V Λ V⁻¹ with Λ's complex pairs first, each at an even position, then the real poles.
   Matrix V, L;
   Index pairs = 0;
@@ -718,26 +865,67 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
     for (Index j = 0; j < n_; ++j)
       if (i != j && !(i < 2 * pairs && (i ^ 1) == j)) L(i, j) = 0.0;
 
-  const Index ld = (n_ + no + kLanes - 1) / kLanes * kLanes, nin = nu_ + ny_;
+  const Index nin = nu_ + ny_;
   Matrix Co(no, n_);
   Co << d.plant.Cz, d.plant.Cd;
-  Matrix buf = Matrix::Zero(ld, nin + 2 + no + (no * kLanes + ld - 1) / ld);
-  buf.block(0, 0, n_, nu_) = Vinv * Gamma;
-  buf.block(0, nu_, n_, ny_) = Vinv * d.M;
-  buf.block(n_, 0, no, nu_) = Co * Gamma;
-  buf.block(n_, nu_, no, ny_) = Co * d.M;
-  buf.block(n_, 0, nz_, nu_) += d.plant.Dzu;
-  for (Index i = 0; i < n_; ++i) {
-    buf(i, nin) = L(i, i);
-    if (i < 2 * pairs) buf(i, nin + 1) = L(i, i ^ 1);
+  Matrix Guy(n_, nin);
+  Guy << Gamma, d.M;
+  const Matrix G = Vinv * Guy;  // x̃'s columns of u(k−1) and y(k)
+  Matrix H = Co * Guy;          // the outputs' columns
+  H.topLeftCorner(nz_, nu_) += d.plant.Dzu;
+  const Matrix CVL = Co * V * L;  // the outputs' coefficients of x̃(k−1)
+  // modal_ = [{n, nu, ny, nz, nd} 0…; the kernel's coefficients] (Eigen aligns it to the
+  // packet size, and the header keeps the coefficients aligned).
+  auto set_modal = [&](const Matrix& buf) {
+    modal_ = Vector::Zero(kModalHeader + buf.size());
+    modal_.head(5) << double(n_), double(nu_), double(ny_), double(nz_), double(nd_);
+    modal_.tail(buf.size()) = buf.reshaped();
+  };
+  Index state_rows;
+  if (kernel.split) {
+    // The layout of split_modal, packet by packet.
+    const SplitShape& sh = kernel.shape;
+    const Index nc = std::min<Index>(n_, sh.pc * kLanes);  // the states in column packets
+    Matrix buf = Matrix::Zero(kLanes, nin * sh.pc + sh.px + sh.po + sh.nr * sh.pv +
+                                          no * (sh.px + sh.pv));
+    double* at = buf.data();
+    for (Index j = 0; j < nin; ++j, at += sh.pc * kLanes)
+      for (Index i = 0; i < nc; ++i) at[i] = G(i, j);
+    for (Index i = 0; i < n_; ++i) {
+      at[i] = L(i, i);
+      if (i < 2 * pairs) at[sh.px * kLanes + i] = L(i, i ^ 1);
+    }
+    at += (sh.px + sh.po) * kLanes;
+    for (Index i = 0; i < sh.nr; ++i, at += sh.pv * kLanes)
+      for (Index j = 0; j < nin; ++j) at[j] = G(nc + i, j);
+    for (Index i = 0; i < no; ++i) {
+      for (Index j = 0; j < n_; ++j) at[j] = CVL(i, j);
+      at += sh.px * kLanes;
+      for (Index j = 0; j < nin; ++j) at[j] = H(i, j);
+      at += sh.pv * kLanes;
+    }
+    set_modal(buf);
+    state_rows = sh.px * kLanes;
+  } else {
+    // The layout of modal_step: padded columns of ld rows.
+    const Index ld = (n_ + no + kLanes - 1) / kLanes * kLanes;
+    Matrix buf = Matrix::Zero(ld, nin + 2 + no + (no * kLanes + ld - 1) / ld);
+    buf.topLeftCorner(n_, nin) = G;
+    buf.block(n_, 0, no, nin) = H;
+    for (Index i = 0; i < n_; ++i) {
+      buf(i, nin) = L(i, i);
+      if (i < 2 * pairs) buf(i, nin + 1) = L(i, i ^ 1);
+    }
+    buf.block(0, nin + 2, n_, no) = CVL.transpose();
+    for (Index i = 0; i < no; ++i)
+      buf.data()[(nin + 2 + no) * ld + i * kLanes + (n_ + i) % kLanes] = 1.0;
+    set_modal(buf);
+    state_rows = ld;
   }
-  buf.block(0, nin + 2, n_, no) = (Co * V * L).transpose();
-  for (Index i = 0; i < no; ++i) buf.data()[(nin + 2 + no) * ld + i * kLanes + (n_ + i) % kLanes] = 1.0;
-  modal_ = buf.reshaped();  // Eigen aligns it to the packet size
   V_ = V;
   Vinv_ = Vinv;
-  r_ = Vector::Zero(ld);  // Eigen aligns it to the packet size
-  kernel_ = reinterpret_cast<void (*)()>(kernel);
+  r_ = Vector::Zero(state_rows);  // Eigen aligns it to the packet size
+  kernel_ = reinterpret_cast<void (*)()>(kernel.fn);
   realization_ = ObserverRealization::kModal;
   realization_flops_ = n_ * (nu_ + ny_) + n_ + 2 * pairs + no * (n_ + nu_ + ny_);
   modal_cond_ = cond;
@@ -782,12 +970,11 @@ const Vector& ObserverRuntime::state() const {
   return x_;
 }
 
-void ObserverRuntime::step(const Eigen::Ref<const Vector>& u_prev,
-                           const Eigen::Ref<const Vector>& y) {
-  if (u_prev.size() != nu_ || y.size() != ny_)
-    throw_step_sizes(nu_, ny_, u_prev.size(), y.size());
+void ObserverRuntime::step(std::span<const double> u_prev, std::span<const double> y) {
+  if (Index(u_prev.size()) != nu_ || Index(y.size()) != ny_)
+    throw_step_sizes(nu_, ny_, Index(u_prev.size()), Index(y.size()));
   if (realization_ == ObserverRealization::kModal)
-    reinterpret_cast<ModalKernel>(kernel_)(modal_.data(), sizes_, u_prev.data(), y.data(),
+    reinterpret_cast<ModalKernel>(kernel_)(modal_.data() + kModalHeader, u_prev.data(), y.data(),
                                            r_.data(), z_hat_.data(), d_hat_.data());
   else
     dense_step(u_prev.data(), y.data());

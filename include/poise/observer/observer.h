@@ -34,6 +34,7 @@
 ///     (IFAC paper restated in docs/method.md).
 #pragma once
 
+#include <span>
 #include <string>
 
 #include "poise/core/standard_plant.h"
@@ -190,8 +191,14 @@ class ObserverRuntime {
   /// Sets x̂ to @p x0 (empty: zero).
   void reset(const Vector& x0 = Vector());
   /// One sample: @p u_prev the input held over the last interval (nu), @p y the sensors now
-  /// (ny). Updates the estimate; read it with z_hat() and d_hat(). No allocation.
-  void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y);
+  /// (ny). Updates the estimate; read it with z_hat() and d_hat(). No allocation; wrongly
+  /// sized inputs are refused (InvalidArgument) before anything changes.
+  void step(std::span<const double> u_prev, std::span<const double> y);
+  /// The same for Eigen vectors (or anything an Eigen::Ref of a contiguous vector binds to).
+  void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y) {
+    step(std::span<const double>(u_prev.data(), static_cast<std::size_t>(u_prev.size())),
+         std::span<const double>(y.data(), static_cast<std::size_t>(y.size())));
+  }
   const Vector& z_hat() const { return z_hat_; }
   const Vector& d_hat() const { return d_hat_; }
   /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
@@ -223,7 +230,6 @@ class ObserverRuntime {
   void setup_dense(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma);
 
   Index n_ = 0, nu_ = 0, ny_ = 0, nz_ = 0, nd_ = 0;
-  Index sizes_[5] = {};  // {n, nu, ny, nz, nd} for the kernels
   ObserverRealization realization_ = ObserverRealization::kDense;
   Index realization_flops_ = 0;
   double modal_cond_ = 1.0;
