@@ -709,13 +709,34 @@ void split_modal(const double* coef, const double* u, const double* y, double* r
   _mm_storeh_pd(dh, o);
 }
 
+}  // namespace
+
+// The step functions behind ObserverRuntime::step: each runs one kernel on the runtime's
+// storage, so that step() is the size check and one call.
+using StepFn = void (*)(ObserverRuntime&, const double*, const double*);
+struct ObserverRuntimeKernels {
+  template <ModalKernel kKernel>
+  static void modal(ObserverRuntime& rt, const double* u, const double* y) {
+    kKernel(rt.modal_.data() + kModalHeader, u, y, rt.r_.data(), rt.z_hat_.data(),
+            rt.d_hat_.data());
+  }
+  static void dense(ObserverRuntime& rt, const double* u, const double* y) {
+    rt.dense_step(u, y);
+  }
+};
+
+namespace {
+
 // The modal kernel for the sizes and the coefficient layout it reads (split: the split step's
 // for n states; otherwise the packets of modal_step).
 struct ModalChoice {
-  ModalKernel fn = nullptr;
+  StepFn fn = nullptr;
   bool split = false;
   SplitShape shape{};
 };
+
+template <ModalKernel kKernel>
+constexpr StepFn modal_fn = &ObserverRuntimeKernels::modal<kKernel>;
 
 ModalChoice modal_kernel(const Dims& d) {
   if (!kHaveSwapPairs || kLanes < 2) return {};
@@ -723,27 +744,27 @@ ModalChoice modal_kernel(const Dims& d) {
   if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
     if constexpr (kHaveSplit) {
       switch (d.n) {
-        case 7: return {&split_modal<7>, true, split_shape(7, 8)};
-        case 8: return {&split_modal<8>, true, split_shape(8, 8)};
-        case 9: return {&split_modal<9>, true, split_shape(9, 8)};
-        case 10: return {&split_modal<10>, true, split_shape(10, 8)};
+        case 7: return {modal_fn<&split_modal<7>>, true, split_shape(7, 8)};
+        case 8: return {modal_fn<&split_modal<8>>, true, split_shape(8, 8)};
+        case 9: return {modal_fn<&split_modal<9>>, true, split_shape(9, 8)};
+        case 10: return {modal_fn<&split_modal<10>>, true, split_shape(10, 8)};
         default: break;
       }
     } else {
       switch (d.n) {
-        case 7: return {&modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>};
-        case 8: return {&modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>};
-        case 9: return {&modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>};
-        case 10: return {&modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>};
+        case 7: return {modal_fn<&modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>>};
+        case 8: return {modal_fn<&modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>>};
+        case 9: return {modal_fn<&modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>>};
+        case 10: return {modal_fn<&modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>>};
         default: break;
       }
     }
   }
   switch (packets) {
-    case 1: return {&modal_dynamic<1>};
-    case 2: return {&modal_dynamic<2>};
-    case 3: return {&modal_dynamic<3>};
-    case 4: return {&modal_dynamic<4>};
+    case 1: return {modal_fn<&modal_dynamic<1>>};
+    case 2: return {modal_fn<&modal_dynamic<2>>};
+    case 3: return {modal_fn<&modal_dynamic<3>>};
+    case 4: return {modal_fn<&modal_dynamic<4>>};
     default: return {};
   }
 }
@@ -925,7 +946,8 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
   V_ = V;
   Vinv_ = Vinv;
   r_ = Vector::Zero(state_rows);  // Eigen aligns it to the packet size
-  kernel_ = reinterpret_cast<void (*)()>(kernel.fn);
+  kernel_ = nullptr;
+  step_fn_ = kernel.fn;
   realization_ = ObserverRealization::kModal;
   realization_flops_ = n_ * (nu_ + ny_) + n_ + 2 * pairs + no * (n_ + nu_ + ny_);
   modal_cond_ = cond;
@@ -937,6 +959,7 @@ void ObserverRuntime::setup_dense(const ObserverDesign& d, const Matrix& Phi,
   const Index cols = n_ + nu_ + ny_, rows = n_ + nz_ + nd_;
   const Index blocks = (rows + kLanes - 1) / kLanes;
   kernel_ = reinterpret_cast<void (*)()>(small_gemv_kernel(Dims{n_, nu_, ny_, nz_, nd_}));
+  step_fn_ = &ObserverRuntimeKernels::dense;
   const Index padded = kernel_ ? blocks * kLanes : rows;
   // K = [W; [C̃z; C_d] W + [D̃zu 0 0; 0 0 0]] with W = [Γ M Φ] (columns in the order u, y, x̂),
   // rows padded with zeros.
@@ -973,11 +996,7 @@ const Vector& ObserverRuntime::state() const {
 void ObserverRuntime::step(std::span<const double> u_prev, std::span<const double> y) {
   if (Index(u_prev.size()) != nu_ || Index(y.size()) != ny_)
     throw_step_sizes(nu_, ny_, Index(u_prev.size()), Index(y.size()));
-  if (realization_ == ObserverRealization::kModal)
-    reinterpret_cast<ModalKernel>(kernel_)(modal_.data() + kModalHeader, u_prev.data(), y.data(),
-                                           r_.data(), z_hat_.data(), d_hat_.data());
-  else
-    dense_step(u_prev.data(), y.data());
+  step_fn_(*this, u_prev.data(), y.data());
 }
 
 EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const double* y) {

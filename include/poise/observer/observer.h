@@ -242,6 +242,10 @@ class ObserverRuntime {
   Matrix V_, Vinv_;
   // The small-size kernel (its type is private to observer.cc); null: Eigen's general product.
   void (*kernel_)() = nullptr;
+  // What step() calls once the sizes are checked: the realization's kernel on this runtime's
+  // storage (defined in observer.cc).
+  friend struct ObserverRuntimeKernels;
+  void (*step_fn_)(ObserverRuntime&, const double* u_prev, const double* y) = nullptr;
   // Workspace.
   Vector r_;  // dense: [x̂(k); ẑ(k); d̂(k); 0…]; modal: [x̃(k); ·; 0…] (padded rows)
   Vector v_;  // [u(k−1); y(k); x̂(k−1)] for the general product
