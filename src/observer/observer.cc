@@ -226,17 +226,24 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
   Matrix Qn = a.Bw * Q * a.Bw.transpose() + tuning.q_s * a.Bu * a.Bu.transpose();
   Qn = 0.5 * (Qn + Qn.transpose());
 
-  // (13)–(14) as the dual CARE: Aᵀ ↔ A, C̃yᵀ ↔ B.
-  d.care = solve_care(a.A.transpose(), a.Cy.transpose(), Qn, R);
-  if (!d.care.ok()) {
-    d.status = d.care.status == RiccatiStatus::kNotStabilizable ? ObserverStatus::kNotStabilizable
-                                                                : ObserverStatus::kRiccatiFailure;
-    d.message = std::string("continuous filter Riccati equation: ") + to_string(d.care.status) +
-                (d.care.message.empty() ? "" : ": " + d.care.message);
-    if (d.status == ObserverStatus::kNotStabilizable)
+  // A failed filter Riccati equation. The augmented pair is detectable (checked above), so
+  // pencil eigenvalues on the stability boundary mean a marginal mode that the process noise
+  // does not reach, the same defect as a pair that is not stabilizable: which of the two the
+  // solver reports depends on rounding.
+  auto riccati_failed = [&](const char* which, const RiccatiResult& res) {
+    const bool unreached = res.status == RiccatiStatus::kNotStabilizable ||
+                           res.status == RiccatiStatus::kEigenvaluesOnBoundary;
+    d.status = unreached ? ObserverStatus::kNotStabilizable : ObserverStatus::kRiccatiFailure;
+    d.message = std::string(which) + " filter Riccati equation: " + to_string(res.status) +
+                (res.message.empty() ? "" : ": " + res.message);
+    if (unreached)
       d.message += " (the process noise does not reach every marginal mode; is q_s > 0?)";
     return d;
-  }
+  };
+
+  // (13)–(14) as the dual CARE: Aᵀ ↔ A, C̃yᵀ ↔ B.
+  d.care = solve_care(a.A.transpose(), a.Cy.transpose(), Qn, R);
+  if (!d.care.ok()) return riccati_failed("continuous", d.care);
   d.X = d.care.X;
   d.L = d.care.K.transpose();
   d.poles = d.care.closed_loop_poles;
@@ -256,14 +263,7 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
     d.Bud = zoh.B();
     const Matrix Rd = R / ts;
     d.dare = solve_dare(d.Ad.transpose(), a.Cy.transpose(), d.Qd, Rd);
-    if (!d.dare.ok()) {
-      d.status = d.dare.status == RiccatiStatus::kNotStabilizable
-                     ? ObserverStatus::kNotStabilizable
-                     : ObserverStatus::kRiccatiFailure;
-      d.message = std::string("discrete filter Riccati equation: ") + to_string(d.dare.status) +
-                  (d.dare.message.empty() ? "" : ": " + d.dare.message);
-      return d;
-    }
+    if (!d.dare.ok()) return riccati_failed("discrete", d.dare);
     d.P = d.dare.X;
     // M = P C̃yᵀ (C̃y P C̃yᵀ + Rd)⁻¹, solved with a Cholesky factor of the innovation covariance.
     const Matrix S = a.Cy * d.P * a.Cy.transpose() + Rd;

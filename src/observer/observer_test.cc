@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <new>
+#include <span>
 
 #include "poise/core/error.h"
 #include "poise/core/frf.h"
@@ -233,6 +234,29 @@ TEST(Runtime, StepIsDeterministicAndResetRestarts) {
   const long before = g_allocations.load();
   for (int k = 0; k < 1000; ++k) rt.step(uk, yk);
   EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+TEST(Runtime, PlainArraysAndEigenVectorsStepAlike) {
+  // A real-time loop's buffers (spans of plain arrays) and Eigen vectors take the same path;
+  // a span of the wrong length is refused by name and leaves the estimate as it was.
+  const auto d = stage_observer(1, 1e-21);
+  ObserverRuntime a(d), b(d);
+  double u[4] = {0.1, -0.2, 0.05, 0.3}, y[4] = {1e-6, -2e-6, 5e-7, 0.0};
+  for (int k = 0; k < 50; ++k) {
+    a.step(std::span<const double>(u), std::span<const double>(y));
+    b.step(Eigen::Map<const Vector>(u, 4), Eigen::Map<const Vector>(y, 4));
+    ASSERT_EQ(a.z_hat()(0), b.z_hat()(0)) << "sample " << k;
+    ASSERT_EQ(a.d_hat()(0), b.d_hat()(0)) << "sample " << k;
+    u[k % 4] = -u[k % 4];
+  }
+  const Vector before = a.state();
+  try {
+    a.step(std::span<const double>(u, 3), std::span<const double>(y));
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("u_prev of 4"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ((a.state() - before).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(Runtime, ModalAndDenseRealizationsAgree) {
