@@ -173,7 +173,11 @@ enum class ObserverRealization {
 /// two element-wise fused multiply–adds per SIMD packet (Λ's diagonal, and its off-diagonal
 /// times the pair-swapped state) instead of a dense n × n product; the u and y columns do not
 /// depend on the previous step. The output rows use the previous state through one dot product
-/// each. It is used when V is well conditioned (2-norm condition number ≤ 1e6, and V Λ V⁻¹
+/// each. For the sizes of the default stage's observers (nu = ny = 4, nz = nd = 1, n = 7…10)
+/// the step is split: states that fill whole SIMD packets take the u and y columns as above,
+/// while the one or two states left over and the two outputs are dot products with
+/// [u(k−1); y(k)] reduced across lanes (a second packet of columns would cost more than it
+/// holds). It is used when V is well conditioned (2-norm condition number ≤ 1e6, and V Λ V⁻¹
 /// reproduces Φ to 1e-12 relative); results agree with the dense form to rounding amplified by
 /// at most that condition number.
 ///
@@ -194,7 +198,8 @@ class ObserverRuntime {
   /// (ny). Updates the estimate; read it with z_hat() and d_hat(). No allocation; wrongly
   /// sized inputs are refused (InvalidArgument) before anything changes.
   void step(std::span<const double> u_prev, std::span<const double> y);
-  /// The same for Eigen vectors (or anything an Eigen::Ref of a contiguous vector binds to).
+  /// The same for Eigen vectors. A non-contiguous argument (a row of a column-major matrix) is
+  /// copied by Eigen::Ref, which allocates: a real-time loop passes contiguous storage.
   void step(const Eigen::Ref<const Vector>& u_prev, const Eigen::Ref<const Vector>& y) {
     step(std::span<const double>(u_prev.data(), static_cast<std::size_t>(u_prev.size())),
          std::span<const double>(y.data(), static_cast<std::size_t>(y.size())));
