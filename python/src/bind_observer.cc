@@ -106,7 +106,7 @@ void bind_observer(py::module_& m) {
       .def("step",
            [](ObserverRuntime& rt, const Vector& u_prev, const Vector& y) {
              rt.step(u_prev, y);
-             return py::make_tuple(rt.z_hat(), rt.d_hat());
+             return py::make_tuple(Vector(rt.z_hat()), Vector(rt.d_hat()));
            },
            py::arg("u_prev"), py::arg("y"),
            "One sample with the held input u(k−1) and the sensors y(k); returns (z_hat, d_hat).")

@@ -653,10 +653,14 @@ constexpr SplitShape split_shape(int n, int nv) {
   const int nr = n - pc * kLanes > 0 ? n - pc * kLanes : 0;
   return {pc, nr, pc + (nr > 0), nv / kLanes, pc + (nr == 2)};
 }
+// The doubles of the split step's coefficients for nu = ny = 4, nz = nd = 1 (the layout below).
+constexpr Index split_coefficients(const SplitShape& s) {
+  return Index(kLanes) * (8 * s.pc + s.px + s.po + s.nr * s.pv + 2 * (s.px + s.pv));
+}
 
 template <int kN>
-void split_modal(const double* coef, const double* u, const double* y, double* r, double* z,
-                 double* dh) {
+EIGEN_ALWAYS_INLINE void split_modal(const double* coef, const double* u, const double* y,
+                                     double* r, double* z, double* dh) {
   using namespace Eigen::internal;
   constexpr SplitShape s = split_shape(kN, 8);
   constexpr int kPc = s.pc, kNr = s.nr, kPx = s.px, kPv = s.pv;
@@ -717,8 +721,16 @@ using StepFn = void (*)(ObserverRuntime&, const double*, const double*);
 struct ObserverRuntimeKernels {
   template <ModalKernel kKernel>
   static void modal(ObserverRuntime& rt, const double* u, const double* y) {
-    kKernel(rt.modal_.data() + kModalHeader, u, y, rt.r_.data(), rt.z_hat_.data(),
-            rt.d_hat_.data());
+    double* w = rt.work_.data();
+    kKernel(w + kModalHeader, u, y, w + rt.state_off_, w + rt.out_off_, w + rt.out_off_ + rt.nz_);
+  }
+  // The split step's offsets are known at compile time: the step reads one pointer.
+  template <int kN>
+  static void split(ObserverRuntime& rt, const double* u, const double* y) {
+    constexpr Index state = kModalHeader + split_coefficients(split_shape(kN, 8));
+    constexpr Index out = state + split_shape(kN, 8).px * kLanes;
+    double* w = rt.work_.data();
+    split_modal<kN>(w + kModalHeader, u, y, w + state, w + out, w + out + 1);
   }
   static void dense(ObserverRuntime& rt, const double* u, const double* y) {
     rt.dense_step(u, y);
@@ -744,10 +756,10 @@ ModalChoice modal_kernel(const Dims& d) {
   if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
     if constexpr (kHaveSplit) {
       switch (d.n) {
-        case 7: return {modal_fn<&split_modal<7>>, true, split_shape(7, 8)};
-        case 8: return {modal_fn<&split_modal<8>>, true, split_shape(8, 8)};
-        case 9: return {modal_fn<&split_modal<9>>, true, split_shape(9, 8)};
-        case 10: return {modal_fn<&split_modal<10>>, true, split_shape(10, 8)};
+        case 7: return {&ObserverRuntimeKernels::split<7>, true, split_shape(7, 8)};
+        case 8: return {&ObserverRuntimeKernels::split<8>, true, split_shape(8, 8)};
+        case 9: return {&ObserverRuntimeKernels::split<9>, true, split_shape(9, 8)};
+        case 10: return {&ObserverRuntimeKernels::split<10>, true, split_shape(10, 8)};
         default: break;
       }
     } else {
@@ -798,8 +810,6 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization re
     setup_dense(d, Phi, Gamma);
   }
   x_ = Vector::Zero(n_);
-  z_hat_ = Vector::Zero(nz_);
-  d_hat_ = Vector::Zero(nd_);
 }
 
 // Returns why the modal form cannot be used (empty: set up).
@@ -895,14 +905,18 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
   Matrix H = Co * Guy;          // the outputs' columns
   H.topLeftCorner(nz_, nu_) += d.plant.Dzu;
   const Matrix CVL = Co * V * L;  // the outputs' coefficients of x̃(k−1)
-  // modal_ = [{n, nu, ny, nz, nd} 0…; the kernel's coefficients] (Eigen aligns it to the
-  // packet size, and the header keeps the coefficients aligned).
+  // work_ = [{n, nu, ny, nz, nd} 0…; the kernel's coefficients; x̃, state_rows; ẑ; d̂; 0…]
+  // (Eigen aligns it to the packet size; the header and the padded parts keep every part
+  // aligned).
+  Index state_rows = 0;
   auto set_modal = [&](const Matrix& buf) {
-    modal_ = Vector::Zero(kModalHeader + buf.size());
-    modal_.head(5) << double(n_), double(nu_), double(ny_), double(nz_), double(nd_);
-    modal_.tail(buf.size()) = buf.reshaped();
+    const Index outs = (no + kLanes - 1) / kLanes * kLanes;
+    work_ = Vector::Zero(kModalHeader + buf.size() + state_rows + outs);
+    work_.head(5) << double(n_), double(nu_), double(ny_), double(nz_), double(nd_);
+    work_.segment(kModalHeader, buf.size()) = buf.reshaped();
+    state_off_ = kModalHeader + buf.size();
+    out_off_ = state_off_ + state_rows;
   };
-  Index state_rows;
   if (kernel.split) {
     // The layout of split_modal, packet by packet.
     const SplitShape& sh = kernel.shape;
@@ -925,8 +939,10 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
       for (Index j = 0; j < nin; ++j) at[j] = H(i, j);
       at += sh.pv * kLanes;
     }
-    set_modal(buf);
     state_rows = sh.px * kLanes;
+    if (buf.size() != split_coefficients(sh))
+      return "the split step's coefficient layout does not match its kernel";
+    set_modal(buf);
   } else {
     // The layout of modal_step: padded columns of ld rows.
     const Index ld = (n_ + no + kLanes - 1) / kLanes * kLanes;
@@ -940,12 +956,11 @@ std::string ObserverRuntime::setup_modal(const ObserverDesign& d, const Matrix& 
     buf.block(0, nin + 2, n_, no) = CVL.transpose();
     for (Index i = 0; i < no; ++i)
       buf.data()[(nin + 2 + no) * ld + i * kLanes + (n_ + i) % kLanes] = 1.0;
-    set_modal(buf);
     state_rows = ld;
+    set_modal(buf);
   }
   V_ = V;
   Vinv_ = Vinv;
-  r_ = Vector::Zero(state_rows);  // Eigen aligns it to the packet size
   kernel_ = nullptr;
   step_fn_ = kernel.fn;
   realization_ = ObserverRealization::kModal;
@@ -971,7 +986,9 @@ void ObserverRuntime::setup_dense(const ObserverDesign& d, const Matrix& Phi,
   K_.topRows(n_) = W;
   K_.middleRows(n_, nz_ + nd_) = Cout * W;
   K_.block(n_, 0, nz_, nu_) += d.plant.Dzu;
-  r_ = Vector::Zero(padded);  // Eigen aligns it to the packet size
+  work_ = Vector::Zero(padded);  // r = [x̂; ẑ; d̂; 0…]; Eigen aligns it to the packet size
+  state_off_ = 0;
+  out_off_ = n_;
   v_ = Vector::Zero(kernel_ ? 0 : cols);
   realization_ = ObserverRealization::kDense;
   realization_flops_ = flops_per_step();
@@ -980,16 +997,17 @@ void ObserverRuntime::setup_dense(const ObserverDesign& d, const Matrix& Phi,
 
 void ObserverRuntime::reset(const Vector& x0) {
   if (x0.size() != 0) require_shape("x0", Matrix(x0), n_, 1);
-  r_.setZero();
+  work_.tail(work_.size() - state_off_).setZero();  // the state and the outputs
   if (x0.size() != 0)
-    r_.head(n_) = realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
+    work_.segment(state_off_, n_) =
+        realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
 }
 
 const Vector& ObserverRuntime::state() const {
   if (realization_ == ObserverRealization::kModal)
-    x_.noalias() = V_ * r_.head(n_);
+    x_.noalias() = V_ * work_.segment(state_off_, n_);
   else
-    x_ = r_.head(n_);
+    x_ = work_.head(n_);
   return x_;
 }
 
@@ -1001,21 +1019,20 @@ void ObserverRuntime::step(std::span<const double> u_prev, std::span<const doubl
 
 EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const double* y) {
   if (kernel_) {
-    // r_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
+    // work_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
     // before it writes.
     const Dims dims{n_, nu_, ny_, nz_, nd_};
-    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, r_.data(),
-                                      z_hat_.data(), d_hat_.data());
+    double* r = work_.data();
+    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, r, r + n_,
+                                      r + n_ + nz_);
   } else {
     general_product(u_prev, y);
   }
 }
 
 void ObserverRuntime::general_product(const double* u_prev, const double* y) {
-  v_ << Eigen::Map<const Vector>(u_prev, nu_), Eigen::Map<const Vector>(y, ny_), r_.head(n_);
-  r_.noalias() = K_ * v_;
-  z_hat_ = r_.segment(n_, nz_);
-  d_hat_ = r_.segment(n_ + nz_, nd_);
+  v_ << Eigen::Map<const Vector>(u_prev, nu_), Eigen::Map<const Vector>(y, ny_), work_.head(n_);
+  work_.noalias() = K_ * v_;
 }
 
 Matrix ObserverRuntime::run(const Matrix& u, const Matrix& y) {
@@ -1027,8 +1044,8 @@ Matrix ObserverRuntime::run(const Matrix& u, const Matrix& y) {
   for (Index k = 0; k < N; ++k) {
     yk = y.row(k).transpose();
     step(u_prev, yk);
-    out.block(k, 0, 1, nz) = z_hat_.transpose();
-    out.block(k, nz, 1, nd) = d_hat_.transpose();
+    out.block(k, 0, 1, nz) = z_hat().transpose();
+    out.block(k, nz, 1, nd) = d_hat().transpose();
     u_prev = u.row(k).transpose();
   }
   return out;

@@ -204,8 +204,10 @@ class ObserverRuntime {
     step(std::span<const double>(u_prev.data(), static_cast<std::size_t>(u_prev.size())),
          std::span<const double>(y.data(), static_cast<std::size_t>(y.size())));
   }
-  const Vector& z_hat() const { return z_hat_; }
-  const Vector& d_hat() const { return d_hat_; }
+  /// ẑ(k) and d̂(k) of the last step, views of the runtime's storage (the next step or reset
+  /// overwrites them; copy them into a Vector to keep them).
+  Eigen::Map<const Vector> z_hat() const { return {work_.data() + out_off_, nz_}; }
+  Eigen::Map<const Vector> d_hat() const { return {work_.data() + out_off_ + nz_, nd_}; }
   /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
   /// the modal realization) into storage of the runtime: the reference shows the state of that
   /// call, and concurrent calls on one runtime are not safe.
@@ -240,10 +242,12 @@ class ObserverRuntime {
   double modal_cond_ = 1.0;
   // Dense: K, padded rows × (nu + ny + n), columns in the order u, y, x̂.
   Matrix K_;
-  // Modal: one buffer of padded columns: the u and y columns [V⁻¹Γ V⁻¹M; CoΓ + [D̃zu; 0], CoM],
-  // Λ's diagonal, its pair off-diagonals, and the output rows' coefficients of x̃(k−1), CoVΛ;
-  // and V, V⁻¹.
-  Vector modal_;
+  // The kernel's storage, one packet-aligned buffer: modal: [sizes; the kernel's coefficients;
+  // x̃(k), padded; ẑ(k); d̂(k)]; dense: [x̂(k); ẑ(k); d̂(k); 0…]. The state starts at
+  // state_off_, the outputs at out_off_; one pointer reaches everything a step touches.
+  Vector work_;
+  Index state_off_ = 0, out_off_ = 0;
+  // Modal: V and V⁻¹.
   Matrix V_, Vinv_;
   // The small-size kernel (its type is private to observer.cc); null: Eigen's general product.
   void (*kernel_)() = nullptr;
@@ -252,10 +256,8 @@ class ObserverRuntime {
   friend struct ObserverRuntimeKernels;
   void (*step_fn_)(ObserverRuntime&, const double* u_prev, const double* y) = nullptr;
   // Workspace.
-  Vector r_;  // dense: [x̂(k); ẑ(k); d̂(k); 0…]; modal: [x̃(k); ·; 0…] (padded rows)
   Vector v_;  // [u(k−1); y(k); x̂(k−1)] for the general product
   mutable Vector x_;
-  Vector z_hat_, d_hat_;
 };
 
 }  // namespace poise
