@@ -603,7 +603,8 @@ constexpr bool kHaveSplit = true;
 constexpr bool kHaveSplit = false;
 #endif
 
-// [Σ a, Σ b, 0, …] and [Σ a, 0, …].
+// sum_pair_lanes: [Σ a, Σ b] in an SSE register; widen: that register as the first lanes of a
+// packet, the others zero.
 #if defined(EIGEN_VECTORIZE_AVX512)
 EIGEN_ALWAYS_INLINE __m128d sum_pair_lanes(const Packet& a, const Packet& b) {
   const Packet p = _mm512_add_pd(_mm512_mask_unpacklo_pd(a, 0xFF, a, b),
