@@ -351,10 +351,8 @@ constexpr int kSets = 4;
 struct Dims {
   Index n, nu, ny, nz, nd;
 };
-// K, its column stride, the sizes, u(k−1), y(k), r (x̂(k−1) in, [x̂(k); ẑ(k); d̂(k); 0…] out),
-// and the copies of ẑ(k), d̂(k).
-using Kernel = void (*)(const double*, Index, const Dims&, const double*, const double*, double*,
-                        double*, double*);
+// K, its column stride, the sizes, u(k−1), y(k), r (x̂(k−1) in, [x̂(k); ẑ(k); d̂(k); 0…] out).
+using Kernel = void (*)(const double*, Index, const Dims&, const double*, const double*, double*);
 
 template <int kBlocks>
 struct Accumulators {
@@ -410,14 +408,12 @@ struct DynamicGemv {
   }
 
   static void run(const double* K, Index ld, const Dims& d, const double* u, const double* y,
-                  double* r, double* z, double* dh) {
+                  double* r) {
     Accumulators<kBlocks> a;
     part(a, K, ld, u, d.nu);
     part(a, K + d.nu * ld, ld, y, d.ny);
     part(a, K + (d.nu + d.ny) * ld, ld, r, d.n);
     a.store(r);
-    for (Index i = 0; i < d.nz; ++i) z[i] = r[d.n + i];
-    for (Index i = 0; i < d.nd; ++i) dh[i] = r[d.n + d.nz + i];
   }
 };
 
@@ -439,7 +435,7 @@ struct FixedGemv {
   }
 
   static void run(const double* K, Index ld, const Dims&, const double* u, const double* y,
-                  double* r, double* z, double* dh) {
+                  double* r) {
     Accumulators<kBlocks> a;
     // The dynamic variant does the remainder columns in the order m−1 … 0; the order of the
     // multiply–adds within one set is what matters, and each set gets at most one of them.
@@ -447,12 +443,6 @@ struct FixedGemv {
     part<0, kNy>(a, K + kNu * ld, ld, y);
     part<0, kN>(a, K + (kNu + kNy) * ld, ld, r);
     a.store(r);
-    using Eigen::Map;
-    using Eigen::Matrix;
-    Map<Matrix<double, kNz, 1>> zo(z);
-    Map<Matrix<double, kNd, 1>> d_o(dh);
-    zo = Map<const Matrix<double, kNz, 1>>(r + kN);
-    d_o = Map<const Matrix<double, kNd, 1>>(r + kN + kNz);
   }
 };
 
@@ -1023,9 +1013,7 @@ EIGEN_DONT_INLINE void ObserverRuntime::dense_step(const double* u_prev, const d
     // work_ = [x̂(k−1); …] → [x̂(k); ẑ(k); d̂(k); 0…] in place: the kernel reads all of x̂(k−1)
     // before it writes.
     const Dims dims{n_, nu_, ny_, nz_, nd_};
-    double* r = work_.data();
-    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, r, r + n_,
-                                      r + n_ + nz_);
+    reinterpret_cast<Kernel>(kernel_)(K_.data(), K_.rows(), dims, u_prev, y, work_.data());
   } else {
     general_product(u_prev, y);
   }
