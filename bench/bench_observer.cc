@@ -51,24 +51,23 @@ void step_benchmark(benchmark::State& state, poise::ObserverRealization realizat
   const poise::Matrix Y = 1e-6 * poise::Matrix::Random(4, kRing);
   const double* const u = U.data();
   const double* const y = Y.data();
-  poise::Index k = 0;
-  if (inputs == StepInputs::kSpans) {
+  // The loop, with the call of sample k inlined from @p step_k.
+  auto loop = [&](auto step_k) {
+    poise::Index k = 0;
     for (auto _ : state) {
+      step_k(k);
+      benchmark::DoNotOptimize(rt.z_hat().data());
+      benchmark::DoNotOptimize(rt.d_hat().data());
+      benchmark::ClobberMemory();
+      k = (k + 1) & (kRing - 1);
+    }
+  };
+  if (inputs == StepInputs::kSpans)
+    loop([&](poise::Index k) {
       rt.step(std::span<const double>(u + 4 * k, 4), std::span<const double>(y + 4 * k, 4));
-      benchmark::DoNotOptimize(rt.z_hat().data());
-      benchmark::DoNotOptimize(rt.d_hat().data());
-      benchmark::ClobberMemory();
-      k = (k + 1) & (kRing - 1);
-    }
-  } else {
-    for (auto _ : state) {
-      rt.step(U.col(k), Y.col(k));
-      benchmark::DoNotOptimize(rt.z_hat().data());
-      benchmark::DoNotOptimize(rt.d_hat().data());
-      benchmark::ClobberMemory();
-      k = (k + 1) & (kRing - 1);
-    }
-  }
+    });
+  else
+    loop([&](poise::Index k) { rt.step(U.col(k), Y.col(k)); });
   state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
   state.counters["fma_realization"] = static_cast<double>(rt.realization_flops_per_step());
   state.counters["modal_cond"] = rt.modal_condition_number();
