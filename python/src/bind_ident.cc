@@ -123,6 +123,11 @@ void bind_ident(py::module_& m) {
       .def_readonly("level", &FrfEstimate::level)
       .def_readonly("radius_factor", &FrfEstimate::radius_factor)
       .def_readonly("noise_level", &FrfEstimate::noise_level)
+      .def_readonly("output_noise_std", &FrfEstimate::output_noise_std,
+                    "Sensor noise σ per output [y; z] (per sample, output unit) from the "
+                    "period-to-period scatter in [fs/4, fs/2); empty when not estimated.")
+      .def_readonly("noise_band_hz", &FrfEstimate::noise_band_hz,
+                    "Lowest and highest frequency (Hz) of the bins output_noise_std pools.")
       .def_readonly("warnings", &FrfEstimate::warnings)
       .def("bound", &FrfEstimate::bound, py::arg("k"), "95 % radius per element at line k.")
       .def_property_readonly(

@@ -1,5 +1,7 @@
 // poise frf: non-parametric closed-loop FRF with 95 % bounds from experiment record files.
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "command.h"
 #include "poise/core/error.h"
@@ -36,7 +38,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "Example:\n"
       "  poise frf exp/experiment_*.mat --out frf.json\n"
       "  -> frf.json: freq_hz, response [line][output][input], bound, covariance, periods;\n"
-      "     prints the number of lines and the median 95 % radius relative to |P|.\n"
+      "     prints the number of lines, the radius factor and the sensor noise σ per output\n"
+      "     (white level of the period-to-period scatter in [fs/4, fs/2)).\n"
       "  poise frf --lpm --fmin 1 --fmax 200 --step 4 noise_*.csv --out frf_lpm.mat");
   cmd->callback([a, &global]() {
     std::vector<TimeRecord> records;
@@ -54,6 +57,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
                          std::to_string(est.frf.num_outputs()) + " outputs × " +
                          std::to_string(est.frf.num_inputs()) + " inputs, radius factor " +
                          std::to_string(est.radius_factor));
+    if (est.output_noise_std.size()) {
+      // σ̂ per output channel, in the output's unit (header of estimate_frf, "Output noise").
+      std::ostringstream os;
+      os << "output noise σ (white level, " << est.noise_band_hz(0) << "–" << est.noise_band_hz(1)
+         << " Hz):" << std::setprecision(3);
+      for (Index i = 0; i < est.output_noise_std.size(); ++i)
+        os << (i ? ", " : " ") << est.frf.outputs()[static_cast<size_t>(i)].name << " "
+           << est.output_noise_std(i);
+      progress(global, os.str());
+    }
     std::cout << a->out << std::endl;
   });
 }

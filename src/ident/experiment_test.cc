@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -108,6 +109,40 @@ TEST(StageIdentification, P2ResonanceWithinOnePercentOfTheFirstMode) {
   dflt.num_modes = 1;
   const FitResult p2d = fit_modal(id.est, dflt);
   EXPECT_NEAR(p2d.report.modes[0].freq_hz, f1, 0.01 * f1);
+}
+
+// The output noise from the scatter in [fs/4, fs/2) against what the simulator adds: white
+// noise of σ sensor_noise_m on every y and z_sensor_noise_m on z (simulate.h). The loop and the
+// stage's high modes are allowed a 30 % bias. Measured σ̂/σ 0.998–1.002 (1 nm, 10 periods) and
+// 0.998–1.007 (3 nm on y, 0.5 nm on z, 4 periods), recorded as test properties.
+void expect_output_noise(const FrfEstimate& est, const ExperimentOptions& eo) {
+  ASSERT_EQ(est.output_noise_std.size(), stage().ny() + 1);
+  for (Index i = 0; i < est.output_noise_std.size(); ++i) {
+    const double truth = i < stage().ny() ? eo.sensor_noise_m : eo.z_sensor_noise_m;
+    ::testing::Test::RecordProperty(
+        "P" + std::to_string(est.periods) + "_" + est.frf.outputs()[static_cast<size_t>(i)].name +
+            "_ratio",
+        std::to_string(est.output_noise_std(i) / truth));
+    EXPECT_NEAR(est.output_noise_std(i) / truth, 1.0, 0.30)
+        << est.frf.outputs()[static_cast<size_t>(i)].name << ": " << est.output_noise_std(i)
+        << " vs " << truth;
+  }
+}
+
+TEST(StageIdentification, OutputNoiseStdMatchesTheSimulatedSensors) {
+  expect_output_noise(identified().est, ExperimentOptions{});  // 1 nm on y and z
+  // Other levels on y and z, cheaper experiments (5 Hz lines, 4 periods).
+  MultisineSpec spec;
+  spec.f0_hz = 5;
+  spec.fs_hz = stage().config().fs_hz;
+  const Multisine ms = design_multisine(spec);
+  ExperimentOptions eo;
+  eo.transient_periods = 2;
+  eo.periods = 4;
+  eo.sensor_noise_m = 3e-9;
+  eo.z_sensor_noise_m = 0.5e-9;
+  const FrfEstimate est = estimate_frf(run_identification_experiments(stage(), ms, eo));
+  expect_output_noise(est, eo);
 }
 
 // Fraction of the (line, element) pairs with lo ≤ f ≤ hi where the ZOH equivalent of @p sys

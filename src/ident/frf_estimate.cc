@@ -102,6 +102,16 @@ const double* signal_column(const TimeRecord& r, const Layout& L, Index c) {
   return r.d.col(c).data();
 }
 
+// Bins of the output-noise band [fs/4, fs/2): N/4 ≤ k < N/2, excited lines and DC excluded.
+// (Nyquist, k = N/2 for even N, is excluded as well: its DFT is real, with half the degrees of
+// freedom of the others.) @p excited is sorted.
+std::vector<Index> noise_band_bins(Index N, const std::vector<Index>& excited) {
+  std::vector<Index> out;
+  for (Index k = std::max<Index>(1, (N + 3) / 4); 2 * k < N; ++k)
+    if (!std::binary_search(excited.begin(), excited.end(), k)) out.push_back(k);
+  return out;
+}
+
 // Stacks the per-experiment means Wbar_e (p+m) and covariances C_e ((p+m)²) of one line into
 // P̂ = Ŷ Û⁻¹ and cov(vec P̂) = Σ_e (a_e a_eᴴ) ⊗ (T C_e Tᴴ), a_e = (row e of Û⁻¹)ᵀ, T = [I, −P̂].
 void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C, Index p, Index m,
@@ -214,6 +224,12 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
     }
   }
 
+  // Output-noise band (header, "Output noise") and the pooled scatter per output,
+  // Σ_e Σ_k Σ_q |X_{e,q}(k) − X̄_e(k)|².
+  const std::vector<Index> band = noise_band_bins(N, bins);
+  const Index nb = static_cast<Index>(band.size());
+  Vector scatter = Vector::Zero(p);
+
   FrfEstimate est;
   est.fs_hz = L.fs;
   est.level = options.level;
@@ -233,15 +249,22 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
     std::vector<CMatrix> spec(static_cast<size_t>(nw), CMatrix(nl, P));
     CMatrix quiet_mean = CMatrix::Zero(static_cast<Index>(quiet.size()), p);
     const double scale = 2.0 / static_cast<double>(N);  // amplitude spectrum
+    CMatrix band_spec(nb, P);  // un-normalized DFT X_q(k) of one output on the noise band
     for (Index c = 0; c < nw; ++c) {
       const double* x = signal_column(r, L, c);
       for (Index q = 0; q < P; ++q) {
         fft.fwd(buf.data(), x + (options.transient_periods + q) * N, N);
         for (Index l = 0; l < nl; ++l) spec[static_cast<size_t>(c)](l, q) = scale * buf[static_cast<size_t>(bins[static_cast<size_t>(l)])];
-        if (c < p)
+        if (c < p) {
           for (size_t i = 0; i < quiet.size(); ++i)
             quiet_mean(static_cast<Index>(i), c) += (scale / static_cast<double>(P)) * buf[static_cast<size_t>(quiet[i])];
+          for (Index i = 0; i < nb; ++i)
+            band_spec(i, q) = buf[static_cast<size_t>(band[static_cast<size_t>(i)])];
+        }
       }
+      // Σ_k Σ_q |X_q(k) − X̄(k)|², two-pass (no cancellation against a periodic part).
+      if (c < p && nb > 0)
+        scatter(c) += (band_spec.colwise() - band_spec.rowwise().mean()).squaredNorm();
     }
     for (Index l = 0; l < nl; ++l) {
       CMatrix Wq(nw, P);
@@ -292,6 +315,15 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
   est.periods = periods;
   est.radius_factor = confidence_radius_factor(periods, options.level);
   est.noise_level = noise_level.cwiseQuotient(sig_level.cwiseMax(1e-300));
+  // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise.
+  if (nb > 0) {
+    const double denom = static_cast<double>(periods - 1) * static_cast<double>(N) *
+                       static_cast<double>(nb) * static_cast<double>(experiments.size());
+    est.output_noise_std = (scatter / denom).cwiseSqrt();
+    est.noise_band_hz.resize(2);
+    est.noise_band_hz << static_cast<double>(band.front()) * f0,
+        static_cast<double>(band.back()) * f0;
+  }
   return est;
 }
 

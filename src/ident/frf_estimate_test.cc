@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -135,6 +136,52 @@ TEST(EstimateFrf, WarnsAboutTransientAndReportsNoiseLevel) {
   ASSERT_EQ(est.noise_level.cols(), 3);
   EXPECT_LT(est.noise_level.maxCoeff(), 1e-2);
   EXPECT_GT(est.noise_level.minCoeff(), 0.0);
+}
+
+// The sensor noise from the period-to-period scatter in [fs/4, fs/2): the loop's y and z carry
+// white noise of σ noise_y and noise_z (test_loop.h), the truth of every output channel.
+TEST(EstimateFrf, OutputNoiseStdMatchesTheSensorNoise) {
+  const StandardPlant plant = test_plant();
+  const Multisine ms = test_multisine();  // lines 2–300 Hz, below fs/4 = 500 Hz
+  // Different levels on y and z per run; P = 8 and P = 2 periods after the transient (with
+  // P = 2 a scatter normalized by P instead of P − 1 is 29 % low). Measured σ̂/σ 1.001–1.008
+  // (P = 8) and 1.02–1.05 (P = 2); the ratios are recorded as test properties (--gtest_output).
+  struct Case {
+    double sy, sz;
+    Index periods;
+  };
+  for (const Case& c : {Case{1e-9, 5e-9, 10}, Case{5e-9, 1e-9, 4}}) {
+    LoopParams lp;
+    lp.noise_y = c.sy;
+    lp.noise_z = c.sz;
+    lp.periods = c.periods;
+    const auto records = run_loop_experiments(plant, ms, lp);
+    FrfOptions opt;
+    opt.transient_periods = 2;
+    const FrfEstimate est = estimate_frf(records, opt);
+    ASSERT_EQ(est.output_noise_std.size(), 3);
+    const double truth[3] = {c.sy, c.sy, c.sz};  // [y1, y2, z]
+    for (Index i = 0; i < 3; ++i) {
+      const std::string name = est.frf.outputs()[static_cast<size_t>(i)].name;
+      RecordProperty("P" + std::to_string(est.periods) + "_" + name + "_ratio",
+                     std::to_string(est.output_noise_std(i) / truth[i]));
+      EXPECT_NEAR(est.output_noise_std(i) / truth[i], 1.0, 0.10)
+          << name << ": " << est.output_noise_std(i) << " vs " << truth[i];
+    }
+    // N = 1000 at 2 kHz: bins 250 … 499 (500 Hz … 998 Hz).
+    ASSERT_EQ(est.noise_band_hz.size(), 2);
+    EXPECT_DOUBLE_EQ(est.noise_band_hz(0), 500.0);
+    EXPECT_DOUBLE_EQ(est.noise_band_hz(1), 998.0);
+  }
+  // Not estimated by the LPM.
+  LoopParams lp;
+  lp.periods = 4;
+  const auto records = run_loop_experiments(plant, ms, lp);
+  LpmOptions lo;
+  lo.f_min_hz = 2;
+  lo.f_max_hz = 100;
+  lo.step = 10;
+  EXPECT_EQ(estimate_frf_lpm(records, lo).output_noise_std.size(), 0);
 }
 
 TEST(EstimateFrf, RefusesInconsistentRecords) {

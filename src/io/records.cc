@@ -293,6 +293,20 @@ void write_time_record(const fs::path& path, const TimeRecord& rec) {
 // ---------------------------------------------------------------------------------------------
 // FRF
 
+// output_noise_std (p entries, finite, ≥ 0) and output_noise_band_hz (2 entries, finite) as read
+// from a file, either may be absent (older files): checked here for both formats.
+void check_output_noise(const fs::path& path, const FrfEstimate& est) {
+  const Index p = est.frf.num_outputs();
+  if (est.output_noise_std.size() && est.output_noise_std.size() != p)
+    fail(path, "'output_noise_std': expected " + std::to_string(p) +
+                   " entries (one per output), got " + std::to_string(est.output_noise_std.size()));
+  if (!est.output_noise_std.allFinite() || (est.output_noise_std.array() < 0.0).any())
+    fail(path, "'output_noise_std': expected finite values ≥ 0");
+  if (est.noise_band_hz.size() && (est.noise_band_hz.size() != 2 || !est.noise_band_hz.allFinite()))
+    fail(path, "'output_noise_band_hz': expected 2 finite frequencies, got " +
+                   std::to_string(est.noise_band_hz.size()) + " entries");
+}
+
 void save_frf_json(const fs::path& path, const FrfEstimate& est) {
   const FrfData& f = est.frf;
   json j;
@@ -325,6 +339,12 @@ void save_frf_json(const fs::path& path, const FrfEstimate& est) {
     j["covariance"] = cov;
   }
   if (est.noise_level.size()) j["noise_level"] = matrix_json(est.noise_level);
+  if (est.output_noise_std.size()) {
+    const Vector& sd = est.output_noise_std;
+    j["output_noise_std"] = std::vector<double>(sd.data(), sd.data() + sd.size());
+    if (est.noise_band_hz.size() == 2)
+      j["output_noise_band_hz"] = {est.noise_band_hz(0), est.noise_band_hz(1)};
+  }
   j["warnings"] = est.warnings;
   write_file_atomic(path, j.dump(1) + "\n");
 }
@@ -377,6 +397,15 @@ FrfEstimate load_frf_json(const fs::path& path) {
       est.frf.set_covariance(std::move(C));
     }
     if (j.contains("noise_level")) est.noise_level = json_matrix(path, j.at("noise_level"), "noise_level");
+    if (j.contains("output_noise_std")) {
+      const auto v = j.at("output_noise_std").get<std::vector<double>>();
+      est.output_noise_std = Eigen::Map<const Vector>(v.data(), static_cast<Index>(v.size()));
+    }
+    if (j.contains("output_noise_band_hz")) {
+      const auto v = j.at("output_noise_band_hz").get<std::vector<double>>();
+      est.noise_band_hz = Eigen::Map<const Vector>(v.data(), static_cast<Index>(v.size()));
+    }
+    check_output_noise(path, est);
     if (j.contains("warnings")) est.warnings = j.at("warnings").get<std::vector<std::string>>();
     return est;
   } catch (const json::exception& e) {
@@ -425,6 +454,10 @@ void save_frf_mat(const fs::path& path, const FrfEstimate& est, MatVersion versi
     w.names("output_names", names_of(f.outputs()));
     w.names("output_groups", groups_of(f.outputs()));
     if (est.noise_level.size()) w.matrix("noise_level", est.noise_level);
+    if (est.output_noise_std.size()) {
+      w.matrix("output_noise_std", est.output_noise_std);  // p×1
+      if (est.noise_band_hz.size() == 2) w.matrix("output_noise_band_hz", est.noise_band_hz);
+    }
   });
 }
 
@@ -477,6 +510,9 @@ FrfEstimate load_frf_mat(const fs::path& path) {
   est.radius_factor = in.scalar("radius_factor", false).value_or(0.0);
   est.fs_hz = in.scalar("fs", false).value_or(0.0);
   est.noise_level = in.matrix("noise_level", false);
+  est.output_noise_std = in.matrix("output_noise_std", false).reshaped();  // p×1 or 1×p
+  est.noise_band_hz = in.matrix("output_noise_band_hz", false).reshaped();
+  check_output_noise(path, est);
   return est;
 }
 

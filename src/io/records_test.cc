@@ -196,6 +196,43 @@ TEST(Records, FrfJsonAndMatRoundTrip) {
   EXPECT_THROW(load_frf(tmpdir() / "frf.txt"), InvalidArgument);
 }
 
+TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
+  FrfEstimate e = sample_frf();
+  e.output_noise_std = Vector(2);
+  e.output_noise_std << 1.25e-9, 3.5e-10;
+  e.noise_band_hz = Vector(2);
+  e.noise_band_hz << 250.0, 499.0;
+  for (const char* name : {"frf_noise.json", "frf_noise.mat"}) {
+    const fs::path p = tmpdir() / name;
+    save_frf(p, e);
+    const FrfEstimate b = load_frf(p);
+    EXPECT_EQ(b.output_noise_std, e.output_noise_std) << name;
+    EXPECT_EQ(b.noise_band_hz, e.noise_band_hz) << name;
+  }
+  // Files without the keys (written before they existed, or by the LPM) load with them empty.
+  FrfEstimate old = sample_frf();
+  for (const char* name : {"frf_old.json", "frf_old.mat"}) {
+    const fs::path p = tmpdir() / name;
+    save_frf(p, old);
+    const FrfEstimate b = load_frf(p);
+    EXPECT_EQ(b.output_noise_std.size(), 0) << name;
+    EXPECT_EQ(b.noise_band_hz.size(), 0) << name;
+  }
+  // One entry per output or the file is refused by the key's name.
+  FrfEstimate bad = e;
+  bad.output_noise_std = Vector::Constant(3, 1e-9);
+  for (const char* name : {"frf_bad.json", "frf_bad.mat"}) {
+    const fs::path p = tmpdir() / name;
+    save_frf(p, bad);
+    try {
+      load_frf(p);
+      FAIL() << "accepted " << name;
+    } catch (const InvalidArgument& err) {
+      EXPECT_NE(std::string(err.what()).find("output_noise_std"), std::string::npos) << err.what();
+    }
+  }
+}
+
 TEST(Records, ModelJsonRoundTripAndMat) {
   Matrix A(2, 2), B(2, 3), C(2, 2), D = Matrix::Zero(2, 3);
   A << 0, 1, -4, -0.1;

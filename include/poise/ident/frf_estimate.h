@@ -30,6 +30,25 @@
 /// The excited lines are found from the excitation r of each record (bins where |R(k)| exceeds
 /// 1e-6 of its largest line); every experiment must excite the same lines.
 ///
+/// Output noise (estimate_frf). The period-to-period scatter of the outputs away from the excited
+/// lines also gives the sensor noise σ_i of every output channel (per sample, in the output's
+/// unit). In closed loop the measured y is the sensor noise filtered by the output sensitivity,
+/// S·n, plus the response to process noise; at high frequency S → 1 and the plant's response to
+/// force noise rolls off (1/s²), so the scatter in the upper half of the Nyquist band is the white
+/// sensor noise itself. With X_{e,q}(k) the un-normalized DFT Σ_n x(n) e^{−j2πkn/N} of period q
+/// of a channel in experiment e and X̄_e(k) its mean over the P periods, white noise of variance
+/// σ² per sample gives E Σ_q |X_{e,q}(k) − X̄_e(k)|² = (P−1)·N·σ² on every bin; pooling over the
+/// n_b bins k of [fs/4, fs/2) (excited lines, DC and Nyquist excluded) and the n_e experiments,
+///
+///     σ̂_i² = Σ_e Σ_k Σ_q |X_{e,q}(k) − X̄_e(k)|² / ((P−1)·N·n_b·n_e).
+///
+/// The scatter, not |X|², is used so that the periodic response (leakage of a transient aside)
+/// cancels; a deterministic part on a non-excited bin does not bias σ̂. The relative standard
+/// deviation of σ̂² is √(1/((P−1)·n_b·n_e)) (2(P−1)·n_b·n_e real degrees of freedom). σ̂ is
+/// biased where the loop gain is not small in the band (|S| ≠ 1) or where process noise (e.g.
+/// force noise on a lightly damped high mode) reaches the output there; the noise reported is
+/// then that of the output, not of the sensor alone.
+///
 /// Local Polynomial Method (estimate_frf_lpm) for records that are not periodic: see there.
 ///
 /// [1] R. Pintelon, J. Schoukens, System Identification: A Frequency Domain Approach, 2nd ed.,
@@ -84,6 +103,14 @@ struct FrfEstimate {
   /// the same output over the excited lines (0 when there is no such bin). Much larger than 1/√(P·SNR) indicates nonlinear distortion
   /// or leakage (a transient). Empty for the LPM.
   Matrix noise_level;
+  /// Sensor noise σ̂ of every output, p entries in the order of frf.outputs() ([y; z]), per
+  /// sample in the output's unit: the white level of the period-to-period scatter on the
+  /// non-excited bins of [fs/4, fs/2), pooled over all experiments (file comment, "Output
+  /// noise"). Empty when not estimated (LPM; no free bin in the band).
+  Vector output_noise_std;
+  /// Lowest and highest frequency (Hz) of the bins output_noise_std was pooled over (2 entries;
+  /// empty when not estimated).
+  Vector noise_band_hz;
   /// Non-fatal findings, e.g. "experiment 2 (u2): periods 1–2 differ 12× more than the last
   /// two: the transient has not died out".
   std::vector<std::string> warnings;
