@@ -47,6 +47,7 @@ if(POISE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  add_subdirectory(tests/support)  # the beam test system (uses poise_io, defined below)
 endif()
 
 # Layers, in the order the data flows; each links only the layers before it.
