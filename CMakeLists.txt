@@ -57,6 +57,7 @@ add_subdirectory(src/stage)
 add_subdirectory(src/ident)
 add_subdirectory(src/observer)
 add_subdirectory(src/validate)
+add_subdirectory(src/pipeline)
 add_subdirectory(src/io)
 add_subdirectory(src/cli)
 

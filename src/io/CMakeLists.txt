@@ -2,5 +2,5 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
-poise_layer(io DEPS poise_core poise_stage poise_ident poise_observer poise_validate
+poise_layer(io DEPS poise_core poise_stage poise_ident poise_observer poise_validate poise_pipeline
             nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus PkgConfig::MATIO)

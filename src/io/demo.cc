@@ -14,6 +14,8 @@
 #include "poise/stage/stage.h"
 #include "poise/validate/validate.h"
 #include "json_util.h"
+#include "poise/io/auto_output.h"
+#include "poise/pipeline/auto.h"
 
 namespace poise {
 
@@ -97,19 +99,35 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
   eo.z_sensor_noise_m = o.sensor_noise_m;
   eo.seed = o.seed;
   const auto records = run_identification_experiments(stage, excitation, eo);
-  say("estimating the FRF with 95 % bounds");
-  const FrfEstimate frf = estimate_frf(records);
-  say("fitting P1 (rigid body + compliance) and P2 (+ first resonance)");
-  const FitResult p1 = fit_rigid_compliance(frf);
-  FitOptions fo2;
-  fo2.num_modes = 1;
-  const FitResult p2 = fit_modal(frf, fo2);
+  // From the records on, the measured-data pipeline (poise auto): no simulator truth in any
+  // choice. The simulator's truth comes back below only as a comparison (the oracle sweep).
+  std::vector<NamedRecord> named;
+  for (const TimeRecord& r : records) {
+    const Index e = r.excited.value_or(static_cast<Index>(named.size()));
+    const Index nu = r.u.cols();
+    named.push_back({e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1), r});
+  }
+  AutoOptions ao;
+  ao.frf.transient_periods = 0;  // the experiments cut their transient periods off already
+  ao.q = o.q;
+  ao.q_s = o.q_s;
+  say("estimating the FRF, choosing the models, the noise and r from the records");
+  const AutoResult ar = run_auto(named, ao);
+  const FrfEstimate& frf = ar.frf;
+  const FitResult& p1 = ar.p1;
+  const FitResult& p2 = ar.p2;
   const double res_hz = p2.report.modes.empty() ? 0.0 : p2.report.modes[0].freq_hz;
   const double res_zeta = p2.report.modes.empty() ? 0.0 : p2.report.modes[0].damping;
+  json modes_hz = json::array();
+  for (const auto& m : p2.report.modes) modes_hz.push_back(m.freq_hz);
   S["identification"] = {
       {"band_hz", json::array({o.f_min_hz, o.f_max_hz})},
       {"periods", o.periods},
       {"lines", frf.frf.num_frequencies()},
+      {"rigid_rank", p1.report.rigid_rank},
+      {"modes", ar.order.chosen_modes},
+      {"modes_hz", modes_hz},
+      {"noise_m", to_json(ar.noise_m)},
       {"P1", {{"states", p1.model.nx()}, {"cost", p1.report.cost}}},
       {"P2",
        {{"states", p2.model.nx()},
@@ -120,7 +138,7 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
       {"warnings", frf.warnings}};
 
   // --- Observers -------------------------------------------------------------------------
-  say("sweeping r and designing the observers");
+  say("the oracle: sweeping r on the simulator's true loop (for comparison only)");
   const LoopModel loop = stage_loop(stage);
   const DisturbanceModel dm = DisturbanceModel::integrator(1);
   ObserverTuning tuning;
@@ -131,17 +149,25 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
     r_values(i) = o.r_min * std::pow(o.r_max / o.r_min, double(i) / double(o.r_points - 1));
   const Tradeoff tr1 = sweep_r(loop, p1.model, dm, tuning, r_values, o.sensor_noise_m, o.q);
   const Tradeoff tr2 = sweep_r(loop, p2.model, dm, tuning, r_values, o.sensor_noise_m, o.q);
-  POISE_THROW_UNLESS(tr1.recommended_r > 0 && tr2.recommended_r > 0,
-                     "observer: no r in the sweep gave a successful design");
-  ObserverTuning t1 = tuning, t2 = tuning;
-  t1.r = tr1.recommended_r;
-  t2.r = tr2.recommended_r;
-  const ObserverDesign o1 = observer(p1.model, dm, t1, ts);
-  const ObserverDesign o2 = observer(p2.model, dm, t2, ts);
-  S["observers"] = {{"P1", {{"r", t1.r}, {"states", o1.num_states()}}},
-                    {"P2", {{"r", t2.r}, {"states", o2.num_states()}}},
+  const ObserverDesign& o1 = ar.observer_p1;
+  const ObserverDesign& o2 = ar.observer_p2;
+  S["observers"] = {{"P1",
+                     {{"r", ar.r_p1.r},
+                      {"oracle_r", tr1.recommended_r},
+                      {"states", o1.num_states()}}},
+                    {"P2",
+                     {{"r", ar.r_p2.r},
+                      {"oracle_r", tr2.recommended_r},
+                      {"states", o2.num_states()}}},
                     {"q", o.q},
                     {"q_s", o.q_s}};
+  {
+    const AutoDocuments docs = auto_documents(ar, named);
+    D["stabilization"] = docs.data["stabilization"];
+    D["noise"] = docs.data["noise"];
+    D["tradeoff_measured"] = docs.data["tradeoff_measured"];
+    S["auto"] = docs.summary;
+  }
   const auto tradeoff_json = [](const Tradeoff& t) {
     json r = json::array(), n = json::array(), d = json::array(), tot = json::array();
     for (const auto& p : t.points) {

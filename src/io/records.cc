@@ -2,6 +2,8 @@
 // Layouts are documented in docs/formats.md and include/poise/io/records.h.
 #include "poise/io/records.h"
 
+#include "poise/io/auto_output.h"
+
 #include <matio.h>
 
 #include <algorithm>
@@ -545,7 +547,8 @@ const char* status_name(FitStatus s) {
 }
 }  // namespace
 
-void save_model_json(const fs::path& path, const StandardPlant& model, const FitReport* report) {
+void save_model_json(const fs::path& path, const StandardPlant& model, const FitReport* report,
+                     const OrderSearchResult* order) {
   const StateSpace& s = model.system();
   json j;
   j["format"] = "poise.model";
@@ -584,6 +587,7 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
                                                  report->residual_peaks_hz.data() + report->residual_peaks_hz.size());
     j["fit"] = r;
   }
+  if (order) j["order_search"] = order_search_json(*order);
   write_file_atomic(path, j.dump(1) + "\n");
 }
 
@@ -686,9 +690,10 @@ StandardPlant load_model(const fs::path& path) {
   throw InvalidArgument(path.string() + ": unknown model format (expected .json or .mat)");
 }
 
-void save_model(const fs::path& path, const StandardPlant& model, const FitReport* report) {
+void save_model(const fs::path& path, const StandardPlant& model, const FitReport* report,
+                const OrderSearchResult* order) {
   const std::string e = lower_ext(path);
-  if (e == ".json") return save_model_json(path, model, report);
+  if (e == ".json") return save_model_json(path, model, report, order);
   if (e == ".mat") return save_model_mat(path, model, report);
   throw InvalidArgument(path.string() + ": unknown model format (expected .json or .mat)");
 }

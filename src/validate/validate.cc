@@ -374,7 +374,8 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
     EstimateMetrics m = metrics(est.col(0));
     if (run.has_d && o.nd() > 0) {
       const Vector dd = (est.col(o.nz()) - d).tail(keep);
-      m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms : 0.0;
+      m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms
+                                 : std::numeric_limits<double>::quiet_NaN();
     }
     run.metrics.push_back(m);
   }

@@ -36,7 +36,10 @@ def test_documented_keys_are_present(summary):
     assert s["stage"]["first_flexible_mode_hz"] == modes[0]
     assert s["identification"]["band_hz"] == [1.0, 150.0]
     assert s["identification"]["P1"]["states"] == 6
-    assert s["identification"]["P2"]["states"] == 8
+    # P2 = P1 + the modes the order search keeps (docs/method.md §7): two states per mode.
+    assert s["identification"]["P2"]["states"] == 6 + 2 * s["identification"]["modes"]
+    assert s["identification"]["modes"] >= 1
+    assert s["identification"]["rigid_rank"] == 3
     for m in ("P1", "P2"):
         assert s["observers"][m]["r"] > 0
         assert s["observers"][m]["states"] == s["identification"][m]["states"] + 1

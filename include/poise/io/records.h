@@ -16,6 +16,7 @@
 #include "poise/core/standard_plant.h"
 #include "poise/core/time_record.h"
 #include "poise/ident/fit.h"
+#include "poise/ident/model_order.h"
 #include "poise/ident/frf_estimate.h"
 
 namespace poise {
@@ -65,8 +66,11 @@ FrfEstimate load_frf(const std::filesystem::path& path);
 /// input/output channels (name, group), and, when @p report is given, the fit report (status,
 /// message, cost, rigid rank and singular values, modes with freq_hz, damping, b, c, and the
 /// per-element figures).
+/// With @p order (the order search that chose the model), also its stabilization table as
+/// `order_search` (order_search_json).
 void save_model_json(const std::filesystem::path& path, const StandardPlant& model,
-                     const FitReport* report = nullptr);
+                     const FitReport* report = nullptr,
+                     const OrderSearchResult* order = nullptr);
 StandardPlant load_model_json(const std::filesystem::path& path);
 /// The same to MAT: A, B, C, D, Ts (s; 0 for a continuous model), input_names/groups, output_names/groups, and with a report
 /// `mode_freq_hz`, `mode_damping`, `fraction_within_bound`, `rms_relative_error`.
@@ -77,8 +81,8 @@ void save_model_mat(const std::filesystem::path& path, const StandardPlant& mode
 StandardPlant load_model_mat(const std::filesystem::path& path);
 /// By extension (.json or .mat).
 StandardPlant load_model(const std::filesystem::path& path);
-/// By extension (.json or .mat).
+/// By extension (.json or .mat); @p order only in JSON.
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
-                const FitReport* report = nullptr);
+                const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
 
 }  // namespace poise

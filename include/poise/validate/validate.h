@@ -10,6 +10,7 @@
 /// delay when configured), and each observer driven by u(k−1) and y(k).
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -102,7 +103,9 @@ struct EstimateMetrics {
   double rms_ez = 0;       ///< RMS of e_ẑ after the transient (m)
   double max_abs_ma = 0;   ///< max |MA| (m)
   double max_msd = 0;      ///< max MSD (m)
-  double d_rel_error = 0;  ///< RMS(d̂ − d)/RMS(d) (observers; 0 for ẑ_RB)
+  /// RMS(d̂ − d)/RMS(d) (observers); NaN (null in JSON) for ẑ_RB, a record without d, or a
+  /// record whose d is zero, where the ratio is undefined.
+  double d_rel_error = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A time-domain validation run: the record, the estimates and the metrics.

@@ -1,0 +1,129 @@
+/// @file
+/// The measured-data pipeline (`poise auto`): from a user's closed-loop records alone to two
+/// tuned observers and their validation, with every choice made from the records (no
+/// simulator, no truth). docs/method.md §7, docs/cli.md "poise auto".
+///
+/// Steps (each a function of the previous step's values):
+///   1. FRF. The periodic records that excite one input of [u; d] each go to estimate_frf
+///      (P̂ with its covariance, and the sensor noise σ_i of every output from the
+///      period-to-period scatter, FrfEstimate::output_noise_std).
+///   2. Models. select_model_order fits k = 0 … K + 1 modes with the rigid-body rank chosen from
+///      the data (FitOptions::rigid_rank unset) and keeps the order that its stabilization rules
+///      accept. P1 is the k = 0 fit (M_inv/s² + D); P2 the chosen order (at least one mode: with
+///      no accepted mode P2 is the one-mode fit, and a warning says so).
+///   3. Noise. R has the shape of the measured noise: R(r) = r · diag(σ_i²)/σ̄², σ̄² = mean σ_i²
+///      over the sensors y, so r is the paper's knob (R = r·I when all σ_i are equal) and the
+///      noise-matched value is r₀ = σ̄²·Ts (white noise σ̄ sampled at Ts has intensity σ̄²Ts; the
+///      discrete design uses R/Ts = diag(σ_i²) there).
+///   4. r from the records. For each r of the log grid r₀·10^{−D … +D} (points_per_decade), the
+///      observer is designed and run on every record that has z (the identification sensor at
+///      the POI) with u(k−1) and y(k), and scored by the measured criterion
+///
+///          J(r) = √( Σ_records Σ_{k > transient} e_ẑ(k)² / Σ_records (N − transient) ),
+///
+///      the RMS estimation error over all scored records: the actuator-excited records measure
+///      what model error and noise cost, the disturbance-excited record what the disturbance
+///      costs (the paper's Fig. 5 trade-off, on the records). The chosen r minimizes J; a
+///      chosen r on the edge of the grid is reported by name (the optimum may lie beyond it).
+///      Records beyond the one-per-input FRF set (held-out records) are scored the same way and
+///      make J a cross-validation.
+///   5. Validation. ẑ_RB = T y (T from P1's rigid-body part), P1 and P2 on every record: the
+///      RMS of e_ẑ, max |MA|, max MSD, the relative error of d̂; |d → e_ẑ| with 95 % bounds from
+///      the periodic disturbance-excited record.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "poise/core/time_record.h"
+#include "poise/ident/frf_estimate.h"
+#include "poise/ident/model_order.h"
+#include "poise/observer/observer.h"
+#include "poise/validate/validate.h"
+
+namespace poise {
+
+/// A record and the name it goes by in results (e.g. the file stem).
+struct NamedRecord {
+  std::string name;
+  TimeRecord record;
+};
+
+/// Options of run_auto; the defaults are the documented rule.
+struct AutoOptions {
+  FrfOptions frf{.transient_periods = 1};  ///< periods dropped, confidence level
+  OrderSearchOptions order;                ///< max_modes, the fit band, the rules
+  std::optional<Index> modes;              ///< fixed number of modes of P2 (no search)
+  std::optional<Index> rigid_rank;         ///< fixed rigid-body rank (no rule)
+  /// σ per sensor (ny, m) instead of the FRF's estimate; empty: estimated from the records.
+  Vector noise_m;
+  std::optional<double> r;                 ///< fixed r (m²·s) for both observers (no search)
+  double r_decades = 4.0;                  ///< D: the grid spans r₀·10^{±D}
+  Index r_points_per_decade = 2;
+  DisturbanceModel disturbance;            ///< empty: a random walk per channel (9)
+  double q = 1.0;                          ///< disturbance random-walk intensity (N²/s)
+  double q_s = 1e-8;                       ///< actuator force noise intensity (N²·s)
+  double transient_s = 0.1;                ///< left out of J and the metrics (s), at least
+                                           ///< the FRF's transient periods
+  double window_s = 0.01;                  ///< MA/MSD window (s)
+  /// Throws InvalidArgument naming the option when one is out of range.
+  void validate() const;
+};
+
+/// One point of the measured r trade-off.
+struct RScorePoint {
+  double r = 0.0;
+  bool ok = false;              ///< the design succeeded
+  std::string message;          ///< the design's message when it failed
+  double rms_ez = 0.0;          ///< J(r), m
+  std::vector<double> record_rms_ez;  ///< per scored record, m
+};
+
+/// The measured r trade-off of one model.
+struct RSelection {
+  std::vector<RScorePoint> points;
+  std::vector<std::string> records;  ///< names of the scored records
+  double r = 0.0;                    ///< the chosen r
+  double r_noise_matched = 0.0;      ///< r₀ = σ̄²·Ts
+  bool at_edge = false;              ///< the chosen r is the first or last grid point
+  std::string warning;               ///< set when at_edge
+};
+
+/// Everything the pipeline found.
+struct AutoResult {
+  FrfEstimate frf;
+  std::vector<std::string> frf_records;   ///< names of the records the FRF used
+  OrderSearchResult order;                ///< the stabilization table and the fits
+  FitResult p1, p2;
+  Vector noise_m;                         ///< σ per sensor y (m)
+  std::string noise_source;               ///< "records" (estimated) or "given"
+  Vector noise_shape;                     ///< diag of R(1): σ_i²/σ̄²
+  RSelection r_p1, r_p2;
+  ObserverDesign observer_p1, observer_p2;
+  Matrix T;                               ///< ẑ_RB = T y, from P1's rigid-body part
+  std::vector<TimeDomainRun> runs;        ///< per record: rb, P1, P2
+  /// |d → e_ẑ| (rb, P1, P2) with bounds from the first periodic d-excited record with z;
+  /// empty freq_hz when there is none.
+  ErrorResponse d_to_ez;
+  std::string d_to_ez_record;
+  std::vector<std::string> warnings;      ///< the FRF's, the order's, the r edges
+};
+
+/// Runs the pipeline of the file comment. @p progress (optional) receives one line per step
+/// (six steps). Throws InvalidArgument naming the record or option for unusable input (no
+/// record per input of [u; d], no z anywhere when r is to be chosen, sizes), and the errors of
+/// the steps (ComputationError, ObserverDesignError) when a computation fails.
+AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options = {},
+                    const std::function<void(const std::string&)>& progress = {});
+
+/// Step 4 alone: the measured trade-off of @p model on @p scored (records with z) for the
+/// grid @p r_values, with R(r) = r·diag(@p noise_shape).
+RSelection select_r_from_records(const StandardPlant& model, const DisturbanceModel& dm,
+                                 const ObserverTuning& base, const Vector& noise_shape,
+                                 const Vector& r_values,
+                                 const std::vector<const NamedRecord*>& scored, double ts,
+                                 Index transient, Index window);
+
+}  // namespace poise

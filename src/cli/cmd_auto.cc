@@ -1,0 +1,139 @@
+// poise auto: the whole measured-data chain on a user's records, every choice from the data.
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "command.h"
+#include "tables.h"
+#include "poise/core/format.h"
+#include "poise/io/auto_output.h"
+#include "poise/io/records.h"
+#include "poise/pipeline/auto.h"
+
+namespace poise::cli {
+namespace {
+
+struct Args {
+  std::vector<std::string> files;
+  std::string out;
+  Index transient = 1;
+  Index max_modes = 6;
+  std::string modes = "auto";
+  std::string rank = "auto";
+  std::vector<double> noise;
+  double r = 0.0;
+  double r_decades = 4.0;
+  Index r_points = 2;
+  double q = 1.0, q_s = 1e-8;
+  bool json = false;
+};
+
+std::optional<Index> auto_or_count(const std::string& s, const char* option, Index lo) {
+  if (s == "auto") return std::nullopt;
+  std::size_t used = 0;
+  long v = -1;
+  try {
+    v = std::stol(s, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != s.size() || v < lo || v > 30)
+    throw UsageError(std::string(option) + " '" + s + "': expected 'auto' or a whole number " +
+                     std::to_string(lo) + " … 30");
+  return static_cast<Index>(v);
+}
+
+std::string tradeoff_table(const RSelection& s, const char* name) {
+  std::ostringstream os;
+  os << name << ": RMS e_ẑ on " << s.records.size() << " records against r (r₀ = "
+     << format_number(s.r_noise_matched, 3) << " m²·s matches the measured noise):\n";
+  for (const RScorePoint& p : s.points) {
+    os << "  r " << std::setw(9) << format_number(p.r, 3) << "  ";
+    if (p.ok) os << format_number(p.rms_ez, 4) << " m" << (p.r == s.r ? "  <- chosen" : "");
+    else os << "design failed: " << p.message;
+    os << "\n";
+  }
+  if (s.at_edge) os << "  warning: " << s.warning << "\n";
+  std::string out = os.str();
+  out.pop_back();
+  return out;
+}
+
+void run(const Args& a, const GlobalOptions& global) {
+  AutoOptions o;
+  o.frf.transient_periods = a.transient;
+  o.order.max_modes = a.max_modes;
+  o.modes = auto_or_count(a.modes, "--modes", 1);
+  o.rigid_rank = auto_or_count(a.rank, "--rank", 0);
+  o.noise_m = Eigen::Map<const Vector>(a.noise.data(), static_cast<Index>(a.noise.size()));
+  if (a.r > 0.0) o.r = a.r;
+  o.r_decades = a.r_decades;
+  o.r_points_per_decade = a.r_points;
+  o.q = a.q;
+  o.q_s = a.q_s;
+  std::vector<NamedRecord> records;
+  for (const auto& f : a.files)
+    records.push_back({std::filesystem::path(f).stem().string(), read_time_record(f)});
+  if (o.noise_m.size() == 1 && !records.empty() && records.front().record.y.cols() > 1)
+    o.noise_m = Vector::Constant(records.front().record.y.cols(), o.noise_m(0));
+  ProgressBar bar(global, 8);
+  const AutoResult res = run_auto(records, o, [&](const std::string& s) { bar.step(s); });
+  bar.step("writing the files and the report");
+  const AutoDocuments doc = auto_documents(res, records);
+  write_auto_outputs(a.out, res, doc);
+  bar.finish();
+  progress(global, stabilization_table(res.order));
+  std::ostringstream noise;
+  noise << "sensor noise σ (" << res.noise_source << "):";
+  for (Index i = 0; i < res.noise_m.size(); ++i) noise << " " << format_number(res.noise_m(i), 3);
+  noise << " m";
+  progress(global, noise.str());
+  progress(global, tradeoff_table(res.r_p1, "P1"));
+  progress(global, tradeoff_table(res.r_p2, "P2"));
+  for (const auto& w : res.warnings) progress(global, "warning: " + w);
+  if (a.json) std::cout << doc.summary.dump(2) << std::endl;
+  const std::filesystem::path dir(a.out);
+  std::cout << "summary: " << (dir / "summary.json").string() << "\n"
+            << "report:  " << (dir / "report.html").string() << std::endl;
+}
+
+void setup(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand(
+      "auto", "From closed-loop records alone: FRF, P1 and P2 with the rigid-body rank and the "
+              "number of modes chosen from the data, the sensor noise and r from the records, "
+              "validation and a report. Never uses the simulator.");
+  auto a = std::make_shared<Args>();
+  cmd->add_option("records", a->files,
+                  "Record files (.mat or .csv): one periodic record per input of [u; d] for the "
+                  "FRF; further records are scored and validated too")
+      ->required();
+  cmd->add_option("-o,--out", a->out, "Output directory")->required();
+  cmd->add_option("--transient", a->transient, "Periods dropped at the start of each record")
+      ->capture_default_str();
+  cmd->add_option("--max-modes", a->max_modes, "Largest number of modes the search may choose")
+      ->capture_default_str();
+  cmd->add_option("--modes", a->modes, "P2's number of modes: auto or a count")
+      ->capture_default_str();
+  cmd->add_option("--rank", a->rank, "Rigid-body rank: auto or a count")->capture_default_str();
+  cmd->add_option("--noise", a->noise,
+                  "Sensor noise σ (m): one value or one per sensor; default: from the records");
+  cmd->add_option("--r", a->r, "Fixed r (m²·s) for both observers; default: chosen on the records");
+  cmd->add_option("--r-decades", a->r_decades, "The r grid spans r₀·10^±D")->capture_default_str();
+  cmd->add_option("--r-points", a->r_points, "Grid points per decade of r")->capture_default_str();
+  cmd->add_option("--q", a->q, "Disturbance random-walk intensity (N²/s)")->capture_default_str();
+  cmd->add_option("--q-s", a->q_s, "Actuator force noise intensity (N²·s)")->capture_default_str();
+  cmd->add_flag("--json", a->json, "Print summary.json on stdout");
+  cmd->footer(
+      "Example:\n"
+      "  poise auto exp/*.mat --transient 1 --out out/auto\n"
+      "  -> out/auto/frf.json p1.json p2.json observer_p1.json observer_p2.json\n"
+      "     validation.json report.html summary.json; prints the stabilization table, the\n"
+      "     measured noise and the r trade-off. docs/cli.md, docs/method.md §7.");
+  cmd->callback([a, &global]() { run(*a, global); });
+}
+
+const bool registered = register_command({"auto", 21, setup});
+
+}  // namespace
+}  // namespace poise::cli

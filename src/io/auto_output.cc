@@ -1,0 +1,163 @@
+// The files of the measured-data pipeline (see poise/io/auto_output.h).
+#include "poise/io/auto_output.h"
+
+#include "json_util.h"
+#include "poise/io/atomic_file.h"
+#include "poise/io/observer_file.h"
+#include "poise/io/records.h"
+#include "poise/io/report.h"
+#include "poise/io/validation.h"
+
+namespace poise {
+namespace {
+
+using nlohmann::json;
+using namespace io_detail;
+
+json bools(const std::vector<bool>& v) {
+  json a = json::array();
+  for (bool b : v) a.push_back(b);
+  return a;
+}
+
+json modes_json(const std::vector<FittedMode>& modes, const char* key) {
+  json a = json::array();
+  for (const FittedMode& m : modes) a.push_back(std::string(key) == "freq_hz" ? m.freq_hz : m.damping);
+  return a;
+}
+
+json rselection_json(const RSelection& s) {
+  json r = json::array(), j = json::array(), per = json::array();
+  for (size_t i = 0; i < s.records.size(); ++i) per.push_back(json::array());
+  for (const RScorePoint& p : s.points) {
+    r.push_back(p.r);
+    j.push_back(p.ok ? json(p.rms_ez) : json(nullptr));
+    for (size_t i = 0; i < s.records.size(); ++i)
+      per[i].push_back(p.ok && i < p.record_rms_ez.size() ? json(p.record_rms_ez[i]) : json(nullptr));
+  }
+  return {{"r", r},
+          {"rms_ez", j},
+          {"record_rms_ez", per},
+          {"chosen_r", s.r},
+          {"noise_matched_r", s.r_noise_matched},
+          {"at_edge", s.at_edge}};
+}
+
+// J of ẑ_RB over the scored records (the same criterion as the observers', for reference).
+double rb_criterion(const AutoResult& res, const std::vector<std::string>& scored) {
+  double sum2 = 0.0, count = 0.0;
+  for (const TimeDomainRun& run : res.runs) {
+    if (std::find(scored.begin(), scored.end(), run.name) == scored.end()) continue;
+    if (run.names.empty() || run.names.front() != "rb" || !run.has_z) continue;
+    const double n = static_cast<double>(run.record.num_samples() - run.transient);
+    sum2 += run.metrics.front().rms_ez * run.metrics.front().rms_ez * n;
+    count += n;
+  }
+  return count > 0.0 ? std::sqrt(sum2 / count) : 0.0;
+}
+
+json observer_summary(const RSelection& s, const ObserverDesign& d) {
+  return {{"r", s.r},
+          {"r_noise_matched", s.r_noise_matched},
+          {"r_at_grid_edge", s.at_edge},
+          {"states", d.num_states()}};
+}
+
+RecordedValidation validation_of(const AutoResult& res, const std::vector<NamedRecord>& records,
+                                 const std::string& title) {
+  RecordedValidationInputs in;
+  for (const NamedRecord& nr : records) in.records.emplace_back(nr.name, nr.record);
+  in.observers.emplace_back("P1", LoadedObserver{res.observer_p1, observer_channels(res.p1.model)});
+  in.observers.emplace_back("P2", LoadedObserver{res.observer_p2, observer_channels(res.p2.model)});
+  in.models.emplace_back("P1", res.p1.model);
+  in.models.emplace_back("P2", res.p2.model);
+  in.frf = res.frf;
+  in.T = res.T;
+  in.title = title;
+  RecordedValidationOptions vo;
+  const TimeDomainRun& first = res.runs.front();
+  vo.transient_s = static_cast<double>(first.transient) / first.record.fs_hz;
+  vo.window_s = static_cast<double>(first.window) / first.record.fs_hz;
+  return validate_recorded(in, vo);
+}
+
+}  // namespace
+
+json order_search_json(const OrderSearchResult& order) {
+  json orders = json::array();
+  for (const OrderCandidate& c : order.table)
+    orders.push_back({{"modes", c.num_modes},
+                      {"cost", c.normalized_cost},
+                      {"cost_ratio", c.cost_ratio},
+                      {"fraction_within_bound", c.fraction_within_bound},
+                      {"accepted", c.accepted},
+                      {"verdict", c.verdict},
+                      {"freq_hz", modes_json(c.modes, "freq_hz")},
+                      {"damping", modes_json(c.modes, "damping")},
+                      {"stable", bools(c.stable)},
+                      {"physical", bools(c.physical)}});
+  return {{"band_hz", json::array({order.band_hz[0], order.band_hz[1]})},
+          {"chosen", order.chosen_modes},
+          {"rigid_rank", order.rigid_rank},
+          {"rule", order.rule},
+          {"decision", order.decision},
+          {"orders", orders}};
+}
+
+AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecord>& records,
+                             const std::string& title) {
+  AutoDocuments out;
+  const RecordedValidation val = validation_of(res, records, title);
+  out.validation = val.summary;
+  out.data = val.data;
+  json& S = out.summary;
+  S["rigid_rank"] = res.p1.report.rigid_rank;
+  S["modes"] = res.order.chosen_modes;
+  S["modes_hz"] = modes_json(res.p2.report.modes, "freq_hz");
+  S["modes_damping"] = modes_json(res.p2.report.modes, "damping");
+  S["noise_m"] = to_json(res.noise_m);
+  S["noise_source"] = res.noise_source;
+  S["observers"]["P1"] = observer_summary(res.r_p1, res.observer_p1);
+  S["observers"]["P2"] = observer_summary(res.r_p2, res.observer_p2);
+  S["observers"]["P2"]["modes"] = static_cast<Index>(res.p2.report.modes.size());
+  S["order_search"] = {{"decision", res.order.decision}, {"rule", res.order.rule}};
+  S["frf"] = {{"records", res.frf_records},
+              {"lines", res.frf.frf.num_frequencies()},
+              {"periods", res.frf.periods},
+              {"fs_hz", res.frf.fs_hz}};
+  S["records"] = val.summary.value("records", json::object());
+  if (val.summary.contains("d_to_ez")) S["d_to_ez"] = val.summary["d_to_ez"];
+  S["warnings"] = res.warnings;
+  // Report data: the stabilization diagram, the noise, the measured trade-off.
+  json& D = out.data;
+  D["stabilization"] = order_search_json(res.order);
+  json ch = json::array();
+  for (const Channel& c : res.p1.model.system().outputs())
+    if (c.group == "y") ch.push_back(c.name);
+  D["noise"] = {{"channels", ch}, {"sigma_m", to_json(res.noise_m)}, {"source", res.noise_source}};
+  if (res.frf.noise_band_hz.size() == 2)
+    D["noise"]["band_hz"] = to_json(res.frf.noise_band_hz);
+  D["tradeoff_measured"] = {{"records", res.r_p1.records},
+                            {"rb", {{"rms_ez", rb_criterion(res, res.r_p1.records)}}},
+                            {"P1", rselection_json(res.r_p1)},
+                            {"P2", rselection_json(res.r_p2)}};
+  S["rb_criterion_rms_ez"] = D["tradeoff_measured"]["rb"]["rms_ez"];
+  return out;
+}
+
+void write_auto_outputs(const std::filesystem::path& dir, const AutoResult& res,
+                        const AutoDocuments& doc) {
+  // The report is rendered first: it is the step most likely to refuse its input.
+  const std::string html = render_report(doc.data);
+  save_frf(dir / "frf.json", res.frf);
+  save_model(dir / "p1.json", res.p1.model, &res.p1.report);
+  save_model(dir / "p2.json", res.p2.model, &res.p2.report, &res.order);
+  save_observer(dir / "observer_p1.json", res.observer_p1, observer_channels(res.p1.model));
+  save_observer(dir / "observer_p2.json", res.observer_p2, observer_channels(res.p2.model));
+  write_file_atomic(dir / "validation.json", doc.validation.dump(2) + "\n");
+  write_file_atomic(dir / "report.html", html);
+  json summary = doc.summary;
+  write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
+}
+
+}  // namespace poise

@@ -1,0 +1,237 @@
+// The measured-data pipeline: records → FRF → P1, P2 (order and rank from the data) →
+// observers (noise and r from the records) → validation. See include/poise/pipeline/auto.h.
+#include "poise/pipeline/auto.h"
+
+#include <cmath>
+#include <set>
+
+#include "poise/core/error.h"
+#include "poise/core/format.h"
+
+namespace poise {
+namespace {
+
+using Progress = std::function<void(const std::string&)>;
+
+// Step 1a: the FRF set, the first periodic record that excites each input of [u; d].
+std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records) {
+  POISE_THROW_UNLESS(!records.empty(), "auto: no records");
+  const TimeRecord& r0 = records.front().record;
+  const Index m = r0.u.cols() + r0.d.cols();
+  std::vector<const NamedRecord*> set(static_cast<size_t>(m), nullptr);
+  for (const NamedRecord& nr : records) {
+    const TimeRecord& r = nr.record;
+    if (r.period <= 0 || !r.excited || *r.excited < 0 || *r.excited >= m) continue;
+    if (!set[static_cast<size_t>(*r.excited)]) set[static_cast<size_t>(*r.excited)] = &nr;
+  }
+  for (Index e = 0; e < m; ++e)
+    POISE_THROW_UNLESS(set[static_cast<size_t>(e)],
+                       "auto: no periodic record excites input " + std::to_string(e) +
+                           " of [u; d] (" + std::to_string(m) +
+                           " inputs; each needs one record with `period` > 0 and `excited`)");
+  return set;
+}
+
+// Step 3: σ per sensor and R's shape.
+void choose_noise(const AutoOptions& o, AutoResult& res) {
+  const Index ny = res.p1.model.ny();
+  if (o.noise_m.size() > 0) {
+    POISE_THROW_UNLESS(o.noise_m.size() == ny, "auto: noise_m: expected " + std::to_string(ny) +
+                                                   " values (one per sensor), got " +
+                                                   std::to_string(o.noise_m.size()));
+    res.noise_m = o.noise_m;
+    res.noise_source = "given";
+  } else {
+    POISE_THROW_UNLESS(res.frf.output_noise_std.size() >= ny,
+                       "auto: the records give no noise estimate (need ≥ 2 periods after the "
+                       "transient); give the sensor noise σ instead");
+    res.noise_m = res.frf.output_noise_std.head(ny);
+    res.noise_source = "records";
+  }
+  for (Index i = 0; i < ny; ++i)
+    POISE_THROW_UNLESS(std::isfinite(res.noise_m(i)) && res.noise_m(i) > 0.0,
+                       "auto: sensor noise σ of y channel " + std::to_string(i) +
+                           " is not positive (" + format_number(res.noise_m(i)) +
+                           "): a noise-free sensor cannot shape R; give σ per sensor");
+  const Vector var = res.noise_m.cwiseAbs2();
+  res.noise_shape = var / var.mean();
+}
+
+Vector r_grid(double r0, const AutoOptions& o) {
+  const Index n = static_cast<Index>(std::llround(2.0 * o.r_decades * o.r_points_per_decade)) + 1;
+  Vector r(n);
+  for (Index i = 0; i < n; ++i)
+    r(i) = r0 * std::pow(10.0, -o.r_decades + 2.0 * o.r_decades * double(i) / double(n - 1));
+  return r;
+}
+
+ObserverTuning tuning_for(const ObserverTuning& base, const Vector& shape, double r) {
+  ObserverTuning t = base;
+  t.r = r;
+  t.R = r * Matrix(shape.asDiagonal());
+  return t;
+}
+
+// Step 5b: |d → e_ẑ| from the first periodic record that excites d and has z.
+void d_response(const std::vector<NamedRecord>& records, const AutoOptions& o, AutoResult& res) {
+  for (size_t i = 0; i < records.size(); ++i) {
+    const TimeRecord& r = records[i].record;
+    const TimeDomainRun& run = res.runs[i];
+    if (r.period <= 0 || !r.excited || *r.excited < r.u.cols() || !run.has_z || !run.has_d)
+      continue;
+    if (r.num_samples() / r.period - o.frf.transient_periods < 2) continue;
+    res.d_to_ez = disturbance_error_response_recorded(run, o.frf.transient_periods, o.frf.level);
+    res.d_to_ez_record = records[i].name;
+    return;
+  }
+}
+
+}  // namespace
+
+void AutoOptions::validate() const {
+  frf.validate();
+  order.validate();
+  POISE_THROW_UNLESS(!modes || (*modes >= 1 && *modes <= 30),
+                     "auto: modes: expected 1 … 30, got " + std::to_string(modes.value_or(0)));
+  POISE_THROW_UNLESS(!rigid_rank || *rigid_rank >= 0, "auto: rigid_rank: expected ≥ 0");
+  POISE_THROW_UNLESS(!r || (std::isfinite(*r) && *r > 0.0),
+                     "auto: r: expected > 0 (m²·s), got " + format_number(r.value_or(0)));
+  POISE_THROW_UNLESS(r_decades > 0.0 && r_decades <= 12.0,
+                     "auto: r_decades: expected in (0, 12], got " + format_number(r_decades));
+  POISE_THROW_UNLESS(r_points_per_decade >= 1 && r_points_per_decade <= 20,
+                     "auto: r_points_per_decade: expected 1 … 20, got " +
+                         std::to_string(r_points_per_decade));
+  POISE_THROW_UNLESS(q > 0.0 && q_s >= 0.0, "auto: expected q > 0 and q_s ≥ 0");
+  POISE_THROW_UNLESS(transient_s >= 0.0 && window_s > 0.0,
+                     "auto: expected transient_s ≥ 0 and window_s > 0");
+  for (Index i = 0; i < noise_m.size(); ++i)
+    POISE_THROW_UNLESS(std::isfinite(noise_m(i)) && noise_m(i) > 0.0,
+                       "auto: noise_m: entry " + std::to_string(i) + " must be > 0");
+}
+
+RSelection select_r_from_records(const StandardPlant& model, const DisturbanceModel& dm,
+                                 const ObserverTuning& base, const Vector& noise_shape,
+                                 const Vector& r_values,
+                                 const std::vector<const NamedRecord*>& scored, double ts,
+                                 Index transient, Index window) {
+  POISE_THROW_UNLESS(!scored.empty(), "auto: no record has z (the identification sensor at the "
+                                      "POI): r cannot be chosen from the records; give r");
+  RSelection sel;
+  for (const NamedRecord* nr : scored) sel.records.push_back(nr->name);
+  double best = INFINITY;
+  Index best_i = -1;
+  for (Index i = 0; i < r_values.size(); ++i) {
+    RScorePoint pt;
+    pt.r = r_values(i);
+    const ObserverDesign d = design_observer(model, dm, tuning_for(base, noise_shape, pt.r), ts);
+    pt.ok = d.ok();
+    pt.message = d.message;
+    if (pt.ok) {
+      double sum2 = 0.0, count = 0.0;
+      for (const NamedRecord* nr : scored) {
+        const TimeDomainRun run =
+            estimate_record(nr->record, nr->name, Matrix(), {&d}, {"observer"}, transient, window);
+        const double n = static_cast<double>(nr->record.num_samples() - transient);
+        const double rms = run.metrics[0].rms_ez;
+        pt.record_rms_ez.push_back(rms);
+        sum2 += rms * rms * n;
+        count += n;
+      }
+      pt.rms_ez = std::sqrt(sum2 / count);
+      if (!std::isfinite(pt.rms_ez)) pt.ok = false;
+    }
+    if (pt.ok && pt.rms_ez < best) best = pt.rms_ez, best_i = i;
+    sel.points.push_back(std::move(pt));
+  }
+  POISE_THROW_UNLESS(best_i >= 0, "auto: no r of the grid gave a successful observer design (" +
+                                      sel.points.front().message + ")");
+  sel.r = r_values(best_i);
+  sel.at_edge = best_i == 0 || best_i == r_values.size() - 1;
+  if (sel.at_edge)
+    sel.warning = "r = " + format_number(sel.r, 3) + " m²·s lies on the " +
+                  (best_i == 0 ? "lower" : "upper") + " edge of the grid " +
+                  format_number(r_values(0), 3) + " … " +
+                  format_number(r_values(r_values.size() - 1), 3) +
+                  ": the optimum may lie beyond it (widen the grid)";
+  return sel;
+}
+
+AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& o,
+                    const Progress& progress) {
+  o.validate();
+  const auto say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  AutoResult res;
+  // 1. FRF.
+  say("estimating the FRF with 95 % bounds");
+  std::vector<TimeRecord> frf_records;
+  for (const NamedRecord* nr : frf_set(records)) {
+    frf_records.push_back(nr->record);
+    res.frf_records.push_back(nr->name);
+  }
+  res.frf = estimate_frf(frf_records, o.frf);
+  res.warnings = res.frf.warnings;
+  // 2. Models.
+  say("fitting models of 0 … " + std::to_string(o.modes.value_or(o.order.max_modes) + 1) +
+      " modes (rank and order from the data)");
+  OrderSearchOptions so = o.order;
+  so.fit.rigid_rank = o.rigid_rank;
+  if (o.modes) so.max_modes = *o.modes;
+  res.order = select_model_order(res.frf, so);
+  if (o.modes) res.order.chosen_modes = *o.modes;
+  res.p1 = res.order.fits.front();
+  const Index k2 = std::max<Index>(1, res.order.chosen_modes);
+  res.p2 = res.order.fits[static_cast<size_t>(k2)];
+  if (res.order.chosen_modes == 0)
+    res.warnings.push_back("the data show no resonant mode (" + res.order.decision +
+                           "); P2 is the one-mode fit");
+  // 3. Noise.
+  say("sensor noise and the shape of R");
+  choose_noise(o, res);
+  const double ts = 1.0 / res.frf.fs_hz;
+  const DisturbanceModel dm = o.disturbance.Aa.size() || o.disturbance.Ca.size()
+                                  ? o.disturbance
+                                  : DisturbanceModel::integrator(res.p1.model.nd());
+  ObserverTuning base;
+  base.q = o.q;
+  base.q_s = o.q_s;
+  // 4. r from the records.
+  say("choosing r on the records");
+  const double fs = res.frf.fs_hz;
+  const Index window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * fs)));
+  const Index period = frf_records.front().period;
+  const Index transient = std::max<Index>(static_cast<Index>(std::llround(o.transient_s * fs)),
+                                          o.frf.transient_periods * period);
+  std::vector<const NamedRecord*> scored;
+  for (const NamedRecord& nr : records)
+    if (nr.record.z.cols() > 0 && nr.record.num_samples() > transient + window)
+      scored.push_back(&nr);
+  const double r0 = res.noise_shape.size() ? res.noise_m.cwiseAbs2().mean() * ts : 0.0;
+  const Vector grid = o.r ? Vector::Constant(1, *o.r) : r_grid(r0, o);
+  res.r_p1 = select_r_from_records(res.p1.model, dm, base, res.noise_shape, grid, scored, ts,
+                                   transient, window);
+  res.r_p2 = select_r_from_records(res.p2.model, dm, base, res.noise_shape, grid, scored, ts,
+                                   transient, window);
+  res.r_p1.r_noise_matched = res.r_p2.r_noise_matched = r0;
+  for (const RSelection* s : {&res.r_p1, &res.r_p2})
+    if (!o.r && s->at_edge) res.warnings.push_back((s == &res.r_p1 ? "P1: " : "P2: ") + s->warning);
+  // The observers at the chosen r.
+  say("designing the observers");
+  res.observer_p1 = observer(res.p1.model, dm, tuning_for(base, res.noise_shape, res.r_p1.r), ts);
+  res.observer_p2 = observer(res.p2.model, dm, tuning_for(base, res.noise_shape, res.r_p2.r), ts);
+  // 5. Validation.
+  say("validating ẑ_RB, P1 and P2 on the records");
+  res.T = rigid_body_map(res.p1.model);
+  const std::vector<const ObserverDesign*> obs = {&res.observer_p1, &res.observer_p2};
+  const std::vector<std::string> names = {"P1", "P2"};
+  for (const NamedRecord& nr : records) {
+    const Index N = nr.record.num_samples();
+    const Index tr = std::min(transient, std::max<Index>(0, N - window));
+    res.runs.push_back(estimate_record(nr.record, nr.name, res.T, obs, names, tr, window));
+  }
+  d_response(records, o, res);
+  return res;
+}
+
+}  // namespace poise
