@@ -20,7 +20,20 @@ namespace poise::python {
 namespace {
 
 // np.atleast_2d(np.asarray(x, float)) with a clear error for complex or non-numeric input.
+// A 2-D float64 ndarray (the common case) is copied straight from its buffer, whatever its
+// strides, without the numpy calls of the general route (they cost more than a small solve).
 Matrix as_matrix(const py::handle& obj, const char* name) {
+  if (py::array_t<double>::check_(obj)) {
+    const auto arr = py::reinterpret_borrow<py::array>(obj);
+    constexpr auto kItem = static_cast<py::ssize_t>(sizeof(double));
+    if (arr.ndim() == 2 && arr.strides(0) > 0 && arr.strides(1) > 0 &&
+        arr.strides(0) % kItem == 0 && arr.strides(1) % kItem == 0) {
+      using Strides = Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>;
+      return Eigen::Map<const Matrix, 0, Strides>(
+          static_cast<const double*>(arr.data()), arr.shape(0), arr.shape(1),
+          Strides(arr.strides(1) / kItem, arr.strides(0) / kItem));
+    }
+  }
   py::module_ np = py::module_::import("numpy");
   py::array arr = np.attr("asarray")(obj);
   const char kind = arr.dtype().kind();
@@ -148,8 +161,8 @@ EstimatorArgs estimator_args(const char* fname, const py::args& args, const py::
 }
 
 // X of a successful solve; otherwise NotStabilizableError or RiccatiError naming @p who.
-Matrix x_or_throw(const char* who, const RiccatiResult& res) {
-  if (res.ok()) return res.X;
+Matrix x_or_throw(const char* who, RiccatiResult&& res) {
+  if (res.ok()) return std::move(res.X);
   const std::string msg = std::string(who) + ": " + to_string(res.status) + ": " + res.message;
   if (res.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
   throw RiccatiError(msg);
@@ -232,7 +245,7 @@ void bind_linalg(py::module_& m) {
           py::gil_scoped_release release;
           res = solve_care(A, B, Q, R, E, S, make_options(balanced, true, 5));
         }
-        return x_or_throw("solve_continuous_are", res);
+        return x_or_throw("solve_continuous_are", std::move(res));
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,
@@ -251,7 +264,7 @@ void bind_linalg(py::module_& m) {
           py::gil_scoped_release release;
           res = solve_dare(A, B, Q, R, E, S, make_options(balanced, true, 5));
         }
-        return x_or_throw("solve_discrete_are", res);
+        return x_or_throw("solve_discrete_are", std::move(res));
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,

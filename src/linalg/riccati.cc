@@ -19,6 +19,9 @@
 // [8] W.-W. Lin, S.-F. Xu, "Convergence analysis of structure-preserving doubling algorithms
 //     for Riccati-type matrix equations", SIAM J. Matrix Anal. Appl. 28(1), 26–39, 2006.
 //     doi:10.1137/040617650
+// [9] N. J. Higham, "Functions of Matrices: Theory and Computation", SIAM, 2008, ch. 5 (the
+//     matrix sign function: Newton's method, its scaling and termination).
+//     doi:10.1137/1.9780898717778
 //
 // Steps (continuous and discrete share everything but the pencil and the selection):
 //  1. validate; R = L Lᵀ (Cholesky) and B ← B L⁻ᵀ, S ← S L⁻ᵀ, R ← I (normalization);
@@ -39,6 +42,7 @@
 #include <sstream>
 #include <vector>
 
+#include "gauss_jordan.h"
 #include "lapack.h"
 #include "poise/linalg/lyapunov.h"
 #include "poise/linalg/riccati.h"
@@ -268,28 +272,17 @@ RiccatiResult fail(RiccatiStatus status, std::string message) {
   return r;
 }
 
-// Verification and refinement of a candidate X (user coordinates), shared by the fast and the
-// QZ paths: gain, Newton refinement in the scaled coordinates t, closed-loop poles, strict
-// stability, the relative residual and the status.
-RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rcond,
-                     const RiccatiOptions& options) {
-  const Kind kind = p.kind;
-  const char* region = kind == Kind::kContinuous ? "imaginary axis" : "unit circle";
-  RiccatiResult res;
-  res.rcond = rcond;
-  Evaluation ev = evaluate(p, X);
-  if (!ev.gain_ok) {
-    return fail(RiccatiStatus::kSingularR,
-                kind == Kind::kContinuous
-                    ? "the gain could not be formed (R singular to working precision)"
-                    : "R + BᵀXB is not positive definite: singular to working precision");
-  }
-  for (int step = 0; step < options.newton_steps; ++step) {
-    // At the rounding level of the residual itself a step buys nothing (and costs a Schur
-    // form); steps stop as soon as one fails to halve the residual.
+// Newton (Kleinman / Hewer) refinement [4], [5] in correction form: X ← X + Δ with Δ from
+// correct(ev, Δ), the solution of the equation linearized at X (newton_correction). Steps are
+// taken while the relative residual is above kNewtonThreshold (at the rounding level of the
+// residual itself a step buys nothing), kept only when they lower it, and stop after the first
+// that does not halve it or when a correction fails. X and its evaluation ev are updated in place.
+template <class Correction>
+void refine(const Problem& p, int max_steps, Correction&& correct, Matrix& X, Evaluation& ev) {
+  for (int step = 0; step < max_steps; ++step) {
     if (ev.residual <= kNewtonThreshold) break;
     Matrix Delta;
-    if (!newton_correction(p, ev, tscale, Delta)) break;
+    if (!correct(ev, Delta)) break;
     Matrix X1 = X + Delta;
     X1 = 0.5 * (X1 + X1.transpose()).eval();
     Evaluation ev1 = evaluate(p, X1);
@@ -299,7 +292,23 @@ RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rc
     ev = std::move(ev1);
     if (stagnating) break;
   }
+}
 
+RiccatiResult singular_gain_failure(Kind kind) {
+  return fail(RiccatiStatus::kSingularR,
+              kind == Kind::kContinuous
+                  ? "the gain could not be formed (R singular to working precision)"
+                  : "R + BᵀXB is not positive definite: singular to working precision");
+}
+
+// Verification of a refined X (user coordinates) with its evaluation ev, shared by the fast and
+// the QZ paths: closed-loop poles, strict stability, the relative residual and the status.
+RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
+                     const RiccatiOptions& options) {
+  const Kind kind = p.kind;
+  const char* region = kind == Kind::kContinuous ? "imaginary axis" : "unit circle";
+  RiccatiResult res;
+  res.rcond = rcond;
   int einfo = 0;
   res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
   if (einfo != 0) {
@@ -344,6 +353,19 @@ RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rc
   return res;
 }
 
+// Verification and refinement of a candidate X (user coordinates) of the QZ path: gain, Newton
+// refinement by Bartels–Stewart in the scaled coordinates t, then verify().
+RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rcond,
+                     const RiccatiOptions& options) {
+  Evaluation ev = evaluate(p, X);
+  if (!ev.gain_ok) return singular_gain_failure(p.kind);
+  refine(
+      p, options.newton_steps,
+      [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, tscale, Delta); },
+      X, ev);
+  return verify(p, std::move(X), std::move(ev), rcond, options);
+}
+
 // ---- Fast path: the standard (2n) Hamiltonian / symplectic form, no QZ --------------------
 // With E = I and R normalized to the identity (R = LLᵀ well conditioned, see solve_are) the
 // cross term is removed as usual, Â = A − B̄S̄ᵀ, Q̂ = Q − S̄S̄ᵀ, G = B̄B̄ᵀ, and
@@ -380,49 +402,95 @@ StandardForm standard_form(const Matrix& A, const Matrix& Bn, const Matrix& Q, c
   return f;
 }
 
-// CARE by the matrix sign function [6], [7]: Z₀ = H = [Â −G; −Q̂ −Âᵀ],
-// Z_{k+1} = (Z_k/c_k + c_k Z_k⁻¹)/2 with the determinantal scaling c_k = |det Z_k|^{1/2n} of [7]
-// while far from convergence. sign(H) = S has eigenvalue −1 on the stable invariant subspace
-// span[I; X], so (S + I)[I; X] = 0, i.e. [S12; S22 + I] X = −[S11 + I; S21] (2n×n, least
-// squares by Householder QR, [6] eq. (4.2)).
-bool care_sign_function(const StandardForm& f, Matrix& X) {
-  const Index n = f.A.rows(), N = 2 * n;
-  Matrix Z(N, N);
-  Z << f.A, -f.G, -f.Q, -f.A.transpose();
-  double prev = std::numeric_limits<double>::infinity();
-  bool scale = true, converged = false;
-  for (int k = 0; k < kMaxFastIterations; ++k) {
-    const Eigen::PartialPivLU<Matrix> lu(Z);
-    const Matrix Zi = lu.inverse();
-    if (!Zi.allFinite()) return false;
-    double c = 1.0;
-    if (scale) {
-      // |det Z|^{1/N} from the LU diagonal, in logarithms (det over/underflows).
-      double logdet = 0.0;
-      for (Index i = 0; i < N; ++i) logdet += std::log(std::abs(lu.matrixLU()(i, i)));
-      c = std::exp(logdet / static_cast<double>(N));
-      if (!(c > 0.0) || !std::isfinite(c)) return false;
-    }
-    Matrix Zn = (0.5 / c) * Z + (0.5 * c) * Zi;
-    const double delta = (Zn - Z).lpNorm<1>() / Zn.lpNorm<1>();
-    Z = std::move(Zn);
-    if (!std::isfinite(delta)) return false;
-    if (delta < 1e-2) scale = false;  // near convergence the scaling only slows it down
-    // Quadratic convergence: stop at the rounding level, or as soon as the change stops
-    // decreasing once it is small (rounding noise).
-    if (delta <= 10.0 * static_cast<double>(N) * kEps || (delta < 1e-8 && delta >= prev)) {
-      converged = true;
-      break;
-    }
-    prev = delta;
-  }
-  if (!converged) return false;
+// The scaled Newton iteration of the CARE sign function, recorded so that the Newton
+// correction of its solution can replay it (sign_lyapunov_correction): the scalings c_k and the first block
+// row [(Z_k⁻¹)₁₁ (Z_k⁻¹)₁₂] (n×2n) of every inverse.
+struct SignIteration {
+  std::vector<double> scale;
+  std::vector<Matrix> inverse_top;
+};
+
+// X from sign(H) = S: S has eigenvalue −1 on the stable invariant subspace span[I; X], so
+// (S + I)[I; X] = 0, i.e. [S12; S22 + I] X = −[S11 + I; S21] (2n×n, least squares by
+// Householder QR, [6] eq. (4.2)).
+bool solution_from_sign(const Matrix& S, Matrix& X) {
+  const Index n = S.rows() / 2, N = 2 * n;
   Matrix M(N, n), rhs(N, n);
-  M << Z.topRightCorner(n, n), Z.bottomRightCorner(n, n) + Matrix::Identity(n, n);
-  rhs << Z.topLeftCorner(n, n) + Matrix::Identity(n, n), Z.bottomLeftCorner(n, n);
+  M << S.topRightCorner(n, n), S.bottomRightCorner(n, n) + Matrix::Identity(n, n);
+  rhs << S.topLeftCorner(n, n) + Matrix::Identity(n, n), S.bottomLeftCorner(n, n);
   X = M.householderQr().solve(-rhs);
   X = 0.5 * (X + X.transpose()).eval();
   return X.allFinite();
+}
+
+// CARE by the matrix sign function [6], [7]: Z₀ = H = [Â −G; −Q̂ −Âᵀ],
+// Z_{k+1} = (Z_k/c_k + c_k Z_k⁻¹)/2 with the determinantal scaling c_k = |det Z_k|^{1/2n} of [7]
+// while far from convergence (relative change above 1e-2), then c_k = 1. Stops when the
+// relative change δ_k = ‖Z_{k+1} − Z_k‖/‖Z_{k+1}‖ reaches the rounding level τ = 10·2n·eps,
+// stops decreasing below 1e-8, or, for an unscaled step, when the error it leaves is below τ:
+// Z_{k+1} − S = ½ Z_k⁻¹ (Z_k − S)² [9] with ‖Z_k − S‖ ≈ ‖Z_{k+1} − Z_k‖ gives the estimate
+// ½‖Z_k⁻¹‖‖Z_{k+1}‖δ_k² of the relative error of Z_{k+1} (the termination test of [9], which
+// saves the last, confirming, inversion). Norms are entrywise 1-norms (submultiplicative).
+// The inversions, the bulk of the work, are in-place Gauss–Jordan eliminations
+// (gauss_jordan.h), which also give log |det Z_k|.
+bool care_sign_function(const StandardForm& f, Matrix& X, SignIteration& record) {
+  const Index n = f.A.rows(), N = 2 * n;
+  const double tol = 10.0 * static_cast<double>(N) * kEps;
+  Matrix Z(N, N), Zi(N, N), Zn(N, N);
+  Z << f.A, -f.G, -f.Q, -f.A.transpose();
+  detail::GaussJordanWorkspace ws;
+  double prev = std::numeric_limits<double>::infinity();
+  bool scale = true;
+  for (int k = 0; k < kMaxFastIterations; ++k) {
+    Zi = Z;
+    double log_abs_det = 0.0;
+    if (!detail::invert_gauss_jordan(Zi, ws, &log_abs_det)) return false;
+    // |det Z|^{1/N} in logarithms (det over/underflows).
+    const double c = scale ? std::exp(log_abs_det / static_cast<double>(N)) : 1.0;
+    if (!(c > 0.0) || !std::isfinite(c)) return false;
+    Zn = (0.5 / c) * Z + (0.5 * c) * Zi;
+    const double zn_norm = Zn.lpNorm<1>();
+    const double delta = (Zn - Z).lpNorm<1>() / zn_norm;
+    if (!std::isfinite(delta)) return false;
+    record.scale.push_back(c);
+    record.inverse_top.push_back(Zi.topRows(n));
+    Z.swap(Zn);
+    const bool converged =
+        delta <= tol || (delta < 1e-8 && delta >= prev) ||
+        (c == 1.0 && 0.5 * Zi.lpNorm<1>() * zn_norm * delta * delta <= tol);
+    if (converged) return solution_from_sign(Z, X);
+    if (delta < 1e-2) scale = false;  // near convergence the scaling only slows it down
+    prev = delta;
+  }
+  return false;
+}
+
+// The Newton correction of the sign-function solution X: Acᵀ Δ + Δ Ac = −Res with
+// Ac = Â − GX, solved by replaying the recorded iteration instead of a Schur form.
+// With T = [I 0; X I], T⁻¹HT = [Ac −G; −Res(X) −Acᵀ] is block upper triangular up to the
+// residual, so T⁻¹Z_kT is (up to it) the sign iteration of that matrix, whose (1,1) blocks P_k
+// are the sign iteration of Ac with the same scalings (|det Z_k| = |det P_k|²). Hence
+//   P_k⁻¹ = [I 0] Z_k⁻¹ [I; X] = (Z_k⁻¹)₁₁ + (Z_k⁻¹)₁₂ X.
+// The Lyapunov equation is the (1,2) block of sign([Acᵀ R; 0 −Ac]) = [−I 2Δ; 0 I] [6], whose
+// Newton iteration with the same P_k and c_k is
+//   R₀ = Res,  R_{k+1} = (R_k/c_k + c_k P_k⁻ᵀ R_k P_k⁻¹)/2,  Δ = R_∞/2,
+// three n×n products a step (P_k⁻¹ is formed at the current X, so that the step is a Newton
+// step; the Z_k carry the error of the first X, which only slows the refinement down).
+bool sign_lyapunov_correction(const SignIteration& record, const Matrix& X, const Matrix& Res,
+                              Matrix& Delta) {
+  const Index n = X.rows();
+  Matrix R = Res, P(n, n), RP(n, n);
+  for (std::size_t k = 0; k < record.scale.size(); ++k) {
+    const double c = record.scale[k];
+    const Matrix& top = record.inverse_top[k];
+    P = top.leftCols(n);
+    P.noalias() += top.rightCols(n) * X;
+    RP.noalias() = R * P;
+    R *= 0.5 / c;
+    R.noalias() += (0.5 * c) * (P.transpose() * RP);
+  }
+  Delta = 0.25 * (R + R.transpose());
+  return Delta.allFinite();
 }
 
 // DARE by the structure-preserving doubling algorithm [8]: A₀ = Â, G₀ = G, H₀ = Q̂,
@@ -470,6 +538,47 @@ double basis_rcond(const Matrix& X) {
   const double lmin = es.eigenvalues().cwiseAbs().minCoeff();
   const double lmax = es.eigenvalues().cwiseAbs().maxCoeff();
   return std::sqrt((1.0 + lmin * lmin) / (1.0 + lmax * lmax));
+}
+
+// The fast path (see above): a candidate X from the standard-form iteration, refined and
+// verified; std::nullopt unless the result is a success with a relative residual of at most
+// kFastAcceptResidual. The CARE candidate is refined first by the replayed Newton correction
+// (sign_lyapunov_correction, products only); only if that leaves the residual above kFastAcceptResidual do
+// Bartels–Stewart steps (a Schur form each) follow, as on the QZ path.
+std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
+                                        const RiccatiOptions& options) {
+  const Vector ones = Vector::Ones(p.n);
+  Matrix X;
+  if (p.kind == Kind::kDiscrete) {
+    if (!dare_doubling(f, X)) return std::nullopt;
+    RiccatiResult r = finish(p, std::move(X), ones, 0.0, options);
+    if (!r.ok() || !(r.residual <= kFastAcceptResidual)) return std::nullopt;
+    r.method = RiccatiMethod::kDoubling;
+    r.rcond = basis_rcond(r.X);
+    return r;
+  }
+  SignIteration record;
+  if (!care_sign_function(f, X, record)) return std::nullopt;
+  Evaluation ev = evaluate(p, X);
+  if (!ev.gain_ok) return std::nullopt;
+  refine(
+      p, options.newton_steps,
+      [&](const Evaluation& e, Matrix& Delta) {
+        return sign_lyapunov_correction(record, X, e.residual_matrix, Delta);
+      },
+      X, ev);
+  if (!(ev.residual <= kFastAcceptResidual)) {
+    refine(
+        p, options.newton_steps,
+        [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, ones, Delta); },
+        X, ev);
+  }
+  if (!(ev.residual <= kFastAcceptResidual)) return std::nullopt;
+  RiccatiResult r = verify(p, std::move(X), std::move(ev), 0.0, options);
+  if (!r.ok()) return std::nullopt;
+  r.method = RiccatiMethod::kSignFunction;
+  r.rcond = basis_rcond(r.X);
+  return r;
 }
 
 RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
@@ -553,18 +662,7 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
   // failure statuses) is decided by the QZ path below.
   if (options.fast_path && !E && normalize) {
     const StandardForm f = standard_form(A, Bn, Q, S ? &Sn : nullptr);
-    Matrix X;
-    const bool found =
-        kind == Kind::kContinuous ? care_sign_function(f, X) : dare_doubling(f, X);
-    if (found) {
-      RiccatiResult r = finish(p, std::move(X), Vector::Ones(n), 0.0, options);
-      if (r.ok() && r.residual <= kFastAcceptResidual) {
-        r.rcond = basis_rcond(r.X);
-        r.method = kind == Kind::kContinuous ? RiccatiMethod::kSignFunction
-                                             : RiccatiMethod::kDoubling;
-        return r;
-      }
-    }
+    if (std::optional<RiccatiResult> r = solve_fast(p, f, options)) return std::move(*r);
   }
 
   // ---- 2. Extended pencil, [1] eq. (9) / [2] -------------------------------------------

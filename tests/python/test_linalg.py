@@ -137,6 +137,28 @@ def test_scipy_argument_forms():
                                [[2, 1], [1, 2]], rtol=1e-14)
 
 
+def test_array_layouts_give_the_same_solution():
+    # float64 arrays are read straight from their buffers: C and Fortran order, strided views,
+    # negative strides, read-only and integer input must all mean the same matrices.
+    rng = np.random.default_rng(3)
+    n, m = 6, 2
+    a, b = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+    q, r = np.eye(n), np.eye(m)
+    x = poise.solve_continuous_are(a, b, q, r)
+    big = np.zeros((2 * n, 3 * n))
+    big[::2, ::3] = a
+    flipped = np.ascontiguousarray(a[::-1, ::-1])[::-1, ::-1]
+    readonly = a.copy()
+    readonly.flags.writeable = False
+    for aa in (np.asfortranarray(a), big[::2, ::3], flipped, readonly, a.T.copy().T):
+        assert np.array_equal(poise.solve_continuous_are(aa, b, q, r), x)
+    bf = np.asfortranarray(b)
+    assert np.array_equal(poise.solve_continuous_are(a, bf, q, r), x)
+    assert np.array_equal(poise.solve_continuous_are(a, b, q.astype(int), r.astype(np.int32)), x)
+    xd = poise.solve_discrete_are(0.3 * a, b, q, r)
+    assert np.array_equal(poise.solve_discrete_are(np.asfortranarray(0.3 * a), b, q, r), xd)
+
+
 # ---------------------------------------------------------------------------------------------
 # Errors.
 
