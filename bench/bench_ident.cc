@@ -1,11 +1,18 @@
 // Benchmarks of the identification layer:
 //  - closed-loop FRF estimation from 10 periods × 10 000 samples of 5 inputs and 8 outputs
 //    (5 SIMO experiments; compare with bench/compare_ident.py, numpy's rfft-based equivalent);
-//  - the P2 fit (rank-3 rigid part + 1 mode) of the default stage's FRF (1–150 Hz, 5×5).
+//  - the P2 fit (rank-3 rigid part + 1 mode) of the default stage's FRF (1–150 Hz, 5×5);
+//  - fits with k = 0 … 6 modes of the same FRF (what the model-order search runs);
+//  - a 3-mode fit of a synthetic 5×4 FRF on 200 lines with covariance (synthetic_modal_frf).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+#include <cstdint>
 #include <random>
+#include <string>
+#include <vector>
 
+#include "poise/core/discretize.h"
 #include "poise/ident/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
@@ -96,6 +103,109 @@ void BM_IdentFitP1_DefaultStage(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_IdentFitP1_DefaultStage)->Arg(10)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// Arg: k. The default options (rank from the data, model-error reweighting); k = 0 is P1.
+void BM_IdentFitModes_DefaultStage(benchmark::State& state) {
+  const auto& est = stage_frf();
+  poise::FitOptions opt;
+  opt.num_modes = state.range(0);
+  int passes = 0;
+  Index rank = 0;
+  for (auto _ : state) {
+    auto res = opt.num_modes == 0 ? poise::fit_rigid_compliance(est, opt) : poise::fit_modal(est, opt);
+    passes = res.report.reweight_passes;
+    rank = res.report.rigid_rank;
+    benchmark::DoNotOptimize(res);
+  }
+  state.counters["passes"] = passes;
+  state.counters["rank"] = static_cast<double>(rank);
+}
+BENCHMARK(BM_IdentFitModes_DefaultStage)->DenseRange(0, 6)->Unit(benchmark::kMillisecond);
+
+// Portable random numbers: 53-bit uniforms from mt19937_64, normals by Box–Muller.
+struct PortableRandom {
+  std::mt19937_64 gen;
+  double uniform() { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
+  double normal() {
+    const double u = uniform(), v = uniform();
+    return std::sqrt(-2.0 * std::log(1.0 - u)) * std::cos(2.0 * M_PI * v);
+  }
+};
+
+std::vector<poise::Channel> channels(const char* a, Index na, const char* b, Index nb) {
+  auto x = poise::make_channels(a, na, a);
+  const auto y = poise::make_channels(b, nb, b);
+  x.insert(x.end(), y.begin(), y.end());
+  return x;
+}
+
+// A synthetic 5×4 FRF (outputs y1..y4, z; inputs u1..u3, d) on the 200 lines 1.5, 3, …, 300 Hz
+// of the ZOH discretization at 3 kHz of a modal model: two rigid-body modes (rank-2 M_inv), a compliance D and three
+// flexible modes at 87, 163 and 241 Hz (ζ = 0.01, 0.015, 0.02), plus circular complex noise of
+// σ_k = 3e-4 · ‖P(f_k)‖_F / √(p·m) per element (seeded), with σ_k² as its covariance. The same
+// case is a unit test (src/ident/fit_test.cc, FitModal.FindsThreeModesOfASynthetic5x4Frf).
+poise::FrfEstimate synthetic_modal_frf() {
+  const Index p = 5, m = 4, K = 200;
+  const double fs_hz = 3000.0;
+  PortableRandom rng{std::mt19937_64(7)};
+  Matrix Cr(p, 2), Br(m, 2);
+  Cr << 1, -0.8, 1, 0.9, 1, 0.1, 1, -0.3, 1, 0.5;
+  Br << 1, -1, 1, 1, 1, 0.3, 0.6, -0.8;
+  const Matrix M = Cr * (poise::Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() *
+                   Br.transpose();
+  Matrix D(p, m);
+  for (Index i = 0; i < D.size(); ++i) D.data()[i] = -2e-9 * (1.0 + rng.uniform());
+  const double f_mode[3] = {87.0, 163.0, 241.0}, zeta[3] = {0.01, 0.015, 0.02};
+  std::vector<poise::FittedMode> modes(3);
+  for (size_t i = 0; i < 3; ++i) {
+    modes[i].freq_hz = f_mode[i];
+    modes[i].damping = zeta[i];
+    modes[i].c = poise::Vector(p);
+    modes[i].b = poise::Vector(m);
+    for (Index j = 0; j < p; ++j) modes[i].c(j) = 2.0 * rng.uniform() - 1.0;
+    for (Index j = 0; j < m; ++j) modes[i].b(j) = 2.0 * rng.uniform() - 1.0;
+  }
+  const poise::Vector f = poise::Vector::LinSpaced(K, 1.5, 300.0);
+  const poise::StandardPlant plant =
+      poise::realize_modal_model(M, 2, D, modes, channels("u", 3, "d", 1), channels("y", 4, "z", 1));
+  // The FRF between the sampled applied input and the sampled output: the ZOH discretization.
+  const poise::FrfData exact =
+      poise::frequency_response(poise::c2d(plant.system(), 1.0 / fs_hz), f);
+  std::vector<poise::CMatrix> G, cov;
+  for (Index k = 0; k < K; ++k) {
+    poise::CMatrix g = exact.at(k);
+    const double sigma = 3e-4 * g.norm() / std::sqrt(static_cast<double>(p * m));
+    for (Index i = 0; i < g.size(); ++i)
+      g.data()[i] += sigma / std::sqrt(2.0) * poise::Complex(rng.normal(), rng.normal());
+    G.push_back(g);
+    cov.push_back(poise::CMatrix::Identity(p * m, p * m) * (sigma * sigma));
+  }
+  poise::FrfEstimate est;
+  est.frf = poise::FrfData(f, G, exact.inputs(), exact.outputs());
+  est.frf.set_covariance(cov);
+  est.periods = 10;
+  est.radius_factor = poise::confidence_radius_factor(est.periods, est.level);
+  est.fs_hz = fs_hz;  // the fit matches the ZOH discretization (FitOptions::sampled_zoh)
+  return est;
+}
+
+// The default options with k = 3; counters: the fitted frequencies.
+void BM_IdentFitModal3_Synthetic5x4(benchmark::State& state) {
+  const poise::FrfEstimate est = synthetic_modal_frf();
+  poise::FitOptions opt;
+  opt.num_modes = 3;
+  poise::FitReport rep;
+  for (auto _ : state) {
+    auto res = poise::fit_modal(est, opt);
+    benchmark::DoNotOptimize(res);
+    rep = std::move(res.report);
+  }
+  for (size_t i = 0; i < rep.modes.size(); ++i)
+    state.counters["f" + std::to_string(i + 1)] = rep.modes[i].freq_hz;
+  state.counters["passes"] = rep.reweight_passes;
+  state.counters["rank"] = static_cast<double>(rep.rigid_rank);
+}
+BENCHMARK(BM_IdentFitModal3_Synthetic5x4)->Unit(benchmark::kMillisecond);
 
 void BM_IdentDesignMultisine_10000(benchmark::State& state) {
   poise::MultisineSpec spec;

@@ -5,12 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <memory>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <numeric>
 #include <sstream>
-
-#include <unsupported/Eigen/NonLinearOptimization>
-#include <unsupported/Eigen/NumericalDiff>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -24,254 +23,547 @@ std::string num(double v) {
   return os.str();
 }
 
-// The data of a fit: the lines used, the (compensated) FRF, the weights.
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2g", v);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The data of a fit.
+
+// The lines used, the (compensated) FRF, the weights.
 struct FitData {
   Index p = 0, m = 0;
   std::vector<Index> lines;      // indices into the FRF
   Vector freq_hz;                // K
-  std::vector<CMatrix> G;        // K matrices p×m (compensated)
+  std::vector<CMatrix> G;        // K matrices p×m
+  CMatrix Gv;                    // K × pm: row k is vec(P̂(f_k))ᵀ (column-major vec)
+  Matrix variance;               // K × pm: var(P̂_ij(f_k)) (empty without covariance)
+  CMatrix phi_fixed;             // K × 2: the basis functions 1/s² and 1 (or their ZOH forms)
+  CVector z;                     // K: s = j2πf, or z = e^{j2πf·ts} with ts > 0
   Vector weight;                 // K
   double ts = 0.0;               // > 0: fit the ZOH discretization
   std::vector<Matrix> bound;     // K (empty without covariance)
   Vector emphasis;               // K: (f_1/f_k)², the low-frequency emphasis of the default weight
   Vector mean_variance;          // K: mean_ij var(P̂_ij(f_k)) (empty without covariance)
   bool reweight = false;         // the default weight with model-error reweighting applies
+  bool has_covariance() const { return variance.size() > 0; }
+  Index num_lines() const { return freq_hz.size(); }
 };
 
-FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
-  opt.validate();
-  const FrfData& frf = est.frf;
-  POISE_THROW_UNLESS(frf.num_frequencies() > 0, "frf: the FRF estimate has no lines");
-  FitData fd;
-  fd.p = frf.num_outputs();
-  fd.m = frf.num_inputs();
-  POISE_THROW_UNLESS(opt.weight.size() == 0 || opt.weight.size() == frf.num_frequencies(),
-                     "FitOptions.weight: expected " + std::to_string(frf.num_frequencies()) +
-                         " entries (one per line), got " + std::to_string(opt.weight.size()));
-  POISE_THROW_UNLESS(!opt.inverse_variance_weight || frf.has_covariance(),
-                     "FitOptions.inverse_variance_weight: the FRF has no covariance");
+std::vector<Index> selected_lines(const FrfData& frf, const FitOptions& opt) {
+  std::vector<Index> lines;
   for (Index k = 0; k < frf.num_frequencies(); ++k) {
     const double f = frf.freq_hz()(k);
     if (f <= 0.0) continue;
     if (opt.f_min_hz > 0.0 && f < opt.f_min_hz) continue;
     if (opt.f_max_hz > 0.0 && f > opt.f_max_hz) continue;
-    fd.lines.push_back(k);
+    lines.push_back(k);
   }
-  const Index K = static_cast<Index>(fd.lines.size());
+  return lines;
+}
+
+// The first-pass weight of line k (FitOptions::weight).
+double first_pass_weight(const FitData& fd, const FitOptions& opt, Index i, Index k) {
+  double w;
+  if (opt.weight.size() > 0) {
+    w = opt.weight(k);
+  } else {
+    // The relative error (the model error is not known yet).
+    const double n2 = fd.G[static_cast<size_t>(i)].squaredNorm();
+    w = n2 > 0.0 ? fd.emphasis(i) / n2 : 0.0;
+  }
+  if (opt.inverse_variance_weight) {
+    const double v = fd.mean_variance(i);
+    w = v > 0.0 ? w / v : 0.0;
+  }
+  return w;
+}
+
+FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
+  opt.validate();
+  const FrfData& frf = est.frf;
+  POISE_THROW_UNLESS(frf.num_frequencies() > 0, "frf: the FRF estimate has no lines");
+  POISE_THROW_UNLESS(opt.weight.size() == 0 || opt.weight.size() == frf.num_frequencies(),
+                     "FitOptions.weight: expected " + std::to_string(frf.num_frequencies()) +
+                         " entries (one per line), got " + std::to_string(opt.weight.size()));
+  POISE_THROW_UNLESS(!opt.inverse_variance_weight || frf.has_covariance(),
+                     "FitOptions.inverse_variance_weight: the FRF has no covariance");
+  FitData fd;
+  fd.p = frf.num_outputs();
+  fd.m = frf.num_inputs();
+  fd.lines = selected_lines(frf, opt);
+  const Index K = static_cast<Index>(fd.lines.size()), pm = fd.p * fd.m;
   POISE_THROW_UNLESS(K >= 2, "FitOptions: fewer than 2 lines with f > 0 in [f_min_hz, f_max_hz]");
+  const bool cov = frf.has_covariance();
+  fd.reweight = opt.weight.size() == 0 && !opt.inverse_variance_weight && cov &&
+                opt.reweight_passes > 0;
+  fd.ts = opt.sampled_zoh && est.fs_hz > 0.0 ? 1.0 / est.fs_hz : 0.0;
   fd.freq_hz.resize(K);
   fd.weight.resize(K);
   fd.emphasis.resize(K);
-  fd.reweight = opt.weight.size() == 0 && !opt.inverse_variance_weight && frf.has_covariance() &&
-                opt.reweight_passes > 0;
-  if (frf.has_covariance()) fd.mean_variance.resize(K);
-  fd.ts = opt.sampled_zoh && est.fs_hz > 0.0 ? 1.0 / est.fs_hz : 0.0;
+  fd.Gv.resize(K, pm);
+  fd.phi_fixed.resize(K, 2);
+  fd.z.resize(K);
+  if (cov) {
+    fd.mean_variance.resize(K);
+    fd.variance.resize(K, pm);
+  }
+  const double f1 = frf.freq_hz()(fd.lines[0]);
   for (Index i = 0; i < K; ++i) {
     const Index k = fd.lines[static_cast<size_t>(i)];
     const double f = frf.freq_hz()(k);
     fd.freq_hz(i) = f;
-    CMatrix g = frf.at(k);
+    const CMatrix& g = frf.at(k);
     require_finite("frf", g);
     fd.G.push_back(g);
-    const double f1 = frf.freq_hz()(fd.lines[0]);
+    fd.Gv.row(i) = g.reshaped().transpose();
     fd.emphasis(i) = (f1 / f) * (f1 / f);
-    if (frf.has_covariance()) fd.mean_variance(i) = frf.variance(k).mean();
-    double w;
-    if (opt.weight.size() > 0) {
-      w = opt.weight(k);
+    if (cov) {
+      const Matrix v = frf.variance(k);
+      fd.variance.row(i) = v.reshaped().transpose();
+      fd.mean_variance(i) = v.mean();
+      fd.bound.push_back(est.bound(k));
+    }
+    // φ_0 = 1/s², φ_1 = 1; ZOH: φ_0 = T²(z+1)/(2(z−1)²) at z = e^{jωT}.
+    fd.phi_fixed(i, 1) = 1.0;
+    if (fd.ts > 0.0) {
+      const Complex z = std::polar(1.0, 2.0 * M_PI * f * fd.ts);
+      fd.z(i) = z;
+      fd.phi_fixed(i, 0) = fd.ts * fd.ts * (z + 1.0) / (2.0 * (z - 1.0) * (z - 1.0));
     } else {
-      // First pass of the default weight: the relative error (the model error is not known yet).
-      const double n2 = g.squaredNorm();
-      w = n2 > 0.0 ? fd.emphasis(i) / n2 : 0.0;
+      const Complex s(0.0, 2.0 * M_PI * f);
+      fd.z(i) = s;
+      fd.phi_fixed(i, 0) = 1.0 / (s * s);
     }
-    if (opt.inverse_variance_weight) {
-      const double v = fd.mean_variance(i);
-      w = v > 0.0 ? w / v : 0.0;
-    }
-    fd.weight(i) = w;
-    if (frf.has_covariance()) fd.bound.push_back(est.bound(k));
+    fd.weight(i) = first_pass_weight(fd, opt, i, k);
   }
   POISE_THROW_UNLESS(fd.weight.maxCoeff() > 0.0, "FitOptions.weight: all weights are zero");
   return fd;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Basis functions and regressors.
+
 struct Pole {
   double w, zeta;  // rad/s, damping ratio
 };
 
-// Regressor basis at s = j2πf: φ_0 = 1/s², φ_1 = 1, φ_{2+i} = 1/(s² + 2ζωs + ω²); with ts > 0
-// their zero-order-hold equivalents at z = e^{j2πf·ts}.
-CVector basis(double f, const std::vector<Pole>& poles, double ts) {
-  CVector phi(2 + static_cast<Index>(poles.size()));
-  phi(1) = 1.0;
-  if (ts <= 0.0) {
-    const Complex s(0.0, 2.0 * M_PI * f);
-    phi(0) = 1.0 / (s * s);
-    for (size_t i = 0; i < poles.size(); ++i)
-      phi(2 + static_cast<Index>(i)) =
-          1.0 / (s * s + 2.0 * poles[i].zeta * poles[i].w * s + poles[i].w * poles[i].w);
-    return phi;
+// The mode basis function at every line, φ(f_k) = 1/(s² + 2ζωs + ω²), or with ts > 0 its ZOH
+// equivalent C (zI − A_d)⁻¹ B_d (ẍ = −ω²x − 2ζωẋ + u, y = x); with @p dphi (K × 2) also its
+// derivatives with respect to ln ω and ln ζ. The ZOH derivatives are exact: the Fréchet
+// derivative of the exponential is a block of the exponential of [[M, dM], [0, M]] (Van Loan,
+// "Computing integrals involving the matrix exponential", IEEE TAC 23(3), 1978,
+// doi:10.1109/TAC.1978.1101743).
+void mode_basis(const FitData& fd, const Pole& pl, CVector& phi, CMatrix* dphi) {
+  const Index K = fd.num_lines();
+  const double w = pl.w, zeta = pl.zeta;
+  phi.resize(K);
+  if (dphi) dphi->resize(K, 2);
+  if (fd.ts <= 0.0) {
+    for (Index k = 0; k < K; ++k) {
+      const Complex s = fd.z(k);
+      const Complex f = 1.0 / (s * s + 2.0 * zeta * w * s + w * w);
+      phi(k) = f;
+      if (dphi) {
+        (*dphi)(k, 0) = -(2.0 * zeta * w * s + 2.0 * w * w) * f * f;  // ∂/∂ln ω
+        (*dphi)(k, 1) = -(2.0 * zeta * w * s) * f * f;                // ∂/∂ln ζ
+      }
+    }
+    return;
   }
-  const Complex z = std::polar(1.0, 2.0 * M_PI * f * ts);
-  phi(0) = ts * ts * (z + 1.0) / (2.0 * (z - 1.0) * (z - 1.0));
-  for (size_t i = 0; i < poles.size(); ++i) {
-    // ZOH of ẍ = −ω²x − 2ζωẋ + u, y = x: the exponential of [[A, B], [0, 0]]·ts.
-    Matrix M = Matrix::Zero(3, 3);
-    M(0, 1) = 1.0;
-    M(1, 0) = -poles[i].w * poles[i].w;
-    M(1, 1) = -2.0 * poles[i].zeta * poles[i].w;
-    M(1, 2) = 1.0;
-    const Matrix E = expm(M * ts);
-    const Eigen::Matrix2cd zA = z * Eigen::Matrix2cd::Identity() - E.topLeftCorner(2, 2).cast<Complex>();
-    const Eigen::Vector2cd x = zA.inverse() * E.topRightCorner(2, 1).cast<Complex>();
-    phi(2 + static_cast<Index>(i)) = x(0);
+  // exp of the 9×9 block matrix [[M, dM_ω, dM_ζ], [0, M, 0], [0, 0, M]]: top row of blocks
+  // (e^M, L(M, dM_ω), L(M, dM_ζ)); M = [[A, B], [0, 0]]·ts.
+  const double T = fd.ts;
+  Matrix X = Matrix::Zero(9, 9);
+  for (Index b = 0; b < 3; ++b) {
+    X(3 * b, 3 * b + 1) = T;
+    X(3 * b + 1, 3 * b) = -w * w * T;
+    X(3 * b + 1, 3 * b + 1) = -2.0 * zeta * w * T;
+    X(3 * b + 1, 3 * b + 2) = T;
+  }
+  X(1, 3) = -2.0 * w * w * T;
+  X(1, 4) = -2.0 * zeta * w * T;
+  X(1, 7) = -2.0 * zeta * w * T;
+  const Matrix E = expm(dphi ? X : Matrix(X.topLeftCorner(3, 3)));
+  const Eigen::Matrix2d Ad = E.block(0, 0, 2, 2);
+  const Eigen::Vector2d Bd = E.block(0, 2, 2, 1);
+  for (Index k = 0; k < K; ++k) {
+    const Complex z = fd.z(k);
+    // (zI − A_d)⁻¹ by the 2×2 adjugate.
+    const Complex a = z - Ad(0, 0), b = -Ad(0, 1), c = -Ad(1, 0), d = z - Ad(1, 1);
+    const Complex det = a * d - b * c;
+    const Eigen::Matrix2cd inv = (Eigen::Matrix2cd() << d, -b, -c, a).finished() / det;
+    const Eigen::Vector2cd x = inv * Bd.cast<Complex>();
+    phi(k) = x(0);
+    if (!dphi) continue;
+    for (Index q = 0; q < 2; ++q) {
+      // dφ = e_1ᵀ (zI − A_d)⁻¹ (dA_d x + dB_d).
+      const Eigen::Matrix2d dA = E.block(0, 3 + 3 * q, 2, 2);
+      const Eigen::Vector2d dB = E.block(0, 5 + 3 * q, 2, 1);
+      const Eigen::Vector2cd rhs = dA.cast<Complex>() * x + dB.cast<Complex>();
+      (*dphi)(k, q) = inv(0, 0) * rhs(0) + inv(0, 1) * rhs(1);
+    }
+  }
+}
+
+// The complex basis Φ (K × (2 + k)): [1/s², 1, modes]; with @p dphi (K × 2k) the derivatives of
+// the mode columns with respect to (ln ω_i, ln ζ_i).
+CMatrix basis_matrix(const FitData& fd, const std::vector<Pole>& poles, CMatrix* dphi) {
+  const Index K = fd.num_lines(), k = static_cast<Index>(poles.size());
+  CMatrix phi(K, 2 + k);
+  phi.leftCols(2) = fd.phi_fixed;
+  if (dphi) dphi->resize(K, 2 * k);
+  CVector col;
+  CMatrix dcol;
+  for (Index i = 0; i < k; ++i) {
+    mode_basis(fd, poles[static_cast<size_t>(i)], col, dphi ? &dcol : nullptr);
+    phi.col(2 + i) = col;
+    if (dphi) dphi->middleCols(2 * i, 2) = dcol;
   }
   return phi;
 }
 
-// The linear step for fixed poles. Rows of Θ (L × p·m): M_inv, D, residues (vec, column-major).
-struct LinearSolution {
-  Matrix theta;        // L × pm
-  Matrix theta_free;   // unconstrained solution
-  double cost = 0.0;   // with the rank constraints (or unconstrained when !constrained)
-  double cost_free = 0.0;
+// Real least-squares rows of a complex K × n matrix X with line weights √w_k: rows 2k and
+// 2k + 1 hold √w_k Re X(k, :) and √w_k Im X(k, :).
+Matrix stacked(const CMatrix& X, const Vector& sw) {
+  Matrix S(2 * X.rows(), X.cols());
+  for (Index k = 0; k < X.rows(); ++k) {
+    S.row(2 * k) = sw(k) * X.row(k).real();
+    S.row(2 * k + 1) = sw(k) * X.row(k).imag();
+  }
+  return S;
+}
+
+// The model at every line, K × pm: Φ Θ.
+CMatrix model_values(const CMatrix& phi, const Matrix& theta) {
+  return phi * theta.cast<Complex>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The linear step for fixed poles. Rows of Θ (L × pm): M_inv, D, residues (vec, column-major).
+
+// The weighted data: Y (2K × pm) and √w.
+struct WeightedData {
+  Vector sw;
+  Matrix Y;
+};
+
+WeightedData weighted_data(const FitData& fd, const Vector& weight) {
+  WeightedData wd;
+  wd.sw = weight.cwiseSqrt();
+  wd.Y = stacked(fd.Gv, wd.sw);
+  return wd;
+}
+
+// The unconstrained solution Θ = A⁺Y by one column-scaled, column-pivoted QR of the small
+// regressor A (2K × L) applied to all p·m right-hand sides at once.
+struct Projection {
+  Matrix A;                                // 2K × L
+  Vector scale;                            // column scaling of A
+  Eigen::ColPivHouseholderQR<Matrix> qr;   // of A·diag(scale)
+  Matrix theta;                            // L × pm
+  Matrix residual;                         // 2K × pm: Y − AΘ = P⊥Y
+  double cost = 0.0;                       // ‖P⊥Y‖²_F
   bool full_rank = true;
-  Vector rigid_sv;
+  // P⊥X = X − A A⁺X, the part of X orthogonal to the columns of A.
+  Matrix orthogonal(const Matrix& X) const { return X - A * (scale.asDiagonal() * qr.solve(X)); }
+  // (AᵀA)⁻¹ = S (A_sᵀA_s)⁻¹ S with A_s Π = QR: (A_sᵀA_s)⁻¹ = Π R⁻¹R⁻ᵀ Πᵀ.
+  Matrix gram_inverse() const;
 };
 
-Matrix truncate_rank(const Matrix& X, Index r) {
-  if (r >= std::min(X.rows(), X.cols())) return X;
-  if (r <= 0) return Matrix::Zero(X.rows(), X.cols());
-  Eigen::JacobiSVD<Matrix> svd(X, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  return svd.matrixU().leftCols(r) * svd.singularValues().head(r).asDiagonal() *
-         svd.matrixV().leftCols(r).transpose();
+Matrix Projection::gram_inverse() const {
+  const Index L = A.cols();
+  const Matrix R = qr.matrixQR().topRows(L).triangularView<Eigen::Upper>();
+  const Matrix Rinv = R.triangularView<Eigen::Upper>().solve(Matrix::Identity(L, L));
+  const Matrix Pi = qr.colsPermutation();
+  return scale.asDiagonal() * (Pi * Rinv * Rinv.transpose() * Pi.transpose()) *
+         scale.asDiagonal();
 }
 
-class LinearProblem {
- public:
-  LinearProblem(const FitData& fd, Index rigid_rank) : fd_(fd), r_(rigid_rank) {
-    const Index K = fd.freq_hz.size();
-    Y_.resize(2 * K, fd.p * fd.m);
-    for (Index k = 0; k < K; ++k) {
-      const double sw = std::sqrt(fd.weight(k));
-      const CMatrix& g = fd.G[static_cast<size_t>(k)];
-      for (Index j = 0; j < fd.m; ++j)
-        for (Index i = 0; i < fd.p; ++i) {
-          Y_(2 * k, i + fd.p * j) = sw * g(i, j).real();
-          Y_(2 * k + 1, i + fd.p * j) = sw * g(i, j).imag();
-        }
-    }
-  }
+Projection project(Matrix A, const Matrix& Y) {
+  Projection pr;
+  const Index L = A.cols();
+  // Column scaling for conditioning (1/s² and 1 differ by orders of magnitude).
+  pr.scale = A.colwise().norm().transpose();
+  for (Index l = 0; l < L; ++l) pr.scale(l) = pr.scale(l) > 0.0 ? 1.0 / pr.scale(l) : 1.0;
+  pr.qr.setThreshold(1e-12);
+  pr.qr.compute(A * pr.scale.asDiagonal());
+  pr.full_rank = pr.qr.rank() == L;
+  pr.theta = pr.scale.asDiagonal() * pr.qr.solve(Y);
+  pr.residual = Y - A * pr.theta;
+  pr.cost = pr.residual.squaredNorm();
+  pr.A = std::move(A);
+  return pr;
+}
 
-  Matrix regressor(const std::vector<Pole>& poles) const {
-    const Index K = fd_.freq_hz.size(), L = 2 + static_cast<Index>(poles.size());
-    Matrix A(2 * K, L);
-    for (Index k = 0; k < K; ++k) {
-      const double sw = std::sqrt(fd_.weight(k));
-      const CVector phi = basis(fd_.freq_hz(k), poles, fd_.ts);
-      A.row(2 * k) = sw * phi.real().transpose();
-      A.row(2 * k + 1) = sw * phi.imag().transpose();
-    }
-    return A;
-  }
-
-  // Solves for Θ; with @p constrained the rank constraints (M_inv rank r, residues rank 1) by
-  // eliminating D and block-coordinate descent on the Schur-complement quadratic form.
-  LinearSolution solve(const std::vector<Pole>& poles, bool constrained) const {
-    const Matrix A = regressor(poles);
-    const Index L = A.cols(), p = fd_.p, m = fd_.m;
-    // Column scaling for conditioning (1/s² and 1 differ by orders of magnitude).
-    Vector scale = A.colwise().norm().transpose();
-    for (Index l = 0; l < L; ++l) scale(l) = scale(l) > 0.0 ? 1.0 / scale(l) : 1.0;
-    const Matrix As = A * scale.asDiagonal();
-    Eigen::ColPivHouseholderQR<Matrix> qr(As);
-    qr.setThreshold(1e-12);
-    LinearSolution sol;
-    sol.full_rank = qr.rank() == L;
-    sol.theta_free = scale.asDiagonal() * qr.solve(Y_);
-    sol.cost_free = (Y_ - A * sol.theta_free).squaredNorm();
-    {
-      Eigen::JacobiSVD<Matrix> svd(sol.theta_free.row(0).reshaped(p, m));
-      sol.rigid_sv = svd.singularValues();
-    }
-    if (!constrained) {
-      sol.theta = sol.theta_free;
-      sol.cost = sol.cost_free;
-      return sol;
-    }
-    // Quadratic form: V(Θ) = V* + tr((Θ − Θ*)ᵀ G (Θ − Θ*)), G = AᵀA. Eliminate row 1 (D).
-    const Matrix G = A.transpose() * A;
-    std::vector<Index> c;  // constrained rows
-    c.push_back(0);
-    for (Index l = 2; l < L; ++l) c.push_back(l);
-    const Index nc = static_cast<Index>(c.size());
-    Matrix Gs(nc, nc);
-    for (Index a = 0; a < nc; ++a)
-      for (Index b = 0; b < nc; ++b)
-        Gs(a, b) = G(c[a], c[b]) - G(c[a], 1) * G(1, c[b]) / G(1, 1);
-    const Matrix& T0 = sol.theta_free;
-    Matrix Th = T0;
-    auto rank_of = [&](Index a) { return a == 0 ? r_ : Index(1); };
-    for (Index a = 0; a < nc; ++a)
-      Th.row(c[a]) = truncate_rank(T0.row(c[a]).reshaped(p, m), rank_of(a)).reshaped(1, p * m);
-    for (int it = 0; it < 30 && nc > 1; ++it) {
-      for (Index a = 0; a < nc; ++a) {
-        Matrix target = T0.row(c[a]);
-        for (Index b = 0; b < nc; ++b)
-          if (b != a) target -= (Gs(a, b) / Gs(a, a)) * (Th.row(c[b]) - T0.row(c[b]));
-        Th.row(c[a]) = truncate_rank(target.reshaped(p, m), rank_of(a)).reshaped(1, p * m);
-      }
-    }
-    // Optimal D for the constrained rows: G_11 D = (AᵀY)_1 − Σ_c G_1c Θ_c.
-    Matrix rhs = A.col(1).transpose() * Y_;
-    for (Index a = 0; a < nc; ++a) rhs -= G(1, c[a]) * Th.row(c[a]);
-    Th.row(1) = rhs / G(1, 1);
-    sol.theta = Th;
-    sol.cost = (Y_ - A * Th).squaredNorm();
-    return sol;
-  }
-
-  const Matrix& Y() const { return Y_; }
-
- private:
-  const FitData& fd_;
-  Index r_;
-  Matrix Y_;
+// The constrained blocks X_a (p × m, rank ≤ r_a) as factors X_a = C_a B_aᵀ (C_a: p × r_a,
+// B_a: m × r_a).
+struct BlockFactors {
+  std::vector<Matrix> C, B;
 };
 
-CMatrix model_at(double f, const Matrix& theta, const std::vector<Pole>& poles, Index p, Index m,
-                 double ts) {
-  const CVector phi = basis(f, poles, ts);
-  CMatrix G = CMatrix::Zero(p, m);
-  for (Index l = 0; l < phi.size(); ++l) G += phi(l) * theta.row(l).reshaped(p, m).cast<Complex>();
-  return G;
+// Q = Σ_ab G_s,ab ⟨X_a − X*_a, X_b − X*_b⟩_F, the cost above the unconstrained minimum.
+double excess_cost(const Matrix& Gs, const std::vector<Matrix>& X0, const BlockFactors& f) {
+  const Index nc = Gs.rows();
+  Matrix Dl(nc, X0[0].size());
+  for (Index a = 0; a < nc; ++a) {
+    const size_t ua = static_cast<size_t>(a);
+    Dl.row(a) = (f.C[ua] * f.B[ua].transpose() - X0[ua]).reshaped().transpose();
+  }
+  return (Dl.transpose() * Gs * Dl).trace();
 }
 
-// The default weight with the model error of the fit (θ, poles): w_k = (f_1/f_k)² / (σ̄_k² + ē_k²)
-// (see FitOptions::weight). Returns the largest relative change against fd.weight in @p change.
-Vector model_error_weight(const FitData& fd, const Matrix& theta, const std::vector<Pole>& poles,
-                          double& change) {
-  const Index K = fd.freq_hz.size();
-  const double pm = static_cast<double>(fd.p * fd.m);
+// The left factors of all blocks at once for fixed right factors (one ALS half step): ∂Q/∂C_a
+// = 0 is Σ_b C_b (G_s,ab B_bᵀ B_a) = Z_a B_a with Z_a = Σ_b G_s,ab X*_b, i.e. C N = T with the
+// symmetric N (block (b, a): G_s,ab B_bᵀB_a) and T = [Z_a B_a]_a; solved by a complete
+// orthogonal decomposition of N (minimum norm when a block vanishes).
+void solve_left_factors(const Matrix& Gs, const std::vector<Matrix>& Z,
+                        const std::vector<Matrix>& B, std::vector<Matrix>& C) {
+  const size_t nc = B.size();
+  std::vector<Index> off(nc + 1, 0);
+  for (size_t a = 0; a < nc; ++a) off[a + 1] = off[a] + B[a].cols();
+  const Index R = off[nc], rows = Z[0].rows();
+  if (R == 0) return;
+  Matrix N(R, R), T(rows, R);
+  for (size_t a = 0; a < nc; ++a) {
+    T.middleCols(off[a], B[a].cols()) = Z[a] * B[a];
+    for (size_t b = 0; b < nc; ++b)
+      N.block(off[b], off[a], B[b].cols(), B[a].cols()) =
+          Gs(static_cast<Index>(a), static_cast<Index>(b)) * (B[b].transpose() * B[a]);
+  }
+  const Matrix Ct = N.completeOrthogonalDecomposition().solve(Matrix(T.transpose()));
+  for (size_t a = 0; a < nc; ++a) C[a] = Ct.middleRows(off[a], B[a].cols()).transpose();
+}
+
+// The rank-constrained Θ (rank M_inv = r, residues rank 1) from the unconstrained solution Θ*:
+// V(Θ) = V* + tr((Θ − Θ*)ᵀ G (Θ − Θ*)), G = AᵀA. D (row 1) is eliminated (Schur complement
+// G_s over the constrained rows), the constrained rows X_a = C_a B_aᵀ start from the truncated
+// SVDs of Θ*_a (exact for P1, where there is one block), then alternating least squares: all
+// C_a for fixed B_a, all B_a for fixed C_a (each an exact joint minimization, so Q decreases
+// monotonically; B_a re-orthonormalized by QR), until Q drops by less than 1e-12·(V* + Q) in a
+// cycle; then the optimal D for the constrained rows, G_11 D = (AᵀY)_1 − Σ_c G_1c Θ_c.
+Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p, Index m) {
+  const Matrix& A = pr.A;
+  const Index L = A.cols();
+  const Matrix G = A.transpose() * A;
+  std::vector<Index> c{0};  // constrained rows
+  for (Index l = 2; l < L; ++l) c.push_back(l);
+  const Index nc = static_cast<Index>(c.size());
+  Matrix Gs(nc, nc);
+  for (Index a = 0; a < nc; ++a)
+    for (Index b = 0; b < nc; ++b) Gs(a, b) = G(c[a], c[b]) - G(c[a], 1) * G(1, c[b]) / G(1, 1);
+  std::vector<Matrix> X0, Z(static_cast<size_t>(nc), Matrix::Zero(p, m)), Zt;
+  BlockFactors f;
+  for (Index a = 0; a < nc; ++a) {
+    X0.push_back(pr.theta.row(c[a]).reshaped(p, m));
+    const Index ra = std::min(a == 0 ? r : Index(1), std::min(p, m));
+    Eigen::JacobiSVD<Matrix> svd(X0.back(), Eigen::ComputeThinU | Eigen::ComputeThinV);
+    f.C.push_back(svd.matrixU().leftCols(ra) * svd.singularValues().head(ra).asDiagonal());
+    f.B.push_back(svd.matrixV().leftCols(ra));
+  }
+  for (Index a = 0; a < nc; ++a)
+    for (Index b = 0; b < nc; ++b) Z[static_cast<size_t>(a)] += Gs(a, b) * X0[static_cast<size_t>(b)];
+  for (const Matrix& z : Z) Zt.push_back(z.transpose());
+  double q = excess_cost(Gs, X0, f);
+  for (int it = 0; it < 200 && nc > 1; ++it) {
+    solve_left_factors(Gs, Z, f.B, f.C);
+    solve_left_factors(Gs, Zt, f.C, f.B);
+    for (size_t a = 0; a < f.B.size(); ++a) {
+      if (f.B[a].cols() == 0) continue;
+      Eigen::HouseholderQR<Matrix> qr(f.B[a]);
+      const Index ra = f.B[a].cols();
+      const Matrix Rq = qr.matrixQR().topRows(ra).triangularView<Eigen::Upper>();
+      f.B[a] = qr.householderQ() * Matrix::Identity(m, ra);
+      f.C[a] = f.C[a] * Rq.transpose();
+    }
+    const double q_next = excess_cost(Gs, X0, f);
+    const bool done = q - q_next <= 1e-12 * (pr.cost + q_next);
+    q = std::min(q, q_next);
+    if (done) break;
+  }
+  Matrix Th = pr.theta;
+  for (Index a = 0; a < nc; ++a) {
+    const size_t ua = static_cast<size_t>(a);
+    Th.row(c[a]) = (f.C[ua] * f.B[ua].transpose()).reshaped(1, p * m);
+  }
+  Matrix rhs = A.col(1).transpose() * Y;
+  for (Index a = 0; a < nc; ++a) rhs -= G(1, c[a]) * Th.row(c[a]);
+  Th.row(1) = rhs / G(1, 1);
+  return Th;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The rigid-body rank from the data (FitOptions::rigid_rank).
+
+struct RankDecision {
+  Index rank = 0;
+  bool from_data = false;
+  Vector whitened_sv;
+  double threshold = std::numeric_limits<double>::quiet_NaN();
+  std::string text;
+};
+
+// Row and column scales a_i, b_j with a_i b_j the geometric-mean (log least-squares) fit of the
+// positive p × m matrix S: ln a_i = mean_j ln S_ij, ln b_j = mean_i ln S_ij − mean ln S. Scaling
+// row i (column j) of S by c scales a_i (b_j) by c and leaves the others unchanged.
+void geometric_scales(Matrix S, Vector& a, Vector& b) {
+  const double top = S.maxCoeff();
+  const double floor = top > 0.0 ? 1e-12 * top : 1.0;
+  S = S.cwiseMax(floor).array().log().matrix();
+  a = S.rowwise().mean().array().exp().matrix();
+  b = (S.colwise().mean().array() - S.mean()).exp().matrix().transpose();
+}
+
+// The rule's weight, scale-invariant: the relative first-pass weight of the balanced FRF,
+// w_k = (f_1/f_k)² / ‖diag(1/ρ) P̂(f_k) diag(1/γ)‖²_F with ρ, γ the geometric scales of the
+// element RMS magnitudes rms_k |P̂_ij(f_k)|.
+Vector rank_rule_weight(const FitData& fd) {
+  const Index K = fd.num_lines(), p = fd.p, m = fd.m;
+  const Matrix rms = (fd.Gv.cwiseAbs2().colwise().mean().cwiseSqrt()).reshaped(p, m);
+  Vector rho, gamma;
+  geometric_scales(rms, rho, gamma);
   Vector w(K);
-  change = 0.0;
   for (Index k = 0; k < K; ++k) {
-    const CMatrix& g = fd.G[static_cast<size_t>(k)];
-    const double e2 = (g - model_at(fd.freq_hz(k), theta, poles, fd.p, fd.m, fd.ts)).squaredNorm() / pm;
-    // Floor: a relative error of 1e-10, so that an exact, noise-free line cannot take all weight.
-    const double den = std::max(fd.mean_variance(k) + e2, 1e-20 * g.squaredNorm() / pm);
-    w(k) = den > 0.0 ? fd.emphasis(k) / den : 0.0;
-    const double old = fd.weight(k);
-    change = std::max(change, old > 0.0 ? std::abs(w(k) - old) / old : (w(k) > 0.0 ? INFINITY : 0.0));
+    const double n2 = (rho.cwiseInverse().asDiagonal() * fd.G[static_cast<size_t>(k)] *
+                       gamma.cwiseInverse().asDiagonal())
+                          .squaredNorm();
+    w(k) = n2 > 0.0 ? fd.emphasis(k) / n2 : 0.0;
   }
   return w;
 }
 
+std::string sv_list(const Vector& s) {
+  std::string out;
+  for (Index i = 0; i < s.size(); ++i) out += (i ? ", " : "") + sci(s(i));
+  return out;
+}
+
+// The rule of FitOptions::rigid_rank at the poles @p poles (none for P1), in the steps of its
+// documentation: the unconstrained solve, the standard errors s_ij of M̂ (sandwich), the
+// whitening and the count against κ(√p + √m) (or the gap rule without covariance).
+RankDecision rigid_rank_rule(const FitData& fd, const std::vector<Pole>& poles) {
+  const Index K = fd.num_lines(), p = fd.p, m = fd.m, pm = p * m;
+  const WeightedData wd = weighted_data(fd, rank_rule_weight(fd));
+  const CMatrix phi = basis_matrix(fd, poles, nullptr);
+  const Projection pr = project(stacked(phi, wd.sw), wd.Y);
+  // h = first row of A⁺ = (AᵀA)⁻¹Aᵀ: M̂_ij = h·Y_ij.
+  const Index L = pr.A.cols();
+  const Matrix e0 = Matrix::Identity(L, L).col(0);
+  const Vector h = pr.A * (pr.gram_inverse() * e0);
+  // Per-line expected squared error of each element: its variance plus the squared misfit of
+  // the unconstrained fit; split equally between the real and the imaginary row.
+  const Matrix misfit = (fd.Gv - model_values(phi, pr.theta)).cwiseAbs2();
+  Matrix s2 = Matrix::Zero(1, pm);
+  for (Index k = 0; k < K; ++k) {
+    Matrix e2 = misfit.row(k);
+    if (fd.has_covariance()) e2 += fd.variance.row(k);
+    s2 += (h(2 * k) * h(2 * k) + h(2 * k + 1) * h(2 * k + 1)) * wd.sw(k) * wd.sw(k) * 0.5 * e2;
+  }
+  const Matrix s = s2.cwiseSqrt().reshaped(p, m);
+  Vector a, b;
+  geometric_scales(s, a, b);
+  const Matrix M = pr.theta.row(0).reshaped(p, m);
+  const Matrix W = a.cwiseInverse().asDiagonal() * M * b.cwiseInverse().asDiagonal();
+  RankDecision rd;
+  rd.whitened_sv = Eigen::JacobiSVD<Matrix>(W).singularValues();
+  const Index n = rd.whitened_sv.size();
+  const std::string svs = "whitened singular values " + sv_list(rd.whitened_sv);
+  if (fd.has_covariance()) {
+    rd.threshold = kRigidRankKappa * (std::sqrt(double(p)) + std::sqrt(double(m)));
+    rd.rank = (rd.whitened_sv.array() > rd.threshold).count();
+    rd.text = "rank " + std::to_string(rd.rank) + ": " + svs + " against threshold " +
+              sci(rd.threshold) + " = " + num(kRigidRankKappa) + "·(√" + std::to_string(p) +
+              " + √" + std::to_string(m) + ")";
+    return rd;
+  }
+  // Without covariance: the largest relative gap σ_i/σ_{i+1}, when above kRigidRankGap.
+  Index best = 0;
+  double gap = 0.0;
+  for (Index i = 0; i + 1 < n; ++i) {
+    const double g = rd.whitened_sv(i + 1) > 0.0 ? rd.whitened_sv(i) / rd.whitened_sv(i + 1)
+                                                  : std::numeric_limits<double>::infinity();
+    if (g > gap) gap = g, best = i + 1;
+  }
+  if (gap >= kRigidRankGap) {
+    rd.rank = best;
+    rd.text = "rank " + std::to_string(rd.rank) + " (no covariance: largest gap " + sci(gap) +
+              " ≥ " + sci(kRigidRankGap) + "): " + svs;
+  } else {
+    rd.rank = std::min<Index>({3, p, m});
+    rd.text = "rank " + std::to_string(rd.rank) + " = min(3, p, m) (no covariance and no gap ≥ " +
+              sci(kRigidRankGap) + "): " + svs;
+  }
+  return rd;
+}
+
+// The rank to use: FitOptions::rigid_rank when set, else the rule's.
+RankDecision decide_rank(const FitData& fd, const FitOptions& opt,
+                         const std::vector<Pole>& poles) {
+  RankDecision rd = rigid_rank_rule(fd, poles);
+  if (!opt.rigid_rank) {
+    rd.from_data = true;
+    rd.rank = std::min(rd.rank, std::min(fd.p, fd.m));
+    return rd;
+  }
+  rd.text = "rank " + std::to_string(*opt.rigid_rank) + " given (the rule: " + rd.text + ")";
+  rd.rank = *opt.rigid_rank;
+  return rd;
+}
+
+void check_rank_option(const FitOptions& opt, Index p, Index m) {
+  if (!opt.rigid_rank) return;
+  const Index r = *opt.rigid_rank;
+  POISE_THROW_UNLESS(r >= 0 && r <= std::min(p, m),
+                     "FitOptions.rigid_rank: expected 0 … min(outputs, inputs) = " +
+                         std::to_string(std::min(p, m)) + ", got " + std::to_string(r));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reweighting and the report.
+
+// The default weight with the model error of the fit (θ, poles): w_k = (f_1/f_k)² / (σ̄_k² + ē_k²)
+// (see FitOptions::weight). Returns the largest relative change against fd.weight in @p change.
+Vector model_error_weight(const FitData& fd, const CMatrix& phi, const Matrix& theta,
+                          double& change) {
+  const Index K = fd.num_lines();
+  const double pm = static_cast<double>(fd.p * fd.m);
+  const CMatrix model = model_values(phi, theta);
+  Vector w(K);
+  change = 0.0;
+  for (Index k = 0; k < K; ++k) {
+    const double e2 = (fd.Gv.row(k) - model.row(k)).squaredNorm() / pm;
+    // Floor: a relative error of 1e-10, so that an exact, noise-free line cannot take all weight.
+    const double den = std::max(fd.mean_variance(k) + e2, 1e-20 * fd.Gv.row(k).squaredNorm() / pm);
+    w(k) = den > 0.0 ? fd.emphasis(k) / den : 0.0;
+    const double old = fd.weight(k);
+    change = std::max(change, old > 0.0 ? std::abs(w(k) - old) / old
+                                        : (w(k) > 0.0 ? INFINITY : 0.0));
+  }
+  return w;
+}
+
+// Local maxima of the residual ‖P̂ − P‖_F, largest first (at most 5). (Not relative to ‖P̂‖: a
+// missing resonance raises P̂ and the residual alike, and a low-order model that fits the low
+// frequencies to their noise level has a relative residual that only grows with frequency.)
+Vector residual_peaks(const FitData& fd, const Vector& res) {
+  const Index K = res.size();
+  std::vector<std::pair<double, double>> peaks;
+  for (Index k = 1; k + 1 < K; ++k)
+    if (res(k) > res(k - 1) && res(k) >= res(k + 1)) peaks.emplace_back(res(k), fd.freq_hz(k));
+  std::sort(peaks.begin(), peaks.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  const Index np = std::min<Index>(5, static_cast<Index>(peaks.size()));
+  Vector out(np);
+  for (Index i = 0; i < np; ++i) out(i) = peaks[static_cast<size_t>(i)].second;
+  return out;
+}
+
 // Per-element figures of the report and the residual peaks.
-void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>& poles,
-                 FitReport& rep) {
-  const Index p = fd.p, m = fd.m, K = fd.freq_hz.size();
+void fill_report(const FitData& fd, const CMatrix& phi, const Matrix& theta, FitReport& rep) {
+  const Index p = fd.p, m = fd.m, K = fd.num_lines();
   const bool with_bound = !fd.bound.empty();
+  const CMatrix model = model_values(phi, theta);
   rep.rms_relative_error = Matrix::Zero(p, m);
   if (with_bound) {
     rep.fraction_within_bound = Matrix::Zero(p, m);
@@ -280,7 +572,7 @@ void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>
   Vector res(K);  // ‖P̂ − P‖_F per line
   for (Index k = 0; k < K; ++k) {
     const CMatrix& g = fd.G[static_cast<size_t>(k)];
-    const CMatrix e = g - model_at(fd.freq_hz(k), theta, poles, p, m, fd.ts);
+    const CMatrix e = g - model.row(k).reshaped(p, m);
     res(k) = e.norm();
     for (Index j = 0; j < m; ++j)
       for (Index i = 0; i < p; ++i) {
@@ -296,19 +588,7 @@ void fill_report(const FitData& fd, const Matrix& theta, const std::vector<Pole>
   }
   rep.rms_relative_error = (rep.rms_relative_error / static_cast<double>(K)).cwiseSqrt();
   if (with_bound) rep.fraction_within_bound /= static_cast<double>(K);
-  // Local maxima of the residual ‖P̂ − P‖_F, largest first. (Not relative to ‖P̂‖: a missing
-  // resonance raises P̂ and the residual alike, and a low-order model that fits the low
-  // frequencies to their noise level has a relative residual that only grows with frequency.)
-  std::vector<std::pair<double, double>> peaks;
-  for (Index k = 0; k < K; ++k) {
-    const bool left = k == 0 || res(k) > res(k - 1);
-    const bool right = k == K - 1 || res(k) >= res(k + 1);
-    if (left && right && k > 0 && k < K - 1) peaks.emplace_back(res(k), fd.freq_hz(k));
-  }
-  std::sort(peaks.begin(), peaks.end(), [](auto& a, auto& b) { return a.first > b.first; });
-  const Index np = std::min<Index>(5, static_cast<Index>(peaks.size()));
-  rep.residual_peaks_hz.resize(np);
-  for (Index i = 0; i < np; ++i) rep.residual_peaks_hz(i) = peaks[static_cast<size_t>(i)].second;
+  rep.residual_peaks_hz = residual_peaks(fd, res);
 }
 
 std::vector<FittedMode> modes_from(const Matrix& theta, const std::vector<Pole>& poles, Index p,
@@ -334,56 +614,321 @@ std::vector<FittedMode> modes_from(const Matrix& theta, const std::vector<Pole>&
   return modes;
 }
 
-Index rigid_rank_of(const FitOptions& opt, Index p, Index m) {
-  const Index r = opt.rigid_rank.value_or(std::min<Index>({3, p, m}));
-  POISE_THROW_UNLESS(r >= 0 && r <= std::min(p, m),
-                     "FitOptions.rigid_rank: expected 0 … min(outputs, inputs) = " +
-                         std::to_string(std::min(p, m)) + ", got " + std::to_string(r));
-  return r;
+void set_rank_report(const RankDecision& rd, FitReport& rep) {
+  rep.rigid_rank = rd.rank;
+  rep.rigid_rank_from_data = rd.from_data;
+  rep.rigid_whitened_singular_values = rd.whitened_sv;
+  rep.rigid_rank_threshold = rd.threshold;
+  rep.rigid_rank_decision = rd.text;
 }
 
-FitResult finish(const FrfEstimate& est, const FitData& fd, const LinearSolution& sol,
-                 const std::vector<Pole>& poles, Index r, FitReport rep) {
+// The model and the report from the final constrained Θ at @p poles.
+FitResult finish(const FrfEstimate& est, const FitData& fd, const Projection& pr,
+                 const Matrix& theta, const std::vector<Pole>& poles, Index r, FitReport rep) {
   const Index p = fd.p, m = fd.m;
-  rep.rigid_rank = r;
-  rep.cost = sol.cost;
-  rep.rigid_singular_values = sol.rigid_sv;
-  rep.modes = modes_from(sol.theta, poles, p, m);
-  fill_report(fd, sol.theta, poles, rep);
+  const CMatrix phi = basis_matrix(fd, poles, nullptr);
+  rep.rigid_singular_values = Eigen::JacobiSVD<Matrix>(pr.theta.row(0).reshaped(p, m))
+                                  .singularValues();
+  rep.modes = modes_from(theta, poles, p, m);
+  fill_report(fd, phi, theta, rep);
   FitResult res;
-  res.model = realize_modal_model(sol.theta.row(0).reshaped(p, m), r,
-                                  sol.theta.row(1).reshaped(p, m), rep.modes, est.frf.inputs(),
-                                  est.frf.outputs());
+  res.model = realize_modal_model(theta.row(0).reshaped(p, m), r, theta.row(1).reshaped(p, m),
+                                  rep.modes, est.frf.inputs(), est.frf.outputs());
   res.report = std::move(rep);
   return res;
 }
 
-// Variable-projection residual for Levenberg–Marquardt: x = (ln ω_i, ln ζ_i).
-struct VarProFunctor {
-  using Scalar = double;
-  enum { InputsAtCompileTime = Eigen::Dynamic, ValuesAtCompileTime = Eigen::Dynamic };
-  using InputType = Eigen::VectorXd;
-  using ValueType = Eigen::VectorXd;
-  using JacobianType = Eigen::MatrixXd;
-  const LinearProblem* lp;
-  Index k, nvalues;
-  bool constrained;
-  int inputs() const { return static_cast<int>(2 * k); }
-  int values() const { return static_cast<int>(nvalues); }
-  static std::vector<Pole> poles_of(const Eigen::VectorXd& x, Index k) {
-    std::vector<Pole> poles(static_cast<size_t>(k));
-    for (Index i = 0; i < k; ++i) poles[static_cast<size_t>(i)] = {std::exp(x(2 * i)), std::exp(x(2 * i + 1))};
-    return poles;
+// ---------------------------------------------------------------------------------------------
+// Variable projection for the poles: x = (ln ω_1, ln ζ_1, …, ln ω_k, ln ζ_k).
+
+std::vector<Pole> poles_of(const Vector& x) {
+  std::vector<Pole> poles(static_cast<size_t>(x.size() / 2));
+  for (size_t i = 0; i < poles.size(); ++i)
+    poles[i] = {std::exp(x(2 * static_cast<Index>(i))), std::exp(x(2 * static_cast<Index>(i) + 1))};
+  return poles;
+}
+
+Vector x_of(const std::vector<Pole>& poles) {
+  Vector x(2 * static_cast<Index>(poles.size()));
+  for (size_t i = 0; i < poles.size(); ++i) {
+    x(2 * static_cast<Index>(i)) = std::log(poles[i].w);
+    x(2 * static_cast<Index>(i) + 1) = std::log(poles[i].zeta);
   }
-  int operator()(const Eigen::VectorXd& x, Eigen::VectorXd& fvec) const {
-    const auto poles = poles_of(x, k);
-    const LinearSolution sol = lp->solve(poles, constrained);
-    const Matrix A = lp->regressor(poles);
-    const Matrix E = lp->Y() - A * sol.theta;
-    fvec = E.reshaped();
-    return 0;
-  }
+  return x;
+}
+
+// The projected cost F(x) = ½‖Y − A(x)Θ(x)‖²_F, its gradient and a Gauss–Newton Hessian.
+//
+// Unconstrained Θ = A⁺Y (r < 0): the residual R = P⊥Y and, with a_q = ∂A/∂x_q (nonzero only
+// in the column l of the pole of x_q), the Golub–Pereyra Jacobian of vec R ([1], eq. (4.3)),
+//
+//     J_q = −vec(u_q θ_lᵀ + v_l g_qᵀ),  u_q = P⊥a_q,  v_l = A(AᵀA)⁻¹e_l,  g_q = Rᵀa_q,
+//
+// where θ_l is row l of Θ. Since u_q ⊥ range A ∋ v_l and AᵀR = 0:
+//
+//     ∇F_q = J_qᵀ vec R = −a_qᵀ R θ_lᵀ,
+//     (JᵀJ)_qq' = (u_qᵀu_q')(θ_l·θ_l') + [(AᵀA)⁻¹]_ll' (g_q·g_q'),
+//
+// O(K·(L + 2k)·p·m) without forming J (2K·p·m × 2k).
+// Rank-constrained Θ (r ≥ 0, the polish): the gradient at fixed Θ, exact at the constrained
+// optimum (Danskin), and the same Hessian with the constrained Θ and residual.
+struct VarProPoint {
+  double cost = INFINITY;  // F = ½‖R‖²
+  Vector grad;
+  Matrix hess;
+  bool full_rank = true;
 };
+
+VarProPoint varpro_point(const FitData& fd, const WeightedData& wd, const Vector& x, Index r) {
+  VarProPoint pt;
+  if (!x.allFinite() || x.maxCoeff() > 30.0) return pt;  // ω or ζ beyond e^30: reject the step
+  const std::vector<Pole> poles = poles_of(x);
+  const Index k = static_cast<Index>(poles.size());
+  CMatrix dphi;
+  const CMatrix phi = basis_matrix(fd, poles, &dphi);
+  if (!phi.allFinite() || !dphi.allFinite()) return pt;
+  Projection pr = project(stacked(phi, wd.sw), wd.Y);
+  pt.full_rank = pr.full_rank;
+  const Matrix dA = stacked(dphi, wd.sw);  // 2K × 2k
+  Matrix theta = pr.theta;
+  Matrix R = pr.residual;
+  if (r >= 0) {
+    theta = constrained_theta(pr, wd.Y, r, fd.p, fd.m);
+    R = wd.Y - pr.A * theta;
+  }
+  pt.cost = 0.5 * R.squaredNorm();
+  const Matrix U = pr.orthogonal(dA);  // P⊥a_q
+  const Matrix Gm = dA.transpose() * R;  // row q: g_qᵀ
+  const Matrix Ginv = pr.full_rank ? pr.gram_inverse() : Matrix::Zero(2 + k, 2 + k);
+  const Matrix UtU = U.transpose() * U, GGt = Gm * Gm.transpose();
+  pt.grad.resize(2 * k);
+  pt.hess.resize(2 * k, 2 * k);
+  for (Index q = 0; q < 2 * k; ++q) {
+    const Index l = 2 + q / 2;
+    pt.grad(q) = -Gm.row(q).dot(theta.row(l));
+    for (Index q2 = 0; q2 < 2 * k; ++q2) {
+      const Index l2 = 2 + q2 / 2;
+      pt.hess(q, q2) = UtU(q, q2) * theta.row(l).dot(theta.row(l2)) + Ginv(l, l2) * GGt(q, q2);
+      if (r >= 0 && std::getenv("POISE_H2")) pt.hess(q, q2) = dA.col(q).dot(dA.col(q2)) * theta.row(l).dot(theta.row(l2));
+    }
+  }
+  if (!std::isfinite(pt.cost) || !pt.grad.allFinite() || !pt.hess.allFinite()) pt.cost = INFINITY;
+  return pt;
+}
+
+enum class LmStop { kCostTolerance, kStepTolerance, kGradientTolerance, kNoReduction,
+                    kMaxIterations, kFailed };
+
+struct LmResult {
+  Vector x;
+  int iterations = 0;  // trial steps (one cost and Jacobian evaluation each)
+  LmStop stop = LmStop::kFailed;
+  double cost = INFINITY;
+};
+
+// The box the poles are kept in: f_1/10 ≤ ω/2π ≤ 10·f_K and 1e-6 ≤ ζ ≤ 10 (a pole outside it is
+// not one the lines can determine; without the box, ζ of a pole far from every line drifts
+// without bound because the cost no longer depends on it).
+struct PoleBox {
+  Vector lo, hi;
+  PoleBox(const FitData& fd, Index k) : lo(2 * k), hi(2 * k) {
+    for (Index i = 0; i < k; ++i) {
+      lo(2 * i) = std::log(2.0 * M_PI * fd.freq_hz(0) / 10.0);
+      hi(2 * i) = std::log(2.0 * M_PI * fd.freq_hz(fd.num_lines() - 1) * 10.0);
+      lo(2 * i + 1) = std::log(1e-6);
+      hi(2 * i + 1) = std::log(10.0);
+    }
+  }
+  Vector clamp(const Vector& x) const { return x.cwiseMax(lo).cwiseMin(hi); }
+};
+
+// Levenberg–Marquardt on F(x) = ½‖r(x)‖² with the Gauss–Newton Hessian H = JᵀJ, projected on
+// the pole box: trial x' = clamp(x + δ), (H + μ diag H) δ = −∇F, accepted when F decreases;
+// the damping μ is updated by the gain ratio ρ = (F(x) − F(x')) / (−∇Fᵀδ' − ½δ'ᵀHδ'),
+// δ' = x' − x, as in Nielsen (1999): μ ← μ·max(1/3, 1 − (2ρ − 1)³) on success, μ ← μν,
+// ν ← 2ν on failure (K. Madsen, H. B. Nielsen, O. Tingleff, "Methods for non-linear least
+// squares problems", 2nd ed., DTU 2004, §3.2, with Marquardt's scaling diag H). Stops when an
+// accepted step reduces F by at most tol·F, when ‖δ'‖ ≤ tol·(‖x‖ + tol), when every gradient
+// entry is at most tol·√H_qq·‖r‖ (the cosine test of MINPACK), when μ exceeds 1e16 (no step
+// reduces F), or after max_iter trial steps.
+LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Vector& x0,
+                             Index r, int max_iter, double tol) {
+  const PoleBox box(fd, x0.size() / 2);
+  LmResult res;
+  Vector x = box.clamp(x0);
+  VarProPoint pt = varpro_point(fd, wd, x, r);
+  res.x = x;
+  res.cost = pt.cost;
+  if (!std::isfinite(pt.cost)) return res;
+  double mu = 1e-3, nu = 2.0;
+  res.stop = LmStop::kMaxIterations;
+  while (res.iterations < max_iter) {
+    const Vector d = pt.hess.diagonal().cwiseMax(1e-30 * pt.hess.diagonal().maxCoeff());
+    const double rnorm = std::sqrt(2.0 * pt.cost);
+    if ((pt.grad.array().abs() <= tol * d.array().sqrt() * rnorm).all()) {
+      res.stop = LmStop::kGradientTolerance;
+      break;
+    }
+    const Matrix Hd = pt.hess + mu * Matrix(d.asDiagonal());
+    const Vector xt = box.clamp(x - Hd.ldlt().solve(pt.grad));
+    const Vector step = xt - x;
+    if (step.norm() <= tol * (x.norm() + tol)) {
+      res.stop = LmStop::kStepTolerance;
+      break;
+    }
+    ++res.iterations;
+    const VarProPoint trial = varpro_point(fd, wd, xt, r);
+    const double predicted = -pt.grad.dot(step) - 0.5 * step.dot(pt.hess * step);
+    const double actual = pt.cost - trial.cost;
+    if (std::isfinite(trial.cost) && actual > 0.0 && predicted > 0.0) {
+      const double rho = actual / predicted;
+      x = xt;
+      pt = trial;
+      mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * std::min(rho, 1.0) - 1.0, 3));
+      nu = 2.0;
+      if (actual <= tol * (pt.cost + actual)) {
+        res.stop = LmStop::kCostTolerance;
+        break;
+      }
+    } else {
+      mu *= nu;
+      nu *= 2.0;
+      if (!(mu < 1e16)) {
+        res.stop = LmStop::kNoReduction;
+        break;
+      }
+    }
+  }
+  res.x = x;
+  res.cost = pt.cost;
+  return res;
+}
+
+// ---------------------------------------------------------------------------------------------
+// P2: the steps of fit_modal.
+
+// Start values by a greedy grid search: mode after mode, every interior line of the band (or the
+// given frequency) as ω and ζ ∈ {0.003, 0.01, 0.03, 0.1}, the candidate with the least projected
+// cost kept. Adding one column a to the projection lowers the cost ‖P⊥Y‖² by
+// ‖(P⊥a)ᵀ P⊥Y‖² / ‖P⊥a‖², so all candidates are scored at once from the candidate columns
+// (computed once) projected on the current basis: two matrix products per mode.
+std::vector<Pole> start_poles(const FitData& fd, const WeightedData& wd, const FitOptions& opt) {
+  const Index K = fd.num_lines(), k = opt.num_modes;
+  const std::vector<double> zetas = {0.003, 0.01, 0.03, 0.1};
+  const bool given = opt.initial_freq_hz.size() > 0;
+  std::vector<Pole> cand;
+  std::vector<Index> cand_mode;  // with given frequencies: the mode each candidate belongs to
+  for (Index i = 0; i < (given ? k : 1); ++i)
+    for (Index l = given ? 0 : 1; l < (given ? 1 : K - 1); ++l)
+      for (double z : zetas) {
+        cand.push_back({2.0 * M_PI * (given ? opt.initial_freq_hz(i) : fd.freq_hz(l)), z});
+        cand_mode.push_back(i);
+      }
+  CMatrix phi_c(K, static_cast<Index>(cand.size()));
+  CVector col;
+  for (size_t c = 0; c < cand.size(); ++c) {
+    mode_basis(fd, cand[c], col, nullptr);
+    phi_c.col(static_cast<Index>(c)) = col;
+  }
+  const Matrix C = stacked(phi_c, wd.sw);
+  const Vector cnorm2 = C.colwise().squaredNorm().transpose();
+  std::vector<Pole> start;
+  for (Index i = 0; i < k; ++i) {
+    const Projection pr = project(stacked(basis_matrix(fd, start, nullptr), wd.sw), wd.Y);
+    const Matrix Cp = pr.orthogonal(C);
+    const Vector den = Cp.colwise().squaredNorm().transpose();
+    const Vector gain = (Cp.transpose() * pr.residual).rowwise().squaredNorm();
+    double best = -1.0;
+    Pole best_p{2.0 * M_PI * fd.freq_hz(K - 1), 0.02};
+    for (Index c = 0; c < C.cols(); ++c) {
+      const Pole& pc = cand[static_cast<size_t>(c)];
+      if (given && cand_mode[static_cast<size_t>(c)] != i) continue;
+      bool clash = den(c) <= 1e-12 * cnorm2(c);  // (numerically) in the span already
+      for (const auto& pl : start) clash |= std::abs(pl.w - pc.w) < 1e-9 * pl.w;
+      if (clash) continue;
+      const double g = gain(c) / den(c);
+      if (g > best) best = g, best_p = pc;
+    }
+    start.push_back(best_p);
+  }
+  return start;
+}
+
+std::vector<Pole> sorted_by_frequency(const std::vector<Pole>& poles) {
+  std::vector<Pole> s = poles;
+  std::sort(s.begin(), s.end(), [](const Pole& a, const Pole& b) { return a.w < b.w; });
+  return s;
+}
+
+// The state of a P2 fit between its steps.
+struct ModalState {
+  std::vector<Pole> poles;
+  WeightedData wd;      // data and weights of the current pass
+  int iterations = 0;   // LM trial steps, all passes
+  LmStop stop = LmStop::kFailed;
+};
+
+// One unconstrained variable-projection LM from @p st.poles at the current weights.
+void refine_poles(const FitData& fd, const FitOptions& opt, ModalState& st) {
+  const LmResult lm =
+      levenberg_marquardt(fd, st.wd, x_of(st.poles), -1, opt.max_iterations, opt.tolerance);
+  st.iterations += lm.iterations;
+  st.stop = lm.stop;
+  if (std::isfinite(lm.cost)) st.poles = poles_of(lm.x);
+}
+
+// The rank-constrained Θ at the poles and weights of @p st.
+Matrix constrained_at(const FitData& fd, const ModalState& st, Index r, Projection* pr_out) {
+  const CMatrix phi = basis_matrix(fd, st.poles, nullptr);
+  Projection pr = project(stacked(phi, st.wd.sw), st.wd.Y);
+  Matrix theta = constrained_theta(pr, st.wd.Y, r, fd.p, fd.m);
+  if (pr_out) *pr_out = std::move(pr);
+  return theta;
+}
+
+// Model-error reweighting (FitOptions::weight): per pass the weight from the constrained model
+// at the current poles, then LM again from those poles; stops when no weight changes by more
+// than reweight_tolerance. Returns the passes done.
+int reweight_modal(FitData& fd, const FitOptions& opt, Index r, ModalState& st) {
+  int passes = 0;
+  for (int pass = 0; fd.reweight && pass < opt.reweight_passes; ++pass) {
+    const Matrix theta = constrained_at(fd, st, r, nullptr);
+    double change = 0.0;
+    Vector w = model_error_weight(fd, basis_matrix(fd, st.poles, nullptr), theta, change);
+    if (change < opt.reweight_tolerance) break;
+    fd.weight = std::move(w);
+    st.wd = weighted_data(fd, fd.weight);
+    refine_poles(fd, opt, st);
+    ++passes;
+  }
+  return passes;
+}
+
+// Status and message of a P2 fit from the last LM stop.
+void modal_status(const ModalState& st, int passes, FitReport& rep) {
+  switch (st.stop) {
+    case LmStop::kCostTolerance:
+    case LmStop::kStepTolerance:
+    case LmStop::kGradientTolerance:
+    case LmStop::kNoReduction:
+      rep.status = FitStatus::kConverged;
+      rep.message = std::string("Levenberg–Marquardt converged (") +
+                    (st.stop == LmStop::kCostTolerance       ? "cost"
+                     : st.stop == LmStop::kStepTolerance     ? "step"
+                     : st.stop == LmStop::kGradientTolerance ? "gradient"
+                                                             : "no further reduction") +
+                    ")";
+      if (passes > 0) rep.message += ", " + std::to_string(passes) + " model-error reweighting passes";
+      break;
+    case LmStop::kMaxIterations:
+      rep.status = FitStatus::kMaxIterations;
+      rep.message = "Levenberg–Marquardt reached max_iterations; best result returned";
+      break;
+    case LmStop::kFailed:
+      rep.status = FitStatus::kFailed;
+      rep.message = "Levenberg–Marquardt could not evaluate the cost at the start values";
+  }
+}
 
 }  // namespace
 
@@ -444,170 +989,85 @@ StandardPlant realize_modal_model(const Matrix& M_inv, Index rigid_rank, const M
 
 FitResult fit_rigid_compliance(const FrfEstimate& est, const FitOptions& options) {
   FitData fd = prepare(est, options);
-  const Index r = rigid_rank_of(options, fd.p, fd.m);
-  LinearSolution sol = LinearProblem(fd, r).solve({}, true);
+  check_rank_option(options, fd.p, fd.m);
   FitReport rep;
-  rep.initial_cost = sol.cost;
+  const RankDecision rd = decide_rank(fd, options, {});
+  const Index r = rd.rank;
+  set_rank_report(rd, rep);
+  const CMatrix phi = fd.phi_fixed;
+  WeightedData wd = weighted_data(fd, fd.weight);
+  Projection pr = project(stacked(phi, wd.sw), wd.Y);
+  Matrix theta = constrained_theta(pr, wd.Y, r, fd.p, fd.m);
+  rep.initial_cost = (wd.Y - pr.A * theta).squaredNorm();
   // Model-error reweighting (FitOptions::weight): each pass one linear solve.
   for (int pass = 0; fd.reweight && pass < options.reweight_passes; ++pass) {
     double change = 0.0;
-    Vector w = model_error_weight(fd, sol.theta, {}, change);
+    Vector w = model_error_weight(fd, phi, theta, change);
     if (change < options.reweight_tolerance) break;
     fd.weight = std::move(w);
-    sol = LinearProblem(fd, r).solve({}, true);
+    wd = weighted_data(fd, fd.weight);
+    pr = project(stacked(phi, wd.sw), wd.Y);
+    theta = constrained_theta(pr, wd.Y, r, fd.p, fd.m);
     ++rep.reweight_passes;
   }
-  rep.status = sol.full_rank ? FitStatus::kConverged : FitStatus::kIllConditioned;
-  rep.message = sol.full_rank ? "linear least squares, rank-" + std::to_string(r) + " M_inv by truncated SVD"
-                              : "the regressor [1/s², 1] is rank deficient on these lines";
+  rep.cost = (wd.Y - pr.A * theta).squaredNorm();
+  rep.status = pr.full_rank ? FitStatus::kConverged : FitStatus::kIllConditioned;
+  rep.message = pr.full_rank ? "linear least squares, rank-" + std::to_string(r) + " M_inv by truncated SVD"
+                             : "the regressor [1/s², 1] is rank deficient on these lines";
   if (rep.reweight_passes > 0)
     rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
-  return finish(est, fd, sol, {}, r, std::move(rep));
+  return finish(est, fd, pr, theta, {}, r, std::move(rep));
 }
 
 FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
   POISE_THROW_UNLESS(options.num_modes >= 1, "FitOptions.num_modes: fit_modal needs ≥ 1 mode, got " +
                                                  std::to_string(options.num_modes));
   FitData fd = prepare(est, options);
-  const Index r = rigid_rank_of(options, fd.p, fd.m);
-  const Index k = options.num_modes, K = fd.freq_hz.size();
+  check_rank_option(options, fd.p, fd.m);
+  const Index k = options.num_modes, K = fd.num_lines();
   POISE_THROW_UNLESS(2 * K >= 2 + k + 2 * k, "FitOptions: too few lines (" + std::to_string(K) +
                                                   ") for " + std::to_string(k) + " modes");
-  // The linear problem of the current weights (rebuilt by every reweighting pass).
-  auto lp_ptr = std::make_unique<LinearProblem>(fd, r);
-
-  // Start values: the given frequencies, or a greedy grid search: mode after mode, every line
-  // of the band as the frequency and a few damping ratios, the variable-projection cost
-  // evaluated for each (one small linear least-squares solve) and the best kept.
-  std::vector<Pole> start;
-  {
-    const std::vector<double> zetas = {0.003, 0.01, 0.03, 0.1};
-    for (Index i = 0; i < k; ++i) {
-      double best_c = INFINITY;
-      Pole best_p{2.0 * M_PI * fd.freq_hz(K - 1), 0.02};
-      if (options.initial_freq_hz.size() > 0) {
-        for (double z : zetas) {
-          std::vector<Pole> trial = start;
-          trial.push_back({2.0 * M_PI * options.initial_freq_hz(i), z});
-          const double c = lp_ptr->solve(trial, false).cost_free;
-          if (c < best_c) best_c = c, best_p = trial.back();
-        }
-      } else {
-        for (Index l = 1; l + 1 < K; ++l) {
-          for (double z : zetas) {
-            std::vector<Pole> trial = start;
-            trial.push_back({2.0 * M_PI * fd.freq_hz(l), z});
-            bool clash = false;
-            for (const auto& pl : start) clash |= std::abs(pl.w - trial.back().w) < 1e-9 * pl.w;
-            if (clash) continue;
-            const double c = lp_ptr->solve(trial, false).cost_free;
-            if (c < best_c) best_c = c, best_p = trial.back();
-          }
-        }
-      }
-      start.push_back(best_p);
-    }
-  }
-
-  auto run_lm = [&](const LinearProblem& lp, const std::vector<Pole>& init, bool constrained,
-                    int max_iter, int& iters, int& status) {
-    Eigen::VectorXd x(2 * k);
-    for (Index i = 0; i < k; ++i) {
-      x(2 * i) = std::log(init[static_cast<size_t>(i)].w);
-      x(2 * i + 1) = std::log(init[static_cast<size_t>(i)].zeta);
-    }
-    VarProFunctor fn{&lp, k, static_cast<Index>(lp.Y().size()), constrained};
-    Eigen::NumericalDiff<VarProFunctor> nd(fn);
-    Eigen::LevenbergMarquardt<Eigen::NumericalDiff<VarProFunctor>, double> lm(nd);
-    lm.parameters.maxfev = max_iter * static_cast<Index>(2 * k + 1);
-    lm.parameters.ftol = options.tolerance;
-    lm.parameters.xtol = options.tolerance;
-    status = static_cast<int>(lm.minimize(x));
-    iters = static_cast<int>(lm.iter);
-    return VarProFunctor::poles_of(x, k);
-  };
-  // LM without, then with the rank constraints in the projection, from @p init; the better of
-  // the two (and of @p init itself) is kept.
-  int iters = 0, status = 0;
-  auto refine = [&](const LinearProblem& lp, const std::vector<Pole>& init, std::vector<Pole>& poles,
-                    LinearSolution& sol) {
-    int it1 = 0, st1 = 0, it2 = 0, st2 = 0;
-    const std::vector<Pole> best = run_lm(lp, init, false, options.max_iterations, it1, st1);
-    std::vector<Pole> polished = run_lm(lp, best, true, options.max_iterations, it2, st2);
-    poles = polished;
-    sol = lp.solve(polished, true);
-    iters += it1;
-    status = st1;
-    const LinearSolution sol_best = lp.solve(best, true);
-    if (!(sol.cost <= sol_best.cost)) {
-      sol = sol_best;
-      poles = best;
-    } else {
-      iters += it2;
-      status = st2;
-    }
-    const LinearSolution sol_init = lp.solve(init, true);
-    if (sol_init.cost < sol.cost) {
-      sol = sol_init;
-      poles = init;
-    }
-  };
-
   FitReport rep;
-  rep.initial_cost = lp_ptr->solve(start, true).cost;
-  std::vector<Pole> polished;
-  LinearSolution sol;
-  refine(*lp_ptr, start, polished, sol);
-  // Model-error reweighting (FitOptions::weight): LM again from the previous poles.
-  for (int pass = 0; fd.reweight && pass < options.reweight_passes; ++pass) {
-    double change = 0.0;
-    Vector w = model_error_weight(fd, sol.theta, polished, change);
-    if (change < options.reweight_tolerance) break;
-    fd.weight = std::move(w);
-    lp_ptr = std::make_unique<LinearProblem>(fd, r);
-    const std::vector<Pole> init = polished;
-    refine(*lp_ptr, init, polished, sol);
-    ++rep.reweight_passes;
+  // 1. Start values (grid search) and a first unconstrained LM at the first-pass weights.
+  ModalState st;
+  st.wd = weighted_data(fd, fd.weight);
+  const std::vector<Pole> start = start_poles(fd, st.wd, options);
+  st.poles = start;
+  refine_poles(fd, options, st);
+  // 2. The rigid-body rank at those poles; the start values' constrained cost.
+  const RankDecision rd = decide_rank(fd, options, st.poles);
+  const Index r = rd.rank;
+  set_rank_report(rd, rep);
+  {
+    ModalState at_start = st;
+    at_start.poles = start;
+    const Matrix th0 = constrained_at(fd, at_start, r, nullptr);
+    rep.initial_cost =
+        (st.wd.Y - stacked(basis_matrix(fd, start, nullptr), st.wd.sw) * th0).squaredNorm();
   }
-  const LinearProblem& lp = *lp_ptr;
-  // Order the modes by frequency.
-  std::vector<size_t> order(polished.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return polished[a].w < polished[b].w; });
-  std::vector<Pole> sorted;
-  for (size_t i : order) sorted.push_back(polished[i]);
-  sol = lp.solve(sorted, true);
-
-  rep.iterations = iters;
-  using S = Eigen::LevenbergMarquardtSpace::Status;
-  switch (static_cast<S>(status)) {
-    case S::RelativeReductionTooSmall:
-    case S::RelativeErrorTooSmall:
-    case S::RelativeErrorAndReductionTooSmall:
-    case S::CosinusTooSmall:
-    case S::FtolTooSmall:
-    case S::XtolTooSmall:
-    case S::GtolTooSmall:
-      rep.status = FitStatus::kConverged;
-      rep.message = "Levenberg–Marquardt converged (status " + std::to_string(status) + ")";
-      if (rep.reweight_passes > 0)
-        rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
-      break;
-    case S::TooManyFunctionEvaluation:
-      rep.status = FitStatus::kMaxIterations;
-      rep.message = "Levenberg–Marquardt reached max_iterations; best result returned";
-      break;
-    default:
-      rep.status = FitStatus::kFailed;
-      rep.message = "Levenberg–Marquardt stopped with status " + std::to_string(status);
-  }
-  if (!sol.full_rank) {
+  // 3. Model-error reweighting passes (unconstrained LM each).
+  rep.reweight_passes = reweight_modal(fd, options, r, st);
+  // 4. Polish with the rank constraints inside the projection, modes by frequency.
+  st.poles = sorted_by_frequency(st.poles);
+  const double c_before = varpro_point(fd, st.wd, x_of(st.poles), r).cost;
+  const LmResult polish = levenberg_marquardt(fd, st.wd, x_of(st.poles), r,
+                                              options.max_iterations, options.tolerance);
+  if (std::getenv("POISE_DBG2")) std::fprintf(stderr, "polish cost %.10g -> %.10g (rel %.3g)\n", c_before, polish.cost, (c_before - polish.cost) / c_before);
+  st.iterations += polish.iterations;
+  if (std::getenv("POISE_DBG2")) std::fprintf(stderr, "k=%ld polish it %d stop %d\n", (long)k, polish.iterations, (int)polish.stop);
+  if (std::isfinite(polish.cost)) st.poles = sorted_by_frequency(poles_of(polish.x));
+  Projection pr;
+  const Matrix theta = constrained_at(fd, st, r, &pr);
+  rep.iterations = st.iterations;
+  rep.cost = (st.wd.Y - pr.A * theta).squaredNorm();
+  modal_status(st, rep.reweight_passes, rep);
+  if (!pr.full_rank) {
     rep.status = FitStatus::kIllConditioned;
     rep.message = "the regressor is rank deficient at the fitted poles (coinciding modes?)";
   }
-  for (const auto& pl : sorted)
+  for (const auto& pl : st.poles)
     if (!(pl.w > 0.0) || !std::isfinite(pl.w)) rep.status = FitStatus::kFailed;
-  return finish(est, fd, sol, sorted, r, std::move(rep));
+  return finish(est, fd, pr, theta, st.poles, r, std::move(rep));
 }
 
 }  // namespace poise

@@ -3,12 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <sstream>
+#include <tuple>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/ident/experiment.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"
+#include "poise/stage/stage.h"
 #include "test_loop.h"
 
 namespace poise {
@@ -175,6 +180,195 @@ TEST(FitModal, ResonanceAndLowFrequencyBoundsOnMeasuredLoop) {
   const FitResult p1full = fit_rigid_compliance(est, o1full);
   ASSERT_GT(p1full.report.residual_peaks_hz.size(), 0);
   EXPECT_NEAR(p1full.report.residual_peaks_hz(0), kModeHz, 6.0);
+}
+
+// The FRF of the small closed loop (test_loop.h: heave and pitch rigid modes, one mode at 80 Hz),
+// 1–150 Hz, 12 periods of which 2 transient, as in the test above.
+const FrfEstimate& loop_frf() {
+  static const FrfEstimate est = [] {
+    using namespace testing_loop;
+    MultisineSpec spec;
+    spec.fs_hz = kFs;
+    spec.f0_hz = 1;
+    spec.f_min_hz = 1;
+    spec.f_max_hz = 150;
+    LoopParams lp;
+    lp.periods = 12;
+    FrfOptions fo;
+    fo.transient_periods = 2;
+    return estimate_frf(run_loop_experiments(test_plant(), design_multisine(spec), lp), fo);
+  }();
+  return est;
+}
+
+// @p est with output @p i scaled by @p c_out and input @p j by @p c_in (FRF and covariance).
+FrfEstimate scaled_channels(const FrfEstimate& est, Index i, double c_out, Index j, double c_in) {
+  const Index p = est.frf.num_outputs(), m = est.frf.num_inputs();
+  Vector t = Vector::Ones(p * m);  // scale of vec P̂
+  for (Index jj = 0; jj < m; ++jj)
+    for (Index ii = 0; ii < p; ++ii)
+      t(ii + p * jj) = (ii == i ? c_out : 1.0) * (jj == j ? c_in : 1.0);
+  std::vector<CMatrix> G, cov;
+  for (Index k = 0; k < est.frf.num_frequencies(); ++k) {
+    G.push_back((est.frf.at(k).reshaped().cwiseProduct(t.cast<Complex>())).reshaped(p, m));
+    cov.push_back(t.asDiagonal() * est.frf.covariance(k) * t.asDiagonal());
+  }
+  FrfEstimate out = est;
+  out.frf = FrfData(est.frf.freq_hz(), G, est.frf.inputs(), est.frf.outputs());
+  out.frf.set_covariance(cov);
+  return out;
+}
+
+// The loop has two rigid-body modes; the former default min(3, p, m) kept a spurious third.
+TEST(RigidRank, TwoRigidBodyModesOfTheTestLoopFromTheData) {
+  const FrfEstimate& est = loop_frf();
+  const FitResult p1 = fit_rigid_compliance(est);
+  FitOptions o2;
+  o2.num_modes = 1;
+  const FitResult p2 = fit_modal(est, o2);
+  for (const FitResult* res : {&p1, &p2}) {
+    const FitReport& rep = res->report;
+    EXPECT_EQ(rep.rigid_rank, 2) << rep.rigid_rank_decision;
+    EXPECT_TRUE(rep.rigid_rank_from_data);
+    ASSERT_EQ(rep.rigid_whitened_singular_values.size(), 3);
+    EXPECT_NEAR(rep.rigid_rank_threshold, kRigidRankKappa * 2.0 * std::sqrt(3.0), 1e-12);
+    // Clear of the threshold on either side.
+    EXPECT_GT(rep.rigid_whitened_singular_values(1), 10.0 * rep.rigid_rank_threshold);
+    EXPECT_LT(rep.rigid_whitened_singular_values(2), 0.5 * rep.rigid_rank_threshold);
+    EXPECT_EQ(rep.rigid_rank_decision.rfind("rank 2: whitened singular values", 0), 0u)
+        << rep.rigid_rank_decision;
+  }
+  EXPECT_EQ(p1.model.nx(), 4);
+  EXPECT_EQ(p2.model.nx(), 6);
+  // An explicit rank overrides the rule; the report still shows the rule's figures.
+  FitOptions o3;
+  o3.rigid_rank = 3;
+  const FitResult p1_3 = fit_rigid_compliance(est, o3);
+  EXPECT_EQ(p1_3.report.rigid_rank, 3);
+  EXPECT_FALSE(p1_3.report.rigid_rank_from_data);
+  EXPECT_EQ(p1_3.report.rigid_whitened_singular_values, p1.report.rigid_whitened_singular_values);
+  EXPECT_EQ(p1_3.model.nx(), 6);
+}
+
+TEST(RigidRank, InvariantToChannelScaling) {
+  const FrfEstimate& est = loop_frf();
+  const FitResult ref = fit_rigid_compliance(est);
+  // Output y1 in µm instead of m, input d in kN instead of N; then a single output by 1e-6.
+  for (const auto& [i, c_out, j, c_in] :
+       {std::tuple<Index, double, Index, double>{0, 1e6, 2, 1e-3}, {2, 1e-6, 0, 1.0}}) {
+    const FrfEstimate sc = scaled_channels(est, i, c_out, j, c_in);
+    const FitResult res = fit_rigid_compliance(sc);
+    EXPECT_EQ(res.report.rigid_rank, ref.report.rigid_rank) << res.report.rigid_rank_decision;
+    const Vector& a = res.report.rigid_whitened_singular_values;
+    const Vector& b = ref.report.rigid_whitened_singular_values;
+    for (Index k = 0; k < b.size(); ++k) EXPECT_NEAR(a(k), b(k), 1e-6 * b(0)) << k;
+    FitOptions o2;
+    o2.num_modes = 1;
+    EXPECT_EQ(fit_modal(sc, o2).report.rigid_rank, 2);
+  }
+}
+
+// The default stage (heave, roll, pitch) has three rigid-body modes.
+TEST(RigidRank, ThreeRigidBodyModesOfTheDefaultStage) {
+  const Stage stage(default_stage_config());
+  MultisineSpec spec;
+  spec.fs_hz = stage.config().fs_hz;
+  const FrfEstimate est = estimate_frf(run_identification_experiments(stage, design_multisine(spec), {}));
+  const FitResult p1 = fit_rigid_compliance(est);
+  EXPECT_EQ(p1.report.rigid_rank, 3) << p1.report.rigid_rank_decision;
+  EXPECT_TRUE(p1.report.rigid_rank_from_data);
+  ASSERT_EQ(p1.report.rigid_whitened_singular_values.size(), 5);
+  EXPECT_GT(p1.report.rigid_whitened_singular_values(2), 100.0 * p1.report.rigid_rank_threshold);
+  FitOptions o2;
+  o2.num_modes = 1;
+  const FitResult p2 = fit_modal(est, o2);
+  EXPECT_EQ(p2.report.rigid_rank, 3) << p2.report.rigid_rank_decision;
+}
+
+// Exact data without covariance: the gap rule.
+TEST(RigidRank, GapRuleWithoutCovariance) {
+  const Truth t = make_truth();
+  const FitResult res = fit_rigid_compliance(exact_frf(t.plant(false), lines(1, 150, 1)));
+  EXPECT_EQ(res.report.rigid_rank, 3) << res.report.rigid_rank_decision;
+  EXPECT_TRUE(std::isnan(res.report.rigid_rank_threshold));
+  EXPECT_NE(res.report.rigid_rank_decision.find("no covariance: largest gap"), std::string::npos)
+      << res.report.rigid_rank_decision;
+}
+
+// Portable random numbers: 53-bit uniforms from mt19937_64, normals by Box–Muller.
+struct PortableRandom {
+  std::mt19937_64 gen;
+  double uniform() { return static_cast<double>(gen() >> 11) * 0x1.0p-53; }
+  double normal() {
+    const double u = uniform(), v = uniform();
+    return std::sqrt(-2.0 * std::log(1.0 - u)) * std::cos(2.0 * M_PI * v);
+  }
+};
+
+// The case of BM_IdentFitModal3_Synthetic5x4 (bench/bench_ident.cc, same construction): the ZOH
+// discretization at 3 kHz of a 5×4 modal model on the 200 lines 1.5, 3, …, 300 Hz, two
+// rigid-body modes, a compliance
+// D and modes at 87, 163 and 241 Hz (ζ = 0.01, 0.015, 0.02), circular complex noise of
+// σ_k = 3e-4 ‖P(f_k)‖_F/√(pm) per element with σ_k² as its covariance.
+FrfEstimate synthetic_modal_frf() {
+  const Index p = 5, m = 4, K = 200;
+  const double fs_hz = 3000.0;
+  PortableRandom rng{std::mt19937_64(7)};
+  Matrix Cr(p, 2), Br(m, 2);
+  Cr << 1, -0.8, 1, 0.9, 1, 0.1, 1, -0.3, 1, 0.5;
+  Br << 1, -1, 1, 1, 1, 0.3, 0.6, -0.8;
+  const Matrix M = Cr * (Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() *
+                   Br.transpose();
+  Matrix D(p, m);
+  for (Index i = 0; i < D.size(); ++i) D.data()[i] = -2e-9 * (1.0 + rng.uniform());
+  const double f_mode[3] = {87.0, 163.0, 241.0}, zeta[3] = {0.01, 0.015, 0.02};
+  std::vector<FittedMode> modes(3);
+  for (size_t i = 0; i < 3; ++i) {
+    modes[i].freq_hz = f_mode[i];
+    modes[i].damping = zeta[i];
+    modes[i].c = Vector(p);
+    modes[i].b = Vector(m);
+    for (Index j = 0; j < p; ++j) modes[i].c(j) = 2.0 * rng.uniform() - 1.0;
+    for (Index j = 0; j < m; ++j) modes[i].b(j) = 2.0 * rng.uniform() - 1.0;
+  }
+  const Vector f = Vector::LinSpaced(K, 1.5, 300.0);
+  const StandardPlant plant =
+      realize_modal_model(M, 2, D, modes, io("u", 3, "d", 1), io("y", 4, "z", 1));
+  // The FRF between the sampled applied input and the sampled output: the ZOH discretization.
+  const FrfData exact =
+      frequency_response(c2d(plant.system(), 1.0 / fs_hz), f);
+  std::vector<CMatrix> G, cov;
+  for (Index k = 0; k < K; ++k) {
+    CMatrix g = exact.at(k);
+    const double sigma = 3e-4 * g.norm() / std::sqrt(static_cast<double>(p * m));
+    for (Index i = 0; i < g.size(); ++i)
+      g.data()[i] += sigma / std::sqrt(2.0) * Complex(rng.normal(), rng.normal());
+    G.push_back(g);
+    cov.push_back(CMatrix::Identity(p * m, p * m) * (sigma * sigma));
+  }
+  FrfEstimate est;
+  est.frf = FrfData(f, G, exact.inputs(), exact.outputs());
+  est.frf.set_covariance(cov);
+  est.periods = 10;
+  est.radius_factor = confidence_radius_factor(est.periods, est.level);
+  est.fs_hz = fs_hz;
+  return est;
+}
+
+TEST(FitModal, FindsThreeModesOfASynthetic5x4Frf) {
+  const FrfEstimate est = synthetic_modal_frf();
+  FitOptions opt;
+  opt.num_modes = 3;
+  const FitResult res = fit_modal(est, opt);
+  EXPECT_NE(res.report.status, FitStatus::kFailed) << res.report.message;
+  EXPECT_EQ(res.report.rigid_rank, 2) << res.report.rigid_rank_decision;
+  ASSERT_EQ(res.report.modes.size(), 3u);
+  const double f_true[3] = {87.0, 163.0, 241.0}, zeta_true[3] = {0.01, 0.015, 0.02};
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(res.report.modes[i].freq_hz, f_true[i], 0.005 * f_true[i]) << i;
+    EXPECT_NEAR(res.report.modes[i].damping, zeta_true[i], 0.2 * zeta_true[i]) << i;
+  }
+  EXPECT_EQ(res.model.nx(), 2 * 2 + 2 * 3);
 }
 
 TEST(Fit, RefusesBadOptions) {

@@ -20,14 +20,42 @@
 /// The weight is common to all elements at a line, so for fixed poles the linear parameters
 /// (M_inv, D, residues) solve one real least-squares problem with a shared regressor matrix, and
 /// the rank constraints reduce to truncated SVDs of the unconstrained solution (exact for P1;
-/// for P2 by block-coordinate descent over the constrained blocks after eliminating D).
+/// for P2 by block-coordinate descent over the constrained blocks after eliminating D, until
+/// the blocks stop moving).
 ///
-/// P2 (variable projection [1]): the 2k nonlinear parameters ω_i, ζ_i are found by
-/// Levenberg–Marquardt (Eigen's unsupported LevenbergMarquardt, forward-difference Jacobian) on
-/// the cost with the linear parameters projected out (unconstrained residues); the start values
-/// come from a greedy grid search at the FRF lines (mode after mode: every line of the band as
-/// the frequency, ζ ∈ {0.003, 0.01, 0.03, 0.1}, the projected cost of each evaluated, the best
-/// kept). A second LM pass polishes with the rank constraints in the projection.
+/// P2 (variable projection [1]): the 2k nonlinear parameters x = (ln ω_i, ln ζ_i) are found by
+/// Levenberg–Marquardt on the cost with the linear parameters projected out, F(x) =
+/// ½‖P⊥(x) Y‖² (unconstrained residues), with the analytic Golub–Pereyra Jacobian ([1] §4; the
+/// gradient and JᵀJ are formed from the small factors without the 2K·p·m × 2k Jacobian, and the
+/// ZOH basis derivatives are exact, from the Fréchet derivative of the matrix exponential). For
+/// fixed poles the linear problem is one QR of the 2K × (2 + k) regressor applied to all p·m
+/// right-hand sides. Start values come from a greedy grid search at the FRF lines (mode after
+/// mode: every interior line of the band as the frequency, ζ ∈ {0.003, 0.01, 0.03, 0.1}; the
+/// projected cost of every candidate from one product with the current residual, the best
+/// kept). The reweighting passes run the unconstrained LM from the previous poles; a final LM
+/// pass polishes with the rank constraints in the projection (gradient exact at fixed
+/// constrained Θ, Danskin's theorem). Cost: O(K·(2 + k)·p·m) per LM step; on the default
+/// stage's FRF (150 lines, 5×5) a fit of up to 6 modes takes milliseconds (docs/benchmarks.md).
+///
+/// Rigid-body rank (FitOptions::rigid_rank unset): from the unconstrained linear solve of the
+/// fitted structure (P1; for P2 at the poles of the first LM pass), with a weight of its own
+/// that is invariant to channel scaling (the first-pass relative weight of the balanced FRF,
+/// diag(1/ρ) P̂ diag(1/γ), ρ_i γ_j the geometric-mean fit of rms_k |P̂_ij(f_k)|):
+///
+///   1. the standard error s_ij of each entry of the full-rank estimate M̂ by the least-squares
+///      sandwich, M̂_ij = Σ_k h_kᵀ y_k,ij, s_ij² = Σ_k ‖h_k‖² (var P̂_ij(f_k) + |e_ij(f_k)|²)/2,
+///      with h the M-row of the (weighted) pseudo-inverse and e the misfit of the unconstrained
+///      fit at the line: the model error of the low-order structure counts as noise, not as
+///      rank;
+///   2. whitening, W = diag(1/a) M̂ diag(1/b) with a_i b_j the geometric-mean (log least-squares)
+///      fit of s_ij, ln a_i = mean_j ln s_ij, ln b_j = mean_i ln s_ij − mean ln s: W does not
+///      change when an output or an input channel is scaled;
+///   3. r = the number of singular values of W above κ(√p + √m), κ = kRigidRankKappa = 10 (a
+///      p×m matrix of unit-variance noise has its largest singular value near √p + √m).
+///
+/// Without covariance: r at the largest ratio σ_i/σ_{i+1} of consecutive singular values of W
+/// when it is at least kRigidRankGap = 1e3, else min(3, p, m); the report's decision says which.
+/// The rule ignores the correlation between the elements of P̂.
 ///
 /// Realization (minimal, states 2r + 2k): M_inv = U Σ Vᵀ (rank r) gives r double integrators
 /// q̈ = Σ^{1/2} Vᵀ w, output U Σ^{1/2} q; each mode gives η̈ = −ω² η − 2ζω η̇ + bᵀ w, output
@@ -48,11 +76,19 @@
 
 namespace poise {
 
+/// κ of the rigid-body rank rule: whitened singular values above κ(√p + √m) count.
+inline constexpr double kRigidRankKappa = 10.0;
+/// The rank rule without covariance: the least ratio of consecutive whitened singular values
+/// that counts as a gap.
+inline constexpr double kRigidRankGap = 1e3;
+
 /// Options of the parametric fits.
 struct FitOptions {
   /// k: flexible modes in the model (fit_modal requires k ≥ 1; fit_rigid_compliance ignores it).
   Index num_modes = 0;
-  /// r = rank of M_inv; default min(3, p, m) (heave, roll, pitch).
+  /// r = rank of M_inv (the number of rigid-body modes), 0 … min(p, m). Unset: chosen from the
+  /// data by the rule of the file comment (whitened singular values of the unconstrained M̂
+  /// against κ(√p + √m)); FitReport::rigid_rank_decision says what it found.
   std::optional<Index> rigid_rank;
   /// Per-line weight w_k (size = number of lines of the FRF), ≥ 0. Empty: the default weight,
   /// a low-frequency emphasis (f_1/f_k)² (1 at the lowest fitted line f_1) over the expected
@@ -97,18 +133,20 @@ struct FitOptions {
   bool sampled_zoh = true;
   /// Start values of the mode frequencies (Hz), k entries; empty: found at the FRF peaks.
   Vector initial_freq_hz;
-  int max_iterations = 100;  ///< Levenberg–Marquardt iterations (function evaluations / (2k+1))
+  /// Levenberg–Marquardt trial steps per LM run (one cost and Jacobian evaluation each).
+  int max_iterations = 100;
   double tolerance = 1e-10;  ///< relative reduction of the cost below which LM stops
   void validate() const;
 };
 
 /// How the fit ended.
 enum class FitStatus {
-  kConverged,       ///< linear solution (P1), or LM met its tolerance
+  kConverged,       ///< linear solution (P1), or LM met a tolerance or cannot reduce the cost
   kMaxIterations,   ///< LM stopped at max_iterations; the result is the best found
   kIllConditioned,  ///< the regressor matrix is numerically rank deficient (too few lines,
                     ///< or coinciding poles); the result is a minimum-norm solution
-  kFailed,          ///< LM could not improve the start values
+  kFailed,          ///< LM could not evaluate the cost at the start values, or a pole is
+                    ///< not finite and positive
 };
 
 /// A fitted flexible mode.
@@ -123,13 +161,23 @@ struct FittedMode {
 struct FitReport {
   FitStatus status = FitStatus::kConverged;
   std::string message;
-  int iterations = 0;         ///< LM iterations (0 for P1)
+  int iterations = 0;         ///< LM trial steps over all LM runs (0 for P1)
   double cost = 0.0;          ///< V(θ) at the result (with the rank constraints, final weights)
   double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1, first-pass weights
   int reweight_passes = 0;    ///< model-error reweighting passes done (FitOptions::reweight_passes)
   Index rigid_rank = 0;
-  /// All singular values of the unconstrained M_inv estimate (an aid to choose the rank r).
+  /// All singular values of the unconstrained M_inv estimate of the final fit.
   Vector rigid_singular_values;
+  /// true: rigid_rank was chosen from the data (FitOptions::rigid_rank unset); false: given.
+  bool rigid_rank_from_data = false;
+  /// The singular values of the whitened M̂ of the rank rule, largest first (computed also
+  /// when the rank is given).
+  Vector rigid_whitened_singular_values;
+  /// The rule's threshold κ(√p + √m); NaN without covariance (the gap rule).
+  double rigid_rank_threshold = 0.0;
+  /// One line: the rank, the whitened singular values and the threshold, e.g. "rank 2:
+  /// whitened singular values 3.1e+06, 2.2e+06, 0.9 against threshold 35 = 10·(√3 + √3)".
+  std::string rigid_rank_decision;
   std::vector<FittedMode> modes;  ///< k modes, by increasing frequency
   /// Per element (p × m), over the lines used in the fit: the fraction of lines where
   /// |P̂_ij − P_ij| ≤ 95 % radius, the largest ratio |P̂_ij − P_ij| / radius, and the RMS
@@ -150,7 +198,7 @@ struct FitResult {
 };
 
 /// P1 = M_inv/s² + D by weighted linear least squares, rank M_inv = r by truncated SVD (exact
-/// for the common per-line weight). Throws InvalidArgument for bad options or an FRF without
+/// for the common per-line weight); r from the data unless FitOptions::rigid_rank is set. Throws InvalidArgument for bad options or an FRF without
 /// inputs in group "u" / outputs in group "y".
 FitResult fit_rigid_compliance(const FrfEstimate& frf, const FitOptions& options = {});
 
