@@ -1,7 +1,9 @@
 /* poise report renderer: builds every section of report.html from the embedded data.json
  * (schema in docs/report.md) with plotly.js. Sections whose data are absent say so instead of
- * failing. After the plots are drawn, #poise-status records how many plots rendered and how many
- * script errors occurred (read by the browser test in tests/report/). */
+ * failing; the sections of the measured-data pipeline (model order, sensor noise, r on the
+ * records) are only shown when their data are there or the report is of `poise auto`. After the
+ * plots are drawn, #poise-status records how many plots rendered and how many script errors
+ * occurred (read by the browser test in tests/report/). */
 (function () {
   "use strict";
 
@@ -63,7 +65,9 @@
     var s = el("section", { id: id });
     s.appendChild(el("h2", { text: title }));
     document.getElementById("content").appendChild(s);
-    document.getElementById("toc").appendChild(el("a", { href: "#" + id, text: title }));
+    var toc = document.getElementById("toc");
+    toc.appendChild(el("a", { href: "#" + id, text: title }));
+    toc.appendChild(document.createTextNode(" "));  // lets the contents wrap between entries
     return s;
   }
   function explain(parent, text) { parent.appendChild(el("p", { "class": "explain", html: text })); }
@@ -334,8 +338,9 @@
   }
 
   function tradeoffSection(D) {
-    var s = section("tradeoff", "Choosing r: noise against disturbance");
     var T = D.tradeoff;
+    if (!isObj(T) && isObj(D.tradeoff_measured)) return;  // measured data: r is chosen on the records (next section)
+    var s = section("tradeoff", "Choosing r: noise against disturbance");
     if (!isObj(T)) return missing(s, "The trade-off curve");
     explain(s, "The observer weight r trades the sensor-noise part of the POI error (grows as r falls) against the disturbance part " +
                "(grows as r rises). Solid: total RMS error; dashed: noise part; dotted: disturbance part. The diamond marks the recommended r.");
@@ -373,17 +378,254 @@
     if (rows.length) table(s, ["estimator", "recommended r"], rows);
   }
 
+  /* A paragraph "label: text" whose text comes from the data file (never parsed as HTML). */
+  function labeled(parent, label, text, cls) {
+    parent.appendChild(el("p", { "class": cls || "explain" }, [el("b", { text: label + ": " }), String(text)]));
+  }
+  function warn(parent, text) {
+    parent.appendChild(el("p", { "class": "warning", style: "color: #9a5a00; font-weight: 600; margin: 6px 0 10px;", text: "⚠ " + text }));
+  }
+  function hzBand(b) { return Array.isArray(b) && b.length === 2 ? fmt(b[0]) + "–" + fmt(b[1]) + " Hz" : null; }
+  function positive(v) { return typeof v === "number" && isFinite(v) && v > 0; }
+  /* The sections of the measured-data pipeline are left out of other reports; in a report of
+   * `poise auto` (source "auto") an absent key is said to be missing. */
+  function autoSection(D, key, id, title, what) {
+    if (D[key] === undefined && D.source !== "auto") return null;
+    var s = section(id, title);
+    if (!isObj(D[key])) { missing(s, what); return null; }
+    return s;
+  }
+
+  function stabilizationSection(D) {
+    var s = autoSection(D, "stabilization", "stabilization", "Model order (stabilization diagram)", "The model-order search");
+    if (!s) return;
+    var S = D.stabilization, orders = (Array.isArray(S.orders) ? S.orders : []).filter(isObj);
+    var chosen = S.chosen, b = Array.isArray(S.band_hz) && S.band_hz.length === 2 ? S.band_hz : null;
+    explain(s, "P2 needs the number k of flexible modes. The structured model is fitted with k = 0, 1, … modes (k = 0 is P1: rigid body " +
+               "and compliance) and every fitted mode is drawn at its frequency on the row of its order. A mode the data show lowers the " +
+               "misfit χ² (in units of the FRF's own noise variance) decisively, is physical (a lightly damped resonance in the measured band, " +
+               "or a little above it) and stays put as the order grows: a column of filled circles. Filled: physical and found again at " +
+               "order k + 1; open: physical, not found again; grey ×: not physical (frequency outside the allowed range, or damping too high " +
+               "or too low). Grey background: above the highest fitted line. The shaded row is the chosen order; the dotted lines its modes.");
+    var last = orders.length ? orders[orders.length - 1].modes : null;
+    var fr = [["chosen order", typeof chosen === "number" ? chosen + " mode" + (chosen === 1 ? "" : "s") : "–"],
+              ["orders fitted", typeof last === "number" ? "0…" + last : "–"], ["rigid-body rank", fmt(S.rigid_rank)]];
+    if (b) fr.push(["fitted band", hzBand(b)]);
+    facts(s, fr);
+
+    // The diagram: one trace per marker kind, each point on the row of its order.
+    // x: the fitted band, widened to the physical modes (the rule allows some a little above the
+    // highest line); modes beyond that are drawn at the edge (their hover says where they are).
+    var lo = b ? b[0] : Infinity, hi = b ? b[1] : -Infinity, top = hi;
+    orders.forEach(function (o) {
+      (o.freq_hz || []).forEach(function (f, i) {
+        if (!positive(f)) return;
+        if (!b) { lo = Math.min(lo, f); hi = Math.max(hi, f); }
+        if ((o.physical || [])[i]) top = Math.max(top, f);
+      });
+    });
+    if (!(hi >= lo)) { lo = 0; hi = 1; }
+    top = Math.max(top, hi);
+    var pad = 0.02 * ((top - lo) || 1), x0 = Math.max(0, lo - pad), x1 = top + pad;
+    var kinds = {
+      sp: { name: "physical, found again at k + 1", marker: { symbol: "circle", color: "#17324f", line: { color: "#17324f", width: 1 } }, size: 9 },
+      p: { name: "physical, not found again", marker: { symbol: "circle-open", color: "#17324f", line: { width: 1.6 } }, size: 9 },
+      n: { name: "not physical (f or ζ out of range)", marker: { symbol: "x-thin-open", color: "#8a93a0", line: { width: 1.6 } }, size: 7 }
+    };
+    var pts = { sp: { x: [], y: [], text: [], size: [] }, p: { x: [], y: [], text: [], size: [] }, n: { x: [], y: [], text: [], size: [] } };
+    var kmax = 0;
+    orders.forEach(function (o, idx) {
+      var k = typeof o.modes === "number" ? o.modes : idx, f = o.freq_hz || [], z = o.damping || [], st = o.stable || [], ph = o.physical || [];
+      kmax = Math.max(kmax, k);
+      f.forEach(function (fi, i) {
+        if (typeof fi !== "number" || !isFinite(fi)) return;
+        var kind = ph[i] ? (st[i] ? "sp" : "p") : "n", P = pts[kind], big = k === chosen ? 1.35 : 1;
+        var out = fi < x0 || fi > x1 ? " (off the plot)" : (b && fi > b[1] ? " (above the fitted lines)" : "");
+        P.x.push(Math.min(Math.max(fi, x0), x1)); P.y.push(k);
+        P.size.push(kinds[kind].size * big);
+        P.text.push("order k = " + k + "<br>f = " + fmt(fi) + " Hz" + out + "<br>ζ = " + fmt(z[i]) +
+                    "<br>stable: " + (st[i] ? "yes" : "no") + "<br>physical: " + (ph[i] ? "yes" : "no"));
+      });
+    });
+    var tr = [];
+    ["sp", "p", "n"].forEach(function (kind) {
+      var P = pts[kind], m = Object.assign({}, kinds[kind].marker, { size: P.size });
+      tr.push({ x: P.x, y: P.y, text: P.text, mode: "markers", marker: m, name: kinds[kind].name, hovertemplate: "%{text}<extra></extra>",
+                cliponaxis: false });
+    });
+    var shapes = [], cm = orders.filter(function (o) { return o.modes === chosen; })[0];
+    if (b && x1 > b[1] + pad)
+      shapes.push({ type: "rect", xref: "x", x0: b[1], x1: x1, yref: "paper", y0: 0, y1: 1, fillcolor: "rgba(90,99,115,0.08)",
+                    line: { width: 0 }, layer: "below" });
+    if (cm) {
+      shapes.push({ type: "rect", xref: "paper", x0: 0, x1: 1, yref: "y", y0: chosen - 0.42, y1: chosen + 0.42,
+                    fillcolor: hexA(colorOf("P2"), 0.14), line: { width: 0 }, layer: "below" });
+      (cm.freq_hz || []).forEach(function (f) {
+        if (positive(f) && f >= x0 && f <= x1)
+          shapes.push({ type: "line", xref: "x", x0: f, x1: f, yref: "paper", y0: 0, y1: 1, layer: "below",
+                        line: { color: colorOf("P2"), width: 1.2, dash: "dot" } });
+      });
+    }
+    plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "linear", { range: [x0, x1] }),
+                             yaxis: axis("model order k (modes)", "linear", { range: [-0.6, kmax + 0.6], dtick: 1, zeroline: false }),
+                             shapes: shapes, margin: { l: 72, r: 24, t: 36, b: 52 } }), Math.max(300, 48 * (kmax + 1) + 110));
+
+    // χ² against k: the misfit each added mode removes.
+    var ok = orders.filter(function (o) { return positive(o.cost); });
+    if (ok.length) {
+      var acc = ok.filter(function (o) { return o.accepted; }), rej = ok.filter(function (o) { return !o.accepted; });
+      var ct = [{ x: ok.map(function (o) { return o.modes; }), y: ok.map(function (o) { return o.cost; }), mode: "lines", line: { color: "#9aa3b0", width: 1.5 },
+                  hoverinfo: "skip", showlegend: false }];
+      [[acc, "accepted", "circle", "#1a9a7a"], [rej, "rejected", "x", "#c0392b"]].forEach(function (g) {
+        if (g[0].length) ct.push({ x: g[0].map(function (o) { return o.modes; }), y: g[0].map(function (o) { return o.cost; }), mode: "markers", name: g[1],
+                                   marker: { symbol: g[2], size: 9, color: g[3] }, hovertemplate: "k = %{x}<br>χ² = %{y:.4g}<extra>" + g[1] + "</extra>" });
+      });
+      var cc = ok.filter(function (o) { return o.modes === chosen; })[0];
+      if (cc) ct.push({ x: [chosen], y: [cc.cost], mode: "markers", name: "chosen k = " + chosen, hoverinfo: "skip",
+                        marker: { symbol: "diamond-open", size: 16, color: colorOf("P2"), line: { width: 2 } } });
+      plot(s, ct, baseLayout({ xaxis: axis("model order k (modes)", "linear", { dtick: 1 }), yaxis: axis("χ²(k)", "log"),
+                               margin: { l: 72, r: 24, t: 36, b: 52 } }), 280);
+    }
+
+    var rows = orders.map(function (o) {
+      var f = o.freq_hz || [], z = o.damping || [];
+      return [String(o.modes) + (o.modes === chosen ? " (chosen)" : ""), fmt(o.cost), o.modes > 0 ? fmt(o.cost_ratio) : "–",
+              typeof o.fraction_within_bound === "number" ? fmt(100 * o.fraction_within_bound) + " %" : "–",
+              f.length ? f.map(function (fi, i) { return fmt(fi) + " (" + fmt(z[i]) + ")"; }).join(", ") : "–",
+              o.accepted ? "✓" : "✗", o.verdict || ""];
+    });
+    var t = table(s, ["k", "χ²", "χ²(k)/χ²(k−1)", "within 95 % bounds", "modes: f in Hz (ζ)", "accepted", "verdict"], rows);
+    Array.prototype.forEach.call(t.rows, function (row, i) {
+      if (i > 0 && orders[i - 1].modes === chosen) { row.style.background = hexA(colorOf("P2"), 0.12); row.style.fontWeight = "600"; }
+      var last = row.cells[row.cells.length - 1];
+      if (last) last.style.textAlign = "left";
+      if (row.cells[4]) row.cells[4].style.textAlign = "left";
+      row.cells[0].style.whiteSpace = "nowrap";
+    });
+    if (S.rule) labeled(s, "Rule", S.rule);
+    if (S.decision) labeled(s, "Decision", S.decision);
+  }
+
+  function noiseSection(D) {
+    var s = autoSection(D, "noise", "noise", "Sensor noise", "The sensor noise");
+    if (!s) return;
+    var N = D.noise, ch = Array.isArray(N.channels) ? N.channels : [], sg = Array.isArray(N.sigma_m) ? N.sigma_m : [];
+    var n = Math.max(ch.length, sg.length), s2 = 0, cnt = 0;
+    sg.forEach(function (v) { if (typeof v === "number" && isFinite(v)) { s2 += v * v; cnt++; } });
+    var mean2 = cnt ? s2 / cnt : null, band = hzBand(N.band_hz);
+    explain(s, (N.source === "given" ? "The noise σ_i of every sensor y, as given in the settings (not estimated from the records)."
+                                      : "The noise σ_i of every sensor y, estimated from the period-to-period scatter of the periodic records" +
+                                        (band ? " in the band " + band : "") + ".") +
+               " It sets the shape of the observer's noise covariance R = r·diag(σ_i²)/σ̄², σ̄² the mean of the σ_i², so that r is the one " +
+               "knob (R = r·I when all σ_i are equal).");
+    var fr = [["source", N.source === "given" ? "given" : (N.source === "records" ? "estimated from the records" : (N.source || "–"))]];
+    if (band) fr.push(["band", band]);
+    if (mean2 !== null) fr.push(["σ̄ (RMS over the sensors)", fmt(Math.sqrt(mean2)) + " m"]);
+    facts(s, fr);
+    var rows = [];
+    for (var i = 0; i < n; i++)
+      rows.push([ch[i] !== undefined ? String(ch[i]) : "y" + (i + 1), fmt(sg[i]),
+                 mean2 && typeof sg[i] === "number" ? fmt(sg[i] * sg[i] / mean2) : "–"]);
+    table(s, ["sensor", "σ (m)", "σ_i²/σ̄² (diagonal of R/r)"], rows);
+  }
+
+  function tradeoffMeasuredSection(D) {
+    var s = autoSection(D, "tradeoff_measured", "tradeoff-measured", "Choosing r on the records (Fig. 5, measured)", "The measured trade-off");
+    if (!s) return;
+    var T = D.tradeoff_measured, recs = Array.isArray(T.records) ? T.records : [];
+    explain(s, "For every r of the grid each observer is designed and run on all records that have z (the identification sensor at the POI), " +
+               "and scored by J, the RMS of e_ẑ = z − ẑ over all these records after the transient. Low r means high gain: the observer " +
+               "trusts the sensors and passes their noise on; high r means low gain: it trusts the model and follows the disturbance late. " +
+               "Solid: J(r) of each model; thin: each record alone; diamond: the chosen r (least J); dotted: the noise-matched r₀ = σ̄²·Ts; " +
+               "dash-dot: ẑ_RB, which has no r. A chosen r at the edge of the grid is flagged: the optimum may lie beyond it.");
+    var keys = keysOf(T, false);
+    var fr = [["scored records", recs.length ? recs.join(", ") : "–"]];
+    keys.forEach(function (k) { if (isObj(T[k]) && T[k].chosen_r !== undefined) fr.push([k + " chosen r", fmt(T[k].chosen_r)]); });
+    var r0s = keys.map(function (k) { return isObj(T[k]) ? T[k].noise_matched_r : null; }).filter(positive);
+    var sameR0 = r0s.length && r0s.every(function (v) { return Math.abs(v - r0s[0]) <= 1e-9 * r0s[0]; });
+    if (sameR0) fr.push(["noise-matched r₀", fmt(r0s[0])]);
+    facts(s, fr);
+    keys.forEach(function (k) {
+      if (isObj(T[k]) && T[k].at_edge)
+        warn(s, "The chosen r of " + nameOf(k) + " (" + fmt(T[k].chosen_r) + ") lies at the edge of the r grid: J may fall further " +
+                "beyond it; widen the grid (poise auto --r-decades).");
+    });
+
+    var tr = [], rmin = Infinity, rmax = -Infinity, ymin = Infinity, ymax = -Infinity;
+    function span(xs, ys) {
+      (xs || []).forEach(function (x, i) {
+        if (positive(x) && positive(ys[i])) { rmin = Math.min(rmin, x); rmax = Math.max(rmax, x); ymin = Math.min(ymin, ys[i]); ymax = Math.max(ymax, ys[i]); }
+      });
+    }
+    // null where the design failed: the line has a gap there.
+    function clean(ys) { return (ys || []).map(function (v) { return positive(v) ? v : null; }); }
+    // Legend: per model its J, the chosen r and the records, then r₀ and ẑ_RB (plotting order: records below J).
+    keys.forEach(function (k, m) {
+      var t = T[k];
+      if (!isObj(t) || !Array.isArray(t.r)) return;
+      var c = colorOf(k), J = clean(t.rms_ez), rank = 100 + 10 * m;
+      span(t.r, J);
+      (Array.isArray(t.record_rms_ez) ? t.record_rms_ez : []).forEach(function (ys, i) {
+        var y = clean(ys), name = recs[i] !== undefined ? pretty(recs[i]) : "record " + (i + 1);
+        span(t.r, y);
+        tr.push({ x: t.r, y: y, mode: "lines", line: { color: c, width: 1 }, opacity: 0.4, name: k + " per record", legendgroup: k + "-records",
+                  showlegend: i === 0, legendrank: rank + 2, hovertemplate: "r = %{x:.3e}<br>%{y:.3e} m<extra>" + k + ": " + name + "</extra>" });
+      });
+      tr.push({ x: t.r, y: J, mode: "lines+markers", line: { color: c, width: 2.5 }, marker: { size: 5, color: c }, name: nameOf(k) + " J(r)",
+                legendgroup: k, legendrank: rank, hovertemplate: "r = %{x:.3e}<br>J = %{y:.3e} m<extra>" + nameOf(k) + "</extra>" });
+      if (positive(t.chosen_r)) {
+        // J at the chosen r: the grid point nearest in log r.
+        var best = -1;
+        t.r.forEach(function (r, i) { if (positive(r) && J[i] !== null && (best < 0 || Math.abs(Math.log(r / t.chosen_r)) < Math.abs(Math.log(t.r[best] / t.chosen_r)))) best = i; });
+        if (best >= 0) tr.push({ x: [t.chosen_r], y: [J[best]], mode: "markers", legendgroup: k, legendrank: rank + 1, name: k + " chosen r = " + fmt(t.chosen_r) + (t.at_edge ? " (grid edge)" : ""),
+                                 marker: { symbol: "diamond", size: 13, color: c, line: { color: "#000", width: 1 } },
+                                 hovertemplate: "chosen r = %{x:.3e}<br>J = %{y:.3e} m<extra>" + nameOf(k) + "</extra>" });
+      }
+    });
+    if (isObj(T.rb) && positive(T.rb.rms_ez)) { ymin = Math.min(ymin, T.rb.rms_ez); ymax = Math.max(ymax, T.rb.rms_ez); }
+    if (tr.length && isFinite(ymin)) {
+      var ylo = ymin / 1.5, yhi = ymax * 1.5;
+      if (sameR0) tr.push({ x: [r0s[0], r0s[0]], y: [ylo, yhi], mode: "lines", line: { color: "#5a6373", width: 1.5, dash: "dot" },
+                            legendrank: 900, name: "noise-matched r₀ = " + fmt(r0s[0]), hovertemplate: "r₀ = %{x:.3e}<extra></extra>" });
+      else keys.forEach(function (k) {
+        var r0 = isObj(T[k]) ? T[k].noise_matched_r : null;
+        if (positive(r0)) tr.push({ x: [r0, r0], y: [ylo, yhi], mode: "lines", line: { color: colorOf(k), width: 1.5, dash: "dot" }, legendgroup: k, legendrank: 900,
+                                    name: k + " noise-matched r₀ = " + fmt(r0), hovertemplate: "r₀ = %{x:.3e}<extra></extra>" });
+      });
+      if (isObj(T.rb) && positive(T.rb.rms_ez))
+        tr.push({ x: [rmin, rmax], y: [T.rb.rms_ez, T.rb.rms_ez], mode: "lines", line: { color: COLORS.rb, width: 2, dash: "dashdot" },
+                  legendrank: 901, name: NAMES.rb + " (no r)", hovertemplate: "J = %{y:.3e} m<extra>" + NAMES.rb + "</extra>" });
+      plot(s, tr, baseLayout({ xaxis: axis("observer weight r", "log"),
+                               yaxis: axis("J: RMS of e_ẑ over the records (m)", "log", { range: [Math.log10(ylo), Math.log10(yhi)] }),
+                               legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 72, r: 10, t: 20, b: 52 } }), 440);
+    }
+
+    // At the chosen r: J and each record's RMS.
+    var rows = [];
+    keys.forEach(function (k) {
+      var t = T[k];
+      if (!isObj(t) || !Array.isArray(t.r)) return;
+      var i = t.r.indexOf(t.chosen_r);
+      if (i < 0) t.r.forEach(function (r, j) { if (positive(r) && (i < 0 || Math.abs(Math.log(r / t.chosen_r)) < Math.abs(Math.log(t.r[i] / t.chosen_r)))) i = j; });
+      rows.push([nameOf(k), fmt(t.chosen_r), positive(t.noise_matched_r) ? fmt(t.chosen_r / t.noise_matched_r) : "–", t.at_edge ? "yes" : "no",
+                 i >= 0 && t.rms_ez ? fmt(t.rms_ez[i]) : "–"].concat(recs.map(function (_, j) {
+                   return i >= 0 && Array.isArray(t.record_rms_ez) && t.record_rms_ez[j] ? fmt(t.record_rms_ez[j][i]) : "–"; })));
+    });
+    if (isObj(T.rb)) rows.push([NAMES.rb, "–", "–", "–", fmt(T.rb.rms_ez)].concat(recs.map(function () { return "–"; })));
+    if (rows.length) table(s, ["estimator", "chosen r", "r / r₀", "at grid edge", "J (m)"].concat(recs.map(function (r) { return pretty(r) + " (m)"; })), rows);
+  }
+
   function timeSection(D) {
     var s = section("time", "Time-domain runs (Fig. 8)");
-    var TD = D.time_domain;
+    var TD = D.time_domain, recorded = D.source === "recorded" || D.source === "auto";
     if (!isObj(TD)) return missing(s, "The time-domain runs");
-    explain(s, (D.source === "recorded" ? "The estimators run on the recorded experiments (u and y as recorded; z and d where the records hold them)."
+    explain(s, (recorded ? "The estimators run on the recorded experiments (u and y as recorded; z and d where the records hold them)."
                                          : "Simulated closed-loop runs with three disturbances.") +
                " Top: the POI estimation error e_ẑ of each estimator; bottom: the observers' disturbance estimates d̂ against the disturbance d.");
     Object.keys(TD).forEach(function (name) {
       var r = TD[name];
       if (!isObj(r)) return;
-      s.appendChild(el("h3", { text: (D.source === "recorded" ? "Record: " : "Disturbance: ") + pretty(name) }));
+      s.appendChild(el("h3", { text: (recorded ? "Record: " : "Disturbance: ") + pretty(name) }));
       var tr = [];
       keysOf(r.ez, true).forEach(function (k) {
         if (r.ez && Array.isArray(r.ez[k])) tr.push({ x: r.t, y: r.ez[k], mode: "lines", line: { color: colorOf(k), width: 1.3 }, name: "e_ẑ of " + nameOf(k), legendgroup: k });
@@ -456,10 +698,14 @@
   var sub = [];
   if (isObj(D.stage)) sub.push((D.stage.modes_hz || []).length + " flexible modes");
   if (isObj(D.frf)) sub.push((D.frf.outputs || []).length + " × " + (D.frf.inputs || []).length + " FRF on " + (D.frf.freq_hz || []).length + " lines");
+  if (isObj(D.stabilization) && typeof D.stabilization.chosen === "number")
+    sub.push("order k = " + D.stabilization.chosen + " chosen from the data");
   if (isObj(D.tradeoff)) sub.push("observers P1 and P2");
+  else if (isObj(D.tradeoff_measured)) sub.push("observers P1 and P2, r chosen on the records");
   document.getElementById("subtitle").textContent = sub.join(" · ");
   if (typeof Plotly === "undefined") err("plotly.js is missing");
-  [stageSection, excitationSection, frfSection, errorSection, tradeoffSection, timeSection, metricsSection, settingsSection]
+  [stageSection, excitationSection, frfSection, stabilizationSection, errorSection, tradeoffSection,
+   noiseSection, tradeoffMeasuredSection, timeSection, metricsSection, settingsSection]
     .forEach(function (f) { try { f(D); } catch (e) { err(f.name + ": " + (e && e.stack ? e.stack.split("\n")[0] : e)); } });
   Promise.all(plotPromises).then(finish, finish);
 })();

@@ -1,14 +1,18 @@
 #!/usr/bin/python3
 """Browser test of the HTML report: headless chromium opens a report of the sample data (no
 network), and the test checks that every plot rendered (a plotly .main-svg in each plot div, as
-counted by the page into #poise-status) and that no script error occurred. The page and its
-screenshot stay in OUT (report.html, report.png) as test artifacts.
+counted by the page into #poise-status), that no script error occurred and that the sections are
+there. Twice more without the keys of the measured-data pipeline: as a report of other data (the
+three sections are left out, silently) and as one of `poise auto` (they say their data are
+missing). The pages and the full sample's screenshot stay in OUT (report.html, report.png) as
+test artifacts.
 
 Exit code 77 (CTest: skipped) only when no chromium is installed.
 
 usage: browser_test.py --poise BUILD/bin/poise --out OUT_DIR
 """
 import argparse
+import json
 import os
 import re
 import shutil
@@ -36,6 +40,51 @@ def run_browser(browser, extra, url):
                               capture_output=True, text=True, timeout=180)
 
 
+# The keys of the measured-data pipeline (`poise auto`) and the ids of their sections.
+AUTO_SECTIONS = {"stabilization": "stabilization", "noise": "noise", "tradeoff_measured": "tradeoff-measured"}
+
+
+def render(browser, poise, data, html):
+    """Writes html from data with `poise report` and renders it: (status attributes, status
+    text, DOM), or a failure message."""
+    if os.path.exists(html):
+        os.remove(html)
+    r = subprocess.run([poise, "report", "--data", data, "--out", html], capture_output=True, text=True)
+    if r.returncode != 0:
+        return "poise report failed: %d %s" % (r.returncode, r.stderr)
+    page = open(html, encoding="utf-8").read()
+    # Offline: no external scripts, styles or fetches.
+    for pattern in (r"<script[^>]+src=", r"<link[^>]+href=", r"@import"):
+        if re.search(pattern, page):
+            return "the report references an external resource: " + pattern
+    dom = run_browser(browser, ["--dump-dom"], "file://" + os.path.abspath(html))
+    m = re.search(r'<div id="poise-status"[^>]*>', dom.stdout)
+    if not m:
+        return "no #poise-status in the rendered page (the renderer did not finish)\n" + dom.stderr[-2000:]
+    attrs = {k: int(v) for k, v in re.findall(r'data-([a-z]+)="([^"]*)"', m.group(0))}
+    detail = re.search(r'<div id="poise-status"[^>]*>([^<]*)</div>', dom.stdout)
+    return attrs, detail.group(1) if detail else "?", dom.stdout
+
+
+def section_html(dom, sid):
+    """The HTML of <section id=sid> in the dumped DOM, or None."""
+    m = re.search(r'<section id="%s">(.*?)</section>' % re.escape(sid), dom, re.S)
+    return m.group(1) if m else None
+
+
+def check_plots(name, result, expected_plots, fail):
+    if isinstance(result, str):
+        fail(name + ": " + result)
+        return None
+    attrs, detail, dom = result
+    print(f"{name}: plots rendered: {attrs['plots']} of {attrs['expected']}; script errors: {attrs['errors']}")
+    if attrs["expected"] != expected_plots or attrs["plots"] != expected_plots:
+        fail(f"{name}: expected {expected_plots} rendered plots")
+    if attrs["errors"] != 0:
+        fail(f"{name}: script errors: {detail}")
+    return dom
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--poise", required=True)
@@ -50,57 +99,85 @@ def main():
     html = os.path.join(args.out, "report.html")
     png = os.path.join(args.out, "report.png")
     subprocess.run([sys.executable, os.path.join(HERE, "make_sample_data.py"), data], check=True)
-    for f in (html, png):
-        if os.path.exists(f):
-            os.remove(f)
-    r = subprocess.run([args.poise, "report", "--data", data, "--out", html], capture_output=True, text=True)
-    if r.returncode != 0:
-        print("poise report failed:", r.returncode, r.stderr)
-        return 1
-    page = open(html, encoding="utf-8").read()
-    # Offline: no external scripts, styles or fetches.
-    for pattern in (r"<script[^>]+src=", r"<link[^>]+href=", r"@import"):
-        if re.search(pattern, page):
-            print("FAIL: the report references an external resource:", pattern)
-            return 1
-    url = "file://" + os.path.abspath(html)
+    if os.path.exists(png):
+        os.remove(png)
+    failures = []
 
-    dom = run_browser(browser, ["--dump-dom"], url)
-    m = re.search(r'<div id="poise-status"[^>]*>', dom.stdout)
-    if not m:
-        print("FAIL: no #poise-status in the rendered page (the renderer did not finish)")
-        print(dom.stderr[-2000:])
-        return 1
-    attrs = dict(re.findall(r'data-([a-z]+)="([^"]*)"', m.group(0)))
-    plots, expected, errors = int(attrs["plots"]), int(attrs["expected"]), int(attrs["errors"])
-    detail = re.search(r'<div id="poise-status"[^>]*>([^<]*)</div>', dom.stdout)
-    print(f"plots rendered: {plots} of {expected}; script errors: {errors}")
-    ok = True
-    # The sample data have every section: stage sketch, spectrum, one period, Bode, grid,
-    # Figs. 5 and 7, trade-off, three time-domain runs.
-    if expected != 11 or plots != expected:
-        print("FAIL: expected 11 rendered plots")
-        ok = False
-    if errors != 0:
-        print("FAIL: script errors:", detail.group(1) if detail else "?")
-        ok = False
-    for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
-                    "Estimation error |d → e_ẑ| (Figs. 5 and 7)", "Choosing r", "Time-domain runs (Fig. 8)",
-                    "Metrics", "Settings used"):
-        if heading not in dom.stdout:
-            print("FAIL: section missing:", heading)
-            ok = False
-    if "observer.r" not in dom.stdout or "flexible 5" not in dom.stdout:
-        print("FAIL: settings or modes table missing")
-        ok = False
+    def fail(msg):
+        print("FAIL:", msg)
+        failures.append(msg)
 
-    shot = run_browser(browser, ["--screenshot=" + png, "--window-size=1280,4000"], url)
+    # 1. The full sample: every section. Plots: stage sketch, spectrum, one period, Bode, grid,
+    # stabilization diagram and χ²(k), Figs. 5 and 7, trade-off, measured trade-off, three
+    # time-domain runs.
+    dom = check_plots("full sample", render(browser, args.poise, data, html), 14, fail)
+    if dom is not None:
+        for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
+                        "Model order (stabilization diagram)", "Estimation error |d → e_ẑ| (Figs. 5 and 7)",
+                        "Choosing r: noise against disturbance", "Sensor noise",
+                        "Choosing r on the records (Fig. 5, measured)", "Time-domain runs (Fig. 8)",
+                        "Metrics", "Settings used"):
+            if heading not in dom:
+                fail("section missing: " + heading)
+        if "observer.r" not in dom or "flexible 5" not in dom:
+            fail("settings or modes table missing")
+        ids = re.findall(r'<section id="([^"]+)"', dom)
+        want = ["stage", "excitation", "frf", "stabilization", "error", "tradeoff", "noise", "tradeoff-measured",
+                "time", "metrics", "settings"]
+        if ids != want:
+            fail("sections in the order %s, expected %s" % (ids, want))
+        st = section_html(dom, "stabilization") or ""
+        # One table row per order k = 0 … 6, the chosen one (k = 3) marked; the rule and the decision.
+        if st.count("<tr") != 1 + 7 or "3 (chosen)" not in st or "Decision: " not in st or "Rule: " not in st:
+            fail("stabilization: the order table, the chosen row, the rule or the decision is missing")
+        if "331.9 (0.021)" not in st:
+            fail("stabilization: the modes column does not list f (ζ)")
+        nz = section_html(dom, "noise") or ""
+        if nz.count("<tr") != 1 + 4 or "period-to-period scatter" not in nz or "2500–4999 Hz" not in nz:
+            fail("noise: the table of four sensors or the text with the band is missing")
+        tm = section_html(dom, "tradeoff-measured") or ""
+        # The sample's P1 choice lies on the grid's upper edge, P2's inside it.
+        if tm.count("lies at the edge of the r grid") != 1 or "The chosen r of observer P1 (" not in tm:
+            fail("measured trade-off: no (or a wrong) warning for a chosen r at the grid's edge")
+        if tm.count("<tr") != 1 + 3:
+            fail("measured trade-off: expected a table row for P1, P2 and ẑ_RB")
+        if "order k = 3 chosen from the data" not in dom:
+            fail("subtitle: the chosen order is missing")
+
+    # 2. Without the keys of the measured-data pipeline: the report as before, no new sections
+    # and no complaint about them.
+    with open(data, encoding="utf-8") as fh:
+        D = json.load(fh)
+    for k in AUTO_SECTIONS:
+        del D[k]
+    plain = os.path.join(args.out, "data_without_auto.json")
+    with open(plain, "w", encoding="utf-8") as fh:
+        json.dump(D, fh)
+    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 11, fail)
+    if dom is not None:
+        for sid in AUTO_SECTIONS.values():
+            if '<section id="%s">' % sid in dom:
+                fail("without auto keys: section %s shown" % sid)
+        if 'class="missing"' in dom:
+            fail("without auto keys: a section says its data are missing")
+
+    # 3. A report of `poise auto` without them: each of the three sections says so.
+    D["source"] = "auto"
+    auto = os.path.join(args.out, "data_auto_missing.json")
+    with open(auto, "w", encoding="utf-8") as fh:
+        json.dump(D, fh)
+    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 11, fail)
+    if dom is not None:
+        for sid in AUTO_SECTIONS.values():
+            if '<p class="missing">' not in (section_html(dom, sid) or ""):
+                fail("auto, keys missing: section %s does not say its data are missing" % sid)
+
+    shot = run_browser(browser, ["--screenshot=" + png, "--window-size=1280,4000"], "file://" + os.path.abspath(html))
     if not os.path.exists(png) or os.path.getsize(png) < 20000:
-        print("FAIL: no screenshot", shot.stderr[-2000:])
-        ok = False
+        fail("no screenshot " + shot.stderr[-2000:])
     else:
         print("screenshot:", png)
-    return 0 if ok else 1
+    return 0 if not failures else 1
 
 
 if __name__ == "__main__":

@@ -3,7 +3,9 @@
 
 The numbers come from a small modal model of a free 0.6 m x 0.6 m plate (three rigid-body modes
 and five flexible modes), four actuators, four sensors and one point of interest, so that the
-report's figures have the shapes the real demo produces. Fixed seed; numpy only.
+report's figures have the shapes the real demo produces; the sections of the measured-data
+pipeline (`poise auto`: sensor noise, model-order search, r chosen on the records) are added
+with made-up but plausible numbers, so that the sample has every section. Fixed seed; numpy only.
 
 usage: make_sample_data.py OUT.json
 """
@@ -130,6 +132,88 @@ amp = np.full(lines.size, 0.1)
 sig = sum(a * np.cos(2 * np.pi * f * t_sig + rng.uniform(0, 2 * np.pi)) for a, f in zip(amp, lines))
 sig = sig / np.max(np.abs(sig))
 
+
+# The measured-data pipeline (`poise auto`): sensor noise, the model-order search and r chosen
+# on the records. Sensor noise as the FRF estimate pools it on the free bins of [fs/4, fs/2).
+sigma = np.array([2.1e-9, 1.8e-9, 2.4e-9, 2.0e-9])
+sensor_noise = {"channels": out_names[:4], "sigma_m": sigma.tolist(), "source": "records",
+                "band_hz": [fs / 4, fs / 2 - 1.0]}
+
+
+def order(k, f, z, stable, physical, cost, ratio, frac, accepted, verdict):
+    return {"modes": k, "cost": cost, "cost_ratio": ratio,
+            "fraction_within_bound": frac, "accepted": accepted, "verdict": verdict,
+            "freq_hz": f, "damping": z, "stable": stable, "physical": physical}
+
+
+# k = 0 … K + 1 with K = 5: modes 1–3 are found and persist; the fourth moves at order 5
+# (331.9 → 338.4 Hz, beyond the 1 % tolerance) and ends the search at k = 3. Order 6 has a
+# physical mode above the highest line (allowed up to 1.5 times it) and an overdamped pole
+# below the band.
+costs = [4817320.6, 1304711.2, 311876.4, 64233.9, 22091.7, 9127.5, 8733.1]
+rows = [
+    ([], [], [], []),
+    ([121.2], [0.0104], [True], [True]),
+    ([121.3, 183.5], [0.0101, 0.0108], [True, True], [True, True]),
+    ([121.3, 183.7, 248.1], [0.0100, 0.0102, 0.0111], [True] * 3, [True] * 3),
+    ([121.3, 183.7, 247.9, 331.9], [0.0100, 0.0101, 0.0104, 0.021], [True, True, True, False], [True] * 4),
+    ([121.3, 183.7, 247.9, 338.4, 402.1], [0.0100, 0.0100, 0.0102, 0.046, 0.0107],
+     [True, True, True, False, False], [True] * 5),
+    ([0.95, 121.3, 183.7, 247.9, 331.0, 1187.0], [0.41, 0.0100, 0.0100, 0.0102, 0.012, 0.08],
+     [False] * 6, [False] + [True] * 5),
+]
+fracs = [0.04, 0.11, 0.27, 0.52, 0.71, 0.83, 0.84]
+verdicts = ["rigid body + compliance (always a candidate)"] + [None] * 3 + [
+    "mode at 331.9 Hz is not found again at order 5",
+    "mode at 338.4 Hz is not found again at order 6",
+    "fitted only to check the stability of order 5"]
+orders = []
+for k, (f, z, st, ph) in enumerate(rows):
+    ratio = costs[k] / costs[k - 1] if k else 0.0
+    v = verdicts[k] or "χ² ratio %.3g, all modes in range and stable" % ratio
+    orders.append(order(k, f, z, st, ph, costs[k], ratio, fracs[k], k <= 3, v))
+stabilization = {
+    "band_hz": [float(lines[0]), float(lines[-1])], "chosen": 3, "rigid_rank": 3,
+    "rule": "order k kept when χ²(k)/χ²(k−1) ≤ 0.5, every mode in 2.04–1500 Hz with 0.0001 ≤ ζ ≤ 0.2, "
+            "and found again at order k+1 within 1 % (frequency) and 50 % (damping); orders 0…5",
+    "decision": "3 modes (121.3 Hz, 183.7 Hz, 248.1 Hz); order 4 rejected: " + verdicts[4],
+    "orders": orders}
+
+# J(r) on the records, r = r0·10^(−4 … +4), two points per decade; r0 = σ̄²·Ts. Each record's
+# RMS is a noise part falling with r, a disturbance part rising with it and a model-error floor;
+# P1 (no modes) keeps improving towards low gain, so its choice lies on the grid's edge.
+scored = ["u1_multisine", "u2_multisine", "u3_multisine", "u4_multisine", "d1_multisine"]
+r0 = float(np.mean(sigma**2) / fs)
+r_grid = r0 * 10.0 ** np.arange(-4.0, 4.01, 0.5)
+w_noise = np.array([1.0, 0.9, 1.1, 1.0, 0.6])
+w_dist = np.array([0.15, 0.2, 0.15, 0.2, 1.0])
+
+
+def measured(floor, noise_scale, dist_scale, dist_slope):
+    x = r_grid / r0
+    per = np.sqrt((w_noise[:, None] * noise_scale * x[None, :] ** -0.25) ** 2
+                  + (w_dist[:, None] * dist_scale * x[None, :] ** dist_slope) ** 2
+                  + (floor * (1 + 0.1 * np.arange(len(scored)))[:, None]) ** 2)
+    J = np.sqrt(np.mean(per**2, axis=0))
+    i = int(np.argmin(J))
+    return per, J, i
+
+
+per1, J1, i1 = measured(6e-9, 8e-9, 3e-9, -0.05)
+per2, J2, i2 = measured(1.2e-9, 4e-9, 1.5e-9, 0.3)
+per2[:, 0] = np.nan  # the design at the smallest r failed
+J2[0] = np.nan
+
+
+def side(per, J, i):
+    nan = lambda a: [None if not np.isfinite(v) else float(v) for v in a]
+    return {"r": r_grid.tolist(), "rms_ez": nan(J), "record_rms_ez": [nan(p) for p in per],
+            "chosen_r": float(r_grid[i]), "noise_matched_r": r0, "at_edge": i in (0, r_grid.size - 1)}
+
+
+tradeoff_measured = {"records": scored, "rb": {"rms_ez": 3.5e-8},
+                     "P1": side(per1, J1, i1), "P2": side(per2, J2, i2)}
+
 data = {
     "title": "poise demo: built-in prototype stage (sample data)",
     "stage": {"fs_hz": fs, "modes_hz": modes_hz, "rigid_modes": 3, "mass_kg": mass,
@@ -146,6 +230,9 @@ data = {
                                 "P1": meas((gl - p1l) * lines / (lines + 20)),
                                 "P2": meas((gl - p2l) * lines / (lines + 20))},
     "tradeoff": {"P1": trade(1.0), "P2": trade(0.4), "rb": {"noise_rms": 1.1e-9, "disturbance_rms": 4.0e-8}},
+    "stabilization": stabilization,
+    "noise": sensor_noise,
+    "tradeoff_measured": tradeoff_measured,
     "time_domain": {k: run(k) for k in ["constant", "sine_10hz", "sine_140hz"]},
     "metrics": {"constant": metr(2e-7), "sine_10hz": metr(1.4e-7), "sine_140hz": metr(3e-7)},
     "settings": {"stage": {"fs_hz": fs, "plate": {"length_x_m": L, "thickness_m": 0.06}, "modes": 5},
