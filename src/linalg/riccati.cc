@@ -403,8 +403,8 @@ StandardForm standard_form(const Matrix& A, const Matrix& Bn, const Matrix& Q, c
 }
 
 // The scaled Newton iteration of the CARE sign function, recorded so that the Newton
-// correction of its solution can replay it (sign_lyapunov_correction): the scalings c_k and the first block
-// row [(Z_k⁻¹)₁₁ (Z_k⁻¹)₁₂] (n×2n) of every inverse.
+// correction of its solution can replay it (sign_lyapunov_correction): the scalings c_k and
+// the first block row [(Z_k⁻¹)₁₁ (Z_k⁻¹)₁₂] (n×2n) of every inverse.
 struct SignIteration {
   std::vector<double> scale;
   std::vector<Matrix> inverse_top;
