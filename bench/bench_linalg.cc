@@ -82,18 +82,22 @@ Problem make_standard_normal_problem(int n) {
   return p;
 }
 
+// Second argument: 1 = the full RiccatiResult (solve_care's defaults), 0 = without the
+// diagnostics, as solve_continuous_are (C++ and Python) solves it.
 void BM_CareStandardNormal(benchmark::State& state) {
   const Problem p = make_standard_normal_problem(static_cast<int>(state.range(0)));
+  poise::RiccatiOptions options;
+  options.diagnostics = state.range(1) != 0;
   bool fast = true;
   for (auto _ : state) {
-    auto r = poise::solve_care(p.A, p.B, p.Q, p.R);
+    auto r = poise::solve_care(p.A, p.B, p.Q, p.R, std::nullopt, std::nullopt, options);
     if (!r.ok()) state.SkipWithError(r.message.c_str());
     fast = fast && r.method == poise::RiccatiMethod::kSignFunction;
     benchmark::DoNotOptimize(r.X.data());
   }
   state.counters["sign_function"] = fast ? 1.0 : 0.0;  // 0: the QZ path ran
 }
-BENCHMARK(BM_CareStandardNormal)->Arg(20)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CareStandardNormal)->Args({20, 1})->Args({20, 0})->Unit(benchmark::kMicrosecond);
 
 void BM_Dare(benchmark::State& state) {
   const Problem p = make_problem(static_cast<int>(state.range(0)), true);

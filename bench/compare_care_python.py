@@ -7,6 +7,7 @@ with time.perf_counter in one run, single-threaded OpenBLAS for both.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/compare_care_python.py
     PYTHONPATH=build/python /usr/bin/python3 bench/compare_care_python.py -n 10 -m 2 --calls 500
+    /usr/bin/python3 bench/compare_care_python.py --build build   # as bench/compare.py runs it
 
 Both solvers get the same arrays; the script also prints the relative residual of both
 solutions (poise's definition, docs/riccati.md) so that a faster solve cannot hide a worse one.
@@ -56,7 +57,10 @@ def main():
     ap.add_argument("--calls", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--target", type=float, default=5.0, help="required speed-up")
+    ap.add_argument("--build", help="build directory whose python/ holds poise (else PYTHONPATH)")
     args = ap.parse_args()
+    if args.build:
+        sys.path.insert(0, os.path.join(os.path.abspath(args.build), "python"))
     import poise
 
     A, B, Q, R = make_problem(args.n, args.m, args.seed)

@@ -74,11 +74,15 @@ std::string repr_result(const RiccatiResult& r) {
   return os.str();
 }
 
-RiccatiOptions make_options(bool balance, bool normalize_r, int newton_steps) {
+// diagnostics = false for the X-only scipy-style functions: no closed-loop poles or fast-path
+// rcond, which nobody sees there (RiccatiOptions::diagnostics; the status is the same).
+RiccatiOptions make_options(bool balance, bool normalize_r, int newton_steps,
+                            bool diagnostics = true) {
   RiccatiOptions o;
   o.balance = balance;
   o.normalize_r = normalize_r;
   o.newton_steps = newton_steps;
+  o.diagnostics = diagnostics;
   return o;
 }
 
@@ -243,7 +247,7 @@ void bind_linalg(py::module_& m) {
         RiccatiResult res;
         {
           py::gil_scoped_release release;
-          res = solve_care(A, B, Q, R, E, S, make_options(balanced, true, 5));
+          res = solve_care(A, B, Q, R, E, S, make_options(balanced, true, 5, false));
         }
         return x_or_throw("solve_continuous_are", std::move(res));
       },
@@ -262,7 +266,7 @@ void bind_linalg(py::module_& m) {
         RiccatiResult res;
         {
           py::gil_scoped_release release;
-          res = solve_dare(A, B, Q, R, E, S, make_options(balanced, true, 5));
+          res = solve_dare(A, B, Q, R, E, S, make_options(balanced, true, 5, false));
         }
         return x_or_throw("solve_discrete_are", std::move(res));
       },

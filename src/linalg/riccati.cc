@@ -31,11 +31,13 @@
 //  4. QR compression of the last m columns to a 2n×2n pencil;
 //  5. ordered QZ (dgges, stable eigenvalues first) → right deflating basis [Z1; Z2];
 //  6. X E = U2 U1⁻¹ (unbalanced), one LU solve, symmetrized;
-//  7. verification: gain, closed-loop poles, relative residual; one Newton step [4], [5] in
-//     correction form (a Lyapunov/Stein solve with the closed loop) when it lowers the residual.
+//  7. verification: gain, relative residual, Newton steps [4], [5] in correction form (a
+//     Lyapunov/Stein solve with the closed loop) while they lower the residual, closed-loop
+//     poles (or, without the diagnostics, a Lyapunov/Stein certificate of stability).
 // Before steps 2–6, without E and with R > 0, a fast standard-form iteration (CARE: sign
-// function [6], [7]; DARE: doubling [8]) proposes X; after step 7 it is kept only at a relative
-// residual ≤ 1e-14, otherwise steps 2–7 run.
+// function [6], [7], [9], whose Newton steps replay the iteration instead of a Schur form;
+// DARE: doubling [8]) proposes X; after step 7 it is kept only at a relative residual ≤ 1e-14,
+// otherwise steps 2–7 run.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -301,14 +303,70 @@ RiccatiResult singular_gain_failure(Kind kind) {
                   : "R + BᵀXB is not positive definite: singular to working precision");
 }
 
+// Strict stability of the closed loop Ac = A − BK (E = I) without its eigenvalues, by the
+// Lyapunov (Stein) inequality. For Ac v = λv, ‖v‖ = 1:
+//   continuous: vᴴ(AcᵀX + XAc)v = 2 Re λ · vᴴXv, so X > 0 and W = −(AcᵀX + XAc) > 0 give
+//     Re λ ≤ −λ_min(W) / (2 λ_max(X));
+//   discrete: vᴴ(X − AcᵀXAc)v = (1 − |λ|²) vᴴXv, so X > 0 and W = X − AcᵀXAc > 0 give
+//     |λ|² ≤ 1 − λ_min(W) / λ_max(X).
+// With λ_max(X) ≤ ‖X‖_F and |λ| ≤ ‖Ac‖_F, the margins of on_boundary() follow from
+// λ_min(W) > µ with µ = 2·tol·‖X‖_F‖Ac‖_F (continuous: |Re λ| > tol·‖Ac‖_F ≥ tol·|λ|, tol·ρ)
+// or µ = 2·tol·‖X‖_F (discrete: |λ| ≤ (1 − 2tol)^{1/2} ≤ 1 − tol). Positive definiteness is
+// tested by Cholesky factorizations of X − δ_X·I and W − (µ + δ_W)·I, where the δ
+// (2(n+1)²·eps times a bound of the norm) cover the rounding of forming and factorizing them.
+// false decides nothing (X or W singular, as when rank Q + m < n): the caller computes the poles.
+bool stability_certified(Kind kind, const Matrix& X, const Matrix& Ac, double tol) {
+  const Index n = X.rows();
+  const double x_norm = X.norm(), ac_norm = Ac.norm();
+  if (!std::isfinite(x_norm) || !std::isfinite(ac_norm) || !(x_norm > 0.0)) return false;
+  const double slack = 2.0 * static_cast<double>((n + 1) * (n + 1)) * kEps;
+  Matrix M = X;
+  M.diagonal().array() -= slack * x_norm;
+  if (Eigen::LLT<Matrix>(M).info() != Eigen::Success) return false;
+  double shift = 0.0;
+  if (kind == Kind::kContinuous) {
+    M.noalias() = -Ac.transpose() * X;
+    M += M.transpose().eval();
+    shift = (2.0 * tol + 2.0 * slack) * x_norm * ac_norm;
+  } else {
+    const Matrix XAc = X * Ac;
+    M = X;
+    M.noalias() -= Ac.transpose() * XAc;
+    shift = 2.0 * tol * x_norm + slack * (x_norm + ac_norm * ac_norm * x_norm);
+  }
+  M.diagonal().array() -= shift;
+  return Eigen::LLT<Matrix>(M).info() == Eigen::Success;
+}
+
+// The status of a stabilizing X from its relative residual: success, or ill-conditioned above
+// RiccatiOptions::residual_tol (X kept for inspection).
+RiccatiResult with_residual_status(RiccatiResult res, const RiccatiOptions& options) {
+  if (!(res.residual <= options.residual_tol)) {
+    res.status = RiccatiStatus::kIllConditioned;
+    res.message = "relative residual " + std::to_string(res.residual) + " above tolerance " +
+                  std::to_string(options.residual_tol) + " (rcond of U1 " +
+                  std::to_string(res.rcond) + ")";
+    return res;
+  }
+  res.status = RiccatiStatus::kSuccess;
+  return res;
+}
+
 // Verification of a refined X (user coordinates) with its evaluation ev, shared by the fast and
-// the QZ paths: closed-loop poles, strict stability, the relative residual and the status.
+// the QZ paths: strict stability of the closed loop (on its poles, or certified without them
+// when RiccatiOptions::diagnostics is off), the relative residual and the status.
 RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
                      const RiccatiOptions& options) {
   const Kind kind = p.kind;
   const char* region = kind == Kind::kContinuous ? "imaginary axis" : "unit circle";
   RiccatiResult res;
   res.rcond = rcond;
+  res.X = std::move(X);
+  res.K = std::move(ev.K);
+  res.residual = ev.residual;
+  const bool certified = !options.diagnostics && !p.E &&
+                         stability_certified(kind, res.X, ev.Ac, options.boundary_tol);
+  if (certified) return with_residual_status(std::move(res), options);
   int einfo = 0;
   res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
   if (einfo != 0) {
@@ -327,7 +385,7 @@ RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
                                  complex_string(l) +
                                  "): (A, B) not stabilizable or (Q, A) not detectable");
       f.rcond = res.rcond;
-      f.residual = ev.residual;
+      f.residual = res.residual;
       return f;
     }
     if (on_boundary(kind, l, cl_rho, options.boundary_tol)) {
@@ -335,22 +393,11 @@ RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
                              std::string("closed-loop pole ") + complex_string(l) +
                                  " lies on the " + region + " within tolerance");
       f.rcond = res.rcond;
-      f.residual = ev.residual;
+      f.residual = res.residual;
       return f;
     }
   }
-  res.X = std::move(X);
-  res.K = std::move(ev.K);
-  res.residual = ev.residual;
-  if (!(res.residual <= options.residual_tol)) {
-    res.status = RiccatiStatus::kIllConditioned;
-    res.message = "relative residual " + std::to_string(res.residual) + " above tolerance " +
-                  std::to_string(options.residual_tol) + " (rcond of U1 " +
-                  std::to_string(res.rcond) + ")";
-    return res;
-  }
-  res.status = RiccatiStatus::kSuccess;
-  return res;
+  return with_residual_status(std::move(res), options);
 }
 
 // Verification and refinement of a candidate X (user coordinates) of the QZ path: gain, Newton
@@ -543,8 +590,8 @@ double basis_rcond(const Matrix& X) {
 // The fast path (see above): a candidate X from the standard-form iteration, refined and
 // verified; std::nullopt unless the result is a success with a relative residual of at most
 // kFastAcceptResidual. The CARE candidate is refined first by the replayed Newton correction
-// (sign_lyapunov_correction, products only); only if that leaves the residual above kFastAcceptResidual do
-// Bartels–Stewart steps (a Schur form each) follow, as on the QZ path.
+// (sign_lyapunov_correction, products only); only if that leaves the residual above
+// kFastAcceptResidual do Bartels–Stewart steps (a Schur form each) follow, as on the QZ path.
 std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
                                         const RiccatiOptions& options) {
   const Vector ones = Vector::Ones(p.n);
@@ -554,7 +601,7 @@ std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
     RiccatiResult r = finish(p, std::move(X), ones, 0.0, options);
     if (!r.ok() || !(r.residual <= kFastAcceptResidual)) return std::nullopt;
     r.method = RiccatiMethod::kDoubling;
-    r.rcond = basis_rcond(r.X);
+    if (options.diagnostics) r.rcond = basis_rcond(r.X);
     return r;
   }
   SignIteration record;
@@ -577,7 +624,7 @@ std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
   RiccatiResult r = verify(p, std::move(X), std::move(ev), 0.0, options);
   if (!r.ok()) return std::nullopt;
   r.method = RiccatiMethod::kSignFunction;
-  r.rcond = basis_rcond(r.X);
+  if (options.diagnostics) r.rcond = basis_rcond(r.X);
   return r;
 }
 
@@ -836,14 +883,19 @@ RiccatiResult solve_dare(const Matrix& A, const Matrix& B, const Matrix& Q, cons
   return solve_are(Kind::kDiscrete, A, B, Q, R, E, S, options);
 }
 
+// The X-only wrappers need no diagnostics (RiccatiOptions::diagnostics).
 Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                             const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
-  return throw_unless_ok(solve_care(A, B, Q, R, E, S), "solve_continuous_are");
+  RiccatiOptions options;
+  options.diagnostics = false;
+  return throw_unless_ok(solve_care(A, B, Q, R, E, S, options), "solve_continuous_are");
 }
 
 Matrix solve_discrete_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                           const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
-  return throw_unless_ok(solve_dare(A, B, Q, R, E, S), "solve_discrete_are");
+  RiccatiOptions options;
+  options.diagnostics = false;
+  return throw_unless_ok(solve_dare(A, B, Q, R, E, S, options), "solve_discrete_are");
 }
 
 }  // namespace poise

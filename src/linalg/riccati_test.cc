@@ -118,6 +118,81 @@ TEST(FastPath, AgreesWithQzOnRandomProblems) {
       }
 }
 
+// RiccatiOptions::diagnostics = false (the X-only wrappers) gives the same X, status and
+// residual. The closed loop is then certified stable without its poles where the Lyapunov /
+// Stein inequality holds with margin (Q > 0), and its poles are still computed where it cannot
+// hold (Q of rank one: −(AcᵀX + XAc) = Q + KᵀRK, resp. X − AcᵀXAc, has rank ≤ 1 + m < n).
+TEST(Diagnostics, OffGivesTheSameSolutionAndStatus) {
+  RiccatiOptions off;
+  off.diagnostics = false;
+  for (const bool discrete : {false, true})
+    for (const Index n : {Index(3), Index(20)})
+      for (const bool q_full : {true, false}) {
+        std::mt19937 gen(500 + static_cast<unsigned>(n) + (discrete ? 100u : 0u));
+        const Index m = std::max<Index>(1, n / 5);
+        Matrix A = randn(n, n, gen);
+        if (discrete) A *= 1.2 / test::max_abs(test::eig(A));
+        const Matrix B = randn(n, m, gen);
+        const Matrix c = randn(n, 1, gen);
+        const Matrix Q = q_full ? Matrix(Matrix::Identity(n, n)) : Matrix(c * c.transpose());
+        const Matrix R = Matrix::Identity(m, m);
+        const RiccatiResult on = discrete ? solve_dare(A, B, Q, R) : solve_care(A, B, Q, R);
+        const RiccatiResult r = discrete ? solve_dare(A, B, Q, R, std::nullopt, std::nullopt, off)
+                                         : solve_care(A, B, Q, R, std::nullopt, std::nullopt, off);
+        const std::string what = std::string(discrete ? "DARE" : "CARE") + " n=" +
+                                 std::to_string(n) + (q_full ? " Q=I" : " Q=ccᵀ");
+        ASSERT_TRUE(on.ok() && r.ok()) << what << ": " << on.message << " / " << r.message;
+        EXPECT_EQ(r.X, on.X) << what;
+        EXPECT_EQ(r.K, on.K) << what;
+        EXPECT_EQ(r.residual, on.residual) << what;
+        EXPECT_EQ(r.method, on.method) << what;
+        EXPECT_EQ(on.closed_loop_poles.size(), n) << what;
+        EXPECT_EQ(r.closed_loop_poles.size(), q_full ? 0 : n) << what;
+        if (r.method != RiccatiMethod::kSchurQz) EXPECT_EQ(r.rcond, 0.0) << what;
+        const Matrix X =
+            discrete ? solve_discrete_are(A, B, Q, R) : solve_continuous_are(A, B, Q, R);
+        EXPECT_EQ(X, on.X) << what;
+      }
+}
+
+// The failure statuses do not depend on the diagnostics.
+TEST(Diagnostics, OffGivesTheSameFailures) {
+  RiccatiOptions off;
+  off.diagnostics = false;
+  const Matrix I1 = Matrix::Identity(1, 1), I2 = Matrix::Identity(2, 2);
+  Matrix B(2, 1);
+  B << 0, 1;
+  struct Case {
+    bool discrete;
+    Matrix A, Q;
+  };
+  Matrix osc = Matrix::Zero(3, 3), b3 = Matrix::Zero(3, 1), q3 = Matrix::Zero(3, 3);
+  osc(0, 1) = 1;
+  osc(1, 0) = -1;
+  osc(2, 2) = -1;
+  b3(2, 0) = 1;
+  q3(2, 2) = 1;
+  const Matrix unstable_unreachable{{1.0, 0.0}, {0.0, -1.0}};
+  const Matrix integrator{{0.0, 0.0}, {0.0, -1.0}};
+  const Matrix d_unstable{{2.0, 0.0}, {0.0, 0.5}};
+  const Matrix d_circle{{1.0, 0.0}, {0.0, 0.5}};
+  for (const Case& c : {Case{false, unstable_unreachable, I2}, Case{false, integrator, I2},
+                        Case{true, d_unstable, I2}, Case{true, d_circle, I2}}) {
+    const RiccatiResult on =
+        c.discrete ? solve_dare(c.A, B, c.Q, I1) : solve_care(c.A, B, c.Q, I1);
+    const RiccatiResult r = c.discrete
+                                ? solve_dare(c.A, B, c.Q, I1, std::nullopt, std::nullopt, off)
+                                : solve_care(c.A, B, c.Q, I1, std::nullopt, std::nullopt, off);
+    EXPECT_FALSE(on.ok());
+    EXPECT_EQ(r.status, on.status) << r.message << " / " << on.message;
+    EXPECT_EQ(r.X.size(), 0);
+  }
+  const RiccatiResult on = solve_care(osc, b3, q3, I1);
+  const RiccatiResult r = solve_care(osc, b3, q3, I1, std::nullopt, std::nullopt, off);
+  EXPECT_EQ(on.status, RiccatiStatus::kEigenvaluesOnBoundary);
+  EXPECT_EQ(r.status, on.status);
+}
+
 TEST(Care, ScalarClosedForm) {
   // a = b = q = r = 1: 2x − x² + 1 = 0, stabilizing root x = 1 + √2, K = x, pole 1 − x = −√2.
   const Matrix one = Matrix::Ones(1, 1);

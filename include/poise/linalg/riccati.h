@@ -16,9 +16,11 @@
 /// steps in correction form when they lower the residual. The CARE needs R > 0; the DARE accepts
 /// a singular R ≥ 0. Without E and with R > 0 a fast standard-form iteration is tried first
 /// (CARE: matrix sign function of the 2n×2n Hamiltonian matrix [3]; DARE: structure-preserving
-/// doubling [4]); its solution is verified and refined the same way and kept only at a relative
-/// residual ≤ 1e-14, otherwise the QZ method above runs (RiccatiOptions::fast_path,
-/// RiccatiResult::method). Details, accuracy and timing: docs/riccati.md.
+/// doubling [4]); its solution is verified and refined the same way (the CARE's Newton steps
+/// first by replaying the sign iteration on the closed loop's Lyapunov equation, products
+/// only) and kept only at a relative residual ≤ 1e-14, otherwise the QZ method above runs
+/// (RiccatiOptions::fast_path, RiccatiResult::method). Details, accuracy and timing:
+/// docs/riccati.md.
 ///
 /// [1] P. Van Dooren, "A generalized eigenvalue approach for solving Riccati equations",
 ///     SIAM J. Sci. Stat. Comput. 2(2), 1981. doi:10.1137/0902010
@@ -83,6 +85,16 @@ struct RiccatiOptions {
   /// only when, verified and refined like the QZ solution, its relative residual is at most
   /// 1e-14; otherwise (and always with E or a singular R) the ordered QZ method runs.
   bool fast_path = true;
+  /// Fill the diagnostics RiccatiResult::closed_loop_poles (LAPACK dgeev of A − BK) and, for a
+  /// fast-path solution, RiccatiResult::rcond (from the eigenvalues of X). At n = 20 they take
+  /// about a third of a fast-path CARE solve, so the X-only wrappers (solve_continuous_are,
+  /// solve_discrete_are, and their Python twins) switch them off. The status is decided the
+  /// same way either way: without them and without E, the strict stability of the closed loop
+  /// (with the boundary_tol margin) is certified by the Lyapunov (continuous) or Stein
+  /// (discrete) inequality when X and −(AcᵀX + XAc), resp. X − AcᵀXAc, are positive definite
+  /// (Ac = A − BK), and checked on the computed poles otherwise. With diagnostics off,
+  /// closed_loop_poles is empty when the certificate sufficed, and rcond is 0 on the fast path.
+  bool diagnostics = true;
   /// Throws InvalidArgument when a field is out of range.
   void validate() const;
 };
@@ -94,7 +106,8 @@ struct RiccatiResult {
   Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure,
                               ///< except kIllConditioned, where it holds the best X found)
   Matrix K;                   ///< m×n gain (see the equations above)
-  CVector closed_loop_poles;  ///< eigenvalues of A − BK (generalized: of (A − BK, E))
+  CVector closed_loop_poles;  ///< eigenvalues of A − BK (generalized: of (A − BK, E)); see
+                              ///< RiccatiOptions::diagnostics
   /// Relative residual, the residual against the terms that cancel:
   /// CARE ‖Res‖_F / (‖Q‖_F + 2‖AᵀXE‖_F + ‖(EᵀXB + S)R⁻¹(BᵀXE + Sᵀ)‖_F),
   /// DARE ‖Res‖_F / (‖Q‖_F + ‖AᵀXA‖_F + ‖EᵀXE‖_F + ‖(AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ)‖_F).
@@ -103,7 +116,7 @@ struct RiccatiResult {
   /// Reciprocal condition estimate (LU) of the stable basis actually solved with: U1 of the
   /// balanced pencil, or E·U1 with E (small: X is sensitive).
   /// For the fast path: the 2-norm reciprocal condition of U1 of the orthonormal basis
-  /// [I; X](I + X²)^{-1/2}.
+  /// [I; X](I + X²)^{-1/2} (0 when RiccatiOptions::diagnostics is off).
   double rcond = 0.0;
   RiccatiMethod method = RiccatiMethod::kSchurQz;  ///< the algorithm that produced X
   bool ok() const { return status == RiccatiStatus::kSuccess; }
