@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -340,11 +339,13 @@ void solve_left_factors(const Matrix& Gs, const std::vector<Matrix>& Z,
 // The rank-constrained Θ (rank M_inv = r, residues rank 1) from the unconstrained solution Θ*:
 // V(Θ) = V* + tr((Θ − Θ*)ᵀ G (Θ − Θ*)), G = AᵀA. D (row 1) is eliminated (Schur complement
 // G_s over the constrained rows), the constrained rows X_a = C_a B_aᵀ start from the truncated
-// SVDs of Θ*_a (exact for P1, where there is one block), then alternating least squares: all
+// SVDs of Θ*_a (exact for P1, where there is one block) or from @p warm (the factors of a
+// nearby solution, from @p factors of an earlier call), then alternating least squares: all
 // C_a for fixed B_a, all B_a for fixed C_a (each an exact joint minimization, so Q decreases
 // monotonically; B_a re-orthonormalized by QR), until Q drops by less than 1e-12·(V* + Q) in a
 // cycle; then the optimal D for the constrained rows, G_11 D = (AᵀY)_1 − Σ_c G_1c Θ_c.
-Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p, Index m) {
+Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p, Index m,
+                         const BlockFactors* warm = nullptr, BlockFactors* factors = nullptr) {
   const Matrix& A = pr.A;
   const Index L = A.cols();
   const Matrix G = A.transpose() * A;
@@ -355,11 +356,13 @@ Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p
   for (Index a = 0; a < nc; ++a)
     for (Index b = 0; b < nc; ++b) Gs(a, b) = G(c[a], c[b]) - G(c[a], 1) * G(1, c[b]) / G(1, 1);
   std::vector<Matrix> X0, Z(static_cast<size_t>(nc), Matrix::Zero(p, m)), Zt;
-  BlockFactors f;
-  for (Index a = 0; a < nc; ++a) {
-    X0.push_back(pr.theta.row(c[a]).reshaped(p, m));
+  for (Index a = 0; a < nc; ++a) X0.push_back(pr.theta.row(c[a]).reshaped(p, m));
+  const bool warm_fits = warm && static_cast<Index>(warm->B.size()) == nc &&
+                         warm->B[0].cols() == std::min(r, std::min(p, m));
+  BlockFactors f = warm_fits ? *warm : BlockFactors{};
+  for (Index a = 0; a < nc && !warm_fits; ++a) {
     const Index ra = std::min(a == 0 ? r : Index(1), std::min(p, m));
-    Eigen::JacobiSVD<Matrix> svd(X0.back(), Eigen::ComputeThinU | Eigen::ComputeThinV);
+    Eigen::JacobiSVD<Matrix> svd(X0[static_cast<size_t>(a)], Eigen::ComputeThinU | Eigen::ComputeThinV);
     f.C.push_back(svd.matrixU().leftCols(ra) * svd.singularValues().head(ra).asDiagonal());
     f.B.push_back(svd.matrixV().leftCols(ra));
   }
@@ -388,6 +391,7 @@ Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p
     const size_t ua = static_cast<size_t>(a);
     Th.row(c[a]) = (f.C[ua] * f.B[ua].transpose()).reshaped(1, p * m);
   }
+  if (factors) *factors = std::move(f);
   Matrix rhs = A.col(1).transpose() * Y;
   for (Index a = 0; a < nc; ++a) rhs -= G(1, c[a]) * Th.row(c[a]);
   Th.row(1) = rhs / G(1, 1);
@@ -657,63 +661,76 @@ Vector x_of(const std::vector<Pole>& poles) {
   return x;
 }
 
-// The projected cost F(x) = ½‖Y − A(x)Θ(x)‖²_F, its gradient and a Gauss–Newton Hessian.
-//
-// Unconstrained Θ = A⁺Y (r < 0): the residual R = P⊥Y and, with a_q = ∂A/∂x_q (nonzero only
-// in the column l of the pole of x_q), the Golub–Pereyra Jacobian of vec R ([1], eq. (4.3)),
-//
-//     J_q = −vec(u_q θ_lᵀ + v_l g_qᵀ),  u_q = P⊥a_q,  v_l = A(AᵀA)⁻¹e_l,  g_q = Rᵀa_q,
-//
-// where θ_l is row l of Θ. Since u_q ⊥ range A ∋ v_l and AᵀR = 0:
-//
-//     ∇F_q = J_qᵀ vec R = −a_qᵀ R θ_lᵀ,
-//     (JᵀJ)_qq' = (u_qᵀu_q')(θ_l·θ_l') + [(AᵀA)⁻¹]_ll' (g_q·g_q'),
-//
-// O(K·(L + 2k)·p·m) without forming J (2K·p·m × 2k).
-// Rank-constrained Θ (r ≥ 0, the polish): the gradient at fixed Θ, exact at the constrained
-// optimum (Danskin), and the same Hessian with the constrained Θ and residual.
+// The projected cost F(x) = ½‖R(x)‖²_F, R = Y − A(x)Θ(x), at one point, with (after
+// varpro_derivatives) its gradient and a Hessian approximation.
 struct VarProPoint {
-  double cost = INFINITY;  // F = ½‖R‖²
+  double cost = INFINITY;
   Vector grad;
   Matrix hess;
-  bool full_rank = true;
+  Projection pr;
+  Matrix theta;  // unconstrained (r < 0) or rank-constrained Θ
+  Matrix R;      // 2K × pm
+  BlockFactors factors;  // of the constrained blocks (r ≥ 0)
 };
 
-VarProPoint varpro_point(const FitData& fd, const WeightedData& wd, const Vector& x, Index r) {
+// F at x: the projection and, with r ≥ 0, the rank-constrained Θ (constrained_theta, from the
+// factors @p warm of a nearby point when given).
+VarProPoint varpro_value(const FitData& fd, const WeightedData& wd, const Vector& x, Index r,
+                         const BlockFactors* warm = nullptr) {
   VarProPoint pt;
-  if (!x.allFinite() || x.maxCoeff() > 30.0) return pt;  // ω or ζ beyond e^30: reject the step
-  const std::vector<Pole> poles = poles_of(x);
-  const Index k = static_cast<Index>(poles.size());
-  CMatrix dphi;
-  const CMatrix phi = basis_matrix(fd, poles, &dphi);
-  if (!phi.allFinite() || !dphi.allFinite()) return pt;
-  Projection pr = project(stacked(phi, wd.sw), wd.Y);
-  pt.full_rank = pr.full_rank;
-  const Matrix dA = stacked(dphi, wd.sw);  // 2K × 2k
-  Matrix theta = pr.theta;
-  Matrix R = pr.residual;
+  if (!x.allFinite()) return pt;
+  const CMatrix phi = basis_matrix(fd, poles_of(x), nullptr);
+  if (!phi.allFinite()) return pt;
+  pt.pr = project(stacked(phi, wd.sw), wd.Y);
   if (r >= 0) {
-    theta = constrained_theta(pr, wd.Y, r, fd.p, fd.m);
-    R = wd.Y - pr.A * theta;
+    pt.theta = constrained_theta(pt.pr, wd.Y, r, fd.p, fd.m, warm, &pt.factors);
+    pt.R = wd.Y - pt.pr.A * pt.theta;
+  } else {
+    pt.theta = pt.pr.theta;
+    pt.R = pt.pr.residual;
   }
-  pt.cost = 0.5 * R.squaredNorm();
-  const Matrix U = pr.orthogonal(dA);  // P⊥a_q
-  const Matrix Gm = dA.transpose() * R;  // row q: g_qᵀ
-  const Matrix Ginv = pr.full_rank ? pr.gram_inverse() : Matrix::Zero(2 + k, 2 + k);
-  const Matrix UtU = U.transpose() * U, GGt = Gm * Gm.transpose();
-  pt.grad.resize(2 * k);
-  pt.hess.resize(2 * k, 2 * k);
-  for (Index q = 0; q < 2 * k; ++q) {
-    const Index l = 2 + q / 2;
-    pt.grad(q) = -Gm.row(q).dot(theta.row(l));
-    for (Index q2 = 0; q2 < 2 * k; ++q2) {
-      const Index l2 = 2 + q2 / 2;
-      pt.hess(q, q2) = UtU(q, q2) * theta.row(l).dot(theta.row(l2)) + Ginv(l, l2) * GGt(q, q2);
-      if (r >= 0 && std::getenv("POISE_H2")) pt.hess(q, q2) = dA.col(q).dot(dA.col(q2)) * theta.row(l).dot(theta.row(l2));
-    }
-  }
-  if (!std::isfinite(pt.cost) || !pt.grad.allFinite() || !pt.hess.allFinite()) pt.cost = INFINITY;
+  pt.cost = 0.5 * pt.R.squaredNorm();
+  if (!std::isfinite(pt.cost)) pt.cost = INFINITY;
   return pt;
+}
+
+// The gradient of F and, with @p hessian, the Gauss–Newton Hessian, with a_q = ∂A/∂x_q (nonzero
+// only in the column l of the pole of x_q) and θ_l row l of Θ.
+//
+// Unconstrained Θ = A⁺Y: the Golub–Pereyra Jacobian of vec R ([1], eq. (4.3)),
+//
+//     J_q = −vec(u_q θ_lᵀ + v_l g_qᵀ),  u_q = P⊥a_q,  v_l = A(AᵀA)⁻¹e_l,  g_q = Rᵀa_q;
+//
+// since u_q ⊥ range A ∋ v_l and AᵀR = 0,
+//
+//     ∇F_q = −a_qᵀ R θ_lᵀ,   (JᵀJ)_qq' = (u_qᵀu_q')(θ_l·θ_l') + [(AᵀA)⁻¹]_ll' (g_q·g_q'),
+//
+// O(K·(2 + k)·p·m), without forming J (2K·p·m × 2k). Rank-constrained Θ (the polish): the same
+// gradient formula at the fixed constrained Θ, exact at the constrained optimum (Danskin's
+// theorem); its Hessian is the unconstrained one at the start of the polish, then secant
+// (BFGS) updates (levenberg_marquardt): the projected Gauss–Newton Hessian lets Θ absorb moves
+// that the rank-1 residues cannot, and LM with it alone crawls.
+void varpro_derivatives(const FitData& fd, const WeightedData& wd, const Vector& x,
+                        bool hessian, VarProPoint& pt) {
+  const Index k = x.size() / 2;
+  CMatrix dphi;
+  basis_matrix(fd, poles_of(x), &dphi);
+  const Matrix dA = stacked(dphi, wd.sw);  // 2K × 2k: the columns a_q
+  const Matrix Gm = dA.transpose() * pt.R;  // row q: g_qᵀ
+  pt.grad.resize(2 * k);
+  for (Index q = 0; q < 2 * k; ++q) pt.grad(q) = -Gm.row(q).dot(pt.theta.row(2 + q / 2));
+  if (!hessian) return;
+  const Matrix U = pt.pr.orthogonal(dA);
+  const Matrix Ginv = pt.pr.full_rank ? pt.pr.gram_inverse() : Matrix::Zero(2 + k, 2 + k);
+  const Matrix UtU = U.transpose() * U, GGt = Gm * Gm.transpose();
+  const Matrix TTt = pt.theta * pt.theta.transpose();
+  pt.hess.resize(2 * k, 2 * k);
+  for (Index q = 0; q < 2 * k; ++q)
+    for (Index q2 = 0; q2 < 2 * k; ++q2) {
+      const Index l = 2 + q / 2, l2 = 2 + q2 / 2;
+      pt.hess(q, q2) = UtU(q, q2) * TTt(l, l2) + Ginv(l, l2) * GGt(q, q2);
+    }
+  if (!pt.grad.allFinite() || !pt.hess.allFinite()) pt.cost = INFINITY;
 }
 
 enum class LmStop { kCostTolerance, kStepTolerance, kGradientTolerance, kNoReduction,
@@ -721,13 +738,13 @@ enum class LmStop { kCostTolerance, kStepTolerance, kGradientTolerance, kNoReduc
 
 struct LmResult {
   Vector x;
-  int iterations = 0;  // trial steps (one cost and Jacobian evaluation each)
+  int iterations = 0;  // trial steps (one cost evaluation each)
   LmStop stop = LmStop::kFailed;
   double cost = INFINITY;
 };
 
-// The box the poles are kept in: f_1/10 ≤ ω/2π ≤ 10·f_K and 1e-6 ≤ ζ ≤ 10 (a pole outside it is
-// not one the lines can determine; without the box, ζ of a pole far from every line drifts
+// The box the poles are kept in: f_1/10 ≤ ω/2π ≤ 10·f_K and 1e-6 ≤ ζ ≤ 10 (a pole outside it
+// is not one the lines can determine; without the box, ζ of a pole far from every line drifts
 // without bound because the cost no longer depends on it).
 struct PoleBox {
   Vector lo, hi;
@@ -742,21 +759,32 @@ struct PoleBox {
   Vector clamp(const Vector& x) const { return x.cwiseMax(lo).cwiseMin(hi); }
 };
 
-// Levenberg–Marquardt on F(x) = ½‖r(x)‖² with the Gauss–Newton Hessian H = JᵀJ, projected on
-// the pole box: trial x' = clamp(x + δ), (H + μ diag H) δ = −∇F, accepted when F decreases;
-// the damping μ is updated by the gain ratio ρ = (F(x) − F(x')) / (−∇Fᵀδ' − ½δ'ᵀHδ'),
-// δ' = x' − x, as in Nielsen (1999): μ ← μ·max(1/3, 1 − (2ρ − 1)³) on success, μ ← μν,
-// ν ← 2ν on failure (K. Madsen, H. B. Nielsen, O. Tingleff, "Methods for non-linear least
-// squares problems", 2nd ed., DTU 2004, §3.2, with Marquardt's scaling diag H). Stops when an
-// accepted step reduces F by at most tol·F, when ‖δ'‖ ≤ tol·(‖x‖ + tol), when every gradient
-// entry is at most tol·√H_qq·‖r‖ (the cosine test of MINPACK), when μ exceeds 1e16 (no step
-// reduces F), or after max_iter trial steps.
+// BFGS update of B with the step s and the gradient change y (skipped unless yᵀs > 0, which
+// keeps B positive definite).
+void bfgs_update(const Vector& s, const Vector& y, Matrix& B) {
+  const double ys = y.dot(s);
+  if (!(ys > 1e-12 * y.norm() * s.norm())) return;
+  const Vector Bs = B * s;
+  B += y * y.transpose() / ys - Bs * Bs.transpose() / s.dot(Bs);
+}
+
+// Levenberg–Marquardt on F(x) = ½‖R(x)‖², projected on the pole box: trial x' = clamp(x + δ),
+// (H + μ diag H) δ = −∇F, accepted when F decreases; the damping μ updated by the gain ratio
+// ρ = (F(x) − F(x')) / (−∇Fᵀδ' − ½δ'ᵀHδ'), δ' = x' − x, as in Nielsen (1999): μ ← μ·max(1/3,
+// 1 − (2ρ − 1)³) on success, μ ← μν, ν ← 2ν on failure (K. Madsen, H. B. Nielsen, O. Tingleff,
+// "Methods for non-linear least squares problems", 2nd ed., DTU 2004, §3.2, with Marquardt's
+// scaling diag H). H: Gauss–Newton at every accepted point (r < 0), or Gauss–Newton at the
+// start and BFGS updates (r ≥ 0, see varpro_derivatives). Stops when an accepted step reduces F
+// by at most tol·F, when ‖δ'‖ ≤ tol·(‖x‖ + tol), when every gradient entry is at most
+// tol·√H_qq·‖R‖ (the cosine test of MINPACK), when μ exceeds 1e16 (no step reduces F), or
+// after max_iter trial steps.
 LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Vector& x0,
                              Index r, int max_iter, double tol) {
   const PoleBox box(fd, x0.size() / 2);
   LmResult res;
   Vector x = box.clamp(x0);
-  VarProPoint pt = varpro_point(fd, wd, x, r);
+  VarProPoint pt = varpro_value(fd, wd, x, r);
+  if (std::isfinite(pt.cost)) varpro_derivatives(fd, wd, x, true, pt);
   res.x = x;
   res.cost = pt.cost;
   if (!std::isfinite(pt.cost)) return res;
@@ -764,8 +792,7 @@ LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Ve
   res.stop = LmStop::kMaxIterations;
   while (res.iterations < max_iter) {
     const Vector d = pt.hess.diagonal().cwiseMax(1e-30 * pt.hess.diagonal().maxCoeff());
-    const double rnorm = std::sqrt(2.0 * pt.cost);
-    if ((pt.grad.array().abs() <= tol * d.array().sqrt() * rnorm).all()) {
+    if ((pt.grad.array().abs() <= tol * d.array().sqrt() * std::sqrt(2.0 * pt.cost)).all()) {
       res.stop = LmStop::kGradientTolerance;
       break;
     }
@@ -777,13 +804,19 @@ LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Ve
       break;
     }
     ++res.iterations;
-    const VarProPoint trial = varpro_point(fd, wd, xt, r);
+    VarProPoint trial = varpro_value(fd, wd, xt, r, &pt.factors);
     const double predicted = -pt.grad.dot(step) - 0.5 * step.dot(pt.hess * step);
     const double actual = pt.cost - trial.cost;
     if (std::isfinite(trial.cost) && actual > 0.0 && predicted > 0.0) {
+      varpro_derivatives(fd, wd, xt, r < 0, trial);
+      if (r >= 0) {
+        trial.hess = pt.hess;
+        bfgs_update(step, trial.grad - pt.grad, trial.hess);
+      }
+      if (!std::isfinite(trial.cost)) break;
       const double rho = actual / predicted;
       x = xt;
-      pt = trial;
+      pt = std::move(trial);
       mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * std::min(rho, 1.0) - 1.0, 3));
       nu = 2.0;
       if (actual <= tol * (pt.cost + actual)) {
@@ -864,61 +897,68 @@ std::vector<Pole> sorted_by_frequency(const std::vector<Pole>& poles) {
 struct ModalState {
   std::vector<Pole> poles;
   WeightedData wd;      // data and weights of the current pass
-  int iterations = 0;   // LM trial steps, all passes
-  LmStop stop = LmStop::kFailed;
+  int iterations = 0;   // LM trial steps, all runs
 };
 
-// One unconstrained variable-projection LM from @p st.poles at the current weights.
-void refine_poles(const FitData& fd, const FitOptions& opt, ModalState& st) {
-  const LmResult lm =
-      levenberg_marquardt(fd, st.wd, x_of(st.poles), -1, opt.max_iterations, opt.tolerance);
+// Unconstrained variable-projection LM from @p st.poles at the current weights, at most
+// @p max_iter trial steps.
+LmStop refine_poles(const FitData& fd, const FitOptions& opt, int max_iter, ModalState& st) {
+  const LmResult lm = levenberg_marquardt(fd, st.wd, x_of(st.poles), -1, max_iter, opt.tolerance);
   st.iterations += lm.iterations;
-  st.stop = lm.stop;
   if (std::isfinite(lm.cost)) st.poles = poles_of(lm.x);
+  return lm.stop;
 }
 
-// The rank-constrained Θ at the poles and weights of @p st.
-Matrix constrained_at(const FitData& fd, const ModalState& st, Index r, Projection* pr_out) {
-  const CMatrix phi = basis_matrix(fd, st.poles, nullptr);
-  Projection pr = project(stacked(phi, st.wd.sw), st.wd.Y);
-  Matrix theta = constrained_theta(pr, st.wd.Y, r, fd.p, fd.m);
-  if (pr_out) *pr_out = std::move(pr);
-  return theta;
+// The rank-constrained Θ at @p poles and the weights of @p wd (and its projection).
+Matrix constrained_at(const FitData& fd, const WeightedData& wd, const std::vector<Pole>& poles,
+                      Index r, Projection& pr) {
+  pr = project(stacked(basis_matrix(fd, poles, nullptr), wd.sw), wd.Y);
+  return constrained_theta(pr, wd.Y, r, fd.p, fd.m);
+}
+
+// V = ‖Y − AΘ‖² with the rank constraints at @p poles.
+double constrained_cost(const FitData& fd, const WeightedData& wd, const std::vector<Pole>& poles,
+                        Index r) {
+  Projection pr;
+  const Matrix theta = constrained_at(fd, wd, poles, r, pr);
+  return (wd.Y - pr.A * theta).squaredNorm();
 }
 
 // Model-error reweighting (FitOptions::weight): per pass the weight from the constrained model
-// at the current poles, then LM again from those poles; stops when no weight changes by more
-// than reweight_tolerance. Returns the passes done.
+// at the current poles, w_k = (f_1/f_k)² / (σ̄_k² + ē_k²), then the unconstrained LM again from
+// those poles with at most max_iterations/5 steps (the passes continue one minimization; the
+// polish that follows runs the full max_iterations); stops when no weight changes by more than
+// reweight_tolerance. Returns the passes done.
 int reweight_modal(FitData& fd, const FitOptions& opt, Index r, ModalState& st) {
   int passes = 0;
   for (int pass = 0; fd.reweight && pass < opt.reweight_passes; ++pass) {
-    const Matrix theta = constrained_at(fd, st, r, nullptr);
+    Projection pr;
+    const Matrix theta = constrained_at(fd, st.wd, st.poles, r, pr);
     double change = 0.0;
     Vector w = model_error_weight(fd, basis_matrix(fd, st.poles, nullptr), theta, change);
     if (change < opt.reweight_tolerance) break;
     fd.weight = std::move(w);
     st.wd = weighted_data(fd, fd.weight);
-    refine_poles(fd, opt, st);
+    refine_poles(fd, opt, std::max(5, opt.max_iterations / 5), st);
     ++passes;
   }
   return passes;
 }
 
-// Status and message of a P2 fit from the last LM stop.
-void modal_status(const ModalState& st, int passes, FitReport& rep) {
-  switch (st.stop) {
+// Status and message of a P2 fit from the stop of its final (polish) LM.
+void modal_status(LmStop stop, int passes, FitReport& rep) {
+  switch (stop) {
     case LmStop::kCostTolerance:
     case LmStop::kStepTolerance:
     case LmStop::kGradientTolerance:
     case LmStop::kNoReduction:
       rep.status = FitStatus::kConverged;
       rep.message = std::string("Levenberg–Marquardt converged (") +
-                    (st.stop == LmStop::kCostTolerance       ? "cost"
-                     : st.stop == LmStop::kStepTolerance     ? "step"
-                     : st.stop == LmStop::kGradientTolerance ? "gradient"
-                                                             : "no further reduction") +
+                    (stop == LmStop::kCostTolerance       ? "cost"
+                     : stop == LmStop::kStepTolerance     ? "step"
+                     : stop == LmStop::kGradientTolerance ? "gradient"
+                                                          : "no further reduction") +
                     ")";
-      if (passes > 0) rep.message += ", " + std::to_string(passes) + " model-error reweighting passes";
       break;
     case LmStop::kMaxIterations:
       rep.status = FitStatus::kMaxIterations;
@@ -928,6 +968,7 @@ void modal_status(const ModalState& st, int passes, FitReport& rep) {
       rep.status = FitStatus::kFailed;
       rep.message = "Levenberg–Marquardt could not evaluate the cost at the start values";
   }
+  if (passes > 0) rep.message += ", " + std::to_string(passes) + " model-error reweighting passes";
 }
 
 }  // namespace
@@ -1028,39 +1069,30 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
   POISE_THROW_UNLESS(2 * K >= 2 + k + 2 * k, "FitOptions: too few lines (" + std::to_string(K) +
                                                   ") for " + std::to_string(k) + " modes");
   FitReport rep;
-  // 1. Start values (grid search) and a first unconstrained LM at the first-pass weights.
+  // 1. Start values (greedy grid search) and the unconstrained LM at the first-pass weights.
   ModalState st;
   st.wd = weighted_data(fd, fd.weight);
   const std::vector<Pole> start = start_poles(fd, st.wd, options);
   st.poles = start;
-  refine_poles(fd, options, st);
-  // 2. The rigid-body rank at those poles; the start values' constrained cost.
+  refine_poles(fd, options, options.max_iterations, st);
+  // 2. The rigid-body rank at those poles (rigid_rank_rule); V at the start values.
   const RankDecision rd = decide_rank(fd, options, st.poles);
   const Index r = rd.rank;
   set_rank_report(rd, rep);
-  {
-    ModalState at_start = st;
-    at_start.poles = start;
-    const Matrix th0 = constrained_at(fd, at_start, r, nullptr);
-    rep.initial_cost =
-        (st.wd.Y - stacked(basis_matrix(fd, start, nullptr), st.wd.sw) * th0).squaredNorm();
-  }
-  // 3. Model-error reweighting passes (unconstrained LM each).
+  rep.initial_cost = constrained_cost(fd, st.wd, start, r);
+  // 3. Model-error reweighting passes.
   rep.reweight_passes = reweight_modal(fd, options, r, st);
-  // 4. Polish with the rank constraints inside the projection, modes by frequency.
-  st.poles = sorted_by_frequency(st.poles);
-  const double c_before = varpro_point(fd, st.wd, x_of(st.poles), r).cost;
-  const LmResult polish = levenberg_marquardt(fd, st.wd, x_of(st.poles), r,
+  // 4. Polish: LM with the rank constraints inside the projection; modes by frequency.
+  const LmResult polish = levenberg_marquardt(fd, st.wd, x_of(sorted_by_frequency(st.poles)), r,
                                               options.max_iterations, options.tolerance);
-  if (std::getenv("POISE_DBG2")) std::fprintf(stderr, "polish cost %.10g -> %.10g (rel %.3g)\n", c_before, polish.cost, (c_before - polish.cost) / c_before);
   st.iterations += polish.iterations;
-  if (std::getenv("POISE_DBG2")) std::fprintf(stderr, "k=%ld polish it %d stop %d\n", (long)k, polish.iterations, (int)polish.stop);
-  if (std::isfinite(polish.cost)) st.poles = sorted_by_frequency(poles_of(polish.x));
+  if (std::isfinite(polish.cost)) st.poles = poles_of(polish.x);
+  st.poles = sorted_by_frequency(st.poles);
   Projection pr;
-  const Matrix theta = constrained_at(fd, st, r, &pr);
+  const Matrix theta = constrained_at(fd, st.wd, st.poles, r, pr);
   rep.iterations = st.iterations;
   rep.cost = (st.wd.Y - pr.A * theta).squaredNorm();
-  modal_status(st, rep.reweight_passes, rep);
+  modal_status(polish.stop, rep.reweight_passes, rep);
   if (!pr.full_rank) {
     rep.status = FitStatus::kIllConditioned;
     rep.message = "the regressor is rank deficient at the fitted poles (coinciding modes?)";
