@@ -572,6 +572,12 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
     r["rigid_rank"] = report->rigid_rank;
     r["rigid_singular_values"] = std::vector<double>(report->rigid_singular_values.data(),
                                                      report->rigid_singular_values.data() + report->rigid_singular_values.size());
+    const Vector& wsv = report->rigid_whitened_singular_values;
+    r["rigid_rank_from_data"] = report->rigid_rank_from_data;
+    r["rigid_whitened_singular_values"] = std::vector<double>(wsv.data(), wsv.data() + wsv.size());
+    r["rigid_rank_threshold"] = std::isnan(report->rigid_rank_threshold)
+                                    ? json(nullptr) : json(report->rigid_rank_threshold);
+    r["rigid_rank_decision"] = report->rigid_rank_decision;
     json modes = json::array();
     for (const auto& md : report->modes)
       modes.push_back({{"freq_hz", md.freq_hz}, {"damping", md.damping},
