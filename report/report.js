@@ -533,11 +533,24 @@
     var s = autoSection(D, "tradeoff_measured", "tradeoff-measured", "Choosing r on the records (Fig. 5, measured)", "The measured trade-off");
     if (!s) return;
     var T = D.tradeoff_measured, recs = Array.isArray(T.records) ? T.records : [];
-    explain(s, "For every r of the grid each observer is designed and run on all records that have z (the identification sensor at the POI), " +
-               "and scored by J, the RMS of e_ẑ = z − ẑ over all these records after the transient. Low r means high gain: the observer " +
-               "trusts the sensors and passes their noise on; high r means low gain: it trusts the model and follows the disturbance late. " +
-               "Solid: J(r) of each model; thin: each record alone; diamond: the chosen r (least J); dotted: the noise-matched r₀ = σ̄²·Ts; " +
-               "dash-dot: ẑ_RB, which has no r. A chosen r at the edge of the grid is flagged: the optimum may lie beyond it.");
+    var budget = keysOf(T, false).some(function (k) { return isObj(T[k]) && T[k].criterion_kind === "budget"; });
+    var b0 = keysOf(T, false).map(function (k) { return T[k]; }).filter(function (t) { return isObj(t) && Array.isArray(t.band_hz); })[0];
+    if (budget)
+      explain(s, "For every r of the grid each observer is designed and run on all records that have z (the identification sensor at the POI). " +
+                 "The chosen r minimizes J, the error budget measured on the disturbance-excited record" + (b0 ? " " + pretty(b0.budget_record) : "") +
+                 ": its disturbance part (dotted) is the RMS of e_ẑ that the design's random-walk disturbance (intensity q" +
+                 (positive(T.q) ? " = " + fmt(T.q) + " N²/s" : "") + ") would cause through the measured |d → e_ẑ| over the excited lines" +
+                 (b0 ? " (" + fmt(b0.band_hz[0]) + "–" + fmt(b0.band_hz[1]) + " Hz)" : "") + "; its noise part (dashed) is the part of e_ẑ that does not repeat " +
+                 "from period to period, the sensor noise as the observer passes it on. Low r means high gain: the noise part grows; high r means low gain: " +
+                 "the disturbance part grows, since the observer follows the disturbance late. This is the oracle's trade-off (the paper's Fig. 5), measured. " +
+                 "Thin lines: the RMS of e_ẑ on each record alone (on records the fit did not use, a cross-validation). Diamond: the chosen r; " +
+                 "dotted vertical: the noise-matched r₀ = σ̄²·Ts; dash-dot: ẑ_RB's budget, which has no r. A chosen r at the edge of the grid is flagged.");
+    else
+      explain(s, "For every r of the grid each observer is designed and run on all records that have z (the identification sensor at the POI), " +
+                 "and scored by J, the RMS of e_ẑ = z − ẑ over all these records after the transient (no periodic record excites d with z recorded, " +
+                 "so the error budget cannot be measured). Low r means high gain: the observer trusts the sensors and passes their noise on; high r means " +
+                 "low gain: it trusts the model and follows the disturbance late. Solid: J(r) of each model; thin: each record alone; diamond: the chosen r " +
+                 "(least J); dotted: the noise-matched r₀ = σ̄²·Ts; dash-dot: ẑ_RB, which has no r. A chosen r at the edge of the grid is flagged.");
     var keys = keysOf(T, false);
     var fr = [["scored records", recs.length ? recs.join(", ") : "–"]];
     keys.forEach(function (k) { if (isObj(T[k]) && T[k].chosen_r !== undefined) fr.push([k + " chosen r", fmt(T[k].chosen_r)]); });
@@ -563,8 +576,15 @@
     keys.forEach(function (k, m) {
       var t = T[k];
       if (!isObj(t) || !Array.isArray(t.r)) return;
-      var c = colorOf(k), J = clean(t.rms_ez), rank = 100 + 10 * m;
+      var c = colorOf(k), J = clean(Array.isArray(t.criterion) ? t.criterion : t.rms_ez), rank = 100 + 10 * m;
       span(t.r, J);
+      [["disturbance_rms", "dot", "disturbance part"], ["noise_rms", "dash", "noise part"]].forEach(function (p) {
+        if (!Array.isArray(t[p[0]])) return;
+        var y = clean(t[p[0]]);
+        span(t.r, y);
+        tr.push({ x: t.r, y: y, mode: "lines", line: { color: c, width: 1.5, dash: p[1] }, name: k + " " + p[2], legendgroup: k, legendrank: rank + 3 + (p[1] === "dash" ? 1 : 0),
+                  hovertemplate: "r = %{x:.3e}<br>%{y:.3e} m<extra>" + k + " " + p[2] + "</extra>" });
+      });
       (Array.isArray(t.record_rms_ez) ? t.record_rms_ez : []).forEach(function (ys, i) {
         var y = clean(ys), name = recs[i] !== undefined ? pretty(recs[i]) : "record " + (i + 1);
         span(t.r, y);
@@ -582,7 +602,8 @@
                                  hovertemplate: "chosen r = %{x:.3e}<br>J = %{y:.3e} m<extra>" + nameOf(k) + "</extra>" });
       }
     });
-    if (isObj(T.rb) && positive(T.rb.rms_ez)) { ymin = Math.min(ymin, T.rb.rms_ez); ymax = Math.max(ymax, T.rb.rms_ez); }
+    var rbJ = isObj(T.rb) ? (budget && positive(T.rb.total_rms) ? T.rb.total_rms : T.rb.rms_ez) : null;
+    if (positive(rbJ)) { ymin = Math.min(ymin, rbJ); ymax = Math.max(ymax, rbJ); }
     if (tr.length && isFinite(ymin)) {
       var ylo = ymin / 1.5, yhi = ymax * 1.5;
       if (sameR0) tr.push({ x: [r0s[0], r0s[0]], y: [ylo, yhi], mode: "lines", line: { color: "#5a6373", width: 1.5, dash: "dot" },
@@ -592,11 +613,11 @@
         if (positive(r0)) tr.push({ x: [r0, r0], y: [ylo, yhi], mode: "lines", line: { color: colorOf(k), width: 1.5, dash: "dot" }, legendgroup: k, legendrank: 900,
                                     name: k + " noise-matched r₀ = " + fmt(r0), hovertemplate: "r₀ = %{x:.3e}<extra></extra>" });
       });
-      if (isObj(T.rb) && positive(T.rb.rms_ez))
-        tr.push({ x: [rmin, rmax], y: [T.rb.rms_ez, T.rb.rms_ez], mode: "lines", line: { color: COLORS.rb, width: 2, dash: "dashdot" },
+      if (positive(rbJ))
+        tr.push({ x: [rmin, rmax], y: [rbJ, rbJ], mode: "lines", line: { color: COLORS.rb, width: 2, dash: "dashdot" },
                   legendrank: 901, name: NAMES.rb + " (no r)", hovertemplate: "J = %{y:.3e} m<extra>" + NAMES.rb + "</extra>" });
       plot(s, tr, baseLayout({ xaxis: axis("observer weight r", "log"),
-                               yaxis: axis("J: RMS of e_ẑ over the records (m)", "log", { range: [Math.log10(ylo), Math.log10(yhi)] }),
+                               yaxis: axis(budget ? "J (error budget), RMS of e_ẑ (m)" : "J: RMS of e_ẑ over the records (m)", "log", { range: [Math.log10(ylo), Math.log10(yhi)] }),
                                legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 72, r: 10, t: 20, b: 52 } }), 440);
     }
 
@@ -607,12 +628,15 @@
       if (!isObj(t) || !Array.isArray(t.r)) return;
       var i = t.r.indexOf(t.chosen_r);
       if (i < 0) t.r.forEach(function (r, j) { if (positive(r) && (i < 0 || Math.abs(Math.log(r / t.chosen_r)) < Math.abs(Math.log(t.r[i] / t.chosen_r)))) i = j; });
+      var at = function (a) { return i >= 0 && Array.isArray(a) && a[i] !== null && a[i] !== undefined ? fmt(a[i]) : "–"; };
       rows.push([nameOf(k), fmt(t.chosen_r), positive(t.noise_matched_r) ? fmt(t.chosen_r / t.noise_matched_r) : "–", t.at_edge ? "yes" : "no",
-                 i >= 0 && t.rms_ez ? fmt(t.rms_ez[i]) : "–"].concat(recs.map(function (_, j) {
-                   return i >= 0 && Array.isArray(t.record_rms_ez) && t.record_rms_ez[j] ? fmt(t.record_rms_ez[j][i]) : "–"; })));
+                 at(Array.isArray(t.criterion) ? t.criterion : t.rms_ez)].concat(budget ? [at(t.disturbance_rms), at(t.noise_rms)] : [], [at(t.rms_ez)],
+                 recs.map(function (_, j) { return Array.isArray(t.record_rms_ez) ? at(t.record_rms_ez[j]) : "–"; })));
     });
-    if (isObj(T.rb)) rows.push([NAMES.rb, "–", "–", "–", fmt(T.rb.rms_ez)].concat(recs.map(function () { return "–"; })));
-    if (rows.length) table(s, ["estimator", "chosen r", "r / r₀", "at grid edge", "J (m)"].concat(recs.map(function (r) { return pretty(r) + " (m)"; })), rows);
+    if (isObj(T.rb)) rows.push([NAMES.rb, "–", "–", "–", fmt(rbJ)].concat(budget ? [fmt(T.rb.disturbance_rms), fmt(T.rb.noise_rms)] : [], [fmt(T.rb.rms_ez)],
+                                                                    recs.map(function () { return "–"; })));
+    if (rows.length) table(s, ["estimator", "chosen r", "r / r₀", "at grid edge", "J (m)"].concat(budget ? ["disturbance part (m)", "noise part (m)"] : [],
+                                                                                                ["RMS e_ẑ, all records (m)"], recs.map(function (r) { return pretty(r) + " (m)"; })), rows);
   }
 
   function timeSection(D) {

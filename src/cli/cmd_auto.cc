@@ -23,7 +23,7 @@ struct Args {
   std::string rank = "auto";
   std::vector<double> noise;
   double r = 0.0;
-  double r_decades = 4.0;
+  double r_decades = 5.0;
   Index r_points = 2;
   double q = 1.0, q_s = 1e-8;
   bool json = false;
@@ -46,13 +46,26 @@ std::optional<Index> auto_or_count(const std::string& s, const char* option, Ind
 
 std::string tradeoff_table(const RSelection& s, const char* name) {
   std::ostringstream os;
-  os << name << ": RMS e_ẑ on " << s.records.size() << " records against r (r₀ = "
+  const bool budget = s.criterion == "budget";
+  os << name << ": J(r) = "
+     << (budget ? "√(disturbance² + noise²), the error budget of " + s.budget_record + " (" +
+                      format_number(s.band_lo_hz, 3) + "–" + format_number(s.band_hi_hz, 3) +
+                      " Hz)"
+                : std::string("RMS e_ẑ on the records"))
+     << "; RMS e_ẑ on " << s.records.size() << " records (r₀ = "
      << format_number(s.r_noise_matched, 3) << " m²·s matches the measured noise):\n";
   for (const RScorePoint& p : s.points) {
     os << "  r " << std::setw(9) << format_number(p.r, 3) << "  ";
-    if (p.ok) os << format_number(p.rms_ez, 4) << " m" << (p.r == s.r ? "  <- chosen" : "");
-    else os << "design failed: " << p.message;
-    os << "\n";
+    if (!p.ok) {
+      os << "design failed: " << p.message << "\n";
+      continue;
+    }
+    os << "J " << std::setw(10) << format_number(p.criterion, 4) << " m";
+    if (budget)
+      os << "  (disturbance " << std::setw(10) << format_number(p.disturbance_rms, 3)
+         << ", noise " << std::setw(10) << format_number(p.noise_rms, 3) << ")";
+    os << "  RMS e_ẑ " << format_number(p.rms_ez, 4) << " m" << (p.r == s.r ? "  <- chosen" : "")
+       << "\n";
   }
   if (s.at_edge) os << "  warning: " << s.warning << "\n";
   std::string out = os.str();

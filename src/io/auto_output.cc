@@ -1,6 +1,8 @@
 // The files of the measured-data pipeline (see poise/io/auto_output.h).
 #include "poise/io/auto_output.h"
 
+#include <cmath>
+
 #include "json_util.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/observer_file.h"
@@ -27,20 +29,34 @@ json modes_json(const std::vector<FittedMode>& modes, const char* key) {
 }
 
 json rselection_json(const RSelection& s) {
-  json r = json::array(), j = json::array(), per = json::array();
+  json r = json::array(), j = json::array(), c = json::array(), dp = json::array(),
+       np = json::array(), per = json::array();
   for (size_t i = 0; i < s.records.size(); ++i) per.push_back(json::array());
+  const bool budget = s.criterion == "budget";
   for (const RScorePoint& p : s.points) {
     r.push_back(p.r);
     j.push_back(p.ok ? json(p.rms_ez) : json(nullptr));
+    c.push_back(p.ok ? json(p.criterion) : json(nullptr));
+    dp.push_back(p.ok && budget ? json(p.disturbance_rms) : json(nullptr));
+    np.push_back(p.ok && budget ? json(p.noise_rms) : json(nullptr));
     for (size_t i = 0; i < s.records.size(); ++i)
       per[i].push_back(p.ok && i < p.record_rms_ez.size() ? json(p.record_rms_ez[i]) : json(nullptr));
   }
-  return {{"r", r},
-          {"rms_ez", j},
-          {"record_rms_ez", per},
-          {"chosen_r", s.r},
-          {"noise_matched_r", s.r_noise_matched},
-          {"at_edge", s.at_edge}};
+  json out = {{"r", r},
+              {"criterion_kind", s.criterion},
+              {"criterion", c},
+              {"rms_ez", j},
+              {"record_rms_ez", per},
+              {"chosen_r", s.r},
+              {"noise_matched_r", s.r_noise_matched},
+              {"at_edge", s.at_edge}};
+  if (budget) {
+    out["disturbance_rms"] = dp;
+    out["noise_rms"] = np;
+    out["budget_record"] = s.budget_record;
+    out["band_hz"] = {s.band_lo_hz, s.band_hi_hz};
+  }
+  return out;
 }
 
 // J of ẑ_RB over the scored records (the same criterion as the observers', for reference).
@@ -142,6 +158,22 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
                             {"P1", rselection_json(res.r_p1)},
                             {"P2", rselection_json(res.r_p2)}};
   S["rb_criterion_rms_ez"] = D["tradeoff_measured"]["rb"]["rms_ez"];
+  S["r_criterion"] = res.r_p2.criterion;
+  const MeasuredErrorBudget& b = res.budget;
+  for (size_t i = 0; i < b.names.size(); ++i) {
+    const Index ii = static_cast<Index>(i);
+    const double noise = budget_noise_rms(b.scatter_rms(ii), res.z_noise_m);
+    const json e = {{"disturbance_rms", b.disturbance_rms(ii)},
+                    {"noise_rms", noise},
+                    {"total_rms", std::hypot(b.disturbance_rms(ii), noise)}};
+    S["error_budget"][b.names[i]] = e;
+    if (b.names[i] == "rb") D["tradeoff_measured"]["rb"].update(e);
+  }
+  if (!b.names.empty()) {
+    S["error_budget"]["record"] = res.r_p2.budget_record;
+    S["error_budget"]["band_hz"] = {b.f_min_hz, b.f_max_hz};
+    S["error_budget"]["q"] = D["tradeoff_measured"]["q"] = res.q;
+  }
   return out;
 }
 

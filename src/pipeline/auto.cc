@@ -2,6 +2,7 @@
 // observers (noise and r from the records) → validation. See include/poise/pipeline/auto.h.
 #include "poise/pipeline/auto.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -72,6 +73,19 @@ ObserverTuning tuning_for(const ObserverTuning& base, const Vector& shape, doubl
   return t;
 }
 
+// Step 4: the record of the error budget, the first periodic record among @p scored that
+// excites d and has d, with at least 2 periods after the transient.
+const NamedRecord* budget_record(const std::vector<const NamedRecord*>& scored, Index transient,
+                                 Index transient_periods) {
+  for (const NamedRecord* nr : scored) {
+    const TimeRecord& r = nr->record;
+    if (r.period <= 0 || !r.excited || *r.excited < r.u.cols() || r.d.cols() == 0) continue;
+    const Index skip = std::max(transient_periods, (transient + r.period - 1) / r.period);
+    if (r.num_samples() / r.period - skip >= 2) return nr;
+  }
+  return nullptr;
+}
+
 // Step 5b: |d → e_ẑ| from the first periodic record that excites d and has z.
 void d_response(const std::vector<NamedRecord>& records, const AutoOptions& o, AutoResult& res) {
   for (size_t i = 0; i < records.size(); ++i) {
@@ -109,44 +123,70 @@ void AutoOptions::validate() const {
                        "auto: noise_m: entry " + std::to_string(i) + " must be > 0");
 }
 
+namespace {
+
+// Step 4 at one r: the runs on the scored records and, with a budget record, its budget.
+void score_r(const ObserverDesign& d, const RScoring& sc, RScorePoint& pt, RSelection& sel) {
+  double sum2 = 0.0, count = 0.0;
+  bool budget_done = false;
+  for (const NamedRecord* nr : sc.scored) {
+    const TimeDomainRun run = estimate_record(nr->record, nr->name, Matrix(), {&d}, {"observer"},
+                                              sc.transient, sc.window);
+    const double n = static_cast<double>(nr->record.num_samples() - sc.transient);
+    const double rms = run.metrics[0].rms_ez;
+    pt.record_rms_ez.push_back(rms);
+    sum2 += rms * rms * n;
+    count += n;
+    if (nr == sc.budget_record) {
+      const MeasuredErrorBudget b = measured_error_budget(run, sc.q, sc.transient_periods);
+      pt.disturbance_rms = b.disturbance_rms(0);
+      sel.band_lo_hz = b.f_min_hz;
+      sel.band_hi_hz = b.f_max_hz;
+      pt.noise_rms = budget_noise_rms(b.scatter_rms(0), sc.z_noise_m);
+      budget_done = true;
+    }
+  }
+  pt.rms_ez = std::sqrt(sum2 / count);
+  pt.criterion = budget_done ? std::hypot(pt.disturbance_rms, pt.noise_rms) : pt.rms_ez;
+  if (!std::isfinite(pt.criterion) || !std::isfinite(pt.rms_ez)) pt.ok = false;
+}
+
+}  // namespace
+
+double budget_noise_rms(double scatter_rms, double z_noise_m) {
+  return std::sqrt(std::max(0.0, scatter_rms * scatter_rms - z_noise_m * z_noise_m));
+}
+
 RSelection select_r_from_records(const StandardPlant& model, const DisturbanceModel& dm,
                                  const ObserverTuning& base, const Vector& noise_shape,
-                                 const Vector& r_values,
-                                 const std::vector<const NamedRecord*>& scored, double ts,
-                                 Index transient, Index window) {
-  POISE_THROW_UNLESS(!scored.empty(), "auto: no record has z (the identification sensor at the "
-                                      "POI): r cannot be chosen from the records; give r");
+                                 const Vector& r_values, const RScoring& sc) {
+  POISE_THROW_UNLESS(!sc.scored.empty(),
+                     "auto: no record has z (the identification sensor at the POI): r cannot be "
+                     "chosen from the records; give r");
+  POISE_THROW_UNLESS(!sc.budget_record || std::find(sc.scored.begin(), sc.scored.end(),
+                                                    sc.budget_record) != sc.scored.end(),
+                     "auto: the budget record must be one of the scored records");
   RSelection sel;
-  for (const NamedRecord* nr : scored) sel.records.push_back(nr->name);
+  for (const NamedRecord* nr : sc.scored) sel.records.push_back(nr->name);
+  sel.criterion = sc.budget_record ? "budget" : "rms";
+  if (sc.budget_record) sel.budget_record = sc.budget_record->name;
   double best = INFINITY;
   Index best_i = -1;
   for (Index i = 0; i < r_values.size(); ++i) {
     RScorePoint pt;
     pt.r = r_values(i);
-    const ObserverDesign d = design_observer(model, dm, tuning_for(base, noise_shape, pt.r), ts);
+    const ObserverDesign d =
+        design_observer(model, dm, tuning_for(base, noise_shape, pt.r), sc.ts);
     pt.ok = d.ok();
     pt.message = d.message;
-    if (pt.ok) {
-      double sum2 = 0.0, count = 0.0;
-      for (const NamedRecord* nr : scored) {
-        const TimeDomainRun run =
-            estimate_record(nr->record, nr->name, Matrix(), {&d}, {"observer"}, transient, window);
-        const double n = static_cast<double>(nr->record.num_samples() - transient);
-        const double rms = run.metrics[0].rms_ez;
-        pt.record_rms_ez.push_back(rms);
-        sum2 += rms * rms * n;
-        count += n;
-      }
-      pt.rms_ez = std::sqrt(sum2 / count);
-      if (!std::isfinite(pt.rms_ez)) pt.ok = false;
-    }
-    if (pt.ok && pt.rms_ez < best) best = pt.rms_ez, best_i = i;
+    if (pt.ok) score_r(d, sc, pt, sel);
+    if (pt.ok && pt.criterion < best) best = pt.criterion, best_i = i;
     sel.points.push_back(std::move(pt));
   }
   POISE_THROW_UNLESS(best_i >= 0, "auto: no r of the grid gave a successful observer design (" +
                                       sel.points.front().message + ")");
   sel.r = r_values(best_i);
-  sel.at_edge = best_i == 0 || best_i == r_values.size() - 1;
+  sel.at_edge = r_values.size() > 1 && (best_i == 0 || best_i == r_values.size() - 1);
   if (sel.at_edge)
     sel.warning = "r = " + format_number(sel.r, 3) + " m²·s lies on the " +
                   (best_i == 0 ? "lower" : "upper") + " edge of the grid " +
@@ -203,16 +243,22 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   const Index period = frf_records.front().period;
   const Index transient = std::max<Index>(static_cast<Index>(std::llround(o.transient_s * fs)),
                                           o.frf.transient_periods * period);
-  std::vector<const NamedRecord*> scored;
+  RScoring sc;
+  sc.ts = ts;
+  sc.transient = transient;
+  sc.window = window;
+  sc.transient_periods = o.frf.transient_periods;
+  sc.q = o.q;
+  if (res.frf.output_noise_std.size() > res.p1.model.ny())
+    sc.z_noise_m = res.frf.output_noise_std(res.p1.model.ny());
   for (const NamedRecord& nr : records)
     if (nr.record.z.cols() > 0 && nr.record.num_samples() > transient + window)
-      scored.push_back(&nr);
+      sc.scored.push_back(&nr);
+  sc.budget_record = budget_record(sc.scored, transient, o.frf.transient_periods);
   const double r0 = res.noise_shape.size() ? res.noise_m.cwiseAbs2().mean() * ts : 0.0;
   const Vector grid = o.r ? Vector::Constant(1, *o.r) : r_grid(r0, o);
-  res.r_p1 = select_r_from_records(res.p1.model, dm, base, res.noise_shape, grid, scored, ts,
-                                   transient, window);
-  res.r_p2 = select_r_from_records(res.p2.model, dm, base, res.noise_shape, grid, scored, ts,
-                                   transient, window);
+  res.r_p1 = select_r_from_records(res.p1.model, dm, base, res.noise_shape, grid, sc);
+  res.r_p2 = select_r_from_records(res.p2.model, dm, base, res.noise_shape, grid, sc);
   res.r_p1.r_noise_matched = res.r_p2.r_noise_matched = r0;
   for (const RSelection* s : {&res.r_p1, &res.r_p2})
     if (!o.r && s->at_edge) res.warnings.push_back((s == &res.r_p1 ? "P1: " : "P2: ") + s->warning);
@@ -231,6 +277,11 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
     res.runs.push_back(estimate_record(nr.record, nr.name, res.T, obs, names, tr, window));
   }
   d_response(records, o, res);
+  res.z_noise_m = sc.z_noise_m;
+  res.q = o.q;
+  for (size_t i = 0; sc.budget_record && i < records.size(); ++i)
+    if (&records[i] == sc.budget_record)
+      res.budget = measured_error_budget(res.runs[i], o.q, o.frf.transient_periods);
   return res;
 }
 

@@ -412,8 +412,10 @@ Matrix rigid_body_map(const StandardPlant& model) {
   return Mz * cod.pseudoInverse();
 }
 
-ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
-                                                  Index transient_periods, double level) {
+namespace {
+
+// The periodic FRF from the excited d to e_ẑ of every estimator of @p run.
+FrfEstimate error_frf(const TimeDomainRun& run, Index transient_periods, double level) {
   const TimeRecord& rec = run.record;
   const std::string& n = run.name;
   POISE_THROW_UNLESS(rec.period > 0, n + ": expected a periodic record (period > 0)");
@@ -439,7 +441,14 @@ ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
   FrfOptions fo;
   fo.transient_periods = transient_periods;
   fo.level = level;
-  const FrfEstimate est = estimate_frf({e}, fo);
+  return estimate_frf({e}, fo);
+}
+
+}  // namespace
+
+ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
+                                                  Index transient_periods, double level) {
+  const FrfEstimate est = error_frf(run, transient_periods, level);
   ErrorResponse out;
   out.freq_hz = est.frf.freq_hz();
   out.names = run.names;
@@ -455,6 +464,57 @@ ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
     out.d_to_dhat.push_back(CVector());
     out.lower.push_back(lo);
     out.upper.push_back(hi);
+  }
+  return out;
+}
+
+Vector period_scatter_rms(const TimeDomainRun& run, Index transient_periods) {
+  const TimeRecord& rec = run.record;
+  const std::string& n = run.name;
+  POISE_THROW_UNLESS(rec.period > 0, n + ": expected a periodic record (period > 0)");
+  POISE_THROW_UNLESS(run.has_z, n + ": the record has no z, so e_ẑ = z − ẑ is unknown");
+  const Index T = rec.period, N = rec.num_samples();
+  const Index skip = std::max(transient_periods, (run.transient + T - 1) / T);
+  const Index P = N / T - skip;
+  POISE_THROW_UNLESS(P >= 2, n + ": " + std::to_string(N / T) + " periods, of which " +
+                                 std::to_string(skip) + " are transient: the scatter needs 2 more");
+  Vector out(static_cast<Index>(run.names.size()));
+  for (size_t i = 0; i < run.names.size(); ++i) {
+    const Vector e = rec.z.col(0) - run.z_hat[i];
+    // e_p(k) for p = skip … skip + P − 1 as the columns of a T × P map.
+    const Eigen::Map<const Matrix> E(e.data() + skip * T, T, P);
+    const Vector mean = E.rowwise().mean();
+    const double ss = (E.colwise() - mean).squaredNorm();
+    out(static_cast<Index>(i)) = std::sqrt(ss / (static_cast<double>(P - 1) * double(T)));
+  }
+  return out;
+}
+
+MeasuredErrorBudget measured_error_budget(const TimeDomainRun& run, double q,
+                                          Index transient_periods) {
+  POISE_THROW_UNLESS(std::isfinite(q) && q >= 0, "q: expected ≥ 0");
+  const FrfEstimate est = error_frf(run, transient_periods, 0.95);
+  MeasuredErrorBudget out;
+  out.names = run.names;
+  out.scatter_rms = period_scatter_rms(run, transient_periods);
+  const Vector f = est.frf.freq_hz();
+  const Index L = f.size();
+  POISE_THROW_UNLESS(L >= 2, run.name + ": expected at least 2 excited lines");
+  out.f_min_hz = f(0);
+  out.f_max_hz = f(L - 1);
+  out.disturbance_rms.resize(static_cast<Index>(run.names.size()));
+  for (size_t i = 0; i < run.names.size(); ++i) {
+    const Index ii = static_cast<Index>(i);
+    const CVector g = est.frf.element(ii, 0);
+    Vector h(L);  // (|Ĥ|² − σ̂²)₊ / ω²
+    for (Index k = 0; k < L; ++k) {
+      const double s = est.radius_factor > 0 ? est.bound(k)(ii, 0) / est.radius_factor : 0.0;
+      const double w = 2.0 * M_PI * f(k);
+      h(k) = std::max(0.0, std::norm(g(k)) - s * s) / (w * w);
+    }
+    double integral = 0.0;
+    for (Index k = 0; k + 1 < L; ++k) integral += 0.5 * (h(k) + h(k + 1)) * (f(k + 1) - f(k));
+    out.disturbance_rms(ii) = std::sqrt(2.0 * q * integral);
   }
   return out;
 }

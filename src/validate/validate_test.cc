@@ -516,5 +516,57 @@ TEST(SweepR, OptimumIsTheKalmanTuning) {
   EXPECT_LT(t.recommended_r, kp.r_kalman() * std::pow(10.0, 0.15));
 }
 
+// A periodic record in which "e_ẑ" = z − 0 is a known first-order response to a multisine d
+// plus white noise of σ: the budget's disturbance part is the closed-form integral of
+// 2q|H|²/ω² over the lines (the noise bias removed), its scatter the noise σ.
+TEST(MeasuredErrorBudget, DisturbancePartIsTheClosedFormIntegralAndTheScatterIsTheNoise) {
+  const double fs = 1000.0, fc = 20.0, sigma = 2e-3, q = 3.0;
+  const Index T = 1000, P = 6, lines = 50;
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
+  std::normal_distribution<double> noise(0.0, sigma);
+  std::vector<double> ph(lines);
+  for (double& v : ph) v = phase(gen);
+  TimeDomainRun run;
+  run.name = "synthetic";
+  run.names = {"zero"};
+  TimeRecord& rec = run.record;
+  rec.fs_hz = fs;
+  rec.period = T;
+  rec.excited = 1;
+  rec.u = Matrix::Zero(T * P, 1);
+  rec.d = Matrix::Zero(T * P, 1);
+  rec.z = Matrix::Zero(T * P, 1);
+  double expected = 0.0;
+  std::vector<double> g(lines);
+  for (Index k = 1; k <= lines; ++k) {
+    const Complex H = 1.0 / Complex(1.0, double(k) / fc);
+    g[static_cast<size_t>(k - 1)] = std::norm(H) / std::pow(2.0 * M_PI * double(k), 2);
+    for (Index n = 0; n < T * P; ++n) {
+      const double w = 2.0 * M_PI * double(k) * double(n) / fs + ph[static_cast<size_t>(k - 1)];
+      rec.d(n, 0) += std::cos(w);
+      rec.z(n, 0) += std::abs(H) * std::cos(w + std::arg(H));
+    }
+  }
+  for (Index k = 0; k + 1 < lines; ++k)
+    expected += 0.5 * (g[static_cast<size_t>(k)] + g[static_cast<size_t>(k + 1)]);
+  expected = std::sqrt(2.0 * q * expected);
+  rec.r = rec.d;  // the excitation: the disturbance force itself
+  for (Index n = 0; n < T * P; ++n) rec.z(n, 0) += noise(gen);
+  run.z_hat = {Vector::Zero(T * P)};
+  const MeasuredErrorBudget b = measured_error_budget(run, q, 1);
+  EXPECT_EQ(b.f_min_hz, 1.0);
+  EXPECT_EQ(b.f_max_hz, 50.0);
+  EXPECT_NEAR(b.disturbance_rms(0), expected, 2e-3 * expected);
+  EXPECT_NEAR(b.scatter_rms(0), sigma, 0.05 * sigma);
+  // Without noise the scatter vanishes (to rounding) and the disturbance part is exact.
+  for (Index n = 0; n < T * P; ++n) rec.z(n, 0) = 0.0;
+  run.z_hat = {-rec.z.col(0)};
+  EXPECT_LT(period_scatter_rms(run, 1)(0), 1e-15);
+  // Too few periods after the transient: refused by name.
+  run.transient = 5 * T;
+  EXPECT_THROW(period_scatter_rms(run, 1), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace poise

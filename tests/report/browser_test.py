@@ -139,6 +139,8 @@ def main():
         # The sample's P1 choice lies on the grid's upper edge, P2's inside it.
         if tm.count("lies at the edge of the r grid") != 1 or "The chosen r of observer P1 (" not in tm:
             fail("measured trade-off: no (or a wrong) warning for a chosen r at the grid's edge")
+        if "error budget measured on the disturbance-excited record" not in tm or "noise part (m)" not in tm:
+            fail("measured trade-off: the error budget's text or its parts' columns are missing")
         if tm.count("<tr") != 1 + 3:
             fail("measured trade-off: expected a table row for P1, P2 and ẑ_RB")
         if "order k = 3 chosen from the data" not in dom:

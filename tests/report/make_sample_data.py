@@ -205,14 +205,27 @@ per2[:, 0] = np.nan  # the design at the smallest r failed
 J2[0] = np.nan
 
 
-def side(per, J, i):
+def side(per, J, dist_scale, noise_scale):
+    """The error budget J(r) = √(disturbance² + noise²) (the criterion), and the RMS per record."""
     nan = lambda a: [None if not np.isfinite(v) else float(v) for v in a]
-    return {"r": r_grid.tolist(), "rms_ez": nan(J), "record_rms_ez": [nan(p) for p in per],
-            "chosen_r": float(r_grid[i]), "noise_matched_r": r0, "at_edge": i in (0, r_grid.size - 1)}
+    x = r_grid / r0
+    dist = dist_scale * x ** 0.25
+    noise = noise_scale * x ** -0.3
+    crit = np.hypot(dist, noise)
+    crit[~np.isfinite(J)] = np.nan
+    i = int(np.nanargmin(crit))
+    return {"r": r_grid.tolist(), "criterion_kind": "budget", "criterion": nan(crit),
+            "disturbance_rms": nan(np.where(np.isfinite(crit), dist, np.nan)),
+            "noise_rms": nan(np.where(np.isfinite(crit), noise, np.nan)),
+            "rms_ez": nan(J), "record_rms_ez": [nan(p) for p in per], "budget_record": "d1",
+            "band_hz": [1.0, 150.0], "chosen_r": float(r_grid[i]), "noise_matched_r": r0,
+            "at_edge": i in (0, r_grid.size - 1)}
 
 
-tradeoff_measured = {"records": scored, "rb": {"rms_ez": 3.5e-8},
-                     "P1": side(per1, J1, i1), "P2": side(per2, J2, i2)}
+tradeoff_measured = {"records": scored, "q": 1.0,
+                     "rb": {"rms_ez": 3.5e-8, "disturbance_rms": 3.0e-8, "noise_rms": 1.4e-9,
+                            "total_rms": 3.0e-8},
+                     "P1": side(per1, J1, 4e-9, 1e-13), "P2": side(per2, J2, 1.5e-9, 1.2e-9)}
 
 data = {
     "title": "poise demo: built-in prototype stage (sample data)",

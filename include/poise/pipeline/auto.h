@@ -17,16 +17,22 @@
 ///      discrete design uses R/Ts = diag(σ_i²) there).
 ///   4. r from the records. For each r of the log grid r₀·10^{−D … +D} (points_per_decade), the
 ///      observer is designed and run on every record that has z (the identification sensor at
-///      the POI) with u(k−1) and y(k), and scored by the measured criterion
+///      the POI) with u(k−1) and y(k). The chosen r minimizes the measured error budget of the
+///      periodic disturbance-excited record (validate's measured_error_budget), the measured
+///      counterpart of the quantity that the design's own assumptions make small:
 ///
-///          J(r) = √( Σ_records Σ_{k > transient} e_ẑ(k)² / Σ_records (N − transient) ),
+///          J(r)² = disturbance(r)² + noise(r)²,
+///          disturbance(r)² = 2q ∫ (|Ĥ_{d→e_ẑ}(f)|² − σ̂²)₊ / (2πf)² df over the excited lines,
+///          noise(r)² = (period-to-period scatter of e_ẑ)² − σ_z²,
 ///
-///      the RMS estimation error over all scored records: the actuator-excited records measure
-///      what model error and noise cost, the disturbance-excited record what the disturbance
-///      costs (the paper's Fig. 5 trade-off, on the records). The chosen r minimizes J; a
-///      chosen r on the edge of the grid is reported by name (the optimum may lie beyond it).
-///      Records beyond the one-per-input FRF set (held-out records) are scored the same way and
-///      make J a cross-validation.
+///      i.e. the RMS error that the design's random-walk disturbance (intensity q) would cause
+///      through the measured |d → e_ẑ|, plus the sensor noise as the observer passes it on
+///      (σ_z, the z sensor's own noise, from the FRF's noise estimate, is taken out; it does not
+///      move the minimum). Without such a record the criterion is the RMS of e_ẑ over all
+///      scored records, J(r)² = Σ_records Σ_{k > transient} e_ẑ(k)² / Σ_records (N − transient).
+///      That RMS is reported for every r either way (RScorePoint::rms_ez): on records beyond
+///      the FRF set it is a cross-validation. A chosen r on the edge of the grid is reported by
+///      name (the optimum may lie beyond it).
 ///   5. Validation. ẑ_RB = T y (T from P1's rigid-body part), P1 and P2 on every record: the
 ///      RMS of e_ẑ, max |MA|, max MSD, the relative error of d̂; |d → e_ẑ| with 95 % bounds from
 ///      the periodic disturbance-excited record.
@@ -60,7 +66,7 @@ struct AutoOptions {
   /// σ per sensor (ny, m) instead of the FRF's estimate; empty: estimated from the records.
   Vector noise_m;
   std::optional<double> r;                 ///< fixed r (m²·s) for both observers (no search)
-  double r_decades = 4.0;                  ///< D: the grid spans r₀·10^{±D}
+  double r_decades = 5.0;                  ///< D: the grid spans r₀·10^{±D}
   Index r_points_per_decade = 2;
   DisturbanceModel disturbance;            ///< empty: a random walk per channel (9)
   double q = 1.0;                          ///< disturbance random-walk intensity (N²/s)
@@ -77,7 +83,10 @@ struct RScorePoint {
   double r = 0.0;
   bool ok = false;              ///< the design succeeded
   std::string message;          ///< the design's message when it failed
-  double rms_ez = 0.0;          ///< J(r), m
+  double criterion = 0.0;       ///< J(r), m (the budget, or rms_ez without a budget record)
+  double disturbance_rms = 0.0; ///< the budget's disturbance part, m (0 without)
+  double noise_rms = 0.0;       ///< the budget's noise part, m (0 without)
+  double rms_ez = 0.0;          ///< RMS of e_ẑ over all scored records, m
   std::vector<double> record_rms_ez;  ///< per scored record, m
 };
 
@@ -85,10 +94,26 @@ struct RScorePoint {
 struct RSelection {
   std::vector<RScorePoint> points;
   std::vector<std::string> records;  ///< names of the scored records
+  /// "budget" (the error budget of @ref budget_record) or "rms" (RMS e_ẑ over the records).
+  std::string criterion;
+  std::string budget_record;         ///< the d-excited periodic record of the budget
+  double band_lo_hz = 0.0, band_hi_hz = 0.0;  ///< the budget's disturbance band
   double r = 0.0;                    ///< the chosen r
   double r_noise_matched = 0.0;      ///< r₀ = σ̄²·Ts
   bool at_edge = false;              ///< the chosen r is the first or last grid point
   std::string warning;               ///< set when at_edge
+};
+
+/// What step 4 scores on (run_auto fills it from the records and options).
+struct RScoring {
+  std::vector<const NamedRecord*> scored;      ///< records with z
+  const NamedRecord* budget_record = nullptr;  ///< periodic, d-excited, with z; or none
+  double ts = 0.0;                             ///< sample time (s)
+  Index transient = 0;                         ///< samples left out of every run
+  Index window = 1;                            ///< MA/MSD window (samples)
+  Index transient_periods = 1;                 ///< periods left out of the budget
+  double q = 1.0;                              ///< the design's random-walk intensity (N²/s)
+  double z_noise_m = 0.0;                      ///< σ_z of the z sensor (m), 0: unknown
 };
 
 /// Everything the pipeline found.
@@ -108,8 +133,17 @@ struct AutoResult {
   /// empty freq_hz when there is none.
   ErrorResponse d_to_ez;
   std::string d_to_ez_record;
+  /// The error budget of step 4 for rb, P1 and P2 at the chosen r, on the budget record
+  /// (RSelection::budget_record); empty names when there is none. Its noise part is
+  /// budget_noise_rms(scatter_rms, z_noise_m).
+  MeasuredErrorBudget budget;
+  double z_noise_m = 0.0;                 ///< σ_z of the z sensor (m), 0: not estimated
+  double q = 0.0;                         ///< the design's random-walk intensity (N²/s)
   std::vector<std::string> warnings;      ///< the FRF's, the order's, the r edges
 };
+
+/// The noise part of the error budget: √((scatter)² − σ_z²), 0 where the scatter is below σ_z.
+double budget_noise_rms(double scatter_rms, double z_noise_m);
 
 /// Runs the pipeline of the file comment. @p progress (optional) receives one line per step
 /// (six steps). Throws InvalidArgument naming the record or option for unusable input (no
@@ -118,12 +152,10 @@ struct AutoResult {
 AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options = {},
                     const std::function<void(const std::string&)>& progress = {});
 
-/// Step 4 alone: the measured trade-off of @p model on @p scored (records with z) for the
-/// grid @p r_values, with R(r) = r·diag(@p noise_shape).
+/// Step 4 alone: the measured trade-off of @p model for the grid @p r_values, with
+/// R(r) = r·diag(@p noise_shape).
 RSelection select_r_from_records(const StandardPlant& model, const DisturbanceModel& dm,
                                  const ObserverTuning& base, const Vector& noise_shape,
-                                 const Vector& r_values,
-                                 const std::vector<const NamedRecord*>& scored, double ts,
-                                 Index transient, Index window);
+                                 const Vector& r_values, const RScoring& scoring);
 
 }  // namespace poise

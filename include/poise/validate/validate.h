@@ -155,4 +155,33 @@ ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
                                                   Index transient_periods = 1,
                                                   double level = 0.95);
 
+/// The measured counterparts of disturbance_error_rms and noise_error_rms, per estimator of
+/// @p run, from a recorded periodic experiment that excites a disturbance input d and has z
+/// (what disturbance_error_response_recorded needs). With Ĥ(f_k) the measured d → e_ẑ on the
+/// excited lines f_1 … f_L and σ̂_k its standard error (from the period-to-period scatter),
+///
+///     disturbance_rms² = 2q ∫_{f_1}^{f_L} (|Ĥ(f)|² − σ̂²)₊ / (2πf)² df   (trapezoid on the lines),
+///
+/// the RMS that a random walk of intensity @p q (PSD q/ω²) would cause through the measured
+/// response, over the measured band only (the noise bias σ̂² of |Ĥ|² removed); and
+///
+///     scatter_rms² = Σ_{p,k} (e_p(k) − ē(k))² / ((P − 1)·T),
+///
+/// the per-sample variance of the part of e_ẑ that does not repeat from period to period (the
+/// sensor noise as the estimator passes it on, plus the z sensor's own noise), over the P
+/// periods of T samples left after max(@p transient_periods, the run's transient). Throws
+/// InvalidArgument naming what the record lacks, or when fewer than 2 periods are left.
+struct MeasuredErrorBudget {
+  std::vector<std::string> names;  ///< the run's estimators ("rb", observers)
+  Vector disturbance_rms;          ///< per estimator, m
+  Vector scatter_rms;              ///< per estimator, m
+  double f_min_hz = 0.0, f_max_hz = 0.0;  ///< the band of the disturbance part
+};
+MeasuredErrorBudget measured_error_budget(const TimeDomainRun& run, double q,
+                                          Index transient_periods = 1);
+
+/// scatter_rms of MeasuredErrorBudget for any periodic record with z (e.g. an actuator-excited
+/// one): per estimator of @p run. Throws InvalidArgument as measured_error_budget.
+Vector period_scatter_rms(const TimeDomainRun& run, Index transient_periods = 1);
+
 }  // namespace poise
