@@ -1,8 +1,8 @@
 #include "poise/observer/observer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <algorithm>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -157,12 +157,15 @@ AugmentedPlant augment(const StandardPlant& plant, const DisturbanceModel& model
 namespace {
 
 // Names the unobservable marginal/unstable modes of (A, Cy), pointing at a disturbance channel
-// when the mode lives in the disturbance-model states.
+// when the mode lives in the disturbance-model states. Each mode is named once: repeated
+// eigenvalues (a rigid-body double integrator, several unseen rigid-body pairs) give one clause
+// with their multiplicity.
 std::string describe_undetectable(const AugmentedPlant& aug, bool discrete) {
-  std::ostringstream os;
   const CVector bad = unobservable_modes(aug.A, aug.Cy);
   Eigen::EigenSolver<Matrix> es(aug.A);
-  bool first = true;
+  std::vector<std::string> clauses;
+  std::vector<int> counts;
+  const auto snap = [](double v) { return std::abs(v) < 1e-6 ? 0.0 : v; };  // rad/s
   for (Index i = 0; i < bad.size(); ++i) {
     const Complex l = bad(i);
     if (discrete ? std::abs(l) < 1.0 : l.real() < 0.0) continue;
@@ -172,10 +175,9 @@ std::string describe_undetectable(const AugmentedPlant& aug, bool discrete) {
       if (std::abs(es.eigenvalues()(j) - l) < std::abs(es.eigenvalues()(best) - l)) best = j;
     const CVector v = es.eigenvectors().col(best);
     const double in_dist = v.tail(aug.na).norm(), total = v.norm();
-    if (!first) os << "; ";
-    first = false;
-    os << "the mode at s = " << l.real() << (l.imag() >= 0 ? "+" : "") << l.imag() << "j ("
-       << std::abs(l) / (2 * M_PI) << " Hz)";
+    std::ostringstream os;
+    os << "the mode at s = " << snap(l.real()) << (l.imag() >= 0 ? "+" : "") << snap(l.imag())
+       << "j (" << snap(std::abs(l)) / (2 * M_PI) << " Hz)";
     if (aug.na > 0 && in_dist > 0.5 * total) {
       // Which disturbance channel: the row of Cd with the largest weight on v.
       const CVector dv = aug.Cd.cast<Complex>() * v;
@@ -186,8 +188,21 @@ std::string describe_undetectable(const AugmentedPlant& aug, bool discrete) {
     } else {
       os << " of the plant cannot be seen from y";
     }
+    const auto it = std::find(clauses.begin(), clauses.end(), os.str());
+    if (it != clauses.end()) {
+      ++counts[static_cast<size_t>(it - clauses.begin())];
+    } else {
+      clauses.push_back(os.str());
+      counts.push_back(1);
+    }
   }
-  return os.str();
+  std::string out;
+  for (size_t i = 0; i < clauses.size(); ++i) {
+    if (i) out += "; ";
+    out += clauses[i];
+    if (counts[i] > 1) out += " (" + std::to_string(counts[i]) + " eigenvalues there)";
+  }
+  return out;
 }
 
 }  // namespace

@@ -133,6 +133,11 @@ TEST(Design, BadDesignsAreRefusedClearly) {
   const auto d2 = design_observer(blind, DisturbanceModel::integrator(1), t, 1e-4);
   EXPECT_EQ(d2.status, ObserverStatus::kNotDetectable);
   EXPECT_NE(d2.message.find("not detectable"), std::string::npos) << d2.message;
+  // The unseen rigid-body pair (two eigenvalues at s = 0) is named once.
+  const std::string clause = "the mode at s = 0+0j (0 Hz) of the plant cannot be seen from y";
+  const size_t at = d2.message.find(clause);
+  ASSERT_NE(at, std::string::npos) << d2.message;
+  EXPECT_EQ(d2.message.find(clause, at + 1), std::string::npos) << d2.message;
   // Without actuator noise one disturbance force cannot drive both rigid-body double
   // integrators: the filter Riccati equation has no stabilizing solution.
   t.q_s = 0.0;
