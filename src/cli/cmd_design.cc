@@ -4,11 +4,14 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
 #include "poise/io/config.h"
@@ -22,7 +25,8 @@ namespace {
 
 struct Args {
   std::string model, out = "observer.json", disturbance = "integrator", sweep, config;
-  double fs_hz = 0, r = std::numeric_limits<double>::quiet_NaN(), noise_m = 1e-9, q = 1.0, q_s = 1e-8;
+  double fs_hz = 0, r = std::numeric_limits<double>::quiet_NaN(), q = 1.0, q_s = 1e-8;
+  std::vector<std::string> noise = {"auto"};
   bool json = false;
 };
 
@@ -40,6 +44,43 @@ Vector parse_sweep(const std::string& s) {
   return r;
 }
 
+// σ per sensor y from --noise: "auto" (the model file's estimate, FitReport::sensor_noise_m;
+// 1 nm when it has none), one value for every sensor, or one per sensor.
+Vector sensor_noise(const Args& a, Index ny, std::string& source) {
+  Vector sigma;
+  if (a.noise.size() == 1 && a.noise[0] == "auto") {
+    sigma = load_model_sensor_noise(a.model);
+    if (sigma.size() == 0) {
+      source = "1e-09 m assumed: " + a.model + " holds no noise estimate (give --noise)";
+      return Vector::Constant(ny, 1e-9);
+    }
+    if (sigma.size() != ny)
+      throw UsageError(a.model + ": sensor_noise_m has " + std::to_string(sigma.size()) +
+                       " entries for " + std::to_string(ny) + " sensors y; give --noise");
+    source = "the model file's estimate from the FRF";
+    return sigma;
+  }
+  sigma.resize(static_cast<Index>(a.noise.size()));
+  for (size_t i = 0; i < a.noise.size(); ++i) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(a.noise[i], &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != a.noise[i].size() || !(v > 0) || !std::isfinite(v))
+      throw UsageError("--noise '" + a.noise[i] + "': expected 'auto' or a sensor noise σ > 0 (m)");
+    sigma(static_cast<Index>(i)) = v;
+  }
+  if (sigma.size() == 1) sigma = Vector::Constant(ny, sigma(0));
+  if (sigma.size() != ny)
+    throw UsageError("--noise: expected one σ or one per sensor (" + std::to_string(ny) +
+                     "), got " + std::to_string(a.noise.size()));
+  source = "given";
+  return sigma;
+}
+
 void run(const Args& a, const GlobalOptions& global) {
   if (!(a.fs_hz > 0)) throw UsageError("--fs: expected the sample rate of the observer (Hz) > 0");
   const StandardPlant model = load_model(a.model);
@@ -50,14 +91,19 @@ void run(const Args& a, const GlobalOptions& global) {
   ObserverTuning tuning;
   tuning.q = a.q;
   tuning.q_s = a.q_s;
-  if (!(a.noise_m > 0)) throw UsageError("--noise: expected a sensor noise σ > 0 (m)");
+  std::string noise_source;
+  const Vector sigma = sensor_noise(a, model.ny(), noise_source);
+  // R(r) = r·diag(σ_i²)/σ̄² (docs/method.md §7), r₀ = σ̄²·Ts; the stage sweep uses σ̄.
+  const Vector var = sigma.cwiseAbs2();
+  const double noise_m = std::sqrt(var.mean());
+  const Vector shape = var / var.mean();
   if (!std::isnan(a.r)) {
     if (!(a.r > 0) || !std::isfinite(a.r))
       throw UsageError("--r: expected a sensor noise intensity r > 0 (m²·s), got " + std::to_string(a.r));
     if (!a.sweep.empty()) throw UsageError("--r and --sweep: give one of them");
     tuning.r = a.r;
   } else {
-    tuning.r = a.noise_m * a.noise_m * ts;  // white noise σ sampled at fs: r = σ² Ts
+    tuning.r = noise_m * noise_m * ts;  // white noise σ̄ sampled at fs: r = σ̄² Ts
   }
   nlohmann::json info;
   if (!a.sweep.empty()) {
@@ -69,10 +115,10 @@ void run(const Args& a, const GlobalOptions& global) {
     progress(global, "building the stage and sweeping " + std::to_string(r_values.size()) + " values of r");
     const Stage stage(cfg);
     const LoopModel loop = stage_loop(stage);
-    const Tradeoff t = sweep_r(loop, model, dm, tuning, r_values, a.noise_m, a.q);
+    const Tradeoff t = sweep_r(loop, model, dm, tuning, r_values, noise_m, a.q);
     if (!(t.recommended_r > 0)) throw ComputationError("sweep: no r gave a successful design");
     std::ostringstream os;
-    os << "r trade-off on the stage (sensor noise " << a.noise_m << " m, q " << a.q << " N²/s):\n"
+    os << "r trade-off on the stage (sensor noise " << noise_m << " m, q " << a.q << " N²/s):\n"
        << "  " << std::setw(10) << "r (m²s)" << std::setw(14) << "noise rms" << std::setw(14)
        << "dist. rms" << std::setw(14) << "total rms" << "\n";
     nlohmann::json pts = nlohmann::json::array();
@@ -92,6 +138,7 @@ void run(const Args& a, const GlobalOptions& global) {
     info["sweep"] = pts;
     tuning.r = t.recommended_r;
   }
+  if ((shape.array() - 1.0).abs().maxCoeff() > 1e-12) tuning.R = tuning.r * Matrix(shape.asDiagonal());
   const ObserverDesign d = design_observer(model, dm, tuning, ts);
   if (!d.ok()) throw ComputationError("design: " + d.message);
   save_observer(a.out, d, observer_channels(model));
@@ -106,6 +153,9 @@ void run(const Args& a, const GlobalOptions& global) {
   info["max_abs_discrete_pole"] = max_abs;
   info["slowest_pole_hz"] = slowest_hz;
   std::ostringstream os;
+  os << "sensor noise σ (" << noise_source << "):";
+  for (Index i = 0; i < sigma.size(); ++i) os << " " << format_number(sigma(i), 3);
+  os << " m\n";
   os << d.num_states() << " states (" << d.plant.nx << " plant + " << d.plant.na << " "
      << dm.kind << "), r = " << tuning.r << " m²·s, largest |pole| " << std::setprecision(8)
      << max_abs << ", slowest pole " << std::setprecision(4) << slowest_hz << " Hz";
@@ -123,7 +173,10 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-m,--model", a->model, "Model from `poise fit` (.json or .mat)")->required();
   cmd->add_option("--fs", a->fs_hz, "Sample rate of the observer (Hz)")->required();
   cmd->add_option("--r", a->r, "Sensor noise intensity r (m²·s); default σ²/fs from --noise");
-  cmd->add_option("--noise", a->noise_m, "Sensor noise σ per sample (m), sets r = σ²/fs and the sweep's noise")
+  cmd->add_option("--noise", a->noise,
+                  "Sensor noise σ per sample (m): 'auto' (the model file's estimate from poise frf; "
+                  "1e-9 without one), one value, or one per sensor. Shapes R = r·diag(σ²)/σ̄², "
+                  "sets r = σ̄²/fs and the sweep's noise")
       ->capture_default_str();
   cmd->add_option("--q", a->q, "Intensity of the disturbance's white noise (N²/s for the integrator)")
       ->capture_default_str();

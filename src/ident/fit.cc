@@ -635,6 +635,11 @@ FitResult finish(const FrfEstimate& est, const FitData& fd, const Projection& pr
                                   .singularValues();
   rep.modes = modes_from(theta, poles, p, m);
   fill_report(fd, phi, theta, rep);
+  // σ of the y outputs (the FRF's outputs are [y; z], y first).
+  Index ny = 0;
+  for (const Channel& c : est.frf.outputs()) ny += c.group == "y" ? 1 : 0;
+  if (est.output_noise_std.size() == static_cast<Index>(est.frf.outputs().size()))
+    rep.sensor_noise_m = est.output_noise_std.head(ny);
   FitResult res;
   res.model = realize_modal_model(theta.row(0).reshaped(p, m), r, theta.row(1).reshaped(p, m),
                                   rep.modes, est.frf.inputs(), est.frf.outputs());

@@ -591,6 +591,10 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
     r["rms_relative_error"] = matrix_json(report->rms_relative_error);
     r["residual_peaks_hz"] = std::vector<double>(report->residual_peaks_hz.data(),
                                                  report->residual_peaks_hz.data() + report->residual_peaks_hz.size());
+    if (report->sensor_noise_m.size())
+      r["sensor_noise_m"] = std::vector<double>(report->sensor_noise_m.data(),
+                                                report->sensor_noise_m.data() +
+                                                    report->sensor_noise_m.size());
     j["fit"] = r;
   }
   if (order) j["order_search"] = order_search_json(*order);
@@ -647,6 +651,7 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
       if (report->fraction_within_bound.size()) w.matrix("fraction_within_bound", report->fraction_within_bound);
       w.matrix("rms_relative_error", report->rms_relative_error);
       w.string("fit_status", status_name(report->status));
+      if (report->sensor_noise_m.size()) w.matrix("sensor_noise_m", report->sensor_noise_m);
     }
   });
 }
@@ -687,6 +692,33 @@ StandardPlant load_model_mat(const fs::path& path) {
   } catch (const InvalidArgument& e) {
     fail(path, e.what());
   }
+}
+
+Vector load_model_sensor_noise(const fs::path& path) {
+  const std::string e = lower_ext(path);
+  Matrix m;
+  if (e == ".json") {
+    const json j = parse_json_file(path);
+    if (!j.contains("fit") || !j["fit"].is_object() || !j["fit"].contains("sensor_noise_m"))
+      return Vector();
+    const json& v = j["fit"]["sensor_noise_m"];
+    if (!v.is_array()) fail(path, "'fit.sensor_noise_m': expected an array of σ (m)");
+    m.resize(static_cast<Index>(v.size()), 1);
+    for (size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number()) fail(path, "'fit.sensor_noise_m': expected numbers");
+      m(static_cast<Index>(i), 0) = v[i].get<double>();
+    }
+  } else if (e == ".mat") {
+    MatReader r(path);
+    m = r.matrix("sensor_noise_m", false);
+  } else {
+    return Vector();
+  }
+  const Vector s = m.reshaped();
+  for (Index i = 0; i < s.size(); ++i)
+    if (!std::isfinite(s(i)) || s(i) <= 0)
+      fail(path, "sensor_noise_m: entry " + std::to_string(i) + " is not a σ > 0");
+  return s;
 }
 
 StandardPlant load_model(const fs::path& path) {

@@ -78,7 +78,14 @@ def main():
     r = poise("design", "--model", "p1.json", "--fs", "10000", "--noise", "1e-9", "--out", "observer_p1.json", "--json")
     info = json.loads(r.stdout) if r.returncode == 0 else {}
     check(info.get("states") == 7 and info.get("max_abs_discrete_pole", 2) < 1, f"P1 observer: {info}")
-    poise("design", "--model", "p2.mat", "--fs", "10000", "--out", "observer_p2.mat")
+    # The fit carries the FRF's noise estimate; design's default --noise auto shapes R with it.
+    p1 = json.load(open(os.path.join(out, "p1.json")))
+    sig = p1.get("fit", {}).get("sensor_noise_m", [])
+    check(len(sig) == 4 and all(0.5e-9 < v < 2e-9 for v in sig), f"p1.json fit.sensor_noise_m ≈ 1 nm: {sig}")
+    r = subprocess.run([P, "design", "--model", "p2.mat", "--fs", "10000", "--out", "observer_p2.mat"],
+                       capture_output=True, text=True, cwd=out)
+    check(r.returncode == 0 and "sensor noise σ (the model file's estimate from the FRF)" in r.stderr,
+          f"design --noise auto from p2.mat: exit {r.returncode}, stderr {r.stderr.strip()}")
 
     # --- Validation on the records and the report -------------------------------------------
     r = poise("validate", *mats, "--frf", "frf.json", "--model", "P1=p1.json", "--model", "P2=p2.mat",
@@ -139,6 +146,8 @@ def main():
     # --- Bad input: exit code 2, one line naming the culprit, nothing written ----------------
     refused(["design", "--model", "missing.json", "--fs", "10000", "--out", "o.json"], "missing.json", ["o.json"])
     refused(["design", "--model", "p1.json", "--fs", "10000", "--r", "-1", "--out", "o.json"], "--r", ["o.json"])
+    refused(["design", "--model", "p1.json", "--fs", "10000", "--noise", "1e-9", "2e-9", "--out", "o.json"], "--noise", ["o.json"])
+    refused(["design", "--model", "p1.json", "--fs", "10000", "--noise", "tiny", "--out", "o.json"], "--noise 'tiny'", ["o.json"])
     refused(["design", "--model", "p1.json", "--fs", "10000", "--disturbance", "spline", "--out", "o.json"], "spline", ["o.json"])
     refused(["design", "--model", "p1.json", "--fs", "10000", "--out", "o.txt"], "o.txt", ["o.txt"])
     bad_obs = os.path.join(out, "bad_observer.json")

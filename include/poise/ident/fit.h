@@ -189,6 +189,10 @@ struct FitReport {
   /// residual ‖P̂(f_k) − P(f_k)‖_F of this fit over the interior lines, largest first (at most
   /// 5). A model that lacks a resonance in the band has its largest peak there.
   Vector residual_peaks_hz;
+  /// The sensor noise σ of every y output of the FRF (FrfEstimate::output_noise_std, per
+  /// sample, in the output's unit), carried with the model so that an observer design can
+  /// shape R from it; empty when the FRF has no noise estimate.
+  Vector sensor_noise_m;
 };
 
 /// A fitted model and its report.

@@ -81,6 +81,10 @@ void save_model_mat(const std::filesystem::path& path, const StandardPlant& mode
 StandardPlant load_model_mat(const std::filesystem::path& path);
 /// By extension (.json or .mat).
 StandardPlant load_model(const std::filesystem::path& path);
+/// The sensor noise σ per y that a fitted model file carries (`fit.sensor_noise_m` in JSON,
+/// `sensor_noise_m` in MAT; FitReport::sensor_noise_m); empty when the file has none.
+/// Throws InvalidArgument naming the file when an entry is not a σ > 0.
+Vector load_model_sensor_noise(const std::filesystem::path& path);
 /// By extension (.json or .mat); @p order only in JSON.
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
                 const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
