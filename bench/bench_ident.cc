@@ -2,7 +2,8 @@
 //  - closed-loop FRF estimation from 10 periods × 10 000 samples of 5 inputs and 8 outputs
 //    (5 SIMO experiments; compare with bench/compare_ident.py, numpy's rfft-based equivalent);
 //  - the P2 fit (rank-3 rigid part + 1 mode) of the default stage's FRF (1–150 Hz, 5×5);
-//  - fits with k = 0 … 6 modes of the same FRF (what the model-order search runs);
+//  - fits with k = 0 … 6 modes of the same FRF, and the whole model-order search
+//    (select_model_order with the defaults: nested fits k = 0 … 7 and the stabilization rules);
 //  - a 3-mode fit of a synthetic 5×4 FRF on 200 lines with covariance (synthetic_modal_frf).
 #include <benchmark/benchmark.h>
 
@@ -16,6 +17,7 @@
 #include "poise/ident/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
+#include "poise/ident/model_order.h"
 #include "poise/ident/multisine.h"
 #include "poise/stage/stage.h"
 
@@ -121,6 +123,20 @@ void BM_IdentFitModes_DefaultStage(benchmark::State& state) {
   state.counters["rank"] = static_cast<double>(rank);
 }
 BENCHMARK(BM_IdentFitModes_DefaultStage)->DenseRange(0, 6)->Unit(benchmark::kMillisecond);
+
+// `poise fit --modes auto` (max_modes = 6) on the default stage's FRF.
+void BM_IdentOrderSearch_DefaultStage(benchmark::State& state) {
+  const auto& est = stage_frf();
+  poise::OrderSearchOptions opt;
+  Index chosen = -1;
+  for (auto _ : state) {
+    auto res = poise::select_model_order(est, opt);
+    chosen = res.chosen_modes;
+    benchmark::DoNotOptimize(res);
+  }
+  state.counters["chosen_modes"] = static_cast<double>(chosen);
+}
+BENCHMARK(BM_IdentOrderSearch_DefaultStage)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 // Portable random numbers: 53-bit uniforms from mt19937_64, normals by Box–Muller.
 struct PortableRandom {
