@@ -3,7 +3,7 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo bench clean
+.PHONY: all deps configure build test demo bench sanitize fuzz clean
 
 all: build
 
@@ -27,6 +27,21 @@ bench:
 	@$(MAKE) --no-print-directory build
 	$(BUILD)/bin/poise_bench --benchmark_counters_tabular=true
 	/usr/bin/python3 bench/compare.py --build $(BUILD)
+
+# The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own
+# build folder (docs/hardening.md).
+sanitize: deps
+	@if [ ! -f build-sanitize/build.ninja ]; then cmake --preset sanitize; fi
+	cmake --build build-sanitize -j $(JOBS)
+	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS)
+
+# Every reader under libFuzzer for FUZZ_SECONDS each (docs/hardening.md).
+FUZZ_SECONDS ?= 60
+fuzz:
+	@POISE_DEPS=fuzz scripts/install-deps
+	@if [ ! -f build-fuzz/build.ninja ]; then cmake --preset fuzz; fi
+	cmake --build build-fuzz -j $(JOBS)
+	scripts/run-fuzz build-fuzz $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(BUILD)

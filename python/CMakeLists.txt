@@ -23,7 +23,17 @@ if(POISE_BUILD_TESTS)
   add_test(NAME python_tests
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  set(_py_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python;POISE_BUILD_DIR=${PROJECT_BINARY_DIR};POISE_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(POISE_SANITIZE)
+    # The interpreter is not instrumented: the sanitizer runtimes are preloaded so that the
+    # instrumented module can load; leaks of the interpreter itself are not the module's.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+                    OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    string(APPEND _py_env ";LD_PRELOAD=${_asan} ${_ubsan};ASAN_OPTIONS=detect_leaks=0")
+  endif()
   set_tests_properties(python_tests PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;POISE_BUILD_DIR=${PROJECT_BINARY_DIR};POISE_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    ENVIRONMENT "${_py_env}"
     LABELS python TIMEOUT 900)
 endif()

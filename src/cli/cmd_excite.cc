@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "poise/io/excitation_file.h"
 #include "poise/core/error.h"
 #include "poise/ident/multisine.h"
 #include "poise/io/atomic_file.h"
@@ -77,18 +78,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     if (!a->table.empty()) spec.amplitude_table = read_table(a->table);
     if (a->peak > 0.0) spec.peak = a->peak;
     const Multisine ms = design_multisine(spec);
-    nlohmann::json j;
-    j["format"] = "poise.excitation";
-    j["version"] = 1;
-    j["fs_hz"] = ms.fs_hz;
-    j["period"] = ms.period;
-    j["crest_factor"] = ms.crest_factor;
-    j["line_bins"] = ms.line_bins;
-    j["line_freq_hz"] = std::vector<double>(ms.line_freq_hz.data(), ms.line_freq_hz.data() + ms.line_freq_hz.size());
-    j["amplitudes"] = std::vector<double>(ms.amplitudes.data(), ms.amplitudes.data() + ms.amplitudes.size());
-    j["phases"] = std::vector<double>(ms.phases.data(), ms.phases.data() + ms.phases.size());
-    j["signal"] = std::vector<double>(ms.signal.data(), ms.signal.data() + ms.signal.size());
-    write_file_atomic(a->out, j.dump() + "\n");
+    save_excitation_json(a->out, ms);
     if (!a->csv.empty()) {
       std::ostringstream os;
       os.precision(17);

@@ -9,6 +9,7 @@
 #include "poise/core/error.h"
 #include "poise/ident/experiment.h"
 #include "poise/io/atomic_file.h"
+#include "poise/io/excitation_file.h"
 #include "poise/io/records.h"
 #include "poise/io/config.h"
 #include "poise/io/stage_config.h"
@@ -16,32 +17,6 @@
 
 namespace poise::cli {
 namespace {
-
-Multisine read_excitation(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw UsageError(path + ": not valid JSON: " + e.what());
-  }
-  if (j.value("format", "") != "poise.excitation")
-    throw UsageError(path + ": 'format': expected \"poise.excitation\" (written by poise excite)");
-  Multisine ms;
-  try {
-    ms.fs_hz = j.at("fs_hz").get<double>();
-    ms.period = j.at("period").get<Index>();
-    ms.crest_factor = j.value("crest_factor", 0.0);
-    ms.line_bins = j.at("line_bins").get<std::vector<Index>>();
-    const auto sig = j.at("signal").get<std::vector<double>>();
-    ms.signal = Eigen::Map<const Vector>(sig.data(), static_cast<Index>(sig.size()));
-    const auto f = j.at("line_freq_hz").get<std::vector<double>>();
-    ms.line_freq_hz = Eigen::Map<const Vector>(f.data(), static_cast<Index>(f.size()));
-  } catch (const nlohmann::json::exception& e) {
-    throw UsageError(path + ": malformed excitation: " + e.what());
-  }
-  if (ms.signal.size() != ms.period) throw UsageError(path + ": 'signal' must hold one period ('period' samples)");
-  return ms;
-}
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
@@ -69,7 +44,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> exp/experiment_1_u1.mat … exp/experiment_5_d.mat (fs, period, excited, r, u, y, z, d\n"
       "     and channel names), one line per file on stdout. Next: poise frf exp/*.mat");
   cmd->callback([a, &global]() {
-    const Multisine ms = read_excitation(a->excitation);
+    const Multisine ms = load_excitation_json(a->excitation);
     const StageConfig cfg = a->config.empty() ? default_stage_config() : config_from_file(a->config).stage;
     progress(global, "building the stage");
     const Stage stage(cfg);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "poise/core/error.h"
 #include "poise/core/state_space.h"
 #include "poise/io/atomic_file.h"
+#include "mat_check.h"
 
 namespace poise::io_detail {
 
@@ -75,6 +77,9 @@ inline Matrix to_matrix(const fs::path& file, const std::string& name, const mat
   const size_t n = static_cast<size_t>(rows * cols);
   if (n == 0) return M;
   if (!v->data) fail(file, "variable '" + name + "': no data");
+  if (static_cast<size_t>(v->nbytes) / std::max<size_t>(1, Mat_SizeOf(v->data_type)) < n)
+    fail(file, "variable '" + name + "': holds fewer values than its dimensions " +
+                   shape_string(rows, cols) + " declare");
   switch (v->data_type) {
     case MAT_T_DOUBLE: copy_numeric<double>(v->data, n, M.data()); break;
     case MAT_T_SINGLE: copy_numeric<float>(v->data, n, M.data()); break;
@@ -116,6 +121,8 @@ inline std::vector<std::string> to_names(const fs::path& file, const std::string
   if (v->class_type == MAT_C_CHAR) {  // a char matrix: one name per row
     const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
     const std::string all = to_string_var(file, name, v);
+    if (all.size() < static_cast<size_t>(rows * cols))
+      fail(file, "variable '" + name + "': holds fewer characters than its dimensions declare");
     for (Index r = 0; r < rows; ++r) {
       std::string s;
       for (Index c = 0; c < cols; ++c) s.push_back(all[static_cast<size_t>(r + rows * c)]);
@@ -125,7 +132,10 @@ inline std::vector<std::string> to_names(const fs::path& file, const std::string
     return out;
   }
   if (v->class_type != MAT_C_CELL) fail(file, "variable '" + name + "': expected a cell array of strings");
+  if (v->rank != 2) fail(file, "variable '" + name + "': expected a 2-D cell array");
   const size_t n = static_cast<size_t>(v->dims[0] * v->dims[1]);
+  if (!v->data || static_cast<size_t>(v->nbytes) / sizeof(matvar_t*) < n)
+    fail(file, "variable '" + name + "': holds fewer cells than its dimensions declare");
   for (size_t i = 0; i < n; ++i) {
     matvar_t* c = Mat_VarGetCell(v, static_cast<int>(i));
     if (!c) fail(file, "variable '" + name + "': cell " + std::to_string(i + 1) + " is empty");
@@ -134,16 +144,49 @@ inline std::vector<std::string> to_names(const fs::path& file, const std::string
   return out;
 }
 
+// "12.3 MB"-style sizes for messages.
+inline std::string byte_string(double bytes) {
+  std::ostringstream os;
+  os.precision(3);
+  if (bytes >= 1e9) os << bytes / 1e9 << " GB";
+  else if (bytes >= 1e6) os << bytes / 1e6 << " MB";
+  else if (bytes >= 1e3) os << bytes / 1e3 << " kB";
+  else os << bytes << " bytes";
+  return os.str();
+}
+
+// The largest variable a MAT file may hold, in bytes of decoded data: POISE_MAX_VARIABLE_MB
+// (MiB) from the environment, default 1024 (docs/hardening.md).
+inline double mat_variable_cap_bytes() {
+  const char* env = std::getenv("POISE_MAX_VARIABLE_MB");
+  double mb = 1024.0;
+  if (env && *env) {
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    if (end && *end == '\0' && std::isfinite(v) && v > 0) mb = v;
+  }
+  return mb * 1024.0 * 1024.0;
+}
+
 class MatReader {
  public:
   explicit MatReader(const fs::path& path) : path_(path) {
     if (!fs::exists(path)) fail(path, "no such file");
+    check_mat_file(path, mat_variable_cap_bytes());  // before matio trusts any size in it
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail(path, "not a MAT-file matio can read (v5 or v7.3 expected)");
   }
+  // The variable's header first (Mat_VarReadInfo): its declared size is checked against the
+  // file and the cap (check_declared_size) before matio allocates and reads the data.
   VarPtr get(const std::string& name, bool required) {
+    VarPtr info(Mat_VarReadInfo(mat_.get(), name.c_str()));
+    if (!info) {
+      if (required) fail(path_, "missing variable '" + name + "'");
+      return nullptr;
+    }
+    check_declared_size(name, info.get());
     VarPtr v(Mat_VarRead(mat_.get(), name.c_str()));
-    if (!v && required) fail(path_, "missing variable '" + name + "'");
+    if (!v) fail(path_, "variable '" + name + "': its data cannot be read (a damaged file?)");
     return v;
   }
   Matrix matrix(const std::string& name, bool required) {
@@ -164,6 +207,31 @@ class MatReader {
   const fs::path& path() const { return path_; }
 
  private:
+  // A variable's data cannot be larger than the file (uncompressed), or than deflate's largest
+  // expansion of it, 1032:1 (compressed); and never larger than mat_variable_cap_bytes().
+  void check_declared_size(const std::string& name, const matvar_t* v) const {
+    if (v->rank < 0 || v->rank > 32 || (v->rank > 0 && !v->dims))
+      fail(path_, "variable '" + name + "': damaged header (rank " + std::to_string(v->rank) + ")");
+    double elems = 1.0;
+    for (int i = 0; i < v->rank; ++i) elems *= static_cast<double>(v->dims[i]);
+    const double elem_bytes = v->class_type == MAT_C_CELL || v->class_type == MAT_C_STRUCT
+                                  ? 8.0
+                                  : static_cast<double>(std::max<size_t>(1, Mat_SizeOfClass(v->class_type)));
+    const double bytes = elems * elem_bytes;
+    std::error_code ec;
+    const double file_bytes = static_cast<double>(fs::file_size(path_, ec));
+    const bool compressed = v->compression != MAT_COMPRESSION_NONE;
+    const double limit = compressed ? 1032.0 * file_bytes : file_bytes;
+    if (!ec && bytes > limit)
+      fail(path_, "variable '" + name + "': its header declares " + byte_string(bytes) +
+                      (compressed ? " from a compressed file of " : " in a file of ") +
+                      byte_string(file_bytes) + ": a damaged file");
+    if (bytes > mat_variable_cap_bytes())
+      fail(path_, "variable '" + name + "': " + byte_string(bytes) + " is above the cap of " +
+                      byte_string(mat_variable_cap_bytes()) +
+                      " per variable (set POISE_MAX_VARIABLE_MB to raise it)");
+  }
+
   fs::path path_;
   MatPtr mat_;
 };

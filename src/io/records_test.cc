@@ -6,6 +6,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
 #include <random>
 
 #include "poise/core/error.h"
@@ -279,6 +281,68 @@ TEST(Records, ModelMatWithoutGroupsIsRefusedByName) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("input_groups"), std::string::npos) << e.what();
   }
+}
+
+// The damaged record of the hardening issue: a ~20 KB MAT v5 record with a few bytes inserted
+// near its end. It is refused before matio allocates (it once took 32 s and 2.2 GB), naming
+// the file.
+TEST(Records, MatRecordWithBytesInsertedNearItsEndIsRefusedAtOnce) {
+  const fs::path good = tmpdir() / "inserted_good.mat", bad = tmpdir() / "inserted_bad.mat";
+  write_time_record_mat(good, sample_record(100, 3));
+  std::ifstream in(good, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 5000u);
+  for (size_t at : {bytes.size() - 40, bytes.size() - 300, bytes.size() / 2}) {
+    std::string b = bytes;
+    b.insert(at, "\x13\x37\x00\xff\x7f");
+    std::ofstream(bad, std::ios::binary) << b;
+    try {
+      read_time_record(bad);
+      ADD_FAILURE() << "a record with bytes inserted at " << at << " was read";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("inserted_bad.mat"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// 400 random mutations (byte flips, insertions, deletions, truncations) of a MAT and a CSV
+// record: each is read or refused with InvalidArgument; nothing else escapes (under make
+// sanitize: no memory error either).
+TEST(Records, RandomMutationsAreReadOrRefusedByName) {
+  const fs::path mat = tmpdir() / "mutant_src.mat", csv = tmpdir() / "mutant_src.csv";
+  write_time_record_mat(mat, sample_record(6, 8));
+  write_time_record_csv(csv, sample_record(6, 8));
+  std::mt19937_64 g(11);
+  int refused = 0;
+  for (const fs::path& src : {mat, csv}) {
+    std::ifstream in(src, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const fs::path out = tmpdir() / ("mutant" + src.extension().string());
+    for (int k = 0; k < 200; ++k) {
+      std::string b = bytes;
+      const int edits = 1 + static_cast<int>(g() % 4);
+      for (int e = 0; e < edits && !b.empty(); ++e) {
+        const size_t at = g() % b.size();
+        switch (g() % 4) {
+          case 0: b[at] = static_cast<char>(g()); break;
+          case 1: b.insert(at, 1 + g() % 8, static_cast<char>(g())); break;
+          case 2: b.erase(at, 1 + g() % 8); break;
+          default: b.resize(at); break;
+        }
+      }
+      std::ofstream(out, std::ios::binary | std::ios::trunc) << b;
+      try {
+        read_time_record(out);
+      } catch (const InvalidArgument& e) {
+        ++refused;
+        EXPECT_NE(std::string(e.what()).find(out.filename().string()), std::string::npos)
+            << e.what();
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "mutation " << k << " of " << src.filename() << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(refused, 200);  // most mutations break the file; some only change a value
 }
 
 }  // namespace

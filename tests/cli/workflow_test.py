@@ -178,6 +178,33 @@ def main():
                 f.write(",".join(p for k, p in enumerate(parts) if k != drop) + "\n")
     refused(["validate", two, "--observer", os.path.join(out, "observer_p1.json"), "--out", "v.json"], "two_sensors", ["v.json"])
 
+    # A failed run never replaces an existing output, whatever the command and format.
+    def kept(argv, needle, existing):
+        sentinel = b"an existing file the failed run must not touch\n"
+        for f in existing:
+            path = os.path.join(out, f)
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "wb") as fh:
+                fh.write(sentinel)
+        r = subprocess.run([P] + argv, capture_output=True, text=True, cwd=out)
+        check(r.returncode == 2 and needle in r.stderr, f"{argv}: exit {r.returncode}, expected 2 naming {needle!r}; stderr {r.stderr.strip()}")
+        for f in existing:
+            with open(os.path.join(out, f), "rb") as fh:
+                check(fh.read() == sentinel, f"{argv}: replaced the existing {f}")
+        dirs = {os.path.dirname(os.path.join(out, f)) for f in existing} | {out}
+        for d in dirs:
+            check(not [f for f in os.listdir(d) if ".tmp" in f], f"{argv}: temporary files left in {d}")
+
+    kept(["design", "--model", "p1.json", "--fs", "10000", "--r", "-1", "--out", "keep/o.json"], "--r", ["keep/o.json"])
+    kept(["design", "--model", "p1.json", "--fs", "10000", "--r", "-1", "--out", "keep/o.h"], "--r", ["keep/o.h"])
+    kept(["fit", "--frf", bad_obs, "--modes", "0", "--out", "keep/p.json"], "bad_observer.json", ["keep/p.json"])
+    kept(["validate", mats[0], "--observer", bad_obs, "--out", "keep/v.json", "--report", "keep/r.html"], "'M'",
+         ["keep/v.json", "keep/r.html"])
+    kept(["export", "--observer", bad_obs, "--c", "keep/bad.h"], "'M'", ["keep/bad.h"])
+    kept(["export", "--observer", bad_obs, "--out", "keep/bad.mat"], "'M'", ["keep/bad.mat"])
+    kept(["auto", mats[0], "--out", "keep/auto"], "input", ["keep/auto/summary.json", "keep/auto/report.html"])
+    kept(["demo", "--config", "bad.toml", "--out", "keep/demo"], "observer.rr", ["keep/demo/summary.json"])
+
     # Inputs untouched.
     for f, b in before.items():
         check(open(f, "rb").read() == b, f"{f} was modified")
