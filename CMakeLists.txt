@@ -25,10 +25,13 @@ if(POISE_NATIVE)
   add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
 if(POISE_SANITIZE)
-  # Every finding stops the program: UBSan does not recover, so a test fails on it.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+  # Every finding stops the program: UBSan does not recover, so a test fails on it. UBSan's
+  # alignment, null, pointer-overflow and vptr checks are left out: on Eigen's code they double
+  # the build time (docs/hardening.md), and ASan stops null and out-of-bounds accesses itself.
+  set(_ubsan_off -fno-sanitize=alignment,null,pointer-overflow,vptr)
+  add_compile_options(-fsanitize=address,undefined ${_ubsan_off} -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(-fsanitize=address,undefined ${_ubsan_off})
 endif()
 if(POISE_FUZZ)
   # ASan (crashes, overflows, leaks) and libFuzzer's coverage; UBSan is make sanitize's.
@@ -51,6 +54,10 @@ find_package(LAPACK REQUIRED)
 # Boost.Random (header-only): the simulator's normal draws.
 find_package(Boost 1.74 REQUIRED)
 
+if(NOT DEFINED CMAKE_INSTALL_LIBDIR)
+  set(CMAKE_INSTALL_LIBDIR lib)  # not Debian's multiarch folder: poise.pc finds its prefix from lib/pkgconfig
+endif()
+include(GNUInstallDirs)
 include(cmake/PoiseLayer.cmake)
 
 if(POISE_BUILD_TESTS)
@@ -65,6 +72,7 @@ add_subdirectory(src/core)
 add_subdirectory(src/linalg)
 add_subdirectory(src/stage)
 add_subdirectory(src/ident)
+add_subdirectory(src/lab)
 add_subdirectory(src/observer)
 add_subdirectory(src/validate)
 add_subdirectory(src/pipeline)
@@ -76,6 +84,13 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/report/CMakeLists.txt)
   add_subdirectory(report)
 endif()
 
+# poise::poise: every layer (poise_io links them all), for find_package(poise) users.
+add_library(poise INTERFACE)
+add_library(poise::poise ALIAS poise)
+target_link_libraries(poise INTERFACE poise_io)
+install(TARGETS poise EXPORT poiseTargets)
+include(cmake/PoiseInstall.cmake)
+
 if(POISE_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
@@ -84,4 +99,20 @@ if(POISE_BUILD_BENCH)
 endif()
 if(POISE_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(POISE_BUILD_TESTS)
+  # The layer rule from the includes and the CMake files (README "Layout").
+  add_test(NAME layers COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/layers_test.py
+                               ${PROJECT_SOURCE_DIR})
+  set_tests_properties(layers PROPERTIES LABELS layers)
+endif()
+if(POISE_BUILD_TESTS AND POISE_BUILD_PYTHON AND NOT POISE_SANITIZE)
+  # (Not in the sanitizer build, whose libraries need the sanitizer runtimes in every consumer.)
+  # Installs the build into a scratch prefix and builds and runs an out-of-tree consumer
+  # against it, in C++ (find_package(poise CONFIG), pkg-config) and in Python.
+  add_test(NAME install_consumer
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/install/install_test.py
+                   --build ${PROJECT_BINARY_DIR} --source ${PROJECT_SOURCE_DIR}
+                   --out ${PROJECT_BINARY_DIR}/install-test)
+  set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 600)
 endif()

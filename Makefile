@@ -3,7 +3,7 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo bench sanitize fuzz clean
+.PHONY: all deps configure build test demo bench sanitize fuzz package clean
 
 all: build
 
@@ -42,6 +42,11 @@ fuzz:
 	@if [ ! -f build-fuzz/build.ninja ]; then cmake --preset fuzz; fi
 	cmake --build build-fuzz -j $(JOBS)
 	scripts/run-fuzz build-fuzz $(FUZZ_SECONDS)
+
+# A Debian package (CPack) of the headers, libraries, CMake and pkg-config files, the poise
+# binary and the Python package: $(BUILD)/poise_<version>_<arch>.deb.
+package: build
+	cmake --build $(BUILD) --target package
 
 clean:
 	rm -rf $(BUILD)

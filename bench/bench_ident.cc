@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "poise/core/discretize.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <span>
 
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"

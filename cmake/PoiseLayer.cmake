@@ -21,6 +21,10 @@ function(poise_layer NAME)
     set(_scope INTERFACE)
   endif()
   add_library(poise::${NAME} ALIAS poise_${NAME})
+  # Installed and exported as poise::<NAME> (cmake/poiseConfig.cmake.in).
+  set_target_properties(poise_${NAME} PROPERTIES EXPORT_NAME ${NAME})
+  install(TARGETS poise_${NAME} EXPORT poiseTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   target_include_directories(poise_${NAME} ${_scope}
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)

@@ -18,6 +18,11 @@ foreach(f ${_py_files})
 endforeach()
 add_custom_target(poise_python_files ALL DEPENDS ${_py_out})
 add_dependencies(_poise poise_python_files)
+# Installed as P/lib/python3/dist-packages/poise (Debian's layout): importable with
+# PYTHONPATH=P/lib/python3/dist-packages.
+set(POISE_PY_INSTALL_DIR lib/python3/dist-packages/poise)
+install(TARGETS _poise LIBRARY DESTINATION ${POISE_PY_INSTALL_DIR})
+install(FILES ${_py_files} DESTINATION ${POISE_PY_INSTALL_DIR})
 
 if(POISE_BUILD_TESTS)
   add_test(NAME python_tests

@@ -32,6 +32,8 @@ add_custom_command(
   VERBATIM)
 
 add_library(poise_report_assets STATIC ${_assets})
+set_target_properties(poise_report_assets PROPERTIES EXPORT_NAME report_assets)
+install(TARGETS poise_report_assets EXPORT poiseTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 target_link_libraries(poise_io PUBLIC poise_report_assets)
 
 # The browser test: headless chromium renders a report of the sample data and checks that every

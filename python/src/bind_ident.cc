@@ -4,7 +4,7 @@
 // results are objects (FrfEstimate, FitResult) whose matrices are numpy arrays.
 #include "bindings.h"
 #include "poise/core/error.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"

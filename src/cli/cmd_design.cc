@@ -1,4 +1,4 @@
-// poise design: the augmented Kalman disturbance observer (METHOD.md §4) for a fitted model.
+// poise design: the augmented Kalman disturbance observer (docs/method.md §4) for a fitted model.
 #include <cmath>
 #include <limits>
 #include <iomanip>

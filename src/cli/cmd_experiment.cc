@@ -7,7 +7,7 @@
 
 #include "command.h"
 #include "poise/core/error.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/excitation_file.h"
 #include "poise/io/records.h"

@@ -1,1 +1,1 @@
-poise_layer(ident DEPS poise_core poise_linalg poise_stage)
+poise_layer(ident DEPS poise_core poise_linalg TEST_DEPS poise_stage poise_lab)

@@ -10,7 +10,7 @@
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"
 #include "poise/stage/stage.h"

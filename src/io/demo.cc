@@ -6,7 +6,7 @@
 #include "poise/core/error.h"
 #include "poise/core/discretize.h"
 #include "poise/core/frf.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"

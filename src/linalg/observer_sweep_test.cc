@@ -107,7 +107,7 @@ TEST(ObserverSweep, UnexcitedRigidBodyHasNoStabilizingSolution) {
   // If no noise reaches the rigid body (here: d decoupled from it and no actuator noise), the
   // rigid double integrator is an undamped mode the filter cannot move: the Hamiltonian pencil
   // has eigenvalues at 0 and there is no stabilizing solution (the reason for the actuator
-  // noise term of Qn, METHOD.md §4). The solver reports it and returns no X.
+  // noise term of Qn, docs/method.md §4). The solver reports it and returns no X.
   const PlateObserverModel p;
   Matrix A = p.A;
   A(1, 4) = 0.0;  // d does not act on the rigid body

@@ -1,1 +1,1 @@
-poise_layer(observer DEPS poise_core poise_linalg poise_ident TEST_DEPS poise_stage)
+poise_layer(observer DEPS poise_core poise_linalg TEST_DEPS poise_stage)

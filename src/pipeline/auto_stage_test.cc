@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <tuple>
 
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/multisine.h"
 #include "poise/pipeline/auto.h"
 #include "poise/stage/stage.h"

@@ -9,7 +9,7 @@
 
 #include "../ident/test_loop.h"
 #include "poise/core/error.h"
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 #include "poise/ident/multisine.h"
 #include "poise/stage/stage.h"
 

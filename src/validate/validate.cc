@@ -293,22 +293,28 @@ Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
 MovingStats moving_stats(const Vector& e, Index window) {
   POISE_THROW_UNLESS(window >= 1, "window: expected at least 1 sample");
   POISE_THROW_UNLESS(e.size() >= window, "window: longer than the signal");
-  const Index n = e.size() - window + 1;
-  const double mean = e.mean();
-  // Running sums of the centred signal (centring keeps MSD² = E[e²] − MA² accurate).
-  Vector c1(e.size() + 1), c2(e.size() + 1);
-  c1(0) = c2(0) = 0;
-  for (Index i = 0; i < e.size(); ++i) {
-    const double v = e(i) - mean;
-    c1(i + 1) = c1(i) + v;
-    c2(i + 1) = c2(i) + v * v;
-  }
+  const Index n = e.size() - window + 1, w = window;
   MovingStats s{Vector(n), Vector(n)};
-  for (Index k = 0; k < n; ++k) {
-    const double m1 = (c1(k + window) - c1(k)) / window;
-    const double m2 = (c2(k + window) - c2(k)) / window;
-    s.ma(k) = m1 + mean;
-    s.msd(k) = std::sqrt(std::max(0.0, m2 - m1 * m1));
+  // Running sums per block of w window starts, of the signal centred on the block's first
+  // sample c: the sums then hold the local spread only (a drift across the record does not
+  // enter), so MSD² = E[(e − c)²] − (E[e − c])² keeps its digits; O(N) with 2w sums a block.
+  Vector c1(2 * w + 1), c2(2 * w + 1);
+  for (Index k0 = 0; k0 < n; k0 += w) {
+    const Index k1 = std::min(n, k0 + w), len = k1 - 1 + w - k0;  // samples the block needs
+    const double c = e(k0);
+    c1(0) = c2(0) = 0.0;
+    for (Index i = 0; i < len; ++i) {
+      const double v = e(k0 + i) - c;
+      c1(i + 1) = c1(i) + v;
+      c2(i + 1) = c2(i) + v * v;
+    }
+    for (Index k = k0; k < k1; ++k) {
+      const Index j = k - k0;
+      const double m1 = (c1(j + w) - c1(j)) / static_cast<double>(w);
+      const double m2 = (c2(j + w) - c2(j)) / static_cast<double>(w);
+      s.ma(k) = m1 + c;
+      s.msd(k) = std::sqrt(std::max(0.0, m2 - m1 * m1));
+    }
   }
   return s;
 }

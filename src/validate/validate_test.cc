@@ -210,12 +210,10 @@ TEST(MovingStats, MatchesTheDirectDefinitionOnRandomData) {
   }
 }
 
-// Disabled: fails today. moving_stats takes MA and MSD from running sums of the signal centred
-// on its global mean, so the MSD of a short window on a long drifting record is the difference
-// of two sums of the size N·(global spread)² and loses its digits (relative error ~ ε N³/w³ for
-// a ramp): on a 10⁶-sample ramp the window-2 MSD comes out about 5× its exact value. Enable it
-// when the statistics are computed window by window (or re-centred per block).
-TEST(MovingStats, DISABLED_ShortWindowsOnALongDriftingRecordKeepTheirDigits) {
+// MA and MSD are taken from running sums centred per block of windows, so the MSD of a short
+// window on a long drifting record keeps its digits (with sums centred on the global mean the
+// window-2 MSD on this 10⁶-sample ramp came out about 5× its exact value).
+TEST(MovingStats, ShortWindowsOnALongDriftingRecordKeepTheirDigits) {
   const Index N = 1000000;
   const double b = 1e-12;  // 1 nm per 1000 samples: 1 µm of drift over the record
   Vector e(N);

@@ -1,5 +1,5 @@
 // Closed-loop SIMO multisine experiments on the virtual stage (one per input of [u; d]).
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 
 #include <sstream>
 

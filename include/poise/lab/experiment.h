@@ -1,7 +1,7 @@
 /// @file
 /// Identification experiments on the virtual stage: one closed-loop SIMO multisine experiment
 /// per input of [u; d] (every actuator, and the identification actuator at the disturbance
-/// location), as in section 5.1 of the paper (METHOD.md §3).
+/// location), as in section 5.1 of the paper (docs/method.md §3).
 #pragma once
 
 #include <cstdint>

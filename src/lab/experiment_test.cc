@@ -1,6 +1,6 @@
 // End to end on the virtual stage: multisine experiments in closed loop, the FRF with its 95 %
 // bounds against the true sampled plant, and the P1/P2 fits against the simulator's modes.
-#include "poise/ident/experiment.h"
+#include "poise/lab/experiment.h"
 
 #include <gtest/gtest.h>
 

@@ -1,0 +1,60 @@
+"""The layer rule, from the code itself: each library layer includes and links only the layers
+before it (README "Layout"):
+
+    core → linalg → {stage, ident} → lab → observer → validate → pipeline → io → cli, python
+
+A layer's sources (src/<layer>/*.cc without the *_test.cc files) and public headers
+(include/poise/<layer>/) may include poise/<other>/ only for the layers it may use, and its
+CMake DEPS may name only those layers' libraries. Tests may use any layer."""
+import os
+import re
+import sys
+
+ALLOWED = {
+    "core": set(),
+    "linalg": {"core"},
+    "stage": {"core", "linalg"},
+    "ident": {"core", "linalg"},
+    "lab": {"core", "linalg", "stage", "ident"},
+    "observer": {"core", "linalg"},
+    "validate": {"core", "linalg", "stage", "ident", "lab", "observer"},
+    "pipeline": {"core", "linalg", "stage", "ident", "lab", "observer", "validate"},
+    "io": {"core", "linalg", "stage", "ident", "lab", "observer", "validate", "pipeline"},
+}
+
+INCLUDE = re.compile(r'#\s*include\s*[<"]poise/([a-z_]+)/')
+DEPS = re.compile(r"poise_layer\(\s*(\w+)(.*?)\)", re.S)
+
+
+def main():
+    src = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..")
+    bad = []
+    for layer, allowed in ALLOWED.items():
+        files = []
+        d = os.path.join(src, "src", layer)
+        files += [os.path.join(d, f) for f in os.listdir(d)
+                  if f.endswith((".cc", ".h")) and not f.endswith("_test.cc")]
+        h = os.path.join(src, "include", "poise", layer)
+        if os.path.isdir(h):
+            files += [os.path.join(h, f) for f in os.listdir(h) if f.endswith(".h")]
+        for f in files:
+            with open(f, encoding="utf-8") as fh:
+                for n, line in enumerate(fh, 1):
+                    m = INCLUDE.search(line)
+                    if m and m.group(1) != layer and m.group(1) not in allowed:
+                        bad.append(f"{os.path.relpath(f, src)}:{n}: layer {layer} includes poise/{m.group(1)}/")
+        with open(os.path.join(d, "CMakeLists.txt"), encoding="utf-8") as fh:
+            cm = fh.read()
+        for name, rest in DEPS.findall(cm):
+            deps = rest.split("TEST_DEPS")[0]
+            for dep in re.findall(r"poise_(\w+)", deps):
+                if dep not in allowed:
+                    bad.append(f"src/{layer}/CMakeLists.txt: layer {layer} links poise_{dep}")
+    for b in bad:
+        print("FAIL:", b)
+    print("ok" if not bad else f"{len(bad)} layer violation(s)")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
