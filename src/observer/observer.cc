@@ -205,6 +205,39 @@ std::string describe_undetectable(const AugmentedPlant& aug, bool discrete) {
   return out;
 }
 
+// The check of design_observer: empty when the process noise reaches every mode at s = 0.
+std::string unreached_zero_modes(const AugmentedPlant& a, const Matrix& Q, double q_s) {
+  const Index n = a.A.rows();
+  Eigen::SelfAdjointEigenSolver<Matrix> qe(0.5 * (Q + Q.transpose()));
+  const Matrix Qh = qe.eigenvectors() * qe.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  Matrix Bn(n, a.Bw.cols() + a.Bu.cols());
+  Bn << a.Bw * Qh, std::sqrt(q_s) * a.Bu;
+  std::vector<Index> keep;
+  for (Index j = 0; j < Bn.cols(); ++j)
+    if (Bn.col(j).norm() > 0.0) keep.push_back(j);
+  Matrix B(n, static_cast<Index>(keep.size()));
+  for (size_t j = 0; j < keep.size(); ++j)
+    B.col(static_cast<Index>(j)) = Bn.col(keep[j]).normalized();
+  Eigen::JacobiSVD<Matrix> svd(a.A, Eigen::ComputeFullU);
+  const Vector& sv = svd.singularValues();
+  const double tol = 1e-9 * std::max(1.0, sv.size() ? sv(0) : 0.0);
+  Index dim = 0;
+  for (Index i = 0; i < sv.size(); ++i) dim += sv(i) <= tol ? 1 : 0;
+  if (dim == 0) return "";
+  const Matrix W = svd.matrixU().rightCols(dim);  // left null space of A
+  Index reached = 0;
+  if (B.cols() > 0) {
+    Eigen::JacobiSVD<Matrix> m(W.transpose() * B);
+    for (Index i = 0; i < m.singularValues().size(); ++i)
+      reached += m.singularValues()(i) > 1e-8 ? 1 : 0;
+  }
+  if (reached >= dim) return "";
+  return "(A, Qn^½) is not stabilizable: the process noise (q, q_s) does not reach " +
+         std::to_string(dim - reached) + " of the " + std::to_string(dim) +
+         " directions of the modes at s = 0 (rigid-body modes, integrators), so the filter "
+         "Riccati equation has no stabilizing solution (is q_s > 0?)";
+}
+
 }  // namespace
 
 ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceModel& model,
@@ -240,6 +273,18 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
   const Matrix Q = tuning.Q.size() ? tuning.Q : Matrix(tuning.q * Matrix::Identity(nw, nw));
   Matrix Qn = a.Bw * Q * a.Bw.transpose() + tuning.q_s * a.Bu * a.Bu.transpose();
   Qn = 0.5 * (Qn + Qn.transpose());
+
+  // The process noise must reach every mode at s = 0 (rigid-body modes, integrators): the
+  // PBH test at λ = 0 on the left null space W of A (singular vectors of A) against the
+  // columns of Qn^½ scaled to unit norm, which leaves their range and so the answer unchanged
+  // while the q_s part, 10⁴ smaller, still counts. A mode at s = 0 that the noise does not
+  // reach leaves the filter Riccati equation without a stabilizing solution, a verdict its
+  // solver would otherwise reach by rounding alone (docs/hardening.md).
+  if (const std::string unreached = unreached_zero_modes(a, Q, tuning.q_s); !unreached.empty()) {
+    d.status = ObserverStatus::kNotStabilizable;
+    d.message = unreached;
+    return d;
+  }
 
   // A failed filter Riccati equation. The augmented pair is detectable (checked above), so
   // pencil eigenvalues on the stability boundary mean a marginal mode that the process noise

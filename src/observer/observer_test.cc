@@ -143,6 +143,8 @@ TEST(Design, BadDesignsAreRefusedClearly) {
   t.q_s = 0.0;
   const auto d3 = design_observer(p, DisturbanceModel::integrator(1), t, 1e-4);
   EXPECT_EQ(d3.status, ObserverStatus::kNotStabilizable) << d3.message;
+  // Decided by the structural test at s = 0, not by the Riccati solver's rounding.
+  EXPECT_NE(d3.message.find("does not reach 1 of the"), std::string::npos) << d3.message;
 }
 
 TEST(Runtime, StepDoesNotAllocate) {
