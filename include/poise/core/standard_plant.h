@@ -1,7 +1,7 @@
 /// @file
 /// The standard plant P̃ of eq. (10) of [1]: inputs [u; d], outputs [y; z].
 ///
-/// [1] Inferential disturbance-observer paper restated in docs/method.md (METHOD.md §2).
+/// [1] Inferential disturbance-observer paper restated in docs/method.md (§2).
 #pragma once
 
 #include "poise/core/state_space.h"

@@ -1,6 +1,6 @@
 /// @file
 /// Structured low-order parametric models fitted to a non-parametric FRF (eq. (15) of the paper,
-/// METHOD.md §3).
+/// docs/method.md §3).
 ///
 ///     P1(s) = M_inv / s² + D
 ///     P2(s) = M_inv / s² + D + Σ_{i=1}^{k} c_i b_iᵀ / (s² + 2 ζ_i ω_i s + ω_i²)

@@ -1,6 +1,6 @@
 /// @file
 /// Non-parametric closed-loop FRF estimation from SIMO experiments, with covariance and 95 %
-/// bounds (METHOD.md §3).
+/// bounds (docs/method.md §3).
 ///
 /// Setting. The plant P̃ has inputs w = [u; d] (m = nu + nd) and outputs v = [y; z]
 /// (p = ny + nz). Experiment e (e = 1 … m) excites input e with a periodic signal r_e, in

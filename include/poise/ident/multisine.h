@@ -1,5 +1,5 @@
 /// @file
-/// Periodic multisine excitation for frequency-response measurements (METHOD.md §3).
+/// Periodic multisine excitation for frequency-response measurements (docs/method.md §3).
 ///
 /// A multisine is one period of N = fs/f0 samples
 ///

@@ -1,5 +1,5 @@
 /// @file
-/// The augmented disturbance observer of section 4 of [1] (METHOD.md §4): a Luenberger
+/// The augmented disturbance observer of section 4 of [1] (docs/method.md §4): a Luenberger
 /// observer on a standard plant P̃ augmented with a model of the disturbance, with the gain of a
 /// Kalman filter tuned by one knob r.
 ///

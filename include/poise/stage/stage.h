@@ -3,7 +3,7 @@
 /// truncation), its rigid-body geometry, the standard plant P̃ of eq. (10) and a decoupled
 /// rigid-body feedback controller.
 ///
-/// Modal model (eq. (8), METHOD.md §2): with mass-normalized mode shapes φ_i (rigid modes first),
+/// Modal model (eq. (8), docs/method.md §2): with mass-normalized mode shapes φ_i (rigid modes first),
 ///
 ///     q̈_i + 2 ζ_i ω_i q̇_i + ω_i² q_i = φ_i(actuators)ᵀ u + φ_i(disturbance) d,
 ///     y_j = Σ_i φ_i(sensor_j) q_i,   z = Σ_i φ_i(poi) q_i,

@@ -1,5 +1,5 @@
 /// @file
-/// Validation of point-of-interest estimators on the closed loop (METHOD.md §1, §5): the
+/// Validation of point-of-interest estimators on the closed loop (docs/method.md §1, §5): the
 /// transfer from the disturbance d to the estimation error e_ẑ = z − ẑ (7) in the frequency
 /// domain, the sensor-noise price of a high gain, the r trade-off, and time-domain runs with
 /// the moving average (MA, (2)) and moving standard deviation (MSD, (3)) of e_ẑ.
