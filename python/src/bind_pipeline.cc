@@ -105,8 +105,6 @@ void bind_pipeline(py::module_& m) {
         o.order.max_modes = max_modes;
         o.rigid_rank = rigid_rank;
         if (noise) o.noise_m = *noise;
-        if (o.noise_m.size() == 1 && !records.empty() && records.front().y.cols() > 1)
-          o.noise_m = Vector::Constant(records.front().y.cols(), o.noise_m(0));
         o.r = r;
         o.r_decades = r_decades;
         o.r_points_per_decade = r_points_per_decade;

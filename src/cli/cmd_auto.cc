@@ -88,8 +88,6 @@ void run(const Args& a, const GlobalOptions& global) {
   std::vector<NamedRecord> records;
   for (const auto& f : a.files)
     records.push_back({std::filesystem::path(f).stem().string(), read_time_record(f)});
-  if (o.noise_m.size() == 1 && !records.empty() && records.front().record.y.cols() > 1)
-    o.noise_m = Vector::Constant(records.front().record.y.cols(), o.noise_m(0));
   ProgressBar bar(global, 8);
   const AutoResult res = run_auto(records, o, [&](const std::string& s) { bar.step(s); });
   bar.step("writing the files and the report");

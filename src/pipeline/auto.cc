@@ -37,10 +37,10 @@ std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records)
 void choose_noise(const AutoOptions& o, AutoResult& res) {
   const Index ny = res.p1.model.ny();
   if (o.noise_m.size() > 0) {
-    POISE_THROW_UNLESS(o.noise_m.size() == ny, "auto: noise_m: expected " + std::to_string(ny) +
-                                                   " values (one per sensor), got " +
-                                                   std::to_string(o.noise_m.size()));
-    res.noise_m = o.noise_m;
+    POISE_THROW_UNLESS(o.noise_m.size() == ny || o.noise_m.size() == 1,
+                       "auto: noise_m: expected 1 or " + std::to_string(ny) +
+                           " values (one per sensor), got " + std::to_string(o.noise_m.size()));
+    res.noise_m = o.noise_m.size() == 1 ? Vector::Constant(ny, o.noise_m(0)) : o.noise_m;
     res.noise_source = "given";
   } else {
     POISE_THROW_UNLESS(res.frf.output_noise_std.size() >= ny,

@@ -63,7 +63,8 @@ struct AutoOptions {
   OrderSearchOptions order;                ///< max_modes, the fit band, the rules
   std::optional<Index> modes;              ///< fixed number of modes of P2 (no search)
   std::optional<Index> rigid_rank;         ///< fixed rigid-body rank (no rule)
-  /// σ per sensor (ny, m) instead of the FRF's estimate; empty: estimated from the records.
+  /// σ per sensor (ny values, or one for every sensor; m) instead of the FRF's estimate;
+  /// empty: estimated from the records.
   Vector noise_m;
   std::optional<double> r;                 ///< fixed r (m²·s) for both observers (no search)
   double r_decades = 5.0;                  ///< D: the grid spans r₀·10^{±D}
