@@ -19,7 +19,7 @@ install(FILES ${PROJECT_BINARY_DIR}/poiseConfig.cmake ${PROJECT_BINARY_DIR}/pois
         DESTINATION ${POISE_CMAKE_DIR})
 
 # pkg-config: the layers in link order, then the libraries they use.
-set(POISE_PC_LIBS "-lpoise_io -lpoise_report_assets -lpoise_pipeline -lpoise_validate -lpoise_observer -lpoise_lab -lpoise_ident -lpoise_stage -lpoise_linalg -lpoise_core")
+set(POISE_PC_LIBS "-lpoise_io -lpoise_report_assets -lpoise_pipeline -lpoise_control -lpoise_validate -lpoise_observer -lpoise_lab -lpoise_ident -lpoise_stage -lpoise_linalg -lpoise_core")
 set(POISE_PC_CFLAGS "")
 if(POISE_NATIVE)
   set(POISE_PC_CFLAGS "-march=native")  # the instruction set poise was built for (Eigen's ABI)

@@ -1,7 +1,7 @@
 """The layer rule, from the code itself: each library layer includes and links only the layers
 before it (README "Layout"):
 
-    core → linalg → {stage, ident} → lab → observer → validate → pipeline → io → cli, python
+    core → linalg → {stage, ident} → lab → observer → validate → control → pipeline → io → cli, python
 
 A layer's sources (src/<layer>/*.cc without the *_test.cc files) and public headers
 (include/poise/<layer>/) may include poise/<other>/ only for the layers it may use, and its
@@ -18,8 +18,10 @@ ALLOWED = {
     "lab": {"core", "linalg", "stage", "ident"},
     "observer": {"core", "linalg"},
     "validate": {"core", "linalg", "stage", "ident", "lab", "observer"},
-    "pipeline": {"core", "linalg", "stage", "ident", "lab", "observer", "validate"},
-    "io": {"core", "linalg", "stage", "ident", "lab", "observer", "validate", "pipeline"},
+    "control": {"core", "linalg", "stage", "ident", "lab", "observer", "validate"},
+    "pipeline": {"core", "linalg", "stage", "ident", "lab", "observer", "validate", "control"},
+    "io": {"core", "linalg", "stage", "ident", "lab", "observer", "validate", "control",
+           "pipeline"},
 }
 
 INCLUDE = re.compile(r'#\s*include\s*[<"]poise/([a-z_]+)/')

@@ -101,3 +101,48 @@ def test_bad_config_is_refused_with_exit_code_2(tmp_path):
     assert "thickness_m" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+LOOPS = ("conventional", "P1", "P2")
+SCENARIOS = ("constant", "sine_10hz", "sine_140hz", "setpoint")
+
+
+def test_inferential_control_keys(summary):
+    ic = summary["inferential_control"]
+    for name in LOOPS + ("P1_dob", "P2_dob"):
+        loop = ic["loops"][name]
+        assert isinstance(loop["stable"], bool)
+        for k in ("modulus_margin", "max_abs_pole"):
+            assert loop[k] > 0, (name, k)
+        for case in SCENARIOS:
+            run = ic["runs"][case][name]
+            if loop["stable"]:
+                assert run["rms_z"] > 0 and run["max_abs_ma"] > 0, (case, name)
+            else:
+                assert run["rms_z"] is None and "message" in loop
+
+
+def test_inferential_p2_loop_is_stable_with_margin(summary):
+    loops = summary["inferential_control"]["loops"]
+    for name in LOOPS:
+        assert loops[name]["stable"] and loops[name]["max_abs_pole"] < 1, name
+    assert loops["P2"]["modulus_margin"] >= 0.4
+    # The blended loop keeps nearly the conventional loop's margin.
+    assert loops["P2"]["modulus_margin"] > 0.9 * loops["conventional"]["modulus_margin"]
+
+
+def test_inferential_p2_loop_holds_the_poi_under_a_constant_hood_force(summary):
+    runs = summary["inferential_control"]["runs"]["constant"]
+    for k in ("rms_z", "max_abs_ma"):
+        assert runs["P2"][k] <= runs["conventional"][k] / 10, k
+
+
+def test_inferential_10hz_servo_error_needs_the_disturbance_compensation(summary):
+    # At 10 Hz the conventional loop's POI error is the rigid-body servo error (µm), which ẑ
+    # feedback with unchanged controllers leaves; cancelling d̂ halves it (docs/method.md §9).
+    runs = summary["inferential_control"]["runs"]["sine_10hz"]
+    conv = runs["conventional"]["rms_z"]
+    assert conv > 1e-6
+    assert runs["P2"]["rms_z"] < conv
+    assert runs["P2_dob"]["rms_z"] <= conv / 2
+    assert summary["inferential_control"]["loops"]["P2_dob"]["stable"]

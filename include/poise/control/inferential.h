@@ -1,0 +1,151 @@
+/// @file
+/// Inferential control (docs/method.md §9): the rigid-body feedback loop closed on the observer's
+/// estimate ẑ of the point of interest instead of on the sensors' rigid-body coordinates, after
+/// Oomen et al., "Inferential motion control: identification and robust control framework for
+/// positioning an unmeasurable point of interest", IEEE Trans. Control Syst. Technol. 23(4), 2015.
+///
+/// Structure. The conventional loop measures the rigid-body coordinates m = S y (heave, roll,
+/// pitch at the plate centre; S = sensor_to_dof) and drives each to its setpoint with its SISO
+/// controller C_j: u = A · diag(C_j) · (r_dof − m). The POI height of a rigid plate is
+/// g m with g = [1, y_poi, −x_poi], so ẑ_RB = g S y = T y. The inferential loop keeps roll and pitch
+/// on the sensors and replaces the heave coordinate by the one that makes the three coordinates
+/// span the estimated POI height:
+///
+///     m_heave = ẑ − g₂ (S y)_roll − g₃ (S y)_pitch,   m_roll = (S y)_roll,   m_pitch = (S y)_pitch,
+///
+/// so that g m = ẑ: the heave controller now holds ẑ at the POI setpoint r_z, with r_dof =
+/// [r_z, 0, 0] in both loops. The controllers keep their tuning.
+///
+/// Timing (as the observer runs everywhere in poise): at sample k the controller reads y(k),
+/// steps the current estimator with the input u(k−1) it applied over the last interval,
+/// forms the errors and computes u_c(k); the applied input is u(k) = u_c(k), or u_c(k−1) with the
+/// stage's computational delay. The whole controller is one discrete system K with
+///
+///     inputs [y(k) (ny); r_z(k)],  outputs [u(k) (nu); ẑ(k)],
+///     state ξ = [x̂(k−1) (observer); x_f, x_g (the low-passes); x_c (the three DOF controllers); u(k−1);
+///                u_c(k−1) (delay only)],
+///
+/// where the conventional K has no observer state and outputs ẑ_RB = T y.
+///
+/// Stability on the true plant. With a reduced-order model in the observer the separation
+/// principle does not hold, so each loop is checked on the true sampled plant P (all retained
+/// modes, ZOH): the closed-loop poles (all |λ| < 1), and the modulus margin
+///     min_ω σ_min(I + L(e^{jωTs})),   L = −K_yu P_uy  (the loop broken at the plant input),
+/// the smallest distance of the MIMO loop to −1; 1/σ_min(I + L) is the largest gain of the input
+/// sensitivity (I + L)⁻¹.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "poise/core/standard_plant.h"
+#include "poise/core/state_space.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/simulate.h"
+#include "poise/stage/stage.h"
+
+namespace poise {
+
+/// The decoupled rigid-body feedback that the inferential controller is built from.
+struct DofFeedback {
+  Matrix S;                          ///< 3×ny: sensors → (heave, roll, pitch)
+  Matrix A;                          ///< nu×3: DOF forces → actuator forces
+  std::vector<StateSpace> controllers;  ///< 3 discrete SISO controllers C_j, sample time ts
+  Vector poi_row;                    ///< g = [1, y_poi, −x_poi]: POI height from the DOFs
+  /// g_d = [1, y_d, −x_d]: the generalized (heave, roll, pitch) force of a unit hood force
+  Vector disturbance_row;
+  bool computational_delay = false;  ///< apply u_c(k−1) at sample k
+  double ts = 0.0;
+  Index ny() const { return S.cols(); }
+  Index nu() const { return A.rows(); }
+  /// Throws InvalidArgument naming the member when the sizes or sample times do not fit.
+  void validate() const;
+  /// The feedback of the virtual stage (its geometry, controllers and delay).
+  static DofFeedback from_stage(const Stage& stage);
+};
+
+/// Variants of the inferential loop (docs/method.md §9).
+struct InferentialOptions {
+  /// > 0: the estimated deformation δ̂ = ẑ − ẑ_RB enters the heave coordinate through a
+  /// second-order Butterworth low-pass F at this corner (Hz), m_heave = (S y)_heave + F δ̂, so that
+  /// above it the loop is the conventional one; 0: fully, m_heave = (S y)_heave + δ̂.
+  double blend_hz = 0.0;
+  /// Also cancel the estimated hood force: u_c −= A g_dᵀ d̂, the actuator forces with the
+  /// rigid-body effect of d̂ (a disturbance-observer compensation).
+  bool compensate_disturbance = false;
+  /// > 0: d̂ is compensated through a second-order Butterworth low-pass at this corner (Hz).
+  double compensation_hz = 0.0;
+  /// Throws InvalidArgument naming the setting.
+  void validate() const;
+};
+
+/// The controller as one discrete system (see the file comment). @p observer == nullptr gives
+/// the conventional loop; otherwise the observer's discrete design (ts equal to the feedback's,
+/// sizes nu and ny equal, one z) estimates the POI height. Inputs are labelled y1.. (group "y")
+/// and r_z ("r"); outputs u1.. ("u") and z_hat ("z_hat"). Throws InvalidArgument for a failed
+/// or continuous design or mismatched sizes.
+StateSpace inferential_controller(const DofFeedback& feedback, const ObserverDesign* observer,
+                                  const InferentialOptions& options = {});
+
+/// The same without the z_hat output: the system to run on hardware, inputs [y; r_z], output u.
+StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverDesign* observer,
+                                    const InferentialOptions& options = {});
+
+/// The closed loop of a sampled true plant (inputs [u; d], outputs [y; z], D = 0, sample time
+/// of K) with a controller K from inferential_controller: inputs [d (nd); r_z; n (ny, sensor
+/// noise added to y)], outputs [z (nz); ẑ; u (nu); y (ny, noisy)].
+StateSpace close_inferential_loop(const StateSpace& plant_d, const StateSpace& controller);
+
+/// Stability of one loop on the true plant.
+struct LoopStability {
+  bool stable = false;        ///< every closed-loop pole strictly inside the unit circle
+  double max_abs_pole = 0.0;  ///< largest |λ| of the closed loop
+  double max_abs_pole_hz = 0.0;  ///< |arg λ|/(2π Ts) of that pole
+  double modulus_margin = 0.0;   ///< min over freq_hz of σ_min(I + L)
+  double modulus_margin_hz = 0.0;  ///< where it is attained
+  Vector freq_hz;             ///< the grid of the margin
+  Vector sensitivity_max;     ///< σ_max((I + L)⁻¹) = 1/σ_min(I + L) on freq_hz
+  std::string message;        ///< empty when stable; otherwise names the pole
+};
+
+/// The frequency grid of the margin: @p points log-spaced from 0.1 Hz to 0.499/ts, with seven
+/// points across each lightly damped resonance (f_i (1 + kζ_i), k = −3..3) of @p modes_hz and
+/// @p damping (may be empty), sorted.
+Vector margin_grid(double ts, const Vector& modes_hz, const Vector& damping, Index points = 1500);
+
+/// Poles and modulus margin of K on the sampled true plant @p plant_d (see the file comment).
+LoopStability loop_stability(const StateSpace& plant_d, const StateSpace& controller,
+                             const Vector& freq_hz);
+
+/// A smooth third-order (jerk-limited) point-to-point move of height @p height_m over
+/// @p duration_s starting at @p start_s: jerk +J, −J, +J over the quarters ¼, ½, ¼ of the move,
+/// J = 32 h/T³, so that position, velocity and acceleration are continuous, the velocity is zero
+/// at both ends and the peak acceleration is 8h/T². Evaluated at @p t_s.
+double third_order_move(double height_m, double start_s, double duration_s, double t_s);
+
+/// One scenario of the comparison: a hood force and, optionally, a setpoint move of the POI.
+struct InferentialScenario {
+  std::string name;
+  DisturbanceSignal disturbance;  ///< the hood force (random walk allowed)
+  double move_height_m = 0.0;     ///< 0: the setpoint stays at 0
+  double move_start_s = 0.0, move_duration_s = 0.0;
+};
+
+/// The true POI error e = z − r_z of one loop in one scenario.
+struct InferentialRun {
+  Vector z_error;      ///< z − r_z, every sample (m)
+  Vector z_hat_error;  ///< z − ẑ of the loop's own estimate (m)
+  Vector setpoint;     ///< r_z (m)
+  double rms_z = 0.0;  ///< RMS of z − r_z after the transient (m)
+  double max_abs_ma = 0.0;  ///< max |MA| of z − r_z after the transient (m)
+};
+
+/// Simulates @p loop (from close_inferential_loop) for @p num_samples with sensor noise of σ
+/// @p sensor_noise_m on every sensor (seeded), from rest; the metrics leave out @p transient
+/// samples and use MA windows of @p window samples. Throws InvalidArgument for sizes that do
+/// not fit.
+InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario& scenario,
+                               Index num_samples, double sensor_noise_m, std::uint64_t seed,
+                               Index transient, Index window);
+
+}  // namespace poise

@@ -1,0 +1,65 @@
+/// @file
+/// The inferential-control study on the virtual stage (docs/method.md §9): the conventional
+/// loop and the loops closed on the ẑ of each observer, checked for stability on the true plant
+/// and compared in the hood-force and setpoint scenarios by the true POI error z − r_z.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "poise/control/inferential.h"
+#include "poise/observer/observer.h"
+#include "poise/stage/stage.h"
+
+namespace poise {
+
+/// Settings of the study; the defaults are those of the demo's time-domain validation.
+struct InferentialStudyOptions {
+  double disturbance_n = 1.0;    ///< amplitude of the constant and sinusoidal hood forces (N)
+  double run_s = 2.0;            ///< length of each run (s)
+  double transient_s = 1.0;      ///< left out of the metrics (s): the integral action settles
+  double window_s = 0.01;        ///< MA window (s)
+  double sensor_noise_m = 1e-9;  ///< σ of every sensor
+  std::uint64_t seed = 101;
+  double move_height_m = 2e-6;   ///< the setpoint move of the POI height (m)
+  double move_duration_s = 0.1;  ///< its duration (s); it starts at transient_s
+  Index margin_points = 1500;    ///< log-spaced points of the modulus-margin grid
+  /// The observers' loops: ẑ − ẑ_RB blended in below 20 Hz, so that the loop keeps the
+  /// conventional loop's margin at the first flexible mode (docs/method.md §9).
+  InferentialOptions loop = {.blend_hz = 20.0};
+  /// Also run, per observer, the loop "<name>_dob" that cancels the hood force with d̂
+  /// low-passed at 50 Hz: the variant that reaches the 10 Hz figure, at a cost in margin.
+  bool with_compensation = true;
+  InferentialOptions compensated = {.blend_hz = 20.0, .compensate_disturbance = true,
+                                    .compensation_hz = 50.0};
+  /// Throws InvalidArgument naming the setting.
+  void validate() const;
+};
+
+/// One loop: its controller, its stability on the true plant and its runs (one per scenario,
+/// in InferentialStudy::scenarios' order; empty when the loop is unstable, which is not run).
+struct InferentialLoopResult {
+  std::string name;          ///< "conventional", or the observer's name
+  StateSpace controller;     ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
+  LoopStability stability;
+  std::vector<InferentialRun> runs;
+};
+
+struct InferentialStudy {
+  std::vector<std::string> scenarios;  ///< "constant", "sine_10hz", "sine_140hz", "setpoint"
+  /// conventional first, then the observers, then their compensated loops
+  std::vector<InferentialLoopResult> loops;
+  double ts = 0.0;
+  Index transient = 0, window = 0;     ///< samples
+  /// The loop named @p name; throws InvalidArgument when there is none.
+  const InferentialLoopResult& loop(const std::string& name) const;
+};
+
+/// Runs the study on @p stage with the observers (discrete designs at the stage's rate) named
+/// @p names. An observer whose design failed gets a loop whose stability message says so.
+InferentialStudy study_inferential_control(const Stage& stage,
+                                           const std::vector<const ObserverDesign*>& observers,
+                                           const std::vector<std::string>& names,
+                                           const InferentialStudyOptions& options = {});
+
+}  // namespace poise

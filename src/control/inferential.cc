@@ -1,0 +1,403 @@
+// The inferential controller, its closed loop on the true plant, stability and the scenario
+// runs (see inferential.h).
+#include "poise/control/inferential.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include <boost/random/normal_distribution.hpp>
+
+#include "poise/core/discretize.h"
+#include "poise/core/error.h"
+#include "poise/core/frf.h"
+#include "poise/core/format.h"
+#include "poise/core/simulate.h"
+#include "poise/validate/validate.h"
+
+namespace poise {
+
+void DofFeedback::validate() const {
+  POISE_THROW_UNLESS(S.rows() == 3 && S.cols() > 0,
+                     "feedback.S: expected 3×ny, got " + shape_string(S.rows(), S.cols()));
+  POISE_THROW_UNLESS(A.cols() == 3 && A.rows() > 0,
+                     "feedback.A: expected nu×3, got " + shape_string(A.rows(), A.cols()));
+  POISE_THROW_UNLESS(poi_row.size() == 3, "feedback.poi_row: expected 3 entries");
+  POISE_THROW_UNLESS(disturbance_row.size() == 3, "feedback.disturbance_row: expected 3 entries");
+  POISE_THROW_UNLESS(ts > 0 && std::isfinite(ts), "feedback.ts: expected > 0");
+  POISE_THROW_UNLESS(controllers.size() == 3, "feedback.controllers: expected 3 (heave, roll, pitch)");
+  for (size_t j = 0; j < 3; ++j) {
+    const StateSpace& c = controllers[j];
+    POISE_THROW_UNLESS(c.num_inputs() == 1 && c.num_outputs() == 1,
+                       "feedback.controllers[" + std::to_string(j) + "]: expected SISO");
+    POISE_THROW_UNLESS(std::abs(c.ts() - ts) <= 1e-12 * ts,
+                       "feedback.controllers[" + std::to_string(j) + "]: expected sample time " +
+                           format_number(ts) + " s, got " + format_number(c.ts()));
+  }
+  require_finite("feedback.S", S);
+  require_finite("feedback.A", A);
+  require_finite("feedback.poi_row", Matrix(poi_row));
+  require_finite("feedback.disturbance_row", Matrix(disturbance_row));
+}
+
+DofFeedback DofFeedback::from_stage(const Stage& stage) {
+  DofFeedback f;
+  f.S = stage.sensor_to_dof();
+  f.A = stage.dof_to_actuator();
+  for (Index j = 0; j < 3; ++j) f.controllers.push_back(stage.dof_controller(j));
+  const PlatePoint p = stage.config().poi;
+  f.poi_row = Vector(3);
+  f.poi_row << 1.0, p.y_m, -p.x_m;
+  const PlatePoint q = stage.config().disturbance;
+  f.disturbance_row = Vector(3);
+  f.disturbance_row << 1.0, q.y_m, -q.x_m;
+  f.computational_delay = stage.config().computational_delay;
+  f.ts = 1.0 / stage.config().fs_hz;
+  return f;
+}
+
+void InferentialOptions::validate() const {
+  POISE_THROW_UNLESS(std::isfinite(blend_hz) && blend_hz >= 0,
+                     "inferential.blend_hz: expected ≥ 0 (0: no low-pass), got " +
+                         format_number(blend_hz));
+  POISE_THROW_UNLESS(std::isfinite(compensation_hz) && compensation_hz >= 0,
+                     "inferential.compensation_hz: expected ≥ 0 (0: no low-pass), got " +
+                         format_number(compensation_hz));
+}
+
+StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* observer,
+                                  const InferentialOptions& opt) {
+  fb.validate();
+  opt.validate();
+  const Index ny = fb.ny(), nu = fb.nu();
+  // The observer's current estimator: state x̂(k−1), inputs [u(k−1); y(k)], outputs ẑ(k), d̂(k).
+  Matrix Ao(0, 0), Bou(0, nu), Boy(0, ny), Coz(1, 0), Cod(1, 0);
+  Matrix Dozu = Matrix::Zero(1, nu), Dozy = Matrix::Zero(1, ny), Dodu = Matrix::Zero(1, nu),
+         Dody = Matrix::Zero(1, ny);
+  if (observer) {
+    POISE_THROW_UNLESS(observer->ok(), "observer: the design failed (" + observer->message + ")");
+    POISE_THROW_UNLESS(observer->ts > 0 && observer->M.size() > 0,
+                       "observer: expected a discrete design");
+    POISE_THROW_UNLESS(std::abs(observer->ts - fb.ts) <= 1e-12 * fb.ts,
+                       "observer: sample time " + format_number(observer->ts) +
+                           " s, the controllers run at " + format_number(fb.ts) + " s");
+    POISE_THROW_UNLESS(observer->nu() == nu && observer->ny() == ny && observer->nz() >= 1 &&
+                           observer->nd() >= 1,
+                       "observer: expects " + std::to_string(observer->nu()) + " inputs and " +
+                           std::to_string(observer->ny()) + " sensors, the loop has " +
+                           std::to_string(nu) + " and " + std::to_string(ny));
+    const StateSpace o = discrete_observer_system(*observer);
+    const Index dz = observer->nz();  // the first d̂ row
+    Ao = o.A();
+    Bou = o.B().leftCols(nu);
+    Boy = o.B().rightCols(ny);
+    Coz = o.C().topRows(1);
+    Cod = o.C().middleRows(dz, 1);
+    Dozu = o.D().topLeftCorner(1, nu);
+    Dozy = o.D().block(0, nu, 1, ny);
+    Dodu = o.D().block(dz, 0, 1, nu);
+    Dody = o.D().block(dz, nu, 1, ny);
+  } else {
+    POISE_THROW_UNLESS(!opt.compensate_disturbance,
+                       "inferential.compensate_disturbance: needs an observer (its d̂)");
+  }
+  const Index no = Ao.rows();
+
+  // The three DOF controllers, block diagonal.
+  Index nc = 0;
+  for (const StateSpace& c : fb.controllers) nc += c.num_states();
+  Matrix Ac = Matrix::Zero(nc, nc), Bc = Matrix::Zero(nc, 3), Cc = Matrix::Zero(3, nc),
+         Dc = Matrix::Zero(3, 3);
+  for (Index j = 0, o = 0; j < 3; ++j) {
+    const StateSpace& c = fb.controllers[static_cast<size_t>(j)];
+    const Index n = c.num_states();
+    Ac.block(o, o, n, n) = c.A();
+    Bc.block(o, j, n, 1) = c.B();
+    Cc.block(j, o, 1, n) = c.C();
+    Dc(j, j) = c.D()(0, 0);
+    o += n;
+  }
+  // The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
+  // or unit gains.
+  const auto low_pass = [&](double f_hz) {
+    if (f_hz <= 0) return StateSpace::gain(Matrix::Identity(1, 1), fb.ts);
+    const double w = 2 * M_PI * f_hz;
+    Matrix A(2, 2), B(2, 1), C(1, 2);
+    A << 0, 1, -w * w, -std::sqrt(2.0) * w;
+    B << 0, 1;
+    C << w * w, 0;
+    return c2d(StateSpace(A, B, C, Matrix::Zero(1, 1)), fb.ts, DiscretizationMethod::kTustin);
+  };
+  const StateSpace F = low_pass(opt.blend_hz), Fd = low_pass(opt.compensation_hz);
+  const Index nf = observer ? F.num_states() : 0;
+  const Index ng = opt.compensate_disturbance ? Fd.num_states() : 0;
+
+  // State ξ = [x̂ (no); x_f (nf); x_g (ng); x_c (nc); u(k−1) (nu); u_c(k−1) (nu, delay only)].
+  const bool delay = fb.computational_delay;
+  const Index io = 0, jf = no, jg = no + nf, ic = jg + ng, ip = ic + nc, id = ip + nu,
+              n = id + (delay ? nu : 0);
+  const Matrix T = fb.poi_row.transpose() * fb.S;  // ẑ_RB = T y
+  // ẑ = Zx ξ + Zy y and d̂ = Hx ξ + Hy y (observer), δ̂ = ẑ − ẑ_RB, the estimated deformation.
+  Matrix Zx = Matrix::Zero(1, n), Hx = Matrix::Zero(1, n);
+  Zx.block(0, io, 1, no) = Coz;
+  Zx.block(0, ip, 1, nu) = Dozu;
+  Hx.block(0, io, 1, no) = Cod;
+  Hx.block(0, ip, 1, nu) = Dodu;
+  const Matrix Zy = observer ? Dozy : T, Hy = Dody;
+  // The heave correction c = F δ̂ = Kx ξ + Ky y; m = S y + e₀ c; e = e₀ r − m.
+  Matrix Kx = Matrix::Zero(1, n), Ky = Matrix::Zero(1, ny);
+  if (observer) {
+    Kx.block(0, jf, 1, nf) = F.C();
+    Kx += F.D()(0, 0) * Zx;
+    Ky = F.D()(0, 0) * (Zy - T);
+  }
+  Vector e0 = Vector::Zero(3);
+  e0(0) = 1.0;
+  const Matrix Ex = -e0 * Kx, Ey = -(fb.S + e0 * Ky);
+  const Vector& Er = e0;
+  // u_c = Ux ξ + Uy y + Ur r_z (with the compensation −G F_d d̂, G = A g_dᵀ).
+  Matrix Sx = Matrix::Zero(nc, n);
+  Sx.block(0, ic, nc, nc).setIdentity();
+  Matrix Ux = fb.A * (Cc * Sx + Dc * Ex);
+  Matrix Uy = fb.A * Dc * Ey;
+  const Matrix Ur = fb.A * Dc * Er;
+  if (opt.compensate_disturbance) {
+    const Vector G = fb.A * fb.disturbance_row;
+    Matrix Gx = Fd.D()(0, 0) * Hx;
+    if (ng) Gx.block(0, jg, 1, ng) += Fd.C();
+    Ux -= G * Gx;
+    Uy -= G * (Fd.D()(0, 0) * Hy);
+  }
+
+  Matrix AK = Matrix::Zero(n, n), BK = Matrix::Zero(n, ny + 1);
+  AK.block(io, io, no, no) = Ao;
+  AK.block(io, ip, no, nu) = Bou;
+  BK.block(io, 0, no, ny) = Boy;
+  if (nf) {
+    // x_f⁺ = A_f x_f + B_f δ̂.
+    AK.block(jf, jf, nf, nf) = F.A();
+    AK.middleRows(jf, nf) += F.B() * Zx;
+    BK.block(jf, 0, nf, ny) = F.B() * (Zy - T);
+  }
+  if (ng) {
+    // x_g⁺ = A_g x_g + B_g d̂.
+    AK.block(jg, jg, ng, ng) = Fd.A();
+    AK.middleRows(jg, ng) += Fd.B() * Hx;
+    BK.block(jg, 0, ng, ny) = Fd.B() * Hy;
+  }
+  AK.middleRows(ic, nc) = Ac * Sx + Bc * Ex;
+  BK.block(ic, 0, nc, ny) = Bc * Ey;
+  BK.block(ic, ny, nc, 1) = Bc * Er;
+  Matrix CK = Matrix::Zero(nu + 1, n), DK = Matrix::Zero(nu + 1, ny + 1);
+  if (delay) {
+    AK.middleRows(id, nu) = Ux;  // u_c(k) becomes u_c(k−1)
+    BK.block(id, 0, nu, ny) = Uy;
+    BK.block(id, ny, nu, 1) = Ur;
+    AK.block(ip, id, nu, nu).setIdentity();  // u(k) = u_c(k−1) becomes u(k−1)
+    CK.block(0, id, nu, nu).setIdentity();
+  } else {
+    AK.middleRows(ip, nu) = Ux;
+    BK.block(ip, 0, nu, ny) = Uy;
+    BK.block(ip, ny, nu, 1) = Ur;
+    CK.topRows(nu) = Ux;
+    DK.block(0, 0, nu, ny) = Uy;
+    DK.block(0, ny, nu, 1) = Ur;
+  }
+  CK.row(nu) = Zx;
+  DK.block(nu, 0, 1, ny) = Zy;
+  std::vector<Channel> in = make_channels("y", ny, "y"), out = make_channels("u", nu, "u");
+  in.push_back({"r_z", "r"});
+  out.push_back({"z_hat", "z_hat"});
+  return StateSpace(AK, BK, CK, DK, fb.ts, in, out);
+}
+
+StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverDesign* observer,
+                                    const InferentialOptions& options) {
+  const StateSpace k = inferential_controller(feedback, observer, options);
+  std::vector<Index> in(static_cast<size_t>(k.num_inputs())), out;
+  for (Index i = 0; i < k.num_inputs(); ++i) in[static_cast<size_t>(i)] = i;
+  out = k.output_indices("u");
+  return k.subsystem(in, out);
+}
+
+StateSpace close_inferential_loop(const StateSpace& P, const StateSpace& K) {
+  POISE_THROW_UNLESS(P.is_discrete() && K.is_discrete() &&
+                         std::abs(P.ts() - K.ts()) <= 1e-12 * K.ts(),
+                     "close_inferential_loop: expected a sampled plant at the controller's sample time");
+  const std::vector<Index> pu = P.input_indices("u"), pd = P.input_indices("d"),
+                           py = P.output_indices("y"), pz = P.output_indices("z");
+  const std::vector<Index> ky = K.input_indices("y"), kr = K.input_indices("r"),
+                           ku = K.output_indices("u"), kz = K.output_indices("z_hat");
+  const Index nu = static_cast<Index>(pu.size()), ny = static_cast<Index>(py.size()),
+              nd = static_cast<Index>(pd.size()), nz = static_cast<Index>(pz.size());
+  POISE_THROW_UNLESS(nu > 0 && ny > 0 && nz > 0 && nd > 0,
+                     "plant: expected input groups u, d and output groups y, z");
+  POISE_THROW_UNLESS(static_cast<Index>(ky.size()) == ny && static_cast<Index>(ku.size()) == nu &&
+                         kr.size() == 1 && kz.size() == 1,
+                     "controller: expected inputs y (" + std::to_string(ny) + ") and r_z, outputs u (" +
+                         std::to_string(nu) + ") and z_hat");
+  POISE_THROW_UNLESS(P.D().cwiseAbs().maxCoeff() == 0.0,
+                     "plant: expected no feedthrough (a sampled plant with a zero-order hold)");
+  const auto cols = [](const Matrix& M, const std::vector<Index>& idx) {
+    Matrix R(M.rows(), static_cast<Index>(idx.size()));
+    for (size_t i = 0; i < idx.size(); ++i) R.col(static_cast<Index>(i)) = M.col(idx[i]);
+    return R;
+  };
+  const auto rows = [](const Matrix& M, const std::vector<Index>& idx) {
+    Matrix R(static_cast<Index>(idx.size()), M.cols());
+    for (size_t i = 0; i < idx.size(); ++i) R.row(static_cast<Index>(i)) = M.row(idx[i]);
+    return R;
+  };
+  const Matrix Ap = P.A(), Bu = cols(P.B(), pu), Bd = cols(P.B(), pd), Cy = rows(P.C(), py),
+               Cz = rows(P.C(), pz);
+  const Matrix AK = K.A(), BKy = cols(K.B(), ky), BKr = cols(K.B(), kr);
+  const Matrix CKu = rows(K.C(), ku), CKz = rows(K.C(), kz);
+  const Matrix DK = K.D();
+  const Matrix DKuy = rows(cols(DK, ky), ku), DKur = rows(cols(DK, kr), ku),
+               DKzy = rows(cols(DK, ky), kz), DKzr = rows(cols(DK, kr), kz);
+  const Index np = Ap.rows(), nk = AK.rows(), n = np + nk, nw = nd + 1 + ny;
+  Matrix A(n, n), B = Matrix::Zero(n, nw);
+  A << Ap + Bu * DKuy * Cy, Bu * CKu, BKy * Cy, AK;
+  B.block(0, 0, np, nd) = Bd;
+  B.block(0, nd, np, 1) = Bu * DKur;
+  B.block(0, nd + 1, np, ny) = Bu * DKuy;
+  B.block(np, nd, nk, 1) = BKr;
+  B.block(np, nd + 1, nk, ny) = BKy;
+  const Index no = nz + 1 + nu + ny;
+  Matrix C = Matrix::Zero(no, n), D = Matrix::Zero(no, nw);
+  C.block(0, 0, nz, np) = Cz;
+  C.block(nz, 0, 1, np) = DKzy * Cy;
+  C.block(nz, np, 1, nk) = CKz;
+  D.block(nz, nd, 1, 1) = DKzr;
+  D.block(nz, nd + 1, 1, ny) = DKzy;
+  C.block(nz + 1, 0, nu, np) = DKuy * Cy;
+  C.block(nz + 1, np, nu, nk) = CKu;
+  D.block(nz + 1, nd, nu, 1) = DKur;
+  D.block(nz + 1, nd + 1, nu, ny) = DKuy;
+  C.block(nz + 1 + nu, 0, ny, np) = Cy;
+  D.block(nz + 1 + nu, nd + 1, ny, ny).setIdentity();
+  std::vector<Channel> in = make_channels("d", nd, "d");
+  in.push_back({"r_z", "r"});
+  for (const Channel& c : make_channels("n", ny, "n")) in.push_back(c);
+  std::vector<Channel> out = make_channels("z", nz, "z");
+  out.push_back({"z_hat", "z_hat"});
+  for (const Channel& c : make_channels("u", nu, "u")) out.push_back(c);
+  for (const Channel& c : make_channels("y", ny, "y")) out.push_back(c);
+  return StateSpace(A, B, C, D, K.ts(), in, out);
+}
+
+Vector margin_grid(double ts, const Vector& modes_hz, const Vector& damping, Index points) {
+  POISE_THROW_UNLESS(ts > 0 && points >= 2, "margin_grid: expected ts > 0 and ≥ 2 points");
+  POISE_THROW_UNLESS(damping.size() == modes_hz.size(),
+                     "margin_grid: expected one damping ratio per mode");
+  const double f_max = 0.499 / ts;
+  std::vector<double> f;
+  const Vector base = logspace_hz(0.1, f_max, points);
+  f.assign(base.data(), base.data() + base.size());
+  for (Index i = 0; i < modes_hz.size(); ++i) {
+    const double zeta = std::max(damping(i), 1e-4);
+    for (int k = -3; k <= 3; ++k) {
+      const double fk = modes_hz(i) * (1.0 + k * zeta);
+      if (fk > 0.1 && fk < f_max) f.push_back(fk);
+    }
+  }
+  std::sort(f.begin(), f.end());
+  return Eigen::Map<const Vector>(f.data(), static_cast<Index>(f.size()));
+}
+
+LoopStability loop_stability(const StateSpace& P, const StateSpace& K, const Vector& freq_hz) {
+  const StateSpace cl = close_inferential_loop(P, K);
+  LoopStability s;
+  const CVector ev = cl.A().eigenvalues();
+  Index worst = 0;
+  for (Index i = 1; i < ev.size(); ++i)
+    if (std::abs(ev(i)) > std::abs(ev(worst))) worst = i;
+  s.max_abs_pole = ev.size() ? std::abs(ev(worst)) : 0.0;
+  s.max_abs_pole_hz = ev.size() ? std::abs(std::arg(ev(worst))) / (2 * M_PI * K.ts()) : 0.0;
+  s.stable = s.max_abs_pole < 1.0;
+  if (!s.stable)
+    s.message = "unstable on the true plant: a closed-loop pole at |λ| = " +
+                format_number(s.max_abs_pole) + " (" + format_number(s.max_abs_pole_hz) + " Hz)";
+  // L = −K_yu P_uy at the plant input.
+  const StateSpace Puy = P.select("u", "y");
+  const StateSpace Kyu = K.select("y", "u");
+  const FrfData gp = frequency_response(Puy, freq_hz), gk = frequency_response(Kyu, freq_hz);
+  const Index nu = Puy.num_inputs();
+  s.freq_hz = freq_hz;
+  s.sensitivity_max.resize(freq_hz.size());
+  s.modulus_margin = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < freq_hz.size(); ++k) {
+    const CMatrix IL = CMatrix::Identity(nu, nu) - gk.at(k) * gp.at(k);
+    const Vector sv = Eigen::JacobiSVD<CMatrix>(IL).singularValues();
+    const double smin = sv(sv.size() - 1);
+    s.sensitivity_max(k) = smin > 0 ? 1.0 / smin : std::numeric_limits<double>::infinity();
+    if (smin < s.modulus_margin) {
+      s.modulus_margin = smin;
+      s.modulus_margin_hz = freq_hz(k);
+    }
+  }
+  return s;
+}
+
+double third_order_move(double h, double start_s, double duration_s, double t_s) {
+  const double T = duration_s, tau = t_s - start_s;
+  if (h == 0.0 || tau <= 0.0) return 0.0;
+  if (tau >= T) return h;
+  const double J = 32.0 * h / (T * T * T);
+  // The first half; the second mirrors it: p(T − τ) = h − p(τ).
+  const auto first_half = [&](double s) {
+    if (s <= T / 4) return J * s * s * s / 6.0;
+    const double u = s - T / 4, p1 = J * T * T * T / 384.0, v1 = J * T * T / 32.0;
+    return p1 + v1 * u + J * (T * u * u / 8.0 - u * u * u / 6.0);
+  };
+  return tau <= T / 2 ? first_half(tau) : h - first_half(T - tau);
+}
+
+InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario& sc, Index N,
+                               double sigma, std::uint64_t seed, Index transient, Index window) {
+  POISE_THROW_UNLESS(loop.is_discrete(), sc.name + ": expected a sampled closed loop");
+  POISE_THROW_UNLESS(N > 0 && transient >= 0 && window >= 1 && transient + window <= N,
+                     sc.name + ": expected 0 ≤ transient, 1 ≤ window, transient + window ≤ " +
+                         "num_samples");
+  POISE_THROW_UNLESS(std::isfinite(sigma) && sigma >= 0, sc.name + ": sensor noise: expected ≥ 0");
+  POISE_THROW_UNLESS(sc.move_height_m == 0.0 || (std::isfinite(sc.move_height_m) &&
+                                                 sc.move_duration_s > 0 && sc.move_start_s >= 0),
+                     sc.name + ": a setpoint move needs a finite height, duration > 0, start ≥ 0");
+  const std::vector<Index> d = loop.input_indices("d"), r = loop.input_indices("r"),
+                           n = loop.input_indices("n");
+  const std::vector<Index> z = loop.output_indices("z"), zh = loop.output_indices("z_hat");
+  POISE_THROW_UNLESS(d.size() >= 1 && r.size() == 1 && z.size() >= 1 && zh.size() == 1,
+                     sc.name + ": expected a loop from close_inferential_loop");
+  const double ts = loop.ts();
+  Matrix W = Matrix::Zero(N, loop.num_inputs());
+  std::mt19937_64 gen(seed);
+  boost::random::normal_distribution<double> normal(0.0, 1.0);
+  const DisturbanceSignal& ds = sc.disturbance;
+  const double rw_step = std::sqrt(ds.random_walk_intensity * ts);
+  double walk = 0.0;
+  Vector setpoint(N);
+  for (Index k = 0; k < N; ++k) {
+    const double t = static_cast<double>(k) * ts;
+    double dk = ds.constant_n + walk;
+    for (const Sinusoid& s : ds.sines)
+      dk += s.amplitude_n * std::sin(2.0 * M_PI * s.freq_hz * t + s.phase_rad);
+    W(k, d[0]) = dk;
+    if (rw_step > 0) walk += rw_step * normal(gen);
+    setpoint(k) = third_order_move(sc.move_height_m, sc.move_start_s, sc.move_duration_s, t);
+    W(k, r[0]) = setpoint(k);
+    if (sigma > 0)
+      for (Index i : n) W(k, i) = sigma * normal(gen);
+  }
+  const Matrix Y = lsim(loop, W);
+  InferentialRun run;
+  run.setpoint = setpoint;
+  run.z_error = Y.col(z[0]) - setpoint;
+  run.z_hat_error = Y.col(z[0]) - Y.col(zh[0]);
+  const Index keep = N - transient;
+  const Vector e = run.z_error.tail(keep);
+  run.rms_z = std::sqrt(e.squaredNorm() / static_cast<double>(keep));
+  run.max_abs_ma = moving_stats(e, window).ma.cwiseAbs().maxCoeff();
+  return run;
+}
+
+}  // namespace poise

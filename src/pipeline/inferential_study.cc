@@ -1,0 +1,92 @@
+// The inferential-control study on the virtual stage (see inferential_study.h).
+#include "poise/pipeline/inferential_study.h"
+
+#include <cmath>
+
+#include "poise/core/discretize.h"
+#include "poise/core/error.h"
+
+namespace poise {
+
+void InferentialStudyOptions::validate() const {
+  POISE_THROW_UNLESS(std::isfinite(disturbance_n), "inferential.disturbance_n: expected finite");
+  POISE_THROW_UNLESS(run_s > 0 && transient_s >= 0 && window_s > 0 &&
+                         transient_s + window_s < run_s,
+                     "inferential: expected run_s > transient_s + window_s, window_s > 0");
+  POISE_THROW_UNLESS(std::isfinite(sensor_noise_m) && sensor_noise_m >= 0,
+                     "inferential.sensor_noise_m: expected ≥ 0");
+  POISE_THROW_UNLESS(std::isfinite(move_height_m) && move_duration_s > 0 &&
+                         transient_s + move_duration_s < run_s,
+                     "inferential: expected a finite move height and 0 < move_duration_s < "
+                     "run_s − transient_s");
+  POISE_THROW_UNLESS(margin_points >= 2, "inferential.margin_points: expected ≥ 2");
+}
+
+const InferentialLoopResult& InferentialStudy::loop(const std::string& name) const {
+  for (const InferentialLoopResult& l : loops)
+    if (l.name == name) return l;
+  throw InvalidArgument("inferential study: no loop named '" + name + "'");
+}
+
+InferentialStudy study_inferential_control(const Stage& stage,
+                                           const std::vector<const ObserverDesign*>& observers,
+                                           const std::vector<std::string>& names,
+                                           const InferentialStudyOptions& o) {
+  o.validate();
+  o.loop.validate();
+  o.compensated.validate();
+  POISE_THROW_UNLESS(observers.size() == names.size(),
+                     "inferential study: expected one name per observer");
+  const double fs = stage.config().fs_hz, ts = 1.0 / fs;
+  InferentialStudy st;
+  st.ts = ts;
+  const Index N = static_cast<Index>(std::llround(o.run_s * fs));
+  st.transient = static_cast<Index>(std::llround(o.transient_s * fs));
+  st.window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * fs)));
+
+  std::vector<InferentialScenario> sc(4);
+  sc[0].name = "constant";
+  sc[0].disturbance.constant_n = o.disturbance_n;
+  sc[1].name = "sine_10hz";
+  sc[1].disturbance.sines.push_back({o.disturbance_n, 10.0, 0.0});
+  sc[2].name = "sine_140hz";
+  sc[2].disturbance.sines.push_back({o.disturbance_n, 140.0, 0.0});
+  sc[3].name = "setpoint";
+  sc[3].move_height_m = o.move_height_m;
+  sc[3].move_start_s = o.transient_s;
+  sc[3].move_duration_s = o.move_duration_s;
+  for (const auto& s : sc) st.scenarios.push_back(s.name);
+
+  const StateSpace P = c2d(stage.standard_plant().system(), ts);
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const Vector grid = margin_grid(ts, stage.modes_hz(),
+                                  stage.damping().tail(stage.num_flexible_modes()),
+                                  o.margin_points);
+  const auto add = [&](const std::string& name, const ObserverDesign* obs,
+                       const InferentialOptions& variant) {
+    InferentialLoopResult l;
+    l.name = name;
+    if (obs && !obs->ok()) {
+      l.stability.message = "the observer design failed: " + obs->message;
+      st.loops.push_back(std::move(l));
+      return;
+    }
+    l.controller = inferential_controller(fb, obs, variant);
+    l.stability = loop_stability(P, l.controller, grid);
+    if (l.stability.stable) {
+      const StateSpace cl = close_inferential_loop(P, l.controller);
+      for (const InferentialScenario& s : sc)
+        l.runs.push_back(
+            run_inferential(cl, s, N, o.sensor_noise_m, o.seed, st.transient, st.window));
+    }
+    st.loops.push_back(std::move(l));
+  };
+  add("conventional", nullptr, {});
+  for (size_t i = 0; i < observers.size(); ++i) add(names[i], observers[i], o.loop);
+  if (o.with_compensation)
+    for (size_t i = 0; i < observers.size(); ++i)
+      add(names[i] + "_dob", observers[i], o.compensated);
+  return st;
+}
+
+}  // namespace poise
