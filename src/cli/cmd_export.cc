@@ -3,7 +3,12 @@
 #include <iostream>
 
 #include "command.h"
+#include "poise/control/inferential.h"
+#include "poise/core/discretize.h"
+#include "poise/core/format.h"
 #include "poise/core/error.h"
+#include "poise/io/config.h"
+#include "poise/io/controller_file.h"
 #include "poise/io/export_c.h"
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
@@ -12,8 +17,46 @@ namespace poise::cli {
 namespace {
 
 struct Args {
-  std::string observer, model, frf, out, c_header, prefix;
+  std::string observer, model, frf, out, c_header, prefix, config;
+  bool inferential = false;
+  double blend_hz = 20.0, compensate_hz = 0.0;
 };
+
+// The inferential controller of an observer on the configured stage's loop, checked on the
+// stage's true plant first: a controller that destabilizes it is refused.
+void export_inferential(const Args& a, const GlobalOptions& global, const std::string& target) {
+  InferentialOptions opt;
+  opt.blend_hz = a.blend_hz;
+  opt.compensate_disturbance = a.compensate_hz > 0;
+  opt.compensation_hz = a.compensate_hz;
+  opt.validate();
+  const LoadedObserver o = load_observer(a.observer);
+  const StageConfig config =
+      a.config.empty() ? default_stage_config() : config_from_file(a.config).stage;
+  progress(global, "building the stage's loop");
+  const Stage stage(config);
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const StateSpace k = inferential_controller(fb, &o.design, opt);
+  const LoopStability s = loop_stability(
+      c2d(stage.standard_plant().system(), fb.ts), k,
+      margin_grid(fb.ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes())));
+  if (!s.stable)
+    throw InvalidArgument(a.observer + ": the inferential loop is " + s.message +
+                          "; try a lower --blend-hz or no --compensate-hz");
+  progress(global, "the loop on the stage's true plant: stable, largest |pole| " +
+                       format_number(s.max_abs_pole) + ", modulus margin " +
+                       format_number(s.modulus_margin, 3) + " at " +
+                       format_number(s.modulus_margin_hz, 4) + " Hz");
+  ControllerInfo info;
+  info.observer = a.observer;
+  info.options = opt;
+  info.stability = s;
+  const StateSpace ku = inferential_controller_u(fb, &o.design, opt);
+  if (!a.c_header.empty() && !a.prefix.empty())
+    write_controller_c_header(ku, target, a.prefix);
+  else
+    save_controller(target, ku, info);
+}
 
 void run(const Args& a, const GlobalOptions& global) {
   const int sources = !a.observer.empty() + !a.model.empty() + !a.frf.empty();
@@ -27,7 +70,12 @@ void run(const Args& a, const GlobalOptions& global) {
   const std::string target = a.out.empty() ? a.c_header : a.out;
   const std::string source = a.observer + a.model + a.frf;
   if (same(source, target)) throw UsageError(target + ": would overwrite the input");
-  if (!a.c_header.empty()) {
+  if (a.inferential) {
+    if (a.observer.empty()) throw UsageError("--inferential: give the observer (--observer FILE)");
+    export_inferential(a, global, target);
+  } else if (!a.config.empty()) {
+    throw UsageError("--config: only with --inferential");
+  } else if (!a.c_header.empty()) {
     if (a.observer.empty()) throw UsageError("--c: only an observer (--observer FILE) has a C form");
     const LoadedObserver o = load_observer(a.observer);
     if (a.prefix.empty()) save_observer(a.c_header, o.design, o.channels);
@@ -54,7 +102,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--model", a->model, "Model from `poise fit` (.json or .mat)");
   cmd->add_option("--frf", a->frf, "FRF from `poise frf` (.json or .mat)");
   cmd->add_option("-o,--out", a->out, "Output file, format by extension: .mat or .json");
-  cmd->add_option("--c", a->c_header, "Output C header (observers only)");
+  cmd->add_option("--c", a->c_header, "Output C header (observers and --inferential)");
+  cmd->add_flag("--inferential", a->inferential,
+                "Export the inferential controller built from --observer and the stage's loop: "
+                "one discrete system, inputs [y; r_z], output u (docs/method.md §9)");
+  cmd->add_option("--config", a->config, "Stage configuration (TOML) of --inferential; default: built-in stage");
+  cmd->add_option("--blend-hz", a->blend_hz, "--inferential: corner of the low-pass on ẑ − ẑ_RB (Hz; 0: none)")
+      ->capture_default_str();
+  cmd->add_option("--compensate-hz", a->compensate_hz,
+                  "--inferential: also cancel d̂, low-passed at this corner (Hz; 0: off)")
+      ->capture_default_str();
   cmd->add_option("--prefix", a->prefix,
                   "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
   cmd->footer(
@@ -64,6 +121,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "     void observer_step(double state[], const double u_prev[], const double y[],\n"
       "                        double z_hat[], double d_hat[]);\n"
       "  poise export --observer observer_p2.json --out observer_p2.mat   # ss(A, B, C, D, Ts)\n"
+      "  poise export --observer observer_p2.json --inferential --c controller.h\n"
+      "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u */);\n"
+      "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
       "  poise export --model p2.json --out p2.mat\n"
       "  poise export --frf frf.json --out frf.mat");
   cmd->callback([a, &global]() { run(*a, global); });

@@ -6,8 +6,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
+#include "poise/control/inferential.h"
 #include "poise/core/error.h"
+#include "poise/core/simulate.h"
+#include "poise/io/controller_file.h"
+#include "poise/stage/stage.h"
 #include "../observer/test_plant.h"
 #include "test_util.h"
 
@@ -82,6 +87,106 @@ TEST(ExportC, RefusesBadPrefixAndContinuousDesign) {
   EXPECT_THROW(observer_c_header(c), InvalidArgument);
   EXPECT_NE(observer_c_header(d, "stage_obs").find("static void stage_obs_step("), std::string::npos);
   EXPECT_NE(observer_c_header(d, "stage_obs").find("#define STAGE_OBS_N 7"), std::string::npos);
+}
+
+// The inferential controller of the default stage with an observer on its first flexible mode,
+// blended and with the d̂ compensation, so that every block of K is exercised.
+StateSpace stage_inferential_controller() {
+  const Stage stage(default_stage_config());
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  ObserverTuning t;
+  t.r = 1e-21;
+  const ObserverDesign o = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, fb.ts);
+  return inferential_controller_u(
+      fb, &o, {.blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0});
+}
+
+TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
+  const fs::path dir = test::scratch_dir("export_controller");
+  const StateSpace k = stage_inferential_controller();
+  write_controller_c_header(k, dir / "controller.h");
+  const Index N = 2000, ni = k.num_inputs();
+  // Sensor readings of a few nm to µm and a setpoint ramp, as the loop sees them.
+  Matrix in(N, ni);
+  std::mt19937_64 gen(5);
+  std::normal_distribution<double> normal(0.0, 1e-7);
+  for (Index i = 0; i < N; ++i) {
+    for (Index j = 0; j + 1 < ni; ++j) in(i, j) = normal(gen) + 1e-6 * std::sin(0.01 * i + j);
+    in(i, ni - 1) = 1e-9 * i;
+  }
+  {
+    std::ofstream f(dir / "in.txt");
+    f.precision(17);
+    for (Index i = 0; i < N; ++i) {
+      for (Index j = 0; j < ni; ++j) f << in(i, j) << " ";
+      f << "\n";
+    }
+  }
+  {
+    std::ofstream c(dir / "driver.c");
+    c << "#include <stdio.h>\n#include \"controller.h\"\n"
+         "int main(void) {\n"
+         "  double x[POISE_CONTROLLER_N] = {0}, in[POISE_CONTROLLER_NIN], out[POISE_CONTROLLER_NOUT];\n"
+         "  int i;\n"
+         "  for (;;) {\n"
+         "    for (i = 0; i < POISE_CONTROLLER_NIN; ++i) if (scanf(\"%lf\", &in[i]) != 1) return 0;\n"
+         "    poise_controller_step(x, in, out);\n"
+         "    for (i = 0; i < POISE_CONTROLLER_NOUT; ++i) printf(\"%.17g \", out[i]);\n"
+         "    printf(\"\\n\");\n"
+         "  }\n"
+         "}\n";
+  }
+  const std::string d_ = dir.string();
+  const std::string build = "cc -std=c89 -pedantic -Wall -Wextra -Werror -O2 -o '" + d_ +
+                            "/driver' '" + d_ + "/driver.c'";
+  ASSERT_EQ(std::system(build.c_str()), 0) << build;
+  const std::string run = "'" + d_ + "/driver' < '" + d_ + "/in.txt' > '" + d_ + "/out.txt'";
+  ASSERT_EQ(std::system(run.c_str()), 0) << run;
+  const Matrix ref = lsim(k, in);
+  std::ifstream out(dir / "out.txt");
+  Matrix got(N, k.num_outputs());
+  for (Index i = 0; i < got.size(); ++i) {
+    double v;
+    ASSERT_TRUE(out >> v) << "C driver output ended at entry " << i;
+    got(i / got.cols(), i % got.cols()) = v;
+  }
+  for (Index c = 0; c < ref.cols(); ++c) {
+    const double scale = ref.col(c).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE((got.col(c) - ref.col(c)).cwiseAbs().maxCoeff(), 1e-10 * scale) << "output " << c;
+  }
+}
+
+TEST(ControllerFile, JsonAndMatRoundTripAndRefusals) {
+  const fs::path dir = test::scratch_dir("controller_file");
+  const StateSpace k = stage_inferential_controller();
+  ControllerInfo info;
+  info.observer = "observer.json";
+  for (const char* name : {"k.json", "k.mat"}) {
+    save_controller(dir / name, k, info);
+    const StateSpace back = load_controller(dir / name);
+    EXPECT_EQ(back.A(), k.A()) << name;
+    EXPECT_EQ(back.B(), k.B()) << name;
+    EXPECT_EQ(back.C(), k.C()) << name;
+    EXPECT_EQ(back.D(), k.D()) << name;
+    EXPECT_EQ(back.ts(), k.ts()) << name;
+    EXPECT_EQ(back.inputs(), k.inputs()) << name;
+    EXPECT_EQ(back.outputs(), k.outputs()) << name;
+  }
+  EXPECT_THROW(save_controller(dir / "k.txt", k, info), InvalidArgument);
+  EXPECT_FALSE(fs::exists(dir / "k.txt"));
+  EXPECT_THROW(save_controller(dir / "c.json", StateSpace::gain(Matrix::Ones(1, 1)), info),
+               InvalidArgument);
+  {
+    std::ofstream f(dir / "bad.json");
+    f << "{\"format\": \"poise.controller\", \"A\": [[1]]}";
+  }
+  try {
+    load_controller(dir / "bad.json");
+    FAIL() << "expected a refusal";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

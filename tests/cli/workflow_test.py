@@ -140,6 +140,22 @@ def main():
         check(c.returncode == 0, f"observer.h compiles: {c.stderr}")
         if c.returncode == 0:
             check(subprocess.run([os.path.join(out, "use")]).returncode == 0, "zero in, zero out")
+    # The inferential controller: one discrete system [y; r_z] → u, checked on the stage first.
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--out", "controller.json")
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--out", "controller.mat")
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--c", "controller.h")
+    k = json.load(open(os.path.join(out, "controller.json")))
+    check(k["format"] == "poise.controller" and [c["group"] for c in k["inputs"]] == ["y"] * 4 + ["r"]
+          and [c["group"] for c in k["outputs"]] == ["u"] * 4, f"controller channels: {k['inputs']}")
+    check(k["info"]["stability"]["stable"] and k["info"]["stability"]["modulus_margin"] > 0.4,
+          f"the exported loop is stable with margin: {k['info']['stability']}")
+    if cc is not None:
+        with open(os.path.join(out, "use_k.c"), "w") as f:
+            f.write('#include "controller.h"\nint main(void) { double x[CONTROLLER_N] = {0}, in[CONTROLLER_NIN] = {0},'
+                    ' u[CONTROLLER_NOUT];\n  controller_step(x, in, u);\n  return u[0] == 0.0 ? 0 : 1; }\n')
+        c = subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-o", "use_k", "use_k.c"], cwd=out, capture_output=True, text=True)
+        check(c.returncode == 0 and subprocess.run([os.path.join(out, "use_k")]).returncode == 0,
+              f"controller.h compiles, zero in, zero out: {c.stderr}")
     p2 = json.load(open(os.path.join(out, "p2.json")))
     check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")
 
@@ -158,6 +174,10 @@ def main():
     refused(["export", "--observer", bad_obs, "--c", "bad.h"], "'M'", ["bad.h"])
     refused(["export", "--model", "p1.json", "--c", "p1.h"], "--c", ["p1.h"])
     refused(["export", "--model", "p1.json", "--out", "p1.json"], "overwrite")
+    refused(["export", "--model", "p1.json", "--inferential", "--out", "k.json"], "--inferential", ["k.json"])
+    refused(["export", "--observer", "observer_p1.json", "--config", "x.toml", "--out", "k.mat"], "--config", ["k.mat"])
+    refused(["export", "--observer", "observer_p2.mat", "--inferential", "--blend-hz", "-3", "--out", "k.json"],
+            "blend_hz", ["k.json"])
     with open(os.path.join(out, "bad.toml"), "w") as f:
         f.write("[observer]\nq = 1\nr_points = 5\nrr = 3\n")
     refused(["config", "--check", "bad.toml"], "observer.rr")

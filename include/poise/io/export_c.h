@@ -34,4 +34,16 @@ std::string observer_c_header(const ObserverDesign& design,
 void write_observer_c_header(const ObserverDesign& design, const std::filesystem::path& path,
                              const std::string& prefix = "poise_observer");
 
+/// A discrete controller (e.g. inferential_controller_u: inputs [y; r_z], outputs u) as a C
+/// header with one function
+///     void <prefix>_step(double state[N], const double in[NIN], double out[NOUT]);
+/// that computes out = C x + D in, then x ← A x + B in (dense, row-major arrays). Macros
+/// <PREFIX>_N, _NIN, _NOUT and _TS; the channel names are listed in the header's comment.
+/// Throws InvalidArgument for a continuous system or a prefix that is not a C identifier.
+std::string controller_c_header(const StateSpace& controller,
+                                const std::string& prefix = "poise_controller");
+/// Writes controller_c_header(@p controller, @p prefix) to @p path atomically.
+void write_controller_c_header(const StateSpace& controller, const std::filesystem::path& path,
+                               const std::string& prefix = "poise_controller");
+
 }  // namespace poise

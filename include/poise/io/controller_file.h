@@ -1,0 +1,42 @@
+/// @file
+/// Discrete controllers as files (`poise export --inferential`): the inferential controller of
+/// poise/control/inferential.h as one system, inputs [y; r_z], output u, for a real-time
+/// target.
+///
+/// JSON ("format": "poise.controller", version 1): ts, A, B, C, D (row arrays), inputs and
+/// outputs ({name, group}), and "info" (kind, observer, blend_hz, compensate_disturbance,
+/// compensation_hz, and the loop's stability on the virtual stage when it was checked:
+/// stable, max_abs_pole, modulus_margin, modulus_margin_hz).
+/// MAT: A, B, C, D, Ts (MATLAB's ss(A, B, C, D, Ts)), input_names, input_groups, output_names,
+/// output_groups, and the info fields as variables of the same names.
+/// .h: the C header of controller_c_header (poise/io/export_c.h).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "poise/control/inferential.h"
+#include "poise/core/state_space.h"
+#include "poise/io/records.h"
+
+namespace poise {
+
+/// What a controller file records about the controller besides its matrices.
+struct ControllerInfo {
+  std::string kind = "inferential";  ///< "inferential" or "conventional"
+  std::string observer;              ///< the observer file it was built from (may be empty)
+  InferentialOptions options;
+  std::optional<LoopStability> stability;  ///< on the virtual stage, when checked
+};
+
+/// Writes @p controller (discrete) by extension: .json, .mat or .h; whole or not at all.
+/// Throws InvalidArgument for another extension or a continuous system.
+void save_controller(const std::filesystem::path& path, const StateSpace& controller,
+                     const ControllerInfo& info);
+
+/// Reads a controller written by save_controller (.json or .mat). Throws InvalidArgument
+/// naming the file and the field.
+StateSpace load_controller(const std::filesystem::path& path);
+
+}  // namespace poise
