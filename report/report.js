@@ -7,8 +7,11 @@
 (function () {
   "use strict";
 
-  var COLORS = { meas: "#222222", rb: "#8c6bb1", P1: "#e07b00", P2: "#1a9a7a", d: "#222222" };
-  var NAMES = { rb: "ẑ_RB (rigid body)", P1: "observer P1", P2: "observer P2" };
+  var COLORS = { meas: "#222222", rb: "#8c6bb1", P1: "#e07b00", P2: "#1a9a7a", d: "#222222",
+                 conventional: "#8c6bb1", P1_dob: "#b35806", P2_dob: "#0b5d4a" };
+  var NAMES = { rb: "ẑ_RB (rigid body)", P1: "observer P1", P2: "observer P2",
+                conventional: "conventional loop (on y)", P1_dob: "on ẑ of P1 + d̂ compensation",
+                P2_dob: "on ẑ of P2 + d̂ compensation" };
   var PALETTE = ["#d62728", "#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
   // The estimators (or models) present in an object keyed by name: ẑ_RB first (when wanted),
   // then P1 and P2, then any others in their order; array-valued bookkeeping keys are skipped.
@@ -684,6 +687,68 @@
     table(s, ["run · estimator"].concat(keys.map(function (k) { return METRIC_LABELS[k] || k; })), rows);
   }
 
+  // Inferential control: the loop closed on ẑ against the conventional one (docs/method.md §9).
+  function loopName(k) { return k === "P1" || k === "P2" ? "on ẑ of " + k : nameOf(k); }
+  function inferentialSection(D) {
+    var I = D.inferential_control;
+    if (!isObj(I)) return;  // reports of recorded data have no loop to close
+    var s = section("inferential", "Inferential control: the loop closed on ẑ");
+    explain(s, "The heave controller acts on the estimated POI height instead of the sensors' rigid-body heave: its coordinate becomes " +
+               "(S y)<sub>heave</sub> + F·(ẑ − ẑ<sub>RB</sub>), the estimated local deformation at the POI added through a low-pass F, so that " +
+               "the three controlled coordinates still span the rigid body and hold ẑ at its setpoint. Roll and pitch stay on the sensors, and the " +
+               "controllers keep their tuning. Each loop is checked on the true plant (all modes): its closed-loop poles and its modulus margin, " +
+               "the smallest distance of the MIMO loop to −1. The “d̂ compensation” loops also cancel the estimated hood force.");
+    var L = I.loops || {}, names = Object.keys(L);
+    var order = ["conventional", "P1", "P2"].filter(function (k) { return names.indexOf(k) >= 0; });
+    names.forEach(function (k) { if (order.indexOf(k) < 0) order.push(k); });
+    var runs = isObj(I.metrics) ? I.metrics : {}, cases = Object.keys(runs);
+    var rows = order.map(function (k) {
+      var l = L[k] || {};
+      return [loopName(k), l.stable ? "yes" : "NO" + (l.message ? " (" + l.message + ")" : ""), fmt(l.max_abs_pole),
+              fmt(l.modulus_margin) + (positive(l.modulus_margin_hz) ? " at " + fmt(l.modulus_margin_hz) + " Hz" : "")]
+        .concat(cases.map(function (c) { var r = (runs[c] || {})[k]; return isObj(r) && r.rms_z !== null ? fmt(r.rms_z) : "–"; }));
+    });
+    table(s, ["loop", "stable", "max |pole|", "modulus margin"].concat(cases.map(function (c) { return "RMS z − r_z, " + pretty(c) + " (m)"; })), rows);
+    order.forEach(function (k) { if (L[k] && L[k].stable === false) warn(s, loopName(k) + " is unstable on the true plant and was not run."); });
+
+    var S = I.sensitivity;
+    if (isObj(S) && Array.isArray(S.freq_hz)) {
+      s.appendChild(el("h3", { text: "Sensitivity at the plant input" }));
+      explain(s, "σ<sub>max</sub> of (I + L)<sup>−1</sup>: its peak is 1/(modulus margin). The dotted line is a margin of 0.4.");
+      var tr = [];
+      order.forEach(function (k) {
+        if (Array.isArray(S[k])) tr.push({ x: S.freq_hz, y: S[k], mode: "lines", line: { color: colorOf(k), width: 1.5 }, name: loopName(k) });
+      });
+      tr.push({ x: [S.freq_hz[0], S.freq_hz[S.freq_hz.length - 1]], y: [2.5, 2.5], mode: "lines",
+                line: { color: "#5a6373", width: 1.2, dash: "dot" }, name: "margin 0.4" });
+      plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("σ_max((I + L)⁻¹)", "log"),
+                               legend: { orientation: "h", x: 0, y: -0.22 }, margin: { l: 72, r: 16, t: 16, b: 96 } }), 420);
+    }
+    var R = I.runs;
+    if (isObj(R)) Object.keys(R).forEach(function (c) {
+      var r = R[c];
+      if (!isObj(r) || !isObj(r.z_error)) return;
+      s.appendChild(el("h3", { text: "True POI error: " + pretty(c) }));
+      var tr = [];
+      order.forEach(function (k) {
+        if (Array.isArray(r.z_error[k])) tr.push({ x: r.t, y: r.z_error[k], mode: "lines", line: { color: colorOf(k), width: 1.3 }, name: loopName(k) });
+      });
+      if (Array.isArray(r.setpoint) && r.setpoint.some(function (v) { return v !== 0; }))
+        tr.push({ x: r.t, y: r.setpoint, yaxis: "y2", mode: "lines", line: { color: COLORS.d, width: 1.5, dash: "dash" }, name: "setpoint r_z" });
+      // The y range of the errors after the transient (shaded), where the metrics are taken.
+      var lo = Infinity, hi = -Infinity, t0 = typeof I.transient_s === "number" ? I.transient_s : 0;
+      tr.forEach(function (t) { if (t.yaxis !== "y2") t.y.forEach(function (v, i) { if (r.t[i] >= t0 && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); } }); });
+      var pad = 0.1 * Math.max(hi - lo, 1e-12);
+      var lay = { xaxis: axis("time (s)", "linear"),
+                  yaxis: axis("z − r_z (m)", "linear", isFinite(lo) ? { range: [lo - pad, hi + pad] } : {}),
+                  legend: { orientation: "h", x: 0, y: -0.22 }, margin: { l: 76, r: 96, t: 16, b: 96 } };
+      if (tr.some(function (t) { return t.yaxis === "y2"; })) lay.yaxis2 = axis("r_z (m)", "linear", { overlaying: "y", side: "right" });
+      if (typeof I.transient_s === "number")
+        lay.shapes = [{ type: "rect", xref: "x", yref: "paper", x0: 0, x1: I.transient_s, y0: 0, y1: 1, fillcolor: "rgba(90,99,115,0.08)", line: { width: 0 } }];
+      plot(s, tr, baseLayout(lay), 380);
+    });
+  }
+
   function settingsSection(D) {
     var s = section("settings", "Settings used");
     if (!isObj(D.settings)) return missing(s, "The settings");
@@ -729,7 +794,7 @@
   document.getElementById("subtitle").textContent = sub.join(" · ");
   if (typeof Plotly === "undefined") err("plotly.js is missing");
   [stageSection, excitationSection, frfSection, stabilizationSection, errorSection, tradeoffSection,
-   noiseSection, tradeoffMeasuredSection, timeSection, metricsSection, settingsSection]
+   noiseSection, tradeoffMeasuredSection, timeSection, metricsSection, inferentialSection, settingsSection]
     .forEach(function (f) { try { f(D); } catch (e) { err(f.name + ": " + (e && e.stack ? e.stack.split("\n")[0] : e)); } });
   Promise.all(plotPromises).then(finish, finish);
 })();

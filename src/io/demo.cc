@@ -87,6 +87,7 @@ void inferential_json(const InferentialStudy& st, json& S, json& D) {
   }
   D["transient_s"] = S["transient_s"];
   D["loops"] = S["loops"];
+  D["metrics"] = S["runs"];
 }
 
 }  // namespace

@@ -109,21 +109,21 @@ def main():
 
     # 1. The full sample: every section. Plots: stage sketch, spectrum, one period, Bode, grid,
     # stabilization diagram and χ²(k), Figs. 5 and 7, trade-off, measured trade-off, three
-    # time-domain runs.
-    dom = check_plots("full sample", render(browser, args.poise, data, html), 14, fail)
+    # time-domain runs, the inferential loops' sensitivity and four runs.
+    dom = check_plots("full sample", render(browser, args.poise, data, html), 19, fail)
     if dom is not None:
         for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
                         "Model order (stabilization diagram)", "Estimation error |d → e_ẑ| (Figs. 5 and 7)",
                         "Choosing r: noise against disturbance", "Sensor noise",
                         "Choosing r on the records (Fig. 5, measured)", "Time-domain runs (Fig. 8)",
-                        "Metrics", "Settings used"):
+                        "Metrics", "Inferential control: the loop closed on ẑ", "Settings used"):
             if heading not in dom:
                 fail("section missing: " + heading)
         if "observer.r" not in dom or "flexible 5" not in dom:
             fail("settings or modes table missing")
         ids = re.findall(r'<section id="([^"]+)"', dom)
         want = ["stage", "excitation", "frf", "stabilization", "error", "tradeoff", "noise", "tradeoff-measured",
-                "time", "metrics", "settings"]
+                "time", "metrics", "inferential", "settings"]
         if ids != want:
             fail("sections in the order %s, expected %s" % (ids, want))
         st = section_html(dom, "stabilization") or ""
@@ -143,6 +143,9 @@ def main():
             fail("measured trade-off: the error budget's text or its parts' columns are missing")
         if tm.count("<tr") != 1 + 3:
             fail("measured trade-off: expected a table row for P1, P2 and ẑ_RB")
+        ic = section_html(dom, "inferential") or ""
+        if ic.count("<tr") != 1 + 4 or "modulus margin" not in ic or "on ẑ of P2" not in ic:
+            fail("inferential: the table of four loops or its columns are missing")
         if "order k = 3 chosen from the data" not in dom:
             fail("subtitle: the chosen order is missing")
 
@@ -155,7 +158,7 @@ def main():
     plain = os.path.join(args.out, "data_without_auto.json")
     with open(plain, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 11, fail)
+    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 16, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<section id="%s">' % sid in dom:
@@ -168,7 +171,7 @@ def main():
     auto = os.path.join(args.out, "data_auto_missing.json")
     with open(auto, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 11, fail)
+    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 16, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<p class="missing">' not in (section_html(dom, sid) or ""):

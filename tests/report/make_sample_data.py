@@ -126,6 +126,29 @@ def metr(rms):
             "P2": {"rms_ez": rms / 30, "max_abs_ma": rms / 10, "max_msd": rms / 25, "d_rel_error": 0.02}}
 
 
+def inferential():
+    loops = {"conventional": (0.61, 42.3, 1.0), "P1": (0.59, 42.6, 0.99), "P2": (0.60, 41.1, 0.98),
+             "P2_dob": (0.29, 37.4, 0.4)}
+    f = np.logspace(-1, np.log10(4990), 400)
+    t = np.linspace(0, 2.0, 2000)
+    sens, series, metrics = {"freq_hz": f.tolist()}, {}, {}
+    for k, (mm, fm, gain) in loops.items():
+        sens[k] = (1 / np.hypot(1 - np.exp(-(f / fm) ** 2), mm * np.exp(-np.log(f / fm) ** 2))).clip(0, 1 / mm).tolist()
+    for c, (amp, f0) in {"constant": (3.3e-7, 0), "sine_10hz": (8.4e-6, 10), "sine_140hz": (1e-7, 140),
+                         "setpoint": (2.4e-8, 0)}.items():
+        setpoint = 2e-6 * np.clip((t - 1.0) / 0.1, 0, 1) if c == "setpoint" else 0 * t
+        series[c] = {"t": t.tolist(), "setpoint": setpoint.tolist(), "z_error": {}}
+        metrics[c] = {}
+        for k, (_, _, gain) in loops.items():
+            g = gain if c != "constant" else (1.0 if k == "conventional" else 4e-4)
+            e = amp * g * (np.sin(2 * np.pi * f0 * t) if f0 else np.exp(-t / 0.3) * 0 + 1) + 1e-10 * rng.normal(size=t.size)
+            series[c]["z_error"][k] = e.tolist()
+            metrics[c][k] = {"rms_z": float(np.sqrt(np.mean(e[t > 1] ** 2))), "max_abs_ma": float(np.max(np.abs(e[t > 1])))}
+    return {"transient_s": 1.0, "window_s": 0.01, "sensitivity": sens, "runs": series, "metrics": metrics,
+            "loops": {k: {"stable": True, "modulus_margin": mm, "modulus_margin_hz": fm, "max_abs_pole": 0.9993,
+                          "states": 30} for k, (mm, fm, _) in loops.items()}}
+
+
 period = 10000
 t_sig = np.arange(2000) / fs * (period / 2000)
 amp = np.full(lines.size, 0.1)
@@ -248,6 +271,7 @@ data = {
     "tradeoff_measured": tradeoff_measured,
     "time_domain": {k: run(k) for k in ["constant", "sine_10hz", "sine_140hz"]},
     "metrics": {"constant": metr(2e-7), "sine_10hz": metr(1.4e-7), "sine_140hz": metr(3e-7)},
+    "inferential_control": inferential(),
     "settings": {"stage": {"fs_hz": fs, "plate": {"length_x_m": L, "thickness_m": 0.06}, "modes": 5},
                  "excitation": {"periods": P, "f_min_hz": 2, "f_max_hz": 1000, "crest_factor_target": 1.7},
                  "observer": {"r": 1e-22, "disturbance_model": "constant", "q_d": 1.0},
