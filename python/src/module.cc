@@ -11,4 +11,5 @@ PYBIND11_MODULE(_poise, m) {
   poise::python::bind_ident(m);
   poise::python::bind_observer(m);
   poise::python::bind_pipeline(m);
+  poise::python::bind_control(m);
 }

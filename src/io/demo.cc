@@ -16,7 +16,7 @@
 #include "json_util.h"
 #include "poise/io/auto_output.h"
 #include "poise/pipeline/auto.h"
-#include "poise/pipeline/inferential_study.h"
+#include "poise/io/inferential_output.h"
 
 namespace poise {
 
@@ -46,48 +46,6 @@ double at_freq(const ErrorResponse& r, Index which, double f_hz) {
   for (Index k = 1; k < r.freq_hz.size(); ++k)
     if (std::abs(r.freq_hz(k) - f_hz) < std::abs(r.freq_hz(best) - f_hz)) best = k;
   return std::abs(r.d_to_ez[static_cast<size_t>(which)](best));
-}
-
-// The study's summary keys (docs/formats.md) and the report's arrays.
-void inferential_json(const InferentialStudy& st, json& S, json& D) {
-  const double fs = 1.0 / st.ts;
-  const Index max_points = 3000;
-  S["transient_s"] = st.transient / fs;
-  S["window_s"] = st.window / fs;
-  for (const InferentialLoopResult& l : st.loops) {
-    const LoopStability& s = l.stability;
-    json& L = S["loops"][l.name];
-    L["stable"] = s.stable;
-    L["modulus_margin"] = s.freq_hz.size() ? json(s.modulus_margin) : json(nullptr);
-    L["modulus_margin_hz"] = s.freq_hz.size() ? json(s.modulus_margin_hz) : json(nullptr);
-    L["max_abs_pole"] = s.freq_hz.size() ? json(s.max_abs_pole) : json(nullptr);
-    L["states"] = l.controller.num_states();
-    if (!s.message.empty()) L["message"] = s.message;
-    if (s.freq_hz.size()) {
-      D["sensitivity"]["freq_hz"] = decimated(s.freq_hz, 4000);
-      D["sensitivity"][l.name] = decimated(s.sensitivity_max, 4000);
-    }
-    for (size_t k = 0; k < st.scenarios.size(); ++k) {
-      json& R = S["runs"][st.scenarios[k]][l.name];
-      if (k >= l.runs.size()) {
-        R = {{"rms_z", nullptr}, {"max_abs_ma", nullptr}};
-        continue;
-      }
-      const InferentialRun& r = l.runs[k];
-      R = {{"rms_z", r.rms_z}, {"max_abs_ma", r.max_abs_ma}};
-      json& T = D["runs"][st.scenarios[k]];
-      if (!T.contains("t")) {
-        Vector t(r.z_error.size());
-        for (Index i = 0; i < t.size(); ++i) t(i) = i / fs;
-        T["t"] = decimated(t, max_points);
-        T["setpoint"] = decimated(r.setpoint, max_points);
-      }
-      T["z_error"][l.name] = decimated(r.z_error, max_points);
-    }
-  }
-  D["transient_s"] = S["transient_s"];
-  D["loops"] = S["loops"];
-  D["metrics"] = S["runs"];
 }
 
 }  // namespace
@@ -327,7 +285,11 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
   io.sensor_noise_m = o.sensor_noise_m;
   io.seed = o.seed + 200;
   const InferentialStudy study = study_inferential_control(stage, obs, names, io);
-  inferential_json(study, S["inferential_control"], D["inferential_control"]);
+  {
+    InferentialDocuments docs = inferential_documents(study);
+    S["inferential_control"] = std::move(docs.summary);
+    D["inferential_control"] = std::move(docs.data);
+  }
 
   const json settings = {
       {"identification",

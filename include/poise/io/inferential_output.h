@@ -1,0 +1,23 @@
+/// @file
+/// The inferential-control study as JSON: the `inferential_control` keys of the demo's
+/// summary.json (docs/formats.md) and the report's section of the same name (docs/report.md).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "poise/pipeline/inferential_study.h"
+
+namespace poise {
+
+struct InferentialDocuments {
+  /// transient_s, window_s, loops.<loop>.{stable, modulus_margin, modulus_margin_hz,
+  /// max_abs_pole, states, message?}, runs.<scenario>.<loop>.{rms_z, max_abs_ma} (null for a
+  /// loop that was not run)
+  nlohmann::json summary;
+  /// the summary's loops and (as metrics) runs, plus sensitivity and the time series
+  nlohmann::json data;
+};
+
+InferentialDocuments inferential_documents(const InferentialStudy& study);
+
+}  // namespace poise

@@ -1,0 +1,153 @@
+// Inferential control (docs/method.md §9): the controller built from an observer and the
+// stage's loop, its stability on the true plant, the scenario runs and the demo's study, with
+// the study's summary as the same dictionary as summary.json's inferential_control.
+#include "bindings.h"
+
+#include "poise/control/inferential.h"
+#include "poise/io/controller_file.h"
+#include "poise/io/inferential_output.h"
+#include "poise/pipeline/inferential_study.h"
+
+namespace poise::python {
+
+namespace {
+py::object json_dict(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+}  // namespace
+
+void bind_control(py::module_& m) {
+  py::class_<DofFeedback>(m, "DofFeedback",
+                          "The decoupled rigid-body feedback the inferential controller is built from.")
+      .def(py::init<>())
+      .def_static("from_stage", &DofFeedback::from_stage, py::arg("stage"))
+      .def_readwrite("S", &DofFeedback::S)
+      .def_readwrite("A", &DofFeedback::A)
+      .def_readwrite("controllers", &DofFeedback::controllers)
+      .def_readwrite("poi_row", &DofFeedback::poi_row)
+      .def_readwrite("disturbance_row", &DofFeedback::disturbance_row)
+      .def_readwrite("computational_delay", &DofFeedback::computational_delay)
+      .def_readwrite("ts", &DofFeedback::ts)
+      .def("validate", &DofFeedback::validate);
+
+  py::class_<InferentialOptions>(m, "InferentialOptions", "Variants of the inferential loop.")
+      .def(py::init([](double blend_hz, bool compensate, double compensation_hz) {
+             InferentialOptions o;
+             o.blend_hz = blend_hz;
+             o.compensate_disturbance = compensate;
+             o.compensation_hz = compensation_hz;
+             o.validate();
+             return o;
+           }),
+           py::arg("blend_hz") = 0.0, py::arg("compensate_disturbance") = false,
+           py::arg("compensation_hz") = 0.0)
+      .def_readwrite("blend_hz", &InferentialOptions::blend_hz)
+      .def_readwrite("compensate_disturbance", &InferentialOptions::compensate_disturbance)
+      .def_readwrite("compensation_hz", &InferentialOptions::compensation_hz);
+
+  py::class_<LoopStability>(m, "LoopStability", "Poles and modulus margin of a loop on the true plant.")
+      .def_readonly("stable", &LoopStability::stable)
+      .def_readonly("max_abs_pole", &LoopStability::max_abs_pole)
+      .def_readonly("max_abs_pole_hz", &LoopStability::max_abs_pole_hz)
+      .def_readonly("modulus_margin", &LoopStability::modulus_margin)
+      .def_readonly("modulus_margin_hz", &LoopStability::modulus_margin_hz)
+      .def_readonly("freq_hz", &LoopStability::freq_hz)
+      .def_readonly("sensitivity_max", &LoopStability::sensitivity_max)
+      .def_readonly("message", &LoopStability::message);
+
+  py::class_<InferentialRun>(m, "InferentialRun", "The true POI error of one loop in one scenario.")
+      .def_readonly("z_error", &InferentialRun::z_error)
+      .def_readonly("z_hat_error", &InferentialRun::z_hat_error)
+      .def_readonly("setpoint", &InferentialRun::setpoint)
+      .def_readonly("rms_z", &InferentialRun::rms_z)
+      .def_readonly("max_abs_ma", &InferentialRun::max_abs_ma);
+
+  m.def("inferential_controller", &inferential_controller, py::arg("feedback"),
+        py::arg("observer") = nullptr, py::arg("options") = InferentialOptions{},
+        "The controller as one discrete system: inputs [y; r_z], outputs [u; z_hat]; no observer: "
+        "the conventional loop.");
+  m.def("inferential_controller_u", &inferential_controller_u, py::arg("feedback"),
+        py::arg("observer") = nullptr, py::arg("options") = InferentialOptions{},
+        "The same without the z_hat output: the system to run on hardware.");
+  m.def("close_inferential_loop", &close_inferential_loop, py::arg("plant_d"), py::arg("controller"),
+        "The closed loop: inputs [d; r_z; n], outputs [z; z_hat; u; y].");
+  m.def("margin_grid", &margin_grid, py::arg("ts"), py::arg("modes_hz"), py::arg("damping"),
+        py::arg("points") = 1500);
+  m.def("loop_stability", &loop_stability, py::arg("plant_d"), py::arg("controller"),
+        py::arg("freq_hz"));
+  m.def("third_order_move", &third_order_move, py::arg("height_m"), py::arg("start_s"),
+        py::arg("duration_s"), py::arg("t_s"));
+  m.def(
+      "run_inferential",
+      [](const StateSpace& loop, const std::string& name, double constant_n,
+         const std::vector<std::tuple<double, double, double>>& sines, double move_height_m,
+         double move_start_s, double move_duration_s, Index num_samples, double sensor_noise_m,
+         std::uint64_t seed, Index transient, Index window) {
+        InferentialScenario s;
+        s.name = name;
+        s.disturbance.constant_n = constant_n;
+        for (const auto& [a, f, p] : sines) s.disturbance.sines.push_back({a, f, p});
+        s.move_height_m = move_height_m;
+        s.move_start_s = move_start_s;
+        s.move_duration_s = move_duration_s;
+        return run_inferential(loop, s, num_samples, sensor_noise_m, seed, transient, window);
+      },
+      py::arg("loop"), py::arg("name") = "run", py::arg("constant_n") = 0.0,
+      py::arg("sines") = std::vector<std::tuple<double, double, double>>{},
+      py::arg("move_height_m") = 0.0, py::arg("move_start_s") = 0.0,
+      py::arg("move_duration_s") = 0.0, py::arg("num_samples") = 10000,
+      py::arg("sensor_noise_m") = 1e-9, py::arg("seed") = 1, py::arg("transient") = 0,
+      py::arg("window") = 100,
+      "Simulates a closed loop from close_inferential_loop: a hood force (constant_n and sines "
+      "of (amplitude N, frequency Hz, phase rad)) and a third-order setpoint move.");
+
+  py::class_<InferentialStudyOptions>(m, "InferentialStudyOptions", "Settings of the study.")
+      .def(py::init<>())
+      .def_readwrite("disturbance_n", &InferentialStudyOptions::disturbance_n)
+      .def_readwrite("run_s", &InferentialStudyOptions::run_s)
+      .def_readwrite("transient_s", &InferentialStudyOptions::transient_s)
+      .def_readwrite("window_s", &InferentialStudyOptions::window_s)
+      .def_readwrite("sensor_noise_m", &InferentialStudyOptions::sensor_noise_m)
+      .def_readwrite("seed", &InferentialStudyOptions::seed)
+      .def_readwrite("move_height_m", &InferentialStudyOptions::move_height_m)
+      .def_readwrite("move_duration_s", &InferentialStudyOptions::move_duration_s)
+      .def_readwrite("margin_points", &InferentialStudyOptions::margin_points)
+      .def_readwrite("loop", &InferentialStudyOptions::loop)
+      .def_readwrite("with_compensation", &InferentialStudyOptions::with_compensation)
+      .def_readwrite("compensated", &InferentialStudyOptions::compensated);
+
+  py::class_<InferentialLoopResult>(m, "InferentialLoopResult")
+      .def_readonly("name", &InferentialLoopResult::name)
+      .def_readonly("controller", &InferentialLoopResult::controller)
+      .def_readonly("stability", &InferentialLoopResult::stability)
+      .def_readonly("runs", &InferentialLoopResult::runs);
+
+  py::class_<InferentialStudy>(m, "InferentialStudy",
+                               "The conventional and the inferential loops, checked and compared.")
+      .def_readonly("scenarios", &InferentialStudy::scenarios)
+      .def_readonly("loops", &InferentialStudy::loops)
+      .def("loop", &InferentialStudy::loop, py::arg("name"), py::return_value_policy::reference_internal)
+      .def("summary", [](const InferentialStudy& s) { return json_dict(inferential_documents(s).summary); },
+           "The dictionary of summary.json's inferential_control.");
+
+  m.def(
+      "study_inferential_control",
+      [](const Stage& stage, const std::vector<std::pair<std::string, const ObserverDesign*>>& obs,
+         const InferentialStudyOptions& o) {
+        std::vector<const ObserverDesign*> designs;
+        std::vector<std::string> names;
+        for (const auto& [n, d] : obs) names.push_back(n), designs.push_back(d);
+        return study_inferential_control(stage, designs, names, o);
+      },
+      py::arg("stage"), py::arg("observers"), py::arg("options") = InferentialStudyOptions{},
+      "The study of the demo: observers as [(name, design), ...].");
+
+  m.def(
+      "save_controller",
+      [](const std::string& path, const StateSpace& k) { save_controller(path, k, ControllerInfo{}); },
+      py::arg("path"), py::arg("controller"), "Writes a discrete controller (.json, .mat or .h).");
+  m.def("load_controller", [](const std::string& path) { return load_controller(path); },
+        py::arg("path"));
+}
+
+}  // namespace poise::python

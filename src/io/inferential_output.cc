@@ -1,0 +1,56 @@
+// The inferential-control study as JSON (see inferential_output.h).
+#include "poise/io/inferential_output.h"
+
+#include "json_util.h"
+
+namespace poise {
+
+using nlohmann::json;
+using namespace io_detail;
+
+InferentialDocuments inferential_documents(const InferentialStudy& st) {
+  InferentialDocuments docs;
+  json& S = docs.summary;
+  json& D = docs.data;
+  const double fs = 1.0 / st.ts;
+  const Index max_points = 3000;
+  S["transient_s"] = st.transient / fs;
+  S["window_s"] = st.window / fs;
+  for (const InferentialLoopResult& l : st.loops) {
+    const LoopStability& s = l.stability;
+    json& L = S["loops"][l.name];
+    L["stable"] = s.stable;
+    L["modulus_margin"] = s.freq_hz.size() ? json(s.modulus_margin) : json(nullptr);
+    L["modulus_margin_hz"] = s.freq_hz.size() ? json(s.modulus_margin_hz) : json(nullptr);
+    L["max_abs_pole"] = s.freq_hz.size() ? json(s.max_abs_pole) : json(nullptr);
+    L["states"] = l.controller.num_states();
+    if (!s.message.empty()) L["message"] = s.message;
+    if (s.freq_hz.size()) {
+      D["sensitivity"]["freq_hz"] = decimated(s.freq_hz, 4000);
+      D["sensitivity"][l.name] = decimated(s.sensitivity_max, 4000);
+    }
+    for (size_t k = 0; k < st.scenarios.size(); ++k) {
+      json& R = S["runs"][st.scenarios[k]][l.name];
+      if (k >= l.runs.size()) {
+        R = {{"rms_z", nullptr}, {"max_abs_ma", nullptr}};
+        continue;
+      }
+      const InferentialRun& r = l.runs[k];
+      R = {{"rms_z", r.rms_z}, {"max_abs_ma", r.max_abs_ma}};
+      json& T = D["runs"][st.scenarios[k]];
+      if (!T.contains("t")) {
+        Vector t(r.z_error.size());
+        for (Index i = 0; i < t.size(); ++i) t(i) = i / fs;
+        T["t"] = decimated(t, max_points);
+        T["setpoint"] = decimated(r.setpoint, max_points);
+      }
+      T["z_error"][l.name] = decimated(r.z_error, max_points);
+    }
+  }
+  D["transient_s"] = S["transient_s"];
+  D["loops"] = S["loops"];
+  D["metrics"] = S["runs"];
+  return docs;
+}
+
+}  // namespace poise

@@ -1,0 +1,66 @@
+"""Inferential control from Python: the controller of the default stage's loop with an observer
+on its true plant, its stability, a constant hood force, the study's summary and the controller
+file."""
+import numpy as np
+import pytest
+
+import poise
+
+
+@pytest.fixture(scope="module")
+def setup():
+    stage = poise.Stage()
+    fb = poise.DofFeedback.from_stage(stage)
+    plant = stage.standard_plant()["system"]
+    tuning = poise.ObserverTuning()
+    tuning.r = 1e-22
+    design = poise.design_observer(plant, poise.DisturbanceModel.integrator(1), tuning, fb.ts)
+    return stage, fb, poise.c2d(plant, fb.ts), design
+
+
+def test_controller_channels_and_stability(setup):
+    stage, fb, plant_d, design = setup
+    k = poise.inferential_controller(fb, design, poise.InferentialOptions(blend_hz=20.0))
+    assert [c.group for c in k.inputs] == ["y"] * stage.ny + ["r"]
+    assert [c.group for c in k.outputs] == ["u"] * stage.nu + ["z_hat"]
+    grid = poise.margin_grid(fb.ts, stage.modes_hz(), stage.damping[3:])
+    s = poise.loop_stability(plant_d, k, grid)
+    assert s.stable and s.max_abs_pole < 1
+    assert s.modulus_margin == pytest.approx(1 / np.max(s.sensitivity_max))
+    with pytest.raises(ValueError, match="blend_hz"):
+        poise.InferentialOptions(blend_hz=-1.0)
+
+
+def test_constant_hood_force_conventional_against_inferential(setup):
+    stage, fb, plant_d, design = setup
+    runs = {}
+    for name, obs in (("conventional", None), ("P", design)):
+        loop = poise.close_inferential_loop(plant_d, poise.inferential_controller(fb, obs))
+        runs[name] = poise.run_inferential(loop, constant_n=1.0, num_samples=10000, sensor_noise_m=0.0,
+                                           transient=8000, window=100)
+    assert runs["conventional"].rms_z > 1e-7  # the local deformation under 1 N
+    assert runs["P"].rms_z < 1e-3 * runs["conventional"].rms_z
+
+
+def test_study_summary_has_the_demo_keys(setup):
+    stage, fb, plant_d, design = setup
+    o = poise.InferentialStudyOptions()
+    o.run_s, o.transient_s, o.with_compensation = 1.2, 0.8, False
+    study = poise.study_inferential_control(stage, [("exact", design)], o)
+    s = study.summary()
+    assert set(s["loops"]) == {"conventional", "exact"}
+    assert set(s["runs"]) == {"constant", "sine_10hz", "sine_140hz", "setpoint"}
+    assert s["runs"]["constant"]["exact"]["rms_z"] < s["runs"]["constant"]["conventional"]["rms_z"] / 10
+    assert study.loop("exact").stability.stable
+
+
+def test_controller_file_round_trip(setup, tmp_path):
+    stage, fb, plant_d, design = setup
+    k = poise.inferential_controller_u(fb, design)
+    for ext in ("json", "mat"):
+        poise.save_controller(str(tmp_path / ("k." + ext)), k)
+        back = poise.load_controller(str(tmp_path / ("k." + ext)))
+        np.testing.assert_array_equal(back.A, k.A)
+        np.testing.assert_array_equal(back.D, k.D)
+    poise.save_controller(str(tmp_path / "k.h"), k)
+    assert "k_step(double state[]" in (tmp_path / "k.h").read_text()
