@@ -1,4 +1,4 @@
-// Inferential control (docs/method.md §9): the controller built from an observer and the
+// Inferential control (docs/method.md §8): the controller built from an observer and the
 // stage's loop, its stability on the true plant, the scenario runs and the demo's study, with
 // the study's summary as the same dictionary as summary.json's inferential_control.
 #include "bindings.h"

@@ -105,7 +105,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--c", a->c_header, "Output C header (observers and --inferential)");
   cmd->add_flag("--inferential", a->inferential,
                 "Export the inferential controller built from --observer and the stage's loop: "
-                "one discrete system, inputs [y; r_z], output u (docs/method.md §9)");
+                "one discrete system, inputs [y; r_z], output u (docs/method.md §8)");
   cmd->add_option("--config", a->config, "Stage configuration (TOML) of --inferential; default: built-in stage");
   cmd->add_option("--blend-hz", a->blend_hz, "--inferential: corner of the low-pass on ẑ − ẑ_RB (Hz; 0: none)")
       ->capture_default_str();

@@ -139,7 +139,7 @@ def test_inferential_p2_loop_holds_the_poi_under_a_constant_hood_force(summary):
 
 def test_inferential_10hz_servo_error_needs_the_disturbance_compensation(summary):
     # At 10 Hz the conventional loop's POI error is the rigid-body servo error (µm), which ẑ
-    # feedback with unchanged controllers leaves; cancelling d̂ halves it (docs/method.md §9).
+    # feedback with unchanged controllers leaves; cancelling d̂ halves it (docs/method.md §8).
     runs = summary["inferential_control"]["runs"]["sine_10hz"]
     conv = runs["conventional"]["rms_z"]
     assert conv > 1e-6

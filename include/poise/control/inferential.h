@@ -1,5 +1,5 @@
 /// @file
-/// Inferential control (docs/method.md §9): the rigid-body feedback loop closed on the observer's
+/// Inferential control (docs/method.md §8): the rigid-body feedback loop closed on the observer's
 /// estimate ẑ of the point of interest instead of on the sensors' rigid-body coordinates, after
 /// Oomen et al., "Inferential motion control: identification and robust control framework for
 /// positioning an unmeasurable point of interest", IEEE Trans. Control Syst. Technol. 23(4), 2015.
@@ -64,7 +64,7 @@ struct DofFeedback {
   static DofFeedback from_stage(const Stage& stage);
 };
 
-/// Variants of the inferential loop (docs/method.md §9).
+/// Variants of the inferential loop (docs/method.md §8).
 struct InferentialOptions {
   /// > 0: the estimated deformation δ̂ = ẑ − ẑ_RB enters the heave coordinate through a
   /// second-order Butterworth low-pass F at this corner (Hz), m_heave = (S y)_heave + F δ̂, so that

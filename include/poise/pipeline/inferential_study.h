@@ -1,5 +1,5 @@
 /// @file
-/// The inferential-control study on the virtual stage (docs/method.md §9): the conventional
+/// The inferential-control study on the virtual stage (docs/method.md §8): the conventional
 /// loop and the loops closed on the ẑ of each observer, checked for stability on the true plant
 /// and compared in the hood-force and setpoint scenarios by the true POI error z − r_z.
 #pragma once
@@ -25,7 +25,7 @@ struct InferentialStudyOptions {
   double move_duration_s = 0.1;  ///< its duration (s); it starts at transient_s
   Index margin_points = 1500;    ///< log-spaced points of the modulus-margin grid
   /// The observers' loops: ẑ − ẑ_RB blended in below 20 Hz, so that the loop keeps the
-  /// conventional loop's margin at the first flexible mode (docs/method.md §9).
+  /// conventional loop's margin at the first flexible mode (docs/method.md §8).
   InferentialOptions loop = {.blend_hz = 20.0};
   /// Also run, per observer, the loop "<name>_dob" that cancels the hood force with d̂
   /// low-passed at 50 Hz: the variant that reaches the 10 Hz figure, at a cost in margin.
