@@ -145,11 +145,7 @@ void bind_observer(py::module_& m) {
       "run_demo",
       [](bool quick) {
         DemoOptions o;
-        if (quick) {
-          o.periods = 4;
-          o.run_s = 0.6;
-          o.r_points = 5;
-        }
+        if (quick) o.make_quick();
         const DemoOutput out = run_demo(o);
         py::module_ json = py::module_::import("json");
         return py::make_tuple(json.attr("loads")(out.summary.dump()),

@@ -34,12 +34,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "Writes DIR/summary.json (documented keys, docs/formats.md) and DIR/data.json.");
   cmd->callback([args, &global]() {
     DemoOptions options = args->config.empty() ? DemoOptions{} : config_from_file(args->config);
-    if (args->quick) {
-      options.periods = 4;
-      options.run_s = 0.6;
-      options.r_points = 5;
-    }
-    // Stage, experiments, FRF, fits, r sweep, frequency domain, three time-domain runs.
+    if (args->quick) options.make_quick();
+    // Stage, experiments, FRF, fits, r sweep, frequency domain, three time-domain runs, the
+    // inferential loops.
     ProgressBar bar(global, 9);
     const DemoOutput result = run_demo(options, [&](const std::string& s) { bar.step(s); });
     bar.finish();

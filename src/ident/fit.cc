@@ -12,15 +12,10 @@
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 std::string sci(double v) {
   char buf[32];
@@ -478,7 +473,7 @@ RankDecision rigid_rank_rule(const FitData& fd, const std::vector<Pole>& poles) 
     rd.threshold = kRigidRankKappa * (std::sqrt(double(p)) + std::sqrt(double(m)));
     rd.rank = (rd.whitened_sv.array() > rd.threshold).count();
     rd.text = "rank " + std::to_string(rd.rank) + ": " + svs + " against threshold " +
-              sci(rd.threshold) + " = " + num(kRigidRankKappa) + "·(√" + std::to_string(p) +
+              sci(rd.threshold) + " = " + format_number(kRigidRankKappa) + "·(√" + std::to_string(p) +
               " + √" + std::to_string(m) + ")";
     return rd;
   }
@@ -987,7 +982,7 @@ void FitOptions::validate() const {
   POISE_THROW_UNLESS(reweight_passes >= 0, "FitOptions.reweight_passes: expected ≥ 0, got " +
                                                std::to_string(reweight_passes));
   POISE_THROW_UNLESS(reweight_tolerance > 0.0, "FitOptions.reweight_tolerance: expected > 0, got " +
-                                                   num(reweight_tolerance));
+                                                   format_number(reweight_tolerance));
   POISE_THROW_UNLESS(tolerance > 0.0, "FitOptions.tolerance: expected > 0");
   POISE_THROW_UNLESS(initial_freq_hz.size() == 0 || initial_freq_hz.size() == num_modes,
                      "FitOptions.initial_freq_hz: expected " + std::to_string(num_modes) +

@@ -9,15 +9,10 @@
 #include <unsupported/Eigen/FFT>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 std::string rec_name(size_t e) { return "experiments[" + std::to_string(e) + "]"; }
 
@@ -61,8 +56,8 @@ Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
                            std::to_string(r.d.cols()) + ", y " + std::to_string(r.y.cols()) +
                            ", z " + std::to_string(r.z.cols()) +
                            ") differ from experiments[0]");
-    POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(e) + ".fs_hz: " + num(r.fs_hz) +
-                                            " differs from experiments[0] (" + num(L.fs) + ")");
+    POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(e) + ".fs_hz: " + format_number(r.fs_hz) +
+                                            " differs from experiments[0] (" + format_number(L.fs) + ")");
     POISE_THROW_UNLESS(r.r.rows() == r.num_samples() && r.r.cols() >= 1,
                        rec_name(e) + ".r: expected the excitation, " +
                            shape_string(r.num_samples(), 1) + ", got " +
@@ -126,7 +121,7 @@ void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C,
   const double rcond = lu.rcond();
   if (!(rcond > 1e-13)) {
     throw ComputationError("estimate_frf: the stacked input spectra U are singular at " +
-                           num(freq_hz) + " Hz (rcond " + num(rcond) +
+                           format_number(freq_hz) + " Hz (rcond " + format_number(rcond) +
                            "): every input of [u; d] must be excited in one experiment");
   }
   const CMatrix Uinv = lu.inverse();
@@ -152,9 +147,9 @@ void FrfOptions::validate() const {
   POISE_THROW_UNLESS(transient_periods >= 0, "FrfOptions.transient_periods: expected ≥ 0, got " +
                                                  std::to_string(transient_periods));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
-                     "FrfOptions.level: expected in (0, 1), got " + num(level));
+                     "FrfOptions.level: expected in (0, 1), got " + format_number(level));
   POISE_THROW_UNLESS(line_threshold > 0.0 && line_threshold < 1.0,
-                     "FrfOptions.line_threshold: expected in (0, 1), got " + num(line_threshold));
+                     "FrfOptions.line_threshold: expected in (0, 1), got " + format_number(line_threshold));
 }
 
 void LpmOptions::validate() const {
@@ -167,7 +162,7 @@ void LpmOptions::validate() const {
                          std::to_string(degree));
   POISE_THROW_UNLESS(step >= 1, "LpmOptions.step: expected ≥ 1, got " + std::to_string(step));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
-                     "LpmOptions.level: expected in (0, 1), got " + num(level));
+                     "LpmOptions.level: expected in (0, 1), got " + format_number(level));
 }
 
 Matrix FrfEstimate::bound(Index k) const {
@@ -385,7 +380,7 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const L
       Eigen::ColPivHouseholderQR<CMatrix> qr(K);
       POISE_THROW_UNLESS(qr.rank() == npar,
                          rec_name(e) + ".r: the reference has no energy around " +
-                             num(static_cast<double>(k) * df) + " Hz (LPM regressor rank deficient)");
+                             format_number(static_cast<double>(k) * df) + " Hz (LPM regressor rank deficient)");
       const CMatrix Wwin = W.middleRows(start, width);
       const CMatrix Theta = qr.solve(Wwin);
       const CMatrix E = Wwin - K * Theta;

@@ -11,15 +11,10 @@
 #include <unsupported/Eigen/FFT>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 // Uniform on [0, 1) from 53 random bits: independent of the standard library's distribution
 // implementation, so a seed gives the same multisine everywhere.
@@ -67,27 +62,27 @@ Index MultisineSpec::period() const {
 
 void MultisineSpec::validate() const {
   POISE_THROW_UNLESS(std::isfinite(fs_hz) && fs_hz > 0.0,
-                     "MultisineSpec.fs_hz: expected a finite value > 0, got " + num(fs_hz));
+                     "MultisineSpec.fs_hz: expected a finite value > 0, got " + format_number(fs_hz));
   POISE_THROW_UNLESS(std::isfinite(f0_hz) && f0_hz > 0.0,
-                     "MultisineSpec.f0_hz: expected a finite value > 0, got " + num(f0_hz));
+                     "MultisineSpec.f0_hz: expected a finite value > 0, got " + format_number(f0_hz));
   const double ratio = fs_hz / f0_hz;
   POISE_THROW_UNLESS(std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio && ratio >= 4.0,
                      "MultisineSpec.f0_hz: fs/f0 must be an integer period ≥ 4 samples, got " +
-                         num(ratio));
+                         format_number(ratio));
   POISE_THROW_UNLESS(std::isfinite(f_min_hz) && f_min_hz > 0.0,
-                     "MultisineSpec.f_min_hz: expected > 0, got " + num(f_min_hz));
+                     "MultisineSpec.f_min_hz: expected > 0, got " + format_number(f_min_hz));
   POISE_THROW_UNLESS(std::isfinite(f_max_hz) && f_max_hz >= f_min_hz && f_max_hz < fs_hz / 2.0,
                      "MultisineSpec.f_max_hz: expected f_min ≤ f_max < fs/2 = " +
-                         num(fs_hz / 2.0) + ", got " + num(f_max_hz));
+                         format_number(fs_hz / 2.0) + ", got " + format_number(f_max_hz));
   const Index N = period();
   const Index k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(f_min_hz / f0_hz - 1e-9)));
   const Index k_hi = std::min<Index>((N - 1) / 2, static_cast<Index>(std::floor(f_max_hz / f0_hz + 1e-9)));
-  POISE_THROW_UNLESS(k_hi >= k_lo, "MultisineSpec: no DFT bin (multiple of f0 = " + num(f0_hz) +
-                                       " Hz) in the band [" + num(f_min_hz) + ", " +
-                                       num(f_max_hz) + "] Hz");
+  POISE_THROW_UNLESS(k_hi >= k_lo, "MultisineSpec: no DFT bin (multiple of f0 = " + format_number(f0_hz) +
+                                       " Hz) in the band [" + format_number(f_min_hz) + ", " +
+                                       format_number(f_max_hz) + "] Hz");
   POISE_THROW_UNLESS(high_frequency_ratio > 0.0 && high_frequency_ratio <= 1.0,
                      "MultisineSpec.high_frequency_ratio: expected in (0, 1], got " +
-                         num(high_frequency_ratio));
+                         format_number(high_frequency_ratio));
   for (size_t i = 0; i < amplitude_table.size(); ++i) {
     const auto& [f, a] = amplitude_table[i];
     POISE_THROW_UNLESS(std::isfinite(f) && std::isfinite(a) && a >= 0.0,
@@ -98,9 +93,9 @@ void MultisineSpec::validate() const {
                            std::to_string(i) + ")");
   }
   POISE_THROW_UNLESS(std::isfinite(rms) && rms > 0.0,
-                     "MultisineSpec.rms: expected > 0, got " + num(rms));
+                     "MultisineSpec.rms: expected > 0, got " + format_number(rms));
   POISE_THROW_UNLESS(!peak || (std::isfinite(*peak) && *peak > 0.0),
-                     "MultisineSpec.peak: expected > 0, got " + (peak ? num(*peak) : ""));
+                     "MultisineSpec.peak: expected > 0, got " + (peak ? format_number(*peak) : ""));
   POISE_THROW_UNLESS(crest_iterations >= 0, "MultisineSpec.crest_iterations: expected ≥ 0, got " +
                                                 std::to_string(crest_iterations));
 }

@@ -18,20 +18,15 @@
 #endif
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "modal_zoh.h"
 
 namespace poise {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 void require_sigma(const std::string& name, double v) {
   if (!(std::isfinite(v) && v >= 0.0)) {
-    throw InvalidArgument(name + ": expected ≥ 0, got " + num(v));
+    throw InvalidArgument(name + ": expected ≥ 0, got " + format_number(v));
   }
 }
 

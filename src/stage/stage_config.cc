@@ -5,19 +5,14 @@
 #include <string>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
-
 void require_positive(const std::string& key, double v) {
   if (!(std::isfinite(v) && v > 0.0)) {
-    throw InvalidArgument(key + ": expected > 0, got " + num(v));
+    throw InvalidArgument(key + ": expected > 0, got " + format_number(v));
   }
 }
 
@@ -30,18 +25,18 @@ void require_min_int(const std::string& key, int v, int min) {
 
 void require_damping(const std::string& key, double v) {
   if (!(std::isfinite(v) && v >= 0.0 && v < 1.0)) {
-    throw InvalidArgument(key + ": expected in [0, 1), got " + num(v));
+    throw InvalidArgument(key + ": expected in [0, 1), got " + format_number(v));
   }
 }
 
-std::string point_string(PlatePoint p) { return "(" + num(p.x_m) + ", " + num(p.y_m) + ")"; }
+std::string point_string(PlatePoint p) { return "(" + format_number(p.x_m) + ", " + format_number(p.y_m) + ")"; }
 
 void require_on_plate(const std::string& key, PlatePoint p, double lx, double ly) {
   const double tol = 1e-12 * std::max(lx, ly);
   const bool finite = std::isfinite(p.x_m) && std::isfinite(p.y_m);
   if (!finite || std::abs(p.x_m) > 0.5 * lx + tol || std::abs(p.y_m) > 0.5 * ly + tol) {
-    throw InvalidArgument(key + ": " + point_string(p) + " is off the " + num(lx) + "×" +
-                          num(ly) + " m plate");
+    throw InvalidArgument(key + ": " + point_string(p) + " is off the " + format_number(lx) + "×" +
+                          format_number(ly) + " m plate");
   }
 }
 
@@ -82,7 +77,7 @@ void StageConfig::validate() const {
   require_positive("plate.thickness_m", thickness_m);
   require_positive("plate.youngs_modulus_pa", youngs_modulus_pa);
   if (!(std::isfinite(poisson_ratio) && poisson_ratio > -1.0 && poisson_ratio < 0.5)) {
-    throw InvalidArgument("plate.poisson_ratio: expected in (-1, 0.5), got " + num(poisson_ratio));
+    throw InvalidArgument("plate.poisson_ratio: expected in (-1, 0.5), got " + format_number(poisson_ratio));
   }
   require_positive("plate.density_kg_m3", density_kg_m3);
   require_min_int("mesh.elements_x", elements_x, 2);
@@ -116,12 +111,12 @@ void StageConfig::validate() const {
   require_positive("control.bandwidth_hz", bandwidth_hz);
   if (bandwidth_hz * lowpass_ratio >= 0.5 * fs_hz) {
     throw InvalidArgument("control.bandwidth_hz: expected bandwidth_hz·lowpass_ratio below the "
-                          "Nyquist frequency " + num(0.5 * fs_hz) + " Hz, got " +
-                          num(bandwidth_hz * lowpass_ratio) + " Hz");
+                          "Nyquist frequency " + format_number(0.5 * fs_hz) + " Hz, got " +
+                          format_number(bandwidth_hz * lowpass_ratio) + " Hz");
   }
   require_positive("control.integrator_ratio", integrator_ratio);
   if (!(std::isfinite(lead_ratio) && lead_ratio >= 1.0)) {
-    throw InvalidArgument("control.lead_ratio: expected ≥ 1, got " + num(lead_ratio));
+    throw InvalidArgument("control.lead_ratio: expected ≥ 1, got " + format_number(lead_ratio));
   }
   require_positive("control.lowpass_ratio", lowpass_ratio);
 }

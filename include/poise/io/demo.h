@@ -34,6 +34,13 @@ struct DemoOptions {
   double transient_s = 0.2;        ///< left out of the metrics (s)
   double window_s = 0.01;          ///< MA/MSD window (s), an exposure time
   void validate() const;
+  /// The quick preset (`poise demo --quick`, Python's run_demo(quick=True), the test suite's
+  /// end-to-end run): 4 periods, 0.6 s runs, 5 points of the oracle's r sweep.
+  void make_quick() {
+    periods = 4;
+    run_s = 0.6;
+    r_points = 5;
+  }
 };
 
 /// The outputs of the demo: summary (the documented keys, docs/formats.md) and data (arrays for
