@@ -19,7 +19,10 @@ build: configure
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-demo: build
+# Only what the demo needs: the poise binary (and the report's front end it embeds); `make test`
+# builds the rest.
+demo: configure
+	cmake --build $(BUILD) --target poise_cli -j $(JOBS)
 	$(BUILD)/bin/poise demo --out out/demo
 
 bench:

@@ -146,7 +146,7 @@ void bind_observer(py::module_& m) {
       [](bool quick) {
         DemoOptions o;
         if (quick) o.make_quick();
-        const DemoOutput out = run_demo(o);
+        const DemoOutput out = demo_documents(run_demo(o));
         py::module_ json = py::module_::import("json");
         return py::make_tuple(json.attr("loads")(out.summary.dump()),
                               json.attr("loads")(out.data.dump()));

@@ -38,7 +38,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
     // Stage, experiments, FRF, fits, r sweep, frequency domain, three time-domain runs, the
     // inferential loops.
     ProgressBar bar(global, 9);
-    const DemoOutput result = run_demo(options, [&](const std::string& s) { bar.step(s); });
+    const DemoOutput result =
+        demo_documents(run_demo(options, [&](const std::string& s) { bar.step(s); }));
     bar.finish();
     const std::filesystem::path dir(args->out);
     write_file_atomic(dir / "data.json", result.data.dump());

@@ -1,41 +1,15 @@
 #include "poise/io/demo.h"
 
-#include <chrono>
 #include <cmath>
 
-#include "poise/core/error.h"
-#include "poise/core/discretize.h"
-#include "poise/core/frf.h"
-#include "poise/lab/experiment.h"
-#include "poise/ident/fit.h"
-#include "poise/ident/frf_estimate.h"
-#include "poise/ident/multisine.h"
-#include "poise/observer/observer.h"
-#include "poise/stage/stage.h"
-#include "poise/validate/validate.h"
 #include "json_util.h"
 #include "poise/io/auto_output.h"
-#include "poise/pipeline/auto.h"
 #include "poise/io/inferential_output.h"
 
 namespace poise {
 
 using nlohmann::json;
 using namespace io_detail;
-
-void DemoOptions::validate() const {
-  stage.validate();
-  POISE_THROW_UNLESS(periods >= 2, "identification.periods: expected ≥ 2, got " +
-                                       std::to_string(periods));
-  POISE_THROW_UNLESS(transient_periods >= 0, "identification.transient_periods: expected ≥ 0");
-  POISE_THROW_UNLESS(excitation_rms_n > 0, "identification.excitation_rms_n: expected > 0");
-  POISE_THROW_UNLESS(sensor_noise_m >= 0, "sensor_noise_m: expected ≥ 0");
-  POISE_THROW_UNLESS(r_min > 0 && r_max > r_min && r_points >= 2,
-                     "observer: expected 0 < r_min < r_max and r_points ≥ 2");
-  POISE_THROW_UNLESS(q > 0 && q_s >= 0, "observer: expected q > 0 and q_s ≥ 0");
-  POISE_THROW_UNLESS(run_s > transient_s + window_s && transient_s >= 0 && window_s > 0,
-                     "time_domain: expected run_s > transient_s + window_s, window_s > 0");
-}
 
 namespace {
 
@@ -50,21 +24,17 @@ double at_freq(const ErrorResponse& r, Index which, double f_hz) {
 
 }  // namespace
 
-DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::string&)>& progress) {
-  o.validate();
-  const auto say = [&](const std::string& s) {
-    if (progress) progress(s);
-  };
-  const auto t0 = std::chrono::steady_clock::now();
+DemoOutput demo_documents(const DemoResult& res) {
+  const DemoOptions& o = res.options;
+  const Stage& stage = *res.stage;
+  const AutoResult& ar = res.automatic;
   DemoOutput out;
   json& S = out.summary;
   json& D = out.data;
   D["title"] = "poise demo: built-in prototype stage";
 
   // --- Stage -----------------------------------------------------------------------------
-  say("building the stage (finite elements, modes)");
-  const Stage stage(o.stage);
-  const double fs = o.stage.fs_hz, ts = 1.0 / fs;
+  const double fs = o.stage.fs_hz;
   const Vector modes = stage.modes_hz();
   S["stage"] = {{"fs_hz", fs},
                 {"modes_hz", to_json(modes)},
@@ -84,36 +54,6 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
   D["stage"]["disturbance"] = point(o.stage.disturbance);
 
   // --- Identification --------------------------------------------------------------------
-  say("running the closed-loop multisine experiments");
-  MultisineSpec ms;
-  ms.fs_hz = fs;
-  ms.f0_hz = o.f0_hz;
-  ms.f_min_hz = o.f_min_hz;
-  ms.f_max_hz = o.f_max_hz;
-  ms.seed = o.seed;
-  ms.rms = o.excitation_rms_n;
-  const Multisine excitation = design_multisine(ms);
-  ExperimentOptions eo;
-  eo.transient_periods = o.transient_periods;
-  eo.periods = o.periods;
-  eo.sensor_noise_m = o.sensor_noise_m;
-  eo.z_sensor_noise_m = o.sensor_noise_m;
-  eo.seed = o.seed;
-  const auto records = run_identification_experiments(stage, excitation, eo);
-  // From the records on, the measured-data pipeline (poise auto): no simulator truth in any
-  // choice. The simulator's truth comes back below only as a comparison (the oracle sweep).
-  std::vector<NamedRecord> named;
-  for (const TimeRecord& r : records) {
-    const Index e = r.excited.value_or(static_cast<Index>(named.size()));
-    const Index nu = r.u.cols();
-    named.push_back({e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1), r});
-  }
-  AutoOptions ao;
-  ao.frf.transient_periods = 0;  // the experiments cut their transient periods off already
-  ao.q = o.q;
-  ao.q_s = o.q_s;
-  say("estimating the FRF, choosing the models, the noise and r from the records");
-  const AutoResult ar = run_auto(named, ao);
   const FrfEstimate& frf = ar.frf;
   const FitResult& p1 = ar.p1;
   const FitResult& p2 = ar.p2;
@@ -139,31 +79,20 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
       {"warnings", frf.warnings}};
 
   // --- Observers -------------------------------------------------------------------------
-  say("the oracle: sweeping r on the simulator's true loop (for comparison only)");
-  const LoopModel loop = stage_loop(stage);
-  const DisturbanceModel dm = DisturbanceModel::integrator(1);
-  ObserverTuning tuning;
-  tuning.q = o.q;
-  tuning.q_s = o.q_s;
-  Vector r_values(o.r_points);
-  for (Index i = 0; i < o.r_points; ++i)
-    r_values(i) = o.r_min * std::pow(o.r_max / o.r_min, double(i) / double(o.r_points - 1));
-  const Tradeoff tr1 = sweep_r(loop, p1.model, dm, tuning, r_values, o.sensor_noise_m, o.q);
-  const Tradeoff tr2 = sweep_r(loop, p2.model, dm, tuning, r_values, o.sensor_noise_m, o.q);
-  const ObserverDesign& o1 = ar.observer_p1;
-  const ObserverDesign& o2 = ar.observer_p2;
+  const Tradeoff& tr1 = res.oracle_p1;
+  const Tradeoff& tr2 = res.oracle_p2;
   S["observers"] = {{"P1",
                      {{"r", ar.r_p1.r},
                       {"oracle_r", tr1.recommended_r},
-                      {"states", o1.num_states()}}},
+                      {"states", ar.observer_p1.num_states()}}},
                     {"P2",
                      {{"r", ar.r_p2.r},
                       {"oracle_r", tr2.recommended_r},
-                      {"states", o2.num_states()}}},
+                      {"states", ar.observer_p2.num_states()}}},
                     {"q", o.q},
                     {"q_s", o.q_s}};
   {
-    const AutoDocuments docs = auto_documents(ar, named);
+    const AutoDocuments docs = auto_documents(ar, res.records);
     D["stabilization"] = docs.data["stabilization"];
     D["noise"] = docs.data["noise"];
     D["tradeoff_measured"] = docs.data["tradeoff_measured"];
@@ -186,22 +115,16 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
                    {"rb", {{"noise_rms", tr1.rb_noise_rms}, {"disturbance_rms", tr1.rb_disturbance_rms}}}};
 
   // --- Frequency domain ------------------------------------------------------------------
-  say("frequency-domain validation (d → e_ẑ)");
-  const std::vector<const ObserverDesign*> obs = {&o1, &o2};
-  const std::vector<std::string> names = {"P1", "P2"};
-  Vector key_f(12);
-  key_f << 1, 2, 5, 10, 20, 40, 70, 100, 120, 140, 200, 500;
-  const ErrorResponse er_key = disturbance_error_response(loop, obs, names, key_f);
-  S["frequency_response"]["freq_hz"] = to_json(key_f);
+  const ErrorResponse& er_key = res.key_response;
+  S["frequency_response"]["freq_hz"] = to_json(er_key.freq_hz);
   for (size_t i = 0; i < er_key.names.size(); ++i)
     S["frequency_response"]["d_to_ez_abs"][er_key.names[i]] =
         to_json(er_key.d_to_ez[i].cwiseAbs());
-  const Vector dense = logspace_hz(0.5, 0.45 * fs, 300);
-  const ErrorResponse er = disturbance_error_response(loop, obs, names, dense);
-  D["error_response"]["freq_hz"] = to_json(dense);
+  const ErrorResponse& er = res.dense_response;
+  D["error_response"]["freq_hz"] = to_json(er.freq_hz);
   for (size_t i = 0; i < er.names.size(); ++i)
     D["error_response"][er.names[i]] = to_json(er.d_to_ez[i].cwiseAbs());
-  const ErrorResponse em = disturbance_error_response_measured(frf, loop, obs, names, 200, o.seed);
+  const ErrorResponse& em = res.measured_response;
   D["error_response_measured"]["freq_hz"] = to_json(em.freq_hz);
   for (size_t i = 0; i < em.names.size(); ++i)
     D["error_response_measured"][em.names[i]] = {{"abs", to_json(em.d_to_ez[i].cwiseAbs())},
@@ -213,15 +136,14 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
 
   // FRF and models for the report.
   D["frf"] = frf_section(frf);
-  const Vector model_f = logspace_hz(0.5, 1000.0, 400);
-  D["models"]["freq_hz"] = to_json(model_f);
-  // The sampled models (ZOH), as the FRF was measured between sampled signals.
-  D["models"]["P1"] = frf_parts(frequency_response(c2d(p1.model.system(), ts), model_f));
+  D["models"]["freq_hz"] = to_json(res.model_p1.freq_hz());
+  D["models"]["P1"] = frf_parts(res.model_p1);
   D["models"]["P1"]["states"] = p1.model.nx();
-  D["models"]["P2"] = frf_parts(frequency_response(c2d(p2.model.system(), ts), model_f));
+  D["models"]["P2"] = frf_parts(res.model_p2);
   D["models"]["P2"]["states"] = p2.model.nx();
   D["models"]["P2"]["resonance_hz"] = res_hz;
   D["models"]["P2"]["damping"] = res_zeta;
+  const Multisine& excitation = res.excitation;
   D["excitation"] = {{"fs_hz", fs},
                      {"period", excitation.period},
                      {"freq_hz", to_json(excitation.line_freq_hz)},
@@ -235,30 +157,10 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
   }
 
   // --- Time domain -----------------------------------------------------------------------
-  const Index N = static_cast<Index>(std::llround(o.run_s * fs));
-  const Index transient = static_cast<Index>(std::llround(o.transient_s * fs));
-  const Index window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * fs)));
-  struct Case {
-    const char* key;
-    DisturbanceSignal d;
-  };
-  std::vector<Case> cases(3);
-  cases[0] = {"constant", {}};
-  cases[0].d.constant_n = o.disturbance_n;
-  cases[1] = {"sine_10hz", {}};
-  cases[1].d.sines.push_back({o.disturbance_n, 10.0, 0.0});
-  cases[2] = {"sine_140hz", {}};
-  cases[2].d.sines.push_back({o.disturbance_n, 140.0, 0.0});
-  for (const auto& c : cases) {
-    say(std::string("time-domain run: ") + c.key);
-    SimulationScenario sc;
-    sc.num_samples = N;
-    sc.seed = o.seed + 100;
-    sc.sensor_noise_m = o.sensor_noise_m;
-    sc.disturbance = c.d;
-    const TimeDomainRun run = run_time_domain(stage, sc, c.key, obs, names, transient, window);
-    json& T = S["time_domain"][c.key];
-    json& TD = D["time_domain"][c.key];
+  for (const TimeDomainRun& run : res.time_domain) {
+    json& T = S["time_domain"][run.name];
+    json& TD = D["time_domain"][run.name];
+    const Index N = run.record.z.rows();
     Vector t(N);
     for (Index i = 0; i < N; ++i) t(i) = i / fs;
     const Index max_points = 3000;
@@ -274,19 +176,13 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
         TD["d_hat"][run.names[i]] = decimated(run.d_hat[i], max_points);
       }
     }
-    D["metrics"][c.key] = T;
-    D["metrics"][c.key].erase("d_estimate_rel_error");  // kept per estimator as d_rel_error
+    D["metrics"][run.name] = T;
+    D["metrics"][run.name].erase("d_estimate_rel_error");  // kept per estimator as d_rel_error
   }
 
   // --- Inferential control ---------------------------------------------------------------
-  say("inferential control: the loop closed on ẑ (stability on the true plant, scenarios)");
-  InferentialStudyOptions io;
-  io.disturbance_n = o.disturbance_n;
-  io.sensor_noise_m = o.sensor_noise_m;
-  io.seed = o.seed + 200;
-  const InferentialStudy study = study_inferential_control(stage, obs, names, io);
   {
-    InferentialDocuments docs = inferential_documents(study);
+    InferentialDocuments docs = inferential_documents(res.inferential);
     S["inferential_control"] = std::move(docs.summary);
     D["inferential_control"] = std::move(docs.data);
   }
@@ -297,15 +193,14 @@ DemoOutput run_demo(const DemoOptions& o, const std::function<void(const std::st
         {"excitation_rms_n", o.excitation_rms_n}, {"transient_periods", o.transient_periods},
         {"periods", o.periods}, {"sensor_noise_m", o.sensor_noise_m}, {"seed", o.seed}}},
       {"observer",
-       {{"disturbance_model", dm.kind}, {"q", o.q}, {"q_s", o.q_s},
+       {{"disturbance_model", res.disturbance_model.kind}, {"q", o.q}, {"q_s", o.q_s},
         {"r_sweep", json::array({o.r_min, o.r_max, o.r_points})}}},
       {"time_domain",
        {{"disturbance_n", o.disturbance_n}, {"run_s", o.run_s}, {"transient_s", o.transient_s},
         {"window_s", o.window_s}}}};
   S["settings"] = settings;
   D["settings"] = settings;
-  S["elapsed_s"] =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  S["elapsed_s"] = res.elapsed_s;
   return out;
 }
 

@@ -7,7 +7,7 @@
 
 #include <string>
 
-#include "poise/io/demo.h"
+#include "poise/pipeline/demo.h"
 
 namespace poise {
 
