@@ -189,12 +189,16 @@
     }
     pts(st.actuators, "u", "actuators", "triangle-up", "#1f5fa8", 14);
     pts(st.sensors, "y", "sensors", "circle", "#1a9a7a", 12);
-    pts(st.disturbance, "d", "disturbance (hood)", "square", "#c0392b", 13);
-    pts(st.poi, "POI", "point of interest", "star", "#e07b00", 18);
+    // With the hood at the POI the two markers sit on each other: one label, "POI + hood".
+    var together = Array.isArray(st.poi) && Array.isArray(st.disturbance) && st.poi.length === 2 &&
+                   Math.abs(st.poi[0] - st.disturbance[0]) < 1e-9 && Math.abs(st.poi[1] - st.disturbance[1]) < 1e-9;
+    pts(st.disturbance, "d", "disturbance (hood)", "square", "#c0392b", together ? 22 : 13);
+    if (together) traces[traces.length - 1].mode = "markers";
+    pts(st.poi, together ? "POI + hood" : "POI", together ? "point of interest (at the hood)" : "point of interest", "star", "#e07b00", 18);
     plot(right, traces, baseLayout({
       xaxis: axis("x (m)", "linear", { range: [-lx * 0.6, lx * 0.6] }),
       yaxis: axis("y (m)", "linear", { range: [-ly * 0.6, ly * 0.6], scaleanchor: "x", scaleratio: 1 }),
-      legend: { orientation: "v", x: 1.02, y: 1 }, margin: { l: 64, r: 10, t: 10, b: 50 } }), 400);
+      legend: { orientation: "h", x: 0, y: -0.18 }, margin: { l: 64, r: 10, t: 10, b: 90 } }), 460);
   }
 
   function excitationSection(D) {
@@ -773,6 +777,9 @@
     st.setAttribute("data-plots", String(rendered));
     st.setAttribute("data-expected", String(plotDivs.length));
     st.setAttribute("data-errors", String(window.poiseErrors.length));
+    // Read by the browser test: the page must not scroll sideways.
+    st.setAttribute("data-scrollwidth", String(document.documentElement.scrollWidth));
+    st.setAttribute("data-clientwidth", String(document.documentElement.clientWidth));
     st.textContent = window.poiseErrors.join("\n");
     document.body.appendChild(st);
     if (window.poiseErrors.length) document.getElementById("poise-errors").textContent = "Script errors: " + window.poiseErrors.join("; ");

@@ -44,7 +44,7 @@ def run_browser(browser, extra, url):
 AUTO_SECTIONS = {"stabilization": "stabilization", "noise": "noise", "tradeoff_measured": "tradeoff-measured"}
 
 
-def render(browser, poise, data, html):
+def render(browser, poise, data, html, width=1280):
     """Writes html from data with `poise report` and renders it: (status attributes, status
     text, DOM), or a failure message."""
     if os.path.exists(html):
@@ -57,7 +57,7 @@ def render(browser, poise, data, html):
     for pattern in (r"<script[^>]+src=", r"<link[^>]+href=", r"@import"):
         if re.search(pattern, page):
             return "the report references an external resource: " + pattern
-    dom = run_browser(browser, ["--dump-dom"], "file://" + os.path.abspath(html))
+    dom = run_browser(browser, ["--dump-dom", "--window-size=%d,2000" % width], "file://" + os.path.abspath(html))
     m = re.search(r'<div id="poise-status"[^>]*>', dom.stdout)
     if not m:
         return "no #poise-status in the rendered page (the renderer did not finish)\n" + dom.stderr[-2000:]
@@ -176,6 +176,28 @@ def main():
         for sid in AUTO_SECTIONS.values():
             if '<p class="missing">' not in (section_html(dom, sid) or ""):
                 fail("auto, keys missing: section %s does not say its data are missing" % sid)
+
+    # 4. No sideways scrolling from 1024 px up: the navigation wraps, wide tables scroll inside.
+    for width in (1024, 1400):
+        res = render(browser, args.poise, data, os.path.join(args.out, "report_%d.html" % width), width)
+        if isinstance(res, str):
+            fail("%d px: %s" % (width, res))
+            continue
+        attrs = res[0]
+        print("%d px: scrollWidth %d, clientWidth %d" % (width, attrs.get("scrollwidth", -1), attrs.get("clientwidth", -1)))
+        if not (0 < attrs.get("scrollwidth", 0) <= attrs.get("clientwidth", 0)):
+            fail("%d px: the page scrolls sideways (%s)" % (width, attrs))
+
+    # 5. The hood at the POI: the collocated markers are labelled once.
+    with open(data, encoding="utf-8") as fh:
+        D = json.load(fh)
+    D["stage"]["disturbance"] = D["stage"]["poi"]
+    together = os.path.join(args.out, "data_collocated.json")
+    with open(together, "w", encoding="utf-8") as fh:
+        json.dump(D, fh)
+    res = render(browser, args.poise, together, os.path.join(args.out, "report_collocated.html"))
+    if isinstance(res, str) or "POI + hood" not in res[2]:
+        fail("collocated POI and hood: no single 'POI + hood' label")
 
     shot = run_browser(browser, ["--screenshot=" + png, "--window-size=1280,4000"], "file://" + os.path.abspath(html))
     if not os.path.exists(png) or os.path.getsize(png) < 20000:
