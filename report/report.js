@@ -322,12 +322,34 @@
                "per newton: lower is better. ẑ_RB is the rigid-body estimate from the sensors; P1 and P2 are the observers built on the two model fits.");
     var keys = keysOf(Object.assign({}, E, EM), true);
     if (isObj(E)) {
-      s.appendChild(el("h3", { text: "True loop (Fig. 5)" }));
+      s.appendChild(el("h3", { text: "True loop" }));
       var tr = keys.filter(function (k) { return Array.isArray(E[k]); }).map(function (k) {
         return { x: E.freq_hz, y: E[k], mode: "lines", line: { color: colorOf(k), width: 2 }, name: nameOf(k),
                  hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + nameOf(k) + "</extra>" };
       });
       plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log") }), 400);
+    }
+    var G = D.error_response_gain;
+    if (isObj(G) && Array.isArray(G.freq_hz)) {
+      var model = typeof G.model === "string" ? G.model : "P2";
+      s.appendChild(el("h3", { text: "Low and high observer gain (Fig. 5)" }));
+      explain(s, "Observer " + model + " at three values of r on the true loop: a high gain (r/1000) follows the disturbance " +
+                 "over a wider band, so its error is lower at low frequencies but it passes more sensor noise; a low gain (1000 r) " +
+                 "leaves more of the disturbance in ẑ. The chosen r lies between them; ẑ_RB is the reference.");
+      var GT = [{ k: "rb", name: NAMES.rb, color: COLORS.rb, dash: "dashdot" },
+                { k: "low", name: "low gain", color: "#9ecae1", dash: "solid" },
+                { k: "chosen", name: "chosen", color: colorOf(model), dash: "solid" },
+                { k: "high", name: "high gain", color: "#08306b", dash: "solid" }];
+      var gt = [];
+      GT.forEach(function (c) {
+        var v = G[c.k];
+        if (!isObj(v) || !Array.isArray(v.abs)) return;
+        var label = c.name + (positive(v.r) ? ", r = " + fmt(v.r) : "");
+        gt.push({ x: G.freq_hz, y: v.abs, mode: "lines", line: { color: c.color, width: 2, dash: c.dash }, name: label,
+                  hovertemplate: "%{x:.4g} Hz<br>%{y:.3e} m/N<extra>" + label + "</extra>" });
+      });
+      plot(s, gt, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("|d → e_ẑ| (m/N)", "log"),
+                               legend: { orientation: "h", x: 0, y: -0.2 }, margin: { l: 72, r: 16, t: 16, b: 96 } }), 420);
     }
     if (isObj(EM)) {
       s.appendChild(el("h3", { text: "From measurements, with 95 % bounds (Fig. 7)" }));
@@ -350,7 +372,13 @@
     var s = section("tradeoff", "Choosing r: noise against disturbance");
     if (!isObj(T)) return missing(s, "The trade-off curve");
     explain(s, "The observer weight r trades the sensor-noise part of the POI error (grows as r falls) against the disturbance part " +
-               "(grows as r rises). Solid: total RMS error; dashed: noise part; dotted: disturbance part. The diamond marks the recommended r.");
+               "(grows as r rises), both computed on the simulator's true loop for comparison. The noise part is the RMS of e_ẑ caused by white " +
+               "noise of the given σ on every sensor, integrated over 0 … fs/2; the disturbance part is the RMS of e_ẑ that a random-walk hood " +
+               "force of intensity q (PSD q/ω²) causes through |d → e_ẑ|, integrated from 0.1 Hz to fs/2. The disturbance part changes little " +
+               "with r because most of it comes from near and above the first resonance, where the observer's gain does not reach and " +
+               "|d → e_ẑ| is set by the model's error (the peaks of the figure above), not by r; only below the observer's bandwidth does a " +
+               "higher gain (lower r) shrink it. Solid: total RMS error; dashed: noise part; dotted: disturbance part. The diamond marks the " +
+               "recommended r.");
     var tr = [];
     keysOf(T, false).forEach(function (k) {
       var t = T[k];

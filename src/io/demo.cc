@@ -124,6 +124,18 @@ DemoOutput demo_documents(const DemoResult& res) {
   D["error_response"]["freq_hz"] = to_json(er.freq_hz);
   for (size_t i = 0; i < er.names.size(); ++i)
     D["error_response"][er.names[i]] = to_json(er.d_to_ez[i].cwiseAbs());
+  {
+    const ErrorResponse& g = res.gain_response;
+    json& G = D["error_response_gain"];
+    G["freq_hz"] = to_json(g.freq_hz);
+    G["model"] = "P2";
+    for (size_t i = 0; i < g.names.size(); ++i) {
+      json entry = {{"abs", to_json(g.d_to_ez[i].cwiseAbs())}};
+      for (const auto& [n, r] : res.gain_r)
+        if (n == g.names[i]) entry["r"] = r;
+      G[g.names[i]] = entry;
+    }
+  }
   const ErrorResponse& em = res.measured_response;
   D["error_response_measured"]["freq_hz"] = to_json(em.freq_hz);
   for (size_t i = 0; i < em.names.size(); ++i)

@@ -7,6 +7,7 @@
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/lab/experiment.h"
+#include "poise/observer/observer.h"
 
 namespace poise {
 
@@ -132,6 +133,30 @@ DemoResult run_demo(const DemoOptions& o, const std::function<void(const std::st
   res.key_response = disturbance_error_response(res.loop, obs, names, key_f);
   res.dense_response =
       disturbance_error_response(res.loop, obs, names, logspace_hz(0.5, 0.45 * o.stage.fs_hz, 300));
+  {
+    // Fig. 5: a low- and a high-gain twin of P2's observer, r scaled by 10^±3.
+    const ObserverDesign& chosen = ar.observer_p2;
+    std::vector<ObserverDesign> twins;
+    std::vector<std::string> twin_names;
+    for (const auto& [name, scale] : {std::pair<const char*, double>{"low", 1e3}, {"high", 1e-3}}) {
+      ObserverTuning t = chosen.tuning;
+      t.r *= scale;
+      if (t.R.size()) t.R *= scale;
+      ObserverDesign d = design_observer(ar.p2.model, chosen.disturbance, t, ts);
+      if (!d.ok()) continue;
+      twins.push_back(std::move(d));
+      twin_names.push_back(name);
+    }
+    std::vector<const ObserverDesign*> g = {&chosen};
+    std::vector<std::string> gn = {"chosen"};
+    res.gain_r = {{"chosen", chosen.tuning.r}};
+    for (size_t i = 0; i < twins.size(); ++i) {
+      g.push_back(&twins[i]);
+      gn.push_back(twin_names[i]);
+      res.gain_r.emplace_back(twin_names[i], twins[i].tuning.r);
+    }
+    res.gain_response = disturbance_error_response(res.loop, g, gn, res.dense_response.freq_hz);
+  }
   res.measured_response =
       disturbance_error_response_measured(ar.frf, res.loop, obs, names, 200, o.seed);
   // The sampled models (ZOH), as the FRF was measured between sampled signals.

@@ -110,7 +110,7 @@ def main():
     # 1. The full sample: every section. Plots: stage sketch, spectrum, one period, Bode, grid,
     # stabilization diagram and χ²(k), Figs. 5 and 7, trade-off, measured trade-off, three
     # time-domain runs, the inferential loops' sensitivity and four runs.
-    dom = check_plots("full sample", render(browser, args.poise, data, html), 19, fail)
+    dom = check_plots("full sample", render(browser, args.poise, data, html), 20, fail)
     if dom is not None:
         for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
                         "Model order (stabilization diagram)", "Estimation error |d → e_ẑ| (Figs. 5 and 7)",
@@ -143,6 +143,9 @@ def main():
             fail("measured trade-off: the error budget's text or its parts' columns are missing")
         if tm.count("<tr") != 1 + 3:
             fail("measured trade-off: expected a table row for P1, P2 and ẑ_RB")
+        er = section_html(dom, "error") or ""
+        if "Low and high observer gain (Fig. 5)" not in er:
+            fail("error: the low- and high-gain figure (Fig. 5) is missing")
         ic = section_html(dom, "inferential") or ""
         if ic.count("<tr") != 1 + 4 or "modulus margin" not in ic or "on ẑ of P2" not in ic:
             fail("inferential: the table of four loops or its columns are missing")
@@ -158,7 +161,7 @@ def main():
     plain = os.path.join(args.out, "data_without_auto.json")
     with open(plain, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 16, fail)
+    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 17, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<section id="%s">' % sid in dom:
@@ -171,7 +174,7 @@ def main():
     auto = os.path.join(args.out, "data_auto_missing.json")
     with open(auto, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 16, fail)
+    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 17, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<p class="missing">' not in (section_html(dom, sid) or ""):

@@ -67,6 +67,11 @@ struct DemoResult {
   /// from the measured FRF with bounds (Fig. 7).
   ErrorResponse key_response, dense_response, measured_response;
   FrfData model_p1, model_p2;        ///< the sampled fits on a dense grid (for the report)
+  /// The paper's Fig. 5: d → e_ẑ on the true loop (dense grid) of P2's observer at r/1000
+  /// ("high", a high gain), the chosen r ("chosen") and 1000 r ("low"), with ẑ_RB ("rb"); a
+  /// design that fails is left out. gain_r holds the r of each observer name.
+  ErrorResponse gain_response;
+  std::vector<std::pair<std::string, double>> gain_r;
   std::vector<TimeDomainRun> time_domain;  ///< constant, sine_10hz, sine_140hz
   InferentialStudy inferential;
   double elapsed_s = 0.0;
