@@ -10,12 +10,6 @@
 
 namespace poise::python {
 
-namespace {
-py::object json_dict(const nlohmann::json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
-}
-}  // namespace
-
 void bind_control(py::module_& m) {
   py::class_<DofFeedback>(m, "DofFeedback",
                           "The decoupled rigid-body feedback the inferential controller is built from.")
@@ -127,7 +121,7 @@ void bind_control(py::module_& m) {
       .def_readonly("scenarios", &InferentialStudy::scenarios)
       .def_readonly("loops", &InferentialStudy::loops)
       .def("loop", &InferentialStudy::loop, py::arg("name"), py::return_value_policy::reference_internal)
-      .def("summary", [](const InferentialStudy& s) { return json_dict(inferential_documents(s).summary); },
+      .def("summary", [](const InferentialStudy& s) { return json_to_python(inferential_documents(s).summary); },
            "The dictionary of summary.json's inferential_control.");
 
   m.def(

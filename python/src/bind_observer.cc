@@ -147,9 +147,7 @@ void bind_observer(py::module_& m) {
         DemoOptions o;
         if (quick) o.make_quick();
         const DemoOutput out = demo_documents(run_demo(o));
-        py::module_ json = py::module_::import("json");
-        return py::make_tuple(json.attr("loads")(out.summary.dump()),
-                              json.attr("loads")(out.data.dump()));
+        return py::make_tuple(json_to_python(out.summary), json_to_python(out.data));
       },
       py::arg("quick") = false,
       "Runs the demo on the built-in stage; returns (summary, data) dictionaries.");

@@ -49,11 +49,11 @@ py::dict selection_dict(const RSelection& s) {
   return d;
 }
 
+}  // namespace
+
 py::object json_to_python(const nlohmann::json& j) {
   return py::module_::import("json").attr("loads")(j.dump());
 }
-
-}  // namespace
 
 void bind_pipeline(py::module_& m) {
   py::class_<PyAutoResult>(m, "AutoResult",

@@ -6,6 +6,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <nlohmann/json.hpp>
+
 namespace poise {
 class StandardPlant;
 }
@@ -31,6 +33,9 @@ py::array_t<double> frequency_stack(Eigen::Index p, Eigen::Index m, Eigen::Index
 /// A standard plant as a dict: the labelled `system` (StateSpace), its A, B, C, D and the group
 /// sizes nu, nd, ny, nz (defined in bind_core.cc).
 py::dict plant_as_dict(const StandardPlant& plant);
+
+/// A JSON document as the dictionary json.loads makes of it (defined in bind_pipeline.cc).
+py::object json_to_python(const nlohmann::json& j);
 
 void bind_errors(py::module_& m);
 void bind_core(py::module_& m);

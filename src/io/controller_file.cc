@@ -47,15 +47,7 @@ void save_controller(const fs::path& path, const StateSpace& k, const Controller
   if (e == ".mat") {
     return write_file_atomic_with(path, [&](const fs::path& tmp) {
       MatWriter w(tmp, MatVersion::kV5);
-      w.matrix("A", k.A());
-      w.matrix("B", k.B());
-      w.matrix("C", k.C());
-      w.matrix("D", k.D());
-      w.scalar("Ts", k.ts());
-      w.names("input_names", names_of(k.inputs()));
-      w.names("input_groups", groups_of(k.inputs()));
-      w.names("output_names", names_of(k.outputs()));
-      w.names("output_groups", groups_of(k.outputs()));
+      write_state_space(w, k);
       w.string("kind", info.kind);
       if (!info.observer.empty()) w.string("observer", info.observer);
       w.scalar("blend_hz", info.options.blend_hz);

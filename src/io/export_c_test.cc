@@ -21,6 +21,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Compiles DIR/driver.c (C89, warnings as errors), runs it on DIR/in.txt and compares its
+// whitespace-separated output, row by row, with @p ref column by column to @p rel_tol of each
+// column's largest magnitude.
+void compile_run_and_compare(const fs::path& dir, const Matrix& ref, double rel_tol) {
+  const std::string d_ = dir.string();
+  const std::string build = "cc -std=c89 -pedantic -Wall -Wextra -Werror -O2 -o '" + d_ +
+                            "/driver' '" + d_ + "/driver.c'";
+  ASSERT_EQ(std::system(build.c_str()), 0) << build;
+  const std::string run = "'" + d_ + "/driver' < '" + d_ + "/in.txt' > '" + d_ + "/out.txt'";
+  ASSERT_EQ(std::system(run.c_str()), 0) << run;
+  std::ifstream out(dir / "out.txt");
+  Matrix got(ref.rows(), ref.cols());
+  for (Index i = 0; i < got.size(); ++i) {
+    double v;
+    ASSERT_TRUE(out >> v) << "C driver output ended at entry " << i;
+    got(i / got.cols(), i % got.cols()) = v;
+  }
+  for (Index c = 0; c < ref.cols(); ++c) {
+    const double scale = ref.col(c).cwiseAbs().maxCoeff();
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE((got.col(c) - ref.col(c)).cwiseAbs().maxCoeff(), rel_tol * scale) << "column " << c;
+  }
+}
+
 TEST(ExportC, CompiledHeaderMatchesTheRuntimeSampleBySample) {
   const fs::path dir = test::scratch_dir("export_c");
   const ObserverDesign d = test_observer_design();
@@ -55,27 +79,8 @@ TEST(ExportC, CompiledHeaderMatchesTheRuntimeSampleBySample) {
          "  }\n"
          "}\n";
   }
-  const std::string d_ = dir.string();
-  const std::string build = "cc -std=c89 -pedantic -Wall -Wextra -Werror -O2 -o '" + d_ + "/driver' '" +
-                            d_ + "/driver.c'";
-  ASSERT_EQ(std::system(build.c_str()), 0) << build;
-  const std::string run = "'" + d_ + "/driver' < '" + d_ + "/in.txt' > '" + d_ + "/out.txt'";
-  ASSERT_EQ(std::system(run.c_str()), 0) << run;
-
   ObserverRuntime rt(d);
-  const Matrix ref = rt.run(u, y);  // N × (nz + nd), u(k−1) at step k
-  std::ifstream out(dir / "out.txt");
-  Matrix got(N, d.nz() + d.nd());
-  for (Index i = 0; i < got.size(); ++i) {
-    double v;
-    ASSERT_TRUE(out >> v) << "C driver output ended at entry " << i;
-    got(i / got.cols(), i % got.cols()) = v;
-  }
-  for (Index c = 0; c < ref.cols(); ++c) {
-    const double scale = ref.col(c).cwiseAbs().maxCoeff();
-    ASSERT_GT(scale, 0.0);
-    EXPECT_LE((got.col(c) - ref.col(c)).cwiseAbs().maxCoeff(), 1e-12 * scale) << "column " << c;
-  }
+  compile_run_and_compare(dir, rt.run(u, y), 1e-12);  // N × (nz + nd), u(k−1) at step k
 }
 
 TEST(ExportC, RefusesBadPrefixAndContinuousDesign) {
@@ -136,25 +141,7 @@ TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
          "  }\n"
          "}\n";
   }
-  const std::string d_ = dir.string();
-  const std::string build = "cc -std=c89 -pedantic -Wall -Wextra -Werror -O2 -o '" + d_ +
-                            "/driver' '" + d_ + "/driver.c'";
-  ASSERT_EQ(std::system(build.c_str()), 0) << build;
-  const std::string run = "'" + d_ + "/driver' < '" + d_ + "/in.txt' > '" + d_ + "/out.txt'";
-  ASSERT_EQ(std::system(run.c_str()), 0) << run;
-  const Matrix ref = lsim(k, in);
-  std::ifstream out(dir / "out.txt");
-  Matrix got(N, k.num_outputs());
-  for (Index i = 0; i < got.size(); ++i) {
-    double v;
-    ASSERT_TRUE(out >> v) << "C driver output ended at entry " << i;
-    got(i / got.cols(), i % got.cols()) = v;
-  }
-  for (Index c = 0; c < ref.cols(); ++c) {
-    const double scale = ref.col(c).cwiseAbs().maxCoeff();
-    ASSERT_GT(scale, 0.0);
-    EXPECT_LE((got.col(c) - ref.col(c)).cwiseAbs().maxCoeff(), 1e-10 * scale) << "output " << c;
-  }
+  compile_run_and_compare(dir, lsim(k, in), 1e-10);
 }
 
 TEST(ControllerFile, JsonAndMatRoundTripAndRefusals) {

@@ -297,6 +297,20 @@ inline std::vector<std::string> groups_of(const std::vector<Channel>& c) {
   return s;
 }
 
+// A labelled system as MATLAB's ss variables: A, B, C, D, Ts and the channels' names and
+// groups (input_names, input_groups, output_names, output_groups).
+inline void write_state_space(MatWriter& w, const StateSpace& s) {
+  w.matrix("A", s.A());
+  w.matrix("B", s.B());
+  w.matrix("C", s.C());
+  w.matrix("D", s.D());
+  w.scalar("Ts", s.ts());
+  w.names("input_names", names_of(s.inputs()));
+  w.names("input_groups", groups_of(s.inputs()));
+  w.names("output_names", names_of(s.outputs()));
+  w.names("output_groups", groups_of(s.outputs()));
+}
+
 inline std::vector<Channel> labels_or_default(const std::vector<Channel>& c, const std::string& prefix,
                                        Index n) {
   return c.empty() ? make_channels(prefix, n, prefix) : c;

@@ -631,15 +631,7 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
   const StateSpace& s = model.system();
   write_file_atomic_with(path, [&](const fs::path& tmp) {
     MatWriter w(tmp, version);
-    w.matrix("A", s.A());
-    w.matrix("B", s.B());
-    w.matrix("C", s.C());
-    w.matrix("D", s.D());
-    w.scalar("Ts", s.ts());
-    w.names("input_names", names_of(s.inputs()));
-    w.names("input_groups", groups_of(s.inputs()));
-    w.names("output_names", names_of(s.outputs()));
-    w.names("output_groups", groups_of(s.outputs()));
+    write_state_space(w, s);
     if (report) {
       Vector f(static_cast<Index>(report->modes.size())), z(f.size());
       for (Index i = 0; i < f.size(); ++i) {

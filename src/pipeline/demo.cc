@@ -8,6 +8,7 @@
 #include "poise/core/error.h"
 #include "poise/lab/experiment.h"
 #include "poise/observer/observer.h"
+#include "hood_forces.h"
 
 namespace poise {
 
@@ -63,15 +64,8 @@ std::vector<TimeDomainRun> validation_runs(const Stage& stage, const DemoOptions
   const Index N = static_cast<Index>(std::llround(o.run_s * fs));
   const Index transient = static_cast<Index>(std::llround(o.transient_s * fs));
   const Index window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * fs)));
-  std::vector<std::pair<std::string, DisturbanceSignal>> cases(3);
-  cases[0].first = "constant";
-  cases[0].second.constant_n = o.disturbance_n;
-  cases[1].first = "sine_10hz";
-  cases[1].second.sines.push_back({o.disturbance_n, 10.0, 0.0});
-  cases[2].first = "sine_140hz";
-  cases[2].second.sines.push_back({o.disturbance_n, 140.0, 0.0});
   std::vector<TimeDomainRun> runs;
-  for (const auto& [key, d] : cases) {
+  for (const auto& [key, d] : pipeline_detail::hood_forces(o.disturbance_n)) {
     say("time-domain run: " + key);
     SimulationScenario sc;
     sc.num_samples = N;

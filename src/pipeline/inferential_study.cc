@@ -5,6 +5,7 @@
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "hood_forces.h"
 
 namespace poise {
 
@@ -44,17 +45,15 @@ InferentialStudy study_inferential_control(const Stage& stage,
   st.transient = static_cast<Index>(std::llround(o.transient_s * fs));
   st.window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * fs)));
 
-  std::vector<InferentialScenario> sc(4);
-  sc[0].name = "constant";
-  sc[0].disturbance.constant_n = o.disturbance_n;
-  sc[1].name = "sine_10hz";
-  sc[1].disturbance.sines.push_back({o.disturbance_n, 10.0, 0.0});
-  sc[2].name = "sine_140hz";
-  sc[2].disturbance.sines.push_back({o.disturbance_n, 140.0, 0.0});
-  sc[3].name = "setpoint";
-  sc[3].move_height_m = o.move_height_m;
-  sc[3].move_start_s = o.transient_s;
-  sc[3].move_duration_s = o.move_duration_s;
+  std::vector<InferentialScenario> sc;
+  for (const auto& [name, d] : pipeline_detail::hood_forces(o.disturbance_n))
+    sc.push_back({.name = name, .disturbance = d});
+  InferentialScenario move;
+  move.name = "setpoint";
+  move.move_height_m = o.move_height_m;
+  move.move_start_s = o.transient_s;
+  move.move_duration_s = o.move_duration_s;
+  sc.push_back(move);
   for (const auto& s : sc) st.scenarios.push_back(s.name);
 
   const StateSpace P = c2d(stage.standard_plant().system(), ts);
