@@ -11,6 +11,7 @@
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/core/frf.h"
+#include "poise/core/interconnect.h"
 #include "poise/core/format.h"
 #include "poise/core/simulate.h"
 #include "poise/validate/validate.h"
@@ -103,20 +104,11 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
   }
   const Index no = Ao.rows();
 
-  // The three DOF controllers, block diagonal.
-  Index nc = 0;
-  for (const StateSpace& c : fb.controllers) nc += c.num_states();
-  Matrix Ac = Matrix::Zero(nc, nc), Bc = Matrix::Zero(nc, 3), Cc = Matrix::Zero(3, nc),
-         Dc = Matrix::Zero(3, 3);
-  for (Index j = 0, o = 0; j < 3; ++j) {
-    const StateSpace& c = fb.controllers[static_cast<size_t>(j)];
-    const Index n = c.num_states();
-    Ac.block(o, o, n, n) = c.A();
-    Bc.block(o, j, n, 1) = c.B();
-    Cc.block(j, o, 1, n) = c.C();
-    Dc(j, j) = c.D()(0, 0);
-    o += n;
-  }
+  // The three DOF controllers, block diagonal: e_dof (3) → u_dof (3).
+  const StateSpace dof =
+      append(append(fb.controllers[0], fb.controllers[1]), fb.controllers[2]);
+  const Matrix &Ac = dof.A(), &Bc = dof.B(), &Cc = dof.C(), &Dc = dof.D();
+  const Index nc = dof.num_states();
   // The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
   // or unit gains.
   const auto low_pass = [&](double f_hz) {
@@ -238,23 +230,12 @@ StateSpace close_inferential_loop(const StateSpace& P, const StateSpace& K) {
                          std::to_string(nu) + ") and z_hat");
   POISE_THROW_UNLESS(P.D().cwiseAbs().maxCoeff() == 0.0,
                      "plant: expected no feedthrough (a sampled plant with a zero-order hold)");
-  const auto cols = [](const Matrix& M, const std::vector<Index>& idx) {
-    Matrix R(M.rows(), static_cast<Index>(idx.size()));
-    for (size_t i = 0; i < idx.size(); ++i) R.col(static_cast<Index>(i)) = M.col(idx[i]);
-    return R;
-  };
-  const auto rows = [](const Matrix& M, const std::vector<Index>& idx) {
-    Matrix R(static_cast<Index>(idx.size()), M.cols());
-    for (size_t i = 0; i < idx.size(); ++i) R.row(static_cast<Index>(i)) = M.row(idx[i]);
-    return R;
-  };
-  const Matrix Ap = P.A(), Bu = cols(P.B(), pu), Bd = cols(P.B(), pd), Cy = rows(P.C(), py),
-               Cz = rows(P.C(), pz);
-  const Matrix AK = K.A(), BKy = cols(K.B(), ky), BKr = cols(K.B(), kr);
-  const Matrix CKu = rows(K.C(), ku), CKz = rows(K.C(), kz);
-  const Matrix DK = K.D();
-  const Matrix DKuy = rows(cols(DK, ky), ku), DKur = rows(cols(DK, kr), ku),
-               DKzy = rows(cols(DK, ky), kz), DKzr = rows(cols(DK, kr), kz);
+  const StateSpace Puy = P.select("u", "y"), Pdy = P.select("d", "y"), Puz = P.select("u", "z");
+  const StateSpace Kyu = K.select("y", "u"), Kru = K.select("r", "u"),
+                   Kyz = K.select("y", "z_hat"), Krz = K.select("r", "z_hat");
+  const Matrix &Ap = P.A(), &Bu = Puy.B(), &Bd = Pdy.B(), &Cy = Puy.C(), &Cz = Puz.C();
+  const Matrix &AK = K.A(), &BKy = Kyu.B(), &BKr = Kru.B(), &CKu = Kyu.C(), &CKz = Kyz.C();
+  const Matrix &DKuy = Kyu.D(), &DKur = Kru.D(), &DKzy = Kyz.D(), &DKzr = Krz.D();
   const Index np = Ap.rows(), nk = AK.rows(), n = np + nk, nw = nd + 1 + ny;
   Matrix A(n, n), B = Matrix::Zero(n, nw);
   A << Ap + Bu * DKuy * Cy, Bu * CKu, BKy * Cy, AK;
