@@ -13,6 +13,8 @@
 #include "poise/ident/multisine.h"
 #include "poise/io/demo.h"
 #include "poise/observer/observer.h"
+#include "poise/observer/scheduled.h"
+#include "poise/pipeline/scan.h"
 #include "poise/stage/stage.h"
 
 namespace {
@@ -162,4 +164,46 @@ void BM_DemoEndToEnd(benchmark::State& state) {
 }
 BENCHMARK(BM_DemoEndToEnd)->Unit(benchmark::kSecond)->Iterations(1);
 
+}  // namespace
+
+// The scheduled observer of `poise scan` (quick preset) against the fixed one at the path's
+// centre, both stepping along the scan's positions at 0.25 m/s (target: at most 2×).
+namespace {
+const poise::ScanResult& quick_scan() {
+  static const poise::ScanResult r = [] {
+    poise::ScanOptions o;
+    o.base.make_quick();
+    return poise::run_scan(o);
+  }();
+  return r;
+}
+
+void BM_ObserverStepScanFixed(benchmark::State& state) {
+  poise::ObserverRuntime rt(*quick_scan().fixed);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.01),
+                        y = Eigen::VectorXd::Constant(4, 1e-9);
+  const std::span<const double> us(u.data(), 4), ys(y.data(), 4);
+  for (auto _ : state) {
+    rt.step(us, ys);
+    benchmark::DoNotOptimize(rt.z_hat().data());
+  }
+}
+BENCHMARK(BM_ObserverStepScanFixed);
+
+void BM_ObserverStepScanScheduled(benchmark::State& state) {
+  const poise::ScanResult& scan = quick_scan();
+  poise::ScheduledObserverRuntime rt(*scan.schedule);
+  const Eigen::MatrixXd& pos = scan.positions;
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.01), y = Eigen::VectorXd::Constant(4, 1e-9);
+  const std::span<const double> us(u.data(), 4), ys(y.data(), 4);
+  rt.reset(pos(0, 0), pos(0, 1));
+  Eigen::Index k = 0;
+  for (auto _ : state) {
+    rt.step(us, ys, pos(k, 0), pos(k, 1));
+    benchmark::DoNotOptimize(rt.z_hat().data());
+    if (++k == pos.rows()) k = 0;
+  }
+  state.counters["switches"] = static_cast<double>(rt.switches());
+}
+BENCHMARK(BM_ObserverStepScanScheduled);
 }  // namespace

@@ -3,6 +3,9 @@
 // scipy.signal.dlsim on a state-space model of the same size, see bench/compare_stage.py).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+
+#include "poise/stage/scan.h"
 #include "poise/stage/simulate.h"
 #include "poise/stage/stage.h"
 
@@ -46,6 +49,25 @@ void BM_StageSimulateNoiseFree(benchmark::State& state) {
       static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_StageSimulateNoiseFree)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// The scan of `poise scan`: the hood force and the POI moving along the default meander, the
+// mode shapes evaluated at the moving point every sample (target: ≥ 1 M samples/s).
+void BM_StageSimulateMovingScan(benchmark::State& state) {
+  static const poise::Stage stage(poise::default_stage_config());
+  static const Eigen::MatrixXd path = poise::ScanPath(poise::ScanSpec{}).sample(stage.config().fs_hz);
+  poise::SimulationScenario sc;
+  sc.num_samples = std::min<Eigen::Index>(state.range(0), path.rows());
+  sc.sensor_noise_m = 1e-9;
+  sc.disturbance.constant_n = 1.0;
+  sc.moving_point = path.topRows(sc.num_samples);
+  for (auto _ : state) {
+    auto rec = poise::simulate_closed_loop(stage, sc);
+    benchmark::DoNotOptimize(rec.z.data());
+  }
+  state.counters["samples/s"] = benchmark::Counter(
+      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_StageSimulateMovingScan)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 namespace {

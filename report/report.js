@@ -781,6 +781,87 @@
     });
   }
 
+  // A moving POI (poise scan, docs/method.md §9): the path, the error along it, the model's
+  // mode-shape entries over the area.
+  function movingSection(D) {
+    var M = D.moving;
+    if (!isObj(M)) return;
+    var s = section("moving", "A moving point of interest");
+    explain(s, "The POI and the hood force follow the scan path over the wafer. The model was identified from experiments at the " +
+               "grid positions alone (one modal fit with shared poles; the d- and z-entries interpolated over the position) and checked at " +
+               "held-out positions that the fit did not use. The fixed observer was designed at the centre of the path, the scheduled one on a " +
+               "grid of positions; ẑ<sub>RB</sub>(ρ) is the model's rigid-body map at the POI.");
+    var st = isObj(M.stability) ? M.stability : {};
+    facts(s, [["positions identified", (M.identified || []).length], ["held-out positions", (M.holdout || []).length],
+              ["held-out error (1–50 Hz)", fmt(100 * M.holdout_rel_error_1_50hz) + " %"],
+              ["scan", fmt(M.speed_m_s) + " m/s, " + fmt(M.duration_s) + " s"],
+              ["scheduled designs", Array.isArray(M.schedule_grid) ? M.schedule_grid[0] + " × " + M.schedule_grid[1] : "–"],
+              ["hand-overs", M.switches],
+              ["stable along the scan at " + fmt(st.speed_m_s) + " m/s", st.stable ? "yes" : "NO"]]);
+    var Mx = isObj(D.metrics) && isObj(D.metrics.scan) ? D.metrics.scan : {};
+    table(s, ["estimator", "RMS e_ẑ (m)", "max |MA(e_ẑ)| (m)"], ["rb", "fixed", "scheduled"].filter(function (k) { return isObj(Mx[k]); })
+      .map(function (k) { return [SCAN_NAMES[k], fmt(Mx[k].rms_ez), fmt(Mx[k].max_abs_ma)]; }));
+    if (st.stable === false) warn(s, "The scheduled observer's error did not decay along the scan at the maximum speed.");
+
+    var pl = isObj(D.stage) && isObj(D.stage.plate) ? D.stage.plate : {};
+    var lx = pl.length_x_m || 1, ly = pl.length_y_m || 1;
+    s.appendChild(el("h3", { text: "The scan path over the plate" }));
+    var tr = [{ x: [-lx / 2, lx / 2, lx / 2, -lx / 2, -lx / 2], y: [-ly / 2, -ly / 2, ly / 2, ly / 2, -ly / 2], mode: "lines", fill: "toself",
+                fillcolor: "#eef2f7", line: { color: "#5a6373", width: 2 }, name: "plate", hoverinfo: "skip", showlegend: false }];
+    if (isObj(M.path)) tr.push({ x: M.path.x, y: M.path.y, mode: "lines", line: { color: "#e07b00", width: 1.5 }, name: "POI + hood path" });
+    function mark(list, name, symbol, color) {
+      if (!Array.isArray(list) || !list.length) return;
+      tr.push({ x: list.map(function (p) { return p[0]; }), y: list.map(function (p) { return p[1]; }), mode: "markers", name: name,
+                marker: { symbol: symbol, size: 10, color: color, line: { color: "#fff", width: 1 } } });
+    }
+    mark(M.identified, "identified positions", "circle", "#1f5fa8");
+    mark(M.holdout, "held-out positions", "x", "#c0392b");
+    if (isObj(D.stage)) { mark(D.stage.actuators, "actuators", "triangle-up", "#5a6373"); mark(D.stage.sensors, "sensors", "diamond", "#1a9a7a"); }
+    plot(s, tr, baseLayout({ xaxis: axis("x (m)", "linear", { range: [-lx * 0.6, lx * 0.6] }),
+                             yaxis: axis("y (m)", "linear", { range: [-ly * 0.6, ly * 0.6], scaleanchor: "x", scaleratio: 1 }),
+                             legend: { orientation: "h", x: 0, y: -0.18 }, margin: { l: 64, r: 10, t: 10, b: 90 } }), 480);
+
+    if (isObj(M.ez) && Array.isArray(M.t)) {
+      s.appendChild(el("h3", { text: "Estimation error along the path" }));
+      explain(s, "e_ẑ = z − ẑ at the moving POI, over time; the shaded start is left out of the metrics.");
+      var te = [];
+      ["rb", "fixed", "scheduled"].forEach(function (k) {
+        if (Array.isArray(M.ez[k])) te.push({ x: M.t, y: M.ez[k], mode: "lines", line: { color: SCAN_COLORS[k], width: 1.2 }, name: SCAN_NAMES[k] });
+      });
+      var lay = { xaxis: axis("time (s)", "linear"), yaxis: axis("e_ẑ (m)", "linear"), legend: { orientation: "h", x: 0, y: -0.22 },
+                  margin: { l: 76, r: 16, t: 16, b: 96 } };
+      if (typeof M.transient_s === "number")
+        lay.shapes = [{ type: "rect", xref: "x", yref: "paper", x0: 0, x1: M.transient_s, y0: 0, y1: 1, fillcolor: "rgba(90,99,115,0.08)", line: { width: 0 } }];
+      plot(s, te, baseLayout(lay), 380);
+    }
+    var H = M.heatmap;
+    if (isObj(H) && Array.isArray(H.maps)) {
+      s.appendChild(el("h3", { text: "Interpolated mode-shape entries over the area" }));
+      explain(s, "c<sub>z</sub> of each fitted flexible mode, the z-entry of its shape at ρ (in the model's own scaling), from the interpolation " +
+                 "over the identified positions (dots).");
+      var grid = el("div", { "class": "two" });
+      s.appendChild(grid);
+      H.maps.forEach(function (m) {
+        var box = el("div");
+        grid.appendChild(box);
+        // A heat map from square markers (the report's plotly bundle has scatter traces only).
+        var hx = [], hy = [], hz = [];
+        H.y.forEach(function (yv, j) { H.x.forEach(function (xv, i) { hx.push(xv); hy.push(yv); hz.push(m.z[j][i]); }); });
+        var cell = Math.max(4, Math.floor(260 / Math.max(H.x.length, H.y.length)));
+        var tr2 = [{ x: hx, y: hy, mode: "markers", showlegend: false,
+                     marker: { symbol: "square", size: cell, color: hz, colorscale: "RdBu", cmid: 0, showscale: true, colorbar: { thickness: 12 } },
+                     hovertemplate: "x = %{x:.3f} m<br>y = %{y:.3f} m<br>c_z = %{marker.color:.3g}<extra></extra>" }];
+        if (Array.isArray(M.identified)) tr2.push({ x: M.identified.map(function (p) { return p[0]; }), y: M.identified.map(function (p) { return p[1]; }),
+                                                    mode: "markers", marker: { color: "#222", size: 6 }, showlegend: false, hoverinfo: "skip" });
+        plot(box, tr2, baseLayout({ title: { text: m.name + " (" + fmt(m.freq_hz) + " Hz)", font: { size: 13 } },
+                                     xaxis: axis("x (m)", "linear"), yaxis: axis("y (m)", "linear", { scaleanchor: "x", scaleratio: 1 }),
+                                     showlegend: false, margin: { l: 64, r: 10, t: 36, b: 56 } }), 360);
+      });
+    }
+  }
+  var SCAN_NAMES = { rb: "ẑ_RB(ρ), rigid body", fixed: "fixed observer (centre)", scheduled: "scheduled observer" };
+  var SCAN_COLORS = { rb: "#5a6373", fixed: "#c0392b", scheduled: "#1f5fa8" };
+
   function settingsSection(D) {
     var s = section("settings", "Settings used");
     if (!isObj(D.settings)) return missing(s, "The settings");
@@ -826,10 +907,12 @@
     sub.push("order k = " + D.stabilization.chosen + " chosen from the data");
   if (isObj(D.tradeoff)) sub.push("observers P1 and P2");
   else if (isObj(D.tradeoff_measured)) sub.push("observers P1 and P2, r chosen on the records");
+  if (D.kind === "scan") sub.push("a moving point of interest");
   document.getElementById("subtitle").textContent = sub.join(" · ");
   if (typeof Plotly === "undefined") err("plotly.js is missing");
-  [stageSection, excitationSection, frfSection, stabilizationSection, errorSection, tradeoffSection,
-   noiseSection, tradeoffMeasuredSection, timeSection, metricsSection, inferentialSection, settingsSection]
+  (D.kind === "scan" ? [movingSection, settingsSection] :
+   [stageSection, excitationSection, frfSection, stabilizationSection, errorSection, tradeoffSection,
+    noiseSection, tradeoffMeasuredSection, timeSection, metricsSection, inferentialSection, settingsSection])
     .forEach(function (f) { try { f(D); } catch (e) { err(f.name + ": " + (e && e.stack ? e.stack.split("\n")[0] : e)); } });
   Promise.all(plotPromises).then(finish, finish);
 })();

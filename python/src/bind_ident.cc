@@ -71,6 +71,7 @@ void bind_ident(py::module_& m) {
       .def_readwrite("fs_hz", &TimeRecord::fs_hz)
       .def_readwrite("period", &TimeRecord::period)
       .def_readwrite("excited", &TimeRecord::excited)
+      .def_readwrite("position", &TimeRecord::position, "(x, y) of the identification actuator and sensor (m), or None")
       .def_readwrite("r", &TimeRecord::r)
       .def_readwrite("u", &TimeRecord::u)
       .def_readwrite("y", &TimeRecord::y)
@@ -91,7 +92,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("z_sensor_noise_m", &ExperimentOptions::z_sensor_noise_m)
       .def_readwrite("seed", &ExperimentOptions::seed)
       .def_readwrite("input_scale", &ExperimentOptions::input_scale)
-      .def_readwrite("inputs", &ExperimentOptions::inputs);
+      .def_readwrite("inputs", &ExperimentOptions::inputs)
+      .def_readwrite("position", &ExperimentOptions::position, "PlatePoint of the identification actuator and sensor, or None");
   m.def(
       "run_identification_experiments",
       [](const Stage& stage, const Multisine& ms, std::optional<ExperimentOptions> opt) {

@@ -84,7 +84,7 @@ void bind_stage(py::module_& m) {
       .def_property_readonly("damping", &Stage::damping)
       .def_property_readonly("notch_hz", &Stage::notch_hz)
       .def("mode_shape_at", &Stage::mode_shape_at, py::arg("mode"), py::arg("point"))
-      .def("mode_shapes_at", &Stage::mode_shapes_at, py::arg("point"))
+      .def("mode_shapes_at", py::overload_cast<PlatePoint>(&Stage::mode_shapes_at, py::const_), py::arg("point"))
       .def(
           "standard_plant",
           [](const Stage& s, std::optional<Index> nf) { return plant_as_dict(s.standard_plant(nf)); },

@@ -45,5 +45,6 @@ void bind_ident(py::module_& m);
 void bind_observer(py::module_& m);
 void bind_pipeline(py::module_& m);
 void bind_control(py::module_& m);
+void bind_scan(py::module_& m);
 
 }  // namespace poise::python

@@ -12,4 +12,5 @@ PYBIND11_MODULE(_poise, m) {
   poise::python::bind_observer(m);
   poise::python::bind_pipeline(m);
   poise::python::bind_control(m);
+  poise::python::bind_scan(m);
 }

@@ -25,6 +25,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   struct Args {
     std::string excitation = "excitation.json", config, out = "experiments", format = "mat";
     ExperimentOptions opt;
+    std::vector<double> position;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("-e,--excitation", a->excitation, "Excitation from `poise excite`")->capture_default_str();
@@ -36,6 +37,10 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--seed", a->opt.seed, "Noise seed (experiment j uses seed + j)")->capture_default_str();
   cmd->add_option("--format", a->format, "Record files: mat (v5) or csv")->capture_default_str()
       ->check(CLI::IsMember({"mat", "csv"}));
+  cmd->add_option("--position", a->position,
+                  "x,y (m): the identification actuator d and sensor z at this point instead of "
+                  "the configured hood and POI; the records carry it (`position`)")
+      ->delimiter(',')->expected(2);
   cmd->add_option("-o,--out", a->out, "Output directory")->capture_default_str();
   cmd->footer(
       "Example:\n"
@@ -48,6 +53,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     const StageConfig cfg = a->config.empty() ? default_stage_config() : config_from_file(a->config).stage;
     progress(global, "building the stage");
     const Stage stage(cfg);
+    if (!a->position.empty()) a->opt.position = PlatePoint{a->position[0], a->position[1]};
     progress(global, "simulating " + std::to_string(stage.nu() + 1) + " experiments");
     const auto records = run_identification_experiments(stage, ms, a->opt);
     for (size_t j = 0; j < records.size(); ++j) {

@@ -1,4 +1,6 @@
 // poise fit: the structured models P1 = M_inv/s² + D and P2 = P1 + k modes from an FRF file.
+#include <algorithm>
+#include <array>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -9,10 +11,39 @@
 #include "poise/core/error.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/model_order.h"
+#include "poise/ident/position_model.h"
+#include "poise/ident/frf_estimate.h"
 #include "poise/io/records.h"
 
 namespace poise::cli {
 namespace {
+
+// Records grouped by their `position`, one FRF per position.
+std::vector<PositionFrf> position_frfs(const std::vector<std::string>& files, Index transient,
+                                       const GlobalOptions& global) {
+  std::vector<std::pair<std::array<double, 2>, std::vector<TimeRecord>>> groups;
+  for (const std::string& f : files) {
+    TimeRecord r = read_time_record(f);
+    if (!r.position)
+      throw InvalidArgument(f + ": the record has no `position` (x, y of the identification actuator and "
+                                "sensor; docs/formats.md), which --records needs");
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == *r.position; });
+    if (it == groups.end()) {
+      groups.push_back({*r.position, {}});
+      it = groups.end() - 1;
+    }
+    it->second.push_back(std::move(r));
+  }
+  if (groups.size() < 2)
+    throw InvalidArgument("--records: all records are at one position; a position-dependent model needs "
+                          "two or more (for one position, poise frf and --frf)");
+  progress(global, "estimating the FRF at " + std::to_string(groups.size()) + " positions");
+  std::vector<PositionFrf> out;
+  FrfOptions fo;
+  fo.transient_periods = transient;
+  for (auto& [p, recs] : groups) out.push_back({p[0], p[1], estimate_frf(recs, fo)});
+  return out;
+}
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
@@ -26,6 +57,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
     Index max_modes = 6;
     Index rank = -1;
     bool continuous = false;
+    std::vector<std::string> records;
+    Index transient = 0;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--frf", a->frf, "FRF file from `poise frf` (.json or .mat)")->capture_default_str();
@@ -46,6 +79,13 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--reweight-passes", a->opt.reweight_passes,
                   "Passes that reweight each line by its noise variance plus the last model error "
                   "(0: the relative low-frequency weight alone)")->capture_default_str();
+  cmd->add_option("--records", a->records,
+                  "Instead of --frf: experiment records from several positions, each carrying its "
+                  "`position` (docs/formats.md); one FRF per position, one modal fit with shared "
+                  "poles, the d- and z-entries interpolated over the position (docs/method.md §9)")
+      ->expected(1, -1);
+  cmd->add_option("--transient", a->transient, "With --records: periods dropped at the start of every record")
+      ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output model file (.json or .mat)")->capture_default_str();
   cmd->footer(
       "Example:\n"
@@ -53,8 +93,45 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  poise fit --frf frf.json --modes 1 --out p2.json\n"
       "  -> p2.json: A, B, C, D (8 states for rank 3 + 1 mode), channels, and the fit report\n"
       "     (status, cost, modes with freq_hz and damping, per-element fraction within bounds);\n"
-      "     prints the modes and the residual peaks (an aid to choose --modes).");
+      "     prints the modes and the residual peaks (an aid to choose --modes).\n"
+      "  poise fit --records pos*/experiment_*.mat --modes auto --out position_model.json\n"
+      "  -> a position-dependent model (format poise.position_model) from records at several\n"
+      "     positions (`poise experiment --position x,y`, or a user's records with `position`).");
   cmd->callback([a, &global]() {
+    if (!a->records.empty()) {
+      if (a->modes != "auto" && a->modes != "0" && a->modes.find_first_not_of("0123456789") != std::string::npos)
+        throw UsageError("--modes '" + a->modes + "': expected auto or a whole number ≥ 0");
+      PositionFitOptions po;
+      po.fit = a->opt;
+      if (a->rank >= 0) po.fit.rigid_rank = a->rank;
+      po.fit.sampled_zoh = !a->continuous;
+      std::vector<PositionFrf> frfs = position_frfs(a->records, a->transient, global);
+      std::optional<PositionOrder> order;
+      if (a->modes == "auto") {
+        OrderSearchOptions so;
+        so.fit = po.fit;
+        so.max_modes = a->max_modes;
+        progress(global, "choosing the modes at " + std::to_string(frfs.size()) + " positions");
+        order = choose_position_modes(frfs, so);
+        po.fit.num_modes = order->freq_hz.size();
+        po.fit.initial_freq_hz = order->freq_hz;
+        if (!po.fit.rigid_rank) po.fit.rigid_rank = order->rigid_rank;
+      } else {
+        po.fit.num_modes = std::stol(a->modes);
+      }
+      const PositionModel m = fit_position_model(frfs, po);
+      if (m.shared_fit().status == FitStatus::kFailed) throw ComputationError("fit failed: " + m.shared_fit().message);
+      save_position_model_json(a->out, m, order ? &*order : nullptr);
+      std::ostringstream os;
+      os << "position-dependent model from " << frfs.size() << " positions: rank " << m.rigid_rank() << ", "
+         << m.num_flexible() << " modes";
+      for (Index i = 0; i < m.freq_hz().size(); ++i) os << (i ? ", " : " (") << std::setprecision(6) << m.freq_hz()(i) << " Hz";
+      if (m.freq_hz().size()) os << ")";
+      os << ", interpolation degree (" << m.degree_x() << ", " << m.degree_y() << ")";
+      progress(global, os.str());
+      std::cout << a->out << std::endl;
+      return;
+    }
     FitOptions opt = a->opt;
     if (a->rank >= 0) opt.rigid_rank = a->rank;
     opt.sampled_zoh = !a->continuous;

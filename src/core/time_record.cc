@@ -35,6 +35,8 @@ void TimeRecord::validate() const {
   labels("z", z_channels, z);
   labels("d", d_channels, d);
   POISE_THROW_UNLESS(period >= 0, "period: expected ≥ 0 samples, got " + std::to_string(period));
+  POISE_THROW_UNLESS(!position || (std::isfinite((*position)[0]) && std::isfinite((*position)[1])),
+                     "position: expected finite coordinates (m)");
   if (period > 0) {
     POISE_THROW_UNLESS(n % period == 0, "period: the record of " + std::to_string(n) +
                                             " samples is not a whole number of periods of " +

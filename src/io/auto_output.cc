@@ -65,7 +65,7 @@ double rb_criterion(const AutoResult& res, const std::vector<std::string>& score
   for (const TimeDomainRun& run : res.runs) {
     if (std::find(scored.begin(), scored.end(), run.name) == scored.end()) continue;
     if (run.names.empty() || run.names.front() != "rb" || !run.has_z) continue;
-    const double n = static_cast<double>(run.record.num_samples() - run.transient);
+    const double n = static_cast<double>(run.data().num_samples() - run.transient);
     sum2 += run.metrics.front().rms_ez * run.metrics.front().rms_ez * n;
     count += n;
   }
@@ -92,8 +92,8 @@ RecordedValidation validation_of(const AutoResult& res, const std::vector<NamedR
   in.title = title;
   RecordedValidationOptions vo;
   const TimeDomainRun& first = res.runs.front();
-  vo.transient_s = static_cast<double>(first.transient) / first.record.fs_hz;
-  vo.window_s = static_cast<double>(first.window) / first.record.fs_hz;
+  vo.transient_s = static_cast<double>(first.transient) / first.data().fs_hz;
+  vo.window_s = static_cast<double>(first.window) / first.data().fs_hz;
   return validate_recorded(in, vo);
 }
 

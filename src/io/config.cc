@@ -8,6 +8,7 @@
 
 #include "poise/io/atomic_file.h"
 #include "poise/io/stage_config.h"
+#include "poise/pipeline/scan.h"
 #include "toml_util.h"
 
 namespace poise {
@@ -62,13 +63,60 @@ std::string fmt(double v) {
   return std::string(buf, res.ptr);
 }
 
-}  // namespace
+using ScanSetter = std::function<void(const Reader&, const toml::node&, const std::string&, ScanOptions&)>;
 
-DemoOptions config_from_toml(const std::string& text, const std::string& source_name) {
+ScanSetter scan_num(double ScanOptions::*f) {
+  return [f](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
+    o.*f = r.number(n, k);
+  };
+}
+ScanSetter path_num(double ScanSpec::*f) {
+  return [f](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
+    o.path.*f = r.number(n, k);
+  };
+}
+ScanSetter scan_count(Index ScanOptions::*f) {
+  return [f](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
+    o.*f = r.integer(n, k);
+  };
+}
+
+const std::map<std::string, ScanSetter>& scan_schema() {
+  static const std::map<std::string, ScanSetter> s = {
+      {"x_min_m", path_num(&ScanSpec::x_min_m)},
+      {"x_max_m", path_num(&ScanSpec::x_max_m)},
+      {"y_min_m", path_num(&ScanSpec::y_min_m)},
+      {"y_max_m", path_num(&ScanSpec::y_max_m)},
+      {"speed_m_s", path_num(&ScanSpec::speed_m_s)},
+      {"lines", ScanSetter([](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
+         o.path.lines = r.integer(n, k);
+       })},
+      {"grid_x", scan_count(&ScanOptions::grid_x)},
+      {"grid_y", scan_count(&ScanOptions::grid_y)},
+      {"schedule_spacing_m", scan_num(&ScanOptions::schedule_spacing_m)},
+      {"hood_force_n", scan_num(&ScanOptions::hood_force_n)},
+      {"max_speed_m_s", scan_num(&ScanOptions::max_speed_m_s)},
+      {"transient_s", scan_num(&ScanOptions::transient_s)}};
+  return s;
+}
+
+// Parses every section into @p o (and [scan] into @p scan), then validates both.
+void parse_config(const std::string& text, const std::string& source_name, DemoOptions& o,
+                  ScanOptions& scan) {
   const toml::table root = io_detail::parse_toml(text, source_name);
   const Reader reader(source_name);
-  DemoOptions o;
   const auto other = [&](const std::string& section, const toml::node& node) {
+    if (section == "scan") {
+      const toml::table* table = node.as_table();
+      if (!table) reader.fail(section, "expected a section [scan], got " + io_detail::type_name(node));
+      for (auto&& [key_name, value] : *table) {
+        const std::string key(key_name.str());
+        const auto kt = scan_schema().find(key);
+        if (kt == scan_schema().end()) throw InvalidArgument(source_name + ": unknown key scan." + key);
+        kt->second(reader, value, "scan." + key, scan);
+      }
+      return true;
+    }
     const auto it = schema().find(section);
     if (it == schema().end()) return false;
     const toml::table* table = node.as_table();
@@ -82,12 +130,33 @@ DemoOptions config_from_toml(const std::string& text, const std::string& source_
     return true;
   };
   io_detail::apply_stage_sections(root, source_name, o.stage, other);
+  scan.base = o;
   try {
     o.validate();
+    scan.validate();
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(source_name + ": " + e.what());
   }
+}
+
+}  // namespace
+
+DemoOptions config_from_toml(const std::string& text, const std::string& source_name) {
+  DemoOptions o;
+  ScanOptions scan;
+  parse_config(text, source_name, o, scan);
   return o;
+}
+
+ScanOptions scan_config_from_toml(const std::string& text, const std::string& source_name) {
+  DemoOptions o;
+  ScanOptions scan;
+  parse_config(text, source_name, o, scan);
+  return scan;
+}
+
+ScanOptions scan_config_from_file(const std::string& path) {
+  return scan_config_from_toml(read_file(path), path);
 }
 
 DemoOptions config_from_file(const std::string& path) {
@@ -119,7 +188,21 @@ std::string config_to_toml(const DemoOptions& o) {
     << "disturbance_n = " << fmt(o.disturbance_n) << "       # amplitude of the constant, 10 Hz and 140 Hz disturbances (N)\n"
     << "run_s = " << fmt(o.run_s) << "               # length of each run (s)\n"
     << "transient_s = " << fmt(o.transient_s) << "       # left out of the metrics (s)\n"
-    << "window_s = " << fmt(o.window_s) << "         # MA/MSD window, an exposure time (s)\n";
+    << "window_s = " << fmt(o.window_s) << "         # MA/MSD window, an exposure time (s)\n\n";
+  const ScanOptions sc;
+  s << "[scan]                # poise scan: the POI and the hood moving over the wafer\n"
+    << "x_min_m = " << fmt(sc.path.x_min_m) << "           # scanned area (m, plate coordinates)\n"
+    << "x_max_m = " << fmt(sc.path.x_max_m) << "            # (the turnarounds reach half a line spacing beyond x)\n"
+    << "y_min_m = " << fmt(sc.path.y_min_m) << "           # the first scan line\n"
+    << "y_max_m = " << fmt(sc.path.y_max_m) << "            # the last scan line\n"
+    << "lines = " << sc.path.lines << "             # scan lines along x, joined by half-circle turnarounds\n"
+    << "speed_m_s = " << fmt(sc.path.speed_m_s) << "        # constant speed along the path (m/s)\n"
+    << "grid_x = " << sc.grid_x << "            # identified positions along x over the path's extent\n"
+    << "grid_y = " << sc.grid_y << "            # identified positions along y\n"
+    << "schedule_spacing_m = " << fmt(sc.schedule_spacing_m) << "  # grid of the scheduled observer's designs (m)\n"
+    << "hood_force_n = " << fmt(sc.hood_force_n) << "      # constant force of the moving hood (N)\n"
+    << "max_speed_m_s = " << fmt(sc.max_speed_m_s) << "     # speed of the stability check along the scan (m/s)\n"
+    << "transient_s = " << fmt(sc.transient_s) << "     # left out of the scan's metrics (s)\n";
   return s.str();
 }
 

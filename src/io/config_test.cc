@@ -53,6 +53,33 @@ TEST(Config, UnknownAndBadKeysAreNamed) {
   EXPECT_NE(error_of("[observer\n").find("poise.toml:1"), std::string::npos);
 }
 
+TEST(Config, TheScanSectionIsReadAndCheckedByKey) {
+  const ScanOptions o = scan_config_from_toml(
+      "[scan]\nlines = 5\nspeed_m_s = 0.5\ngrid_x = 4\nschedule_spacing_m = 0.02\n"
+      "x_min_m = -0.1\n[identification]\nperiods = 3\n");
+  EXPECT_EQ(o.path.lines, 5);
+  EXPECT_DOUBLE_EQ(o.path.speed_m_s, 0.5);
+  EXPECT_DOUBLE_EQ(o.path.x_min_m, -0.1);
+  EXPECT_EQ(o.grid_x, 4);
+  EXPECT_EQ(o.grid_y, 3);
+  EXPECT_DOUBLE_EQ(o.schedule_spacing_m, 0.02);
+  EXPECT_EQ(o.base.periods, 3);  // the other sections as for the demo
+  // The default file, [scan] included, is a scan configuration and a demo configuration.
+  const ScanOptions d = scan_config_from_toml(config_to_toml(DemoOptions{}));
+  EXPECT_EQ(d.path, ScanSpec{});
+  EXPECT_EQ(d.grid_x, ScanOptions{}.grid_x);
+  const auto scan_error = [](const std::string& t) {
+    return test::invalid_argument_message([&] { scan_config_from_toml(t, "poise.toml"); });
+  };
+  EXPECT_NE(scan_error("[scan]\nlines = 0\n").find("scan.lines"), std::string::npos);
+  EXPECT_NE(scan_error("[scan]\nspeed = 1\n").find("unknown key scan.speed"), std::string::npos);
+  EXPECT_NE(scan_error("[scan]\ngrid_x = 12\n").find("scan.grid_x"), std::string::npos);
+  EXPECT_NE(scan_error("[scan]\nschedule_spacing_m = -1\n").find("scan.schedule_spacing_m"), std::string::npos);
+  EXPECT_NE(scan_error("[scan]\nspeed_m_s = \"fast\"\n").find("scan.speed_m_s"), std::string::npos);
+  // A demo configuration refuses a bad [scan] too: one file serves both commands.
+  EXPECT_NE(error_of("[scan]\nlines = -2\n").find("scan.lines"), std::string::npos);
+}
+
 TEST(Config, AStageOnlyFileIsAConfiguration) {
   const std::string stage_only = stage_config_to_toml(default_stage_config());
   const DemoOptions o = config_from_toml(stage_only);

@@ -172,16 +172,16 @@ DemoOutput demo_documents(const DemoResult& res) {
   for (const TimeDomainRun& run : res.time_domain) {
     json& T = S["time_domain"][run.name];
     json& TD = D["time_domain"][run.name];
-    const Index N = run.record.z.rows();
+    const Index N = run.data().z.rows();
     Vector t(N);
     for (Index i = 0; i < N; ++i) t(i) = i / fs;
     const Index max_points = 3000;
     TD["t"] = decimated(t, max_points);
-    TD["d"] = decimated(run.record.d.col(0), max_points);
+    TD["d"] = decimated(run.data().d.col(0), max_points);
     for (size_t i = 0; i < run.names.size(); ++i) {
       const auto& m = run.metrics[i];
       T[run.names[i]] = {{"rms_ez", m.rms_ez}, {"max_abs_ma", m.max_abs_ma}, {"max_msd", m.max_msd}};
-      TD["ez"][run.names[i]] = decimated(run.record.z.col(0) - run.z_hat[i], max_points);
+      TD["ez"][run.names[i]] = decimated(run.data().z.col(0) - run.z_hat[i], max_points);
       if (i > 0) {
         T["d_estimate_rel_error"][run.names[i]] = m.d_rel_error;
         T[run.names[i]]["d_rel_error"] = m.d_rel_error;

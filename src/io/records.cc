@@ -116,6 +116,11 @@ TimeRecord read_time_record_mat(const fs::path& path) {
       rec.excited = resolve_excited(path, rec, fmt(m(0, 0)));
     }
   }
+  if (VarPtr pv = in.get("position", false)) {
+    const Matrix m = to_matrix(path, "position", pv.get());
+    if (m.size() != 2) fail(path, "variable 'position': expected 2 numbers (x, y in m), got " + std::to_string(m.size()));
+    rec.position = std::array<double, 2>{m(0), m(1)};
+  }
   if (rec.u.rows() == 0) fail(path, "variable 'u': no samples");
   finish_record(path, rec);
   return rec;
@@ -145,6 +150,16 @@ TimeRecord read_time_record_csv(const fs::path& path) {
         if (key == "fs_hz") { rec.fs_hz = std::stod(val); have_fs = true; }
         else if (key == "period") rec.period = static_cast<Index>(std::stoll(val));
         else if (key == "excited") excited = val;
+        else if (key == "position") {
+          const auto comma = val.find(',');
+          if (comma == std::string::npos) throw std::invalid_argument("position");
+          std::size_t u1 = 0, u2 = 0;
+          const std::string a = val.substr(0, comma), b = val.substr(comma + 1);
+          const double x = std::stod(a, &u1), y = std::stod(b, &u2);
+          if (a.find_first_not_of(" \t", u1) != std::string::npos || b.find_first_not_of(" \t", u2) != std::string::npos)
+            throw std::invalid_argument("position");
+          rec.position = std::array<double, 2>{x, y};
+        }
       } catch (const std::exception&) {
         fail(path, "line " + std::to_string(lineno) + ": cannot read the value of '" + key + "'");
       }
@@ -240,6 +255,7 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
       const Index e = *rec.excited;
       w.string("excited", e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name);
     }
+    if (rec.position) w.matrix("position", Matrix(Eigen::RowVector2d((*rec.position)[0], (*rec.position)[1])));
     if (rec.r.size()) w.matrix("r", rec.r);
     w.matrix("u", rec.u);
     w.matrix("y", rec.y);
@@ -269,6 +285,7 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
     const Index e = *rec.excited;
     os << "# excited = " << (e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name) << "\n";
   }
+  if (rec.position) os << "# position = " << fmt((*rec.position)[0]) << ", " << fmt((*rec.position)[1]) << "\n";
   std::vector<std::string> head;
   std::vector<std::pair<const Matrix*, Index>> src;
   if (rec.r.size()) { head.push_back("r"); src.push_back({&rec.r, 0}); }
@@ -624,6 +641,36 @@ StandardPlant load_model_json(const fs::path& path) {
   } catch (const json::exception& e) {
     fail(path, std::string("malformed model file: ") + e.what());
   }
+}
+
+void save_position_model_json(const fs::path& path, const PositionModel& m, const PositionOrder* order) {
+  const auto vec = [](const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  json j;
+  j["format"] = "poise.position_model";
+  j["version"] = 1;
+  j["rigid_rank"] = m.rigid_rank();
+  j["freq_hz"] = vec(m.freq_hz());
+  j["damping"] = vec(m.damping());
+  j["Cy"] = matrix_json(m.Cy());
+  j["Bu"] = matrix_json(m.Bu());
+  j["Dyu"] = matrix_json(m.Dyu());
+  j["positions"] = matrix_json(m.positions());
+  j["identified_parameters"] = matrix_json(m.identified_parameters());
+  j["parameter_order"] = "c_z (modes), D_zu (nu), b_d (modes), D_yd (ny), D_zd";
+  j["degree"] = {m.degree_x(), m.degree_y()};
+  const auto sc = m.scaling();
+  j["scaling"] = {{"cx", sc[0]}, {"sx", sc[1]}, {"cy", sc[2]}, {"sy", sc[3]}};
+  j["coefficients"] = matrix_json(m.coefficients());
+  if (order) {
+    j["order"] = {{"centre", order->centre},
+                  {"per_position", order->per_position},
+                  {"start_freq_hz", vec(order->freq_hz)},
+                  {"centre_decision", order->centre_decision}};
+  }
+  j["shared_fit"] = {{"status", status_name(m.shared_fit().status)},
+                     {"cost", m.shared_fit().cost},
+                     {"rigid_rank_decision", m.shared_fit().rigid_rank_decision}};
+  write_file_atomic(path, j.dump(2) + "\n");
 }
 
 void save_model_mat(const fs::path& path, const StandardPlant& model, const FitReport* report,

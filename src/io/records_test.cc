@@ -1,5 +1,6 @@
 #include "poise/io/records.h"
 
+#include <array>
 #include <gtest/gtest.h>
 #include <matio.h>
 
@@ -42,6 +43,7 @@ TimeRecord sample_record(Index periods = 3, Index N = 8) {
   r.z_channels = {{"poi", "z"}};
   r.d_channels = {{"hood", "d"}};
   r.excited = 2;  // hood
+  r.position = std::array<double, 2>{0.0875, -0.075};
   return r;
 }
 
@@ -58,6 +60,7 @@ void expect_same(const TimeRecord& a, const TimeRecord& b) {
   EXPECT_EQ(a.y_channels, b.y_channels);
   EXPECT_EQ(a.z_channels, b.z_channels);
   EXPECT_EQ(a.d_channels, b.d_channels);
+  EXPECT_EQ(a.position, b.position);
 }
 
 TEST(Records, MatV5AndV73RoundTrip) {
@@ -132,6 +135,14 @@ TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
   expect_refused(d / "excited.mat", "excited");
   write_raw(d / "excited_idx.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"excited", Matrix::Constant(1, 1, 3)}});
   expect_refused(d / "excited_idx.mat", "excited");
+  write_raw(d / "position.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", Matrix::Ones(1, 3)}});
+  expect_refused(d / "position.mat", "'position'");
+  Matrix pnan = Matrix::Zero(1, 2);
+  pnan(1) = std::nan("");
+  write_raw(d / "position_nan.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", pnan}});
+  expect_refused(d / "position_nan.mat", "position");
+  write_raw(d / "position_ok.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", Matrix::Constant(2, 1, 0.1)}});
+  EXPECT_EQ(read_time_record(d / "position_ok.mat").position, (std::array<double, 2>{0.1, 0.1}));
   { std::ofstream(d / "garbage.mat") << "not a mat file"; }
   EXPECT_THROW(read_time_record(d / "garbage.mat"), InvalidArgument);
   EXPECT_THROW(read_time_record(d / "does_not_exist.mat"), InvalidArgument);
@@ -149,6 +160,11 @@ TEST(Records, BadCsvFilesAreRefused) {
   expect_refused(write("noy.csv", "# fs_hz = 100\n# period = 2\nr,u:u1\n1,2\n4,5\n"), "'y'");
   expect_refused(write("periods.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n7,8,9\n"), "period");
   expect_refused(write("badcol.csv", "# fs_hz = 100\nr,q:u1,y:y1\n1,2,3\n"), "q:u1");
+  expect_refused(write("pos1.csv", "# fs_hz = 100\n# position = 0.1\nr,u:u1,y:y1\n1,2,3\n"), "'position'");
+  expect_refused(write("pos2.csv", "# fs_hz = 100\n# position = 0.1, y\nr,u:u1,y:y1\n1,2,3\n"), "'position'");
+  expect_refused(write("pos3.csv", "# fs_hz = 100\n# position = 0.1, inf\nr,u:u1,y:y1\n1,2,3\n"), "position");
+  EXPECT_EQ(read_time_record(write("pos4.csv", "# fs_hz = 100\n# position = -0.1, 0.05\nr,u:u1,y:y1\n1,2,3\n")).position,
+            (std::array<double, 2>{-0.1, 0.05}));
   const TimeRecord ok = read_time_record(write("ok.csv", "# fs_hz = 100\n# period = 1\n# excited = 1\nr,u:a,y:b\n1,2,3\n4,5,6\n"));
   EXPECT_EQ(ok.num_samples(), 2);
   EXPECT_EQ(*ok.excited, 0);

@@ -66,7 +66,7 @@ void validate_report_data(const json& data) {
                        "title: expected a string, got " + type_name(data["title"]));
   for (const char* key : {"stage", "excitation", "frf", "models", "error_response",
                           "error_response_measured", "tradeoff", "time_domain", "metrics",
-                          "settings"}) {
+                          "settings", "moving"}) {
     if (data.contains(key))
       POISE_THROW_UNLESS(data[key].is_object(), std::string(key) + ": expected an object, got " +
                                                     type_name(data[key]));

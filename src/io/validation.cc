@@ -68,7 +68,7 @@ RecordedValidation validate_recorded(const RecordedValidationInputs& in,
   for (const RecordedRun& rr : runs) {
     const std::string& rname = rr.name;
     const TimeDomainRun& run = rr.run;
-    const TimeRecord& rec = run.record;
+    const TimeRecord& rec = run.data();
     const Index N = rec.num_samples();
     json& TD = D["time_domain"][rname];
     Vector t(N);

@@ -49,6 +49,8 @@ std::vector<TimeRecord> run_identification_experiments(const Stage& stage, const
     sc.excitation = scale * excitation.repeat(total);
     sc.excited_input = j;
     sc.period = N;
+    sc.disturbance_at = options.position;
+    sc.poi_at = options.position;
     TimeRecord rec = simulate_closed_loop(stage, sc);
     const Index keep = options.periods * N;
     rec.r = rec.r.bottomRows(keep).eval();
@@ -58,6 +60,7 @@ std::vector<TimeRecord> run_identification_experiments(const Stage& stage, const
     if (rec.d.size()) rec.d = rec.d.bottomRows(keep).eval();
     rec.period = N;
     rec.excited = j;
+    if (options.position) rec.position = std::array<double, 2>{options.position->x_m, options.position->y_m};
     out.push_back(std::move(rec));
   }
   return out;

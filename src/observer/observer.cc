@@ -1054,6 +1054,17 @@ void ObserverRuntime::reset(const Vector& x0) {
         realization_ == ObserverRealization::kModal ? Vector(Vinv_ * x0) : x0;
 }
 
+void ObserverRuntime::set_state(std::span<const double> x) {
+  if (static_cast<Index>(x.size()) != n_)
+    throw InvalidArgument("set_state: x: expected " + std::to_string(n_) + " entries, got " +
+                          std::to_string(x.size()));
+  const Eigen::Map<const Vector> xm(x.data(), n_);
+  if (realization_ == ObserverRealization::kModal)
+    work_.segment(state_off_, n_).noalias() = Vinv_ * xm;
+  else
+    work_.segment(state_off_, n_) = xm;
+}
+
 const Vector& ObserverRuntime::state() const {
   if (realization_ == ObserverRealization::kModal)
     x_.noalias() = V_ * work_.segment(state_off_, n_);

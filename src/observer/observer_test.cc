@@ -11,6 +11,7 @@
 #include "poise/core/frf.h"
 #include "poise/linalg/gains.h"
 #include "poise/observer/observer.h"
+#include "poise/observer/scheduled.h"
 #include "poise/stage/simulate.h"
 #include "poise/stage/stage.h"
 #include "test_plant.h"
@@ -347,6 +348,123 @@ TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {
   EXPECT_GT(rms_rb, 10 * rms);
   // d̂ converges to the applied force.
   EXPECT_NEAR(est.col(1).tail(1000).mean(), 1.0, 0.02);
+}
+
+
+// The test plant with the hood force's input and the POI's output moving with the position:
+// B_d and C_z scaled and tilted along x and y, the states the same everywhere.
+StandardPlant moving_plant(double x, double y) {
+  const StandardPlant p = test_plant();
+  Matrix Bd = p.Bd(), Cz = p.Cz();
+  Bd(5, 0) *= 1.0 + 2.0 * x;
+  Bd(3, 0) += 0.1 * y;
+  Cz(0, 4) *= 1.0 - 1.5 * y;
+  Cz(0, 2) += x;
+  return StandardPlant::from_blocks(p.A(), p.Bu(), Bd, p.Cy(), Cz, p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
+}
+
+Vector grid(double lo, double hi, Index n) { return Vector::LinSpaced(n, lo, hi); }
+
+TEST(Scheduled, WithoutPositionDependenceItIsTheFixedObserver) {
+  ObserverTuning t;
+  t.r = 1e-18;
+  const auto sd = design_scheduled_observer([](double, double) { return test_plant(); }, grid(-0.1, 0.1, 5),
+                                            grid(-0.1, 0.1, 3), DisturbanceModel::integrator(1), t, 1e-4);
+  ASSERT_EQ(sd.designs.size(), 15u);
+  ScheduledObserverRuntime srt(sd);
+  ObserverRuntime fixed(sd.designs.front());
+  const Index N = 600;
+  Matrix u = Matrix::Random(N, 2), y = 1e-6 * Matrix::Random(N, 2), pos(N, 2);
+  for (Index k = 0; k < N; ++k) pos.row(k) << -0.12 + 0.24 * double(k) / N, 0.1 * std::sin(0.02 * k);
+  const Matrix a = srt.run(u, y, pos), b = fixed.run(u, y);
+  EXPECT_GT(srt.switches(), 4);  // the path crosses the grid's cells
+  const double scale = b.col(0).cwiseAbs().maxCoeff();
+  // The hand-over goes through V⁻¹ of another runtime: equal to rounding.
+  EXPECT_LT((a.col(0) - b.col(0)).cwiseAbs().maxCoeff(), 1e-9 * scale);
+}
+
+TEST(Scheduled, UsesTheNearestDesignAndCarriesTheStateOver) {
+  ObserverTuning t;
+  t.r = 1e-18;
+  const Vector gx = grid(-0.2, 0.2, 5), gy = grid(-0.1, 0.1, 3);
+  const auto sd = design_scheduled_observer(moving_plant, gx, gy, DisturbanceModel::integrator(1), t, 1e-4);
+  ScheduledObserverRuntime srt(sd);
+  EXPECT_DOUBLE_EQ(srt.tolerance_x_m(), 0.05);
+  EXPECT_DOUBLE_EQ(srt.tolerance_y_m(), 0.05);
+  srt.reset(0.0, 0.0);
+  EXPECT_EQ(srt.current(), 2 + 5 * 1);
+  const Vector u = Vector::Constant(2, 0.1), y = Vector::Constant(2, 1e-7);
+  const std::span<const double> us(u.data(), 2), ys(y.data(), 2);
+  for (int k = 0; k < 50; ++k) srt.step(us, ys, 0.04, 0.0);  // within the tolerance: no switch
+  EXPECT_EQ(srt.switches(), 0);
+  // The estimate just before the hand-over, stepped by the next design, is what the scheduled
+  // runtime gives after it.
+  const Vector x_before = srt.state();
+  ObserverRuntime next(sd.designs[3 + 5 * 1]);
+  next.set_state(std::span<const double>(x_before.data(), static_cast<size_t>(x_before.size())));
+  next.step(us, ys);
+  srt.step(us, ys, 0.06, 0.0);
+  EXPECT_EQ(srt.switches(), 1);
+  EXPECT_EQ(srt.current(), 3 + 5 * 1);
+  EXPECT_NEAR(srt.z_hat()(0), next.z_hat()(0), 1e-12 * std::abs(next.z_hat()(0)));
+  EXPECT_TRUE(srt.state().isApprox(next.state(), 1e-10));
+  // Positions off the grid use its edge.
+  srt.step(us, ys, 5.0, -5.0);
+  EXPECT_EQ(srt.current(), 4 + 5 * 0);
+}
+
+TEST(Scheduled, StepAndHandOverDoNotAllocate) {
+  ObserverTuning t;
+  t.r = 1e-18;
+  const auto sd = design_scheduled_observer(moving_plant, grid(-0.2, 0.2, 5), grid(-0.1, 0.1, 3),
+                                            DisturbanceModel::integrator(1), t, 1e-4);
+  ScheduledObserverRuntime srt(sd);
+  srt.reset(-0.2, -0.1);
+  const Vector u = Vector::Constant(2, 0.1), y = Vector::Constant(2, 1e-9);
+  const std::span<const double> us(u.data(), 2), ys(y.data(), 2);
+  srt.step(us, ys, -0.2, -0.1);
+  const long before = g_allocations.load();
+  for (int k = 0; k < 1000; ++k) srt.step(us, ys, -0.2 + 0.4 * k / 1000.0, 0.1 * std::sin(0.01 * k));
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(srt.switches(), 4);
+  EXPECT_TRUE(srt.z_hat().allFinite());
+}
+
+TEST(Scheduled, RefusesABadGridAndPlantsOfOtherSizes) {
+  ObserverTuning t;
+  t.r = 1e-18;
+  const auto dm = DisturbanceModel::integrator(1);
+  Vector uneven(3);
+  uneven << 0.0, 0.1, 0.3;
+  EXPECT_THROW(design_scheduled_observer(moving_plant, uneven, grid(0, 1, 2), dm, t, 1e-4), InvalidArgument);
+  Vector down(2);
+  down << 0.1, 0.0;
+  EXPECT_THROW(design_scheduled_observer(moving_plant, down, grid(0, 1, 2), dm, t, 1e-4), InvalidArgument);
+  const auto other = [](double x, double) {
+    if (x > 0.05) {
+      const StandardPlant p = test_plant();
+      return StandardPlant::from_blocks(p.A().topLeftCorner(4, 4), p.Bu().topRows(4), p.Bd().topRows(4),
+                                        p.Cy().leftCols(4), p.Cz().leftCols(4), p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
+    }
+    return test_plant();
+  };
+  EXPECT_THROW(design_scheduled_observer(other, grid(0, 0.1, 2), grid(0, 1, 1), dm, t, 1e-4), InvalidArgument);
+}
+
+TEST(Runtime, SetStateIsTheDesignsCoordinates) {
+  const auto d = observer(test_plant(), DisturbanceModel::integrator(1), ObserverTuning{}, 1e-4);
+  for (const auto real : {ObserverRealization::kModal, ObserverRealization::kDense}) {
+    ObserverRuntime rt(d, real);
+    Vector x = Vector::LinSpaced(d.num_states(), 1e-6, 7e-6);
+    rt.set_state(std::span<const double>(x.data(), static_cast<size_t>(x.size())));
+    // Exact for the dense form; the modal form goes through V⁻¹ and V, whose states differ in
+    // scale by orders of magnitude (the disturbance state in N, the modes in m): rounding
+    // amplified by that spread.
+    if (real == ObserverRealization::kDense) EXPECT_EQ(rt.state(), x);
+    EXPECT_TRUE(rt.state().isApprox(x, 1e-7))
+        << int(rt.realization()) << ": " << rt.state().transpose() << " vs " << x.transpose();
+    EXPECT_THROW(rt.set_state(std::span<const double>(x.data(), 2)), InvalidArgument);
+  }
 }
 
 }  // namespace

@@ -129,22 +129,33 @@ namespace {
 void score_r(const ObserverDesign& d, const RScoring& sc, RScorePoint& pt, RSelection& sel) {
   double sum2 = 0.0, count = 0.0;
   bool budget_done = false;
+  ObserverRuntime rt(d);
   for (const NamedRecord* nr : sc.scored) {
-    const TimeDomainRun run = estimate_record(nr->record, nr->name, Matrix(), {&d}, {"observer"},
-                                              sc.transient, sc.window);
-    const double n = static_cast<double>(nr->record.num_samples() - sc.transient);
-    const double rms = run.metrics[0].rms_ez;
-    pt.record_rms_ez.push_back(rms);
-    sum2 += rms * rms * n;
-    count += n;
+    const TimeRecord& rec = nr->record;
+    const Index N = rec.num_samples(), keep = N - sc.transient;
+    double rms = 0.0;
     if (nr == sc.budget_record) {
+      // The budget needs the run with its record; the other records are scored from views.
+      const TimeDomainRun run = estimate_record(rec, nr->name, Matrix(), {&d}, {"observer"},
+                                                sc.transient, sc.window, /*keep_record=*/false);
+      rms = run.metrics[0].rms_ez;
       const MeasuredErrorBudget b = measured_error_budget(run, sc.q, sc.transient_periods);
       pt.disturbance_rms = b.disturbance_rms(0);
       sel.band_lo_hz = b.f_min_hz;
       sel.band_hi_hz = b.f_max_hz;
       pt.noise_rms = budget_noise_rms(b.scatter_rms(0), sc.z_noise_m);
       budget_done = true;
+    } else {
+      POISE_THROW_UNLESS(sc.transient >= 0 && keep >= 1,
+                         nr->name + ": the transient leaves no samples to score");
+      rt.reset();
+      const Matrix est = rt.run(rec.u, rec.y);
+      rms = std::sqrt((rec.z.col(0).tail(keep) - est.col(0).tail(keep)).squaredNorm() /
+                      static_cast<double>(keep));
     }
+    pt.record_rms_ez.push_back(rms);
+    sum2 += rms * rms * static_cast<double>(keep);
+    count += static_cast<double>(keep);
   }
   pt.rms_ez = std::sqrt(sum2 / count);
   pt.criterion = budget_done ? std::hypot(pt.disturbance_rms, pt.noise_rms) : pt.rms_ez;

@@ -224,7 +224,7 @@ struct Location {
   ElementShape shape;
 };
 
-Location locate(const PlateModelSpec& spec, PlatePoint p) {
+Location locate(const PlateModelSpec& spec, PlatePoint p, bool values_only = false) {
   const double lx = spec.length_x_m, ly = spec.length_y_m;
   const double tol = 1e-12 * std::max(lx, ly);
   if (!(std::abs(p.x_m) <= 0.5 * lx + tol && std::abs(p.y_m) <= 0.5 * ly + tol)) {
@@ -244,7 +244,13 @@ Location locate(const PlateModelSpec& spec, PlatePoint p) {
     const Index node = static_cast<Index>(ej + local[k].node_b) * (ex + 1) + ei + local[k].node_a;
     loc.dofs[k] = kDofsPerNode * node + (k % kDofsPerNode);
   }
-  loc.shape = element_shape(xi, eta, hx, hy);
+  if (values_only) {
+    static const auto ld = local_dofs();
+    const Hermite X = hermite(xi, hx), Y = hermite(eta, hy);
+    for (int k = 0; k < kElementDofs; ++k) loc.shape.N(k) = X.v[ld[k].hx] * Y.v[ld[k].hy];
+  } else {
+    loc.shape = element_shape(xi, eta, hx, hy);
+  }
   return loc;
 }
 
@@ -255,6 +261,16 @@ Vector PlateModel::interpolation_row(PlatePoint p) const {
   Vector row = Vector::Zero(num_dofs());
   for (int k = 0; k < kElementDofs; ++k) row(loc.dofs[k]) += loc.shape.N(k);
   return row;
+}
+
+PlateModel::ElementInterpolation PlateModel::element_interpolation(PlatePoint p) const {
+  const Location loc = locate(spec_, p, /*values_only=*/true);
+  ElementInterpolation e;
+  for (int k = 0; k < kElementDofs; ++k) {
+    e.dofs[k] = loc.dofs[k];
+    e.N[k] = loc.shape.N(k);
+  }
+  return e;
 }
 
 Vector PlateModel::interpolate(const Matrix& Q, PlatePoint p) const {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -100,6 +101,21 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   const StageConfig& cfg = stage.config();
   const double ts = 1.0 / cfg.fs_hz;
   const Index nm = stage.omega_rad_s().size();
+  const bool moving = sc.moving_point.size() > 0;
+  if (moving) {
+    require_shape("moving_point", sc.moving_point, N, 2);
+    require_finite("moving_point", sc.moving_point);
+    for (Index k = 0; k < N; ++k) {
+      const double x = sc.moving_point(k, 0), y = sc.moving_point(k, 1);
+      if (!(std::abs(x) <= 0.5 * cfg.length_x_m && std::abs(y) <= 0.5 * cfg.length_y_m)) {
+        throw InvalidArgument("moving_point: sample " + std::to_string(k) + ", (" +
+                              format_number(x) + ", " + format_number(y) +
+                              ") m, is off the plate");
+      }
+    }
+  }
+  const PlatePoint hood = sc.disturbance_at.value_or(cfg.disturbance);
+  const PlatePoint poi = sc.poi_at.value_or(cfg.poi);
 
   // Plant: per-mode ZOH coefficients (structure of arrays), input and output shapes.
   Vector a11(nm), a12(nm), a21(nm), a22(nm), g1(nm), g2(nm);
@@ -114,10 +130,10 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   }
   Matrix Bin(nm, nu + 1);   // modal force = Bin · [u; d]
   for (Index j = 0; j < nu; ++j) Bin.col(j) = stage.mode_shapes_at(cfg.actuators[j]);
-  Bin.col(nu) = stage.mode_shapes_at(cfg.disturbance);
+  Bin.col(nu) = stage.mode_shapes_at(hood);
   Matrix Cout(ny + 1, nm);
   for (Index j = 0; j < ny; ++j) Cout.row(j) = stage.mode_shapes_at(cfg.sensors[j]).transpose();
-  Cout.row(ny) = stage.mode_shapes_at(cfg.poi).transpose();
+  Cout.row(ny) = stage.mode_shapes_at(poi).transpose();
 
   // Controller: e_dof = S e, u = A_dec · u_dof.
   const Matrix S = stage.sensor_to_dof();
@@ -238,7 +254,10 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   auto run = [&]<int kRows>() {
   using Arr = Eigen::Array<double, kRows, 1>;
   const Arr a11v = A11.array(), a12v = A12.array(), a21v = A21.array(), a22v = A22.array(),
-            g1v = G1.array(), g2v = G2.array(), bdv = bd.array();
+            g1v = G1.array(), g2v = G2.array();
+  // The hood's modal input; with a moving point it is the mode shapes at ρ(k), which z uses
+  // as well.
+  Arr bdv = bd.array();
   const Arr gc0 = G.segment(0, nmp).array(), gc1 = G.segment(nmp, nmp).array(),
             gc2 = G.segment(2 * nmp, nmp).array();
   Arr Q = Arr::Zero(nmp), Qn = Arr::Zero(nmp), V = Arr::Zero(nmp), F = Arr::Zero(nmp),
@@ -260,6 +279,10 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
         dk += exc[k];
     }
     dr[k] = dk;
+    if (moving) {
+      stage.mode_shapes_at({sc.moving_point(k, 0), sc.moving_point(k, 1)},
+                           std::span<double>(bdv.data(), static_cast<std::size_t>(nm)));
+    }
     if (rw_step > 0.0) random_walk += rw_step * normal(gen);
     if (sc.actuator_noise_n > 0.0)
       for (Index j = 0; j < nu; ++j) unoise[j] = sc.actuator_noise_n * normal(gen);
@@ -296,7 +319,7 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
         out[b * kW + l] = (acc[0][l] + acc[1][l]) + (acc[2][l] + acc[3][l]);
     }
     for (Index j = 0; j < ny; ++j) yk[k + j * N] = out[j] + noise[j];
-    zr[k] = out[ny] + znoise;
+    zr[k] = (moving ? (bdv.head(nm) * Q.head(nm)).sum() : out[ny]) + znoise;
 
     // The controllers, each state update in kW-lane blocks held in registers.
     for (Index j = 0; j < 3; ++j) {

@@ -136,6 +136,7 @@ Stage::Stage(const StageConfig& config)
   zeta_ = Vector::Zero(nm);
   for (Index i = num_rigid_; i < nm; ++i) zeta_(i) = config_.damping_of_mode(i - num_rigid_);
   shapes_ = sol.shapes;
+  shapes_t_ = shapes_.transpose();
   const Matrix R = plate_.rigid_shapes();
   const Matrix MR = R.transpose() * (plate_.M() * R);
   mass_ = MR(0, 0);
@@ -188,6 +189,17 @@ double Stage::mode_shape_at(Index mode, PlatePoint p) const {
 }
 
 Vector Stage::mode_shapes_at(PlatePoint p) const { return plate_.interpolate(shapes_, p); }
+
+void Stage::mode_shapes_at(PlatePoint p, std::span<double> out) const {
+  const Index nm = shapes_t_.rows();
+  POISE_THROW_UNLESS(static_cast<Index>(out.size()) == nm,
+                     "mode_shapes_at: out: expected " + std::to_string(nm) + " entries, got " +
+                         std::to_string(out.size()));
+  const PlateModel::ElementInterpolation e = plate_.element_interpolation(p);
+  Eigen::Map<Vector> phi(out.data(), nm);
+  phi.noalias() = e.N[0] * shapes_t_.col(e.dofs[0]);
+  for (std::size_t k = 1; k < e.N.size(); ++k) phi.noalias() += e.N[k] * shapes_t_.col(e.dofs[k]);
+}
 
 StandardPlant Stage::standard_plant(std::optional<Index> num_flexible) const {
   return standard_plant_at(config_.disturbance, config_.poi, num_flexible);

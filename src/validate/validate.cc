@@ -333,7 +333,7 @@ EstimateMetrics metrics_of(const Vector& ez, Index window) {
 TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
                               const std::vector<std::string>& names, Index transient,
-                              Index window) {
+                              Index window, bool keep_record) {
   POISE_THROW_UNLESS(names.size() == observers.size(),
                      "names: expected one name per observer");
   const Index N = rec.num_samples();
@@ -349,7 +349,10 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
   run.name = name;
   run.transient = transient;
   run.window = window;
-  run.record = rec;
+  if (keep_record)
+    run.record = rec;
+  else
+    run.source = &rec;
   run.has_z = rec.z.cols() > 0;
   run.has_d = rec.d.cols() > 0;
   const Index keep = N - transient;
@@ -422,7 +425,7 @@ namespace {
 
 // The periodic FRF from the excited d to e_ẑ of every estimator of @p run.
 FrfEstimate error_frf(const TimeDomainRun& run, Index transient_periods, double level) {
-  const TimeRecord& rec = run.record;
+  const TimeRecord& rec = run.data();
   const std::string& n = run.name;
   POISE_THROW_UNLESS(rec.period > 0, n + ": expected a periodic record (period > 0)");
   POISE_THROW_UNLESS(run.has_z, n + ": the record has no z, so e_ẑ = z − ẑ is unknown");
@@ -475,7 +478,7 @@ ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
 }
 
 Vector period_scatter_rms(const TimeDomainRun& run, Index transient_periods) {
-  const TimeRecord& rec = run.record;
+  const TimeRecord& rec = run.data();
   const std::string& n = run.name;
   POISE_THROW_UNLESS(rec.period > 0, n + ": expected a periodic record (period > 0)");
   POISE_THROW_UNLESS(run.has_z, n + ": the record has no z, so e_ẑ = z − ẑ is unknown");

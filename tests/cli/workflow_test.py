@@ -87,6 +87,23 @@ def main():
     check(r.returncode == 0 and "sensor noise σ (the model file's estimate from the FRF)" in r.stderr,
           f"design --noise auto from p2.mat: exit {r.returncode}, stderr {r.stderr.strip()}")
 
+    # --- Several positions: records that carry their position, one position-dependent fit ---
+    for i, pos in enumerate(("-0.1,-0.1", "0.1,-0.1", "-0.1,0.1", "0.1,0.1")):
+        poise("experiment", "--excitation", "excitation.json", "--periods", "3", "--transient", "1",
+              "--format", "csv" if i == 3 else "mat", "--position", pos, "--out", f"pos{i}")
+    pos_files = sorted(glob.glob(os.path.join(out, "pos*", "*.*")))
+    check(len(pos_files) == 20, f"five records at each of four positions: {len(pos_files)}")
+    poise("fit", "--records", *pos_files, "--modes", "2", "--out", "position_model.json")
+    pm = json.load(open(os.path.join(out, "position_model.json"))) if os.path.exists(os.path.join(out, "position_model.json")) else {}
+    check(pm.get("format") == "poise.position_model" and len(pm.get("freq_hz", [])) == 2
+          and len(pm.get("positions", [])) == 4 and pm.get("rigid_rank") == 3
+          and pm.get("degree") == [1, 1],
+          f"position_model.json: {dict((k, pm.get(k)) for k in ('format', 'freq_hz', 'positions', 'rigid_rank', 'degree'))}")
+    check(abs(pm.get("freq_hz", [0])[0] - 117.7) < 1.0, f"the first shared mode near 117.7 Hz: {pm.get('freq_hz')}")
+    refused(["fit", "--records", *mats, "--modes", "1", "--out", "pm_bad.json"], "position", ["pm_bad.json"])
+    refused(["fit", "--records", *sorted(glob.glob(os.path.join(out, "pos0", "*"))), "--modes", "1", "--out", "pm_bad.json"],
+            "one position", ["pm_bad.json"])
+
     # --- Validation on the records and the report -------------------------------------------
     r = poise("validate", *mats, "--frf", "frf.json", "--model", "P1=p1.json", "--model", "P2=p2.mat",
               "--observer", "P1=observer_p1.json", "--observer", "P2=observer_p2.mat",

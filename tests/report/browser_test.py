@@ -202,6 +202,34 @@ def main():
     if isinstance(res, str) or "POI + hood" not in res[2]:
         fail("collocated POI and hood: no single 'POI + hood' label")
 
+    # 6. A report of `poise scan`: the moving-POI section (path, error along it, one heat map
+    # per fitted mode) and the settings, nothing of the demo's sections, no sideways scrolling.
+    scan_dir = os.path.join(args.out, "scan")
+    r = subprocess.run([args.poise, "scan", "--quick", "--quiet", "--out", scan_dir], capture_output=True, text=True)
+    if r.returncode != 0:
+        fail("poise scan --quick failed: %d %s" % (r.returncode, r.stderr))
+    else:
+        scan_data = os.path.join(scan_dir, "data.json")
+        with open(scan_data, encoding="utf-8") as fh:
+            S = json.load(fh)
+        maps = len(S["moving"]["heatmap"]["maps"])
+        res = render(browser, args.poise, scan_data, os.path.join(args.out, "report_scan.html"), 1024)
+        dom = check_plots("scan", res, 2 + maps, fail)
+        if dom is not None:
+            ids = re.findall(r'<section id="([^"]+)"', dom)
+            if ids != ["moving", "settings"]:
+                fail("scan: sections %s, expected ['moving', 'settings']" % ids)
+            mv = section_html(dom, "moving") or ""
+            for text in ("scheduled observer", "fixed observer (centre)", "held-out error (1–50 Hz)",
+                         "The scan path over the plate", "Interpolated mode-shape entries over the area"):
+                if text not in mv:
+                    fail("scan: '%s' missing" % text)
+            if mv.count("<tr") != 1 + 3:
+                fail("scan: expected a table row for ẑ_RB, the fixed and the scheduled observer")
+            attrs = res[0]
+            if not (0 < attrs.get("scrollwidth", 0) <= attrs.get("clientwidth", 0)):
+                fail("scan: the page scrolls sideways (%s)" % attrs)
+
     shot = run_browser(browser, ["--screenshot=" + png, "--window-size=1280,4000"], "file://" + os.path.abspath(html))
     if not os.path.exists(png) or os.path.getsize(png) < 20000:
         fail("no screenshot " + shot.stderr[-2000:])

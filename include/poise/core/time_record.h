@@ -3,6 +3,7 @@
 /// identification and validation layers.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +24,9 @@ struct TimeRecord {
   std::optional<Index> excited;
   Matrix r, u, y, z, d;
   std::vector<Channel> u_channels, y_channels, z_channels, d_channels;
+  /// Where the identification actuator d and sensor z sat on the stage (x, y in m), for
+  /// experiments at several positions (a moving point of interest); unset: not given.
+  std::optional<std::array<double, 2>> position;
 
   Index num_samples() const { return u.rows(); }
   /// Checks that every signal has num_samples() rows, finite entries, fs_hz > 0, channel

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "poise/pipeline/demo.h"
+#include "poise/pipeline/scan.h"
 
 namespace poise {
 
@@ -17,7 +18,12 @@ namespace poise {
 DemoOptions config_from_toml(const std::string& text, const std::string& source_name = "poise.toml");
 /// Reads and parses the file at @p path (InvalidArgument naming it when it cannot be read).
 DemoOptions config_from_file(const std::string& path);
-/// @p options as commented TOML; parsing the result gives back equal options.
+/// The settings of `poise scan`: the same file, its [scan] section included (every
+/// section is read and validated by either function).
+ScanOptions scan_config_from_toml(const std::string& text, const std::string& source_name = "poise.toml");
+ScanOptions scan_config_from_file(const std::string& path);
+/// @p options as commented TOML (with the default [scan] section); parsing the result gives
+/// back equal options.
 std::string config_to_toml(const DemoOptions& options);
 
 }  // namespace poise

@@ -16,6 +16,7 @@
 #include "poise/core/standard_plant.h"
 #include "poise/core/time_record.h"
 #include "poise/ident/fit.h"
+#include "poise/ident/position_model.h"
 #include "poise/ident/model_order.h"
 #include "poise/ident/frf_estimate.h"
 
@@ -86,6 +87,12 @@ StandardPlant load_model(const std::filesystem::path& path);
 /// Throws InvalidArgument naming the file when an entry is not a σ > 0.
 Vector load_model_sensor_noise(const std::filesystem::path& path);
 /// By extension (.json or .mat); @p order only in JSON.
+/// A position-dependent model (poise/ident/position_model.h, `poise fit --records` on
+/// records from several positions) as JSON, format "poise.position_model" (docs/formats.md),
+/// written whole or not at all.
+void save_position_model_json(const std::filesystem::path& path, const PositionModel& model,
+                              const PositionOrder* order = nullptr);
+
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
                 const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
 

@@ -5,10 +5,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "poise/core/time_record.h"
 #include "poise/ident/multisine.h"
+#include "poise/stage/stage_config.h"
 
 namespace poise {
 
@@ -25,6 +27,10 @@ struct ExperimentOptions {
   Vector input_scale;
   /// The inputs of [u; d] to excite (0-based); empty: all, in order.
   std::vector<Index> inputs;
+  /// Where the identification actuator (input d) and the identification POI sensor (z) sit;
+  /// unset: the stage's geometry.disturbance and geometry.poi. Experiments at several positions
+  /// identify a moving POI (poise/pipeline/scan.h); the records carry it (TimeRecord::position).
+  std::optional<PlatePoint> position;
   void validate() const;
 };
 

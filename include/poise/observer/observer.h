@@ -194,6 +194,11 @@ class ObserverRuntime {
                            ObserverRealization realization = ObserverRealization::kAuto);
   /// Sets x̂ to @p x0 (empty: zero).
   void reset(const Vector& x0 = Vector());
+  /// Sets x̂(k−1) to @p x (num_states() entries, the design's coordinates) without allocating
+  /// and without touching the outputs: a scheduled observer hands its estimate from one
+  /// position's runtime to the next (poise/observer/scheduled.h). InvalidArgument for a wrong
+  /// size.
+  void set_state(std::span<const double> x);
   /// One sample: @p u_prev the input held over the last interval (nu), @p y the sensors now
   /// (ny). Updates the estimate; read it with z_hat() and d_hat(). No allocation; wrongly
   /// sized inputs are refused (InvalidArgument) before anything changes.

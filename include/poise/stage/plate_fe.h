@@ -17,6 +17,8 @@
 /// [2] A. W. Leissa, "Vibration of Plates", NASA SP-160, 1969, §4.4 (completely free plates).
 #pragma once
 
+#include <array>
+
 #include <string>
 
 #include <Eigen/SparseCore>
@@ -61,6 +63,16 @@ class PlateModel {
   Vector interpolation_row(PlatePoint p) const;
   /// w(x, y) for each column of the nodal matrix @p Q (n×k): a vector of length k.
   Vector interpolate(const Matrix& Q, PlatePoint p) const;
+
+  /// The element that holds a point and the values there of its 16 Bogner–Fox–Schmit shape
+  /// functions: w(p) = Σ_k N[k] q[dofs[k]] for a nodal vector q.
+  struct ElementInterpolation {
+    std::array<Index, 16> dofs{};
+    std::array<double, 16> N{};
+  };
+  /// The element and shape-function values at @p p, without allocating (the moving point of a
+  /// scan evaluates it every sample). Throws InvalidArgument when p is off the plate.
+  ElementInterpolation element_interpolation(PlatePoint p) const;
 
   /// The three exact rigid-body shapes as nodal vectors (n×3): heave w = 1, roll w = y
   /// (rotation Rx), pitch w = −x (rotation Ry), not normalized.

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "poise/core/time_record.h"
@@ -40,6 +41,15 @@ struct SimulationScenario {
   Matrix excitation;
   Index excited_input = -1;
   Index period = 0;                  ///< copied into the TimeRecord
+  /// Where the hood force (and the identification actuator at input nu) acts and where z is
+  /// taken, when not at config().disturbance and config().poi: an identification experiment at
+  /// another position.
+  std::optional<PlatePoint> disturbance_at, poi_at;
+  /// A moving POI under a moving hood (scan.h): num_samples × 2, the point (x, y in m) of
+  /// sample k. Both the force d(k) and z(k) are then taken at that point, from the mode shapes
+  /// evaluated there with the element's shape functions. Empty: fixed points. Overrides
+  /// disturbance_at and poi_at.
+  Matrix moving_point;
 };
 
 /// Simulates the sampled closed loop of @p stage: plant modes discretized exactly (ZOH per
@@ -54,8 +64,8 @@ struct SimulationScenario {
 /// no excitation), r (the excitation, N×1, zeros when none), u (N×nu, the applied input, N),
 /// y (N×ny, noisy sensors, m), z (N×1, POI, m, with z_sensor_noise_m), d (N×1, total hood force,
 /// N) and channel labels. Bit-identical for equal stage and scenario.
-/// Throws InvalidArgument for N ≤ 0, negative σ, an excitation of the wrong shape or an
-/// excited_input out of range.
+/// Throws InvalidArgument for N ≤ 0, negative σ, an excitation of the wrong shape, an
+/// excited_input out of range, or a point (fixed or moving) off the plate.
 TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& scenario);
 
 }  // namespace poise

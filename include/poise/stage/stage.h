@@ -13,6 +13,7 @@
 #pragma once
 
 #include <optional>
+#include <span>
 #include <string>
 
 #include "poise/core/standard_plant.h"
@@ -76,6 +77,10 @@ class Stage {
   double mode_shape_at(Index mode, PlatePoint p) const;
   /// All retained mode shapes at @p p (length num_rigid + num_flexible).
   Vector mode_shapes_at(PlatePoint p) const;
+  /// The same into @p out (num_rigid + num_flexible entries), without allocating: from the
+  /// element's own shape functions, as a moving point of a scan needs them every sample.
+  /// Throws InvalidArgument for a wrong size or a point off the plate.
+  void mode_shapes_at(PlatePoint p, std::span<double> out) const;
 
   /// The continuous modal standard plant with inputs [u (nu actuator forces, N);
   /// d (1 force at config().disturbance, N)] and outputs [y (ny sensor positions, m);
@@ -121,7 +126,8 @@ class Stage {
   PlateModel plate_;
   Index num_rigid_ = 0;
   Vector omega_, zeta_;
-  Matrix shapes_;  // nodal mode shapes, n_dofs × n_modes
+  Matrix shapes_;    // nodal mode shapes, n_dofs × n_modes
+  Matrix shapes_t_;  // the same transposed: column = one nodal dof over the modes
   double mass_ = 0.0, inertia_x_ = 0.0, inertia_y_ = 0.0;
   Vector notch_hz_ = Vector::Zero(3);
 };

@@ -111,7 +111,11 @@ struct EstimateMetrics {
 /// A time-domain validation run: the record, the estimates and the metrics.
 struct TimeDomainRun {
   std::string name;
-  TimeRecord record;
+  TimeRecord record;                   ///< a copy of the record (empty when not kept)
+  /// The caller's record when estimate_record did not copy it (keep_record false): it must
+  /// outlive the run. data() is the record either way.
+  const TimeRecord* source = nullptr;
+  const TimeRecord& data() const { return source ? *source : record; }
   std::vector<std::string> names;      ///< "rb", observers
   std::vector<Vector> z_hat, d_hat;    ///< per estimator (d_hat empty for rb)
   std::vector<EstimateMetrics> metrics;
@@ -126,10 +130,13 @@ struct TimeDomainRun {
 /// The metrics of e_ẑ (first z) need z in the record, d_rel_error (first d) needs d; otherwise
 /// they stay 0 and has_z / has_d say so. Throws InvalidArgument naming the record when an
 /// observer's sizes do not match it or the transient and window do not fit.
+/// With @p keep_record false the run refers to @p record (TimeDomainRun::source) instead of
+/// copying it: for repeated runs on one record (choosing r), where the copies cost more than
+/// the estimates.
 TimeDomainRun estimate_record(const TimeRecord& record, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
                               const std::vector<std::string>& names, Index transient,
-                              Index window);
+                              Index window, bool keep_record = true);
 
 /// Runs @p scenario on the stage and the estimators on its record.
 TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,

@@ -1,0 +1,298 @@
+// The moving-POI chain (see scan.h).
+#include "poise/pipeline/scan.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/QR>
+
+#include "poise/core/error.h"
+#include "poise/core/format.h"
+#include "poise/lab/experiment.h"
+#include "poise/stage/simulate.h"
+#include "poise/validate/validate.h"
+
+namespace poise {
+
+void ScanOptions::validate() const {
+  base.validate();
+  path.validate();
+  POISE_THROW_UNLESS(grid_x >= 1 && grid_x <= 9 && grid_y >= 1 && grid_y <= 9,
+                     "scan.grid_x, scan.grid_y: expected 1 … 9 positions per axis, got " +
+                         std::to_string(grid_x) + " and " + std::to_string(grid_y));
+  POISE_THROW_UNLESS(std::isfinite(schedule_spacing_m) && schedule_spacing_m >= 1e-3 &&
+                         schedule_spacing_m <= 1.0,
+                     "scan.schedule_spacing_m: expected in [0.001, 1] m, got " +
+                         format_number(schedule_spacing_m));
+  POISE_THROW_UNLESS(std::isfinite(hood_force_n), "scan.hood_force_n: expected a finite force");
+  POISE_THROW_UNLESS(std::isfinite(max_speed_m_s) && max_speed_m_s > 0.0,
+                     "scan.max_speed_m_s: expected > 0, got " + format_number(max_speed_m_s));
+  POISE_THROW_UNLESS(std::isfinite(transient_s) && transient_s >= 0.0,
+                     "scan.transient_s: expected ≥ 0, got " + format_number(transient_s));
+}
+
+namespace {
+
+Vector linspace(double lo, double hi, Index n) {
+  Vector v(n);
+  if (n == 1) {
+    v(0) = 0.5 * (lo + hi);
+    return v;
+  }
+  for (Index i = 0; i < n; ++i) v(i) = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n - 1);
+  return v;
+}
+
+// The cell centres of a grid axis (the axis itself when it has one point).
+Vector midpoints(const Vector& g) {
+  if (g.size() == 1) return g;
+  return 0.5 * (g.head(g.size() - 1) + g.tail(g.size() - 1));
+}
+
+struct Measured {
+  PositionFrf frf;
+  std::vector<NamedRecord> records;
+};
+
+Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& excitation,
+                    double x, double y, std::uint64_t seed) {
+  ExperimentOptions eo;
+  eo.transient_periods = o.transient_periods;
+  eo.periods = o.periods;
+  eo.sensor_noise_m = o.sensor_noise_m;
+  eo.z_sensor_noise_m = o.sensor_noise_m;
+  eo.seed = seed;
+  eo.position = PlatePoint{x, y};
+  Measured m;
+  std::vector<TimeRecord> recs = run_identification_experiments(stage, excitation, eo);
+  m.frf.x_m = x;
+  m.frf.y_m = y;
+  m.frf.frf = estimate_frf(recs, FrfOptions{});
+  const Index nu = stage.nu();
+  for (TimeRecord& r : recs) {
+    const Index e = r.excited.value_or(0);
+    m.records.push_back({e < nu ? "u" + std::to_string(e + 1) : "d1", std::move(r)});
+  }
+  return m;
+}
+
+// ẑ_RB(ρ) = c_z,rigid(ρ)ᵀ G y with G = (C_y,rigid)⁺ (r × ny).
+Matrix rigid_pinv(const PositionModel& m) {
+  const Matrix Cr = m.Cy().leftCols(m.rigid_rank());
+  return Eigen::CompleteOrthogonalDecomposition<Matrix>(Cr).pseudoInverse();
+}
+
+struct Estimates {
+  Vector rb, fixed, scheduled;
+  Index switches = 0;
+};
+
+Estimates estimate_scan(const PositionModel& model, const ObserverDesign& fixed,
+                        const ScheduledObserverDesign& sched, const TimeRecord& rec,
+                        const Matrix& pos) {
+  const Index N = rec.num_samples(), nu = rec.u.cols(), nm = model.num_modes();
+  const Index r = model.rigid_rank();
+  const Matrix G = rigid_pinv(model);
+  Estimates e;
+  e.rb.resize(N);
+  e.fixed.resize(N);
+  ObserverRuntime rt(fixed);
+  const Matrix Cd = fixed.plant.Cd;
+  Vector u_prev = Vector::Zero(nu), yk(rec.y.cols());
+  for (Index k = 0; k < N; ++k) {
+    const Vector th = model.parameters_at(pos(k, 0), pos(k, 1));
+    yk = rec.y.row(k).transpose();
+    e.rb(k) = th.head(r).dot(G * yk);
+    rt.step(u_prev, yk);
+    const Vector& x = rt.state();
+    double z = (Cd * x)(0) * th(2 * nm + nu + model.ny());  // D_zd d̂
+    for (Index j = 0; j < nm; ++j) z += th(j) * x(2 * j);
+    z += th.segment(nm, nu).dot(u_prev);
+    e.fixed(k) = z;
+    u_prev = rec.u.row(k).transpose();
+  }
+  ScheduledObserverRuntime srt(sched);
+  e.scheduled = srt.run(rec.u, rec.y, pos).col(0);
+  e.switches = srt.switches();
+  return e;
+}
+
+ScanMetrics metrics(const std::string& name, const Vector& z, const Vector& zh, Index transient,
+                    Index window) {
+  const Index keep = z.size() - transient;
+  const Vector ez = (z - zh).tail(keep);
+  ScanMetrics m;
+  m.name = name;
+  m.rms_ez = std::sqrt(ez.squaredNorm() / static_cast<double>(keep));
+  m.max_abs_ma = moving_stats(ez, std::min<Index>(window, keep)).ma.cwiseAbs().maxCoeff();
+  return m;
+}
+
+}  // namespace
+
+ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::string&)>& progress) {
+  o.validate();
+  const auto say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  ScanResult res;
+  res.options = o;
+  say("building the stage (finite elements, modes)");
+  res.stage = std::make_shared<const Stage>(o.base.stage);
+  const Stage& stage = *res.stage;
+  const ScanPath path(o.path);
+  path.check_on_plate(o.base.stage);
+  const auto ext = path.extent();
+  const double fs = o.base.stage.fs_hz, ts = 1.0 / fs;
+
+  // 1. Experiments at the grid and at the held-out positions.
+  MultisineSpec ms;
+  ms.fs_hz = fs;
+  ms.f0_hz = o.base.f0_hz;
+  ms.f_min_hz = o.base.f_min_hz;
+  ms.f_max_hz = o.base.f_max_hz;
+  ms.seed = o.base.seed;
+  ms.rms = o.base.excitation_rms_n;
+  const Multisine excitation = design_multisine(ms);
+  const Vector gx = linspace(ext[0], ext[1], o.grid_x), gy = linspace(ext[2], ext[3], o.grid_y);
+  const double cx = 0.5 * (ext[0] + ext[1]), cy = 0.5 * (ext[2] + ext[3]);
+  say("experiments at " + std::to_string(o.grid_x * o.grid_y) + " positions over the scan area");
+  std::uint64_t seed = o.base.seed;
+  std::vector<NamedRecord> centre_records;
+  double best = INFINITY;
+  for (Index j = 0; j < gy.size(); ++j) {
+    for (Index i = 0; i < gx.size(); ++i) {
+      Measured m = measure_at(stage, o.base, excitation, gx(i), gy(j), seed);
+      seed += 100;
+      const double dist = std::hypot(gx(i) - cx, gy(j) - cy);
+      if (dist < best) {
+        best = dist;
+        centre_records = std::move(m.records);
+      }
+      res.identified.push_back(std::move(m.frf));
+    }
+  }
+  const Vector hx = midpoints(gx), hy = midpoints(gy);
+  say("experiments at " + std::to_string(hx.size() * hy.size()) + " held-out positions");
+  for (Index j = 0; j < hy.size(); ++j)
+    for (Index i = 0; i < hx.size(); ++i) {
+      res.holdout.push_back(measure_at(stage, o.base, excitation, hx(i), hy(j), seed).frf);
+      seed += 100;
+    }
+
+  // 2. The measured-data chain at the centre: the order and r.
+  say("the measured-data chain at the centre position (modes, noise, r)");
+  AutoOptions ao;
+  ao.frf.transient_periods = 0;
+  ao.q = o.base.q;
+  ao.q_s = o.base.q_s;
+  res.centre = run_auto(centre_records, ao);
+  const AutoResult& ar = res.centre;
+
+  // 3. The position-dependent model.
+  say("fitting one modal model over all positions (shared poles) and interpolating it");
+  PositionFitOptions pf;
+  pf.fit = ao.order.fit;
+  pf.fit.rigid_rank = ar.order.rigid_rank;
+  say("choosing the modes at every identified position (stabilization rules)");
+  OrderSearchOptions so = ao.order;
+  so.fit.rigid_rank = ar.order.rigid_rank;
+  res.order = choose_position_modes(res.identified, so, &ar.order);
+  pf.fit.num_modes = res.order.freq_hz.size();
+  pf.fit.initial_freq_hz = res.order.freq_hz;
+  pf.fit.f_min_hz = ar.order.band_hz[0];
+  pf.fit.f_max_hz = ar.order.band_hz[1];
+  res.model = fit_position_model(res.identified, pf);
+  std::vector<double> all;
+  res.holdout_error.resize(static_cast<Index>(res.holdout.size()));
+  for (size_t i = 0; i < res.holdout.size(); ++i) {
+    std::vector<double> e;
+    res.holdout_error(static_cast<Index>(i)) = position_model_error(res.model, res.holdout[i], 1.0, 50.0, &e);
+    all.insert(all.end(), e.begin(), e.end());
+  }
+  if (!all.empty()) {
+    std::nth_element(all.begin(), all.begin() + static_cast<long>(all.size() / 2), all.end());
+    res.holdout_median = all[all.size() / 2];
+  }
+
+  // 4. The observers.
+  say("designing the fixed and the scheduled observers");
+  const DisturbanceModel dm = DisturbanceModel::integrator(1);
+  const ObserverTuning tuning = ar.observer_p2.tuning;
+  res.r = tuning.r;
+  res.fixed = std::make_shared<const ObserverDesign>(observer(res.model.plant_at(cx, cy), dm, tuning, ts));
+  const ObserverDesign& fixed = *res.fixed;
+  res.observer_states = fixed.num_states();
+  const auto axis = [&](double lo, double hi) {
+    const Index n = std::max<Index>(1, static_cast<Index>(std::ceil((hi - lo) / o.schedule_spacing_m - 1e-9)) + 1);
+    return linspace(lo, hi, n);
+  };
+  res.schedule_x = axis(ext[0], ext[1]);
+  res.schedule_y = axis(ext[2], ext[3]);
+  res.schedule = std::make_shared<const ScheduledObserverDesign>(design_scheduled_observer(
+      [&](double x, double y) { return res.model.plant_at(x, y); }, res.schedule_x, res.schedule_y,
+      dm, tuning, ts));
+  const ScheduledObserverDesign& sched = *res.schedule;
+
+  // 5. The scan.
+  say("the scan: the hood and the POI moving along the path");
+  res.positions = path.sample(fs);
+  res.duration_s = path.duration_s();
+  SimulationScenario sc;
+  sc.num_samples = res.positions.rows();
+  sc.seed = o.base.seed + 300;
+  sc.sensor_noise_m = o.base.sensor_noise_m;
+  sc.disturbance.constant_n = o.hood_force_n;
+  sc.moving_point = res.positions;
+  const TimeRecord rec = simulate_closed_loop(stage, sc);
+  res.z = rec.z.col(0);
+  res.d = rec.d.col(0);
+  const Estimates est = estimate_scan(res.model, fixed, sched, rec, res.positions);
+  res.switches = est.switches;
+  res.transient = std::min<Index>(static_cast<Index>(std::llround(o.transient_s * fs)), res.z.size() - 1);
+  res.window = std::max<Index>(1, static_cast<Index>(std::llround(o.base.window_s * fs)));
+  res.z_hat = {est.rb, est.fixed, est.scheduled};
+  const char* names[] = {"rb", "fixed", "scheduled"};
+  for (size_t i = 0; i < 3; ++i)
+    res.metrics.push_back(metrics(names[i], res.z, res.z_hat[i], res.transient, res.window));
+
+  // 6. The LPV check at the maximum speed.
+  say("stability of the scheduled observer along the scan at " + format_number(o.max_speed_m_s) + " m/s");
+  ScanSpec fast = o.path;
+  fast.speed_m_s = o.max_speed_m_s;
+  const ScanPath fast_path(fast);
+  const Matrix fpos = fast_path.sample(fs);
+  sc.num_samples = fpos.rows();
+  sc.moving_point = fpos;
+  const TimeRecord frec = simulate_closed_loop(stage, sc);
+  ScheduledObserverRuntime a(sched), b(sched);
+  const Index n = fixed.num_states();
+  const Vector x0 = Vector::Constant(n, 1e-6);
+  a.reset(fpos(0, 0), fpos(0, 1));
+  b.reset(fpos(0, 0), fpos(0, 1), std::span<const double>(x0.data(), static_cast<size_t>(n)));
+  const Index N = fpos.rows(), first = std::min<Index>(N, static_cast<Index>(0.01 * fs));
+  Vector u_prev = Vector::Zero(frec.u.cols()), yk(frec.y.cols());
+  double d_first = 0.0, d_last = 0.0;
+  for (Index k = 0; k < N; ++k) {
+    yk = frec.y.row(k).transpose();
+    const std::span<const double> us(u_prev.data(), static_cast<size_t>(u_prev.size()));
+    const std::span<const double> ys(yk.data(), static_cast<size_t>(yk.size()));
+    a.step(us, ys, fpos(k, 0), fpos(k, 1));
+    b.step(us, ys, fpos(k, 0), fpos(k, 1));
+    const double dz = std::abs(a.z_hat()(0) - b.z_hat()(0));
+    if (k < first) d_first = std::max(d_first, dz);
+    if (k >= N - N / 10) d_last = std::max(d_last, dz);
+    u_prev = frec.u.row(k).transpose();
+  }
+  res.check_speed_m_s = o.max_speed_m_s;
+  res.check_initial_difference = d_first;
+  res.check_final_difference = d_last;
+  res.check_stable = std::isfinite(d_last) && d_last <= 1e-6 * d_first;
+  res.check_switches = a.switches();
+  res.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace poise
