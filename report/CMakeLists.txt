@@ -58,7 +58,7 @@ endif()
 # examples run as written (README.md and docs/cli.md, ```sh blocks), and mistyped commands and
 # options refused by name (usage).
 if(POISE_BUILD_TESTS)
-  foreach(_t IN ITEMS workflow readme usage)
+  foreach(_t IN ITEMS workflow readme usage docs)
     add_test(NAME cli_${_t}
              COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/cli/${_t}_test.py
                      --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}

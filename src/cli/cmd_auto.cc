@@ -144,7 +144,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"auto", 21, setup});
+const bool registered = register_command({"auto", 21, setup, "The whole chain on measured records alone, no simulator"});
 
 }  // namespace
 }  // namespace poise::cli

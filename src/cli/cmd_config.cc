@@ -25,7 +25,7 @@ void setup(CLI::App& app, GlobalOptions&) {
   });
 }
 
-const bool registered = register_command({"config", 5, setup});
+const bool registered = register_command({"config", 5, setup, "Print or check the configuration (TOML)"});
 
 }  // namespace
 }  // namespace poise::cli

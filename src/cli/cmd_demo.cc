@@ -51,7 +51,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"demo", 80, setup});
+const bool registered = register_command({"demo", 80, setup, "The whole chain on the built-in stage"});
 
 }  // namespace
 }  // namespace poise::cli

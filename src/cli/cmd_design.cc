@@ -198,7 +198,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"design", 24, setup});
+const bool registered = register_command({"design", 24, setup, "Design the disturbance observer for a fitted model"});
 
 }  // namespace
 }  // namespace poise::cli

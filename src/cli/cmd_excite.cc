@@ -92,7 +92,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"excite", 20, setup});
+const bool registered = register_command({"excite", 20, setup, "Design a multisine excitation"});
 
 }  // namespace
 }  // namespace poise::cli

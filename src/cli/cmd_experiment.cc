@@ -69,7 +69,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"experiment", 21, setup});
+const bool registered = register_command({"experiment", 21, setup, "Run closed-loop multisine experiments on the virtual stage"});
 
 }  // namespace
 }  // namespace poise::cli

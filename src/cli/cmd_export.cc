@@ -129,7 +129,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"export", 90, setup});
+const bool registered = register_command({"export", 90, setup, "Convert models, FRFs and observers; C headers; the inferential controller"});
 
 }  // namespace
 }  // namespace poise::cli

@@ -173,7 +173,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"fit", 23, setup});
+const bool registered = register_command({"fit", 23, setup, "Fit P1 or P2 to an FRF, or a position-dependent model to records"});
 
 }  // namespace
 }  // namespace poise::cli

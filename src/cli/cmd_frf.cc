@@ -71,7 +71,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"frf", 22, setup});
+const bool registered = register_command({"frf", 22, setup, "Estimate the closed-loop FRF with 95 % bounds from records"});
 
 }  // namespace
 }  // namespace poise::cli

@@ -41,7 +41,7 @@ void setup(CLI::App& app, GlobalOptions& /*global*/) {
   cmd->callback([opt] { run_report(*opt); });
 }
 
-const bool registered = register_command({"report", 90, setup});
+const bool registered = register_command({"report", 90, setup, "Write the HTML report from a data file"});
 
 }  // namespace
 }  // namespace poise::cli

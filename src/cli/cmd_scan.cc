@@ -49,7 +49,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"scan", 85, setup});
+const bool registered = register_command({"scan", 85, setup, "A moving point of interest on the built-in stage"});
 
 }  // namespace
 }  // namespace poise::cli

@@ -76,7 +76,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   config->callback([] { std::cout << stage_config_to_toml(default_stage_config()) << std::flush; });
 }
 
-const bool registered = register_command({"stage", 10, setup});
+const bool registered = register_command({"stage", 10, setup, "The virtual prototype stage: its modes and configuration"});
 
 }  // namespace
 }  // namespace poise::cli

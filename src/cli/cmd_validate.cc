@@ -104,7 +104,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"validate", 25, setup});
+const bool registered = register_command({"validate", 25, setup, "Run the observers on records: e_ẑ, d̂ and |d → e_ẑ|"});
 
 }  // namespace
 }  // namespace poise::cli

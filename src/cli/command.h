@@ -26,6 +26,9 @@ struct Command {
   std::string name;
   int order = 100;
   std::function<void(CLI::App& app, GlobalOptions& global)> setup;
+  /// One line for `poise --help`; the subcommand's own description moves to the top of
+  /// `poise NAME --help`.
+  std::string summary;
 };
 
 /// The registry of subcommands.

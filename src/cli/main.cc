@@ -219,6 +219,7 @@ int main(int argc, char** argv) {
                "for an unmeasured point of interest, and validate it.",
                "poise"};
   app.set_version_flag("--version", std::string("poise ") + POISE_VERSION);
+  app.footer("See 'poise CMD --help' for a command's options and an example, and docs/cli.md.");
   app.require_subcommand(1);
   GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Print no progress on stderr");
@@ -228,7 +229,16 @@ int main(int argc, char** argv) {
   auto& registry = commands();
   std::sort(registry.begin(), registry.end(),
             [](const Command& a, const Command& b) { return a.order < b.order; });
-  for (auto& command : registry) command.setup(app, global);
+  for (auto& command : registry) {
+    command.setup(app, global);
+    // Like git: one line per command in `poise --help`, the details under `poise CMD --help`.
+    CLI::App* sub = app.get_subcommand(command.name);
+    if (!command.summary.empty() && sub->get_description() != command.summary) {
+      const std::string details = sub->get_description(), footer = sub->get_footer();
+      sub->description(command.summary);
+      sub->footer(details + (footer.empty() ? "" : "\n\n" + footer));
+    }
+  }
 
   try {
     app.parse(argc, argv);

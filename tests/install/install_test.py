@@ -28,7 +28,9 @@ def main():
     prefix = os.path.join(out, "prefix")
     run(["cmake", "--install", a.build, "--prefix", prefix])
     for f in ["include/poise/linalg/riccati.h", "lib/libpoise_core.a", "lib/cmake/poise/poiseConfig.cmake",
-              "lib/pkgconfig/poise.pc", "bin/poise", "lib/python3/dist-packages/poise/__init__.py"]:
+              "lib/pkgconfig/poise.pc", "bin/poise", "lib/python3/dist-packages/poise/__init__.py",
+              "share/man/man1/poise.1", "share/man/man1/poise-scan.1",
+              "share/bash-completion/completions/poise"]:
         if not os.path.exists(os.path.join(prefix, f)):
             print(f"FAIL: {f} not installed")
             return 1
