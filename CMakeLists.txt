@@ -95,6 +95,18 @@ include(cmake/PoiseInstall.cmake)
 if(POISE_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+
+# API documentation (`make docs`): Doxygen HTML of the public headers with docs/*.md as pages,
+# into build/docs/html; any warning (an undocumented public symbol) fails it (docs/Doxyfile).
+find_program(POISE_DOXYGEN doxygen)
+if(POISE_DOXYGEN)
+  add_custom_target(docs
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/docs
+    COMMAND sh -c "{ cat docs/Doxyfile; echo 'OUTPUT_DIRECTORY = ${PROJECT_BINARY_DIR}/docs'; } | ${POISE_DOXYGEN} -"
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    COMMENT "Doxygen: the API documentation into ${PROJECT_BINARY_DIR}/docs/html"
+    VERBATIM)
+endif()
 if(POISE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

@@ -3,7 +3,7 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo bench sanitize fuzz package clean
+.PHONY: all deps configure build test demo docs bench sanitize fuzz package clean
 
 all: build
 
@@ -24,6 +24,11 @@ test: build
 demo: configure
 	cmake --build $(BUILD) --target poise_cli -j $(JOBS)
 	$(BUILD)/bin/poise demo --out out/demo
+
+# The API documentation: Doxygen HTML of the public headers and docs/*.md into
+# $(BUILD)/docs/html; a warning (an undocumented public symbol) fails it.
+docs: configure
+	cmake --build $(BUILD) --target docs
 
 bench:
 	@POISE_DEPS=bench scripts/install-deps

@@ -408,9 +408,11 @@ TEST(Scheduled, UsesTheNearestDesignAndCarriesTheStateOver) {
   EXPECT_EQ(srt.current(), 3 + 5 * 1);
   EXPECT_NEAR(srt.z_hat()(0), next.z_hat()(0), 1e-12 * std::abs(next.z_hat()(0)));
   EXPECT_TRUE(srt.state().isApprox(next.state(), 1e-10));
-  // Positions off the grid use its edge.
+  // Positions off the grid use its edge; a position that is not finite is refused.
   srt.step(us, ys, 5.0, -5.0);
   EXPECT_EQ(srt.current(), 4 + 5 * 0);
+  EXPECT_THROW(srt.step(us, ys, std::nan(""), 0.0), InvalidArgument);
+  EXPECT_THROW(srt.reset(0.0, INFINITY), InvalidArgument);
 }
 
 TEST(Scheduled, StepAndHandOverDoNotAllocate) {

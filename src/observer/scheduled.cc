@@ -81,6 +81,8 @@ std::size_t ScheduledObserverRuntime::nearest(double x_m, double y_m) const {
 }
 
 void ScheduledObserverRuntime::reset(double x_m, double y_m, std::span<const double> x0) {
+  if (!(std::isfinite(x_m) && std::isfinite(y_m)))
+    throw InvalidArgument("ScheduledObserverRuntime::reset: the position (x, y) must be finite");
   for (ObserverRuntime& r : runtimes_) r.reset();
   current_ = nearest(x_m, y_m);
   if (!x0.empty()) runtimes_[current_].set_state(x0);
@@ -89,6 +91,8 @@ void ScheduledObserverRuntime::reset(double x_m, double y_m, std::span<const dou
 
 void ScheduledObserverRuntime::step(std::span<const double> u_prev, std::span<const double> y,
                                     double x_m, double y_m) {
+  if (!(std::isfinite(x_m) && std::isfinite(y_m)))
+    throw InvalidArgument("ScheduledObserverRuntime::step: the position (x, y) must be finite");
   const std::size_t next = nearest(x_m, y_m);
   if (next != current_) {
     const Vector& x = runtimes_[current_].state();

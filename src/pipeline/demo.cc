@@ -9,6 +9,7 @@
 #include "poise/lab/experiment.h"
 #include "poise/observer/observer.h"
 #include "hood_forces.h"
+#include "identification.h"
 
 namespace poise {
 
@@ -31,20 +32,8 @@ namespace {
 // The identification experiments, named by the input each one excites.
 std::vector<NamedRecord> identification_records(const Stage& stage, const DemoOptions& o,
                                                 Multisine& excitation) {
-  MultisineSpec ms;
-  ms.fs_hz = o.stage.fs_hz;
-  ms.f0_hz = o.f0_hz;
-  ms.f_min_hz = o.f_min_hz;
-  ms.f_max_hz = o.f_max_hz;
-  ms.seed = o.seed;
-  ms.rms = o.excitation_rms_n;
-  excitation = design_multisine(ms);
-  ExperimentOptions eo;
-  eo.transient_periods = o.transient_periods;
-  eo.periods = o.periods;
-  eo.sensor_noise_m = o.sensor_noise_m;
-  eo.z_sensor_noise_m = o.sensor_noise_m;
-  eo.seed = o.seed;
+  excitation = design_multisine(pipeline_detail::excitation_spec(o));
+  const ExperimentOptions eo = pipeline_detail::experiment_options(o, o.seed);
   std::vector<NamedRecord> named;
   for (TimeRecord& r : run_identification_experiments(stage, excitation, eo)) {
     const Index e = r.excited.value_or(static_cast<Index>(named.size()));

@@ -12,6 +12,7 @@
 #include "poise/lab/experiment.h"
 #include "poise/stage/simulate.h"
 #include "poise/validate/validate.h"
+#include "identification.h"
 
 namespace poise {
 
@@ -57,12 +58,7 @@ struct Measured {
 
 Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& excitation,
                     double x, double y, std::uint64_t seed) {
-  ExperimentOptions eo;
-  eo.transient_periods = o.transient_periods;
-  eo.periods = o.periods;
-  eo.sensor_noise_m = o.sensor_noise_m;
-  eo.z_sensor_noise_m = o.sensor_noise_m;
-  eo.seed = seed;
+  ExperimentOptions eo = pipeline_detail::experiment_options(o, seed);
   eo.position = PlatePoint{x, y};
   Measured m;
   std::vector<TimeRecord> recs = run_identification_experiments(stage, excitation, eo);
@@ -148,14 +144,7 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   const double fs = o.base.stage.fs_hz, ts = 1.0 / fs;
 
   // 1. Experiments at the grid and at the held-out positions.
-  MultisineSpec ms;
-  ms.fs_hz = fs;
-  ms.f0_hz = o.base.f0_hz;
-  ms.f_min_hz = o.base.f_min_hz;
-  ms.f_max_hz = o.base.f_max_hz;
-  ms.seed = o.base.seed;
-  ms.rms = o.base.excitation_rms_n;
-  const Multisine excitation = design_multisine(ms);
+  const Multisine excitation = design_multisine(pipeline_detail::excitation_spec(o.base));
   const Vector gx = linspace(ext[0], ext[1], o.grid_x), gy = linspace(ext[2], ext[3], o.grid_y);
   const double cx = 0.5 * (ext[0] + ext[1]), cy = 0.5 * (ext[2] + ext[3]);
   say("experiments at " + std::to_string(o.grid_x * o.grid_y) + " positions over the scan area");

@@ -44,6 +44,7 @@ ScanPath::ScanPath(const ScanSpec& spec) : spec_(spec) {
 }
 
 PlatePoint ScanPath::position(double t) const {
+  POISE_THROW_UNLESS(std::isfinite(t), "ScanPath::position: t must be finite");
   t = std::clamp(t, 0.0, duration_);
   const double cycle = line_s_ + turn_s_;
   Index i = static_cast<Index>(std::floor(t / cycle));

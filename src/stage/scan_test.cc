@@ -72,6 +72,7 @@ TEST(ScanPath, RefusesBadSpecsByKey) {
   s = ScanSpec{};
   s.speed_m_s = 1e-9;  // a meander of years
   EXPECT_THROW(ScanPath{s}, InvalidArgument);
+  EXPECT_THROW(ScanPath(ScanSpec{}).position(std::nan("")), InvalidArgument);
 }
 
 TEST(Stage, ModeShapesIntoASpanMatchTheAllocatingOne) {

@@ -55,9 +55,9 @@ struct DofFeedback {
   /// g_d = [1, y_d, −x_d]: the generalized (heave, roll, pitch) force of a unit hood force
   Vector disturbance_row;
   bool computational_delay = false;  ///< apply u_c(k−1) at sample k
-  double ts = 0.0;
-  Index ny() const { return S.cols(); }
-  Index nu() const { return A.rows(); }
+  double ts = 0.0;                   ///< sample time of the controllers (s)
+  Index ny() const { return S.cols(); }  ///< sensors
+  Index nu() const { return A.rows(); }  ///< actuators
   /// Throws InvalidArgument naming the member when the sizes or sample times do not fit.
   void validate() const;
   /// The feedback of the virtual stage (its geometry, controllers and delay).
@@ -125,10 +125,12 @@ double third_order_move(double height_m, double start_s, double duration_s, doub
 
 /// One scenario of the comparison: a hood force and, optionally, a setpoint move of the POI.
 struct InferentialScenario {
-  std::string name;
+  std::string name;               ///< label in tables and error messages
   DisturbanceSignal disturbance;  ///< the hood force (random walk allowed)
   double move_height_m = 0.0;     ///< 0: the setpoint stays at 0
-  double move_start_s = 0.0, move_duration_s = 0.0;
+  /// @var move_start_s
+  /// When the move starts (s).
+  double move_start_s = 0.0, move_duration_s = 0.0;  ///< duration of the move (s)
 };
 
 /// The true POI error e = z − r_z of one loop in one scenario.

@@ -21,7 +21,9 @@ inline constexpr double kStructureTol = 1e-9;
 CVector uncontrollable_modes(const Matrix& A, const Matrix& B, double tol = kStructureTol);
 /// The unobservable eigenvalues of (A, C) by the PBH test.
 CVector unobservable_modes(const Matrix& A, const Matrix& C, double tol = kStructureTol);
+/// (A, B) has no uncontrollable mode: uncontrollable_modes() is empty.
 bool is_controllable(const Matrix& A, const Matrix& B, double tol = kStructureTol);
+/// (A, C) has no unobservable mode: unobservable_modes() is empty.
 bool is_observable(const Matrix& A, const Matrix& C, double tol = kStructureTol);
 /// Every uncontrollable mode is stable (Re λ < 0, or |λ| < 1 when @p discrete).
 bool is_stabilizable(const Matrix& A, const Matrix& B, bool discrete = false,

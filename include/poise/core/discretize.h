@@ -6,6 +6,7 @@
 
 namespace poise {
 
+/// How c2d() maps a continuous system to discrete time.
 enum class DiscretizationMethod {
   kZeroOrderHold,  ///< exact for piecewise-constant inputs (matrix exponential)
   kTustin,         ///< bilinear transform s = 2/Ts (z − 1)/(z + 1)

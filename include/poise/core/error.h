@@ -18,6 +18,7 @@ namespace poise {
 /// std::invalid_argument (Python: ValueError).
 class InvalidArgument : public std::invalid_argument {
  public:
+  /// @p what: the message, naming the argument, what was expected and what came.
   explicit InvalidArgument(const std::string& what) : std::invalid_argument(what) {}
 };
 
@@ -25,6 +26,7 @@ class InvalidArgument : public std::invalid_argument {
 /// (Python: RuntimeError). Specific failures derive from it.
 class ComputationError : public std::runtime_error {
  public:
+  /// @p what: the message, saying what failed and why.
   explicit ComputationError(const std::string& what) : std::runtime_error(what) {}
 };
 
@@ -44,6 +46,7 @@ void require_shape(const std::string& name, const Matrix& m, Index rows, Index c
 Index require_square(const std::string& name, const Matrix& m);
 /// Throws InvalidArgument naming @p name unless every entry of @p m is finite.
 void require_finite(const std::string& name, const Matrix& m);
+/// The same for a complex matrix: both parts of every entry finite.
 void require_finite(const std::string& name, const CMatrix& m);
 /// Throws InvalidArgument unless @p m is symmetric to relative tolerance @p rtol
 /// (‖m − mᵀ‖₁ ≤ rtol·‖m‖₁).

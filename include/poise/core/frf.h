@@ -24,23 +24,33 @@ class FrfData {
   FrfData(Vector freq_hz, std::vector<CMatrix> response, std::vector<Channel> inputs = {},
           std::vector<Channel> outputs = {});
 
+  /// The frequencies f_k (Hz), strictly increasing.
   const Vector& freq_hz() const { return freq_hz_; }
+  /// Number of frequencies.
   Index num_frequencies() const { return freq_hz_.size(); }
+  /// Number of inputs m.
   Index num_inputs() const { return static_cast<Index>(inputs_.size()); }
+  /// Number of outputs p.
   Index num_outputs() const { return static_cast<Index>(outputs_.size()); }
+  /// The m input channels, in order.
   const std::vector<Channel>& inputs() const { return inputs_; }
+  /// The p output channels, in order.
   const std::vector<Channel>& outputs() const { return outputs_; }
 
   /// G(f_k), p×m.
   const CMatrix& at(Index k) const { return response_[static_cast<size_t>(k)]; }
+  /// G(f_k) for every frequency, one p×m matrix each.
   const std::vector<CMatrix>& response() const { return response_; }
   /// Element (i, j) over all frequencies.
   CVector element(Index i, Index j) const;
 
+  /// True when a covariance was set.
   bool has_covariance() const { return !covariance_.empty(); }
   /// Sets one (p·m)×(p·m) Hermitian covariance per frequency.
   void set_covariance(std::vector<CMatrix> covariance);
+  /// cov(vec G(f_k)), (p·m)×(p·m); only when has_covariance().
   const CMatrix& covariance(Index k) const { return covariance_[static_cast<size_t>(k)]; }
+  /// One covariance per frequency; empty when there is none.
   const std::vector<CMatrix>& covariance() const { return covariance_; }
   /// Variance of each element at frequency k (p×m, real); throws when there is no covariance.
   Matrix variance(Index k) const;

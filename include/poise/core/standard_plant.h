@@ -26,21 +26,36 @@ class StandardPlant {
                                    const Matrix& Dyd, const Matrix& Dzu, const Matrix& Dzd,
                                    double ts = 0.0);
 
+  /// The labelled system: inputs [u; d], outputs [y; z].
   const StateSpace& system() const { return sys_; }
+  /// Number of states nx.
   Index nx() const { return sys_.num_states(); }
+  /// Number of actuator inputs u.
   Index nu() const { return nu_; }
+  /// Number of disturbance inputs d.
   Index nd() const { return nd_; }
+  /// Number of sensor outputs y.
   Index ny() const { return ny_; }
+  /// Number of performance outputs z.
   Index nz() const { return nz_; }
 
+  /// Ã (nx×nx).
   const Matrix& A() const { return sys_.A(); }
+  /// B̃u (nx×nu), a block view of system().B().
   auto Bu() const { return sys_.B().leftCols(nu_); }
+  /// B̃d (nx×nd), a block view of system().B().
   auto Bd() const { return sys_.B().rightCols(nd_); }
+  /// C̃y (ny×nx), a block view of system().C().
   auto Cy() const { return sys_.C().topRows(ny_); }
+  /// C̃z (nz×nx), a block view of system().C().
   auto Cz() const { return sys_.C().bottomRows(nz_); }
+  /// D̃yu (ny×nu), a block view of system().D().
   auto Dyu() const { return sys_.D().topLeftCorner(ny_, nu_); }
+  /// D̃yd (ny×nd), a block view of system().D().
   auto Dyd() const { return sys_.D().topRightCorner(ny_, nd_); }
+  /// D̃zu (nz×nu), a block view of system().D().
   auto Dzu() const { return sys_.D().bottomLeftCorner(nz_, nu_); }
+  /// D̃zd (nz×nd), a block view of system().D().
   auto Dzd() const { return sys_.D().bottomRightCorner(nz_, nd_); }
 
  private:

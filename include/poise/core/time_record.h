@@ -19,15 +19,34 @@ namespace poise {
 /// (0: not periodic) and `excited` the 0-based index of the excited input among [u; d]
 /// (std::nullopt: unknown / several).
 struct TimeRecord {
-  double fs_hz = 0.0;
-  Index period = 0;
-  std::optional<Index> excited;
+  double fs_hz = 0.0;            ///< sample rate (Hz), > 0
+  Index period = 0;              ///< samples per period; 0: not periodic
+  std::optional<Index> excited;  ///< excited input among [u; d] (0-based); nullopt: unknown
+  /// @var r
+  /// Excitation, N × 1 or N × nr; empty: not recorded.
+  /// @var u
+  /// Actuator inputs, N × nu (N ≥ 1, nu ≥ 1); N is num_samples().
+  /// @var y
+  /// Sensor outputs, N × ny (ny ≥ 1).
+  /// @var z
+  /// Performance outputs, N × nz; empty: not recorded.
+  /// @var d
+  /// Disturbances, N × nd; empty: unknown.
   Matrix r, u, y, z, d;
+  /// @var u_channels
+  /// Labels of the columns of u (nu of them); empty: not given.
+  /// @var y_channels
+  /// Labels of the columns of y (ny of them); empty: not given.
+  /// @var z_channels
+  /// Labels of the columns of z (nz of them); empty: not given.
+  /// @var d_channels
+  /// Labels of the columns of d (nd of them); empty: not given.
   std::vector<Channel> u_channels, y_channels, z_channels, d_channels;
   /// Where the identification actuator d and sensor z sat on the stage (x, y in m), for
   /// experiments at several positions (a moving point of interest); unset: not given.
   std::optional<std::array<double, 2>> position;
 
+  /// Number of samples N (the rows of u).
   Index num_samples() const { return u.rows(); }
   /// Checks that every signal has num_samples() rows, finite entries, fs_hz > 0, channel
   /// labels (when given) of the right count, and when period > 0 that the record is a whole

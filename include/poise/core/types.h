@@ -8,11 +8,11 @@
 
 namespace poise {
 
-using Matrix = Eigen::MatrixXd;
-using Vector = Eigen::VectorXd;
-using CMatrix = Eigen::MatrixXcd;
-using CVector = Eigen::VectorXcd;
-using Complex = std::complex<double>;
-using Index = Eigen::Index;
+using Matrix = Eigen::MatrixXd;        ///< real matrix (double)
+using Vector = Eigen::VectorXd;        ///< real column vector (double)
+using CMatrix = Eigen::MatrixXcd;      ///< complex matrix (`std::complex<double>` entries)
+using CVector = Eigen::VectorXcd;      ///< complex column vector
+using Complex = std::complex<double>;  ///< complex scalar
+using Index = Eigen::Index;            ///< signed index and size type (std::ptrdiff_t)
 
 }  // namespace poise

@@ -119,7 +119,7 @@ struct FitOptions {
   bool inverse_variance_weight = false;
   /// Only lines with f_min_hz ≤ f ≤ f_max_hz take part (≤ 0: no limit).
   double f_min_hz = 0.0;
-  double f_max_hz = 0.0;
+  double f_max_hz = 0.0;  ///< upper end of the band (Hz; ≤ 0: no limit)
   /// Fit the zero-order-hold discretization of the continuous model (at FrfEstimate::fs_hz,
   /// when > 0) to the data instead of the continuous model itself. An FRF measured between the
   /// sampled applied input and the sampled output of a continuous plant behind a zero-order hold
@@ -136,6 +136,7 @@ struct FitOptions {
   /// Levenberg–Marquardt trial steps per LM run (one cost and Jacobian evaluation each).
   int max_iterations = 100;
   double tolerance = 1e-10;  ///< relative reduction of the cost below which LM stops
+  /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
 
@@ -159,13 +160,13 @@ struct FittedMode {
 
 /// What a fit reports.
 struct FitReport {
-  FitStatus status = FitStatus::kConverged;
-  std::string message;
+  FitStatus status = FitStatus::kConverged;  ///< how the fit ended
+  std::string message;                       ///< one line: the method and how it ended
   int iterations = 0;         ///< LM trial steps over all LM runs (0 for P1)
   double cost = 0.0;          ///< V(θ) at the result (with the rank constraints, final weights)
   double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1, first-pass weights
   int reweight_passes = 0;    ///< model-error reweighting passes done (FitOptions::reweight_passes)
-  Index rigid_rank = 0;
+  Index rigid_rank = 0;       ///< r, the rank of M_inv in the model
   /// All singular values of the unconstrained M_inv estimate of the final fit.
   Vector rigid_singular_values;
   /// true: rigid_rank was chosen from the data (FitOptions::rigid_rank unset); false: given.
@@ -183,8 +184,8 @@ struct FitReport {
   /// |P̂_ij − P_ij| ≤ 95 % radius, the largest ratio |P̂_ij − P_ij| / radius, and the RMS
   /// relative error |P̂_ij − P_ij| / |P̂_ij|. The bound figures are empty without covariance.
   Matrix fraction_within_bound;
-  Matrix max_error_to_bound;
-  Matrix rms_relative_error;
+  Matrix max_error_to_bound;  ///< the largest |P̂_ij − P_ij| / radius (p × m)
+  Matrix rms_relative_error;  ///< the RMS of |P̂_ij − P_ij| / |P̂_ij| (p × m)
   /// An aid to choose the number of modes: frequencies (Hz) of the largest local maxima of the
   /// residual ‖P̂(f_k) − P(f_k)‖_F of this fit over the interior lines, largest first (at most
   /// 5). A model that lacks a resonance in the band has its largest peak there.
@@ -197,8 +198,8 @@ struct FitReport {
 
 /// A fitted model and its report.
 struct FitResult {
-  StandardPlant model;
-  FitReport report;
+  StandardPlant model;  ///< the continuous model, realized as in the file comment
+  FitReport report;     ///< how the fit went and how well the model fits
 };
 
 /// P1 = M_inv/s² + D by weighted linear least squares, rank M_inv = r by truncated SVD (exact

@@ -72,6 +72,7 @@ struct FrfOptions {
   double level = 0.95;          ///< confidence level of the bounds, in (0, 1)
   /// Relative threshold that decides which bins of the excitation r are excited lines.
   double line_threshold = 1e-6;
+  /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
 
@@ -82,7 +83,8 @@ struct LpmOptions {
   double f_min_hz = 0.0;  ///< band of the returned lines (0 / ≤ 0: from the first usable bin)
   double f_max_hz = 0.0;  ///< (≤ 0: up to fs/2)
   Index step = 1;         ///< return every step-th bin of the band
-  double level = 0.95;
+  double level = 0.95;    ///< confidence level of the bounds, in (0, 1)
+  /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
 
@@ -95,7 +97,7 @@ struct FrfEstimate {
   /// q = 2n+1 − 2(R+1) of the local models plus 1 (LPM), i.e. the P of the radius factor.
   Index periods = 0;
   double fs_hz = 0.0;  ///< sample rate of the records (Hz)
-  double level = 0.95;
+  double level = 0.95;  ///< confidence level of the bounds
   /// factor in radius = factor·σ̂ (confidence_radius_factor(periods, level)).
   double radius_factor = 0.0;
   /// Diagnostic, p × m: RMS over the non-excited bins 1 … 2·k_max (k_max the highest excited

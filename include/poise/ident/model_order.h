@@ -68,8 +68,8 @@ struct OrderSearchOptions {
 
 /// One row of the stabilization table: the fit with k modes.
 struct OrderCandidate {
-  Index num_modes = 0;
-  FitStatus status = FitStatus::kConverged;
+  Index num_modes = 0;               ///< k, the flexible modes of the fit
+  FitStatus status = FitStatus::kConverged;  ///< how the fit ended
   double normalized_cost = 0.0;      ///< χ²(k) (see the file comment)
   double cost_ratio = 0.0;           ///< χ²(k)/χ²(k − 1) (0 for k = 0)
   /// Share of all elements and lines where |P̂ − P| is within the 95 % radius (0 without

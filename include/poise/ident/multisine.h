@@ -47,8 +47,9 @@ enum class PhaseKind {
 /// The design of a multisine: band, resolution, amplitude spectrum, phases and scaling.
 ///
 /// Amplitude spectrum (before scaling), evaluated at each excited line f_l:
-///  - with an @ref amplitude_table: piecewise-linear interpolation of the (frequency, amplitude)
-///    table in Hz (constant beyond its ends); the table takes precedence over the emphasis;
+///  - with an @ref amplitude_table "amplitude_table": piecewise-linear interpolation of the
+///    (frequency, amplitude) table in Hz (constant beyond its ends); the table takes precedence
+///    over the emphasis;
 ///  - with @ref linear_low_frequency_emphasis (default): amplitude decreasing linearly in
 ///    frequency from 1 at f_min to @ref high_frequency_ratio at f_max,
 ///        A(f) = 1 − (1 − ρ)·(f − f_min)/(f_max − f_min),   ρ = high_frequency_ratio,
@@ -62,10 +63,10 @@ struct MultisineSpec {
   double f0_hz = 1.0;      ///< frequency resolution (Hz); the period N = fs/f0 must be an integer
   double f_min_hz = 1.0;   ///< lowest excited frequency (Hz), > 0
   double f_max_hz = 150.0; ///< highest excited frequency (Hz), < fs/2
-  LineSet lines = LineSet::kAll;
-  PhaseKind phase = PhaseKind::kRandom;
+  LineSet lines = LineSet::kAll;         ///< which bins of the band are excited
+  PhaseKind phase = PhaseKind::kRandom;  ///< how the phases are chosen
   std::uint64_t seed = 1;  ///< seed of the random phases and of the random-odd line choice
-  bool linear_low_frequency_emphasis = true;
+  bool linear_low_frequency_emphasis = true;  ///< amplitude falling linearly from f_min to f_max
   double high_frequency_ratio = 0.1;  ///< ρ in the linear emphasis: A(f_max)/A(f_min), in (0, 1]
   std::vector<std::pair<double, double>> amplitude_table;  ///< optional (Hz, amplitude) pairs
   double rms = 1.0;             ///< target RMS of the signal (used unless @ref peak is set)
@@ -92,7 +93,7 @@ struct Multisine {
   std::vector<Index> line_bins;  ///< excited DFT bins k_l, 1 ≤ k_l < N/2
   Vector amplitudes;             ///< A_l after scaling, so r(n) = Σ A_l cos(2π k_l n/N + φ_l)
   Vector phases;                 ///< φ_l (rad)
-  double fs_hz = 0.0;
+  double fs_hz = 0.0;            ///< sample rate (Hz)
   Index period = 0;              ///< N
   double crest_factor = 0.0;     ///< max |r| / rms(r)
 

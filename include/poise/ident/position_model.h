@@ -47,8 +47,9 @@ namespace poise {
 /// The FRF measured with the identification actuator (input d) and sensor (output z) at one
 /// position: inputs [u; d] (nd = 1), outputs [y; z] (nz = 1), the same lines at every position.
 struct PositionFrf {
-  double x_m = 0.0, y_m = 0.0;
-  FrfEstimate frf;
+  /// x of the position (m).
+  double x_m = 0.0, y_m = 0.0;  ///< y of the position (m)
+  FrfEstimate frf;              ///< the FRF measured there
 };
 
 /// Options of fit_position_model.
@@ -56,27 +57,27 @@ struct PositionFitOptions {
   /// The shared modal fit: num_modes (k ≥ 0; 0 fits rigid body + compliance), band, rank.
   FitOptions fit;
   /// Polynomial degree per axis; −1: the number of distinct x (y) positions − 1, at most 3.
-  Index degree_x = -1, degree_y = -1;
+  Index degree_x = -1, degree_y = -1;  ///< the degree in y, as degree_x
 };
 
 /// The fitted position-dependent model; immutable.
 class PositionModel {
  public:
   PositionModel() = default;
-  Index nu() const { return Bu_.cols(); }
-  Index ny() const { return Cy_.rows(); }
-  Index rigid_rank() const { return rigid_rank_; }
+  Index nu() const { return Bu_.cols(); }               ///< actuator inputs u
+  Index ny() const { return Cy_.rows(); }               ///< sensor outputs y
+  Index rigid_rank() const { return rigid_rank_; }      ///< r, the number of rigid-body modes
   /// Modes of the model, rigid first: rigid_rank() + num_flexible().
   Index num_modes() const { return Cy_.cols(); }
-  Index num_flexible() const { return num_modes() - rigid_rank_; }
+  Index num_flexible() const { return num_modes() - rigid_rank_; }  ///< flexible modes
   /// Flexible mode frequencies (Hz) and damping ratios, shared by every position.
   const Vector& freq_hz() const { return freq_hz_; }
-  const Vector& damping() const { return damping_; }
+  const Vector& damping() const { return damping_; }  ///< damping ratios ζ_j, as freq_hz()
   /// The shared sensor vectors c_y,j (ny × modes) and actuator vectors b_u,j (modes × nu) and
   /// the sensor compliance D_yu (ny × nu).
   const Matrix& Cy() const { return Cy_; }
-  const Matrix& Bu() const { return Bu_; }
-  const Matrix& Dyu() const { return Dyu_; }
+  const Matrix& Bu() const { return Bu_; }    ///< b_u,j as rows (modes × nu)
+  const Matrix& Dyu() const { return Dyu_; }  ///< D_yu (ny × nu)
   /// The position-wise entries, in the order [c_z (modes); D_zu (nu); b_d (modes); D_yd (ny);
   /// D_zd]: num_parameters() of them.
   Index num_parameters() const { return 2 * num_modes() + nu() + ny() + 1; }
@@ -90,10 +91,11 @@ class PositionModel {
   /// The interpolation: coefficients (terms × num_parameters(), term a + (n_x + 1)·b for
   /// T_a(x̃) T_b(ỹ)) and the scaling x̃ = (x − c_x)/s_x, ỹ = (y − c_y)/s_y as {c_x, s_x, c_y, s_y}.
   const Matrix& coefficients() const { return coefficients_; }
+  /// The scaling {c_x, s_x, c_y, s_y} (m).
   std::array<double, 4> scaling() const { return {cx_, sx_, cy_, sy_}; }
   /// Degrees n_x, n_y of the interpolating polynomials.
   Index degree_x() const { return dx_; }
-  Index degree_y() const { return dy_; }
+  Index degree_y() const { return dy_; }  ///< n_y
   /// The continuous model at (x, y): inputs [u; d], outputs [y; z], 2·num_modes() states in
   /// coordinates shared by every position (file comment).
   StandardPlant plant_at(double x_m, double y_m) const;
@@ -131,6 +133,7 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 /// lowest line, where the nested fit places a spurious mode, and the misfit of all columns hides
 /// a mode that lives in a few; docs/method.md §9.)
 inline constexpr double kPositionModeMerge = 0.05;
+/// The modes that choose_position_modes chose for the shared fit, with the searches behind them.
 struct PositionOrder {
   Index centre = 0;                ///< index of the position whose full FRF was searched
   Index rigid_rank = 0;            ///< the centre search's rigid-body rank

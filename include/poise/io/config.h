@@ -21,6 +21,7 @@ DemoOptions config_from_file(const std::string& path);
 /// The settings of `poise scan`: the same file, its [scan] section included (every
 /// section is read and validated by either function).
 ScanOptions scan_config_from_toml(const std::string& text, const std::string& source_name = "poise.toml");
+/// The same from the file at @p path.
 ScanOptions scan_config_from_file(const std::string& path);
 /// @p options as commented TOML (with the default [scan] section); parsing the result gives
 /// back equal options.

@@ -26,7 +26,7 @@ namespace poise {
 struct ControllerInfo {
   std::string kind = "inferential";  ///< "inferential" or "conventional"
   std::string observer;              ///< the observer file it was built from (may be empty)
-  InferentialOptions options;
+  InferentialOptions options;       ///< the options it was built with
   std::optional<LoopStability> stability;  ///< on the virtual stage, when checked
 };
 

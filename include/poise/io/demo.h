@@ -12,8 +12,8 @@ namespace poise {
 
 /// The documents of one demo run.
 struct DemoOutput {
-  nlohmann::json summary;
-  nlohmann::json data;
+  nlohmann::json summary;  ///< summary.json: the documented keys (docs/formats.md)
+  nlohmann::json data;     ///< data.json: the report's arrays (docs/report.md)
 };
 
 /// Serializes @p result; computes nothing but the formatting (and the 1 Hz improvement ratio).

@@ -3,17 +3,21 @@
 /// (`poise export --c observer.h`).
 ///
 /// The header holds the observer as static const double arrays (row-major) and one function,
+///
 ///     void <prefix>_step(double state[N], const double u_prev[NU], const double y[NY],
 ///                        double z_hat[NZ], double d_hat[ND]);
+///
 /// that performs the step of poise::ObserverRuntime in its dense realization
 /// (ObserverRealization::kDense, include/poise/observer/observer.h; the default modal
 /// realization agrees with it to rounding):
+///
 ///     x̂(k) = [Φ Γ M] [x̂(k−1); u(k−1); y(k)],  Φ = (I − M C̃y) Ad,  Γ = (I − M C̃y) Bd − M D̃yu,
 ///     ẑ(k) = C̃z x̂(k) + D̃zu u(k−1),  d̂(k) = C_d x̂(k).
+///
 /// `state` holds x̂ (N entries, start with zeros) and is updated in place. The header needs only
-/// a C89 compiler (no libm, no allocation); sizes are given as macros <PREFIX>_N, _NU, _NY,
-/// _NZ, _ND and the sample time as <PREFIX>_TS (s). Numbers are written with 17 significant
-/// digits, so the C arrays equal the library's doubles.
+/// a C89 compiler (no libm, no allocation); sizes are given as macros `<PREFIX>_N`, `_NU`,
+/// `_NY`, `_NZ`, `_ND` and the sample time as `<PREFIX>_TS` (s). Numbers are written with 17
+/// significant digits, so the C arrays equal the library's doubles.
 #pragma once
 
 #include <filesystem>
@@ -24,7 +28,7 @@
 namespace poise {
 
 /// Returns the C header text for @p design. @p prefix names the arrays, the function
-/// (<prefix>_step) and, upper-cased, the macros; it must be a C identifier.
+/// (`<prefix>_step`) and, upper-cased, the macros; it must be a C identifier.
 /// Throws InvalidArgument when the design failed, is not discrete (ts ≤ 0 or no M), or the
 /// prefix is not a C identifier.
 std::string observer_c_header(const ObserverDesign& design,
@@ -36,9 +40,11 @@ void write_observer_c_header(const ObserverDesign& design, const std::filesystem
 
 /// A discrete controller (e.g. inferential_controller_u: inputs [y; r_z], outputs u) as a C
 /// header with one function
+///
 ///     void <prefix>_step(double state[N], const double in[NIN], double out[NOUT]);
+///
 /// that computes out = C x + D in, then x ← A x + B in (dense, row-major arrays). Macros
-/// <PREFIX>_N, _NIN, _NOUT and _TS; the channel names are listed in the header's comment.
+/// `<PREFIX>_N`, `_NIN`, `_NOUT` and `_TS`; the channel names are listed in the header's comment.
 /// Throws InvalidArgument for a continuous system or a prefix that is not a C identifier.
 std::string controller_c_header(const StateSpace& controller,
                                 const std::string& prefix = "poise_controller");

@@ -9,15 +9,18 @@
 
 namespace poise {
 
+/// The study's JSON documents.
 struct InferentialDocuments {
-  /// transient_s, window_s, loops.<loop>.{stable, modulus_margin, modulus_margin_hz,
-  /// max_abs_pole, states, message?}, runs.<scenario>.<loop>.{rms_z, max_abs_ma} (null for a
-  /// loop that was not run)
+  /// `transient_s`, `window_s`,
+  /// `loops.<loop>.{stable, modulus_margin, modulus_margin_hz, max_abs_pole, states, message?}`,
+  /// `runs.<scenario>.<loop>.{rms_z, max_abs_ma}` (null for a loop that was not run)
   nlohmann::json summary;
   /// the summary's loops and (as metrics) runs, plus sensitivity and the time series
   nlohmann::json data;
 };
 
+/// Serializes @p study; computes nothing but the formatting (time series decimated to at most
+/// 3000 points, the sensitivity to 4000).
 InferentialDocuments inferential_documents(const InferentialStudy& study);
 
 }  // namespace poise

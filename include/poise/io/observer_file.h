@@ -23,19 +23,28 @@ namespace poise {
 /// The channel names of the observer's signals: its inputs u and y, its outputs ẑ and d̂.
 struct ObserverChannels {
   std::vector<Channel> u, y, z, d;
+  /// @var u
+  /// The actuator inputs u: nu channels, or none (a file then names them u1, u2, …).
+  /// @var y
+  /// The sensor outputs y: ny channels, or none (y1, …).
+  /// @var z
+  /// The performance outputs z, estimated as ẑ: nz channels, or none (z1, …).
+  /// @var d
+  /// The disturbance inputs d, estimated as d̂: nd channels, or none (d1, …).
 };
 /// The channels of the u, y, z and d groups of @p model.
 ObserverChannels observer_channels(const StandardPlant& model);
 
 /// An observer read back from a file: a discrete design the runtime and the validation accept.
 struct LoadedObserver {
-  ObserverDesign design;
-  ObserverChannels channels;
+  ObserverDesign design;      ///< the discrete design, with its discrete poles
+  ObserverChannels channels;  ///< the file's channel names (u1 … where it has none)
 };
 
 /// Writes a successful discrete design (ts > 0); throws InvalidArgument otherwise.
 void save_observer_json(const std::filesystem::path& path, const ObserverDesign& design,
                         const ObserverChannels& channels);
+/// The same as a MAT-file of @p version, with the variables of the file comment.
 void save_observer_mat(const std::filesystem::path& path, const ObserverDesign& design,
                        const ObserverChannels& channels, MatVersion version = MatVersion::kV5);
 /// By extension: .json, .mat, or .h (the C header of poise/io/export_c.h).

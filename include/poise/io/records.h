@@ -52,15 +52,19 @@ void write_time_record(const std::filesystem::path& path, const TimeRecord& reco
 /// [line][output][input] (response as [re, im] pairs), covariance per line as re/im matrices of
 /// size (p·m)², periods, level, radius_factor, fs_hz, noise_level, warnings.
 void save_frf_json(const std::filesystem::path& path, const FrfEstimate& frf);
+/// Reads what save_frf_json writes (`"format": "poise.frf"`; the covariance optional).
 FrfEstimate load_frf_json(const std::filesystem::path& path);
 /// FRF estimate to MAT: `freq_hz` (K×1), `G` (p×m×K complex), `bound` (p×m×K), `covariance`
 /// ((p·m)×(p·m)×K complex), `periods`, `level`, `radius_factor`, `fs`, `input_names`,
 /// `input_groups`, `output_names`, `output_groups` (cells), `noise_level` (p×m).
 void save_frf_mat(const std::filesystem::path& path, const FrfEstimate& frf,
                   MatVersion version = MatVersion::kV5);
+/// Reads what save_frf_mat writes (`covariance` optional; `bound` is not read, the bounds
+/// follow from the covariance).
 FrfEstimate load_frf_mat(const std::filesystem::path& path);
 /// By extension (.json or .mat).
 void save_frf(const std::filesystem::path& path, const FrfEstimate& frf);
+/// Reads by extension (.json or .mat).
 FrfEstimate load_frf(const std::filesystem::path& path);
 
 /// A fitted model to JSON: the state-space matrices A, B, C, D (row-major nested arrays), ts,
@@ -72,6 +76,8 @@ FrfEstimate load_frf(const std::filesystem::path& path);
 void save_model_json(const std::filesystem::path& path, const StandardPlant& model,
                      const FitReport* report = nullptr,
                      const OrderSearchResult* order = nullptr);
+/// Reads the model of what save_model_json writes (`"format": "poise.model"`; the report and the
+/// order search are not read).
 StandardPlant load_model_json(const std::filesystem::path& path);
 /// The same to MAT: A, B, C, D, Ts (s; 0 for a continuous model), input_names/groups, output_names/groups, and with a report
 /// `mode_freq_hz`, `mode_damping`, `fraction_within_bound`, `rms_relative_error`.
@@ -86,13 +92,13 @@ StandardPlant load_model(const std::filesystem::path& path);
 /// `sensor_noise_m` in MAT; FitReport::sensor_noise_m); empty when the file has none.
 /// Throws InvalidArgument naming the file when an entry is not a σ > 0.
 Vector load_model_sensor_noise(const std::filesystem::path& path);
-/// By extension (.json or .mat); @p order only in JSON.
 /// A position-dependent model (poise/ident/position_model.h, `poise fit --records` on
 /// records from several positions) as JSON, format "poise.position_model" (docs/formats.md),
 /// written whole or not at all.
 void save_position_model_json(const std::filesystem::path& path, const PositionModel& model,
                               const PositionOrder* order = nullptr);
 
+/// By extension (.json or .mat); @p order only in JSON.
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
                 const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
 

@@ -10,9 +10,10 @@
 
 namespace poise {
 
+/// The documents of one `poise scan` run.
 struct ScanOutput {
-  nlohmann::json summary;
-  nlohmann::json data;
+  nlohmann::json summary;  ///< summary.json: `moving`, `settings`, `elapsed_s` (docs/formats.md)
+  nlohmann::json data;     ///< data.json: the report data, `stage` and `moving` (docs/report.md)
 };
 
 /// Serializes @p result; the heat maps evaluate the interpolated model on a 25 × 25 grid over

@@ -21,6 +21,7 @@
 
 namespace poise {
 
+/// The inputs of validate_recorded: what the files hold, by name.
 struct RecordedValidationInputs {
   /// Records by name (e.g. the file stem); their u and y columns are matched to the
   /// observers' channel names when the record has names, else taken in order.
@@ -30,9 +31,10 @@ struct RecordedValidationInputs {
   std::optional<FrfEstimate> frf;                                 ///< the measured FRF
   /// Rigid-body map for ẑ_RB = T y (nz×ny); empty: no rigid-body estimate.
   Matrix T;
-  std::string title = "poise validation: recorded data";
+  std::string title = "poise validation: recorded data";  ///< the report's title
 };
 
+/// The documents of a validation on recorded data.
 struct RecordedValidation {
   nlohmann::json summary;  ///< per record and estimator: metrics; per d-experiment: |d → e_ẑ|
   nlohmann::json data;     ///< report data

@@ -31,6 +31,7 @@ struct ExperimentOptions {
   /// unset: the stage's geometry.disturbance and geometry.poi. Experiments at several positions
   /// identify a moving POI (poise/pipeline/scan.h); the records carry it (TimeRecord::position).
   std::optional<PlatePoint> position;
+  /// Throws InvalidArgument for transient_periods < 0, periods < 2 or a negative noise level.
   void validate() const;
 };
 

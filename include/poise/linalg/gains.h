@@ -35,7 +35,7 @@ struct DiscreteKalmanResult {
   Matrix P;        ///< a-priori error covariance (DARE solution)
   Matrix Z;        ///< a-posteriori error covariance (I − MC) P
   CVector poles;   ///< eigenvalues of A − LC
-  RiccatiResult riccati;
+  RiccatiResult riccati;  ///< full outcome of the dual DARE
 };
 /// Discrete Kalman filter (dlqe); throws on failure.
 DiscreteKalmanResult dlqe(const Matrix& A, const Matrix& G, const Matrix& C, const Matrix& QN,

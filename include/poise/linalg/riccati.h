@@ -101,7 +101,7 @@ struct RiccatiOptions {
 
 /// The outcome of a Riccati solve.
 struct RiccatiResult {
-  RiccatiStatus status = RiccatiStatus::kLapackFailure;
+  RiccatiStatus status = RiccatiStatus::kLapackFailure;  ///< how the solve ended
   std::string message;        ///< why it failed, or "" on success
   Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure,
                               ///< except kIllConditioned, where it holds the best X found)
@@ -119,7 +119,7 @@ struct RiccatiResult {
   /// [I; X](I + X²)^{-1/2} (0 when RiccatiOptions::diagnostics is off).
   double rcond = 0.0;
   RiccatiMethod method = RiccatiMethod::kSchurQz;  ///< the algorithm that produced X
-  bool ok() const { return status == RiccatiStatus::kSuccess; }
+  bool ok() const { return status == RiccatiStatus::kSuccess; }  ///< status is kSuccess
 };
 
 /// Solves the CARE above; never throws for data-dependent failures (see status). Throws
@@ -146,10 +146,13 @@ class RiccatiError : public ComputationError {
   using ComputationError::ComputationError;
 };
 
-/// X of solve_care/solve_dare, or throws NotStabilizableError / RiccatiError on failure.
+/// X of solve_care, or throws NotStabilizableError / RiccatiError on failure. The diagnostics
+/// are off (RiccatiOptions::diagnostics); the status is decided as with them.
 Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                             const std::optional<Matrix>& E = std::nullopt,
                             const std::optional<Matrix>& S = std::nullopt);
+/// X of solve_dare, or throws NotStabilizableError / RiccatiError on failure; diagnostics off
+/// as in solve_continuous_are.
 Matrix solve_discrete_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                           const std::optional<Matrix>& E = std::nullopt,
                           const std::optional<Matrix>& S = std::nullopt);

@@ -44,7 +44,13 @@ namespace poise {
 
 /// The shaping filter H of the disturbance, d = H d* (9), for all nd disturbance channels.
 struct DisturbanceModel {
-  Matrix Aa, Ba, Ca, Da;  ///< na×na, na×nw, nd×na, nd×nw
+  /// @var Aa
+  /// na×na: A_a, the state matrix of the filter.
+  /// @var Ba
+  /// na×nw: B_a, from the noise d* to the filter state.
+  /// @var Ca
+  /// nd×na: C_a, from the filter state to d.
+  Matrix Aa, Ba, Ca, Da;  ///< Da (nd×nw): D_a, the direct path from d* to d
   std::string kind;       ///< "integrator", "double integrator", "resonator", "low-pass", "custom"
 
   /// A random walk per channel (the paper's choice): A_a = 0, B_a = C_a = I, D_a = 0.
@@ -58,9 +64,9 @@ struct DisturbanceModel {
   /// Any LTI filter (continuous): inputs d* (nw), outputs d (nd).
   static DisturbanceModel custom(const Matrix& Aa, const Matrix& Ba, const Matrix& Ca,
                                  const Matrix& Da);
-  Index num_states() const { return Aa.rows(); }
-  Index num_noise_inputs() const { return Ba.cols(); }
-  Index num_disturbances() const { return Ca.rows(); }
+  Index num_states() const { return Aa.rows(); }        ///< na, the size of x_a
+  Index num_noise_inputs() const { return Ba.cols(); }  ///< nw, the size of d*
+  Index num_disturbances() const { return Ca.rows(); }  ///< nd, the size of d
   /// Throws InvalidArgument naming the matrix when the blocks do not fit together.
   void validate() const;
 };
@@ -84,8 +90,24 @@ struct ObserverTuning {
 
 /// The augmented plant of (12).
 struct AugmentedPlant {
-  Matrix A, Bu, Bw, Cy, Cz, Cd, Dyu, Dzu;  ///< Bw: from d*, Cd: d = Cd [x; x_a]
-  Index nx = 0, na = 0;                    ///< plant and disturbance-model states
+  /// @var A
+  /// n×n (n = nx + na): [Ã  B̃d C_a; 0  A_a].
+  /// @var Bu
+  /// n×nu: from u, [B̃u; 0].
+  /// @var Bw
+  /// n×nw: from d*, [B̃d D_a; B_a].
+  /// @var Cy
+  /// ny×n: to the sensors y, [C̃y  D̃yd C_a].
+  /// @var Cz
+  /// nz×n: to the performance outputs z, [C̃z  D̃zd C_a].
+  /// @var Cd
+  /// nd×n: to the disturbance, d = Cd [x; x_a] = [0  C_a] [x; x_a].
+  /// @var Dyu
+  /// ny×nu: D̃yu, from u to y.
+  Matrix A, Bu, Bw, Cy, Cz, Cd, Dyu, Dzu;  ///< Dzu (nz×nu): D̃zu, from u to z
+  /// @var nx
+  /// Number of plant states x.
+  Index nx = 0, na = 0;                    ///< number of disturbance-model states x_a
 };
 
 /// Builds (12) from a continuous standard plant and a disturbance model with
@@ -94,7 +116,7 @@ AugmentedPlant augment(const StandardPlant& plant, const DisturbanceModel& model
 
 /// How an observer design ended.
 enum class ObserverStatus {
-  kSuccess,
+  kSuccess,             ///< gains found and the observer poles checked stable
   kNotDetectable,       ///< a mode of the augmented pair (A, C̃y) cannot be seen from y
   kNotStabilizable,     ///< the noise does not reach a marginal mode (q_s = 0?)
   kRiccatiFailure,      ///< the Riccati solver failed (see message)
@@ -103,29 +125,33 @@ enum class ObserverStatus {
 /// An immutable observer design: the continuous gain (13)–(14) and its discrete
 /// current-estimator twin at the sample time ts.
 struct ObserverDesign {
-  ObserverStatus status = ObserverStatus::kRiccatiFailure;
-  std::string message;
+  ObserverStatus status = ObserverStatus::kRiccatiFailure;  ///< how the design ended
+  std::string message;       ///< why it failed, or "" on success
   AugmentedPlant plant;      ///< continuous augmented model
-  ObserverTuning tuning;
-  DisturbanceModel disturbance;
+  ObserverTuning tuning;     ///< the tuning it was designed with
+  DisturbanceModel disturbance;  ///< the disturbance model it was designed with
   // Continuous design.
   Matrix X;                  ///< CARE solution (error covariance)
   Matrix L;                  ///< continuous gain, n×ny
   CVector poles;             ///< eig(A − L C̃y)
-  RiccatiResult care;
+  RiccatiResult care;        ///< the dual CARE solve that gave X and L
   // Discrete design (ts > 0).
-  double ts = 0.0;
-  Matrix Ad, Bud, Qd;        ///< ZOH model and process noise covariance
+  double ts = 0.0;           ///< sample time (s); 0: continuous design only
+  /// @var Ad
+  /// n×n: the ZOH state matrix e^{A Ts} of the augmented plant.
+  /// @var Bud
+  /// n×nu: the ZOH input matrix from u (Bd).
+  Matrix Ad, Bud, Qd;        ///< Qd (n×n): process noise covariance ∫₀^Ts e^{Aτ} Qn e^{Aᵀτ} dτ
   Matrix P;                  ///< a-priori covariance (DARE)
   Matrix M;                  ///< current-estimator gain, n×ny
   CVector discrete_poles;    ///< eig(Ad − Ad M C̃y)
-  RiccatiResult dare;
-  bool ok() const { return status == ObserverStatus::kSuccess; }
-  Index num_states() const { return plant.A.rows(); }
-  Index nu() const { return plant.Bu.cols(); }
-  Index ny() const { return plant.Cy.rows(); }
-  Index nz() const { return plant.Cz.rows(); }
-  Index nd() const { return plant.Cd.rows(); }
+  RiccatiResult dare;        ///< the dual DARE solve that gave P
+  bool ok() const { return status == ObserverStatus::kSuccess; }  ///< status is kSuccess
+  Index num_states() const { return plant.A.rows(); }  ///< n = nx + na
+  Index nu() const { return plant.Bu.cols(); }  ///< actuator inputs
+  Index ny() const { return plant.Cy.rows(); }  ///< sensors
+  Index nz() const { return plant.Cz.rows(); }  ///< performance outputs
+  Index nd() const { return plant.Cd.rows(); }  ///< disturbance channels
 };
 
 /// Designs the observer (continuous and, for ts > 0, discrete). Data-dependent failures come
@@ -190,6 +216,9 @@ enum class ObserverRealization {
 /// last). Larger observers use Eigen's general product. Either realization is deterministic.
 class ObserverRuntime {
  public:
+  /// Sets up the realization of @p design's discrete estimator and all storage, with x̂ = 0.
+  /// Throws InvalidArgument for a failed or continuous design, and for kModal when the modal
+  /// form is not available.
   explicit ObserverRuntime(const ObserverDesign& design,
                            ObserverRealization realization = ObserverRealization::kAuto);
   /// Sets x̂ to @p x0 (empty: zero).
@@ -209,9 +238,10 @@ class ObserverRuntime {
     step(std::span<const double>(u_prev.data(), static_cast<std::size_t>(u_prev.size())),
          std::span<const double>(y.data(), static_cast<std::size_t>(y.size())));
   }
-  /// ẑ(k) and d̂(k) of the last step, views of the runtime's storage (the next step or reset
-  /// overwrites them; copy them into a Vector to keep them).
+  /// ẑ(k) of the last step (nz), a view of the runtime's storage (the next step or reset
+  /// overwrites it; copy it into a Vector to keep it).
   Eigen::Map<const Vector> z_hat() const { return {work_.data() + out_off_, nz_}; }
+  /// d̂(k) of the last step (nd), a view like z_hat().
   Eigen::Map<const Vector> d_hat() const { return {work_.data() + out_off_ + nz_, nd_}; }
   /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
   /// the modal realization) into storage of the runtime: the reference shows the state of that

@@ -28,10 +28,12 @@ namespace poise {
 
 /// The designs on the grid (x fastest: design i + nx·j at (grid_x(i), grid_y(j))).
 struct ScheduledObserverDesign {
-  Vector grid_x, grid_y;  ///< strictly increasing, evenly spaced, ≥ 1 point each
-  std::vector<ObserverDesign> designs;
-  Index nx() const { return grid_x.size(); }
-  Index ny_grid() const { return grid_y.size(); }
+  /// @var grid_x
+  /// Positions x of the grid (m): strictly increasing, evenly spaced, ≥ 1 point.
+  Vector grid_x, grid_y;  ///< grid_y: positions y of the grid (m), likewise
+  std::vector<ObserverDesign> designs;  ///< nx()·ny_grid() designs, x fastest
+  Index nx() const { return grid_x.size(); }       ///< points along x
+  Index ny_grid() const { return grid_y.size(); }  ///< points along y (ny is the sensor count)
 };
 
 /// Designs the observer at every grid point from @p plant_at(x, y) (continuous, the same
@@ -45,15 +47,21 @@ ScheduledObserverDesign design_scheduled_observer(
 /// The real-time scheduled observer (file comment): preallocated, step() never allocates.
 class ScheduledObserverRuntime {
  public:
+  /// One ObserverRuntime with @p realization per design; x̂ = 0, the design at the first grid
+  /// point in use. Throws InvalidArgument unless there is one design per point of an evenly
+  /// spaced grid, and as the ObserverRuntime constructor for each design.
   explicit ScheduledObserverRuntime(const ScheduledObserverDesign& design,
                                     ObserverRealization realization = ObserverRealization::kAuto);
   /// x̂ = 0 (or @p x0, num_states entries, the shared coordinates), the design nearest to
   /// (x, y) in use.
   void reset(double x_m, double y_m, std::span<const double> x0 = {});
   /// One sample at the position (x_m, y_m) of the hood and the POI now: the schedule first,
-  /// then the step of the design in use. Sizes are checked as in ObserverRuntime::step.
+  /// then the step of the design in use. Sizes are checked as in ObserverRuntime::step; a
+  /// position that is not finite is refused (InvalidArgument).
   void step(std::span<const double> u_prev, std::span<const double> y, double x_m, double y_m);
+  /// ẑ(k) of the last step, from the design in use (a view, as ObserverRuntime::z_hat()).
   Eigen::Map<const Vector> z_hat() const { return runtimes_[current_].z_hat(); }
+  /// d̂(k) of the last step, from the design in use (a view, as ObserverRuntime::d_hat()).
   Eigen::Map<const Vector> d_hat() const { return runtimes_[current_].d_hat(); }
   /// x̂(k) in the shared coordinates.
   const Vector& state() const { return runtimes_[current_].state(); }
@@ -61,7 +69,10 @@ class ScheduledObserverRuntime {
   Index switches() const { return switches_; }
   /// Index of the design in use (i + nx·j).
   Index current() const { return static_cast<Index>(current_); }
+  /// How far (m) x may move from the design in use before a hand-over: half the grid spacing
+  /// along x (0 for a single point).
   double tolerance_x_m() const { return 0.5 * hx_; }
+  /// The same along y (m).
   double tolerance_y_m() const { return 0.5 * hy_; }
   /// Runs over a record: u (N×nu, u(k) applied over [t_k, t_k+1)), y (N×ny), positions
   /// (N×2); returns [ẑ d̂] (N×(nz+nd)) with u(k−1) at step k (u(−1) = 0), from x̂ = 0 at

@@ -20,16 +20,17 @@ struct InferentialStudyOptions {
   double transient_s = 1.0;      ///< left out of the metrics (s): the integral action settles
   double window_s = 0.01;        ///< MA window (s)
   double sensor_noise_m = 1e-9;  ///< σ of every sensor
-  std::uint64_t seed = 101;
+  std::uint64_t seed = 101;      ///< seed of the sensor noise, the same in every run
   double move_height_m = 2e-6;   ///< the setpoint move of the POI height (m)
   double move_duration_s = 0.1;  ///< its duration (s); it starts at transient_s
   Index margin_points = 1500;    ///< log-spaced points of the modulus-margin grid
   /// The observers' loops: ẑ − ẑ_RB blended in below 20 Hz, so that the loop keeps the
   /// conventional loop's margin at the first flexible mode (docs/method.md §8).
   InferentialOptions loop = {.blend_hz = 20.0};
-  /// Also run, per observer, the loop "<name>_dob" that cancels the hood force with d̂
+  /// Also run, per observer, the loop `<name>_dob` that cancels the hood force with d̂
   /// low-passed at 50 Hz: the variant that reaches the 10 Hz figure, at a cost in margin.
   bool with_compensation = true;
+  /// The compensated loops' variant: blended as `loop`, d̂ cancelled through a 50 Hz low-pass.
   InferentialOptions compensated = {.blend_hz = 20.0, .compensate_disturbance = true,
                                     .compensation_hz = 50.0};
   /// Throws InvalidArgument naming the setting.
@@ -41,16 +42,18 @@ struct InferentialStudyOptions {
 struct InferentialLoopResult {
   std::string name;          ///< "conventional", or the observer's name
   StateSpace controller;     ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
-  LoopStability stability;
-  std::vector<InferentialRun> runs;
+  LoopStability stability;   ///< on the true plant; its message also names a failed design
+  std::vector<InferentialRun> runs;  ///< one per scenario; empty when not run
 };
 
+/// The study's result: its scenarios and every loop's.
 struct InferentialStudy {
   std::vector<std::string> scenarios;  ///< "constant", "sine_10hz", "sine_140hz", "setpoint"
   /// conventional first, then the observers, then their compensated loops
   std::vector<InferentialLoopResult> loops;
-  double ts = 0.0;
-  Index transient = 0, window = 0;     ///< samples
+  double ts = 0.0;                     ///< sample time (s)
+  /// Samples left out of the metrics.
+  Index transient = 0, window = 0;     ///< MA window (samples)
   /// The loop named @p name; throws InvalidArgument when there is none.
   const InferentialLoopResult& loop(const std::string& name) const;
 };

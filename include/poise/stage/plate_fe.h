@@ -28,19 +28,37 @@
 
 namespace poise {
 
+/// Sparse real matrix (Eigen, column-major) of the FE stiffness and mass matrices.
 using SparseMatrix = Eigen::SparseMatrix<double>;
 
 /// Geometry, material and mesh of a rectangular plate centred at the origin.
 struct PlateModelSpec {
+  /// @var length_x_m
+  /// Side along x (m).
+  /// @var length_y_m
+  /// Side along y (m).
+  /// @var thickness_m
+  /// Thickness h (m).
   double length_x_m = 0.6, length_y_m = 0.6, thickness_m = 0.06;
+  /// @var youngs_modulus_pa
+  /// Young's modulus E (Pa).
+  /// @var poisson_ratio
+  /// Poisson's ratio ν.
+  /// @var density_kg_m3
+  /// Density ρ (kg/m³).
   double youngs_modulus_pa = 7.0e8, poisson_ratio = 0.3, density_kg_m3 = 580.0;
-  bool rotary_inertia = true;
+  bool rotary_inertia = true;  ///< include the rotary inertia ρ h³/12 in the mass matrix
+  /// @var elements_x
+  /// Number of elements along x (≥ 2).
+  /// @var elements_y
+  /// Number of elements along y (≥ 2).
   int elements_x = 16, elements_y = 16;
 
   /// The [plate] and [mesh] part of a StageConfig.
   static PlateModelSpec from_config(const StageConfig& config);
   /// Bending stiffness D = E h³ / (12 (1 − ν²)) (N·m).
   double bending_stiffness() const;
+  /// Mass ρ h Lx Ly (kg).
   double mass_kg() const { return density_kg_m3 * thickness_m * length_x_m * length_y_m; }
 };
 
@@ -52,9 +70,13 @@ class PlateModel {
   /// per side.
   explicit PlateModel(const PlateModelSpec& spec);
 
+  /// The spec the model was assembled from.
   const PlateModelSpec& spec() const { return spec_; }
+  /// Number of degrees of freedom n = 4 (elements_x + 1)(elements_y + 1).
   Index num_dofs() const { return K_.rows(); }
+  /// Stiffness matrix K (n×n, sparse, symmetric).
   const SparseMatrix& K() const { return K_; }
+  /// Consistent mass matrix M (n×n, sparse, symmetric).
   const SparseMatrix& M() const { return M_; }
 
   /// Row vector N(x, y) (1×n, as a dense vector of length n) with w(x, y) = N(x, y)·q for a
@@ -67,8 +89,8 @@ class PlateModel {
   /// The element that holds a point and the values there of its 16 Bogner–Fox–Schmit shape
   /// functions: w(p) = Σ_k N[k] q[dofs[k]] for a nodal vector q.
   struct ElementInterpolation {
-    std::array<Index, 16> dofs{};
-    std::array<double, 16> N{};
+    std::array<Index, 16> dofs{};  ///< global indices of the element's 16 dofs
+    std::array<double, 16> N{};    ///< shape-function values at the point, one per dof
   };
   /// The element and shape-function values at @p p, without allocating (the moving point of a
   /// scan evaluates it every sample). Throws InvalidArgument when p is off the plate.
@@ -85,7 +107,7 @@ class PlateModel {
 
 /// Status of the modal solution.
 enum class ModalStatus {
-  kSuccess,
+  kSuccess,            ///< all modes found, rigid modes replaced by the exact shapes
   kNotConverged,       ///< the eigen-solver did not converge
   kRigidModesMismatch  ///< not exactly three modes below the rigid-body threshold
 };
@@ -93,8 +115,8 @@ enum class ModalStatus {
 /// The modal solution of a free-free plate: rigid modes first, then flexible modes by
 /// increasing frequency; shapes M-orthonormal (Φᵀ M Φ = I, Φᵀ K Φ = diag(ω²)).
 struct ModalSolution {
-  ModalStatus status = ModalStatus::kSuccess;
-  std::string message;
+  ModalStatus status = ModalStatus::kSuccess;  ///< kSuccess, or why the solve failed
+  std::string message;      ///< what went wrong; empty on success
   Index num_rigid = 0;      ///< 3 on success
   Vector omega2;            ///< eigenvalues ω² (rad²/s²), rigid entries set to exactly 0
   Matrix shapes;            ///< n × (num_rigid + num_flexible) nodal mode shapes

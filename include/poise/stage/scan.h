@@ -23,12 +23,20 @@ namespace poise {
 
 /// The meander (TOML section [scan]).
 struct ScanSpec {
-  /// The scanned area (the wafer), m, in plate coordinates.
+  /// @var x_min_m
+  /// Lower x bound of the scanned area (the wafer), m, in plate coordinates.
+  /// @var x_max_m
+  /// Upper x bound of the scanned area (m).
+  /// @var y_min_m
+  /// Lower y bound of the scanned area (m): the first scan line.
+  /// @var y_max_m
+  /// Upper y bound of the scanned area (m): the last scan line when lines ≥ 2.
   double x_min_m = -0.15, x_max_m = 0.15, y_min_m = -0.15, y_max_m = 0.15;
   Index lines = 7;          ///< scan lines along x (≥ 1; 1: one line at y_min)
   double speed_m_s = 0.25;  ///< constant speed along the path (> 0)
   /// Throws InvalidArgument naming the key ("scan.lines: expected ≥ 1, got 0").
   void validate() const;
+  /// Field-wise equality.
   bool operator==(const ScanSpec&) const = default;
 };
 
@@ -37,12 +45,13 @@ class ScanPath {
  public:
   /// Validates @p spec.
   explicit ScanPath(const ScanSpec& spec);
+  /// The validated spec.
   const ScanSpec& spec() const { return spec_; }
   /// Total time of the meander (s).
   double duration_s() const { return duration_; }
   /// The line spacing Δy (m; 0 for one line).
   double line_spacing_m() const { return dy_; }
-  /// ρ(t); t is clamped to [0, duration_s()].
+  /// ρ(t); t is clamped to [0, duration_s()]. Throws InvalidArgument for a t that is not finite.
   PlatePoint position(double t) const;
   /// The bounding box of the path including the turnarounds: {x_min, x_max, y_min, y_max}.
   std::array<double, 4> extent() const;
@@ -50,6 +59,7 @@ class ScanPath {
   void check_on_plate(const StageConfig& stage) const;
   /// Samples ρ(k/fs) for k = 0 … N−1, N = num_samples(fs): an N×2 matrix [x y] (m).
   Matrix sample(double fs_hz) const;
+  /// N = ⌊duration_s() · fs_hz⌋ + 1; throws InvalidArgument unless fs_hz is finite and > 0.
   Index num_samples(double fs_hz) const;
 
  private:

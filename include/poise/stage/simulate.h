@@ -13,9 +13,9 @@ namespace poise {
 
 /// d(t) = amplitude_n · sin(2π freq_hz t + phase_rad).
 struct Sinusoid {
-  double amplitude_n = 0.0;
-  double freq_hz = 0.0;
-  double phase_rad = 0.0;
+  double amplitude_n = 0.0;  ///< amplitude (N)
+  double freq_hz = 0.0;      ///< frequency (Hz)
+  double phase_rad = 0.0;    ///< phase at t = 0 (rad)
 };
 
 /// A disturbance force at the hood, the sum of its components:
@@ -23,9 +23,9 @@ struct Sinusoid {
 /// with the random walk w(k+1) = w(k) + √(random_walk_intensity · Ts) · n(k), n ~ N(0, 1),
 /// w(0) = 0: the sampled integral of white noise of intensity random_walk_intensity (N²/s).
 struct DisturbanceSignal {
-  double constant_n = 0.0;
-  std::vector<Sinusoid> sines;
-  double random_walk_intensity = 0.0;
+  double constant_n = 0.0;             ///< constant force (N)
+  std::vector<Sinusoid> sines;         ///< sinusoidal components, summed
+  double random_walk_intensity = 0.0;  ///< white-noise intensity of the random walk (N²/s), ≥ 0
 };
 
 /// One closed-loop experiment.
@@ -39,11 +39,14 @@ struct SimulationScenario {
   /// Optional excitation, num_samples × 1, added at input excited_input (0-based index into
   /// [u; d]; index nu is the identification actuator at the hood). Empty: none.
   Matrix excitation;
-  Index excited_input = -1;
+  Index excited_input = -1;          ///< the input of [u; d] that excitation is added at
   Index period = 0;                  ///< copied into the TimeRecord
-  /// Where the hood force (and the identification actuator at input nu) acts and where z is
-  /// taken, when not at config().disturbance and config().poi: an identification experiment at
-  /// another position.
+  /// @var disturbance_at
+  /// Where the hood force (and the identification actuator at input nu) acts, when not at
+  /// config().disturbance: an identification experiment at another position.
+  /// @var poi_at
+  /// Where z is taken, when not at config().poi: an identification experiment at another
+  /// position.
   std::optional<PlatePoint> disturbance_at, poi_at;
   /// A moving POI under a moving hood (scan.h): num_samples × 2, the point (x, y in m) of
   /// sample k. Both the force d(k) and z(k) are then taken at that point, from the mode shapes

@@ -36,8 +36,8 @@ struct LoopMargins {
   Vector gain_margin_db;    ///< 3: z, Rx, Ry
   Vector phase_margin_deg;  ///< 3
   Vector crossover_hz;      ///< 3
-  bool closed_loop_stable = false;
-  double spectral_radius = 0.0;
+  bool closed_loop_stable = false;  ///< spectral_radius < 1
+  double spectral_radius = 0.0;     ///< largest eigenvalue modulus of the sampled closed loop
 };
 
 /// The stage: built once from a StageConfig (FE assembly, eigen-solve, modal model), then
@@ -48,10 +48,14 @@ class Stage {
   /// Throws ComputationError when the modal solution fails (status and message).
   explicit Stage(const StageConfig& config);
 
+  /// The validated configuration.
   const StageConfig& config() const { return config_; }
+  /// The assembled FE model of the plate.
   const PlateModel& plate() const { return plate_; }
 
+  /// Number of actuators nu.
   Index nu() const { return static_cast<Index>(config_.actuators.size()); }
+  /// Number of sensors ny.
   Index ny() const { return static_cast<Index>(config_.sensors.size()); }
   /// Number of retained flexible modes (config().num_flexible_modes).
   Index num_flexible_modes() const { return omega_.size() - num_rigid_; }
@@ -66,8 +70,9 @@ class Stage {
 
   /// Mass m (kg) from the FE mass matrix: φ_heaveᵀ M φ_heave with φ_heave = 1.
   double mass_kg() const { return mass_; }
-  /// Roll and pitch inertias about the centre (kg·m²) from the FE mass matrix.
+  /// Roll inertia Jx about the centre (kg·m²) from the FE mass matrix.
   double inertia_x_kg_m2() const { return inertia_x_; }
+  /// Pitch inertia Jy about the centre (kg·m²) from the FE mass matrix.
   double inertia_y_kg_m2() const { return inertia_y_; }
   /// diag(m, Jx, Jy): the rigid-body mass matrix in (z, Rx, Ry).
   Matrix rigid_mass_matrix() const;

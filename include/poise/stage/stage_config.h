@@ -13,8 +13,9 @@ namespace poise {
 /// A point on the plate's mid-plane: origin at the plate centre, x along length_x_m, y along
 /// length_y_m, in metres. The plate covers |x| ≤ length_x_m/2, |y| ≤ length_y_m/2.
 struct PlatePoint {
-  double x_m = 0.0;
-  double y_m = 0.0;
+  double x_m = 0.0;  ///< x coordinate (m)
+  double y_m = 0.0;  ///< y coordinate (m)
+  /// Exact equality of both coordinates.
   bool operator==(const PlatePoint&) const = default;
 };
 
@@ -105,6 +106,7 @@ struct StageConfig {
   /// damping_ratio.
   double damping_of_mode(Index i) const;
 
+  /// Field-wise exact equality.
   bool operator==(const StageConfig&) const = default;
 };
 

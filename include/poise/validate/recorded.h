@@ -24,22 +24,23 @@ struct RecordedEstimators {
   std::vector<const ObserverDesign*> observers;  ///< discrete designs
   /// The observers' u and y channels: a record whose channel names include them all is
   /// reordered to them; otherwise its columns are taken in order (counts must agree).
-  std::vector<Channel> u, y;
+  std::vector<Channel> u, y;  ///< the observers' y channels, matched as u
   Matrix T;  ///< rigid-body map ẑ_RB = T y (nz×ny); empty: no rigid-body estimate
 };
 
+/// Settings of validate_records.
 struct RecordedValidationOptions {
   double transient_s = 0.1;     ///< left out of the time-domain metrics (s)
   double window_s = 0.01;       ///< MA/MSD window (s)
   Index transient_periods = 1;  ///< periods dropped for the d → e_ẑ estimate
-  double level = 0.95;
+  double level = 0.95;          ///< confidence level of the d → e_ẑ bounds, in (0, 1)
   /// Throws InvalidArgument naming the setting.
   void validate() const;
 };
 
 /// One record's validation.
 struct RecordedRun {
-  std::string name;
+  std::string name;   ///< the record's name
   TimeDomainRun run;  ///< its record holds the columns as matched to the observers
   /// |d → e_ẑ| per estimator with bounds, when the record is periodic, excites d and holds z
   /// and d with at least two periods after the transient ones.
@@ -48,8 +49,8 @@ struct RecordedRun {
 
 /// The models' sampled (ZOH) responses on a common grid, for the FRF plot.
 struct ModelResponses {
-  Vector freq_hz;
-  std::vector<std::pair<std::string, FrfData>> models;
+  Vector freq_hz;  ///< the common grid (Hz)
+  std::vector<std::pair<std::string, FrfData>> models;  ///< (name, response on freq_hz) per model
 };
 
 /// Runs the estimators on each record. Throws InvalidArgument naming the record when it does

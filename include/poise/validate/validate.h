@@ -28,8 +28,8 @@ namespace poise {
 struct LoopModel {
   StandardPlant plant;     ///< continuous true plant (inputs [u; d], outputs [y; z])
   StateSpace controller;   ///< discrete, input e = r − y (ny), output u (nu)
-  bool computational_delay = false;
-  double ts = 0.0;
+  bool computational_delay = false;  ///< the controller output is applied one sample late
+  double ts = 0.0;         ///< sample time (s)
   Matrix T;                ///< nz×ny rigid-body map, ẑ_RB = T y
 };
 
@@ -38,12 +38,13 @@ LoopModel stage_loop(const Stage& stage);
 
 /// |d → e_ẑ| and the other transfers, per estimator, at a set of frequencies.
 struct ErrorResponse {
-  Vector freq_hz;
+  Vector freq_hz;                     ///< the frequencies (Hz)
   std::vector<std::string> names;     ///< "rb", then the observer names
   std::vector<CVector> d_to_ez;       ///< complex d → e_ẑ (first disturbance, first z), m/N
   std::vector<CVector> d_to_dhat;     ///< d → d̂ (observers only; empty vector for rb)
-  /// 95 % bounds of |d → e_ẑ| (from measured FRFs only; empty otherwise): lower, upper.
-  std::vector<Vector> lower, upper;
+  /// Lower confidence bound (95 % by default) of |d → e_ẑ| per estimator, m/N (from measured
+  /// data only; empty otherwise).
+  std::vector<Vector> lower, upper;   ///< upper confidence bound of |d → e_ẑ|, likewise
 };
 
 /// d → e_ẑ with the true (model) loop, for ẑ_RB and each observer (exact, from the sampled
@@ -74,17 +75,19 @@ double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observ
 
 /// One point of the r trade-off.
 struct TradeoffPoint {
-  double r = 0;
+  double r = 0;                  ///< sensor-noise intensity of the design (m²·s)
   bool ok = false;               ///< the design succeeded
   double noise_rms = 0;          ///< noise_error_rms at the given σ
   double disturbance_rms = 0;    ///< disturbance_error_rms at the given q
   double total_rms = 0;          ///< √(noise² + disturbance²)
   double gain_1hz = 0;           ///< |d → e_ẑ| at 1 Hz (m/N)
 };
+/// The r trade-off of one model (sweep_r).
 struct Tradeoff {
-  std::vector<TradeoffPoint> points;
+  std::vector<TradeoffPoint> points;  ///< one per r, in the order given
   double recommended_r = 0;      ///< the r of the smallest total_rms
-  double rb_noise_rms = 0, rb_disturbance_rms = 0;
+  /// noise_error_rms of ẑ_RB at the given σ (m).
+  double rb_noise_rms = 0, rb_disturbance_rms = 0;  ///< disturbance_error_rms of ẑ_RB at q (m)
 };
 /// Designs an observer for each r in @p r_values on @p model and evaluates it in @p loop.
 Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
@@ -94,8 +97,10 @@ Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
 /// Moving average (2) and moving standard deviation (3) of e over a centred window of
 /// @p window samples, for every sample where the window fits (N − window + 1 values).
 struct MovingStats {
-  Vector ma, msd;
+  /// MA: the mean of each window, N − window + 1 values (unit of e).
+  Vector ma, msd;  ///< MSD: the standard deviation of each window, N − window + 1 values
 };
+/// The MovingStats of @p e. Throws InvalidArgument unless 1 ≤ @p window ≤ N.
 MovingStats moving_stats(const Vector& e, Index window);
 
 /// Metrics of one estimator in one run.
@@ -110,15 +115,17 @@ struct EstimateMetrics {
 
 /// A time-domain validation run: the record, the estimates and the metrics.
 struct TimeDomainRun {
-  std::string name;
+  std::string name;                    ///< the record's or the scenario's name
   TimeRecord record;                   ///< a copy of the record (empty when not kept)
   /// The caller's record when estimate_record did not copy it (keep_record false): it must
   /// outlive the run. data() is the record either way.
   const TimeRecord* source = nullptr;
+  /// The run's record: *source when set, otherwise record.
   const TimeRecord& data() const { return source ? *source : record; }
   std::vector<std::string> names;      ///< "rb", observers
-  std::vector<Vector> z_hat, d_hat;    ///< per estimator (d_hat empty for rb)
-  std::vector<EstimateMetrics> metrics;
+  /// ẑ (first z) per estimator, N samples (m).
+  std::vector<Vector> z_hat, d_hat;    ///< d̂ (first d) per estimator (N); empty for rb
+  std::vector<EstimateMetrics> metrics;  ///< per estimator
   Index transient = 0;                 ///< samples left out of the metrics
   Index window = 0;                    ///< MA/MSD window (samples)
   bool has_z = true;                   ///< z was recorded: rms_ez, MA, MSD are meaningful
@@ -182,8 +189,10 @@ struct MeasuredErrorBudget {
   std::vector<std::string> names;  ///< the run's estimators ("rb", observers)
   Vector disturbance_rms;          ///< per estimator, m
   Vector scatter_rms;              ///< per estimator, m
-  double f_min_hz = 0.0, f_max_hz = 0.0;  ///< the band of the disturbance part
+  /// Lowest excited line f_1 of the disturbance part's band (Hz).
+  double f_min_hz = 0.0, f_max_hz = 0.0;  ///< highest excited line f_L of that band (Hz)
 };
+/// The MeasuredErrorBudget of @p run for a random walk of intensity @p q (N²/s).
 MeasuredErrorBudget measured_error_budget(const TimeDomainRun& run, double q,
                                           Index transient_periods = 1);
 
