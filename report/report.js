@@ -853,7 +853,8 @@
                      hovertemplate: "x = %{x:.3f} m<br>y = %{y:.3f} m<br>c_z = %{marker.color:.3g}<extra></extra>" }];
         if (Array.isArray(M.identified)) tr2.push({ x: M.identified.map(function (p) { return p[0]; }), y: M.identified.map(function (p) { return p[1]; }),
                                                     mode: "markers", marker: { color: "#222", size: 6 }, showlegend: false, hoverinfo: "skip" });
-        plot(box, tr2, baseLayout({ title: { text: m.name + " (" + fmt(m.freq_hz) + " Hz)", font: { size: 13 } },
+        // The title on the left, clear of plotly's mode bar at the top right.
+        plot(box, tr2, baseLayout({ title: { text: m.name + " (" + fmt(m.freq_hz) + " Hz)", font: { size: 13 }, x: 0.02, xanchor: "left" },
                                      xaxis: axis("x (m)", "linear"), yaxis: axis("y (m)", "linear", { scaleanchor: "x", scaleratio: 1 }),
                                      showlegend: false, margin: { l: 64, r: 10, t: 36, b: 56 } }), 360);
       });
