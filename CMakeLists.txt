@@ -19,6 +19,8 @@ option(POISE_BUILD_BENCH "Build the benchmarks" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_PYTHON "Build the Python module" ${POISE_TOP_LEVEL})
 option(POISE_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(POISE_NATIVE "Optimize for the build machine (-march=native)" ON)
+option(POISE_NO_CUSTOM_KERNELS
+       "Step the observer with the portable reference kernels only (src/observer/internal)" OFF)
 option(POISE_FUZZ "Build the libFuzzer targets of fuzz/ (clang; the preset 'fuzz')" OFF)
 
 if(POISE_NATIVE)

@@ -3,7 +3,7 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo docs bench sanitize fuzz package clean
+.PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz package clean
 
 all: build
 
@@ -42,6 +42,13 @@ sanitize: deps
 	@if [ ! -f build-sanitize/build.ninja ]; then cmake --preset sanitize; fi
 	cmake --build build-sanitize -j $(JOBS)
 	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS)
+
+# The observer's tests in a portable build stepped by the reference kernels only
+# (POISE_NO_CUSTOM_KERNELS; docs/method.md §4), in its own build folder.
+reference-kernels: deps
+	@if [ ! -f build-reference/build.ninja ]; then cmake --preset reference-kernels; fi
+	cmake --build build-reference --target poise_observer_tests -j $(JOBS)
+	ctest --test-dir build-reference --output-on-failure -j $(JOBS) -L observer
 
 # Every reader under libFuzzer for FUZZ_SECONDS each (docs/hardening.md).
 FUZZ_SECONDS ?= 60

@@ -5,7 +5,8 @@ before it (README "Layout"):
 
 A layer's sources (src/<layer>/*.cc without the *_test.cc files) and public headers
 (include/poise/<layer>/) may include poise/<other>/ only for the layers it may use, and its
-CMake DEPS may name only those layers' libraries. Tests may use any layer."""
+CMake DEPS may name only those layers' libraries. Tests may use any layer. Public headers show
+no SIMD machinery: instruction sets and kernels live in src/<layer>/internal/."""
 import os
 import re
 import sys
@@ -25,6 +26,9 @@ ALLOWED = {
 }
 
 INCLUDE = re.compile(r'#\s*include\s*[<"]poise/([a-z_]+)/')
+# What stays in src/<layer>/internal/: instruction sets, Eigen's packet layer, kernel pointers.
+SIMD = re.compile(r"Eigen::internal|immintrin|arm_neon|__m(128|256|512)|EIGEN_VECTORIZE|"
+                  r"\b[Pp]acket|kernel_")
 DEPS = re.compile(r"poise_layer\(\s*(\w+)(.*?)\)", re.S)
 
 
@@ -34,11 +38,20 @@ def main():
     for layer, allowed in ALLOWED.items():
         files = []
         d = os.path.join(src, "src", layer)
-        files += [os.path.join(d, f) for f in os.listdir(d)
-                  if f.endswith((".cc", ".h")) and not f.endswith("_test.cc")]
+        for root, _, names in os.walk(d):  # with src/<layer>/internal/
+            files += [os.path.join(root, f) for f in names
+                      if f.endswith((".cc", ".h")) and not f.endswith("_test.cc")]
         h = os.path.join(src, "include", "poise", layer)
         if os.path.isdir(h):
-            files += [os.path.join(h, f) for f in os.listdir(h) if f.endswith(".h")]
+            headers = [os.path.join(h, f) for f in os.listdir(h) if f.endswith(".h")]
+            files += headers
+            for f in headers:
+                with open(f, encoding="utf-8") as fh:
+                    for n, line in enumerate(fh, 1):
+                        m = SIMD.search(line)
+                        if m:
+                            bad.append(f"{os.path.relpath(f, src)}:{n}: a public header shows "
+                                       f"SIMD machinery ({m.group(0)})")
         for f in files:
             with open(f, encoding="utf-8") as fh:
                 for n, line in enumerate(fh, 1):

@@ -244,6 +244,24 @@ TEST(Runtime, StepIsDeterministicAndResetRestarts) {
   EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
+TEST(Runtime, CopiesAreIndependentAndMovesKeepTheEstimate) {
+  const auto d = stage_observer(1, 1e-21);
+  ObserverRuntime a(d);
+  const Vector u = Vector::Constant(4, 0.1), y = Vector::Constant(4, 1e-6);
+  for (int k = 0; k < 20; ++k) a.step(u, y);
+  ObserverRuntime b = a;  // a copy of the estimate so far
+  EXPECT_EQ(b.state(), a.state());
+  for (int k = 0; k < 5; ++k) b.step(u, -y);
+  EXPECT_NE(b.z_hat()(0), a.z_hat()(0));  // a did not move with b
+  const Vector za = a.z_hat();
+  ObserverRuntime c = std::move(a);
+  EXPECT_EQ(c.z_hat()(0), za(0));
+  c = b;
+  EXPECT_EQ(c.state(), b.state());
+  EXPECT_EQ(c.kernel(), b.kernel());
+  EXPECT_FALSE(c.kernel().empty());
+}
+
 TEST(Runtime, PlainArraysAndEigenVectorsStepAlike) {
   // A real-time loop's buffers (spans of plain arrays) and Eigen vectors take the same path;
   // a span of the wrong length is refused by name and leaves the estimate as it was.

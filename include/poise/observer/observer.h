@@ -34,6 +34,7 @@
 ///     (IFAC paper restated in docs/method.md).
 #pragma once
 
+#include <memory>
 #include <span>
 #include <string>
 
@@ -190,30 +191,10 @@ enum class ObserverRealization {
 /// work in these coordinates is n(n + nu + ny) + (nz + nd)n + nz·nu multiply–adds
 /// (flops_per_step()).
 ///
-/// Modal realization (the default): with Φ = V Λ V⁻¹, Λ real block diagonal (1×1 blocks for
-/// real poles, 2×2 blocks [a b; −b a] for complex pairs, which come first so that each pair
-/// sits in two neighbouring SIMD lanes), the runtime keeps x̃ = V⁻¹ x̂ and steps
-///     x̃(k) = Λ x̃(k−1) + V⁻¹Γ u(k−1) + V⁻¹M y(k),
-///     [ẑ(k); d̂(k)] = Co V Λ x̃(k−1) + (Co Γ + [D̃zu; 0]) u(k−1) + Co M y(k).
-/// The dependence on the previous step, the loop-carried part of a real-time observer, is then
-/// two element-wise fused multiply–adds per SIMD packet (Λ's diagonal, and its off-diagonal
-/// times the pair-swapped state) instead of a dense n × n product; the u and y columns do not
-/// depend on the previous step. The output rows use the previous state through one dot product
-/// each. For the sizes of the default stage's observers (nu = ny = 4, nz = nd = 1, n = 7…10)
-/// the step is split: states that fill whole SIMD packets take the u and y columns as above,
-/// while the one or two states left over and the two outputs are dot products with
-/// [u(k−1); y(k)] reduced across lanes (a second packet of columns would cost more than it
-/// holds). It is used when V is well conditioned (2-norm condition number ≤ 1e6, and V Λ V⁻¹
-/// reproduces Φ to 1e-12 relative); results agree with the dense form to rounding amplified by
-/// at most that condition number.
-///
-/// Dense realization: one folded matrix–vector product
-///     [x̂(k); ẑ(k); d̂(k)] = K [u(k−1); y(k); x̂(k−1)],
-///     K = [Γ M Φ; Co Γ + [D̃zu; 0], Co M, Co Φ],
-/// K column-major with rows zero-padded to whole SIMD packets; for up to four packets per column
-/// the product runs in a register-blocked kernel (each column one broadcast and one fused
-/// multiply–add per packet, the columns over four independent accumulator sets, the x̂ columns
-/// last). Larger observers use Eigen's general product. Either realization is deterministic.
+/// Realizations: the modal form keeps x̃ = V⁻¹ x̂ with Φ = V Λ V⁻¹ real block diagonal, so the
+/// recursion is element-wise (used when V is well conditioned: κ(V) ≤ 1e6 after scaling the
+/// states); the dense form is one folded product [x̂; ẑ; d̂] = K [u(k−1); y(k); x̂(k−1)].
+/// docs/method.md §4 gives both with their accuracy; either is deterministic.
 class ObserverRuntime {
  public:
   /// Sets up the realization of @p design's discrete estimator and all storage, with x̂ = 0.
@@ -221,6 +202,12 @@ class ObserverRuntime {
   /// form is not available.
   explicit ObserverRuntime(const ObserverDesign& design,
                            ObserverRealization realization = ObserverRealization::kAuto);
+  ~ObserverRuntime();
+  ObserverRuntime(const ObserverRuntime& other);             ///< an independent copy
+  ObserverRuntime& operator=(const ObserverRuntime& other);  ///< an independent copy
+  ObserverRuntime(ObserverRuntime&& other) noexcept;         ///< takes @p other's storage
+  ObserverRuntime& operator=(ObserverRuntime&& other) noexcept;  ///< takes @p other's storage
+
   /// Sets x̂ to @p x0 (empty: zero).
   void reset(const Vector& x0 = Vector());
   /// Sets x̂(k−1) to @p x (num_states() entries, the design's coordinates) without allocating
@@ -240,9 +227,9 @@ class ObserverRuntime {
   }
   /// ẑ(k) of the last step (nz), a view of the runtime's storage (the next step or reset
   /// overwrites it; copy it into a Vector to keep it).
-  Eigen::Map<const Vector> z_hat() const { return {work_.data() + out_off_, nz_}; }
+  Eigen::Map<const Vector> z_hat() const;
   /// d̂(k) of the last step (nd), a view like z_hat().
-  Eigen::Map<const Vector> d_hat() const { return {work_.data() + out_off_ + nz_, nd_}; }
+  Eigen::Map<const Vector> d_hat() const;
   /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
   /// the modal realization) into storage of the runtime: the reference shows the state of that
   /// call, and concurrent calls on one runtime are not safe.
@@ -253,46 +240,23 @@ class ObserverRuntime {
   Matrix run(const Matrix& u, const Matrix& y);
   /// Multiply–adds of one step in the design's coordinates, the reference of the benchmarks:
   /// n(n + nu + ny) + (nz + nd)n + nz·nu.
-  Index flops_per_step() const { return n_ * (n_ + nu_ + ny_) + (nz_ + nd_) * n_ + nz_ * nu_; }
+  Index flops_per_step() const;
   /// The realization in use (kModal or kDense).
-  ObserverRealization realization() const { return realization_; }
+  ObserverRealization realization() const;
   /// Multiply–adds of one step in the realization in use, without the zero padding: for the
   /// modal form n(nu + ny) + n + 2·(complex pairs) + (nz + nd)(n + nu + ny); for the dense form
   /// the same as flops_per_step().
-  Index realization_flops_per_step() const { return realization_flops_; }
+  Index realization_flops_per_step() const;
   /// 2-norm condition number of the modal transformation V (1 for the dense realization).
-  double modal_condition_number() const { return modal_cond_; }
+  double modal_condition_number() const;
+  /// The step kernel in use, for diagnostics: its set ("custom (AVX-512)", or "reference" in a
+  /// build with POISE_NO_CUSTOM_KERNELS) and its form, e.g. "custom (AVX-512): custom split
+  /// modal, n = 9".
+  std::string kernel() const;
 
  private:
-  // The dense realization's step; its product for observers too large for the small kernel.
-  void dense_step(const double* u_prev, const double* y);
-  void general_product(const double* u_prev, const double* y);
-  // Returns why the modal form is not available (empty: set up).
-  std::string setup_modal(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma);
-  void setup_dense(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma);
-
-  Index n_ = 0, nu_ = 0, ny_ = 0, nz_ = 0, nd_ = 0;
-  ObserverRealization realization_ = ObserverRealization::kDense;
-  Index realization_flops_ = 0;
-  double modal_cond_ = 1.0;
-  // Dense: K, padded rows × (nu + ny + n), columns in the order u, y, x̂.
-  Matrix K_;
-  // The kernel's storage, one packet-aligned buffer: modal: [sizes; the kernel's coefficients;
-  // x̃(k), padded; ẑ(k); d̂(k)]; dense: [x̂(k); ẑ(k); d̂(k); 0…]. The state starts at
-  // state_off_, the outputs at out_off_; one pointer reaches everything a step touches.
-  Vector work_;
-  Index state_off_ = 0, out_off_ = 0;
-  // Modal: V and V⁻¹.
-  Matrix V_, Vinv_;
-  // The small-size kernel (its type is private to observer.cc); null: Eigen's general product.
-  void (*kernel_)() = nullptr;
-  // What step() calls once the sizes are checked: the realization's kernel on this runtime's
-  // storage (defined in observer.cc).
-  friend struct ObserverRuntimeKernels;
-  void (*step_fn_)(ObserverRuntime&, const double* u_prev, const double* y) = nullptr;
-  // Workspace.
-  Vector v_;  // [u(k−1); y(k); x̂(k−1)] for the general product
-  mutable Vector x_;
+  struct Impl;  // the realization's storage and its step kernel (src/observer/runtime.cc)
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace poise
