@@ -66,15 +66,29 @@ void InferentialOptions::validate() const {
                          format_number(compensation_hz));
 }
 
-StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* observer,
-                                  const InferentialOptions& opt) {
-  fb.validate();
-  opt.validate();
+namespace {
+
+// The observer's current estimator in blocks: state x̂(k−1), inputs [u(k−1); y(k)], outputs
+// ẑ(k), d̂(k); without an observer no states, zero feedthrough.
+struct ObserverBlocks {
+  Matrix Ao, Bou, Boy, Coz, Cod;  // x̂⁺ = Ao x̂ + Bou u + Boy y; ẑ, d̂ rows of C
+  Matrix Dozu, Dozy, Dodu, Dody;  // the ẑ and d̂ rows of D, u and y columns
+};
+
+// The blocks of the observer's current estimator, after checking it against the loop.
+ObserverBlocks observer_blocks(const DofFeedback& fb, const ObserverDesign* observer,
+                               const InferentialOptions& opt) {
   const Index ny = fb.ny(), nu = fb.nu();
-  // The observer's current estimator: state x̂(k−1), inputs [u(k−1); y(k)], outputs ẑ(k), d̂(k).
-  Matrix Ao(0, 0), Bou(0, nu), Boy(0, ny), Coz(1, 0), Cod(1, 0);
-  Matrix Dozu = Matrix::Zero(1, nu), Dozy = Matrix::Zero(1, ny), Dodu = Matrix::Zero(1, nu),
-         Dody = Matrix::Zero(1, ny);
+  ObserverBlocks ob;
+  ob.Ao = Matrix(0, 0);
+  ob.Bou = Matrix(0, nu);
+  ob.Boy = Matrix(0, ny);
+  ob.Coz = Matrix(1, 0);
+  ob.Cod = Matrix(1, 0);
+  ob.Dozu = Matrix::Zero(1, nu);
+  ob.Dozy = Matrix::Zero(1, ny);
+  ob.Dodu = Matrix::Zero(1, nu);
+  ob.Dody = Matrix::Zero(1, ny);
   if (observer) {
     POISE_THROW_UNLESS(observer->ok(), "observer: the design failed (" + observer->message + ")");
     POISE_THROW_UNLESS(observer->ts > 0 && observer->M.size() > 0,
@@ -89,70 +103,113 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
                            std::to_string(nu) + " and " + std::to_string(ny));
     const StateSpace o = discrete_observer_system(*observer);
     const Index dz = observer->nz();  // the first d̂ row
-    Ao = o.A();
-    Bou = o.B().leftCols(nu);
-    Boy = o.B().rightCols(ny);
-    Coz = o.C().topRows(1);
-    Cod = o.C().middleRows(dz, 1);
-    Dozu = o.D().topLeftCorner(1, nu);
-    Dozy = o.D().block(0, nu, 1, ny);
-    Dodu = o.D().block(dz, 0, 1, nu);
-    Dody = o.D().block(dz, nu, 1, ny);
+    ob.Ao = o.A();
+    ob.Bou = o.B().leftCols(nu);
+    ob.Boy = o.B().rightCols(ny);
+    ob.Coz = o.C().topRows(1);
+    ob.Cod = o.C().middleRows(dz, 1);
+    ob.Dozu = o.D().topLeftCorner(1, nu);
+    ob.Dozy = o.D().block(0, nu, 1, ny);
+    ob.Dodu = o.D().block(dz, 0, 1, nu);
+    ob.Dody = o.D().block(dz, nu, 1, ny);
   } else {
     POISE_THROW_UNLESS(!opt.compensate_disturbance,
                        "inferential.compensate_disturbance: needs an observer (its d̂)");
   }
-  const Index no = Ao.rows();
+  return ob;
+}
 
-  // The three DOF controllers, block diagonal: e_dof (3) → u_dof (3).
-  const StateSpace dof =
-      append(append(fb.controllers[0], fb.controllers[1]), fb.controllers[2]);
-  const Matrix &Ac = dof.A(), &Bc = dof.B(), &Cc = dof.C(), &Dc = dof.D();
-  const Index nc = dof.num_states();
-  // The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
-  // or unit gains.
-  const auto low_pass = [&](double f_hz) {
-    if (f_hz <= 0) return StateSpace::gain(Matrix::Identity(1, 1), fb.ts);
-    const double w = 2 * M_PI * f_hz;
-    Matrix A(2, 2), B(2, 1), C(1, 2);
-    A << 0, 1, -w * w, -std::sqrt(2.0) * w;
-    B << 0, 1;
-    C << w * w, 0;
-    return c2d(StateSpace(A, B, C, Matrix::Zero(1, 1)), fb.ts, DiscretizationMethod::kTustin);
-  };
-  const StateSpace F = low_pass(opt.blend_hz), Fd = low_pass(opt.compensation_hz);
-  const Index nf = observer ? F.num_states() : 0;
-  const Index ng = opt.compensate_disturbance ? Fd.num_states() : 0;
+// The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
+// or unit gains: F(s) = ω²/(s² + √2 ω s + ω²), ω = 2π f_hz, for f_hz > 0.
+StateSpace low_pass(double f_hz, double ts) {
+  if (f_hz <= 0) return StateSpace::gain(Matrix::Identity(1, 1), ts);
+  const double w = 2 * M_PI * f_hz;
+  Matrix A(2, 2), B(2, 1), C(1, 2);
+  A << 0, 1, -w * w, -std::sqrt(2.0) * w;
+  B << 0, 1;
+  C << w * w, 0;
+  return c2d(StateSpace(A, B, C, Matrix::Zero(1, 1)), ts, DiscretizationMethod::kTustin);
+}
 
-  // State ξ = [x̂ (no); x_f (nf); x_g (ng); x_c (nc); u(k−1) (nu); u_c(k−1) (nu, delay only)].
-  const bool delay = fb.computational_delay;
-  const Index io = 0, jf = no, jg = no + nf, ic = jg + ng, ip = ic + nc, id = ip + nu,
-              n = id + (delay ? nu : 0);
-  const Matrix T = fb.poi_row.transpose() * fb.S;  // ẑ_RB = T y
+// State ξ = [x̂ (no); x_f (nf); x_g (ng); x_c (nc); u(k−1) (nu); u_c(k−1) (nu, delay only)]:
+// the block sizes, their first indices and the order n.
+struct StateLayout {
+  Index no = 0, nf = 0, ng = 0, nc = 0, nu = 0;
+  bool delay = false;
+  Index io = 0, jf = 0, jg = 0, ic = 0, ip = 0, id = 0, n = 0;
+};
+
+StateLayout state_layout(Index no, Index nf, Index ng, Index nc, Index nu, bool delay) {
+  StateLayout s;
+  s.no = no;
+  s.nf = nf;
+  s.ng = ng;
+  s.nc = nc;
+  s.nu = nu;
+  s.delay = delay;
+  s.io = 0;
+  s.jf = no;
+  s.jg = no + nf;
+  s.ic = s.jg + ng;
+  s.ip = s.ic + nc;
+  s.id = s.ip + nu;
+  s.n = s.id + (delay ? nu : 0);
+  return s;
+}
+
+// The signals of the controller as maps of its state ξ, the sensors y and the setpoint r_z.
+struct ControllerMaps {
+  Matrix T;                 // ẑ_RB = T y
+  Matrix Zx, Zy, Hx, Hy;    // ẑ = Zx ξ + Zy y, d̂ = Hx ξ + Hy y
+  Matrix Ex, Ey;            // e = Ex ξ + Ey y + Er r_z
+  Vector Er;
+  Matrix Sx;                // x_c = Sx ξ
+  Matrix Ux, Uy, Ur;        // u_c = Ux ξ + Uy y + Ur r_z
+};
+
+ControllerMaps controller_maps(const DofFeedback& fb, const InferentialOptions& opt,
+                               bool has_observer, const ObserverBlocks& ob,
+                               const StateSpace& dof, const StateSpace& F, const StateSpace& Fd,
+                               const StateLayout& s) {
+  const Index ny = fb.ny(), nu = s.nu, no = s.no, nf = s.nf, ng = s.ng, nc = s.nc, n = s.n;
+  const Index io = s.io, jf = s.jf, jg = s.jg, ic = s.ic, ip = s.ip;
+  const Matrix &Cc = dof.C(), &Dc = dof.D();
+  ControllerMaps mp;
+  mp.T = fb.poi_row.transpose() * fb.S;  // ẑ_RB = T y
+  const Matrix& T = mp.T;
   // ẑ = Zx ξ + Zy y and d̂ = Hx ξ + Hy y (observer), δ̂ = ẑ − ẑ_RB, the estimated deformation.
-  Matrix Zx = Matrix::Zero(1, n), Hx = Matrix::Zero(1, n);
-  Zx.block(0, io, 1, no) = Coz;
-  Zx.block(0, ip, 1, nu) = Dozu;
-  Hx.block(0, io, 1, no) = Cod;
-  Hx.block(0, ip, 1, nu) = Dodu;
-  const Matrix Zy = observer ? Dozy : T, Hy = Dody;
+  Matrix &Zx = mp.Zx, &Hx = mp.Hx;
+  Zx = Matrix::Zero(1, n);
+  Hx = Matrix::Zero(1, n);
+  Zx.block(0, io, 1, no) = ob.Coz;
+  Zx.block(0, ip, 1, nu) = ob.Dozu;
+  Hx.block(0, io, 1, no) = ob.Cod;
+  Hx.block(0, ip, 1, nu) = ob.Dodu;
+  mp.Zy = has_observer ? ob.Dozy : T;
+  mp.Hy = ob.Dody;
+  const Matrix &Zy = mp.Zy, &Hy = mp.Hy;
   // The heave correction c = F δ̂ = Kx ξ + Ky y; m = S y + e₀ c; e = e₀ r − m.
   Matrix Kx = Matrix::Zero(1, n), Ky = Matrix::Zero(1, ny);
-  if (observer) {
+  if (has_observer) {
     Kx.block(0, jf, 1, nf) = F.C();
     Kx += F.D()(0, 0) * Zx;
     Ky = F.D()(0, 0) * (Zy - T);
   }
   Vector e0 = Vector::Zero(3);
   e0(0) = 1.0;
-  const Matrix Ex = -e0 * Kx, Ey = -(fb.S + e0 * Ky);
-  const Vector& Er = e0;
+  mp.Ex = -e0 * Kx;
+  mp.Ey = -(fb.S + e0 * Ky);
+  mp.Er = e0;
+  const Matrix &Ex = mp.Ex, &Ey = mp.Ey;
+  const Vector& Er = mp.Er;
   // u_c = Ux ξ + Uy y + Ur r_z (with the compensation −G F_d d̂, G = A g_dᵀ).
-  Matrix Sx = Matrix::Zero(nc, n);
+  Matrix& Sx = mp.Sx;
+  Sx = Matrix::Zero(nc, n);
   Sx.block(0, ic, nc, nc).setIdentity();
-  Matrix Ux = fb.A * (Cc * Sx + Dc * Ex);
-  Matrix Uy = fb.A * Dc * Ey;
-  const Matrix Ur = fb.A * Dc * Er;
+  Matrix &Ux = mp.Ux, &Uy = mp.Uy;
+  Ux = fb.A * (Cc * Sx + Dc * Ex);
+  Uy = fb.A * Dc * Ey;
+  mp.Ur = fb.A * Dc * Er;
   if (opt.compensate_disturbance) {
     const Vector G = fb.A * fb.disturbance_row;
     Matrix Gx = Fd.D()(0, 0) * Hx;
@@ -160,11 +217,24 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
     Ux -= G * Gx;
     Uy -= G * (Fd.D()(0, 0) * Hy);
   }
+  return mp;
+}
 
+// The controller [y; r_z] → [u; ẑ] with the state ξ: the filter, DOF-controller and delay
+// updates from the maps.
+StateSpace assemble_controller(const DofFeedback& fb, const ObserverBlocks& ob,
+                               const StateSpace& dof, const StateSpace& F, const StateSpace& Fd,
+                               const StateLayout& s, const ControllerMaps& mp) {
+  const Index ny = fb.ny(), nu = s.nu, no = s.no, nf = s.nf, ng = s.ng, nc = s.nc, n = s.n;
+  const Index io = s.io, jf = s.jf, jg = s.jg, ic = s.ic, ip = s.ip, id = s.id;
+  const Matrix &Ac = dof.A(), &Bc = dof.B();
+  const Matrix &T = mp.T, &Zx = mp.Zx, &Zy = mp.Zy, &Hx = mp.Hx, &Hy = mp.Hy;
+  const Matrix &Ex = mp.Ex, &Ey = mp.Ey, &Sx = mp.Sx, &Ux = mp.Ux, &Uy = mp.Uy, &Ur = mp.Ur;
+  const Vector& Er = mp.Er;
   Matrix AK = Matrix::Zero(n, n), BK = Matrix::Zero(n, ny + 1);
-  AK.block(io, io, no, no) = Ao;
-  AK.block(io, ip, no, nu) = Bou;
-  BK.block(io, 0, no, ny) = Boy;
+  AK.block(io, io, no, no) = ob.Ao;
+  AK.block(io, ip, no, nu) = ob.Bou;
+  BK.block(io, 0, no, ny) = ob.Boy;
   if (nf) {
     // x_f⁺ = A_f x_f + B_f δ̂.
     AK.block(jf, jf, nf, nf) = F.A();
@@ -181,7 +251,7 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
   BK.block(ic, 0, nc, ny) = Bc * Ey;
   BK.block(ic, ny, nc, 1) = Bc * Er;
   Matrix CK = Matrix::Zero(nu + 1, n), DK = Matrix::Zero(nu + 1, ny + 1);
-  if (delay) {
+  if (s.delay) {
     AK.middleRows(id, nu) = Ux;  // u_c(k) becomes u_c(k−1)
     BK.block(id, 0, nu, ny) = Uy;
     BK.block(id, ny, nu, 1) = Ur;
@@ -201,6 +271,34 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
   in.push_back({"r_z", "r"});
   out.push_back({"z_hat", "z_hat"});
   return StateSpace(AK, BK, CK, DK, fb.ts, in, out);
+}
+
+}  // namespace
+
+StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* observer,
+                                  const InferentialOptions& opt) {
+  fb.validate();
+  opt.validate();
+  const Index nu = fb.nu();
+  // The observer's current estimator: state x̂(k−1), inputs [u(k−1); y(k)], outputs ẑ(k), d̂(k).
+  const ObserverBlocks ob = observer_blocks(fb, observer, opt);
+  const Index no = ob.Ao.rows();
+
+  // The three DOF controllers, block diagonal: e_dof (3) → u_dof (3).
+  const StateSpace dof =
+      append(append(fb.controllers[0], fb.controllers[1]), fb.controllers[2]);
+  const Index nc = dof.num_states();
+  // The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
+  // or unit gains.
+  const StateSpace F = low_pass(opt.blend_hz, fb.ts), Fd = low_pass(opt.compensation_hz, fb.ts);
+  const Index nf = observer ? F.num_states() : 0;
+  const Index ng = opt.compensate_disturbance ? Fd.num_states() : 0;
+
+  // State ξ = [x̂ (no); x_f (nf); x_g (ng); x_c (nc); u(k−1) (nu); u_c(k−1) (nu, delay only)].
+  const StateLayout s = state_layout(no, nf, ng, nc, nu, fb.computational_delay);
+  // ẑ, d̂, the DOF errors e and the actuator commands u_c in ξ, y, r_z (controller_maps).
+  const ControllerMaps mp = controller_maps(fb, opt, observer != nullptr, ob, dof, F, Fd, s);
+  return assemble_controller(fb, ob, dof, F, Fd, s, mp);
 }
 
 StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverDesign* observer,

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include <unsupported/Eigen/FFT>
@@ -117,14 +118,19 @@ void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C,
     U.col(e) = Wbar[static_cast<size_t>(e)].tail(m);
   }
   Eigen::PartialPivLU<CMatrix> lu(U);
-  // Reciprocal condition number estimate of Û (1-norm): refuse a numerically singular stack.
-  const double rcond = lu.rcond();
+  // Reciprocal condition number of Û in the 1-norm, 1/(‖Û‖₁ ‖Û⁻¹‖₁), from the inverse itself (m
+  // is the number of inputs, a few): refuse a numerically singular stack. (The LU's estimate,
+  // lu.rcond(), is unreliable when a pivot is exactly zero, as it is for two identical
+  // experiments on some instruction sets: it can return a value near 1.)
+  const CMatrix Uinv = lu.inverse();
+  const double norm_u = U.cwiseAbs().colwise().sum().maxCoeff();
+  const double norm_inv = Uinv.cwiseAbs().colwise().sum().maxCoeff();
+  const double rcond = Uinv.allFinite() && norm_u > 0.0 ? 1.0 / (norm_u * norm_inv) : 0.0;
   if (!(rcond > 1e-13)) {
     throw ComputationError("estimate_frf: the stacked input spectra U are singular at " +
                            format_number(freq_hz) + " Hz (rcond " + format_number(rcond) +
                            "): every input of [u; d] must be excited in one experiment");
   }
-  const CMatrix Uinv = lu.inverse();
   P = Y * Uinv;
   CMatrix T(p, p + m);
   T.leftCols(p).setIdentity();
@@ -171,18 +177,36 @@ Matrix FrfEstimate::bound(Index k) const {
   return radius_factor * frf.variance(k).cwiseMax(0.0).cwiseSqrt();
 }
 
-FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& options) {
-  options.validate();
-  const Layout L = check_records(experiments, true);
-  const Index N = experiments.front().period;
-  const Index p = L.p(), m = L.m(), nw = p + m;
-  const double f0 = L.fs / static_cast<double>(N);
+namespace {
 
-  Eigen::FFT<double> fft;
-  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
-  std::vector<Complex> buf(static_cast<size_t>(N / 2 + 1));
+// The bins of a periodic estimate (period N samples): the excited lines, the diagnostic (quiet)
+// bins and the output-noise band, each sorted.
+struct PeriodicBins {
+  Index N = 0;
+  std::vector<Index> excited, quiet, band;
+};
 
-  // Excited lines from the excitation of each record (one period after the transient).
+// The per-experiment statistics of a periodic estimate, filled experiment by experiment.
+struct PeriodicStats {
+  std::vector<std::vector<CVector>> means;  // [line][experiment]: W̄_e (p+m)
+  std::vector<std::vector<CMatrix>> covs;   // [line][experiment]: C_e ((p+m)²)
+  Matrix sig_level, noise_level;            // p × m: RMS output level on the excited, quiet bins
+  Vector scatter;                           // p: Σ_e Σ_k Σ_q |X_{e,q}(k) − X̄_e(k)|²
+  Index periods = -1;                       // P, the same for every experiment
+  PeriodicStats(Index nl, Index p, Index m)
+      : means(static_cast<size_t>(nl), std::vector<CVector>(static_cast<size_t>(m))),
+        covs(static_cast<size_t>(nl), std::vector<CMatrix>(static_cast<size_t>(m))),
+        sig_level(p, m),
+        noise_level(p, m),
+        scatter(Vector::Zero(p)) {}
+};
+
+// Excited lines from the excitation of each record (one period after the transient): the bins
+// 0 < k < N/2 whose amplitude exceeds line_threshold times the largest; the same in every
+// record.
+std::vector<Index> excited_bins(const std::vector<TimeRecord>& experiments,
+                                const FrfOptions& options, Index N, Eigen::FFT<double>& fft,
+                                std::vector<Complex>& buf) {
   std::vector<Index> bins;
   for (size_t e = 0; e < experiments.size(); ++e) {
     const TimeRecord& r = experiments[e];
@@ -191,10 +215,12 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
                        rec_name(e) + ": " + std::to_string(total) + " periods, need transient (" +
                            std::to_string(options.transient_periods) + ") + 2");
     Vector rr = r.r.col(0);
-    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);  // several excitation columns: their sum
+    // Several excitation columns: their sum.
+    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
     fft.fwd(buf.data(), rr.data() + options.transient_periods * N, N);
     double peak = 0.0;
-    for (Index k = 1; k < (N + 1) / 2; ++k) peak = std::max(peak, std::abs(buf[static_cast<size_t>(k)]));
+    for (Index k = 1; k < (N + 1) / 2; ++k)
+      peak = std::max(peak, std::abs(buf[static_cast<size_t>(k)]));
     POISE_THROW_UNLESS(peak > 0.0, rec_name(e) + ".r: the excitation is zero");
     std::vector<Index> b;
     for (Index k = 1; k < (N + 1) / 2; ++k)
@@ -207,118 +233,194 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
                                         std::to_string(bins.size()) + " lines)");
     }
   }
-  const Index nl = static_cast<Index>(bins.size());
-  // Diagnostic bins: not excited, in [1, 2·k_max].
+  return bins;
+}
+
+// Diagnostic bins: not excited, in [1, 2·k_max].
+std::vector<Index> quiet_bins(const std::vector<Index>& bins, Index N) {
   std::vector<Index> quiet;
-  {
-    size_t i = 0;
-    for (Index k = 1; k <= std::min<Index>(2 * bins.back(), (N - 1) / 2); ++k) {
-      while (i < bins.size() && bins[i] < k) ++i;
-      if (i < bins.size() && bins[i] == k) continue;
-      quiet.push_back(k);
+  size_t i = 0;
+  for (Index k = 1; k <= std::min<Index>(2 * bins.back(), (N - 1) / 2); ++k) {
+    while (i < bins.size() && bins[i] < k) ++i;
+    if (i < bins.size() && bins[i] == k) continue;
+    quiet.push_back(k);
+  }
+  return quiet;
+}
+
+// The amplitude spectra of one record's P periods after the transient.
+struct RecordSpectra {
+  std::vector<CMatrix> spec;  // per signal column of W: nl × P, the excited lines per period
+  CMatrix quiet_mean;         // quiet bins × p: the outputs' spectra averaged over the periods
+};
+
+// The spectra of record r and, added to @p scatter, its outputs' scatter on the noise band.
+RecordSpectra record_spectra(const TimeRecord& r, const Layout& L, const PeriodicBins& pb,
+                             Index P, Index transient_periods, Eigen::FFT<double>& fft,
+                             std::vector<Complex>& buf, Vector& scatter) {
+  const Index N = pb.N, p = L.p(), nw = L.p() + L.m();
+  const Index nl = static_cast<Index>(pb.excited.size()), nb = static_cast<Index>(pb.band.size());
+  const std::vector<Index> &bins = pb.excited, &quiet = pb.quiet, &band = pb.band;
+  // spectra(l, q) per signal column: nl × P complex, plus the quiet bins of the outputs.
+  RecordSpectra rs;
+  std::vector<CMatrix>& spec = rs.spec;
+  spec.assign(static_cast<size_t>(nw), CMatrix(nl, P));
+  CMatrix& quiet_mean = rs.quiet_mean;
+  quiet_mean = CMatrix::Zero(static_cast<Index>(quiet.size()), p);
+  const double scale = 2.0 / static_cast<double>(N);  // amplitude spectrum
+  CMatrix band_spec(nb, P);  // un-normalized DFT X_q(k) of one output on the noise band
+  for (Index c = 0; c < nw; ++c) {
+    const double* x = signal_column(r, L, c);
+    for (Index q = 0; q < P; ++q) {
+      fft.fwd(buf.data(), x + (transient_periods + q) * N, N);
+      for (Index l = 0; l < nl; ++l)
+        spec[static_cast<size_t>(c)](l, q) =
+            scale * buf[static_cast<size_t>(bins[static_cast<size_t>(l)])];
+      if (c < p) {
+        for (size_t i = 0; i < quiet.size(); ++i)
+          quiet_mean(static_cast<Index>(i), c) +=
+              (scale / static_cast<double>(P)) * buf[static_cast<size_t>(quiet[i])];
+        for (Index i = 0; i < nb; ++i)
+          band_spec(i, q) = buf[static_cast<size_t>(band[static_cast<size_t>(i)])];
+      }
+    }
+    // Σ_k Σ_q |X_q(k) − X̄(k)|², two-pass (no cancellation against a periodic part).
+    if (c < p && nb > 0)
+      scatter(c) += (band_spec.colwise() - band_spec.rowwise().mean()).squaredNorm();
+  }
+  return rs;
+}
+
+// Experiment e's statistics from its spectra: per line the mean W̄_e = (1/P) Σ_q W_q and the
+// covariance of the mean C_e = Σ_q (W_q − W̄_e)(W_q − W̄_e)ᴴ / (P(P−1)); per output the RMS
+// level on the excited lines and on the quiet bins.
+void experiment_statistics(size_t e, const RecordSpectra& rs, const PeriodicBins& pb,
+                           Index P, Index p, PeriodicStats& st) {
+  const std::vector<CMatrix>& spec = rs.spec;
+  const std::vector<Index>& quiet = pb.quiet;
+  const Index nl = static_cast<Index>(pb.excited.size()), nw = static_cast<Index>(spec.size());
+  for (Index l = 0; l < nl; ++l) {
+    CMatrix Wq(nw, P);
+    for (Index c = 0; c < nw; ++c) Wq.row(c) = spec[static_cast<size_t>(c)].row(l);
+    const CVector mean = Wq.rowwise().mean();
+    const CMatrix D = Wq.colwise() - mean;
+    st.means[static_cast<size_t>(l)][e] = mean;
+    st.covs[static_cast<size_t>(l)][e] = (D * D.adjoint()) / static_cast<double>(P * (P - 1));
+  }
+  for (Index i = 0; i < p; ++i) {
+    double s2 = 0.0;
+    for (Index l = 0; l < nl; ++l) s2 += std::norm(spec[static_cast<size_t>(i)].row(l).mean());
+    st.sig_level(i, static_cast<Index>(e)) = std::sqrt(s2 / static_cast<double>(nl));
+    st.noise_level(i, static_cast<Index>(e)) =
+        quiet.empty() ? 0.0
+                      : std::sqrt(rs.quiet_mean.col(i).squaredNorm() /
+                                  static_cast<double>(quiet.size()));
+  }
+}
+
+// Periodicity check on the outputs: the change between the first two periods against the
+// change between the last two. Noise alone gives a ratio near 1; a dying transient more.
+// The warning, or std::nullopt (also below 4 periods).
+std::optional<std::string> transient_warning(size_t e, const TimeRecord& r, const Layout& L,
+                                             Index N, Index P, Index transient_periods) {
+  if (P < 4) return std::nullopt;
+  const Index p = L.p();
+  double first = 0.0, last = 0.0;
+  for (Index c = 0; c < p; ++c) {
+    const double* x = signal_column(r, L, c) + transient_periods * N;
+    for (Index n = 0; n < N; ++n) {
+      first += std::pow(x[N + n] - x[n], 2);
+      last += std::pow(x[(P - 1) * N + n] - x[(P - 2) * N + n], 2);
     }
   }
+  if (!(first > 2.0 * last && first > 0.0)) return std::nullopt;
+  std::ostringstream os;
+  os << rec_name(e) << ": the first two periods differ "
+     << std::sqrt(first / std::max(last, 1e-300))
+     << "× more (RMS) than the last two: the transient has not died out (drop more "
+        "transient periods)";
+  return os.str();
+}
 
-  // Output-noise band (header, "Output noise") and the pooled scatter per output,
-  // Σ_e Σ_k Σ_q |X_{e,q}(k) − X̄_e(k)|².
-  const std::vector<Index> band = noise_band_bins(N, bins);
-  const Index nb = static_cast<Index>(band.size());
-  Vector scatter = Vector::Zero(p);
-
-  FrfEstimate est;
-  est.fs_hz = L.fs;
-  est.level = options.level;
-  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl), std::vector<CVector>(static_cast<size_t>(m)));
-  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl), std::vector<CMatrix>(static_cast<size_t>(m)));
-  Matrix sig_level(p, m), noise_level(p, m);
-  Index periods = -1;
-
-  for (size_t e = 0; e < experiments.size(); ++e) {
-    const TimeRecord& r = experiments[e];
-    const Index P = r.num_samples() / N - options.transient_periods;
-    POISE_THROW_UNLESS(periods < 0 || P == periods,
-                       rec_name(e) + ": " + std::to_string(P) + " periods after the transient, "
-                       "experiments[0] has " + std::to_string(periods));
-    periods = P;
-    // spectra(l, q) per signal column: nl × P complex, plus the quiet bins of the outputs.
-    std::vector<CMatrix> spec(static_cast<size_t>(nw), CMatrix(nl, P));
-    CMatrix quiet_mean = CMatrix::Zero(static_cast<Index>(quiet.size()), p);
-    const double scale = 2.0 / static_cast<double>(N);  // amplitude spectrum
-    CMatrix band_spec(nb, P);  // un-normalized DFT X_q(k) of one output on the noise band
-    for (Index c = 0; c < nw; ++c) {
-      const double* x = signal_column(r, L, c);
-      for (Index q = 0; q < P; ++q) {
-        fft.fwd(buf.data(), x + (options.transient_periods + q) * N, N);
-        for (Index l = 0; l < nl; ++l) spec[static_cast<size_t>(c)](l, q) = scale * buf[static_cast<size_t>(bins[static_cast<size_t>(l)])];
-        if (c < p) {
-          for (size_t i = 0; i < quiet.size(); ++i)
-            quiet_mean(static_cast<Index>(i), c) += (scale / static_cast<double>(P)) * buf[static_cast<size_t>(quiet[i])];
-          for (Index i = 0; i < nb; ++i)
-            band_spec(i, q) = buf[static_cast<size_t>(band[static_cast<size_t>(i)])];
-        }
-      }
-      // Σ_k Σ_q |X_q(k) − X̄(k)|², two-pass (no cancellation against a periodic part).
-      if (c < p && nb > 0)
-        scatter(c) += (band_spec.colwise() - band_spec.rowwise().mean()).squaredNorm();
-    }
-    for (Index l = 0; l < nl; ++l) {
-      CMatrix Wq(nw, P);
-      for (Index c = 0; c < nw; ++c) Wq.row(c) = spec[static_cast<size_t>(c)].row(l);
-      const CVector mean = Wq.rowwise().mean();
-      const CMatrix D = Wq.colwise() - mean;
-      means[static_cast<size_t>(l)][e] = mean;
-      covs[static_cast<size_t>(l)][e] = (D * D.adjoint()) / static_cast<double>(P * (P - 1));
-    }
-    for (Index i = 0; i < p; ++i) {
-      double s2 = 0.0;
-      for (Index l = 0; l < nl; ++l) s2 += std::norm(spec[static_cast<size_t>(i)].row(l).mean());
-      sig_level(i, static_cast<Index>(e)) = std::sqrt(s2 / static_cast<double>(nl));
-      noise_level(i, static_cast<Index>(e)) =
-          quiet.empty() ? 0.0
-                        : std::sqrt(quiet_mean.col(i).squaredNorm() / static_cast<double>(quiet.size()));
-    }
-    // Periodicity check on the outputs: the change between the first two periods against the
-    // change between the last two. Noise alone gives a ratio near 1; a dying transient more.
-    if (P >= 4) {
-      double first = 0.0, last = 0.0;
-      for (Index c = 0; c < p; ++c) {
-        const double* x = signal_column(r, L, c) + options.transient_periods * N;
-        for (Index n = 0; n < N; ++n) {
-          first += std::pow(x[N + n] - x[n], 2);
-          last += std::pow(x[(P - 1) * N + n] - x[(P - 2) * N + n], 2);
-        }
-      }
-      if (first > 2.0 * last && first > 0.0) {
-        std::ostringstream os;
-        os << rec_name(e) << ": the first two periods differ " << std::sqrt(first / std::max(last, 1e-300))
-           << "× more (RMS) than the last two: the transient has not died out (drop more "
-              "transient periods)";
-        est.warnings.push_back(os.str());
-      }
-    }
-  }
-
+// The FRF, its covariance and the noise figures from the statistics of all experiments
+// (stack_line per line); est.fs_hz, est.level and est.warnings are set already.
+void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOptions& options,
+                     const Layout& L, const PeriodicBins& pb, const PeriodicStats& st,
+                     FrfEstimate& est) {
+  const Index N = pb.N, p = L.p(), m = L.m();
+  const double f0 = L.fs / static_cast<double>(N);
+  const std::vector<Index> &bins = pb.excited, &band = pb.band;
+  const Index nl = static_cast<Index>(bins.size()), nb = static_cast<Index>(band.size());
+  const Index periods = st.periods;
   Vector freq(nl);
   std::vector<CMatrix> G(static_cast<size_t>(nl)), cov(static_cast<size_t>(nl));
   for (Index l = 0; l < nl; ++l) {
     freq(l) = static_cast<double>(bins[static_cast<size_t>(l)]) * f0;
-    stack_line(means[static_cast<size_t>(l)], covs[static_cast<size_t>(l)], p, m, freq(l),
+    stack_line(st.means[static_cast<size_t>(l)], st.covs[static_cast<size_t>(l)], p, m, freq(l),
                G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
   }
   est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
   est.frf.set_covariance(std::move(cov));
   est.periods = periods;
   est.radius_factor = confidence_radius_factor(periods, options.level);
-  est.noise_level = noise_level.cwiseQuotient(sig_level.cwiseMax(1e-300));
+  est.noise_level = st.noise_level.cwiseQuotient(st.sig_level.cwiseMax(1e-300));
   // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise.
   if (nb > 0) {
     const double denom = static_cast<double>(periods - 1) * static_cast<double>(N) *
                        static_cast<double>(nb) * static_cast<double>(experiments.size());
-    est.output_noise_std = (scatter / denom).cwiseSqrt();
+    est.output_noise_std = (st.scatter / denom).cwiseSqrt();
     est.noise_band_hz.resize(2);
     est.noise_band_hz << static_cast<double>(band.front()) * f0,
         static_cast<double>(band.back()) * f0;
   }
+}
+
+}  // namespace
+
+FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& options) {
+  options.validate();
+  const Layout L = check_records(experiments, true);
+  const Index N = experiments.front().period;
+  const Index p = L.p(), m = L.m();
+
+  Eigen::FFT<double> fft;
+  fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  std::vector<Complex> buf(static_cast<size_t>(N / 2 + 1));
+
+  PeriodicBins pb;
+  pb.N = N;
+  // Excited lines from the excitation of each record (excited_bins).
+  pb.excited = excited_bins(experiments, options, N, fft, buf);
+  const Index nl = static_cast<Index>(pb.excited.size());
+  // Diagnostic bins: not excited, in [1, 2·k_max].
+  pb.quiet = quiet_bins(pb.excited, N);
+
+  // Output-noise band (header, "Output noise") and the pooled scatter per output,
+  // Σ_e Σ_k Σ_q |X_{e,q}(k) − X̄_e(k)|² (in st.scatter, from record_spectra).
+  pb.band = noise_band_bins(N, pb.excited);
+
+  FrfEstimate est;
+  est.fs_hz = L.fs;
+  est.level = options.level;
+  PeriodicStats st(nl, p, m);
+
+  for (size_t e = 0; e < experiments.size(); ++e) {
+    const TimeRecord& r = experiments[e];
+    const Index P = r.num_samples() / N - options.transient_periods;
+    POISE_THROW_UNLESS(st.periods < 0 || P == st.periods,
+                       rec_name(e) + ": " + std::to_string(P) + " periods after the transient, "
+                       "experiments[0] has " + std::to_string(st.periods));
+    st.periods = P;
+    const RecordSpectra rs =
+        record_spectra(r, L, pb, P, options.transient_periods, fft, buf, st.scatter);
+    experiment_statistics(e, rs, pb, P, p, st);
+    if (std::optional<std::string> w =
+            transient_warning(e, r, L, N, P, options.transient_periods)) {
+      est.warnings.push_back(std::move(*w));
+    }
+  }
+
+  finish_periodic(experiments, options, L, pb, st, est);
   return est;
 }
 

@@ -118,6 +118,14 @@ CVector eigenvalues(const Matrix& A, int* info_out) {
 
 namespace {
 
+// lu.rcond(), or 0 when a pivot is exactly zero: Eigen's estimate of ‖A⁻¹‖ is unreliable then
+// (the solves it iterates on divide by the zero pivot) and can return a value near 1.
+template <class Lu>
+double checked_rcond(const Lu& lu) {
+  if (!(lu.matrixLU().diagonal().cwiseAbs().minCoeff() > 0.0)) return 0.0;
+  return lu.rcond();
+}
+
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kNewtonThreshold = 4.0 * kEps;  // ≈ 9e-16
 
@@ -628,11 +636,14 @@ std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
   return r;
 }
 
-RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
-                        const Matrix& R, const std::optional<Matrix>& E,
-                        const std::optional<Matrix>& S, const RiccatiOptions& options) {
-  options.validate();
-  // ---- 1. Validation -------------------------------------------------------------------
+// ---- The QZ path: the steps of solve_are ------------------------------------------------
+
+// ---- 1. Validation -------------------------------------------------------------------
+// Shapes, finiteness and symmetry of the data and a nonsingular E; the problem in the user's
+// coordinates.
+Problem validated_problem(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
+                          const Matrix& R, const std::optional<Matrix>& E,
+                          const std::optional<Matrix>& S) {
   const Index n = require_square("A", A);
   POISE_THROW_UNLESS(n >= 1, "A: expected a non-empty square matrix, got " +
                                  shape_string(A.rows(), A.cols()));
@@ -649,7 +660,7 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
     require_shape("E", *E, n, n);
     require_finite("E", *E);
     const auto lu = E->partialPivLu();
-    const double rc = lu.rcond();
+    const double rc = checked_rcond(lu);
     POISE_THROW_UNLESS(rc > kEps, "E: expected a nonsingular " + shape_string(n, n) +
                                       " matrix, got one with reciprocal condition " +
                                       std::to_string(rc));
@@ -658,74 +669,97 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
     require_shape("S", *S, n, m);
     require_finite("S", *S);
   }
+  return Problem{kind, n, m, &A, &B, &Q, &R, E ? &*E : nullptr, S ? &*S : nullptr};
+}
 
-  Problem p{kind, n, m, &A, &B, &Q, &R, E ? &*E : nullptr, S ? &*S : nullptr};
-
-  // R = L Lᵀ. The continuous equation needs R > 0; the discrete one only R ≥ 0 (the extended
-  // pencil needs no R⁻¹, DAREX examples 1.3 and 1.4 have a singular R).
-  Eigen::LLT<Matrix> llt_r(R);
+// R = L Lᵀ. The continuous equation needs R > 0; the discrete one only R ≥ 0 (the extended
+// pencil needs no R⁻¹, DAREX examples 1.3 and 1.4 have a singular R).
+// Is R positive definite to working precision? Its Cholesky factorization llt_r succeeded
+// and the diagonal d of L has (d_min/d_max)² > m·eps.
+bool r_positive_definite(const Eigen::LLT<Matrix>& llt_r, Index m) {
   bool r_pd = llt_r.info() == Eigen::Success;
   if (r_pd) {
     const Vector d = llt_r.matrixL().toDenseMatrix().diagonal();
     const double dmax = d.cwiseAbs().maxCoeff(), dmin = d.cwiseAbs().minCoeff();
     r_pd = dmin > 0.0 && (dmin / dmax) * (dmin / dmax) > kEps * static_cast<double>(m);
   }
-  if (!r_pd) {
-    const Eigen::SelfAdjointEigenSolver<Matrix> es(R, Eigen::EigenvaluesOnly);
-    const double emax = es.eigenvalues().cwiseAbs().maxCoeff();
-    const double emin = es.eigenvalues().minCoeff();
-    const bool psd = emin >= -std::sqrt(kEps) * emax;
-    if (kind == Kind::kContinuous) {
-      POISE_THROW_UNLESS(emin > 0.0, "R: expected " + shape_string(m, m) +
-                                         " symmetric positive definite, got smallest "
-                                         "eigenvalue " + std::to_string(emin));
-      return fail(RiccatiStatus::kSingularR,
-                  "R is singular to working precision (eigenvalues from " +
-                      std::to_string(emin) + " to " + std::to_string(emax) + ")");
-    }
-    POISE_THROW_UNLESS(psd, "R: expected " + shape_string(m, m) +
-                                " symmetric positive semidefinite, got smallest eigenvalue " +
-                                std::to_string(emin));
-  }
+  return r_pd;
+}
 
-  // Normalized B, S, R (B̄ = B L⁻ᵀ, S̄ = S L⁻ᵀ, R̄ = I).
-  const bool normalize = options.normalize_r && r_pd;
-  Matrix Bn, Sn, Rn;
+// An R that is not positive definite to working precision: the continuous equation fails
+// (kSingularR; InvalidArgument unless R > 0), the discrete one goes on when R ≥ 0
+// (InvalidArgument otherwise) and std::nullopt is returned.
+std::optional<RiccatiResult> singular_r_failure(const Problem& p) {
+  const Matrix& R = *p.R;
+  const Index m = p.m;
+  const Eigen::SelfAdjointEigenSolver<Matrix> es(R, Eigen::EigenvaluesOnly);
+  const double emax = es.eigenvalues().cwiseAbs().maxCoeff();
+  const double emin = es.eigenvalues().minCoeff();
+  const bool psd = emin >= -std::sqrt(kEps) * emax;
+  if (p.kind == Kind::kContinuous) {
+    POISE_THROW_UNLESS(emin > 0.0, "R: expected " + shape_string(m, m) +
+                                       " symmetric positive definite, got smallest "
+                                       "eigenvalue " + std::to_string(emin));
+    return fail(RiccatiStatus::kSingularR,
+                "R is singular to working precision (eigenvalues from " +
+                    std::to_string(emin) + " to " + std::to_string(emax) + ")");
+  }
+  POISE_THROW_UNLESS(psd, "R: expected " + shape_string(m, m) +
+                              " symmetric positive semidefinite, got smallest eigenvalue " +
+                              std::to_string(emin));
+  return std::nullopt;
+}
+
+// B, S, R as the pencil uses them: normalized, B̄ = B L⁻ᵀ, S̄ = S L⁻ᵀ, R̄ = I (R = L Lᵀ), or
+// as given; S̄ = 0 without S.
+struct Normalized {
+  Matrix B, S, R;
+};
+
+// Normalized B, S, R (B̄ = B L⁻ᵀ, S̄ = S L⁻ᵀ, R̄ = I).
+Normalized normalized(const Problem& p, const Eigen::LLT<Matrix>& llt_r, bool normalize) {
+  const Index n = p.n, m = p.m;
+  Normalized nd;
   if (normalize) {
     const auto L = llt_r.matrixL();
-    Bn = L.solve(B.transpose()).transpose();
-    Sn = S ? Matrix(L.solve(S->transpose()).transpose()) : Matrix::Zero(n, m);
-    Rn = Matrix::Identity(m, m);
+    nd.B = L.solve(p.B->transpose()).transpose();
+    nd.S = p.S ? Matrix(L.solve(p.S->transpose()).transpose()) : Matrix::Zero(n, m);
+    nd.R = Matrix::Identity(m, m);
   } else {
-    Bn = B;
-    Sn = S ? *S : Matrix::Zero(n, m);
-    Rn = R;
+    nd.B = *p.B;
+    nd.S = p.S ? *p.S : Matrix::Zero(n, m);
+    nd.R = *p.R;
   }
+  return nd;
+}
 
-  // ---- 1b. Fast path (standard form, no QZ) ---------------------------------------------
-  // Only with E = I and a normalized, well-conditioned R (then G = B̄B̄ᵀ holds R⁻¹ exactly);
-  // accepted only when the verified, refined solution has a relative residual of at most
-  // kFastAcceptResidual. Everything else (failure to converge, poor residual, instability, the
-  // failure statuses) is decided by the QZ path below.
-  if (options.fast_path && !E && normalize) {
-    const StandardForm f = standard_form(A, Bn, Q, S ? &Sn : nullptr);
-    if (std::optional<RiccatiResult> r = solve_fast(p, f, options)) return std::move(*r);
-  }
+// A pencil H − λJ.
+struct Pencil {
+  Matrix H, J;
+};
 
-  // ---- 2. Extended pencil, [1] eq. (9) / [2] -------------------------------------------
-  //  continuous: H = [ A  0  B ; −Q −Aᵀ −S ; Sᵀ Bᵀ R ],  J = diag(E, Eᵀ, 0)
-  //  discrete:   H = [ A  0  B ; −Q  Eᵀ −S ; Sᵀ 0  R ],  J = [ E 0 0 ; 0 Aᵀ 0 ; 0 −Bᵀ 0 ]
+// ---- 2. Extended pencil, [1] eq. (9) / [2] -------------------------------------------
+//  continuous: H = [ A  0  B ; −Q −Aᵀ −S ; Sᵀ Bᵀ R ],  J = diag(E, Eᵀ, 0)
+//  discrete:   H = [ A  0  B ; −Q  Eᵀ −S ; Sᵀ 0  R ],  J = [ E 0 0 ; 0 Aᵀ 0 ; 0 −Bᵀ 0 ]
+// (with the normalized B̄, S̄, R̄).
+Pencil extended_pencil(const Problem& p, const Normalized& nd) {
+  const Index n = p.n, m = p.m;
+  const Matrix& A = *p.A;
+  const Matrix &Bn = nd.B, &Sn = nd.S, &Rn = nd.R;
   const Index N = 2 * n + m;
-  Matrix H = Matrix::Zero(N, N), J = Matrix::Zero(N, N);
-  const Matrix Ed = E ? *E : Matrix::Identity(n, n);
+  Pencil pc;
+  Matrix &H = pc.H, &J = pc.J;
+  H = Matrix::Zero(N, N);
+  J = Matrix::Zero(N, N);
+  const Matrix Ed = p.E ? *p.E : Matrix::Identity(n, n);
   H.block(0, 0, n, n) = A;
   H.block(0, 2 * n, n, m) = Bn;
-  H.block(n, 0, n, n) = -Q;
+  H.block(n, 0, n, n) = -*p.Q;
   H.block(n, 2 * n, n, m) = -Sn;
   H.block(2 * n, 0, m, n) = Sn.transpose();
   H.block(2 * n, 2 * n, m, m) = Rn;
   J.block(0, 0, n, n) = Ed;
-  if (kind == Kind::kContinuous) {
+  if (p.kind == Kind::kContinuous) {
     H.block(n, n, n, n) = -A.transpose();
     H.block(2 * n, n, m, n) = Bn.transpose();
     J.block(n, n, n, n) = Ed.transpose();
@@ -734,54 +768,81 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
     J.block(n, n, n, n) = A.transpose();
     J.block(2 * n, n, m, n) = -Bn.transpose();
   }
+  return pc;
+}
 
-  // ---- 3. Structure-preserving balancing [3] -------------------------------------------
-  // dgebal (scaling only) on M = |H| + |J| without its diagonal gives D with D⁻¹ M D
-  // balanced. To keep the Hamiltonian/symplectic structure, the state and costate scalings are
-  // tied: T = diag(2^s) with s = round((log2 d_costate − log2 d_state)/2), D = diag(T, T⁻¹, D_m),
-  // applied as H ← D H D⁻¹. Then X = T X̃ T (X̃ from the balanced pencil).
-  Vector tscale = Vector::Ones(n);
-  if (options.balance) {
-    Matrix M = H.cwiseAbs() + J.cwiseAbs();
-    M.diagonal().setZero();
-    const int Ni = static_cast<int>(N);
-    int ilo = 0, ihi = 0, info = 0;
-    Vector scale(N);
-    dgebal_("S", &Ni, M.data(), &Ni, &ilo, &ihi, scale.data(), &info, 1);
-    if (info == 0 && scale.allFinite() && (scale.array() > 0.0).all()) {
-      Vector D(N);
-      for (Index i = 0; i < n; ++i) {
-        const double s =
-            std::round((std::log2(scale(n + i)) - std::log2(scale(i))) / 2.0);
-        D(i) = std::exp2(s);
-        D(n + i) = std::exp2(-s);
-        tscale(i) = D(i);
-      }
-      for (Index i = 0; i < m; ++i) D(2 * n + i) = scale(2 * n + i);
-      if ((D.array() != 1.0).any()) {
-        for (Index j = 0; j < N; ++j)
-          for (Index i = 0; i < N; ++i) {
-            const double f = D(i) / D(j);
-            H(i, j) *= f;
-            J(i, j) *= f;
-          }
-      }
+// ---- 3. Structure-preserving balancing [3] -------------------------------------------
+// dgebal (scaling only) on M = |H| + |J| without its diagonal gives D with D⁻¹ M D
+// balanced. To keep the Hamiltonian/symplectic structure, the state and costate scalings are
+// tied: T = diag(2^s) with s = round((log2 d_costate − log2 d_state)/2), D = diag(T, T⁻¹, D_m),
+// applied as H ← D H D⁻¹. Then X = T X̃ T (X̃ from the balanced pencil).
+// pc is balanced in place and tscale (n, all ones on entry) receives the diagonal of T;
+// both are left unchanged when dgebal fails.
+void balance_pencil(Index n, Index m, Pencil& pc, Vector& tscale) {
+  Matrix &H = pc.H, &J = pc.J;
+  const Index N = 2 * n + m;
+  Matrix M = H.cwiseAbs() + J.cwiseAbs();
+  M.diagonal().setZero();
+  const int Ni = static_cast<int>(N);
+  int ilo = 0, ihi = 0, info = 0;
+  Vector scale(N);
+  dgebal_("S", &Ni, M.data(), &Ni, &ilo, &ihi, scale.data(), &info, 1);
+  if (info == 0 && scale.allFinite() && (scale.array() > 0.0).all()) {
+    Vector D(N);
+    for (Index i = 0; i < n; ++i) {
+      const double s =
+          std::round((std::log2(scale(n + i)) - std::log2(scale(i))) / 2.0);
+      D(i) = std::exp2(s);
+      D(n + i) = std::exp2(-s);
+      tscale(i) = D(i);
+    }
+    for (Index i = 0; i < m; ++i) D(2 * n + i) = scale(2 * n + i);
+    if ((D.array() != 1.0).any()) {
+      for (Index j = 0; j < N; ++j)
+        for (Index i = 0; i < N; ++i) {
+          const double f = D(i) / D(j);
+          H(i, j) *= f;
+          J(i, j) *= f;
+        }
     }
   }
+}
 
-  // ---- 4. QR compression of the last m columns -----------------------------------------
-  // With Qc the orthogonal factor of H(:, 2n:), the last 2n rows of Qcᵀ [H J](:, 0:2n) are a
-  // 2n×2n pencil with the same finite deflating subspaces (the m columns of the input are
-  // eliminated without forming R⁻¹).
+// ---- 4. QR compression of the last m columns -----------------------------------------
+// With Qc the orthogonal factor of H(:, 2n:), the last 2n rows of Qcᵀ [H J](:, 0:2n) are a
+// 2n×2n pencil with the same finite deflating subspaces (the m columns of the input are
+// eliminated without forming R⁻¹).
+Pencil compressed_pencil(const Pencil& pc, Index n, Index m) {
+  const Matrix &H = pc.H, &J = pc.J;
   const Eigen::HouseholderQR<Matrix> qr(H.rightCols(m));
-  Matrix Hc = (qr.householderQ().adjoint() * H.leftCols(2 * n)).bottomRows(2 * n);
-  Matrix Jc = (qr.householderQ().adjoint() * J.leftCols(2 * n)).bottomRows(2 * n);
+  Pencil c;
+  c.H = (qr.householderQ().adjoint() * H.leftCols(2 * n)).bottomRows(2 * n);
+  c.J = (qr.householderQ().adjoint() * J.leftCols(2 * n)).bottomRows(2 * n);
+  return c;
+}
 
-  // ---- 5. Ordered QZ -------------------------------------------------------------------
-  const int n2 = static_cast<int>(2 * n);
-  int sdim = 0, info = 0, lwork = -1, one = 1;
-  Vector alphar(n2), alphai(n2), beta(n2);
-  Matrix Z(n2, n2);
+// The ordered generalized Schur form of a 2n×2n pencil (dgges): λ_i = (αr_i + iαi_i)/β_i,
+// sdim selected (stable) eigenvalues first, Z the right deflating basis.
+struct OrderedQz {
+  int info = 0, sdim = 0;
+  Vector alphar, alphai, beta;
+  Matrix Z;
+};
+
+// ---- 5. Ordered QZ -------------------------------------------------------------------
+// pc (Hc, Jc) is overwritten by the generalized Schur form.
+OrderedQz ordered_qz(Kind kind, Pencil& pc) {
+  Matrix &Hc = pc.H, &Jc = pc.J;
+  const int n2 = static_cast<int>(Hc.rows());
+  OrderedQz qz;
+  int &sdim = qz.sdim, &info = qz.info;
+  int lwork = -1, one = 1;
+  qz.alphar.resize(n2);
+  qz.alphai.resize(n2);
+  qz.beta.resize(n2);
+  qz.Z.resize(n2, n2);
+  Vector &alphar = qz.alphar, &alphai = qz.alphai, &beta = qz.beta;
+  Matrix& Z = qz.Z;
   std::vector<int> bwork(n2);
   double wq = 0.0, dummy = 0.0;
   const poise_lapack_selctg sel =
@@ -794,6 +855,18 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
   dgges_("N", "V", "S", sel, &n2, Hc.data(), &n2, Jc.data(), &n2, &sdim, alphar.data(),
          alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, work.data(), &lwork,
          bwork.data(), &info, 1, 1, 1);
+  return qz;
+}
+
+// The failures the ordered QZ decides (dgges failed, eigenvalues on the stability boundary,
+// fewer than n stable ones), or std::nullopt.
+std::optional<RiccatiResult> qz_failure(const Problem& p, const OrderedQz& qz,
+                                        double boundary_tol) {
+  const Kind kind = p.kind;
+  const Index n = p.n;
+  const int n2 = static_cast<int>(2 * n);
+  const int info = qz.info, sdim = qz.sdim;
+  const Vector &alphar = qz.alphar, &alphai = qz.alphai, &beta = qz.beta;
   if (info != 0 && info != n2 + 2) {
     return fail(RiccatiStatus::kLapackFailure,
                 "dgges failed with info = " + std::to_string(info) +
@@ -812,7 +885,7 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
   Index n_boundary = 0;
   Complex worst{};
   for (const Complex& l : lambda)
-    if (on_boundary(kind, l, rho, options.boundary_tol)) {
+    if (on_boundary(kind, l, rho, boundary_tol)) {
       ++n_boundary;
       worst = l;
     }
@@ -829,35 +902,95 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
                 "found " + std::to_string(sdim) + " stable eigenvalues of the pencil, need " +
                     std::to_string(n) + ": (A, B) not stabilizable or (Q, A) not detectable");
   }
+  return std::nullopt;
+}
 
-  // ---- 6. X E = U2 U1⁻¹ ----------------------------------------------------------------
-  // Balanced basis [Z1; Z2]; unbalanced U1 = T⁻¹ Z1, U2 = T Z2. Without E:
-  // X = T (Z2 Z1⁻¹) T. With E: X = U2 (E U1)⁻¹ = T Z2 (E T⁻¹ Z1)⁻¹.
+// ---- 6. X E = U2 U1⁻¹ ----------------------------------------------------------------
+// Balanced basis [Z1; Z2]; unbalanced U1 = T⁻¹ Z1, U2 = T Z2. Without E:
+// X = T (Z2 Z1⁻¹) T. With E: X = U2 (E U1)⁻¹ = T Z2 (E T⁻¹ Z1)⁻¹.
+// Sets X and the reciprocal condition rcond of the basis solved with, or returns the
+// failure (kSingularU1).
+std::optional<RiccatiResult> stable_solution(const Problem& p, const Matrix& Z,
+                                             const Vector& tscale, Matrix& X, double& rcond) {
+  const Index n = p.n;
   const Matrix Z1 = Z.topLeftCorner(n, n);
   const Matrix Z2 = Z.bottomLeftCorner(n, n);
   Matrix W = Z1;
-  if (E) W = *E * (tscale.cwiseInverse().asDiagonal() * Z1);
+  if (p.E) W = *p.E * (tscale.cwiseInverse().asDiagonal() * Z1);
   const Eigen::PartialPivLU<Matrix> lu(W.transpose());
-  RiccatiResult res;
-  res.rcond = lu.rcond();
-  if (!(res.rcond > kEps)) {
+  rcond = checked_rcond(lu);
+  if (!(rcond > kEps)) {
     RiccatiResult f = fail(RiccatiStatus::kSingularU1,
                            "the basis U1 of the stable deflating subspace is singular "
-                           "(rcond " + std::to_string(res.rcond) +
+                           "(rcond " + std::to_string(rcond) +
                                "): (A, B) is not stabilizable or the solution is unbounded");
-    f.rcond = res.rcond;
+    f.rcond = rcond;
     return f;
   }
-  Matrix X = lu.solve(Z2.transpose()).transpose();  // X̃ = Z2 W⁻¹
-  X = tscale.asDiagonal() * X;                          // T Z2 W⁻¹
-  if (!E) X = X * tscale.asDiagonal();                  // T Z2 Z1⁻¹ T
+  X = lu.solve(Z2.transpose()).transpose();  // X̃ = Z2 W⁻¹
+  X = tscale.asDiagonal() * X;               // T Z2 W⁻¹
+  if (!p.E) X = X * tscale.asDiagonal();     // T Z2 Z1⁻¹ T
   X = 0.5 * (X + X.transpose()).eval();
   if (!X.allFinite()) {
     return fail(RiccatiStatus::kSingularU1, "X has non-finite entries: U1 numerically singular");
   }
+  return std::nullopt;
+}
+
+RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matrix& Q,
+                        const Matrix& R, const std::optional<Matrix>& E,
+                        const std::optional<Matrix>& S, const RiccatiOptions& options) {
+  options.validate();
+  // ---- 1. Validation (validated_problem) ------------------------------------------------
+  const Problem p = validated_problem(kind, A, B, Q, R, E, S);
+
+  // R = L Lᵀ; R > 0 for the continuous equation, R ≥ 0 for the discrete one
+  // (r_positive_definite, singular_r_failure).
+  const Eigen::LLT<Matrix> llt_r(R);
+  const bool r_pd = r_positive_definite(llt_r, p.m);
+  if (!r_pd) {
+    if (std::optional<RiccatiResult> f = singular_r_failure(p)) return std::move(*f);
+  }
+
+  // Normalized B, S, R (B̄ = B L⁻ᵀ, S̄ = S L⁻ᵀ, R̄ = I).
+  const bool normalize = options.normalize_r && r_pd;
+  const Normalized nd = normalized(p, llt_r, normalize);
+
+  // ---- 1b. Fast path (standard form, no QZ) ---------------------------------------------
+  // Only with E = I and a normalized, well-conditioned R (then G = B̄B̄ᵀ holds R⁻¹ exactly);
+  // accepted only when the verified, refined solution has a relative residual of at most
+  // kFastAcceptResidual. Everything else (failure to converge, poor residual, instability, the
+  // failure statuses) is decided by the QZ path below.
+  if (options.fast_path && !E && normalize) {
+    const StandardForm f = standard_form(A, nd.B, Q, S ? &nd.S : nullptr);
+    if (std::optional<RiccatiResult> r = solve_fast(p, f, options)) return std::move(*r);
+  }
+
+  // ---- 2. Extended pencil H − λJ, [1] eq. (9) / [2] (extended_pencil) -------------------
+  Pencil pencil = extended_pencil(p, nd);
+
+  // ---- 3. Structure-preserving balancing [3] (balance_pencil): X = T X̃ T ---------------
+  Vector tscale = Vector::Ones(p.n);
+  if (options.balance) balance_pencil(p.n, p.m, pencil, tscale);
+
+  // ---- 4. QR compression of the last m columns (compressed_pencil) ----------------------
+  Pencil compressed = compressed_pencil(pencil, p.n, p.m);
+
+  // ---- 5. Ordered QZ (ordered_qz, qz_failure) -------------------------------------------
+  const OrderedQz qz = ordered_qz(kind, compressed);
+  if (std::optional<RiccatiResult> f = qz_failure(p, qz, options.boundary_tol)) {
+    return std::move(*f);
+  }
+
+  // ---- 6. X E = U2 U1⁻¹ (stable_solution) -----------------------------------------------
+  Matrix X;
+  double rcond = 0.0;
+  if (std::optional<RiccatiResult> f = stable_solution(p, qz.Z, tscale, X, rcond)) {
+    return std::move(*f);
+  }
 
   // ---- 7. Verification and refinement --------------------------------------------------
-  RiccatiResult out = finish(p, std::move(X), tscale, res.rcond, options);
+  RiccatiResult out = finish(p, std::move(X), tscale, rcond, options);
   out.method = RiccatiMethod::kSchurQz;
   return out;
 }
