@@ -164,12 +164,30 @@ EstimatorArgs estimator_args(const char* fname, const py::args& args, const py::
   return e;
 }
 
-// X of a successful solve; otherwise NotStabilizableError or RiccatiError naming @p who.
-Matrix x_or_throw(const char* who, RiccatiResult&& res) {
-  if (res.ok()) return std::move(res.X);
-  const std::string msg = std::string(who) + ": " + to_string(res.status) + ": " + res.message;
-  if (res.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
-  throw RiccatiError(msg);
+// solve_care or solve_dare.
+using AreSolver = RiccatiResult (*)(const Matrix&, const Matrix&, const Matrix&, const Matrix&,
+                                    const std::optional<Matrix>&, const std::optional<Matrix>&,
+                                    const RiccatiOptions&);
+
+// @p solve on the arguments (a, b, q, r, e, s) of the four ARE bindings, without the GIL.
+RiccatiResult solve_are(AreSolver solve, const py::object& a, const py::object& b,
+                        const py::object& q, const py::object& r, const py::object& e,
+                        const py::object& s, const RiccatiOptions& options) {
+  const Matrix A = as_matrix(a, "A"), B = as_matrix(b, "B"), Q = as_matrix(q, "Q"),
+               R = as_matrix(r, "R");
+  const auto E = as_optional(e, "E"), S = as_optional(s, "S");
+  py::gil_scoped_release release;
+  return solve(A, B, Q, R, E, S, options);
+}
+
+// The X-only scipy-style wrappers: poise's solve_continuous_are / solve_discrete_are (no
+// diagnostics, the same exceptions) with scipy's `balanced`, which those take no option for.
+Matrix solve_are_x(AreSolver solve, const char* who, const py::object& a, const py::object& b,
+                   const py::object& q, const py::object& r, const py::object& e,
+                   const py::object& s, bool balanced) {
+  RiccatiResult res = solve_are(solve, a, b, q, r, e, s, make_options(balanced, true, 5, false));
+  throw_unless_ok(res, who);
+  return std::move(res.X);
 }
 
 }  // namespace
@@ -212,11 +230,8 @@ void bind_linalg(py::module_& m) {
       [](const py::object& a, const py::object& b, const py::object& q, const py::object& r,
          const py::object& e, const py::object& s, bool balance, bool normalize_r,
          int newton_steps) {
-        const Matrix A = as_matrix(a, "A"), B = as_matrix(b, "B"), Q = as_matrix(q, "Q"),
-                     R = as_matrix(r, "R");
-        const auto E = as_optional(e, "E"), S = as_optional(s, "S");
-        py::gil_scoped_release release;
-        return solve_care(A, B, Q, R, E, S, make_options(balance, normalize_r, newton_steps));
+        return solve_are(&solve_care, a, b, q, r, e, s,
+                         make_options(balance, normalize_r, newton_steps));
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balance") = true, py::arg("normalize_r") = true,
@@ -226,11 +241,8 @@ void bind_linalg(py::module_& m) {
       [](const py::object& a, const py::object& b, const py::object& q, const py::object& r,
          const py::object& e, const py::object& s, bool balance, bool normalize_r,
          int newton_steps) {
-        const Matrix A = as_matrix(a, "A"), B = as_matrix(b, "B"), Q = as_matrix(q, "Q"),
-                     R = as_matrix(r, "R");
-        const auto E = as_optional(e, "E"), S = as_optional(s, "S");
-        py::gil_scoped_release release;
-        return solve_dare(A, B, Q, R, E, S, make_options(balance, normalize_r, newton_steps));
+        return solve_are(&solve_dare, a, b, q, r, e, s,
+                         make_options(balance, normalize_r, newton_steps));
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balance") = true, py::arg("normalize_r") = true,
@@ -241,15 +253,7 @@ void bind_linalg(py::module_& m) {
       "solve_continuous_are",
       [](const py::object& a, const py::object& b, const py::object& q, const py::object& r,
          const py::object& e, const py::object& s, bool balanced) {
-        const Matrix A = as_matrix(a, "A"), B = as_matrix(b, "B"), Q = as_matrix(q, "Q"),
-                     R = as_matrix(r, "R");
-        const auto E = as_optional(e, "E"), S = as_optional(s, "S");
-        RiccatiResult res;
-        {
-          py::gil_scoped_release release;
-          res = solve_care(A, B, Q, R, E, S, make_options(balanced, true, 5, false));
-        }
-        return x_or_throw("solve_continuous_are", std::move(res));
+        return solve_are_x(&solve_care, "solve_continuous_are", a, b, q, r, e, s, balanced);
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,
@@ -260,15 +264,7 @@ void bind_linalg(py::module_& m) {
       "solve_discrete_are",
       [](const py::object& a, const py::object& b, const py::object& q, const py::object& r,
          const py::object& e, const py::object& s, bool balanced) {
-        const Matrix A = as_matrix(a, "A"), B = as_matrix(b, "B"), Q = as_matrix(q, "Q"),
-                     R = as_matrix(r, "R");
-        const auto E = as_optional(e, "E"), S = as_optional(s, "S");
-        RiccatiResult res;
-        {
-          py::gil_scoped_release release;
-          res = solve_dare(A, B, Q, R, E, S, make_options(balanced, true, 5, false));
-        }
-        return x_or_throw("solve_discrete_are", std::move(res));
+        return solve_are_x(&solve_dare, "solve_discrete_are", a, b, q, r, e, s, balanced);
       },
       py::arg("a"), py::arg("b"), py::arg("q"), py::arg("r"), py::arg("e") = py::none(),
       py::arg("s") = py::none(), py::arg("balanced") = true,

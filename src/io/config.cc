@@ -1,11 +1,11 @@
 // The full configuration file (see poise/io/config.h).
 #include "poise/io/config.h"
 
-#include <charconv>
 #include <functional>
 #include <map>
 #include <sstream>
 
+#include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/stage_config.h"
 #include "poise/pipeline/scan.h"
@@ -55,12 +55,6 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"transient_s", num(&DemoOptions::transient_s)},
         {"window_s", num(&DemoOptions::window_s)}}}};
   return s;
-}
-
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
 }
 
 using ScanSetter = std::function<void(const Reader&, const toml::node&, const std::string&, ScanOptions&)>;
@@ -170,39 +164,54 @@ std::string config_to_toml(const DemoOptions& o) {
        "# defaults printed here (`poise config`). Unknown keys are refused by name.\n\n";
   s << stage_config_to_toml(o.stage) << "\n";
   s << "[identification]\n"
-    << "f0_hz = " << fmt(o.f0_hz) << "               # multisine resolution: one period is fs/f0 samples\n"
-    << "f_min_hz = " << fmt(o.f_min_hz) << "            # lowest excited line (Hz)\n"
-    << "f_max_hz = " << fmt(o.f_max_hz) << "          # highest excited line (Hz)\n"
-    << "excitation_rms_n = " << fmt(o.excitation_rms_n) << "    # RMS force of the multisine at each input (N)\n"
+    << "f0_hz = " << format_exact(o.f0_hz)
+    << "               # multisine resolution: one period is fs/f0 samples\n"
+    << "f_min_hz = " << format_exact(o.f_min_hz) << "            # lowest excited line (Hz)\n"
+    << "f_max_hz = " << format_exact(o.f_max_hz) << "          # highest excited line (Hz)\n"
+    << "excitation_rms_n = " << format_exact(o.excitation_rms_n)
+    << "    # RMS force of the multisine at each input (N)\n"
     << "transient_periods = " << o.transient_periods << "   # periods simulated and dropped before measuring\n"
     << "periods = " << o.periods << "             # measured periods P per experiment (>= 2)\n"
-    << "sensor_noise_m = " << fmt(o.sensor_noise_m) << "   # white noise sigma of every sensor per sample (m)\n"
+    << "sensor_noise_m = " << format_exact(o.sensor_noise_m)
+    << "   # white noise sigma of every sensor per sample (m)\n"
     << "seed = " << o.seed << "                # random phases and noise\n\n";
   s << "[observer]\n"
-    << "q = " << fmt(o.q) << "                   # intensity of the disturbance random walk (N^2/s)\n"
-    << "q_s = " << fmt(o.q_s) << "              # actuator force noise intensity (N^2 s), > 0 for a stabilizing gain\n"
-    << "r_min = " << fmt(o.r_min) << "            # r sweep: smallest sensor noise intensity (m^2 s)\n"
-    << "r_max = " << fmt(o.r_max) << "            # r sweep: largest (m^2 s)\n"
+    << "q = " << format_exact(o.q)
+    << "                   # intensity of the disturbance random walk (N^2/s)\n"
+    << "q_s = " << format_exact(o.q_s)
+    << "              # actuator force noise intensity (N^2 s), > 0 for a stabilizing gain\n"
+    << "r_min = " << format_exact(o.r_min)
+    << "            # r sweep: smallest sensor noise intensity (m^2 s)\n"
+    << "r_max = " << format_exact(o.r_max) << "            # r sweep: largest (m^2 s)\n"
     << "r_points = " << o.r_points << "            # r sweep: log-spaced values (>= 2)\n\n";
   s << "[time_domain]\n"
-    << "disturbance_n = " << fmt(o.disturbance_n) << "       # amplitude of the constant, 10 Hz and 140 Hz disturbances (N)\n"
-    << "run_s = " << fmt(o.run_s) << "               # length of each run (s)\n"
-    << "transient_s = " << fmt(o.transient_s) << "       # left out of the metrics (s)\n"
-    << "window_s = " << fmt(o.window_s) << "         # MA/MSD window, an exposure time (s)\n\n";
+    << "disturbance_n = " << format_exact(o.disturbance_n)
+    << "       # amplitude of the constant, 10 Hz and 140 Hz disturbances (N)\n"
+    << "run_s = " << format_exact(o.run_s) << "               # length of each run (s)\n"
+    << "transient_s = " << format_exact(o.transient_s) << "       # left out of the metrics (s)\n"
+    << "window_s = " << format_exact(o.window_s)
+    << "         # MA/MSD window, an exposure time (s)\n\n";
   const ScanOptions sc;
   s << "[scan]                # poise scan: the POI and the hood moving over the wafer\n"
-    << "x_min_m = " << fmt(sc.path.x_min_m) << "           # scanned area (m, plate coordinates)\n"
-    << "x_max_m = " << fmt(sc.path.x_max_m) << "            # (the turnarounds reach half a line spacing beyond x)\n"
-    << "y_min_m = " << fmt(sc.path.y_min_m) << "           # the first scan line\n"
-    << "y_max_m = " << fmt(sc.path.y_max_m) << "            # the last scan line\n"
+    << "x_min_m = " << format_exact(sc.path.x_min_m)
+    << "           # scanned area (m, plate coordinates)\n"
+    << "x_max_m = " << format_exact(sc.path.x_max_m)
+    << "            # (the turnarounds reach half a line spacing beyond x)\n"
+    << "y_min_m = " << format_exact(sc.path.y_min_m) << "           # the first scan line\n"
+    << "y_max_m = " << format_exact(sc.path.y_max_m) << "            # the last scan line\n"
     << "lines = " << sc.path.lines << "             # scan lines along x, joined by half-circle turnarounds\n"
-    << "speed_m_s = " << fmt(sc.path.speed_m_s) << "        # constant speed along the path (m/s)\n"
+    << "speed_m_s = " << format_exact(sc.path.speed_m_s)
+    << "        # constant speed along the path (m/s)\n"
     << "grid_x = " << sc.grid_x << "            # identified positions along x over the path's extent\n"
     << "grid_y = " << sc.grid_y << "            # identified positions along y\n"
-    << "schedule_spacing_m = " << fmt(sc.schedule_spacing_m) << "  # grid of the scheduled observer's designs (m)\n"
-    << "hood_force_n = " << fmt(sc.hood_force_n) << "      # constant force of the moving hood (N)\n"
-    << "max_speed_m_s = " << fmt(sc.max_speed_m_s) << "     # speed of the stability check along the scan (m/s)\n"
-    << "transient_s = " << fmt(sc.transient_s) << "     # left out of the scan's metrics (s)\n";
+    << "schedule_spacing_m = " << format_exact(sc.schedule_spacing_m)
+    << "  # grid of the scheduled observer's designs (m)\n"
+    << "hood_force_n = " << format_exact(sc.hood_force_n)
+    << "      # constant force of the moving hood (N)\n"
+    << "max_speed_m_s = " << format_exact(sc.max_speed_m_s)
+    << "     # speed of the stability check along the scan (m/s)\n"
+    << "transient_s = " << format_exact(sc.transient_s)
+    << "     # left out of the scan's metrics (s)\n";
   return s.str();
 }
 

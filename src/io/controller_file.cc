@@ -2,6 +2,7 @@
 #include "poise/io/controller_file.h"
 
 #include "file_util.h"
+#include "json_util.h"
 #include "poise/io/export_c.h"
 
 namespace poise {

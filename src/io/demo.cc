@@ -13,8 +13,6 @@ using namespace io_detail;
 
 namespace {
 
-json point(PlatePoint p) { return json::array({p.x_m, p.y_m}); }
-
 double at_freq(const ErrorResponse& r, Index which, double f_hz) {
   Index best = 0;
   for (Index k = 1; k < r.freq_hz.size(); ++k)
@@ -42,16 +40,16 @@ DemoOutput demo_documents(const DemoResult& res) {
                 {"rigid_modes", stage.num_rigid_modes()},
                 {"mass_kg", stage.mass_kg()}};
   json acts = json::array(), sens = json::array();
-  for (auto p : o.stage.actuators) acts.push_back(point(p));
-  for (auto p : o.stage.sensors) sens.push_back(point(p));
+  for (auto p : o.stage.actuators) acts.push_back(point_json(p.x_m, p.y_m));
+  for (auto p : o.stage.sensors) sens.push_back(point_json(p.x_m, p.y_m));
   D["stage"] = S["stage"];
   D["stage"]["plate"] = {{"length_x_m", o.stage.length_x_m},
                          {"length_y_m", o.stage.length_y_m},
                          {"thickness_m", o.stage.thickness_m}};
   D["stage"]["actuators"] = acts;
   D["stage"]["sensors"] = sens;
-  D["stage"]["poi"] = point(o.stage.poi);
-  D["stage"]["disturbance"] = point(o.stage.disturbance);
+  D["stage"]["poi"] = point_json(o.stage.poi.x_m, o.stage.poi.y_m);
+  D["stage"]["disturbance"] = point_json(o.stage.disturbance.x_m, o.stage.disturbance.y_m);
 
   // --- Identification --------------------------------------------------------------------
   const FrfEstimate& frf = ar.frf;

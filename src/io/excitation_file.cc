@@ -5,8 +5,7 @@
 #include <vector>
 
 #include "poise/io/atomic_file.h"
-#include "poise/io/records.h"  // MatVersion, which file_util.h uses
-#include "file_util.h"
+#include "json_util.h"
 
 namespace poise {
 

@@ -1,20 +1,20 @@
 #include "poise/io/export_c.h"
 
 #include <cctype>
-#include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
 
 namespace poise {
 namespace {
 
+// A double literal with 17 significant digits (every double reads back exactly). C needs a
+// decimal point or an exponent for a double literal only for style; whole numbers get ".0".
 std::string num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  std::string s(buf);
-  // C needs a decimal point or an exponent for a double literal only for style; keep ints exact.
+  std::string s = format_number(v, std::numeric_limits<double>::max_digits10);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
 }

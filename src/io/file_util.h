@@ -1,6 +1,6 @@
 // Internal helpers of the io layer shared by its file formats: MAT-file reading and writing
-// through matio (MatReader, MatWriter), JSON matrices and channel lists, and error messages
-// that name the file and the variable. Not installed; include only from src/io.
+// through matio (MatReader, MatWriter) with error messages that name the file and the
+// variable; the JSON helpers are in json_util.h. Not installed; include only from src/io.
 #pragma once
 
 #include <matio.h>
@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -20,23 +19,22 @@
 #include <nlohmann/json.hpp>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/core/state_space.h"
 #include "poise/io/atomic_file.h"
+#include "poise/io/records.h"  // MatVersion
+#include "json_util.h"         // fail
 #include "mat_check.h"
 
 namespace poise::io_detail {
 
-using json = nlohmann::json;
+using json = nlohmann::json;  // for the file formats, which write JSON beside MAT
 namespace fs = std::filesystem;
 
 inline std::string lower_ext(const fs::path& p) {
   std::string e = p.extension().string();
   std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
   return e;
-}
-
-[[noreturn]] inline void fail(const fs::path& file, const std::string& what) {
-  throw InvalidArgument(file.string() + ": " + what);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -146,13 +144,10 @@ inline std::vector<std::string> to_names(const fs::path& file, const std::string
 
 // "12.3 MB"-style sizes for messages.
 inline std::string byte_string(double bytes) {
-  std::ostringstream os;
-  os.precision(3);
-  if (bytes >= 1e9) os << bytes / 1e9 << " GB";
-  else if (bytes >= 1e6) os << bytes / 1e6 << " MB";
-  else if (bytes >= 1e3) os << bytes / 1e3 << " kB";
-  else os << bytes << " bytes";
-  return os.str();
+  if (bytes >= 1e9) return format_number(bytes / 1e9, 3) + " GB";
+  if (bytes >= 1e6) return format_number(bytes / 1e6, 3) + " MB";
+  if (bytes >= 1e3) return format_number(bytes / 1e3, 3) + " kB";
+  return format_number(bytes, 3) + " bytes";
 }
 
 // The largest variable a MAT file may hold, in bytes of decoded data: POISE_MAX_VARIABLE_MB
@@ -314,64 +309,6 @@ inline void write_state_space(MatWriter& w, const StateSpace& s) {
 inline std::vector<Channel> labels_or_default(const std::vector<Channel>& c, const std::string& prefix,
                                        Index n) {
   return c.empty() ? make_channels(prefix, n, prefix) : c;
-}
-
-// ---------------------------------------------------------------------------------------------
-// JSON helpers
-
-inline json matrix_json(const Matrix& M) {
-  json a = json::array();
-  for (Index i = 0; i < M.rows(); ++i) {
-    json row = json::array();
-    for (Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    a.push_back(row);
-  }
-  return a;
-}
-
-inline Matrix json_matrix(const fs::path& file, const json& a, const std::string& name) {
-  if (!a.is_array()) fail(file, "'" + name + "': expected an array of rows");
-  const Index rows = static_cast<Index>(a.size());
-  const Index cols = rows ? static_cast<Index>(a[0].size()) : 0;
-  Matrix M(rows, cols);
-  for (Index i = 0; i < rows; ++i) {
-    if (!a[static_cast<size_t>(i)].is_array() || static_cast<Index>(a[static_cast<size_t>(i)].size()) != cols)
-      fail(file, "'" + name + "': row " + std::to_string(i) + " has the wrong length");
-    for (Index j = 0; j < cols; ++j) {
-      const json& x = a[static_cast<size_t>(i)][static_cast<size_t>(j)];
-      if (!x.is_number()) fail(file, "'" + name + "': entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is not a number");
-      M(i, j) = x.get<double>();
-    }
-  }
-  return M;
-}
-
-inline json channels_json(const std::vector<Channel>& c) {
-  json a = json::array();
-  for (const auto& x : c) a.push_back({{"name", x.name}, {"group", x.group}});
-  return a;
-}
-
-inline std::vector<Channel> json_channels(const fs::path& file, const json& a, const std::string& name) {
-  if (!a.is_array()) fail(file, "'" + name + "': expected an array of {name, group}");
-  std::vector<Channel> c;
-  for (const auto& x : a) c.push_back({x.at("name").get<std::string>(), x.at("group").get<std::string>()});
-  return c;
-}
-
-inline json parse_json_file(const fs::path& path) {
-  try {
-    return json::parse(read_file(path));
-  } catch (const json::exception& e) {
-    fail(path, std::string("not valid JSON: ") + e.what());
-  }
-}
-
-inline std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
 }
 
 }  // namespace poise::io_detail

@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "file_util.h"
+#include "json_util.h"
 #include "poise/io/export_c.h"
 
 namespace poise {

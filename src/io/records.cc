@@ -17,8 +17,10 @@
 #include <nlohmann/json.hpp>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
 #include "file_util.h"
+#include "json_util.h"
 
 
 namespace poise {
@@ -27,6 +29,9 @@ namespace {
 using json = nlohmann::json;
 namespace fs = std::filesystem;
 using namespace io_detail;
+
+// 17 significant digits: every double reads back exactly (the numbers of a CSV record).
+constexpr int kExactDigits = std::numeric_limits<double>::max_digits10;
 
 std::vector<Channel> channels_from(const std::vector<std::string>& names, const std::string& prefix,
                                    Index n, const std::string& group) {
@@ -113,7 +118,7 @@ TimeRecord read_time_record_mat(const fs::path& path) {
     } else {
       const Matrix m = to_matrix(path, "excited", e.get());
       if (m.size() != 1) fail(path, "variable 'excited': expected a scalar index or a name");
-      rec.excited = resolve_excited(path, rec, fmt(m(0, 0)));
+      rec.excited = resolve_excited(path, rec, format_number(m(0, 0), kExactDigits));
     }
   }
   if (VarPtr pv = in.get("position", false)) {
@@ -275,8 +280,9 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
 void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
   rec.validate();
   std::ostringstream os;
-  os.precision(17);
-  os << "# poise time record\n# fs_hz = " << fmt(rec.fs_hz) << "\n# period = " << rec.period << "\n";
+  os.precision(kExactDigits);
+  os << "# poise time record\n# fs_hz = " << format_number(rec.fs_hz, kExactDigits)
+     << "\n# period = " << rec.period << "\n";
   const auto u = labels_or_default(rec.u_channels, "u", rec.u.cols());
   const auto d = labels_or_default(rec.d_channels, "d", rec.d.cols());
   const auto y = labels_or_default(rec.y_channels, "y", rec.y.cols());
@@ -285,7 +291,9 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
     const Index e = *rec.excited;
     os << "# excited = " << (e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name) << "\n";
   }
-  if (rec.position) os << "# position = " << fmt((*rec.position)[0]) << ", " << fmt((*rec.position)[1]) << "\n";
+  if (rec.position)
+    os << "# position = " << format_number((*rec.position)[0], kExactDigits) << ", "
+       << format_number((*rec.position)[1], kExactDigits) << "\n";
   std::vector<std::string> head;
   std::vector<std::pair<const Matrix*, Index>> src;
   if (rec.r.size()) { head.push_back("r"); src.push_back({&rec.r, 0}); }

@@ -12,14 +12,12 @@ using namespace io_detail;
 
 namespace {
 
-json point(double x, double y) { return json::array({x, y}); }
-
 json stage_section(const ScanResult& r) {
   const StageConfig& c = r.options.base.stage;
   const Stage& stage = *r.stage;
   json acts = json::array(), sens = json::array();
-  for (auto p : c.actuators) acts.push_back(point(p.x_m, p.y_m));
-  for (auto p : c.sensors) sens.push_back(point(p.x_m, p.y_m));
+  for (auto p : c.actuators) acts.push_back(point_json(p.x_m, p.y_m));
+  for (auto p : c.sensors) sens.push_back(point_json(p.x_m, p.y_m));
   return {{"fs_hz", c.fs_hz},
           {"modes_hz", to_json(stage.modes_hz())},
           {"rigid_modes", stage.num_rigid_modes()},
@@ -38,8 +36,8 @@ ScanOutput scan_documents(const ScanResult& r) {
   const ScanOptions& o = r.options;
   const PositionModel& m = r.model;
   json ident = json::array(), hold = json::array();
-  for (const PositionFrf& p : r.identified) ident.push_back(point(p.x_m, p.y_m));
-  for (const PositionFrf& p : r.holdout) hold.push_back(point(p.x_m, p.y_m));
+  for (const PositionFrf& p : r.identified) ident.push_back(point_json(p.x_m, p.y_m));
+  for (const PositionFrf& p : r.holdout) hold.push_back(point_json(p.x_m, p.y_m));
   json scan = {{"speed_m_s", o.path.speed_m_s},
                {"duration_s", r.duration_s},
                {"samples", r.positions.rows()},

@@ -1,7 +1,6 @@
 // The stage configuration file in TOML (see poise/io/stage_config.h).
 #include "poise/io/stage_config.h"
 
-#include <charconv>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -11,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "toml_util.h"
 
 namespace poise {
@@ -75,20 +75,16 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
   return s;
 }
 
-std::string fmt(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
-  std::string s(buf, res.ptr);
-  // TOML needs a float to look like one when the value must stay a float on re-reading;
-  // integers are accepted for every number key, so "10000" is fine as it is.
-  return s;
+// Numbers in the shortest form that reads back exactly. TOML would need a decimal point to keep
+// a value a float on re-reading, but integers are accepted for every number key, so "10000" is
+// fine as it is.
+std::string toml_point(PlatePoint p) {
+  return "[" + format_exact(p.x_m) + ", " + format_exact(p.y_m) + "]";
 }
 
-std::string fmt(PlatePoint p) { return "[" + fmt(p.x_m) + ", " + fmt(p.y_m) + "]"; }
-
-std::string fmt(const std::vector<PlatePoint>& pts) {
+std::string toml_points(const std::vector<PlatePoint>& pts) {
   std::string s = "[";
-  for (std::size_t i = 0; i < pts.size(); ++i) s += (i ? ", " : "") + fmt(pts[i]);
+  for (std::size_t i = 0; i < pts.size(); ++i) s += (i ? ", " : "") + toml_point(pts[i]);
   return s + "]";
 }
 
@@ -160,13 +156,14 @@ std::string stage_config_to_toml(const StageConfig& c) {
        "# its modes, the actuator/sensor geometry and the rigid-body feedback. Coordinates in\n"
        "# metres from the plate centre; every key is optional (missing keys take the defaults).\n\n";
   o << "[plate]\n"
-    << "length_x_m = " << fmt(c.length_x_m) << "          # side along x (m)\n"
-    << "length_y_m = " << fmt(c.length_y_m) << "          # side along y (m)\n"
-    << "thickness_m = " << fmt(c.thickness_m) << "        # thickness h (m)\n"
-    << "youngs_modulus_pa = " << fmt(c.youngs_modulus_pa)
+    << "length_x_m = " << format_exact(c.length_x_m) << "          # side along x (m)\n"
+    << "length_y_m = " << format_exact(c.length_y_m) << "          # side along y (m)\n"
+    << "thickness_m = " << format_exact(c.thickness_m) << "        # thickness h (m)\n"
+    << "youngs_modulus_pa = " << format_exact(c.youngs_modulus_pa)
     << "  # equivalent E (Pa): D = E h^3 / (12 (1 - nu^2))\n"
-    << "poisson_ratio = " << fmt(c.poisson_ratio) << "       # nu, in (-1, 0.5)\n"
-    << "density_kg_m3 = " << fmt(c.density_kg_m3) << "       # equivalent density (kg/m^3)\n"
+    << "poisson_ratio = " << format_exact(c.poisson_ratio) << "       # nu, in (-1, 0.5)\n"
+    << "density_kg_m3 = " << format_exact(c.density_kg_m3)
+    << "       # equivalent density (kg/m^3)\n"
     << "rotary_inertia = " << (c.rotary_inertia ? "true" : "false")
     << "     # rho h^3/12 rotary inertia in the mass matrix\n\n";
   o << "[mesh]\n"
@@ -174,28 +171,33 @@ std::string stage_config_to_toml(const StageConfig& c) {
     << "elements_y = " << c.elements_y << "  # BFS elements along y (>= 2)\n\n";
   o << "[modes]\n"
     << "num_flexible_modes = " << c.num_flexible_modes << "  # flexible modes retained\n"
-    << "damping_ratio = " << fmt(c.damping_ratio) << "      # modal damping of every flexible mode\n"
+    << "damping_ratio = " << format_exact(c.damping_ratio)
+    << "      # modal damping of every flexible mode\n"
     << "damping_per_mode = [";
   for (std::size_t i = 0; i < c.damping_per_mode.size(); ++i) {
-    o << (i ? ", " : "") << fmt(c.damping_per_mode[i]);
+    o << (i ? ", " : "") << format_exact(c.damping_per_mode[i]);
   }
   o << "]  # overrides for the first flexible modes\n\n";
   o << "[geometry]\n"
-    << "actuators = " << fmt(c.actuators) << "  # force actuators [x_m, y_m] (>= 3)\n"
-    << "sensors = " << fmt(c.sensors) << "  # position sensors [x_m, y_m] (>= 3)\n"
-    << "poi = " << fmt(c.poi) << "  # point of interest (output z)\n"
-    << "disturbance = " << fmt(c.disturbance) << "  # where the disturbance force d acts\n\n";
+    << "actuators = " << toml_points(c.actuators) << "  # force actuators [x_m, y_m] (>= 3)\n"
+    << "sensors = " << toml_points(c.sensors) << "  # position sensors [x_m, y_m] (>= 3)\n"
+    << "poi = " << toml_point(c.poi) << "  # point of interest (output z)\n"
+    << "disturbance = " << toml_point(c.disturbance)
+    << "  # where the disturbance force d acts\n\n";
   o << "[control]\n"
-    << "fs_hz = " << fmt(c.fs_hz) << "              # sample rate (Hz)\n"
-    << "bandwidth_hz = " << fmt(c.bandwidth_hz) << "          # crossover of each rigid-body loop (Hz)\n"
+    << "fs_hz = " << format_exact(c.fs_hz) << "              # sample rate (Hz)\n"
+    << "bandwidth_hz = " << format_exact(c.bandwidth_hz)
+    << "          # crossover of each rigid-body loop (Hz)\n"
     << "computational_delay = " << (c.computational_delay ? "true" : "false")
     << "  # apply the controller output one sample late\n"
-    << "integrator_ratio = " << fmt(c.integrator_ratio) << "     # integrator corner / bandwidth\n"
-    << "lead_ratio = " << fmt(c.lead_ratio) << "            # lead pole / lead zero\n"
-    << "lowpass_ratio = " << fmt(c.lowpass_ratio) << "         # 2nd-order low-pass / bandwidth\n"
+    << "integrator_ratio = " << format_exact(c.integrator_ratio)
+    << "     # integrator corner / bandwidth\n"
+    << "lead_ratio = " << format_exact(c.lead_ratio) << "            # lead pole / lead zero\n"
+    << "lowpass_ratio = " << format_exact(c.lowpass_ratio)
+    << "         # 2nd-order low-pass / bandwidth\n"
     << "auto_notch = " << (c.auto_notch ? "true" : "false")
     << "         # notch the most dangerous resonance of each loop\n"
-    << "notch_threshold = " << fmt(c.notch_threshold)
+    << "notch_threshold = " << format_exact(c.notch_threshold)
     << "      # estimated peak loop gain that calls for a notch\n";
   return o.str();
 }

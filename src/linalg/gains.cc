@@ -9,14 +9,15 @@
 
 namespace poise {
 
-namespace {
-
-void throw_unless_ok(const RiccatiResult& r, const char* what) {
-  if (r.ok()) return;
-  const std::string msg = std::string(what) + ": " + to_string(r.status) + ": " + r.message;
-  if (r.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
+void throw_unless_ok(const RiccatiResult& result, const char* what) {
+  if (result.ok()) return;
+  const std::string msg =
+      std::string(what) + ": " + to_string(result.status) + ": " + result.message;
+  if (result.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
   throw RiccatiError(msg);
 }
+
+namespace {
 
 // Shapes of the estimator data; the CARE/DARE check the rest with the dual names.
 Matrix noise_covariance(const Matrix& A, const Matrix& G, const Matrix& C, const Matrix& QN,
