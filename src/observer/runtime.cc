@@ -215,13 +215,22 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization re
     setup_dense(d, Phi, Gamma, *impl_);
   }
   impl_->x = Vector::Zero(n);
+  outputs_ = impl_->output_ptr();
+  nz_ = impl_->sizes.nz;
+  nd_ = impl_->sizes.nd;
 }
 
 ObserverRuntime::~ObserverRuntime() = default;
 ObserverRuntime::ObserverRuntime(const ObserverRuntime& o)
-    : impl_(std::make_unique<Impl>(*o.impl_)) {}
+    : impl_(std::make_unique<Impl>(*o.impl_)), outputs_(impl_->output_ptr()), nz_(o.nz_),
+      nd_(o.nd_) {}
 ObserverRuntime& ObserverRuntime::operator=(const ObserverRuntime& o) {
-  if (this != &o) impl_ = std::make_unique<Impl>(*o.impl_);
+  if (this != &o) {
+    impl_ = std::make_unique<Impl>(*o.impl_);
+    outputs_ = impl_->output_ptr();
+    nz_ = o.nz_;
+    nd_ = o.nd_;
+  }
   return *this;
 }
 ObserverRuntime::ObserverRuntime(ObserverRuntime&&) noexcept = default;
@@ -264,13 +273,6 @@ void ObserverRuntime::step(std::span<const double> u_prev, std::span<const doubl
   if (Index(u_prev.size()) != m.sizes.nu || Index(y.size()) != m.sizes.ny)
     throw_step_sizes(m.sizes.nu, m.sizes.ny, Index(u_prev.size()), Index(y.size()));
   m.packed.step(m.packed.work.data(), u_prev.data(), y.data());
-}
-
-Eigen::Map<const Vector> ObserverRuntime::z_hat() const {
-  return {impl_->output_ptr(), impl_->sizes.nz};
-}
-Eigen::Map<const Vector> ObserverRuntime::d_hat() const {
-  return {impl_->output_ptr() + impl_->sizes.nz, impl_->sizes.nd};
 }
 
 Index ObserverRuntime::flops_per_step() const {

@@ -65,10 +65,11 @@ struct SampleInput {
   double z_noise = 0.0;            // the POI sensor's noise
 };
 
-// One sample's outputs.
+// One sample's outputs, written where the caller points (entry j at [j · stride]).
 struct SampleOutput {
   double* y = nullptr;  // ny: the sensors y(k)
   double* u = nullptr;  // nu: the actuator forces u(k) as applied over [t_k, t_k+1)
+  Index stride = 1;     // between the entries of y and of u
   double z = 0.0;       // the POI z(k)
 };
 
@@ -102,13 +103,18 @@ class ClosedLoop {
   }
 
   // Sample k: the outputs at t_k from the state, then the state to t_{k+1}.
-  void step(const SampleInput& in, SampleOutput& o) {
+  EIGEN_ALWAYS_INLINE void step(const SampleInput& in, SampleOutput& o) {
     const Index nu = c_.nu, ny = c_.ny, nm = c_.nm, nmp = c_.nmp;
+    // Temporaries over the modes: locals (registers) for the fixed sizes, members for Dynamic
+    // (no allocation in a step; a default-constructed dynamic array holds nothing).
+    Arr h_local, f_local;
+    Arr& h = kRows == Eigen::Dynamic ? h_ : h_local;
+    Arr& f = kRows == Eigen::Dynamic ? f_ : f_local;
     // The forces' part that does not depend on the state: h = Bu (u_exc + noise) + bd d.
-    h_ = bd_ * in.d;
+    h = bd_ * in.d;
     if (in.u_exc || in.u_noise)
       for (Index j = 0; j < nu; ++j)
-        h_ += c_.Bu.segment(j * nmp, nmp).array() *
+        h += c_.Bu.segment(j * nmp, nmp).array() *
               ((in.u_exc ? in.u_exc[j] : 0.0) + (in.u_noise ? in.u_noise[j] : 0.0));
     // S n, the sensor noise in the DOF errors.
     double sn[3];
@@ -118,7 +124,7 @@ class ClosedLoop {
       sn[j] = acc;
     }
     mode_pass();
-    for (Index j = 0; j < ny; ++j) o.y[j] = out_[j] + in.noise[j];
+    for (Index j = 0; j < ny; ++j) o.y[j * o.stride] = out_[j] + in.noise[j];
     o.z = (moving_ ? (bd_.head(nm) * q_.head(nm)).sum() : out_[ny]) + in.z_noise;
     double udof[3];
     for (Index j = 0; j < 3; ++j) udof[j] = control(j, -(out_[ny + 1 + j] + sn[j]));
@@ -127,21 +133,27 @@ class ClosedLoop {
     for (Index j = 0; j < nu; ++j) {
       const double uc =
           c_.Adec(j, 0) * udof[0] + c_.Adec(j, 1) * udof[1] + c_.Adec(j, 2) * udof[2];
-      o.u[j] = (c_.delay ? uprev_[j] : uc) + (in.u_exc ? in.u_exc[j] : 0.0);
+      o.u[j * o.stride] = (c_.delay ? uprev_[j] : uc) + (in.u_exc ? in.u_exc[j] : 0.0);
       uprev_[j] = uc;
     }
     // f = G u_dof + h, then the exact ZOH step of every mode (Eigen's packets over the padded
     // modes).
-    f_ = gc0_ * ud[0] + gc1_ * ud[1] + gc2_ * ud[2] + h_;
-    qn_ = a11_ * q_ + a12_ * v_ + g1_ * f_;
-    v_ = a21_ * q_ + a22_ * v_ + g2_ * f_;
-    q_.swap(qn_);
+    f = gc0_ * ud[0] + gc1_ * ud[1] + gc2_ * ud[2] + h;
+    if constexpr (kRows == Eigen::Dynamic) {
+      qn_ = a11_ * q_ + a12_ * v_ + g1_ * f;
+      v_ = a21_ * q_ + a22_ * v_ + g2_ * f;
+      q_.swap(qn_);  // swaps the storage
+    } else {
+      const Arr q = q_, v = v_;  // in registers
+      q_ = a11_ * q + a12_ * v + g1_ * f;
+      v_ = a21_ * q + a22_ * v + g2_ * f;
+    }
     for (Index j = 0; j < 3; ++j) udof_prev_[j] = udof[j];
   }
 
  private:
   // out = [Cy; cz; W] q, one pass over the modes.
-  void mode_pass() {
+  EIGEN_ALWAYS_INLINE void mode_pass() {
     const Index nm = c_.nm, ldc = c_.ldc;
     for (Index b = 0; b < c_.ob; ++b) {
       double acc[kAcc][kW] = {};
@@ -165,7 +177,7 @@ class ClosedLoop {
 
   // DOF j's controller on its error: returns u_dof,j and advances its state, in kW-lane blocks
   // held in registers.
-  double control(Index j, double edof) {
+  EIGEN_ALWAYS_INLINE double control(Index j, double edof) {
     const FlatController& fc = c_.controllers[j];
     AVec& x = x_[j];
     AVec& xn = xn_[j];
@@ -196,7 +208,8 @@ class ClosedLoop {
   const Arr a11_, a12_, a21_, a22_, g1_, g2_;
   Arr bd_;
   const Arr gc0_, gc1_, gc2_;
-  Arr q_, v_, qn_, f_, h_;  // modal displacements and velocities, the next q, forces, h
+  Arr q_, v_;       // modal displacements and velocities
+  Arr qn_, f_, h_;  // Dynamic only: the next q, the forces, their state-independent part
   std::vector<double> out_;
   std::vector<AVec> x_, xn_;  // the controllers' states and their next values
   double udof_prev_[3] = {0.0, 0.0, 0.0};

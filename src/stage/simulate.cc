@@ -102,7 +102,7 @@ class ScenarioSignals {
         uexc_(static_cast<std::size_t>(nu), 0.0) {}
 
   // Sample k's inputs; the pointers in @p in stay valid until the next call.
-  void draw(Index k, stage_internal::SampleInput& in) {
+  EIGEN_ALWAYS_INLINE void draw(Index k, stage_internal::SampleInput& in) {
     const double t = static_cast<double>(k) * ts_;
     for (double& n : noise_) n = sc_.sensor_noise_m > 0.0 ? sc_.sensor_noise_m * normal_(gen_) : 0.0;
     in.z_noise = sc_.z_sensor_noise_m > 0.0 ? sc_.z_sensor_noise_m * normal_(gen_) : 0.0;
@@ -146,23 +146,21 @@ class ScenarioSignals {
 template <int kRows>
 void run_loop(const Stage& stage, const SimulationScenario& sc,
               const stage_internal::LoopCoefficients& coef, TimeRecord& rec) {
-  const Index N = sc.num_samples, nu = stage.nu(), ny = stage.ny();
+  const Index N = sc.num_samples;
   const bool moving = sc.moving_point.size() > 0;
   stage_internal::ClosedLoop<kRows> loop(coef, moving);
-  ScenarioSignals signals(sc, nu, ny, 1.0 / stage.config().fs_hz);
+  ScenarioSignals signals(sc, stage.nu(), stage.ny(), 1.0 / stage.config().fs_hz);
   stage_internal::SampleInput in;
-  std::vector<double> y(static_cast<std::size_t>(ny)), u(static_cast<std::size_t>(nu));
-  stage_internal::SampleOutput out{y.data(), u.data()};
-  double* yr = rec.y.data();
-  double* ur = rec.u.data();
+  stage_internal::SampleOutput out;
+  out.stride = N;  // the record's columns
   for (Index k = 0; k < N; ++k) {
     signals.draw(k, in);
     rec.d(k, 0) = in.d;
     if (moving) stage.mode_shapes_at({sc.moving_point(k, 0), sc.moving_point(k, 1)},
                                      loop.hood_shapes());
+    out.y = rec.y.data() + k;
+    out.u = rec.u.data() + k;
     loop.step(in, out);
-    for (Index j = 0; j < ny; ++j) yr[k + j * N] = y[j];
-    for (Index j = 0; j < nu; ++j) ur[k + j * N] = u[j];
     rec.z(k, 0) = out.z;
   }
 }

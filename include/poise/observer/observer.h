@@ -227,9 +227,9 @@ class ObserverRuntime {
   }
   /// ẑ(k) of the last step (nz), a view of the runtime's storage (the next step or reset
   /// overwrites it; copy it into a Vector to keep it).
-  Eigen::Map<const Vector> z_hat() const;
+  Eigen::Map<const Vector> z_hat() const { return {outputs_, nz_}; }
   /// d̂(k) of the last step (nd), a view like z_hat().
-  Eigen::Map<const Vector> d_hat() const;
+  Eigen::Map<const Vector> d_hat() const { return {outputs_ + nz_, nd_}; }
   /// x̂(k) in the design's coordinates, derived from the runtime's state on each call (V x̃ for
   /// the modal realization) into storage of the runtime: the reference shows the state of that
   /// call, and concurrent calls on one runtime are not safe.
@@ -257,6 +257,9 @@ class ObserverRuntime {
  private:
   struct Impl;  // the realization's storage and its step kernel (src/observer/runtime.cc)
   std::unique_ptr<Impl> impl_;
+  // Where ẑ(k) and d̂(k) lie in impl_'s storage (moves with it), for the inline read-outs.
+  const double* outputs_ = nullptr;
+  Index nz_ = 0, nd_ = 0;
 };
 
 }  // namespace poise
