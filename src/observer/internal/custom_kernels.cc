@@ -461,8 +461,12 @@ PackedStep modal_buffer(const StepSizes& s, const Matrix& buf, Index state_rows)
 bool pack_modal(const ModalCoefficients& c, PackedStep& out) {
   const StepSizes& s = c.sizes;
   const Index n = s.n, nin = s.inputs(), no = s.outputs();
+  if (n + no > kMaxModalRows) return false;
   const ModalChoice kernel = modal_kernel(s);
-  if (!kernel.fn || n + no > kMaxModalRows) return false;
+  // Sizes beyond this instruction set's modal kernels (more than four packets of rows, or no
+  // lane permutation): the reference kernel, so that the modal form is available up to
+  // kMaxModalRows in every build.
+  if (!kernel.fn) return reference_kernels().pack_modal(c, out);
   PackedStep p;
   if (kernel.split) {
     // The layout of split_modal, packet by packet.

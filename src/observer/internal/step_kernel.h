@@ -72,8 +72,9 @@ struct KernelSet {
 /// The portable kernels: the modal form for n + nz + nd ≤ kMaxModalRows, the dense form for any
 /// size.
 const KernelSet& reference_kernels();
-/// The set the runtime uses: the custom kernels, or the reference ones when the build has
-/// POISE_NO_CUSTOM_KERNELS.
+/// The set the runtime uses: the custom kernels (which hand sizes beyond their own to the
+/// reference kernels, so both sets take the same sizes), or the reference ones when the build
+/// has POISE_NO_CUSTOM_KERNELS.
 const KernelSet& build_kernels();
 
 /// The largest n + nz + nd of a modal realization in either set: four packets of eight doubles,
