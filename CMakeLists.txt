@@ -22,6 +22,14 @@ option(POISE_NATIVE "Optimize for the build machine (-march=native)" ON)
 option(POISE_NO_CUSTOM_KERNELS
        "Step the observer with the portable reference kernels only (src/observer/internal)" OFF)
 option(POISE_FUZZ "Build the libFuzzer targets of fuzz/ (clang; the preset 'fuzz')" OFF)
+option(POISE_UNITY_BUILD
+       "Compile each target's sources as a few combined translation units (docs/benchmarks.md)" ON)
+
+# A unity build parses the Eigen, CLI11 and toml++ headers once per batch of sources instead of
+# once per file, and emits their shared template code once: it cuts the build's CPU time by more
+# than half (docs/benchmarks.md, "Build time"). A file's internal names must therefore be unique
+# within its target. The observer's step kernels are compiled on their own (src/observer).
+set(CMAKE_UNITY_BUILD ${POISE_UNITY_BUILD})
 
 if(POISE_NATIVE)
   add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-march=native>)

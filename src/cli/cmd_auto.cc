@@ -11,7 +11,7 @@
 #include "poise/io/records.h"
 #include "poise/pipeline/auto.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_auto {
 namespace {
 
 struct Args {
@@ -147,4 +147,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"auto", 21, setup, "The whole chain on measured records alone, no simulator"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_auto

@@ -4,7 +4,7 @@
 #include "command.h"
 #include "poise/io/config.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_config {
 namespace {
 
 void setup(CLI::App& app, GlobalOptions&) {
@@ -28,4 +28,4 @@ void setup(CLI::App& app, GlobalOptions&) {
 const bool registered = register_command({"config", 5, setup, "Print or check the configuration (TOML)"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_config

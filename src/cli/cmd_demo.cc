@@ -4,7 +4,7 @@
 #include "poise/io/demo.h"
 #include "poise/io/config.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_demo {
 namespace {
 
 void setup(CLI::App& app, GlobalOptions& global) {
@@ -34,4 +34,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"demo", 80, setup, "The whole chain on the built-in stage"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_demo

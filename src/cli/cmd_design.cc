@@ -20,7 +20,7 @@
 #include "poise/stage/stage.h"
 #include "poise/validate/validate.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_design {
 namespace {
 
 struct Args {
@@ -201,4 +201,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"design", 24, setup, "Design the disturbance observer for a fitted model"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_design

@@ -11,7 +11,7 @@
 #include "poise/ident/multisine.h"
 #include "poise/io/atomic_file.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_excite {
 namespace {
 
 std::vector<std::pair<double, double>> read_table(const std::string& path) {
@@ -95,4 +95,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"excite", 20, setup, "Design a multisine excitation"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_excite

@@ -15,7 +15,7 @@
 #include "poise/io/stage_config.h"
 #include "poise/stage/stage.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_experiment {
 namespace {
 
 void setup(CLI::App& app, GlobalOptions& global) {
@@ -72,4 +72,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"experiment", 21, setup, "Run closed-loop multisine experiments on the virtual stage"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_experiment

@@ -13,7 +13,7 @@
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_export {
 namespace {
 
 struct Args {
@@ -132,4 +132,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"export", 90, setup, "Convert models, FRFs and observers; C headers; the inferential controller"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_export

@@ -15,7 +15,7 @@
 #include "poise/ident/frf_estimate.h"
 #include "poise/io/records.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_fit {
 namespace {
 
 // Records grouped by their `position`, one FRF per position.
@@ -176,4 +176,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"fit", 23, setup, "Fit P1 or P2 to an FRF, or a position-dependent model to records"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_fit

@@ -8,7 +8,7 @@
 #include "poise/ident/frf_estimate.h"
 #include "poise/io/records.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_frf {
 namespace {
 
 void setup(CLI::App& app, GlobalOptions& global) {
@@ -74,4 +74,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"frf", 22, setup, "Estimate the closed-loop FRF with 95 % bounds from records"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_frf

@@ -7,7 +7,7 @@
 #include "command.h"
 #include "poise/io/report.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_report {
 namespace {
 
 struct ReportOptions {
@@ -44,4 +44,4 @@ void setup(CLI::App& app, GlobalOptions& /*global*/) {
 const bool registered = register_command({"report", 90, setup, "Write the HTML report from a data file"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_report

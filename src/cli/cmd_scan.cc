@@ -4,7 +4,7 @@
 #include "poise/io/config.h"
 #include "poise/io/scan_output.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_scan {
 namespace {
 
 void setup(CLI::App& app, GlobalOptions& global) {
@@ -31,4 +31,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"scan", 85, setup, "A moving point of interest on the built-in stage"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_scan

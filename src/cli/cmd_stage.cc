@@ -14,7 +14,7 @@
 #include "poise/io/stage_config.h"
 #include "poise/stage/stage.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_stage {
 namespace {
 
 struct StageOptions {
@@ -79,4 +79,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"stage", 10, setup, "The virtual prototype stage: its modes and configuration"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_stage

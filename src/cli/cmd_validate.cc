@@ -13,7 +13,7 @@
 #include "poise/io/validation.h"
 #include "poise/validate/validate.h"
 
-namespace poise::cli {
+namespace poise::cli::cmd_validate {
 namespace {
 
 struct Args {
@@ -107,4 +107,4 @@ void setup(CLI::App& app, GlobalOptions& global) {
 const bool registered = register_command({"validate", 25, setup, "Run the observers on records: e_ẑ, d̂ and |d → e_ẑ|"});
 
 }  // namespace
-}  // namespace poise::cli
+}  // namespace poise::cli::cmd_validate

@@ -296,7 +296,9 @@ TEST(Analysis, ModalFormIsBlockDiagonalWithTheSameResponse) {
   // Off the 2×2 diagonal blocks everything is zero.
   for (Index j = 0; j < 7; ++j)
     for (Index i = 0; i < 7; ++i)
-      if (std::abs(i - j) > 1) EXPECT_EQ(m.A()(i, j), 0.0);
+      if (std::abs(i - j) > 1) {
+        EXPECT_EQ(m.A()(i, j), 0.0);
+      }
   const Vector f = logspace_hz(0.1, 10.0, 9);
   EXPECT_LT(max_rel_diff(frequency_response(m, f), frequency_response(g, f)), 1e-9);
   const CVector p1 = poles(g), p2 = poles(m);

@@ -9,7 +9,7 @@
 namespace poise {
 namespace {
 
-std::string error_of(const std::string& toml) {
+std::string config_error_of(const std::string& toml) {
   return test::invalid_argument_message([&] { config_from_toml(toml, "poise.toml"); });
 }
 
@@ -44,13 +44,13 @@ TEST(Config, EveryKeyIsCommented) {
 }
 
 TEST(Config, UnknownAndBadKeysAreNamed) {
-  EXPECT_NE(error_of("[observer]\nrr = 1\n").find("unknown key observer.rr"), std::string::npos);
-  EXPECT_NE(error_of("[identifcation]\nperiods = 3\n").find("unknown section [identifcation]"), std::string::npos);
-  EXPECT_NE(error_of("[identification]\nperiods = \"ten\"\n").find("identification.periods"), std::string::npos);
-  EXPECT_NE(error_of("[identification]\nperiods = 1\n").find("identification.periods"), std::string::npos);
-  EXPECT_NE(error_of("[plate]\nthickness_m = -0.01\n").find("thickness"), std::string::npos);
-  EXPECT_NE(error_of("[time_domain]\nrun_s = 0.1\n").find("time_domain"), std::string::npos);
-  EXPECT_NE(error_of("[observer\n").find("poise.toml:1"), std::string::npos);
+  EXPECT_NE(config_error_of("[observer]\nrr = 1\n").find("unknown key observer.rr"), std::string::npos);
+  EXPECT_NE(config_error_of("[identifcation]\nperiods = 3\n").find("unknown section [identifcation]"), std::string::npos);
+  EXPECT_NE(config_error_of("[identification]\nperiods = \"ten\"\n").find("identification.periods"), std::string::npos);
+  EXPECT_NE(config_error_of("[identification]\nperiods = 1\n").find("identification.periods"), std::string::npos);
+  EXPECT_NE(config_error_of("[plate]\nthickness_m = -0.01\n").find("thickness"), std::string::npos);
+  EXPECT_NE(config_error_of("[time_domain]\nrun_s = 0.1\n").find("time_domain"), std::string::npos);
+  EXPECT_NE(config_error_of("[observer\n").find("poise.toml:1"), std::string::npos);
 }
 
 TEST(Config, TheScanSectionIsReadAndCheckedByKey) {
@@ -77,7 +77,7 @@ TEST(Config, TheScanSectionIsReadAndCheckedByKey) {
   EXPECT_NE(scan_error("[scan]\nschedule_spacing_m = -1\n").find("scan.schedule_spacing_m"), std::string::npos);
   EXPECT_NE(scan_error("[scan]\nspeed_m_s = \"fast\"\n").find("scan.speed_m_s"), std::string::npos);
   // A demo configuration refuses a bad [scan] too: one file serves both commands.
-  EXPECT_NE(error_of("[scan]\nlines = -2\n").find("scan.lines"), std::string::npos);
+  EXPECT_NE(config_error_of("[scan]\nlines = -2\n").find("scan.lines"), std::string::npos);
 }
 
 TEST(Config, AStageOnlyFileIsAConfiguration) {

@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmpdir() { return test::scratch_dir("observer_file"); }
+fs::path observer_file_dir() { return test::scratch_dir("observer_file"); }
 
 ObserverChannels named_channels() {
   return {{{"fx", "u"}, {"fy", "u"}}, {{"s1", "y"}, {"s2", "y"}}, {{"poi", "z"}}, {{"hood", "d"}}};
@@ -36,7 +36,7 @@ void expect_same_run(const ObserverDesign& a, const ObserverDesign& b) {
 TEST(ObserverFile, JsonAndMatRoundTripRunIdentically) {
   const ObserverDesign d = test_observer_design();
   for (const char* name : {"obs.json", "obs.mat"}) {
-    const fs::path p = tmpdir() / name;
+    const fs::path p = observer_file_dir() / name;
     save_observer(p, d, named_channels());
     const LoadedObserver o = load_observer(p);
     SCOPED_TRACE(name);
@@ -58,13 +58,13 @@ TEST(ObserverFile, JsonAndMatRoundTripRunIdentically) {
 
 TEST(ObserverFile, RefusesWrongSizesAndFormatsByName) {
   const ObserverDesign d = test_observer_design();
-  const fs::path good = tmpdir() / "good.json";
+  const fs::path good = observer_file_dir() / "good.json";
   save_observer(good, d, named_channels());
   std::string text = read_file(good);
   // Drop the first row of M: the loader names the variable and the expected shape.
   nlohmann::json j = nlohmann::json::parse(text);
   j["M"].erase(0);
-  const fs::path bad = tmpdir() / "bad_M.json";
+  const fs::path bad = observer_file_dir() / "bad_M.json";
   write_file_atomic(bad, j.dump());
   try {
     load_observer(bad);
@@ -82,22 +82,22 @@ TEST(ObserverFile, RefusesWrongSizesAndFormatsByName) {
   j["Ts"] = 0.0;
   write_file_atomic(bad, j.dump());
   EXPECT_THROW(load_observer(bad), InvalidArgument);
-  EXPECT_THROW(load_observer(tmpdir() / "missing.json"), InvalidArgument);
-  EXPECT_THROW(save_observer(tmpdir() / "obs.txt", d, named_channels()), InvalidArgument);
+  EXPECT_THROW(load_observer(observer_file_dir() / "missing.json"), InvalidArgument);
+  EXPECT_THROW(save_observer(observer_file_dir() / "obs.txt", d, named_channels()), InvalidArgument);
   // A continuous-only design cannot be saved as a runnable observer.
   ObserverDesign c = d;
   c.ts = 0;
-  EXPECT_THROW(save_observer(tmpdir() / "c.json", c, named_channels()), InvalidArgument);
+  EXPECT_THROW(save_observer(observer_file_dir() / "c.json", c, named_channels()), InvalidArgument);
   // Channel names that do not fit the design.
   ObserverChannels wrong = named_channels();
   wrong.y.pop_back();
-  EXPECT_THROW(save_observer(tmpdir() / "w.json", d, wrong), InvalidArgument);
+  EXPECT_THROW(save_observer(observer_file_dir() / "w.json", d, wrong), InvalidArgument);
 }
 
 TEST(ObserverFile, MatHoldsTheEstimatorForMatlab) {
   // A, B, C, D of the saved estimator equal discrete_observer_system (what ss(A,B,C,D,Ts) is).
   const ObserverDesign d = test_observer_design();
-  const fs::path p = tmpdir() / "ss.json";
+  const fs::path p = observer_file_dir() / "ss.json";
   save_observer_json(p, d, named_channels());
   const nlohmann::json j = nlohmann::json::parse(read_file(p));
   const StateSpace sys = discrete_observer_system(d);

@@ -19,7 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmpdir() { return test::scratch_dir("records"); }
+fs::path records_dir() { return test::scratch_dir("records"); }
 
 TimeRecord sample_record(Index periods = 3, Index N = 8) {
   std::mt19937_64 g(5);
@@ -66,7 +66,7 @@ void expect_same(const TimeRecord& a, const TimeRecord& b) {
 TEST(Records, MatV5AndV73RoundTrip) {
   const TimeRecord r = sample_record();
   for (MatVersion v : {MatVersion::kV5, MatVersion::kV73}) {
-    const fs::path p = tmpdir() / (v == MatVersion::kV5 ? "rec5.mat" : "rec73.mat");
+    const fs::path p = records_dir() / (v == MatVersion::kV5 ? "rec5.mat" : "rec73.mat");
     write_time_record_mat(p, r, v);
     expect_same(read_time_record(p), r);
   }
@@ -74,7 +74,7 @@ TEST(Records, MatV5AndV73RoundTrip) {
 
 TEST(Records, CsvRoundTrip) {
   const TimeRecord r = sample_record();
-  const fs::path p = tmpdir() / "rec.csv";
+  const fs::path p = records_dir() / "rec.csv";
   write_time_record(p, r);
   expect_same(read_time_record(p), r);
 }
@@ -114,7 +114,7 @@ void expect_refused(const fs::path& p, const std::string& what) {
 TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
   const Matrix fs = Matrix::Constant(1, 1, 1000), per = Matrix::Constant(1, 1, 8);
   const Matrix r = Matrix::Ones(24, 1), u = Matrix::Ones(24, 2), y = Matrix::Ones(24, 3);
-  const fs::path d = tmpdir();
+  const fs::path d = records_dir();
   write_raw(d / "ok.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}}, "u2");
   EXPECT_EQ(*read_time_record(d / "ok.mat").excited, 1);
   write_raw(d / "missing_y.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}});
@@ -149,7 +149,7 @@ TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
 }
 
 TEST(Records, BadCsvFilesAreRefused) {
-  const fs::path d = tmpdir();
+  const fs::path d = records_dir();
   auto write = [&](const std::string& name, const std::string& text) {
     std::ofstream(d / name) << text;
     return d / name;
@@ -196,7 +196,7 @@ FrfEstimate sample_frf() {
 TEST(Records, FrfJsonAndMatRoundTrip) {
   const FrfEstimate e = sample_frf();
   for (const char* name : {"frf.json", "frf.mat"}) {
-    const fs::path p = tmpdir() / name;
+    const fs::path p = records_dir() / name;
     save_frf(p, e);
     const FrfEstimate b = load_frf(p);
     EXPECT_EQ(b.frf.freq_hz(), e.frf.freq_hz()) << name;
@@ -211,7 +211,7 @@ TEST(Records, FrfJsonAndMatRoundTrip) {
     EXPECT_DOUBLE_EQ(b.fs_hz, 1000);
     EXPECT_EQ(b.noise_level, e.noise_level);
   }
-  EXPECT_THROW(load_frf(tmpdir() / "frf.txt"), InvalidArgument);
+  EXPECT_THROW(load_frf(records_dir() / "frf.txt"), InvalidArgument);
 }
 
 TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
@@ -221,7 +221,7 @@ TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
   e.noise_band_hz = Vector(2);
   e.noise_band_hz << 250.0, 499.0;
   for (const char* name : {"frf_noise.json", "frf_noise.mat"}) {
-    const fs::path p = tmpdir() / name;
+    const fs::path p = records_dir() / name;
     save_frf(p, e);
     const FrfEstimate b = load_frf(p);
     EXPECT_EQ(b.output_noise_std, e.output_noise_std) << name;
@@ -230,7 +230,7 @@ TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
   // Files without the keys (written before they existed, or by the LPM) load with them empty.
   FrfEstimate old = sample_frf();
   for (const char* name : {"frf_old.json", "frf_old.mat"}) {
-    const fs::path p = tmpdir() / name;
+    const fs::path p = records_dir() / name;
     save_frf(p, old);
     const FrfEstimate b = load_frf(p);
     EXPECT_EQ(b.output_noise_std.size(), 0) << name;
@@ -240,7 +240,7 @@ TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
   FrfEstimate bad = e;
   bad.output_noise_std = Vector::Constant(3, 1e-9);
   for (const char* name : {"frf_bad.json", "frf_bad.mat"}) {
-    const fs::path p = tmpdir() / name;
+    const fs::path p = records_dir() / name;
     save_frf(p, bad);
     try {
       load_frf(p);
@@ -260,15 +260,15 @@ TEST(Records, ModelJsonRoundTripAndMat) {
   FitReport rep;
   rep.modes.push_back({0.3, 0.01, Vector::Ones(3), Vector::Ones(2)});
   rep.rms_relative_error = Matrix::Zero(2, 3);
-  const fs::path p = tmpdir() / "model.json";
+  const fs::path p = records_dir() / "model.json";
   save_model(p, m, &rep);
   const StandardPlant b = load_model_json(p);
   EXPECT_EQ(b.system().A(), A);
   EXPECT_EQ(b.system().B(), B);
   EXPECT_EQ(b.nd(), 1);
   EXPECT_EQ(b.nz(), 1);
-  save_model(tmpdir() / "model.mat", m, &rep);
-  const StandardPlant c = load_model(tmpdir() / "model.mat");
+  save_model(records_dir() / "model.mat", m, &rep);
+  const StandardPlant c = load_model(records_dir() / "model.mat");
   EXPECT_EQ(c.system().A(), A);
   EXPECT_EQ(c.system().B(), B);
   EXPECT_EQ(c.system().C(), C);
@@ -280,7 +280,7 @@ TEST(Records, ModelJsonRoundTripAndMat) {
 
 TEST(Records, ModelMatWithoutGroupsIsRefusedByName) {
   // A MAT-file with A, B, C, D only: the groups (which inputs are u and d) cannot be guessed.
-  const fs::path p = tmpdir() / "model_nogroups.mat";
+  const fs::path p = records_dir() / "model_nogroups.mat";
   mat_t* mat = Mat_CreateVer(p.string().c_str(), nullptr, MAT_FT_MAT5);
   ASSERT_NE(mat, nullptr);
   for (const char* name : {"A", "B", "C", "D"}) {
@@ -303,7 +303,7 @@ TEST(Records, ModelMatWithoutGroupsIsRefusedByName) {
 // near its end. It is refused before matio allocates (it once took 32 s and 2.2 GB), naming
 // the file.
 TEST(Records, MatRecordWithBytesInsertedNearItsEndIsRefusedAtOnce) {
-  const fs::path good = tmpdir() / "inserted_good.mat", bad = tmpdir() / "inserted_bad.mat";
+  const fs::path good = records_dir() / "inserted_good.mat", bad = records_dir() / "inserted_bad.mat";
   write_time_record_mat(good, sample_record(100, 3));
   std::ifstream in(good, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -325,7 +325,7 @@ TEST(Records, MatRecordWithBytesInsertedNearItsEndIsRefusedAtOnce) {
 // record: each is read or refused with InvalidArgument; nothing else escapes (under make
 // sanitize: no memory error either).
 TEST(Records, RandomMutationsAreReadOrRefusedByName) {
-  const fs::path mat = tmpdir() / "mutant_src.mat", csv = tmpdir() / "mutant_src.csv";
+  const fs::path mat = records_dir() / "mutant_src.mat", csv = records_dir() / "mutant_src.csv";
   write_time_record_mat(mat, sample_record(6, 8));
   write_time_record_csv(csv, sample_record(6, 8));
   std::mt19937_64 g(11);
@@ -333,7 +333,7 @@ TEST(Records, RandomMutationsAreReadOrRefusedByName) {
   for (const fs::path& src : {mat, csv}) {
     std::ifstream in(src, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const fs::path out = tmpdir() / ("mutant" + src.extension().string());
+    const fs::path out = records_dir() / ("mutant" + src.extension().string());
     for (int k = 0; k < 200; ++k) {
       std::string b = bytes;
       const int edits = 1 + static_cast<int>(g() % 4);

@@ -15,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path tmpdir() { return test::scratch_dir("report"); }
+fs::path report_dir() { return test::scratch_dir("report"); }
 
 // A 2-output, 1-input FRF on 3 lines with a P1 model on 4 frequencies.
 json small_data() {
@@ -56,7 +56,7 @@ TEST(Report, PageIsSelfContainedAndEmbedsTheData) {
 }
 
 TEST(Report, WriteIsAtomicAndReadRoundTrips) {
-  const fs::path dir = tmpdir();
+  const fs::path dir = report_dir();
   const fs::path data_path = dir / "data.json";
   write_file_atomic(data_path, small_data().dump());
   const json back = read_report_data(data_path);
@@ -105,7 +105,7 @@ TEST(Report, BadDataNamesTheKey) {
 }
 
 TEST(Report, ReadNamesTheFile) {
-  const fs::path dir = tmpdir();
+  const fs::path dir = report_dir();
   const fs::path p = dir / "broken.json";
   {
     std::ofstream f(p);

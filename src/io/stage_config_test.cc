@@ -9,7 +9,7 @@
 namespace poise {
 namespace {
 
-std::string error_of(const std::string& text) {
+std::string stage_config_error_of(const std::string& text) {
   return test::invalid_argument_message([&] { stage_config_from_toml(text, "stage.toml"); },
                                         "no error");
 }
@@ -43,22 +43,22 @@ TEST(StageConfigToml, MissingKeysTakeDefaults) {
 }
 
 TEST(StageConfigToml, RefusesBadInputByName) {
-  EXPECT_EQ(error_of("[plate]\nthicknes = 0.06\n"), "stage.toml: unknown key plate.thicknes");
-  EXPECT_EQ(error_of("[plates]\nthickness_m = 0.06\n"), "stage.toml: unknown section [plates]");
-  EXPECT_EQ(error_of("[plate]\nthickness_m = -0.01\n"),
+  EXPECT_EQ(stage_config_error_of("[plate]\nthicknes = 0.06\n"), "stage.toml: unknown key plate.thicknes");
+  EXPECT_EQ(stage_config_error_of("[plates]\nthickness_m = 0.06\n"), "stage.toml: unknown section [plates]");
+  EXPECT_EQ(stage_config_error_of("[plate]\nthickness_m = -0.01\n"),
             "stage.toml: plate.thickness_m: expected > 0, got -0.01");
-  EXPECT_EQ(error_of("[plate]\nthickness_m = \"thick\"\n"),
+  EXPECT_EQ(stage_config_error_of("[plate]\nthickness_m = \"thick\"\n"),
             "stage.toml: plate.thickness_m: expected a number, got string");
-  EXPECT_EQ(error_of("[mesh]\nelements_x = 2.5\n"),
+  EXPECT_EQ(stage_config_error_of("[mesh]\nelements_x = 2.5\n"),
             "stage.toml: mesh.elements_x: expected an integer, got float");
-  EXPECT_EQ(error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28], [0.4, 0.0]]\n"),
+  EXPECT_EQ(stage_config_error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28], [0.4, 0.0]]\n"),
             "stage.toml: geometry.sensors[2]: (0.4, 0) is off the 0.6×0.6 m plate");
-  EXPECT_EQ(error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28]]\n"),
+  EXPECT_EQ(stage_config_error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28]]\n"),
             "stage.toml: geometry.sensors: expected at least 3, got 2");
-  EXPECT_EQ(error_of("[geometry]\npoi = [0.1]\n"),
+  EXPECT_EQ(stage_config_error_of("[geometry]\npoi = [0.1]\n"),
             "stage.toml: geometry.poi: expected [x_m, y_m], got array");
-  EXPECT_NE(error_of("[plate\n").find("stage.toml:1:"), std::string::npos);
-  EXPECT_EQ(error_of("thickness_m = 0.06\n"), "stage.toml: unknown key thickness_m");
+  EXPECT_NE(stage_config_error_of("[plate\n").find("stage.toml:1:"), std::string::npos);
+  EXPECT_EQ(stage_config_error_of("thickness_m = 0.06\n"), "stage.toml: unknown key thickness_m");
 }
 
 }  // namespace

@@ -148,7 +148,9 @@ TEST(Diagnostics, OffGivesTheSameSolutionAndStatus) {
         EXPECT_EQ(r.method, on.method) << what;
         EXPECT_EQ(on.closed_loop_poles.size(), n) << what;
         EXPECT_EQ(r.closed_loop_poles.size(), q_full ? 0 : n) << what;
-        if (r.method != RiccatiMethod::kSchurQz) EXPECT_EQ(r.rcond, 0.0) << what;
+        if (r.method != RiccatiMethod::kSchurQz) {
+          EXPECT_EQ(r.rcond, 0.0) << what;
+        }
         const Matrix X =
             discrete ? solve_discrete_are(A, B, Q, R) : solve_continuous_are(A, B, Q, R);
         EXPECT_EQ(X, on.X) << what;

@@ -7,6 +7,10 @@ if(POISE_NO_CUSTOM_KERNELS)
 else()
   target_sources(poise_observer PRIVATE internal/custom_kernels.cc)
 endif()
+# The kernels stay translation units of their own in a unity build: their code and inlining do
+# not depend on what else a batch holds.
+set_source_files_properties(internal/reference_kernels.cc internal/custom_kernels.cc
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 if(TARGET poise_observer_tests)
   target_include_directories(poise_observer_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()

@@ -480,7 +480,9 @@ TEST(Runtime, SetStateIsTheDesignsCoordinates) {
     // Exact for the dense form; the modal form goes through V⁻¹ and V, whose states differ in
     // scale by orders of magnitude (the disturbance state in N, the modes in m): rounding
     // amplified by that spread.
-    if (real == ObserverRealization::kDense) EXPECT_EQ(rt.state(), x);
+    if (real == ObserverRealization::kDense) {
+      EXPECT_EQ(rt.state(), x);
+    }
     EXPECT_TRUE(rt.state().isApprox(x, 1e-7))
         << int(rt.realization()) << ": " << rt.state().transpose() << " vs " << x.transpose();
     EXPECT_THROW(rt.set_state(std::span<const double>(x.data(), 2)), InvalidArgument);

@@ -21,9 +21,10 @@ using observer_internal::ModalCoefficients;
 using observer_internal::PackedStep;
 using observer_internal::StepSizes;
 
-namespace {
+namespace observer_internal {
 
-// The runtime's storage (ObserverRuntime::Impl).
+// The runtime's storage (ObserverRuntime::Impl, which derives from it: so not in an anonymous
+// namespace).
 struct RuntimeState {
   StepSizes sizes;
   ObserverRealization realization = ObserverRealization::kDense;
@@ -37,6 +38,12 @@ struct RuntimeState {
   const double* state_ptr() const { return packed.work.data() + packed.state_offset; }
   const double* output_ptr() const { return packed.work.data() + packed.output_offset; }
 };
+
+}  // namespace observer_internal
+
+using observer_internal::RuntimeState;
+
+namespace {
 
 // Φ = V Λ V⁻¹ in the real modal form: Λ's complex pairs first, each at an even position, then
 // the real poles.

@@ -108,7 +108,9 @@ TEST(AutoStage, P2FarBelowTheRigidBodyEstimateOnTheActuatorRecords) {
               0.005 * run.stage.modes_hz()(2));
   for (const auto& [name, gain] : p2_gain_over_rb(res)) {
     std::printf("%s: ẑ_RB / P2 RMS e_ẑ = %.3g\n", name.c_str(), gain);
-    if (name[0] == 'u') EXPECT_GT(gain, 50.0) << name << ": ẑ_RB / P2 RMS e_ẑ";
+    if (name[0] == 'u') {
+      EXPECT_GT(gain, 50.0) << name << ": ẑ_RB / P2 RMS e_ẑ";
+    }
   }
 }
 

@@ -12,7 +12,7 @@
 namespace poise {
 namespace {
 
-const Stage& default_stage() {
+const Stage& scan_stage() {
   static const Stage stage(default_stage_config());
   return stage;
 }
@@ -76,7 +76,7 @@ TEST(ScanPath, RefusesBadSpecsByKey) {
 }
 
 TEST(Stage, ModeShapesIntoASpanMatchTheAllocatingOne) {
-  const Stage& s = default_stage();
+  const Stage& s = scan_stage();
   const Index nm = s.omega_rad_s().size();
   std::vector<double> buf(static_cast<size_t>(nm));
   for (const PlatePoint p : {PlatePoint{0.12, 0.09}, PlatePoint{-0.3, 0.3}, PlatePoint{0.013, -0.271}}) {
@@ -90,7 +90,7 @@ TEST(Stage, ModeShapesIntoASpanMatchTheAllocatingOne) {
 }
 
 TEST(Simulate, AMovingPointThatStandsStillIsTheFixedPoint) {
-  const Stage& s = default_stage();
+  const Stage& s = scan_stage();
   SimulationScenario sc;
   sc.num_samples = 3000;
   sc.disturbance.constant_n = 1.0;
@@ -108,7 +108,7 @@ TEST(Simulate, AMovingPointThatStandsStillIsTheFixedPoint) {
 TEST(Simulate, TheMovingPointTakesTheForceAndZWhereItIs) {
   // A "moving" point held at a corner of the wafer area gives the fixed simulation with the
   // hood and the POI at that corner, and a z of its own (not the default POI's).
-  const Stage& s = default_stage();
+  const Stage& s = scan_stage();
   SimulationScenario sc;
   sc.num_samples = 6000;
   sc.sensor_noise_m = 0.0;
