@@ -3,7 +3,8 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz package clean
+.PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz format \
+	format-check package clean
 
 all: build
 
@@ -57,6 +58,16 @@ fuzz:
 	@if [ ! -f build-fuzz/build.ninja ]; then cmake --preset fuzz; fi
 	cmake --build build-fuzz -j $(JOBS)
 	scripts/run-fuzz build-fuzz $(FUZZ_SECONDS)
+
+# Every C++ file in git formatted as .clang-format says: format-check names the files that are
+# not (CI runs it), format rewrites them.
+format-check:
+	@POISE_DEPS=format scripts/install-deps
+	scripts/check-format
+
+format:
+	@POISE_DEPS=format scripts/install-deps
+	scripts/check-format --fix
 
 # A Debian package (CPack) of the headers, libraries, CMake and pkg-config files, the poise
 # binary and the Python package: $(BUILD)/poise_<version>_<arch>.deb.

@@ -35,7 +35,8 @@ void BM_FrequencyResponseHessenberg(benchmark::State& state) {
     auto frf = poise::frequency_response(sys, f);
     benchmark::DoNotOptimize(frf);
   }
-  state.counters["freqs/s"] = benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["freqs/s"] =
+      benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_FrequencyResponseHessenberg)->Unit(benchmark::kMillisecond);
 
@@ -57,7 +58,8 @@ void BM_FrequencyResponseDenseLU(benchmark::State& state) {
     poise::FrfData frf(f, std::move(resp), sys.inputs(), sys.outputs());
     benchmark::DoNotOptimize(frf);
   }
-  state.counters["freqs/s"] = benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["freqs/s"] =
+      benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_FrequencyResponseDenseLU)->Unit(benchmark::kMillisecond);
 
@@ -87,7 +89,8 @@ void BM_FrequencyResponseDenseZgesv(benchmark::State& state) {
     poise::FrfData frf(f, std::move(resp), sys.inputs(), sys.outputs());
     benchmark::DoNotOptimize(frf);
   }
-  state.counters["freqs/s"] = benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["freqs/s"] =
+      benchmark::Counter(1000.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_FrequencyResponseDenseZgesv)->Unit(benchmark::kMillisecond);
 

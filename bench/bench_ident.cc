@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "poise/core/discretize.h"
-#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"
 #include "poise/ident/multisine.h"
+#include "poise/lab/experiment.h"
 #include "poise/stage/stage.h"
 
 namespace {
@@ -70,7 +70,8 @@ const poise::FrfEstimate& stage_frf() {
   static const poise::FrfEstimate est = [] {
     const poise::Stage stage(poise::default_stage_config());
     poise::MultisineSpec spec;
-    const auto records = poise::run_identification_experiments(stage, poise::design_multisine(spec), {});
+    const auto records =
+        poise::run_identification_experiments(stage, poise::design_multisine(spec), {});
     return poise::estimate_frf(records);
   }();
   return est;
@@ -114,7 +115,8 @@ void BM_IdentFitModes_DefaultStage(benchmark::State& state) {
   int passes = 0;
   Index rank = 0;
   for (auto _ : state) {
-    auto res = opt.num_modes == 0 ? poise::fit_rigid_compliance(est, opt) : poise::fit_modal(est, opt);
+    auto res =
+        opt.num_modes == 0 ? poise::fit_rigid_compliance(est, opt) : poise::fit_modal(est, opt);
     passes = res.report.reweight_passes;
     rank = res.report.rigid_rank;
     benchmark::DoNotOptimize(res);
@@ -156,10 +158,11 @@ std::vector<poise::Channel> channels(const char* a, Index na, const char* b, Ind
 }
 
 // A synthetic 5×4 FRF (outputs y1..y4, z; inputs u1..u3, d) on the 200 lines 1.5, 3, …, 300 Hz
-// of the ZOH discretization at 3 kHz of a modal model: two rigid-body modes (rank-2 M_inv), a compliance D and three
-// flexible modes at 87, 163 and 241 Hz (ζ = 0.01, 0.015, 0.02), plus circular complex noise of
-// σ_k = 3e-4 · ‖P(f_k)‖_F / √(p·m) per element (seeded), with σ_k² as its covariance. The same
-// case is a unit test (src/ident/fit_test.cc, FitModal.FindsThreeModesOfASynthetic5x4Frf).
+// of the ZOH discretization at 3 kHz of a modal model: two rigid-body modes (rank-2 M_inv), a
+// compliance D and three flexible modes at 87, 163 and 241 Hz (ζ = 0.01, 0.015, 0.02), plus
+// circular complex noise of σ_k = 3e-4 · ‖P(f_k)‖_F / √(p·m) per element (seeded), with σ_k² as its
+// covariance. The same case is a unit test (src/ident/fit_test.cc,
+// FitModal.FindsThreeModesOfASynthetic5x4Frf).
 poise::FrfEstimate synthetic_modal_frf() {
   const Index p = 5, m = 4, K = 200;
   const double fs_hz = 3000.0;
@@ -167,8 +170,8 @@ poise::FrfEstimate synthetic_modal_frf() {
   Matrix Cr(p, 2), Br(m, 2);
   Cr << 1, -0.8, 1, 0.9, 1, 0.1, 1, -0.3, 1, 0.5;
   Br << 1, -1, 1, 1, 1, 0.3, 0.6, -0.8;
-  const Matrix M = Cr * (poise::Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() *
-                   Br.transpose();
+  const Matrix M =
+      Cr * (poise::Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() * Br.transpose();
   Matrix D(p, m);
   for (Index i = 0; i < D.size(); ++i) D.data()[i] = -2e-9 * (1.0 + rng.uniform());
   const double f_mode[3] = {87.0, 163.0, 241.0}, zeta[3] = {0.01, 0.015, 0.02};
@@ -182,8 +185,8 @@ poise::FrfEstimate synthetic_modal_frf() {
     for (Index j = 0; j < m; ++j) modes[i].b(j) = 2.0 * rng.uniform() - 1.0;
   }
   const poise::Vector f = poise::Vector::LinSpaced(K, 1.5, 300.0);
-  const poise::StandardPlant plant =
-      poise::realize_modal_model(M, 2, D, modes, channels("u", 3, "d", 1), channels("y", 4, "z", 1));
+  const poise::StandardPlant plant = poise::realize_modal_model(
+      M, 2, D, modes, channels("u", 3, "d", 1), channels("y", 4, "z", 1));
   // The FRF between the sampled applied input and the sampled output: the ZOH discretization.
   const poise::FrfData exact =
       poise::frequency_response(poise::c2d(plant.system(), 1.0 / fs_hz), f);

@@ -1,17 +1,16 @@
 // The observer step of the P2 observer of the default stage against the floating-point work
 // it must do at the machine's measured FMA rate (target: within 2×), and `poise demo` end to end.
 #include <benchmark/benchmark.h>
-
 #include <immintrin.h>
 
 #include <cstdlib>
 #include <span>
 
-#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"
 #include "poise/io/demo.h"
+#include "poise/lab/experiment.h"
 #include "poise/observer/observer.h"
 #include "poise/observer/scheduled.h"
 #include "poise/pipeline/scan.h"
@@ -28,7 +27,8 @@ const poise::ObserverDesign& p2_observer() {
     poise::ExperimentOptions eo;
     eo.transient_periods = 1;
     eo.periods = 4;
-    const auto frf = poise::estimate_frf(poise::run_identification_experiments(stage, excitation, eo));
+    const auto frf =
+        poise::estimate_frf(poise::run_identification_experiments(stage, excitation, eo));
     poise::FitOptions fo;
     fo.num_modes = 1;
     const auto p2 = poise::fit_modal(frf, fo);
@@ -73,7 +73,8 @@ void step_benchmark(benchmark::State& state, poise::ObserverRealization realizat
   state.counters["fma_per_step"] = static_cast<double>(rt.flops_per_step());
   state.counters["fma_realization"] = static_cast<double>(rt.realization_flops_per_step());
   state.counters["modal_cond"] = rt.modal_condition_number();
-  state.counters["steps/s"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["steps/s"] =
+      benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 // The default (modal) realization.
 void BM_ObserverStepP2(benchmark::State& state) {
@@ -194,7 +195,8 @@ void BM_ObserverStepScanScheduled(benchmark::State& state) {
   const poise::ScanResult& scan = quick_scan();
   poise::ScheduledObserverRuntime rt(*scan.schedule);
   const Eigen::MatrixXd& pos = scan.positions;
-  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.01), y = Eigen::VectorXd::Constant(4, 1e-9);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.01),
+                        y = Eigen::VectorXd::Constant(4, 1e-9);
   const std::span<const double> us(u.data(), 4), ys(y.data(), 4);
   rt.reset(pos(0, 0), pos(0, 1));
   Eigen::Index k = 0;

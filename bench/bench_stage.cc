@@ -30,8 +30,8 @@ void BM_StageSimulateClosedLoop(benchmark::State& state) {
     auto rec = poise::simulate_closed_loop(stage, sc);
     benchmark::DoNotOptimize(rec.z.data());
   }
-  state.counters["samples/s"] = benchmark::Counter(
-      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(sc.num_samples),
+                                                   benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_StageSimulateClosedLoop)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
@@ -45,8 +45,8 @@ void BM_StageSimulateNoiseFree(benchmark::State& state) {
     auto rec = poise::simulate_closed_loop(stage, sc);
     benchmark::DoNotOptimize(rec.z.data());
   }
-  state.counters["samples/s"] = benchmark::Counter(
-      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(sc.num_samples),
+                                                   benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_StageSimulateNoiseFree)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 
@@ -54,7 +54,8 @@ BENCHMARK(BM_StageSimulateNoiseFree)->Arg(10000)->Arg(100000)->Unit(benchmark::k
 // mode shapes evaluated at the moving point every sample (target: ≥ 1 M samples/s).
 void BM_StageSimulateMovingScan(benchmark::State& state) {
   static const poise::Stage stage(poise::default_stage_config());
-  static const Eigen::MatrixXd path = poise::ScanPath(poise::ScanSpec{}).sample(stage.config().fs_hz);
+  static const Eigen::MatrixXd path =
+      poise::ScanPath(poise::ScanSpec{}).sample(stage.config().fs_hz);
   poise::SimulationScenario sc;
   sc.num_samples = std::min<Eigen::Index>(state.range(0), path.rows());
   sc.sensor_noise_m = 1e-9;
@@ -64,8 +65,8 @@ void BM_StageSimulateMovingScan(benchmark::State& state) {
     auto rec = poise::simulate_closed_loop(stage, sc);
     benchmark::DoNotOptimize(rec.z.data());
   }
-  state.counters["samples/s"] = benchmark::Counter(
-      static_cast<double>(sc.num_samples), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(sc.num_samples),
+                                                   benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_StageSimulateMovingScan)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
 

@@ -61,8 +61,7 @@ StandardPlant model() {
   C(1, 2) = 1.0;
   C(2, 0) = C(2, 2) = 0.5;
   const Matrix D = Matrix::Zero(3, 3);
-  return StandardPlant(StateSpace(A, B, C, D, 0.0,
-                                  {{"u1", "u"}, {"u2", "u"}, {"d1", "d"}},
+  return StandardPlant(StateSpace(A, B, C, D, 0.0, {{"u1", "u"}, {"u2", "u"}, {"d1", "d"}},
                                   {{"y1", "y"}, {"y2", "y"}, {"z1", "z"}}));
 }
 

@@ -2,7 +2,6 @@
 // stage's loop, its stability on the true plant, the scenario runs and the demo's study, with
 // the study's summary as the same dictionary as summary.json's inferential_control.
 #include "bindings.h"
-
 #include "poise/control/inferential.h"
 #include "poise/io/controller_file.h"
 #include "poise/io/inferential_output.h"
@@ -11,8 +10,9 @@
 namespace poise::python {
 
 void bind_control(py::module_& m) {
-  py::class_<DofFeedback>(m, "DofFeedback",
-                          "The decoupled rigid-body feedback the inferential controller is built from.")
+  py::class_<DofFeedback>(
+      m, "DofFeedback",
+      "The decoupled rigid-body feedback the inferential controller is built from.")
       .def(py::init<>())
       .def_static("from_stage", &DofFeedback::from_stage, py::arg("stage"))
       .def_readwrite("S", &DofFeedback::S)
@@ -39,7 +39,8 @@ void bind_control(py::module_& m) {
       .def_readwrite("compensate_disturbance", &InferentialOptions::compensate_disturbance)
       .def_readwrite("compensation_hz", &InferentialOptions::compensation_hz);
 
-  py::class_<LoopStability>(m, "LoopStability", "Poles and modulus margin of a loop on the true plant.")
+  py::class_<LoopStability>(m, "LoopStability",
+                            "Poles and modulus margin of a loop on the true plant.")
       .def_readonly("stable", &LoopStability::stable)
       .def_readonly("max_abs_pole", &LoopStability::max_abs_pole)
       .def_readonly("max_abs_pole_hz", &LoopStability::max_abs_pole_hz)
@@ -63,8 +64,8 @@ void bind_control(py::module_& m) {
   m.def("inferential_controller_u", &inferential_controller_u, py::arg("feedback"),
         py::arg("observer") = nullptr, py::arg("options") = InferentialOptions{},
         "The same without the z_hat output: the system to run on hardware.");
-  m.def("close_inferential_loop", &close_inferential_loop, py::arg("plant_d"), py::arg("controller"),
-        "The closed loop: inputs [d; r_z; n], outputs [z; z_hat; u; y].");
+  m.def("close_inferential_loop", &close_inferential_loop, py::arg("plant_d"),
+        py::arg("controller"), "The closed loop: inputs [d; r_z; n], outputs [z; z_hat; u; y].");
   m.def("margin_grid", &margin_grid, py::arg("ts"), py::arg("modes_hz"), py::arg("damping"),
         py::arg("points") = 1500);
   m.def("loop_stability", &loop_stability, py::arg("plant_d"), py::arg("controller"),
@@ -120,9 +121,14 @@ void bind_control(py::module_& m) {
                                "The conventional and the inferential loops, checked and compared.")
       .def_readonly("scenarios", &InferentialStudy::scenarios)
       .def_readonly("loops", &InferentialStudy::loops)
-      .def("loop", &InferentialStudy::loop, py::arg("name"), py::return_value_policy::reference_internal)
-      .def("summary", [](const InferentialStudy& s) { return json_to_python(inferential_documents(s).summary); },
-           "The dictionary of summary.json's inferential_control.");
+      .def("loop", &InferentialStudy::loop, py::arg("name"),
+           py::return_value_policy::reference_internal)
+      .def(
+          "summary",
+          [](const InferentialStudy& s) {
+            return json_to_python(inferential_documents(s).summary);
+          },
+          "The dictionary of summary.json's inferential_control.");
 
   m.def(
       "study_inferential_control",
@@ -138,10 +144,13 @@ void bind_control(py::module_& m) {
 
   m.def(
       "save_controller",
-      [](const std::string& path, const StateSpace& k) { save_controller(path, k, ControllerInfo{}); },
+      [](const std::string& path, const StateSpace& k) {
+        save_controller(path, k, ControllerInfo{});
+      },
       py::arg("path"), py::arg("controller"), "Writes a discrete controller (.json, .mat or .h).");
-  m.def("load_controller", [](const std::string& path) { return load_controller(path); },
-        py::arg("path"));
+  m.def(
+      "load_controller", [](const std::string& path) { return load_controller(path); },
+      py::arg("path"));
 }
 
 }  // namespace poise::python

@@ -69,16 +69,15 @@ void bind_core(py::module_& m) {
       .def(py::init<std::string, std::string>(), py::arg("name"), py::arg("group") = "")
       .def_readwrite("name", &Channel::name)
       .def_readwrite("group", &Channel::group)
-      .def("__repr__", [](const Channel& c) {
-        return "Channel('" + c.name + "', '" + c.group + "')";
-      });
+      .def("__repr__",
+           [](const Channel& c) { return "Channel('" + c.name + "', '" + c.group + "')"; });
 
   py::class_<StateSpace>(m, "StateSpace",
                          "Linear time-invariant system x' = Ax + Bu, y = Cx + Du (dt = 0) or "
                          "x[k+1] = Ax[k] + Bu[k] (dt > 0), with named and grouped channels.")
       .def(py::init([](const Matrix& A, const Matrix& B, const Matrix& C, const Matrix& D,
-                       double dt, std::vector<std::string> inputs,
-                       std::vector<std::string> outputs, std::vector<std::string> input_groups,
+                       double dt, std::vector<std::string> inputs, std::vector<std::string> outputs,
+                       std::vector<std::string> input_groups,
                        std::vector<std::string> output_groups) {
              const Index mm = B.cols(), pp = C.rows();
              return StateSpace(A, B, C, D, dt, channels_from(inputs, mm, "u", input_groups),
@@ -119,8 +118,8 @@ void bind_core(py::module_& m) {
       .def("__repr__", [](const StateSpace& s) {
         return "StateSpace(nstates=" + std::to_string(s.num_states()) +
                ", ninputs=" + std::to_string(s.num_inputs()) +
-               ", noutputs=" + std::to_string(s.num_outputs()) +
-               ", dt=" + std::to_string(s.ts()) + ")";
+               ", noutputs=" + std::to_string(s.num_outputs()) + ", dt=" + std::to_string(s.ts()) +
+               ")";
       });
 
   m.def(
@@ -151,12 +150,13 @@ void bind_core(py::module_& m) {
       .def_property_readonly("ninputs", &FrfData::num_inputs)
       .def_property_readonly("noutputs", &FrfData::num_outputs)
       .def("has_covariance", &FrfData::has_covariance)
-      .def("variance",
-           [](const FrfData& f) {
-             return frequency_stack(f.num_outputs(), f.num_inputs(), f.num_frequencies(),
-                                    [&](Index k) { return f.variance(k); });
-           },
-           "Variance of each element, real array (outputs, inputs, frequencies).");
+      .def(
+          "variance",
+          [](const FrfData& f) {
+            return frequency_stack(f.num_outputs(), f.num_inputs(), f.num_frequencies(),
+                                   [&](Index k) { return f.variance(k); });
+          },
+          "Variance of each element, real array (outputs, inputs, frequencies).");
 
   m.def(
       "frequency_response",
@@ -166,8 +166,7 @@ void bind_core(py::module_& m) {
         const Vector f = freq_hz ? *freq_hz : Vector(*omega / (2.0 * M_PI));
         return frequency_response(sys, f);
       },
-      py::arg("sys"), py::arg("omega") = py::none(), py::kw_only(),
-      py::arg("freq_hz") = py::none(),
+      py::arg("sys"), py::arg("omega") = py::none(), py::kw_only(), py::arg("freq_hz") = py::none(),
       "Frequency response at omega (rad/s, as python-control) or freq_hz (Hz), by one "
       "Hessenberg reduction and O(n²) solves per frequency.");
 
@@ -192,8 +191,8 @@ void bind_core(py::module_& m) {
         py::arg("tol") = kStructureTol);
   m.def("is_stabilizable", &is_stabilizable, py::arg("A"), py::arg("B"),
         py::arg("discrete") = false, py::arg("tol") = kStructureTol);
-  m.def("is_detectable", &is_detectable, py::arg("A"), py::arg("C"),
-        py::arg("discrete") = false, py::arg("tol") = kStructureTol);
+  m.def("is_detectable", &is_detectable, py::arg("A"), py::arg("C"), py::arg("discrete") = false,
+        py::arg("tol") = kStructureTol);
   m.def("minimal_realization", &minimal_realization, py::arg("sys"), py::arg("tol") = 1e-10);
   m.def("modal_form", &modal_form, py::arg("sys"));
   m.def("lsim", &lsim, py::arg("sys"), py::arg("u"), py::arg("x0") = Vector(),

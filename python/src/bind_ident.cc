@@ -4,11 +4,11 @@
 // results are objects (FrfEstimate, FitResult) whose matrices are numpy arrays.
 #include "bindings.h"
 #include "poise/core/error.h"
-#include "poise/lab/experiment.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"
 #include "poise/io/records.h"
+#include "poise/lab/experiment.h"
 #include "poise/stage/stage.h"
 
 namespace poise::python {
@@ -57,7 +57,8 @@ void bind_ident(py::module_& m) {
         py::object o = py::cast(&s, py::return_value_policy::reference);
         for (auto item : kw) {
           const std::string key = py::str(item.first);
-          if (!py::hasattr(o, key.c_str())) throw InvalidArgument("design_multisine: unknown option '" + key + "'");
+          if (!py::hasattr(o, key.c_str()))
+            throw InvalidArgument("design_multisine: unknown option '" + key + "'");
           o.attr(key.c_str()) = item.second;
         }
         return design_multisine(s);
@@ -71,7 +72,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("fs_hz", &TimeRecord::fs_hz)
       .def_readwrite("period", &TimeRecord::period)
       .def_readwrite("excited", &TimeRecord::excited)
-      .def_readwrite("position", &TimeRecord::position, "(x, y) of the identification actuator and sensor (m), or None")
+      .def_readwrite("position", &TimeRecord::position,
+                     "(x, y) of the identification actuator and sensor (m), or None")
       .def_readwrite("r", &TimeRecord::r)
       .def_readwrite("u", &TimeRecord::u)
       .def_readwrite("y", &TimeRecord::y)
@@ -93,7 +95,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("seed", &ExperimentOptions::seed)
       .def_readwrite("input_scale", &ExperimentOptions::input_scale)
       .def_readwrite("inputs", &ExperimentOptions::inputs)
-      .def_readwrite("position", &ExperimentOptions::position, "PlatePoint of the identification actuator and sensor, or None");
+      .def_readwrite("position", &ExperimentOptions::position,
+                     "PlatePoint of the identification actuator and sensor, or None");
   m.def(
       "run_identification_experiments",
       [](const Stage& stage, const Multisine& ms, std::optional<ExperimentOptions> opt) {
@@ -135,8 +138,8 @@ void bind_ident(py::module_& m) {
       .def_property_readonly(
           "bounds",
           [](const FrfEstimate& e) {
-            return frequency_stack(e.frf.num_outputs(), e.frf.num_inputs(),
-                                   e.frf.num_frequencies(), [&](Index k) { return e.bound(k); });
+            return frequency_stack(e.frf.num_outputs(), e.frf.num_inputs(), e.frf.num_frequencies(),
+                                   [&](Index k) { return e.bound(k); });
           },
           "Radii of the confidence discs, array (outputs, inputs, frequencies).");
   m.def(
@@ -201,8 +204,9 @@ void bind_ident(py::module_& m) {
       .def_readonly("rms_relative_error", &FitReport::rms_relative_error)
       .def_readonly("residual_peaks_hz", &FitReport::residual_peaks_hz);
   py::class_<FitResult>(m, "FitResult")
-      .def_property_readonly("model", [](const FitResult& r) { return plant_as_dict(r.model); },
-                             "dict: system (StateSpace, groups u, d, y, z), A, B, C, D, nu, nd, ny, nz")
+      .def_property_readonly(
+          "model", [](const FitResult& r) { return plant_as_dict(r.model); },
+          "dict: system (StateSpace, groups u, d, y, z), A, B, C, D, nu, nd, ny, nz")
       .def_readonly("report", &FitResult::report);
   auto fit_wrap = [](bool modal) {
     return [modal](const FrfEstimate& est, std::optional<FitOptions> o) {
@@ -212,7 +216,8 @@ void bind_ident(py::module_& m) {
         py::gil_scoped_release release;
         r = modal ? fit_modal(est, opt) : fit_rigid_compliance(est, opt);
       }
-      if (r.report.status == FitStatus::kFailed) throw ComputationError("fit failed: " + r.report.message);
+      if (r.report.status == FitStatus::kFailed)
+        throw ComputationError("fit failed: " + r.report.message);
       return r;
     };
   };
@@ -221,17 +226,25 @@ void bind_ident(py::module_& m) {
   m.def("fit_modal", fit_wrap(true), py::arg("frf"), py::arg("options"),
         "P2 = P1 + num_modes modes by variable projection + Levenberg-Marquardt.");
 
-  m.def("read_time_record", [](const std::string& p) { return read_time_record(p); }, py::arg("path"));
-  m.def("write_time_record", [](const std::string& p, const TimeRecord& r) { write_time_record(p, r); },
-        py::arg("path"), py::arg("record"));
-  m.def("save_frf", [](const std::string& p, const FrfEstimate& e) { save_frf(p, e); }, py::arg("path"), py::arg("frf"));
-  m.def("load_frf", [](const std::string& p) { return load_frf(p); }, py::arg("path"));
+  m.def(
+      "read_time_record", [](const std::string& p) { return read_time_record(p); },
+      py::arg("path"));
+  m.def(
+      "write_time_record",
+      [](const std::string& p, const TimeRecord& r) { write_time_record(p, r); }, py::arg("path"),
+      py::arg("record"));
+  m.def(
+      "save_frf", [](const std::string& p, const FrfEstimate& e) { save_frf(p, e); },
+      py::arg("path"), py::arg("frf"));
+  m.def(
+      "load_frf", [](const std::string& p) { return load_frf(p); }, py::arg("path"));
   m.def(
       "save_model",
       [](const std::string& p, const FitResult& r) { save_model(p, r.model, &r.report); },
       py::arg("path"), py::arg("fit"), "Writes a fitted model with its report (.json or .mat).");
   m.def(
-      "load_model", [](const std::string& p) { return plant_as_dict(load_model(p)); }, py::arg("path"),
+      "load_model", [](const std::string& p) { return plant_as_dict(load_model(p)); },
+      py::arg("path"),
       "Reads a model file (.json or .mat): dict with system, A, B, C, D, nu, nd, ny, nz.");
 }
 

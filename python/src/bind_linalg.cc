@@ -38,7 +38,8 @@ Matrix as_matrix(const py::handle& obj, const char* name) {
   py::array arr = np.attr("asarray")(obj);
   const char kind = arr.dtype().kind();
   if (kind == 'c') {
-    throw InvalidArgument(std::string(name) + ": expected a real array, got a complex one "
+    throw InvalidArgument(std::string(name) +
+                          ": expected a real array, got a complex one "
                           "(poise solves real equations)");
   }
   if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b') {
@@ -49,8 +50,7 @@ Matrix as_matrix(const py::handle& obj, const char* name) {
     throw InvalidArgument(std::string(name) + ": expected at most 2 dimensions, got " +
                           std::to_string(arr.ndim()));
   }
-  py::array_t<double, py::array::f_style | py::array::forcecast> a =
-      np.attr("atleast_2d")(arr);
+  py::array_t<double, py::array::f_style | py::array::forcecast> a = np.attr("atleast_2d")(arr);
   const Index rows = a.shape(0), cols = a.shape(1);
   return Eigen::Map<const Matrix>(a.data(), rows, cols);
 }
@@ -102,7 +102,8 @@ RegulatorArgs regulator_args(const char* fname, const py::args& args, const py::
     k = 1;
   } else {
     if (a.size() < 4) {
-      throw InvalidArgument(std::string(fname) + ": expected (A, B, Q, R[, N]) or (sys, Q, R[, N])");
+      throw InvalidArgument(std::string(fname) +
+                            ": expected (A, B, Q, R[, N]) or (sys, Q, R[, N])");
     }
     r.A = as_matrix(a[0], "A");
     r.B = as_matrix(a[1], "B");
@@ -205,9 +206,9 @@ void bind_linalg(py::module_& m) {
   py::class_<RiccatiResult>(m, "RiccatiResult",
                             "Outcome of solve_care / solve_dare: status, message, X, K, "
                             "closed_loop_poles, residual, rcond.")
-      .def_property_readonly("status",
-                             [](const RiccatiResult& r) { return std::string(to_string(r.status)); },
-                             "status as a string ('success', 'not stabilizable', ...)")
+      .def_property_readonly(
+          "status", [](const RiccatiResult& r) { return std::string(to_string(r.status)); },
+          "status as a string ('success', 'not stabilizable', ...)")
       .def_readonly("status_code", &RiccatiResult::status, "status as a RiccatiStatus")
       .def_readonly("message", &RiccatiResult::message)
       .def_readonly("X", &RiccatiResult::X, "n×n stabilizing solution (empty on failure)")
@@ -298,12 +299,16 @@ void bind_linalg(py::module_& m) {
                          "Gain, Riccati solution and closed-loop eigenvalues; unpacks as "
                          "python-control's (K, S, E) (lqe: (L, P, E)).")
       .def_readonly("K", &GainResult::K)
-      .def_property_readonly("L", [](const GainResult& g) { return g.K; }, "alias of K (lqe)")
+      .def_property_readonly(
+          "L", [](const GainResult& g) { return g.K; }, "alias of K (lqe)")
       .def_readonly("X", &GainResult::X)
-      .def_property_readonly("S", [](const GainResult& g) { return g.X; }, "alias of X")
-      .def_property_readonly("P", [](const GainResult& g) { return g.X; }, "alias of X (lqe)")
+      .def_property_readonly(
+          "S", [](const GainResult& g) { return g.X; }, "alias of X")
+      .def_property_readonly(
+          "P", [](const GainResult& g) { return g.X; }, "alias of X (lqe)")
       .def_readonly("poles", &GainResult::poles)
-      .def_property_readonly("E", [](const GainResult& g) { return g.poles; }, "alias of poles")
+      .def_property_readonly(
+          "E", [](const GainResult& g) { return g.poles; }, "alias of poles")
       .def_readonly("riccati", &GainResult::riccati)
       .def("__len__", [](const GainResult&) { return 3; })
       .def("__getitem__",
@@ -314,9 +319,8 @@ void bind_linalg(py::module_& m) {
              if (i == 2) return py::cast(g.poles);
              throw py::index_error("GainResult has 3 items (K, S, E)");
            })
-      .def("__iter__", [](const GainResult& g) {
-        return py::iter(py::make_tuple(g.K, g.X, g.poles));
-      });
+      .def("__iter__",
+           [](const GainResult& g) { return py::iter(py::make_tuple(g.K, g.X, g.poles)); });
 
   py::class_<DiscreteKalmanResult>(
       m, "DiscreteKalmanResult",

@@ -16,8 +16,8 @@ void bind_observer(py::module_& m) {
       .def_static("resonator", &DisturbanceModel::resonator, py::arg("nd"), py::arg("freq_hz"),
                   py::arg("damping") = 0.01)
       .def_static("low_pass", &DisturbanceModel::low_pass, py::arg("nd"), py::arg("freq_hz"))
-      .def_static("custom", &DisturbanceModel::custom, py::arg("Aa"), py::arg("Ba"),
-                  py::arg("Ca"), py::arg("Da"))
+      .def_static("custom", &DisturbanceModel::custom, py::arg("Aa"), py::arg("Ba"), py::arg("Ca"),
+                  py::arg("Da"))
       .def_readonly("kind", &DisturbanceModel::kind)
       .def_readonly("Aa", &DisturbanceModel::Aa)
       .def_readonly("Ba", &DisturbanceModel::Ba)
@@ -74,8 +74,7 @@ void bind_observer(py::module_& m) {
         if (check && !d.ok()) throw ObserverDesignError("observer design failed: " + d.message);
         return d;
       },
-      py::arg("plant"), py::arg("model"), py::arg("tuning"), py::arg("ts"),
-      py::arg("check") = true,
+      py::arg("plant"), py::arg("model"), py::arg("tuning"), py::arg("ts"), py::arg("check") = true,
       "Designs the augmented disturbance observer for a standard plant (a StateSpace whose "
       "channels carry the groups u, d, y, z). Raises ObserverDesignError on a failed status "
       "unless check=False.");
@@ -103,13 +102,14 @@ void bind_observer(py::module_& m) {
       .def_property_readonly("modal_condition_number", &ObserverRuntime::modal_condition_number)
       .def_property_readonly("state", [](const ObserverRuntime& rt) { return Vector(rt.state()); })
       .def("reset", &ObserverRuntime::reset, py::arg("x0") = Vector())
-      .def("step",
-           [](ObserverRuntime& rt, const Vector& u_prev, const Vector& y) {
-             rt.step(u_prev, y);
-             return py::make_tuple(Vector(rt.z_hat()), Vector(rt.d_hat()));
-           },
-           py::arg("u_prev"), py::arg("y"),
-           "One sample with the held input u(k−1) and the sensors y(k); returns (z_hat, d_hat).")
+      .def(
+          "step",
+          [](ObserverRuntime& rt, const Vector& u_prev, const Vector& y) {
+            rt.step(u_prev, y);
+            return py::make_tuple(Vector(rt.z_hat()), Vector(rt.d_hat()));
+          },
+          py::arg("u_prev"), py::arg("y"),
+          "One sample with the held input u(k−1) and the sensors y(k); returns (z_hat, d_hat).")
       .def("run", &ObserverRuntime::run, py::arg("u"), py::arg("y"),
            "Runs over a record (samples × channels); returns [z_hat d_hat] per sample.");
 

@@ -61,15 +61,23 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("frf", [](const PyAutoResult& a) { return a.result.frf; })
       .def_property_readonly("p1", [](const PyAutoResult& a) { return a.result.p1; })
       .def_property_readonly("p2", [](const PyAutoResult& a) { return a.result.p2; })
-      .def_property_readonly("rigid_rank", [](const PyAutoResult& a) { return a.result.p1.report.rigid_rank; })
-      .def_property_readonly("modes", [](const PyAutoResult& a) { return a.result.order.chosen_modes; })
-      .def_property_readonly("order_decision", [](const PyAutoResult& a) { return a.result.order.decision; })
+      .def_property_readonly("rigid_rank",
+                             [](const PyAutoResult& a) { return a.result.p1.report.rigid_rank; })
+      .def_property_readonly("modes",
+                             [](const PyAutoResult& a) { return a.result.order.chosen_modes; })
+      .def_property_readonly("order_decision",
+                             [](const PyAutoResult& a) { return a.result.order.decision; })
       .def_property_readonly("noise_m", [](const PyAutoResult& a) { return a.result.noise_m; })
-      .def_property_readonly("noise_source", [](const PyAutoResult& a) { return a.result.noise_source; })
-      .def_property_readonly("r_p1", [](const PyAutoResult& a) { return selection_dict(a.result.r_p1); })
-      .def_property_readonly("r_p2", [](const PyAutoResult& a) { return selection_dict(a.result.r_p2); })
-      .def_property_readonly("observer_p1", [](const PyAutoResult& a) { return a.result.observer_p1; })
-      .def_property_readonly("observer_p2", [](const PyAutoResult& a) { return a.result.observer_p2; })
+      .def_property_readonly("noise_source",
+                             [](const PyAutoResult& a) { return a.result.noise_source; })
+      .def_property_readonly("r_p1",
+                             [](const PyAutoResult& a) { return selection_dict(a.result.r_p1); })
+      .def_property_readonly("r_p2",
+                             [](const PyAutoResult& a) { return selection_dict(a.result.r_p2); })
+      .def_property_readonly("observer_p1",
+                             [](const PyAutoResult& a) { return a.result.observer_p1; })
+      .def_property_readonly("observer_p2",
+                             [](const PyAutoResult& a) { return a.result.observer_p2; })
       .def_property_readonly("T", [](const PyAutoResult& a) { return a.result.T; })
       .def_property_readonly("warnings", [](const PyAutoResult& a) { return a.result.warnings; })
       .def(
@@ -98,8 +106,8 @@ void bind_pipeline(py::module_& m) {
                                 std::to_string(records.size()) + "), got " +
                                 std::to_string(names->size()));
         for (size_t i = 0; i < records.size(); ++i)
-          out.records.push_back({names ? (*names)[i] : "record_" + std::to_string(i + 1),
-                                 records[i]});
+          out.records.push_back(
+              {names ? (*names)[i] : "record_" + std::to_string(i + 1), records[i]});
         AutoOptions o;
         o.modes = modes;
         o.order.max_modes = max_modes;

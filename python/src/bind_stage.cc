@@ -11,8 +11,10 @@ namespace poise::python {
 void bind_stage(py::module_& m) {
   py::class_<PlatePoint>(m, "PlatePoint", "A point on the plate (m), origin at the centre.")
       .def(py::init<>())
-      .def(py::init([](double x, double y) { return PlatePoint{x, y}; }), py::arg("x_m"),
-           py::arg("y_m"))
+      .def(py::init([](double x, double y) {
+             return PlatePoint{x, y};
+           }),
+           py::arg("x_m"), py::arg("y_m"))
       .def(py::init([](py::tuple t) {
         if (t.size() != 2) throw InvalidArgument("PlatePoint: expected (x_m, y_m)");
         return PlatePoint{t[0].cast<double>(), t[1].cast<double>()};
@@ -20,9 +22,7 @@ void bind_stage(py::module_& m) {
       .def_readwrite("x_m", &PlatePoint::x_m)
       .def_readwrite("y_m", &PlatePoint::y_m)
       .def("__eq__", [](const PlatePoint& a, const PlatePoint& b) { return a == b; })
-      .def("__iter__", [](const PlatePoint& p) {
-        return py::iter(py::make_tuple(p.x_m, p.y_m));
-      })
+      .def("__iter__", [](const PlatePoint& p) { return py::iter(py::make_tuple(p.x_m, p.y_m)); })
       .def("__repr__", [](const PlatePoint& p) {
         return "PlatePoint(" + std::to_string(p.x_m) + ", " + std::to_string(p.y_m) + ")";
       });
@@ -84,10 +84,13 @@ void bind_stage(py::module_& m) {
       .def_property_readonly("damping", &Stage::damping)
       .def_property_readonly("notch_hz", &Stage::notch_hz)
       .def("mode_shape_at", &Stage::mode_shape_at, py::arg("mode"), py::arg("point"))
-      .def("mode_shapes_at", py::overload_cast<PlatePoint>(&Stage::mode_shapes_at, py::const_), py::arg("point"))
+      .def("mode_shapes_at", py::overload_cast<PlatePoint>(&Stage::mode_shapes_at, py::const_),
+           py::arg("point"))
       .def(
           "standard_plant",
-          [](const Stage& s, std::optional<Index> nf) { return plant_as_dict(s.standard_plant(nf)); },
+          [](const Stage& s, std::optional<Index> nf) {
+            return plant_as_dict(s.standard_plant(nf));
+          },
           py::arg("num_flexible") = py::none(),
           "dict: system (StateSpace with groups u, d, y, z), A, B, C, D, nu, nd, ny, nz.")
       .def(
@@ -117,9 +120,8 @@ void bind_stage(py::module_& m) {
       "simulate_closed_loop",
       [](const Stage& stage, Index num_samples, std::uint64_t seed, double sensor_noise_m,
          double actuator_noise_n, double z_sensor_noise_m, double constant_n,
-         const std::vector<std::tuple<double, double, double>>& sines,
-         double random_walk_intensity, std::optional<Vector> excitation, Index excited_input,
-         Index period) {
+         const std::vector<std::tuple<double, double, double>>& sines, double random_walk_intensity,
+         std::optional<Vector> excitation, Index excited_input, Index period) {
         SimulationScenario sc;
         sc.num_samples = num_samples;
         sc.seed = seed;
@@ -140,7 +142,8 @@ void bind_stage(py::module_& m) {
         py::dict d;
         const Index N = rec.num_samples();
         // The record's matrices are moved into the arrays (no copies).
-        d["t"] = py::cast(Vector(Vector::LinSpaced(N, 0.0, static_cast<double>(N - 1)) / rec.fs_hz));
+        d["t"] =
+            py::cast(Vector(Vector::LinSpaced(N, 0.0, static_cast<double>(N - 1)) / rec.fs_hz));
         d["r"] = py::cast(std::move(rec.r));
         d["u"] = py::cast(std::move(rec.u));
         d["y"] = py::cast(std::move(rec.y));

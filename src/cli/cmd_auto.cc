@@ -5,11 +5,11 @@
 #include <sstream>
 
 #include "command.h"
-#include "tables.h"
 #include "poise/core/format.h"
 #include "poise/io/auto_output.h"
 #include "poise/io/records.h"
 #include "poise/pipeline/auto.h"
+#include "tables.h"
 
 namespace poise::cli::cmd_auto {
 namespace {
@@ -49,11 +49,11 @@ std::string tradeoff_table(const RSelection& s, const char* name) {
   const bool budget = s.criterion == "budget";
   os << name << ": J(r) = "
      << (budget ? "√(disturbance² + noise²), the error budget of " + s.budget_record + " (" +
-                      format_number(s.band_lo_hz, 3) + "–" + format_number(s.band_hi_hz, 3) +
-                      " Hz)"
+                      format_number(s.band_lo_hz, 3) + "–" + format_number(s.band_hi_hz, 3) + " Hz)"
                 : std::string("RMS e_ẑ on the records"))
-     << "; RMS e_ẑ on " << s.records.size() << " records (r₀ = "
-     << format_number(s.r_noise_matched, 3) << " m²·s matches the measured noise):\n";
+     << "; RMS e_ẑ on " << s.records.size()
+     << " records (r₀ = " << format_number(s.r_noise_matched, 3)
+     << " m²·s matches the measured noise):\n";
   for (const RScorePoint& p : s.points) {
     os << "  r " << std::setw(9) << format_number(p.r, 3) << "  ";
     if (!p.ok) {
@@ -62,8 +62,8 @@ std::string tradeoff_table(const RSelection& s, const char* name) {
     }
     os << "J " << std::setw(10) << format_number(p.criterion, 4) << " m";
     if (budget)
-      os << "  (disturbance " << std::setw(10) << format_number(p.disturbance_rms, 3)
-         << ", noise " << std::setw(10) << format_number(p.noise_rms, 3) << ")";
+      os << "  (disturbance " << std::setw(10) << format_number(p.disturbance_rms, 3) << ", noise "
+         << std::setw(10) << format_number(p.noise_rms, 3) << ")";
     os << "  RMS e_ẑ " << format_number(p.rms_ez, 4) << " m" << (p.r == s.r ? "  <- chosen" : "")
        << "\n";
   }
@@ -111,9 +111,10 @@ void run(const Args& a, const GlobalOptions& global) {
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
-      "auto", "From closed-loop records alone: FRF, P1 and P2 with the rigid-body rank and the "
-              "number of modes chosen from the data, the sensor noise and r from the records, "
-              "validation and a report. Never uses the simulator.");
+      "auto",
+      "From closed-loop records alone: FRF, P1 and P2 with the rigid-body rank and the "
+      "number of modes chosen from the data, the sensor noise and r from the records, "
+      "validation and a report. Never uses the simulator.");
   auto a = std::make_shared<Args>();
   cmd->add_option("records", a->files,
                   "Record files (.mat or .csv): one periodic record per input of [u; d] for the "
@@ -144,7 +145,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"auto", 21, setup, "The whole chain on measured records alone, no simulator"});
+const bool registered = register_command(
+    {"auto", 21, setup, "The whole chain on measured records alone, no simulator"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_auto

@@ -9,9 +9,10 @@ namespace {
 
 void setup(CLI::App& app, GlobalOptions&) {
   auto* cmd = app.add_subcommand(
-      "config", "Print the full default configuration (TOML): the stage, the identification, the "
-                "observer and the time-domain settings, each key with its unit and meaning. "
-                "--check FILE validates a file instead.");
+      "config",
+      "Print the full default configuration (TOML): the stage, the identification, the "
+      "observer and the time-domain settings, each key with its unit and meaning. "
+      "--check FILE validates a file instead.");
   auto check = std::make_shared<std::string>();
   cmd->add_option("--check", *check, "Validate this configuration file and print it in full");
   cmd->footer(
@@ -25,7 +26,8 @@ void setup(CLI::App& app, GlobalOptions&) {
   });
 }
 
-const bool registered = register_command({"config", 5, setup, "Print or check the configuration (TOML)"});
+const bool registered =
+    register_command({"config", 5, setup, "Print or check the configuration (TOML)"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_config

@@ -1,8 +1,8 @@
 // poise demo: the whole chain on the built-in prototype stage.
 #include "command.h"
-#include "run_outputs.h"
-#include "poise/io/demo.h"
 #include "poise/io/config.h"
+#include "poise/io/demo.h"
+#include "run_outputs.h"
 
 namespace poise::cli::cmd_demo {
 namespace {
@@ -31,7 +31,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"demo", 80, setup, "The whole chain on the built-in stage"});
+const bool registered =
+    register_command({"demo", 80, setup, "The whole chain on the built-in stage"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_demo

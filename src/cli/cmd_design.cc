@@ -1,20 +1,19 @@
 // poise design: the augmented Kalman disturbance observer (docs/method.md §4) for a fitted model.
 #include <cmath>
-#include <limits>
 #include <iomanip>
 #include <iostream>
+#include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "command.h"
 #include "poise/core/error.h"
 #include "poise/core/format.h"
+#include "poise/io/config.h"
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
-#include "poise/io/config.h"
 #include "poise/io/stage_config.h"
 #include "poise/observer/observer.h"
 #include "poise/stage/stage.h"
@@ -38,7 +37,8 @@ Vector parse_sweep(const std::string& s) {
   std::istringstream is(s);
   if (!(is >> lo >> c1 >> hi >> c2 >> n) || c1 != ':' || c2 != ':' || !is.eof() || !(lo > 0) ||
       !(hi > lo) || n < 2 || n > 1000)
-    throw UsageError("--sweep '" + s + "': expected R_MIN:R_MAX:N with 0 < R_MIN < R_MAX, 2 ≤ N ≤ 1000");
+    throw UsageError("--sweep '" + s +
+                     "': expected R_MIN:R_MAX:N with 0 < R_MIN < R_MAX, 2 ≤ N ≤ 1000");
   Vector r(n);
   for (int i = 0; i < n; ++i) r(i) = lo * std::pow(hi / lo, double(i) / (n - 1));
   return r;
@@ -99,7 +99,8 @@ void run(const Args& a, const GlobalOptions& global) {
   const Vector shape = var / var.mean();
   if (!std::isnan(a.r)) {
     if (!(a.r > 0) || !std::isfinite(a.r))
-      throw UsageError("--r: expected a sensor noise intensity r > 0 (m²·s), got " + std::to_string(a.r));
+      throw UsageError("--r: expected a sensor noise intensity r > 0 (m²·s), got " +
+                       std::to_string(a.r));
     if (!a.sweep.empty()) throw UsageError("--r and --sweep: give one of them");
     tuning.r = a.r;
   } else {
@@ -108,11 +109,13 @@ void run(const Args& a, const GlobalOptions& global) {
   nlohmann::json info;
   if (!a.sweep.empty()) {
     const Vector r_values = parse_sweep(a.sweep);
-    const StageConfig cfg = a.config.empty() ? default_stage_config() : config_from_file(a.config).stage;
+    const StageConfig cfg =
+        a.config.empty() ? default_stage_config() : config_from_file(a.config).stage;
     if (std::abs(cfg.fs_hz - a.fs_hz) > 1e-9 * cfg.fs_hz)
-      throw UsageError("--fs " + std::to_string(a.fs_hz) + " differs from the stage's control.fs_hz " +
-                       std::to_string(cfg.fs_hz));
-    progress(global, "building the stage and sweeping " + std::to_string(r_values.size()) + " values of r");
+      throw UsageError("--fs " + std::to_string(a.fs_hz) +
+                       " differs from the stage's control.fs_hz " + std::to_string(cfg.fs_hz));
+    progress(global,
+             "building the stage and sweeping " + std::to_string(r_values.size()) + " values of r");
     const Stage stage(cfg);
     const LoopModel loop = stage_loop(stage);
     const Tradeoff t = sweep_r(loop, model, dm, tuning, r_values, noise_m, a.q);
@@ -120,7 +123,8 @@ void run(const Args& a, const GlobalOptions& global) {
     std::ostringstream os;
     os << "r trade-off on the stage (sensor noise " << noise_m << " m, q " << a.q << " N²/s):\n"
        << "  " << std::setw(10) << "r (m²s)" << std::setw(14) << "noise rms" << std::setw(14)
-       << "dist. rms" << std::setw(14) << "total rms" << "\n";
+       << "dist. rms" << std::setw(14) << "total rms"
+       << "\n";
     nlohmann::json pts = nlohmann::json::array();
     for (const auto& p : t.points) {
       os << "  " << std::setw(10) << std::setprecision(3) << p.r;
@@ -129,8 +133,11 @@ void run(const Args& a, const GlobalOptions& global) {
            << p.total_rms << (p.r == t.recommended_r ? "  <- smallest total" : "") << "\n";
       else
         os << "  design failed\n";
-      pts.push_back({{"r", p.r}, {"ok", p.ok}, {"noise_rms", p.noise_rms},
-                     {"disturbance_rms", p.disturbance_rms}, {"total_rms", p.total_rms}});
+      pts.push_back({{"r", p.r},
+                     {"ok", p.ok},
+                     {"noise_rms", p.noise_rms},
+                     {"disturbance_rms", p.disturbance_rms},
+                     {"total_rms", p.total_rms}});
     }
     os << "  rigid-body estimate: noise rms " << t.rb_noise_rms << ", disturbance rms "
        << t.rb_disturbance_rms;
@@ -138,7 +145,8 @@ void run(const Args& a, const GlobalOptions& global) {
     info["sweep"] = pts;
     tuning.r = t.recommended_r;
   }
-  if ((shape.array() - 1.0).abs().maxCoeff() > 1e-12) tuning.R = tuning.r * Matrix(shape.asDiagonal());
+  if ((shape.array() - 1.0).abs().maxCoeff() > 1e-12)
+    tuning.R = tuning.r * Matrix(shape.asDiagonal());
   const ObserverDesign d = design_observer(model, dm, tuning, ts);
   if (!d.ok()) throw ComputationError("design: " + d.message);
   save_observer(a.out, d, observer_channels(model));
@@ -156,36 +164,44 @@ void run(const Args& a, const GlobalOptions& global) {
   os << "sensor noise σ (" << noise_source << "):";
   for (Index i = 0; i < sigma.size(); ++i) os << " " << format_number(sigma(i), 3);
   os << " m\n";
-  os << d.num_states() << " states (" << d.plant.nx << " plant + " << d.plant.na << " "
-     << dm.kind << "), r = " << tuning.r << " m²·s, largest |pole| " << std::setprecision(8)
-     << max_abs << ", slowest pole " << std::setprecision(4) << slowest_hz << " Hz";
+  os << d.num_states() << " states (" << d.plant.nx << " plant + " << d.plant.na << " " << dm.kind
+     << "), r = " << tuning.r << " m²·s, largest |pole| " << std::setprecision(8) << max_abs
+     << ", slowest pole " << std::setprecision(4) << slowest_hz << " Hz";
   progress(global, os.str());
-  if (a.json) std::cout << info.dump(2) << std::endl;
-  else std::cout << a.out << std::endl;
+  if (a.json)
+    std::cout << info.dump(2) << std::endl;
+  else
+    std::cout << a.out << std::endl;
 }
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
-      "design", "Design the augmented Kalman disturbance observer (d = integrated white noise by "
-                "default) for a fitted model, tuned with r, and write its discrete current "
-                "estimator (JSON, MAT, or a C header).");
+      "design",
+      "Design the augmented Kalman disturbance observer (d = integrated white noise by "
+      "default) for a fitted model, tuned with r, and write its discrete current "
+      "estimator (JSON, MAT, or a C header).");
   auto a = std::make_shared<Args>();
   cmd->add_option("-m,--model", a->model, "Model from `poise fit` (.json or .mat)")->required();
   cmd->add_option("--fs", a->fs_hz, "Sample rate of the observer (Hz)")->required();
   cmd->add_option("--r", a->r, "Sensor noise intensity r (m²·s); default σ²/fs from --noise");
-  cmd->add_option("--noise", a->noise,
-                  "Sensor noise σ per sample (m): 'auto' (the model file's estimate from poise frf; "
-                  "1e-9 without one), one value, or one per sensor. Shapes R = r·diag(σ²)/σ̄², "
-                  "sets r = σ̄²/fs and the sweep's noise")
+  cmd->add_option(
+         "--noise", a->noise,
+         "Sensor noise σ per sample (m): 'auto' (the model file's estimate from poise frf; "
+         "1e-9 without one), one value, or one per sensor. Shapes R = r·diag(σ²)/σ̄², "
+         "sets r = σ̄²/fs and the sweep's noise")
       ->capture_default_str();
-  cmd->add_option("--q", a->q, "Intensity of the disturbance's white noise (N²/s for the integrator)")
+  cmd->add_option("--q", a->q,
+                  "Intensity of the disturbance's white noise (N²/s for the integrator)")
       ->capture_default_str();
   cmd->add_option("--q-s", a->q_s, "Actuator force noise intensity (N²·s)")->capture_default_str();
   cmd->add_option("--disturbance", a->disturbance,
-                  "integrator, double-integrator, resonator:F[:ZETA] or low-pass:F")->capture_default_str();
-  cmd->add_option("--sweep", a->sweep,
-                  "R_MIN:R_MAX:N: choose r by the noise/disturbance trade-off on the virtual stage");
-  cmd->add_option("--config", a->config, "Stage configuration for --sweep (TOML); default: built-in stage");
+                  "integrator, double-integrator, resonator:F[:ZETA] or low-pass:F")
+      ->capture_default_str();
+  cmd->add_option(
+      "--sweep", a->sweep,
+      "R_MIN:R_MAX:N: choose r by the noise/disturbance trade-off on the virtual stage");
+  cmd->add_option("--config", a->config,
+                  "Stage configuration for --sweep (TOML); default: built-in stage");
   cmd->add_flag("--json", a->json, "Print the design summary as JSON");
   cmd->add_option("-o,--out", a->out, "Observer file (.json, .mat or .h)")->capture_default_str();
   cmd->footer(
@@ -198,7 +214,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"design", 24, setup, "Design the disturbance observer for a fitted model"});
+const bool registered =
+    register_command({"design", 24, setup, "Design the disturbance observer for a fitted model"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_design

@@ -5,8 +5,8 @@
 #include "command.h"
 #include "poise/control/inferential.h"
 #include "poise/core/discretize.h"
-#include "poise/core/format.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/io/config.h"
 #include "poise/io/controller_file.h"
 #include "poise/io/export_c.h"
@@ -76,10 +76,13 @@ void run(const Args& a, const GlobalOptions& global) {
   } else if (!a.config.empty()) {
     throw UsageError("--config: only with --inferential");
   } else if (!a.c_header.empty()) {
-    if (a.observer.empty()) throw UsageError("--c: only an observer (--observer FILE) has a C form");
+    if (a.observer.empty())
+      throw UsageError("--c: only an observer (--observer FILE) has a C form");
     const LoadedObserver o = load_observer(a.observer);
-    if (a.prefix.empty()) save_observer(a.c_header, o.design, o.channels);
-    else write_observer_c_header(o.design, a.c_header, a.prefix);
+    if (a.prefix.empty())
+      save_observer(a.c_header, o.design, o.channels);
+    else
+      write_observer_c_header(o.design, a.c_header, a.prefix);
   } else if (!a.observer.empty()) {
     const LoadedObserver o = load_observer(a.observer);
     save_observer(a.out, o.design, o.channels);
@@ -94,9 +97,10 @@ void run(const Args& a, const GlobalOptions& global) {
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
-      "export", "Convert a model, an FRF or an observer between JSON and MAT (A, B, C, D, Ts and "
-                "names for MATLAB), or write an observer as a dependency-free C header with a "
-                "step function for a real-time target.");
+      "export",
+      "Convert a model, an FRF or an observer between JSON and MAT (A, B, C, D, Ts and "
+      "names for MATLAB), or write an observer as a dependency-free C header with a "
+      "step function for a real-time target.");
   auto a = std::make_shared<Args>();
   cmd->add_option("--observer", a->observer, "Observer from `poise design` (.json or .mat)");
   cmd->add_option("--model", a->model, "Model from `poise fit` (.json or .mat)");
@@ -106,14 +110,17 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--inferential", a->inferential,
                 "Export the inferential controller built from --observer and the stage's loop: "
                 "one discrete system, inputs [y; r_z], output u (docs/method.md §8)");
-  cmd->add_option("--config", a->config, "Stage configuration (TOML) of --inferential; default: built-in stage");
-  cmd->add_option("--blend-hz", a->blend_hz, "--inferential: corner of the low-pass on ẑ − ẑ_RB (Hz; 0: none)")
+  cmd->add_option("--config", a->config,
+                  "Stage configuration (TOML) of --inferential; default: built-in stage");
+  cmd->add_option("--blend-hz", a->blend_hz,
+                  "--inferential: corner of the low-pass on ẑ − ẑ_RB (Hz; 0: none)")
       ->capture_default_str();
   cmd->add_option("--compensate-hz", a->compensate_hz,
                   "--inferential: also cancel d̂, low-passed at this corner (Hz; 0: off)")
       ->capture_default_str();
-  cmd->add_option("--prefix", a->prefix,
-                  "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
+  cmd->add_option(
+      "--prefix", a->prefix,
+      "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
   cmd->footer(
       "Examples:\n"
       "  poise export --observer observer_p2.json --c observer.h\n"
@@ -122,14 +129,17 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "                        double z_hat[], double d_hat[]);\n"
       "  poise export --observer observer_p2.json --out observer_p2.mat   # ss(A, B, C, D, Ts)\n"
       "  poise export --observer observer_p2.json --inferential --c controller.h\n"
-      "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u */);\n"
+      "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u "
+      "*/);\n"
       "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
       "  poise export --model p2.json --out p2.mat\n"
       "  poise export --frf frf.json --out frf.mat");
   cmd->callback([a, &global]() { run(*a, global); });
 }
 
-const bool registered = register_command({"export", 90, setup, "Convert models, FRFs and observers; C headers; the inferential controller"});
+const bool registered =
+    register_command({"export", 90, setup,
+                      "Convert models, FRFs and observers; C headers; the inferential controller"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_export

@@ -7,13 +7,13 @@
 #include <sstream>
 
 #include "command.h"
-#include "tables.h"
 #include "poise/core/error.h"
 #include "poise/ident/fit.h"
+#include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"
 #include "poise/ident/position_model.h"
-#include "poise/ident/frf_estimate.h"
 #include "poise/io/records.h"
+#include "tables.h"
 
 namespace poise::cli::cmd_fit {
 namespace {
@@ -25,9 +25,12 @@ std::vector<PositionFrf> position_frfs(const std::vector<std::string>& files, In
   for (const std::string& f : files) {
     TimeRecord r = read_time_record(f);
     if (!r.position)
-      throw InvalidArgument(f + ": the record has no `position` (x, y of the identification actuator and "
-                                "sensor; docs/formats.md), which --records needs");
-    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == *r.position; });
+      throw InvalidArgument(
+          f +
+          ": the record has no `position` (x, y of the identification actuator and "
+          "sensor; docs/formats.md), which --records needs");
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const auto& g) { return g.first == *r.position; });
     if (it == groups.end()) {
       groups.push_back({*r.position, {}});
       it = groups.end() - 1;
@@ -35,8 +38,9 @@ std::vector<PositionFrf> position_frfs(const std::vector<std::string>& files, In
     it->second.push_back(std::move(r));
   }
   if (groups.size() < 2)
-    throw InvalidArgument("--records: all records are at one position; a position-dependent model needs "
-                          "two or more (for one position, poise frf and --frf)");
+    throw InvalidArgument(
+        "--records: all records are at one position; a position-dependent model needs "
+        "two or more (for one position, poise frf and --frf)");
   progress(global, "estimating the FRF at " + std::to_string(groups.size()) + " positions");
   std::vector<PositionFrf> out;
   FrfOptions fo;
@@ -47,9 +51,10 @@ std::vector<PositionFrf> position_frfs(const std::vector<std::string>& files, In
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
-      "fit", "Fit P1 = M_inv/s^2 + D (--modes 0) or P2 = P1 + k resonant modes (--modes k) to an "
-             "FRF by weighted least squares / variable projection, and write the minimal "
-             "standard-plant realization (inputs u, d; outputs y, z).");
+      "fit",
+      "Fit P1 = M_inv/s^2 + D (--modes 0) or P2 = P1 + k resonant modes (--modes k) to an "
+      "FRF by weighted least squares / variable projection, and write the minimal "
+      "standard-plant realization (inputs u, d; outputs y, z).");
   struct Args {
     std::string frf = "frf.json", out = "model.json";
     FitOptions opt;
@@ -61,7 +66,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
     Index transient = 0;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--frf", a->frf, "FRF file from `poise frf` (.json or .mat)")->capture_default_str();
+  cmd->add_option("--frf", a->frf, "FRF file from `poise frf` (.json or .mat)")
+      ->capture_default_str();
   cmd->add_option("--modes", a->modes,
                   "Resonant modes k (0: P1), or auto: the order chosen from the data "
                   "(stabilization rules, docs/identification.md)")
@@ -75,16 +81,19 @@ void setup(CLI::App& app, GlobalOptions& global) {
                 "Multiply the weight by 1/(element-averaged FRF variance)");
   cmd->add_flag("--continuous", a->continuous,
                 "Fit the continuous model directly (default: its ZOH equivalent at the FRF's fs)");
-  cmd->add_option("--max-iterations", a->opt.max_iterations, "Levenberg–Marquardt iterations")->capture_default_str();
+  cmd->add_option("--max-iterations", a->opt.max_iterations, "Levenberg–Marquardt iterations")
+      ->capture_default_str();
   cmd->add_option("--reweight-passes", a->opt.reweight_passes,
                   "Passes that reweight each line by its noise variance plus the last model error "
-                  "(0: the relative low-frequency weight alone)")->capture_default_str();
+                  "(0: the relative low-frequency weight alone)")
+      ->capture_default_str();
   cmd->add_option("--records", a->records,
                   "Instead of --frf: experiment records from several positions, each carrying its "
                   "`position` (docs/formats.md); one FRF per position, one modal fit with shared "
                   "poles, the d- and z-entries interpolated over the position (docs/method.md §9)")
       ->expected(1, -1);
-  cmd->add_option("--transient", a->transient, "With --records: periods dropped at the start of every record")
+  cmd->add_option("--transient", a->transient,
+                  "With --records: periods dropped at the start of every record")
       ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output model file (.json or .mat)")->capture_default_str();
   cmd->footer(
@@ -99,7 +108,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "     positions (`poise experiment --position x,y`, or a user's records with `position`).");
   cmd->callback([a, &global]() {
     if (!a->records.empty()) {
-      if (a->modes != "auto" && a->modes != "0" && a->modes.find_first_not_of("0123456789") != std::string::npos)
+      if (a->modes != "auto" && a->modes != "0" &&
+          a->modes.find_first_not_of("0123456789") != std::string::npos)
         throw UsageError("--modes '" + a->modes + "': expected auto or a whole number ≥ 0");
       PositionFitOptions po;
       po.fit = a->opt;
@@ -120,12 +130,14 @@ void setup(CLI::App& app, GlobalOptions& global) {
         po.fit.num_modes = std::stol(a->modes);
       }
       const PositionModel m = fit_position_model(frfs, po);
-      if (m.shared_fit().status == FitStatus::kFailed) throw ComputationError("fit failed: " + m.shared_fit().message);
+      if (m.shared_fit().status == FitStatus::kFailed)
+        throw ComputationError("fit failed: " + m.shared_fit().message);
       save_position_model_json(a->out, m, order ? &*order : nullptr);
       std::ostringstream os;
-      os << "position-dependent model from " << frfs.size() << " positions: rank " << m.rigid_rank() << ", "
-         << m.num_flexible() << " modes";
-      for (Index i = 0; i < m.freq_hz().size(); ++i) os << (i ? ", " : " (") << std::setprecision(6) << m.freq_hz()(i) << " Hz";
+      os << "position-dependent model from " << frfs.size() << " positions: rank " << m.rigid_rank()
+         << ", " << m.num_flexible() << " modes";
+      for (Index i = 0; i < m.freq_hz().size(); ++i)
+        os << (i ? ", " : " (") << std::setprecision(6) << m.freq_hz()(i) << " Hz";
       if (m.freq_hz().size()) os << ")";
       os << ", interpolation degree (" << m.degree_x() << ", " << m.degree_y() << ")";
       progress(global, os.str());
@@ -156,7 +168,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       progress(global, stabilization_table(*order));
       opt.num_modes = order->chosen_modes;
     }
-    const FitResult res = order ? order->chosen()
+    const FitResult res = order                ? order->chosen()
                           : opt.num_modes == 0 ? fit_rigid_compliance(est, opt)
                                                : fit_modal(est, opt);
     const FitReport& r = res.report;
@@ -165,15 +177,19 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::ostringstream os;
     os << "P" << (opt.num_modes == 0 ? 1 : 2) << ": " << res.model.nx() << " states, status "
        << r.message << ", cost " << r.cost;
-    for (const auto& m : r.modes) os << "; mode " << std::setprecision(6) << m.freq_hz << " Hz, ζ " << m.damping;
-    if (r.fraction_within_bound.size()) os << "; mean fraction within 95 % bound " << r.fraction_within_bound.mean();
-    if (r.residual_peaks_hz.size()) os << "; residual peaks at " << r.residual_peaks_hz.transpose() << " Hz";
+    for (const auto& m : r.modes)
+      os << "; mode " << std::setprecision(6) << m.freq_hz << " Hz, ζ " << m.damping;
+    if (r.fraction_within_bound.size())
+      os << "; mean fraction within 95 % bound " << r.fraction_within_bound.mean();
+    if (r.residual_peaks_hz.size())
+      os << "; residual peaks at " << r.residual_peaks_hz.transpose() << " Hz";
     progress(global, os.str());
     std::cout << a->out << std::endl;
   });
 }
 
-const bool registered = register_command({"fit", 23, setup, "Fit P1 or P2 to an FRF, or a position-dependent model to records"});
+const bool registered = register_command(
+    {"fit", 23, setup, "Fit P1 or P2 to an FRF, or a position-dependent model to records"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_fit

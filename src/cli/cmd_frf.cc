@@ -13,9 +13,10 @@ namespace {
 
 void setup(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
-      "frf", "Estimate the closed-loop FRF P = Y U^-1 line by line from SIMO experiment files "
-             "(one per input of [u; d]), with covariance and 95 % bounds; periodic records by "
-             "period averaging, others by the Local Polynomial Method (--lpm).");
+      "frf",
+      "Estimate the closed-loop FRF P = Y U^-1 line by line from SIMO experiment files "
+      "(one per input of [u; d]), with covariance and 95 % bounds; periodic records by "
+      "period averaging, others by the Local Polynomial Method (--lpm).");
   struct Args {
     std::vector<std::string> files;
     std::string out = "frf.json";
@@ -24,11 +25,15 @@ void setup(CLI::App& app, GlobalOptions& global) {
     LpmOptions lpm_opt;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("records", a->files, "Experiment files (.mat or .csv), one per input of [u; d]")->required();
-  cmd->add_option("--transient", a->opt.transient_periods, "Periods dropped at the start of each record")->capture_default_str();
+  cmd->add_option("records", a->files, "Experiment files (.mat or .csv), one per input of [u; d]")
+      ->required();
+  cmd->add_option("--transient", a->opt.transient_periods,
+                  "Periods dropped at the start of each record")
+      ->capture_default_str();
   cmd->add_option("--level", a->opt.level, "Confidence level of the bounds")->capture_default_str();
   cmd->add_flag("--lpm", a->lpm, "Local Polynomial Method (non-periodic records)");
-  cmd->add_option("--half-width", a->lpm_opt.half_width, "LPM: window half-width n (bins)")->capture_default_str();
+  cmd->add_option("--half-width", a->lpm_opt.half_width, "LPM: window half-width n (bins)")
+      ->capture_default_str();
   cmd->add_option("--degree", a->lpm_opt.degree, "LPM: polynomial degree R")->capture_default_str();
   cmd->add_option("--fmin", a->lpm_opt.f_min_hz, "LPM: lowest frequency (Hz)");
   cmd->add_option("--fmax", a->lpm_opt.f_max_hz, "LPM: highest frequency (Hz)");
@@ -71,7 +76,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   });
 }
 
-const bool registered = register_command({"frf", 22, setup, "Estimate the closed-loop FRF with 95 % bounds from records"});
+const bool registered = register_command(
+    {"frf", 22, setup, "Estimate the closed-loop FRF with 95 % bounds from records"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_frf

@@ -34,14 +34,17 @@ void setup(CLI::App& app, GlobalOptions& /*global*/) {
       "  poise demo --out demo            # writes demo/data.json and demo/report.html\n"
       "  poise report --data demo/data.json --out report.html\n"
       "  poise report --data validation.json --out validation.html   # from poise validate");
-  cmd->add_option("--data", opt->data, "Report data (data.json of poise demo, or poise validate --out; schema in docs/report.md)")
+  cmd->add_option(
+         "--data", opt->data,
+         "Report data (data.json of poise demo, or poise validate --out; schema in docs/report.md)")
       ->required();
   cmd->add_option("--out", opt->out, "HTML file to write (written whole or not at all)")
       ->capture_default_str();
   cmd->callback([opt] { run_report(*opt); });
 }
 
-const bool registered = register_command({"report", 90, setup, "Write the HTML report from a data file"});
+const bool registered =
+    register_command({"report", 90, setup, "Write the HTML report from a data file"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_report

@@ -4,10 +4,9 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "poise/io/config.h"
@@ -76,7 +75,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   config->callback([] { std::cout << stage_config_to_toml(default_stage_config()) << std::flush; });
 }
 
-const bool registered = register_command({"stage", 10, setup, "The virtual prototype stage: its modes and configuration"});
+const bool registered = register_command(
+    {"stage", 10, setup, "The virtual prototype stage: its modes and configuration"});
 
 }  // namespace
 }  // namespace poise::cli::cmd_stage

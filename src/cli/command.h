@@ -2,12 +2,11 @@
 // itself here at static-initialization time (the files are compiled into the executable).
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 namespace poise::cli {
 

@@ -36,7 +36,9 @@ double now_s() {
 }  // namespace
 
 ProgressBar::ProgressBar(const GlobalOptions& global, int total_steps)
-    : quiet_(global.quiet), tty_(isatty(STDERR_FILENO) == 1), total_(std::max(1, total_steps)),
+    : quiet_(global.quiet),
+      tty_(isatty(STDERR_FILENO) == 1),
+      total_(std::max(1, total_steps)),
       start_(now_s()) {}
 
 ProgressBar::~ProgressBar() {
@@ -122,9 +124,8 @@ std::optional<std::string> nearest(const std::string& typed,
 // The visible subcommands of @p app, in --help order.
 std::vector<std::string> subcommand_names(const CLI::App& app) {
   std::vector<std::string> names;
-  for (const CLI::App* sub : app.get_subcommands([](const CLI::App* s) {
-         return !s->get_name().empty() && !s->get_group().empty();
-       }))
+  for (const CLI::App* sub : app.get_subcommands(
+           [](const CLI::App* s) { return !s->get_name().empty() && !s->get_group().empty(); }))
     names.push_back(sub->get_name());
   return names;
 }
@@ -214,10 +215,11 @@ std::optional<std::string> unknown_word_message(const CLI::App& app,
 
 int main(int argc, char** argv) {
   using namespace poise::cli;
-  CLI::App app{"poise: point-of-interest state estimation for flexible motion systems.\n"
-               "Identify a low-order model of a flexible stage, design a disturbance observer "
-               "for an unmeasured point of interest, and validate it.",
-               "poise"};
+  CLI::App app{
+      "poise: point-of-interest state estimation for flexible motion systems.\n"
+      "Identify a low-order model of a flexible stage, design a disturbance observer "
+      "for an unmeasured point of interest, and validate it.",
+      "poise"};
   app.set_version_flag("--version", std::string("poise ") + POISE_VERSION);
   app.footer("See 'poise CMD --help' for a command's options and an example, and docs/cli.md.");
   app.require_subcommand(1);

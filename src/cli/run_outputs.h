@@ -3,13 +3,12 @@
 // and DIR/report.html, each whole, then their paths on stdout.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <string>
-
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "poise/io/atomic_file.h"
 #include "poise/io/report.h"

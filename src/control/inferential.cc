@@ -3,16 +3,15 @@
 #include "poise/control/inferential.h"
 
 #include <algorithm>
+#include <boost/random/normal_distribution.hpp>
 #include <cmath>
 #include <random>
 
-#include <boost/random/normal_distribution.hpp>
-
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/core/frf.h"
 #include "poise/core/interconnect.h"
-#include "poise/core/format.h"
 #include "poise/core/simulate.h"
 #include "poise/validate/validate.h"
 
@@ -26,7 +25,8 @@ void DofFeedback::validate() const {
   POISE_THROW_UNLESS(poi_row.size() == 3, "feedback.poi_row: expected 3 entries");
   POISE_THROW_UNLESS(disturbance_row.size() == 3, "feedback.disturbance_row: expected 3 entries");
   POISE_THROW_UNLESS(ts > 0 && std::isfinite(ts), "feedback.ts: expected > 0");
-  POISE_THROW_UNLESS(controllers.size() == 3, "feedback.controllers: expected 3 (heave, roll, pitch)");
+  POISE_THROW_UNLESS(controllers.size() == 3,
+                     "feedback.controllers: expected 3 (heave, roll, pitch)");
   for (size_t j = 0; j < 3; ++j) {
     const StateSpace& c = controllers[j];
     POISE_THROW_UNLESS(c.num_inputs() == 1 && c.num_outputs() == 1,
@@ -58,9 +58,9 @@ DofFeedback DofFeedback::from_stage(const Stage& stage) {
 }
 
 void InferentialOptions::validate() const {
-  POISE_THROW_UNLESS(std::isfinite(blend_hz) && blend_hz >= 0,
-                     "inferential.blend_hz: expected ≥ 0 (0: no low-pass), got " +
-                         format_number(blend_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(blend_hz) && blend_hz >= 0,
+      "inferential.blend_hz: expected ≥ 0 (0: no low-pass), got " + format_number(blend_hz));
   POISE_THROW_UNLESS(std::isfinite(compensation_hz) && compensation_hz >= 0,
                      "inferential.compensation_hz: expected ≥ 0 (0: no low-pass), got " +
                          format_number(compensation_hz));
@@ -96,11 +96,11 @@ ObserverBlocks observer_blocks(const DofFeedback& fb, const ObserverDesign* obse
     POISE_THROW_UNLESS(std::abs(observer->ts - fb.ts) <= 1e-12 * fb.ts,
                        "observer: sample time " + format_number(observer->ts) +
                            " s, the controllers run at " + format_number(fb.ts) + " s");
-    POISE_THROW_UNLESS(observer->nu() == nu && observer->ny() == ny && observer->nz() >= 1 &&
-                           observer->nd() >= 1,
-                       "observer: expects " + std::to_string(observer->nu()) + " inputs and " +
-                           std::to_string(observer->ny()) + " sensors, the loop has " +
-                           std::to_string(nu) + " and " + std::to_string(ny));
+    POISE_THROW_UNLESS(
+        observer->nu() == nu && observer->ny() == ny && observer->nz() >= 1 && observer->nd() >= 1,
+        "observer: expects " + std::to_string(observer->nu()) + " inputs and " +
+            std::to_string(observer->ny()) + " sensors, the loop has " + std::to_string(nu) +
+            " and " + std::to_string(ny));
     const StateSpace o = discrete_observer_system(*observer);
     const Index dz = observer->nz();  // the first d̂ row
     ob.Ao = o.A();
@@ -159,18 +159,17 @@ StateLayout state_layout(Index no, Index nf, Index ng, Index nc, Index nu, bool 
 
 // The signals of the controller as maps of its state ξ, the sensors y and the setpoint r_z.
 struct ControllerMaps {
-  Matrix T;                 // ẑ_RB = T y
-  Matrix Zx, Zy, Hx, Hy;    // ẑ = Zx ξ + Zy y, d̂ = Hx ξ + Hy y
-  Matrix Ex, Ey;            // e = Ex ξ + Ey y + Er r_z
+  Matrix T;               // ẑ_RB = T y
+  Matrix Zx, Zy, Hx, Hy;  // ẑ = Zx ξ + Zy y, d̂ = Hx ξ + Hy y
+  Matrix Ex, Ey;          // e = Ex ξ + Ey y + Er r_z
   Vector Er;
-  Matrix Sx;                // x_c = Sx ξ
-  Matrix Ux, Uy, Ur;        // u_c = Ux ξ + Uy y + Ur r_z
+  Matrix Sx;          // x_c = Sx ξ
+  Matrix Ux, Uy, Ur;  // u_c = Ux ξ + Uy y + Ur r_z
 };
 
 ControllerMaps controller_maps(const DofFeedback& fb, const InferentialOptions& opt,
-                               bool has_observer, const ObserverBlocks& ob,
-                               const StateSpace& dof, const StateSpace& F, const StateSpace& Fd,
-                               const StateLayout& s) {
+                               bool has_observer, const ObserverBlocks& ob, const StateSpace& dof,
+                               const StateSpace& F, const StateSpace& Fd, const StateLayout& s) {
   const Index ny = fb.ny(), nu = s.nu, no = s.no, nf = s.nf, ng = s.ng, nc = s.nc, n = s.n;
   const Index io = s.io, jf = s.jf, jg = s.jg, ic = s.ic, ip = s.ip;
   const Matrix &Cc = dof.C(), &Dc = dof.D();
@@ -285,8 +284,7 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
   const Index no = ob.Ao.rows();
 
   // The three DOF controllers, block diagonal: e_dof (3) → u_dof (3).
-  const StateSpace dof =
-      append(append(fb.controllers[0], fb.controllers[1]), fb.controllers[2]);
+  const StateSpace dof = append(append(fb.controllers[0], fb.controllers[1]), fb.controllers[2]);
   const Index nc = dof.num_states();
   // The low-passes of the estimated deformation and of the compensated d̂ (Butterworth, Tustin),
   // or unit gains.
@@ -311,9 +309,9 @@ StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverD
 }
 
 StateSpace close_inferential_loop(const StateSpace& P, const StateSpace& K) {
-  POISE_THROW_UNLESS(P.is_discrete() && K.is_discrete() &&
-                         std::abs(P.ts() - K.ts()) <= 1e-12 * K.ts(),
-                     "close_inferential_loop: expected a sampled plant at the controller's sample time");
+  POISE_THROW_UNLESS(
+      P.is_discrete() && K.is_discrete() && std::abs(P.ts() - K.ts()) <= 1e-12 * K.ts(),
+      "close_inferential_loop: expected a sampled plant at the controller's sample time");
   const std::vector<Index> pu = P.input_indices("u"), pd = P.input_indices("d"),
                            py = P.output_indices("y"), pz = P.output_indices("z");
   const std::vector<Index> ky = K.input_indices("y"), kr = K.input_indices("r"),
@@ -324,13 +322,13 @@ StateSpace close_inferential_loop(const StateSpace& P, const StateSpace& K) {
                      "plant: expected input groups u, d and output groups y, z");
   POISE_THROW_UNLESS(static_cast<Index>(ky.size()) == ny && static_cast<Index>(ku.size()) == nu &&
                          kr.size() == 1 && kz.size() == 1,
-                     "controller: expected inputs y (" + std::to_string(ny) + ") and r_z, outputs u (" +
-                         std::to_string(nu) + ") and z_hat");
+                     "controller: expected inputs y (" + std::to_string(ny) +
+                         ") and r_z, outputs u (" + std::to_string(nu) + ") and z_hat");
   POISE_THROW_UNLESS(P.D().cwiseAbs().maxCoeff() == 0.0,
                      "plant: expected no feedthrough (a sampled plant with a zero-order hold)");
   const StateSpace Puy = P.select("u", "y"), Pdy = P.select("d", "y"), Puz = P.select("u", "z");
-  const StateSpace Kyu = K.select("y", "u"), Kru = K.select("r", "u"),
-                   Kyz = K.select("y", "z_hat"), Krz = K.select("r", "z_hat");
+  const StateSpace Kyu = K.select("y", "u"), Kru = K.select("r", "u"), Kyz = K.select("y", "z_hat"),
+                   Krz = K.select("r", "z_hat");
   const Matrix &Ap = P.A(), &Bu = Puy.B(), &Bd = Pdy.B(), &Cy = Puy.C(), &Cz = Puz.C();
   const Matrix &AK = K.A(), &BKy = Kyu.B(), &BKr = Kru.B(), &CKu = Kyu.C(), &CKz = Kyz.C();
   const Matrix &DKuy = Kyu.D(), &DKur = Kru.D(), &DKzy = Kyz.D(), &DKzr = Krz.D();
@@ -395,8 +393,9 @@ LoopStability loop_stability(const StateSpace& P, const StateSpace& K, const Vec
   s.max_abs_pole_hz = ev.size() ? std::abs(std::arg(ev(worst))) / (2 * M_PI * K.ts()) : 0.0;
   s.stable = s.max_abs_pole < 1.0;
   if (!s.stable)
-    s.message = "unstable on the true plant: a closed-loop pole at |λ| = " +
-                format_number(s.max_abs_pole) + " (" + format_number(s.max_abs_pole_hz) + " Hz)";
+    s.message =
+        "unstable on the true plant: a closed-loop pole at |λ| = " + format_number(s.max_abs_pole) +
+        " (" + format_number(s.max_abs_pole_hz) + " Hz)";
   // L = −K_yu P_uy at the plant input.
   const StateSpace Puy = P.select("u", "y");
   const StateSpace Kyu = K.select("y", "u");
@@ -435,9 +434,9 @@ double third_order_move(double h, double start_s, double duration_s, double t_s)
 InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario& sc, Index N,
                                double sigma, std::uint64_t seed, Index transient, Index window) {
   POISE_THROW_UNLESS(loop.is_discrete(), sc.name + ": expected a sampled closed loop");
-  POISE_THROW_UNLESS(N > 0 && transient >= 0 && window >= 1 && transient + window <= N,
-                     sc.name + ": expected 0 ≤ transient, 1 ≤ window, transient + window ≤ " +
-                         "num_samples");
+  POISE_THROW_UNLESS(
+      N > 0 && transient >= 0 && window >= 1 && transient + window <= N,
+      sc.name + ": expected 0 ≤ transient, 1 ≤ window, transient + window ≤ " + "num_samples");
   POISE_THROW_UNLESS(std::isfinite(sigma) && sigma >= 0, sc.name + ": sensor noise: expected ≥ 0");
   POISE_THROW_UNLESS(sc.move_height_m == 0.0 || (std::isfinite(sc.move_height_m) &&
                                                  sc.move_duration_s > 0 && sc.move_start_s >= 0),

@@ -5,11 +5,12 @@
 //     the true POI at its setpoint under a constant hood force, where the conventional loop
 //     leaves the local deformation;
 //   - the third-order move, the loop's stability verdict and the refusals.
+#include "poise/control/inferential.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "poise/control/inferential.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/stage/simulate.h"
@@ -86,9 +87,9 @@ TEST(InferentialLoop, ExactModelHoldsThePoiAtItsSetpoint) {
   EXPECT_LT(inf.rms_z, 1e-3 * conv.rms_z);
   EXPECT_LT(inf.z_hat_error.tail(N - transient).cwiseAbs().maxCoeff(), 1e-3 * conv.rms_z);
 
-  const LoopStability s =
-      loop_stability(P, inferential_controller(fb, &exact),
-                     margin_grid(ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes())));
+  const LoopStability s = loop_stability(
+      P, inferential_controller(fb, &exact),
+      margin_grid(ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes())));
   EXPECT_TRUE(s.stable) << s.message;
   EXPECT_LT(s.max_abs_pole, 1.0);
   EXPECT_GT(s.modulus_margin, 0.0);
@@ -194,8 +195,8 @@ TEST(InferentialVariants, BlendKeepsTheStaticBenefitAndCompensationActsAt10Hz) {
         .rms_z;
   };
   const InferentialOptions blend{.blend_hz = 20.0};
-  const InferentialOptions dob{.blend_hz = 20.0, .compensate_disturbance = true,
-                               .compensation_hz = 50.0};
+  const InferentialOptions dob{
+      .blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0};
   EXPECT_LT(run(&exact, blend, 1.0, 0.0), 1e-3 * run(nullptr, {}, 1.0, 0.0));
   const double conv10 = run(nullptr, {}, 0.0, 1.0);
   EXPECT_GT(run(&exact, blend, 0.0, 1.0), 0.8 * conv10);  // the servo error stays

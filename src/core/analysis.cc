@@ -122,14 +122,14 @@ StateSpace modal_form(const StateSpace& sys) {
   const Index n = sys.num_states();
   if (n == 0) return sys;
   Eigen::EigenSolver<Matrix> es(sys.A());
-  if (es.info() != Eigen::Success) throw ComputationError("modal_form: eigenvalue iteration failed");
+  if (es.info() != Eigen::Success)
+    throw ComputationError("modal_form: eigenvalue iteration failed");
   const CVector lambda = es.eigenvalues();
   const CMatrix V = es.eigenvectors();
   std::vector<Index> order(static_cast<size_t>(n));
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) {
-    return std::abs(lambda(a)) < std::abs(lambda(b));
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](Index a, Index b) { return std::abs(lambda(a)) < std::abs(lambda(b)); });
   Matrix T(n, n);
   Index col = 0;
   std::vector<bool> used(static_cast<size_t>(n), false);
@@ -166,8 +166,9 @@ StateSpace modal_form(const StateSpace& sys) {
   Matrix A = m.A();
   for (Index j = 0; j < n; ++j)
     for (Index i = 0; i < n; ++i) {
-      const bool in_block = (i == j) || (i + 1 == j && A(i, j) != 0.0 && std::abs(A(i, j)) > 1e-12 * A.norm()) ||
-                            (i == j + 1 && std::abs(A(i, j)) > 1e-12 * A.norm());
+      const bool in_block =
+          (i == j) || (i + 1 == j && A(i, j) != 0.0 && std::abs(A(i, j)) > 1e-12 * A.norm()) ||
+          (i == j + 1 && std::abs(A(i, j)) > 1e-12 * A.norm());
       if (!in_block) A(i, j) = 0.0;
     }
   return StateSpace(A, m.B(), m.C(), m.D(), m.ts(), m.inputs(), m.outputs());

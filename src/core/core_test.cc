@@ -40,8 +40,7 @@ CMatrix dense_response(const StateSpace& s, double f_hz) {
   const Complex z = s.is_discrete() ? std::exp(Complex(0, w * s.ts())) : Complex(0, w);
   const Index n = s.num_states();
   const CMatrix M = z * CMatrix::Identity(n, n) - s.A().cast<Complex>();
-  return s.C().cast<Complex>() * M.fullPivLu().solve(s.B().cast<Complex>()) +
-         s.D().cast<Complex>();
+  return s.C().cast<Complex>() * M.fullPivLu().solve(s.B().cast<Complex>()) + s.D().cast<Complex>();
 }
 
 double max_rel_diff(const FrfData& a, const FrfData& b) {
@@ -63,9 +62,9 @@ TEST(StateSpace, RejectsBadShapesNamingTheMatrix) {
   A(0, 1) = std::nan("");
   EXPECT_THROW(StateSpace(A, Matrix::Zero(2, 1), Matrix::Zero(1, 2), Matrix::Zero(1, 1)),
                InvalidArgument);
-  EXPECT_THROW(StateSpace(Matrix::Zero(2, 3), Matrix::Zero(2, 1), Matrix::Zero(1, 2),
-                          Matrix::Zero(1, 1)),
-               InvalidArgument);
+  EXPECT_THROW(
+      StateSpace(Matrix::Zero(2, 3), Matrix::Zero(2, 1), Matrix::Zero(1, 2), Matrix::Zero(1, 1)),
+      InvalidArgument);
   EXPECT_THROW(StateSpace(Matrix::Zero(1, 1), Matrix::Zero(1, 1), Matrix::Zero(1, 1),
                           Matrix::Zero(1, 1), -1.0),
                InvalidArgument);
@@ -73,9 +72,9 @@ TEST(StateSpace, RejectsBadShapesNamingTheMatrix) {
 
 TEST(StateSpace, GroupsAndSubsystems) {
   const auto plant = StandardPlant::from_blocks(
-      -Matrix::Identity(2, 2), Matrix::Ones(2, 3), Matrix::Constant(2, 1, 2.0),
-      Matrix::Ones(4, 2), Matrix::Constant(1, 2, 3.0), Matrix::Zero(4, 3), Matrix::Zero(4, 1),
-      Matrix::Zero(1, 3), Matrix::Constant(1, 1, 5.0));
+      -Matrix::Identity(2, 2), Matrix::Ones(2, 3), Matrix::Constant(2, 1, 2.0), Matrix::Ones(4, 2),
+      Matrix::Constant(1, 2, 3.0), Matrix::Zero(4, 3), Matrix::Zero(4, 1), Matrix::Zero(1, 3),
+      Matrix::Constant(1, 1, 5.0));
   EXPECT_EQ(plant.nu(), 3);
   EXPECT_EQ(plant.nd(), 1);
   EXPECT_EQ(plant.ny(), 4);
@@ -132,8 +131,8 @@ TEST(FrequencyResponse, BadlyScaledSystemAsAccurateAsDenseSolve) {
   const Matrix B = randn(n, m, gen), C = randn(p, n, gen), D = randn(p, m, gen);
   Vector t(n);
   for (Index i = 0; i < n; ++i) t(i) = std::pow(10.0, -4.0 + 8.0 * i / (n - 1.0));
-  const StateSpace scaled(t.asDiagonal() * A * t.cwiseInverse().asDiagonal(),
-                          t.asDiagonal() * B, C * t.cwiseInverse().asDiagonal(), D);
+  const StateSpace scaled(t.asDiagonal() * A * t.cwiseInverse().asDiagonal(), t.asDiagonal() * B,
+                          C * t.cwiseInverse().asDiagonal(), D);
   // Frequencies on and between the resonances.
   Vector f(61);
   for (Index k = 0; k < f.size(); ++k) f(k) = std::pow(10.0, 3.3 * k / (f.size() - 1.0)) * 1.0001;
@@ -146,11 +145,11 @@ TEST(FrequencyResponse, BadlyScaledSystemAsAccurateAsDenseSolve) {
                             Ml.fullPivLu().solve(B.cast<std::complex<long double>>()) +
                         D.cast<std::complex<long double>>();
     const CMatrix exact = Gl.cast<Complex>();
-    const CMatrix Md = Complex(0.0, 2 * M_PI * f(k)) * CMatrix::Identity(n, n) -
-                       scaled.A().cast<Complex>();
-    const CMatrix dense = scaled.C().cast<Complex>() *
-                              Md.partialPivLu().solve(scaled.B().cast<Complex>()) +
-                          D.cast<Complex>();
+    const CMatrix Md =
+        Complex(0.0, 2 * M_PI * f(k)) * CMatrix::Identity(n, n) - scaled.A().cast<Complex>();
+    const CMatrix dense =
+        scaled.C().cast<Complex>() * Md.partialPivLu().solve(scaled.B().cast<Complex>()) +
+        D.cast<Complex>();
     worst_hess = std::max(worst_hess, (frf.at(k) - exact).norm() / exact.norm());
     worst_dense = std::max(worst_dense, (dense - exact).norm() / exact.norm());
   }
@@ -195,8 +194,7 @@ TEST(Interconnect, FeedbackWithFeedthroughMatchesFrequencyDomain) {
     const FrfData fc = frequency_response(cl, f);
     for (Index i = 0; i < f.size(); ++i) {
       const CMatrix G = dense_response(g, f(i)), K = dense_response(k, f(i));
-      const CMatrix ref =
-          (CMatrix::Identity(3, 3) - sign * G * K).fullPivLu().solve(G);
+      const CMatrix ref = (CMatrix::Identity(3, 3) - sign * G * K).fullPivLu().solve(G);
       EXPECT_LT((fc.at(i) - ref).norm(), 1e-9 * ref.norm());
     }
   }
@@ -233,8 +231,7 @@ TEST(Discretize, ZeroOrderHoldIsExactForFirstOrder) {
   EXPECT_EQ(d.ts(), T);
   // Step response at the samples equals the continuous one.
   const Matrix y = lsim(d, Matrix::Ones(100, 1));
-  for (Index k = 0; k < 100; ++k)
-    EXPECT_NEAR(y(k, 0), b / -a * (1.0 - std::exp(a * T * k)), 1e-12);
+  for (Index k = 0; k < 100; ++k) EXPECT_NEAR(y(k, 0), b / -a * (1.0 - std::exp(a * T * k)), 1e-12);
 }
 
 TEST(Discretize, TustinMatchesFrequencyWarping) {

@@ -1,7 +1,6 @@
 #include "poise/core/discretize.h"
 
 #include <cmath>
-
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "poise/core/error.h"

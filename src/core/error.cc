@@ -33,9 +33,8 @@ void require_finite(const std::string& name, const Matrix& m) {
     for (Index j = 0; j < m.cols(); ++j)
       for (Index i = 0; i < m.rows(); ++i)
         if (!std::isfinite(m(i, j)))
-          throw InvalidArgument(name + ": expected finite entries, got " +
-                                std::to_string(m(i, j)) + " at (" + std::to_string(i) + ", " +
-                                std::to_string(j) + ")");
+          throw InvalidArgument(name + ": expected finite entries, got " + std::to_string(m(i, j)) +
+                                " at (" + std::to_string(i) + ", " + std::to_string(j) + ")");
   }
 }
 

@@ -23,26 +23,25 @@ FrfData::FrfData(Vector freq_hz, std::vector<CMatrix> response, std::vector<Chan
                          std::to_string(response_.size()));
   require_finite("freq_hz", Matrix(freq_hz_));
   for (Index k = 0; k < freq_hz_.size(); ++k) {
-    POISE_THROW_UNLESS(freq_hz_(k) >= 0.0, "freq_hz: expected frequencies ≥ 0, got " +
-                                               std::to_string(freq_hz_(k)));
+    POISE_THROW_UNLESS(freq_hz_(k) >= 0.0,
+                       "freq_hz: expected frequencies ≥ 0, got " + std::to_string(freq_hz_(k)));
     if (k > 0)
-      POISE_THROW_UNLESS(freq_hz_(k) > freq_hz_(k - 1),
-                         "freq_hz: expected strictly increasing frequencies at index " +
-                             std::to_string(k));
+      POISE_THROW_UNLESS(
+          freq_hz_(k) > freq_hz_(k - 1),
+          "freq_hz: expected strictly increasing frequencies at index " + std::to_string(k));
   }
   const Index p = response_.empty() ? static_cast<Index>(outputs.size()) : response_[0].rows();
   const Index m = response_.empty() ? static_cast<Index>(inputs.size()) : response_[0].cols();
   for (size_t k = 0; k < response_.size(); ++k) {
     if (response_[k].rows() != p || response_[k].cols() != m)
-      throw InvalidArgument("response[" + std::to_string(k) + "]: expected " +
-                            shape_string(p, m) + ", got " +
-                            shape_string(response_[k].rows(), response_[k].cols()));
+      throw InvalidArgument("response[" + std::to_string(k) + "]: expected " + shape_string(p, m) +
+                            ", got " + shape_string(response_[k].rows(), response_[k].cols()));
   }
   inputs_ = inputs.empty() ? make_channels("u", m) : std::move(inputs);
   outputs_ = outputs.empty() ? make_channels("y", p) : std::move(outputs);
-  POISE_THROW_UNLESS(static_cast<Index>(inputs_.size()) == m,
-                     "inputs: expected " + std::to_string(m) + " channels, got " +
-                         std::to_string(inputs_.size()));
+  POISE_THROW_UNLESS(
+      static_cast<Index>(inputs_.size()) == m,
+      "inputs: expected " + std::to_string(m) + " channels, got " + std::to_string(inputs_.size()));
   POISE_THROW_UNLESS(static_cast<Index>(outputs_.size()) == p,
                      "outputs: expected " + std::to_string(p) + " channels, got " +
                          std::to_string(outputs_.size()));
@@ -162,8 +161,12 @@ struct HessenbergBatch {
   std::vector<CLanes> cur_rhs;    // its right-hand side, entry c at c
   std::vector<CLanes> inv_diag;   // U(i, i)⁻¹
   HessenbergBatch(Index n_, Index m_)
-      : n(n_), m(m_), row_offset(static_cast<size_t>(n_)), X(static_cast<size_t>(n_ * m_)),
-        cur(static_cast<size_t>(n_)), cur_rhs(static_cast<size_t>(m_)),
+      : n(n_),
+        m(m_),
+        row_offset(static_cast<size_t>(n_)),
+        X(static_cast<size_t>(n_ * m_)),
+        cur(static_cast<size_t>(n_)),
+        cur_rhs(static_cast<size_t>(m_)),
         inv_diag(static_cast<size_t>(n_)) {
     Index off = 0;
     for (Index k = 0; k < n; ++k) {
@@ -290,12 +293,24 @@ Mask solve_shifted_hessenberg_batch(const double* Hn, const double* W, CLanes s,
     const Index chunks = (left + 5) / 6;
     const Index kc = (left + chunks - 1) / chunks;  // balanced chunk size, 1..6
     switch (kc) {
-      case 1: back_substitute<1>(b, c0); break;
-      case 2: back_substitute<2>(b, c0); break;
-      case 3: back_substitute<3>(b, c0); break;
-      case 4: back_substitute<4>(b, c0); break;
-      case 5: back_substitute<5>(b, c0); break;
-      default: back_substitute<6>(b, c0); break;
+      case 1:
+        back_substitute<1>(b, c0);
+        break;
+      case 2:
+        back_substitute<2>(b, c0);
+        break;
+      case 3:
+        back_substitute<3>(b, c0);
+        break;
+      case 4:
+        back_substitute<4>(b, c0);
+        break;
+      case 5:
+        back_substitute<5>(b, c0);
+        break;
+      default:
+        back_substitute<6>(b, c0);
+        break;
     }
     c0 += kc;
   }
@@ -331,7 +346,9 @@ FrfData frequency_response(const StateSpace& sys, const Vector& freq_hz) {
     dgebal_("S", &ni, Ab.data(), &ni, &ilo, &ihi, scale.data(), &info, 1);
     const bool consistent =
         info == 0 && scale.allFinite() && (scale.array() > 0.0).all() &&
-        (Ab - scale.cwiseInverse().asDiagonal() * sys.A() * scale.asDiagonal()).cwiseAbs().maxCoeff() <=
+        (Ab - scale.cwiseInverse().asDiagonal() * sys.A() * scale.asDiagonal())
+                .cwiseAbs()
+                .maxCoeff() <=
             1e-12 * std::max(Ab.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
     if (consistent) {
       t = scale;

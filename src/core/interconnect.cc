@@ -14,8 +14,8 @@ std::vector<Channel> concat(const std::vector<Channel>& a, const std::vector<Cha
 StateSpace series(const StateSpace& g1, const StateSpace& g2) {
   require_same_domain(g1, g2, "series");
   POISE_THROW_UNLESS(g1.num_outputs() == g2.num_inputs(),
-                     "series: g1 has " + std::to_string(g1.num_outputs()) +
-                         " outputs but g2 has " + std::to_string(g2.num_inputs()) + " inputs");
+                     "series: g1 has " + std::to_string(g1.num_outputs()) + " outputs but g2 has " +
+                         std::to_string(g2.num_inputs()) + " inputs");
   const Index n1 = g1.num_states(), n2 = g2.num_states();
   // x1' = A1 x1 + B1 u, x2' = A2 x2 + B2 (C1 x1 + D1 u), y = C2 x2 + D2 (C1 x1 + D1 u).
   Matrix A = Matrix::Zero(n1 + n2, n1 + n2);

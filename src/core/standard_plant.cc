@@ -14,9 +14,9 @@ Index split_groups(const std::vector<Channel>& channels, const std::string& firs
     ++n_first;
   for (size_t i = static_cast<size_t>(n_first); i < channels.size(); ++i) {
     if (channels[i].group != second) {
-      throw InvalidArgument(std::string(what) + ": expected the groups '" + first +
-                            "' then '" + second + "', got '" + channels[i].group +
-                            "' for channel '" + channels[i].name + "'");
+      throw InvalidArgument(std::string(what) + ": expected the groups '" + first + "' then '" +
+                            second + "', got '" + channels[i].group + "' for channel '" +
+                            channels[i].name + "'");
     }
   }
   return n_first;

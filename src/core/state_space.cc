@@ -29,9 +29,9 @@ StateSpace::StateSpace(Matrix A, Matrix B, Matrix C, Matrix D, double ts,
   require_finite("B", B_);
   require_finite("C", C_);
   require_finite("D", D_);
-  POISE_THROW_UNLESS(std::isfinite(ts_) && ts_ >= 0.0,
-                     "ts: expected 0 (continuous) or a positive sample time, got " +
-                         std::to_string(ts_));
+  POISE_THROW_UNLESS(
+      std::isfinite(ts_) && ts_ >= 0.0,
+      "ts: expected 0 (continuous) or a positive sample time, got " + std::to_string(ts_));
   inputs_ = inputs.empty() ? make_channels("u", B_.cols()) : std::move(inputs);
   outputs_ = outputs.empty() ? make_channels("y", C_.rows()) : std::move(outputs);
   POISE_THROW_UNLESS(static_cast<Index>(inputs_.size()) == B_.cols(),
@@ -73,7 +73,8 @@ Index StateSpace::output_index(const std::string& name) const {
   return index_of(outputs_, name, "outputs");
 }
 
-StateSpace StateSpace::subsystem(const std::vector<Index>& in, const std::vector<Index>& out) const {
+StateSpace StateSpace::subsystem(const std::vector<Index>& in,
+                                 const std::vector<Index>& out) const {
   const Index n = num_states();
   Matrix B(n, static_cast<Index>(in.size())), C(static_cast<Index>(out.size()), n);
   Matrix D(static_cast<Index>(out.size()), static_cast<Index>(in.size()));

@@ -29,19 +29,19 @@ std::string sci(double v) {
 // The lines used, the (compensated) FRF, the weights.
 struct FitData {
   Index p = 0, m = 0;
-  std::vector<Index> lines;      // indices into the FRF
-  Vector freq_hz;                // K
-  std::vector<CMatrix> G;        // K matrices p×m
-  CMatrix Gv;                    // K × pm: row k is vec(P̂(f_k))ᵀ (column-major vec)
-  Matrix variance;               // K × pm: var(P̂_ij(f_k)) (empty without covariance)
-  CMatrix phi_fixed;             // K × 2: the basis functions 1/s² and 1 (or their ZOH forms)
-  CVector z;                     // K: s = j2πf, or z = e^{j2πf·ts} with ts > 0
-  Vector weight;                 // K
-  double ts = 0.0;               // > 0: fit the ZOH discretization
-  std::vector<Matrix> bound;     // K (empty without covariance)
-  Vector emphasis;               // K: (f_1/f_k)², the low-frequency emphasis of the default weight
-  Vector mean_variance;          // K: mean_ij var(P̂_ij(f_k)) (empty without covariance)
-  bool reweight = false;         // the default weight with model-error reweighting applies
+  std::vector<Index> lines;   // indices into the FRF
+  Vector freq_hz;             // K
+  std::vector<CMatrix> G;     // K matrices p×m
+  CMatrix Gv;                 // K × pm: row k is vec(P̂(f_k))ᵀ (column-major vec)
+  Matrix variance;            // K × pm: var(P̂_ij(f_k)) (empty without covariance)
+  CMatrix phi_fixed;          // K × 2: the basis functions 1/s² and 1 (or their ZOH forms)
+  CVector z;                  // K: s = j2πf, or z = e^{j2πf·ts} with ts > 0
+  Vector weight;              // K
+  double ts = 0.0;            // > 0: fit the ZOH discretization
+  std::vector<Matrix> bound;  // K (empty without covariance)
+  Vector emphasis;            // K: (f_1/f_k)², the low-frequency emphasis of the default weight
+  Vector mean_variance;       // K: mean_ij var(P̂_ij(f_k)) (empty without covariance)
+  bool reweight = false;      // the default weight with model-error reweighting applies
   bool has_covariance() const { return variance.size() > 0; }
   Index num_lines() const { return freq_hz.size(); }
 };
@@ -91,8 +91,8 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
   const Index K = static_cast<Index>(fd.lines.size()), pm = fd.p * fd.m;
   POISE_THROW_UNLESS(K >= 2, "FitOptions: fewer than 2 lines with f > 0 in [f_min_hz, f_max_hz]");
   const bool cov = frf.has_covariance();
-  fd.reweight = opt.weight.size() == 0 && !opt.inverse_variance_weight && cov &&
-                opt.reweight_passes > 0;
+  fd.reweight =
+      opt.weight.size() == 0 && !opt.inverse_variance_weight && cov && opt.reweight_passes > 0;
   fd.ts = opt.sampled_zoh && est.fs_hz > 0.0 ? 1.0 / est.fs_hz : 0.0;
   fd.freq_hz.resize(K);
   fd.weight.resize(K);
@@ -254,12 +254,12 @@ WeightedData weighted_data(const FitData& fd, const Vector& weight) {
 // The unconstrained solution Θ = A⁺Y by one column-scaled, column-pivoted QR of the small
 // regressor A (2K × L) applied to all p·m right-hand sides at once.
 struct Projection {
-  Matrix A;                                // 2K × L
-  Vector scale;                            // column scaling of A
-  Eigen::ColPivHouseholderQR<Matrix> qr;   // of A·diag(scale)
-  Matrix theta;                            // L × pm
-  Matrix residual;                         // 2K × pm: Y − AΘ = P⊥Y
-  double cost = 0.0;                       // ‖P⊥Y‖²_F
+  Matrix A;                               // 2K × L
+  Vector scale;                           // column scaling of A
+  Eigen::ColPivHouseholderQR<Matrix> qr;  // of A·diag(scale)
+  Matrix theta;                           // L × pm
+  Matrix residual;                        // 2K × pm: Y − AΘ = P⊥Y
+  double cost = 0.0;                      // ‖P⊥Y‖²_F
   bool full_rank = true;
   // P⊥X = X − A A⁺X, the part of X orthogonal to the columns of A.
   Matrix orthogonal(const Matrix& X) const { return X - A * (scale.asDiagonal() * qr.solve(X)); }
@@ -272,8 +272,7 @@ Matrix Projection::gram_inverse() const {
   const Matrix R = qr.matrixQR().topRows(L).triangularView<Eigen::Upper>();
   const Matrix Rinv = R.triangularView<Eigen::Upper>().solve(Matrix::Identity(L, L));
   const Matrix Pi = qr.colsPermutation();
-  return scale.asDiagonal() * (Pi * Rinv * Rinv.transpose() * Pi.transpose()) *
-         scale.asDiagonal();
+  return scale.asDiagonal() * (Pi * Rinv * Rinv.transpose() * Pi.transpose()) * scale.asDiagonal();
 }
 
 Projection project(Matrix A, const Matrix& Y) {
@@ -357,12 +356,14 @@ Matrix constrained_theta(const Projection& pr, const Matrix& Y, Index r, Index p
   BlockFactors f = warm_fits ? *warm : BlockFactors{};
   for (Index a = 0; a < nc && !warm_fits; ++a) {
     const Index ra = std::min(a == 0 ? r : Index(1), std::min(p, m));
-    Eigen::JacobiSVD<Matrix> svd(X0[static_cast<size_t>(a)], Eigen::ComputeThinU | Eigen::ComputeThinV);
+    Eigen::JacobiSVD<Matrix> svd(X0[static_cast<size_t>(a)],
+                                 Eigen::ComputeThinU | Eigen::ComputeThinV);
     f.C.push_back(svd.matrixU().leftCols(ra) * svd.singularValues().head(ra).asDiagonal());
     f.B.push_back(svd.matrixV().leftCols(ra));
   }
   for (Index a = 0; a < nc; ++a)
-    for (Index b = 0; b < nc; ++b) Z[static_cast<size_t>(a)] += Gs(a, b) * X0[static_cast<size_t>(b)];
+    for (Index b = 0; b < nc; ++b)
+      Z[static_cast<size_t>(a)] += Gs(a, b) * X0[static_cast<size_t>(b)];
   for (const Matrix& z : Z) Zt.push_back(z.transpose());
   double q = excess_cost(Gs, X0, f);
   for (int it = 0; it < 200 && nc > 1; ++it) {
@@ -473,8 +474,8 @@ RankDecision rigid_rank_rule(const FitData& fd, const std::vector<Pole>& poles) 
     rd.threshold = kRigidRankKappa * (std::sqrt(double(p)) + std::sqrt(double(m)));
     rd.rank = (rd.whitened_sv.array() > rd.threshold).count();
     rd.text = "rank " + std::to_string(rd.rank) + ": " + svs + " against threshold " +
-              sci(rd.threshold) + " = " + format_number(kRigidRankKappa) + "·(√" + std::to_string(p) +
-              " + √" + std::to_string(m) + ")";
+              sci(rd.threshold) + " = " + format_number(kRigidRankKappa) + "·(√" +
+              std::to_string(p) + " + √" + std::to_string(m) + ")";
     return rd;
   }
   // Without covariance: the largest relative gap σ_i/σ_{i+1}, when above kRigidRankGap.
@@ -482,7 +483,7 @@ RankDecision rigid_rank_rule(const FitData& fd, const std::vector<Pole>& poles) 
   double gap = 0.0;
   for (Index i = 0; i + 1 < n; ++i) {
     const double g = rd.whitened_sv(i + 1) > 0.0 ? rd.whitened_sv(i) / rd.whitened_sv(i + 1)
-                                                  : std::numeric_limits<double>::infinity();
+                                                 : std::numeric_limits<double>::infinity();
     if (g > gap) gap = g, best = i + 1;
   }
   if (gap >= kRigidRankGap) {
@@ -498,8 +499,7 @@ RankDecision rigid_rank_rule(const FitData& fd, const std::vector<Pole>& poles) 
 }
 
 // The rank to use: FitOptions::rigid_rank when set, else the rule's.
-RankDecision decide_rank(const FitData& fd, const FitOptions& opt,
-                         const std::vector<Pole>& poles) {
+RankDecision decide_rank(const FitData& fd, const FitOptions& opt, const std::vector<Pole>& poles) {
   RankDecision rd = rigid_rank_rule(fd, poles);
   if (!opt.rigid_rank) {
     rd.from_data = true;
@@ -537,8 +537,8 @@ Vector model_error_weight(const FitData& fd, const CMatrix& phi, const Matrix& t
     const double den = std::max(fd.mean_variance(k) + e2, 1e-20 * fd.Gv.row(k).squaredNorm() / pm);
     w(k) = den > 0.0 ? fd.emphasis(k) / den : 0.0;
     const double old = fd.weight(k);
-    change = std::max(change, old > 0.0 ? std::abs(w(k) - old) / old
-                                        : (w(k) > 0.0 ? INFINITY : 0.0));
+    change =
+        std::max(change, old > 0.0 ? std::abs(w(k) - old) / old : (w(k) > 0.0 ? INFINITY : 0.0));
   }
   return w;
 }
@@ -626,8 +626,8 @@ FitResult finish(const FrfEstimate& est, const FitData& fd, const Projection& pr
                  const Matrix& theta, const std::vector<Pole>& poles, Index r, FitReport rep) {
   const Index p = fd.p, m = fd.m;
   const CMatrix phi = basis_matrix(fd, poles, nullptr);
-  rep.rigid_singular_values = Eigen::JacobiSVD<Matrix>(pr.theta.row(0).reshaped(p, m))
-                                  .singularValues();
+  rep.rigid_singular_values =
+      Eigen::JacobiSVD<Matrix>(pr.theta.row(0).reshaped(p, m)).singularValues();
   rep.modes = modes_from(theta, poles, p, m);
   fill_report(fd, phi, theta, rep);
   // σ of the y outputs (the FRF's outputs are [y; z], y first).
@@ -668,8 +668,8 @@ struct VarProPoint {
   Vector grad;
   Matrix hess;
   Projection pr;
-  Matrix theta;  // unconstrained (r < 0) or rank-constrained Θ
-  Matrix R;      // 2K × pm
+  Matrix theta;          // unconstrained (r < 0) or rank-constrained Θ
+  Matrix R;              // 2K × pm
   BlockFactors factors;  // of the constrained blocks (r ≥ 0)
 };
 
@@ -710,12 +710,12 @@ VarProPoint varpro_value(const FitData& fd, const WeightedData& wd, const Vector
 // theorem); its Hessian is the unconstrained one at the start of the polish, then secant
 // (BFGS) updates (levenberg_marquardt): the projected Gauss–Newton Hessian lets Θ absorb moves
 // that the rank-1 residues cannot, and LM with it alone crawls.
-void varpro_derivatives(const FitData& fd, const WeightedData& wd, const Vector& x,
-                        bool hessian, VarProPoint& pt) {
+void varpro_derivatives(const FitData& fd, const WeightedData& wd, const Vector& x, bool hessian,
+                        VarProPoint& pt) {
   const Index k = x.size() / 2;
   CMatrix dphi;
   basis_matrix(fd, poles_of(x), &dphi);
-  const Matrix dA = stacked(dphi, wd.sw);  // 2K × 2k: the columns a_q
+  const Matrix dA = stacked(dphi, wd.sw);   // 2K × 2k: the columns a_q
   const Matrix Gm = dA.transpose() * pt.R;  // row q: g_qᵀ
   pt.grad.resize(2 * k);
   for (Index q = 0; q < 2 * k; ++q) pt.grad(q) = -Gm.row(q).dot(pt.theta.row(2 + q / 2));
@@ -733,8 +733,14 @@ void varpro_derivatives(const FitData& fd, const WeightedData& wd, const Vector&
   if (!pt.grad.allFinite() || !pt.hess.allFinite()) pt.cost = INFINITY;
 }
 
-enum class LmStop { kCostTolerance, kStepTolerance, kGradientTolerance, kNoReduction,
-                    kMaxIterations, kFailed };
+enum class LmStop {
+  kCostTolerance,
+  kStepTolerance,
+  kGradientTolerance,
+  kNoReduction,
+  kMaxIterations,
+  kFailed
+};
 
 struct LmResult {
   Vector x;
@@ -778,8 +784,8 @@ void bfgs_update(const Vector& s, const Vector& y, Matrix& B) {
 // by at most tol·F, when ‖δ'‖ ≤ tol·(‖x‖ + tol), when every gradient entry is at most
 // tol·√H_qq·‖R‖ (the cosine test of MINPACK), when μ exceeds 1e16 (no step reduces F), or
 // after max_iter trial steps.
-LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Vector& x0,
-                             Index r, int max_iter, double tol) {
+LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Vector& x0, Index r,
+                             int max_iter, double tol) {
   const PoleBox box(fd, x0.size() / 2);
   LmResult res;
   Vector x = box.clamp(x0);
@@ -896,8 +902,8 @@ std::vector<Pole> sorted_by_frequency(const std::vector<Pole>& poles) {
 // The state of a P2 fit between its steps.
 struct ModalState {
   std::vector<Pole> poles;
-  WeightedData wd;      // data and weights of the current pass
-  int iterations = 0;   // LM trial steps, all runs
+  WeightedData wd;     // data and weights of the current pass
+  int iterations = 0;  // LM trial steps, all runs
 };
 
 // Unconstrained variable-projection LM from @p st.poles at the current weights, at most
@@ -974,7 +980,8 @@ void modal_status(LmStop stop, int passes, FitReport& rep) {
 }  // namespace
 
 void FitOptions::validate() const {
-  POISE_THROW_UNLESS(num_modes >= 0, "FitOptions.num_modes: expected ≥ 0, got " + std::to_string(num_modes));
+  POISE_THROW_UNLESS(num_modes >= 0,
+                     "FitOptions.num_modes: expected ≥ 0, got " + std::to_string(num_modes));
   for (Index k = 0; k < weight.size(); ++k)
     POISE_THROW_UNLESS(std::isfinite(weight(k)) && weight(k) >= 0.0,
                        "FitOptions.weight: entry " + std::to_string(k) + " must be finite and ≥ 0");
@@ -997,9 +1004,10 @@ StandardPlant realize_modal_model(const Matrix& M_inv, Index rigid_rank, const M
                                   const std::vector<Channel>& outputs) {
   const Index p = M_inv.rows(), m = M_inv.cols();
   require_shape("D", D, p, m);
-  POISE_THROW_UNLESS(static_cast<Index>(inputs.size()) == m && static_cast<Index>(outputs.size()) == p,
-                     "realize_modal_model: expected " + std::to_string(m) + " input and " +
-                         std::to_string(p) + " output channels");
+  POISE_THROW_UNLESS(
+      static_cast<Index>(inputs.size()) == m && static_cast<Index>(outputs.size()) == p,
+      "realize_modal_model: expected " + std::to_string(m) + " input and " + std::to_string(p) +
+          " output channels");
   POISE_THROW_UNLESS(rigid_rank >= 0 && rigid_rank <= std::min(p, m),
                      "rigid_rank: expected 0 … " + std::to_string(std::min(p, m)));
   const Index r = rigid_rank, k = static_cast<Index>(modes.size()), n = 2 * r + 2 * k;
@@ -1053,21 +1061,23 @@ FitResult fit_rigid_compliance(const FrfEstimate& est, const FitOptions& options
   }
   rep.cost = (wd.Y - pr.A * theta).squaredNorm();
   rep.status = pr.full_rank ? FitStatus::kConverged : FitStatus::kIllConditioned;
-  rep.message = pr.full_rank ? "linear least squares, rank-" + std::to_string(r) + " M_inv by truncated SVD"
-                             : "the regressor [1/s², 1] is rank deficient on these lines";
+  rep.message = pr.full_rank
+                    ? "linear least squares, rank-" + std::to_string(r) + " M_inv by truncated SVD"
+                    : "the regressor [1/s², 1] is rank deficient on these lines";
   if (rep.reweight_passes > 0)
     rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
   return finish(est, fd, pr, theta, {}, r, std::move(rep));
 }
 
 FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
-  POISE_THROW_UNLESS(options.num_modes >= 1, "FitOptions.num_modes: fit_modal needs ≥ 1 mode, got " +
-                                                 std::to_string(options.num_modes));
+  POISE_THROW_UNLESS(
+      options.num_modes >= 1,
+      "FitOptions.num_modes: fit_modal needs ≥ 1 mode, got " + std::to_string(options.num_modes));
   FitData fd = prepare(est, options);
   check_rank_option(options, fd.p, fd.m);
   const Index k = options.num_modes, K = fd.num_lines();
   POISE_THROW_UNLESS(2 * K >= 2 + k + 2 * k, "FitOptions: too few lines (" + std::to_string(K) +
-                                                  ") for " + std::to_string(k) + " modes");
+                                                 ") for " + std::to_string(k) + " modes");
   FitReport rep;
   // 1. Start values (greedy grid search) and the unconstrained LM at the first-pass weights.
   ModalState st;

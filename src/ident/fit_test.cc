@@ -10,9 +10,9 @@
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
-#include "poise/lab/experiment.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/multisine.h"
+#include "poise/lab/experiment.h"
 #include "poise/stage/stage.h"
 #include "test_loop.h"
 
@@ -273,7 +273,8 @@ TEST(RigidRank, ThreeRigidBodyModesOfTheDefaultStage) {
   const Stage stage(default_stage_config());
   MultisineSpec spec;
   spec.fs_hz = stage.config().fs_hz;
-  const FrfEstimate est = estimate_frf(run_identification_experiments(stage, design_multisine(spec), {}));
+  const FrfEstimate est =
+      estimate_frf(run_identification_experiments(stage, design_multisine(spec), {}));
   const FitResult p1 = fit_rigid_compliance(est);
   EXPECT_EQ(p1.report.rigid_rank, 3) << p1.report.rigid_rank_decision;
   EXPECT_TRUE(p1.report.rigid_rank_from_data);
@@ -317,8 +318,8 @@ FrfEstimate synthetic_modal_frf() {
   Matrix Cr(p, 2), Br(m, 2);
   Cr << 1, -0.8, 1, 0.9, 1, 0.1, 1, -0.3, 1, 0.5;
   Br << 1, -1, 1, 1, 1, 0.3, 0.6, -0.8;
-  const Matrix M = Cr * (Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() *
-                   Br.transpose();
+  const Matrix M =
+      Cr * (Vector(2) << 1.0 / 25.0, 1.0 / 4.0).finished().asDiagonal() * Br.transpose();
   Matrix D(p, m);
   for (Index i = 0; i < D.size(); ++i) D.data()[i] = -2e-9 * (1.0 + rng.uniform());
   const double f_mode[3] = {87.0, 163.0, 241.0}, zeta[3] = {0.01, 0.015, 0.02};
@@ -335,8 +336,7 @@ FrfEstimate synthetic_modal_frf() {
   const StandardPlant plant =
       realize_modal_model(M, 2, D, modes, io("u", 3, "d", 1), io("y", 4, "z", 1));
   // The FRF between the sampled applied input and the sampled output: the ZOH discretization.
-  const FrfData exact =
-      frequency_response(c2d(plant.system(), 1.0 / fs_hz), f);
+  const FrfData exact = frequency_response(c2d(plant.system(), 1.0 / fs_hz), f);
   std::vector<CMatrix> G, cov;
   for (Index k = 0; k < K; ++k) {
     CMatrix g = exact.at(k);

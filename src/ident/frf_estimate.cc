@@ -6,7 +6,6 @@
 #include <cmath>
 #include <optional>
 #include <sstream>
-
 #include <unsupported/Eigen/FFT>
 
 #include "poise/core/error.h"
@@ -51,23 +50,23 @@ Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
     } catch (const InvalidArgument& err) {
       throw InvalidArgument(rec_name(e) + ": " + err.what());
     }
-    POISE_THROW_UNLESS(r.u.cols() == L.nu && r.y.cols() == L.ny && r.z.cols() == L.nz &&
-                           r.d.cols() == L.nd,
-                       rec_name(e) + ": channel counts (u " + std::to_string(r.u.cols()) + ", d " +
-                           std::to_string(r.d.cols()) + ", y " + std::to_string(r.y.cols()) +
-                           ", z " + std::to_string(r.z.cols()) +
-                           ") differ from experiments[0]");
+    POISE_THROW_UNLESS(
+        r.u.cols() == L.nu && r.y.cols() == L.ny && r.z.cols() == L.nz && r.d.cols() == L.nd,
+        rec_name(e) + ": channel counts (u " + std::to_string(r.u.cols()) + ", d " +
+            std::to_string(r.d.cols()) + ", y " + std::to_string(r.y.cols()) + ", z " +
+            std::to_string(r.z.cols()) + ") differ from experiments[0]");
     POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(e) + ".fs_hz: " + format_number(r.fs_hz) +
-                                            " differs from experiments[0] (" + format_number(L.fs) + ")");
+                                            " differs from experiments[0] (" + format_number(L.fs) +
+                                            ")");
     POISE_THROW_UNLESS(r.r.rows() == r.num_samples() && r.r.cols() >= 1,
                        rec_name(e) + ".r: expected the excitation, " +
                            shape_string(r.num_samples(), 1) + ", got " +
                            shape_string(r.r.rows(), r.r.cols()));
     if (need_period) {
       POISE_THROW_UNLESS(r.period > 0, rec_name(e) + ".period: expected > 0 (periodic record)");
-      POISE_THROW_UNLESS(r.period == r0.period, rec_name(e) + ".period: " +
-                                                    std::to_string(r.period) +
-                                                    " differs from experiments[0]");
+      POISE_THROW_UNLESS(
+          r.period == r0.period,
+          rec_name(e) + ".period: " + std::to_string(r.period) + " differs from experiments[0]");
     }
     if (r.excited)
       POISE_THROW_UNLESS(*r.excited >= 0 && *r.excited < L.m(),
@@ -154,18 +153,19 @@ void FrfOptions::validate() const {
                                                  std::to_string(transient_periods));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
                      "FrfOptions.level: expected in (0, 1), got " + format_number(level));
-  POISE_THROW_UNLESS(line_threshold > 0.0 && line_threshold < 1.0,
-                     "FrfOptions.line_threshold: expected in (0, 1), got " + format_number(line_threshold));
+  POISE_THROW_UNLESS(
+      line_threshold > 0.0 && line_threshold < 1.0,
+      "FrfOptions.line_threshold: expected in (0, 1), got " + format_number(line_threshold));
 }
 
 void LpmOptions::validate() const {
-  POISE_THROW_UNLESS(half_width >= 1, "LpmOptions.half_width: expected ≥ 1, got " +
-                                          std::to_string(half_width));
+  POISE_THROW_UNLESS(half_width >= 1,
+                     "LpmOptions.half_width: expected ≥ 1, got " + std::to_string(half_width));
   POISE_THROW_UNLESS(degree >= 0, "LpmOptions.degree: expected ≥ 0, got " + std::to_string(degree));
   POISE_THROW_UNLESS(2 * half_width + 1 - 2 * (degree + 1) >= 1,
                      "LpmOptions: 2·half_width + 1 − 2·(degree + 1) must be ≥ 1 (residual degrees "
-                     "of freedom), got half_width " + std::to_string(half_width) + ", degree " +
-                         std::to_string(degree));
+                     "of freedom), got half_width " +
+                         std::to_string(half_width) + ", degree " + std::to_string(degree));
   POISE_THROW_UNLESS(step >= 1, "LpmOptions.step: expected ≥ 1, got " + std::to_string(step));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
                      "LpmOptions.level: expected in (0, 1), got " + format_number(level));
@@ -255,12 +255,12 @@ struct RecordSpectra {
 };
 
 // The spectra of record r and, added to @p scatter, its outputs' scatter on the noise band.
-RecordSpectra record_spectra(const TimeRecord& r, const Layout& L, const PeriodicBins& pb,
-                             Index P, Index transient_periods, Eigen::FFT<double>& fft,
+RecordSpectra record_spectra(const TimeRecord& r, const Layout& L, const PeriodicBins& pb, Index P,
+                             Index transient_periods, Eigen::FFT<double>& fft,
                              std::vector<Complex>& buf, Vector& scatter) {
   const Index N = pb.N, p = L.p(), nw = L.p() + L.m();
   const Index nl = static_cast<Index>(pb.excited.size()), nb = static_cast<Index>(pb.band.size());
-  const std::vector<Index> &bins = pb.excited, &quiet = pb.quiet, &band = pb.band;
+  const std::vector<Index>&bins = pb.excited, &quiet = pb.quiet, &band = pb.band;
   // spectra(l, q) per signal column: nl × P complex, plus the quiet bins of the outputs.
   RecordSpectra rs;
   std::vector<CMatrix>& spec = rs.spec;
@@ -294,8 +294,8 @@ RecordSpectra record_spectra(const TimeRecord& r, const Layout& L, const Periodi
 // Experiment e's statistics from its spectra: per line the mean W̄_e = (1/P) Σ_q W_q and the
 // covariance of the mean C_e = Σ_q (W_q − W̄_e)(W_q − W̄_e)ᴴ / (P(P−1)); per output the RMS
 // level on the excited lines and on the quiet bins.
-void experiment_statistics(size_t e, const RecordSpectra& rs, const PeriodicBins& pb,
-                           Index P, Index p, PeriodicStats& st) {
+void experiment_statistics(size_t e, const RecordSpectra& rs, const PeriodicBins& pb, Index P,
+                           Index p, PeriodicStats& st) {
   const std::vector<CMatrix>& spec = rs.spec;
   const std::vector<Index>& quiet = pb.quiet;
   const Index nl = static_cast<Index>(pb.excited.size()), nw = static_cast<Index>(spec.size());
@@ -312,9 +312,9 @@ void experiment_statistics(size_t e, const RecordSpectra& rs, const PeriodicBins
     for (Index l = 0; l < nl; ++l) s2 += std::norm(spec[static_cast<size_t>(i)].row(l).mean());
     st.sig_level(i, static_cast<Index>(e)) = std::sqrt(s2 / static_cast<double>(nl));
     st.noise_level(i, static_cast<Index>(e)) =
-        quiet.empty() ? 0.0
-                      : std::sqrt(rs.quiet_mean.col(i).squaredNorm() /
-                                  static_cast<double>(quiet.size()));
+        quiet.empty()
+            ? 0.0
+            : std::sqrt(rs.quiet_mean.col(i).squaredNorm() / static_cast<double>(quiet.size()));
   }
 }
 
@@ -349,7 +349,7 @@ void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOption
                      FrfEstimate& est) {
   const Index N = pb.N, p = L.p(), m = L.m();
   const double f0 = L.fs / static_cast<double>(N);
-  const std::vector<Index> &bins = pb.excited, &band = pb.band;
+  const std::vector<Index>&bins = pb.excited, &band = pb.band;
   const Index nl = static_cast<Index>(bins.size()), nb = static_cast<Index>(band.size());
   const Index periods = st.periods;
   Vector freq(nl);
@@ -367,7 +367,7 @@ void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOption
   // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise.
   if (nb > 0) {
     const double denom = static_cast<double>(periods - 1) * static_cast<double>(N) *
-                       static_cast<double>(nb) * static_cast<double>(experiments.size());
+                         static_cast<double>(nb) * static_cast<double>(experiments.size());
     est.output_noise_std = (st.scatter / denom).cwiseSqrt();
     est.noise_band_hz.resize(2);
     est.noise_band_hz << static_cast<double>(band.front()) * f0,
@@ -407,9 +407,10 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
   for (size_t e = 0; e < experiments.size(); ++e) {
     const TimeRecord& r = experiments[e];
     const Index P = r.num_samples() / N - options.transient_periods;
-    POISE_THROW_UNLESS(st.periods < 0 || P == st.periods,
-                       rec_name(e) + ": " + std::to_string(P) + " periods after the transient, "
-                       "experiments[0] has " + std::to_string(st.periods));
+    POISE_THROW_UNLESS(st.periods < 0 || P == st.periods, rec_name(e) + ": " + std::to_string(P) +
+                                                              " periods after the transient, "
+                                                              "experiments[0] has " +
+                                                              std::to_string(st.periods));
     st.periods = P;
     const RecordSpectra rs =
         record_spectra(r, L, pb, P, options.transient_periods, fft, buf, st.scatter);
@@ -424,7 +425,8 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
   return est;
 }
 
-FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const LpmOptions& options) {
+FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
+                             const LpmOptions& options) {
   options.validate();
   const Layout L = check_records(experiments, false);
   const Index Ns = experiments.front().num_samples();
@@ -440,8 +442,10 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const L
   POISE_THROW_UNLESS(kmax_all >= width, "experiments: records too short for the LPM window (" +
                                             std::to_string(Ns) + " samples)");
   Index k_lo = 1, k_hi = kmax_all;
-  if (options.f_min_hz > 0.0) k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(options.f_min_hz / df - 1e-9)));
-  if (options.f_max_hz > 0.0) k_hi = std::min<Index>(kmax_all, static_cast<Index>(std::floor(options.f_max_hz / df + 1e-9)));
+  if (options.f_min_hz > 0.0)
+    k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(options.f_min_hz / df - 1e-9)));
+  if (options.f_max_hz > 0.0)
+    k_hi = std::min<Index>(kmax_all, static_cast<Index>(std::floor(options.f_max_hz / df + 1e-9)));
   POISE_THROW_UNLESS(k_hi >= k_lo, "LpmOptions: no DFT bin in the band");
   std::vector<Index> bins;
   for (Index k = k_lo; k <= k_hi; k += options.step) bins.push_back(k);
@@ -450,8 +454,10 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const L
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
   std::vector<Complex> buf(static_cast<size_t>(Ns / 2 + 1));
-  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl), std::vector<CVector>(static_cast<size_t>(m)));
-  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl), std::vector<CMatrix>(static_cast<size_t>(m)));
+  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl),
+                                          std::vector<CVector>(static_cast<size_t>(m)));
+  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl),
+                                         std::vector<CMatrix>(static_cast<size_t>(m)));
   const double scale = 2.0 / static_cast<double>(Ns);
 
   for (size_t e = 0; e < experiments.size(); ++e) {
@@ -480,9 +486,10 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments, const L
         }
       }
       Eigen::ColPivHouseholderQR<CMatrix> qr(K);
-      POISE_THROW_UNLESS(qr.rank() == npar,
-                         rec_name(e) + ".r: the reference has no energy around " +
-                             format_number(static_cast<double>(k) * df) + " Hz (LPM regressor rank deficient)");
+      POISE_THROW_UNLESS(qr.rank() == npar, rec_name(e) +
+                                                ".r: the reference has no energy around " +
+                                                format_number(static_cast<double>(k) * df) +
+                                                " Hz (LPM regressor rank deficient)");
       const CMatrix Wwin = W.middleRows(start, width);
       const CMatrix Theta = qr.solve(Wwin);
       const CMatrix E = Wwin - K * Theta;

@@ -24,9 +24,9 @@ using testing_loop::run_loop_experiments;
 using testing_loop::test_plant;
 
 struct Coverage {
-  double inside = 0.0;      // fraction of (line, element) pairs inside the 95 % disc
-  double rms_error = 0.0;   // RMS of |P̂ − P| / |P| over all elements and lines
-  double mean_z2 = 0.0;     // mean of |P̂ − P|² / var
+  double inside = 0.0;     // fraction of (line, element) pairs inside the 95 % disc
+  double rms_error = 0.0;  // RMS of |P̂ − P| / |P| over all elements and lines
+  double mean_z2 = 0.0;    // mean of |P̂ − P|² / var
 };
 
 Coverage coverage(const FrfEstimate& est, const FrfData& truth) {
@@ -222,7 +222,8 @@ TEST(EstimateFrfLpm, NoiseExcitationRecoversTheFrf) {
   for (Index e = 0; e < 3; ++e) {
     Vector exc(Ns);
     for (Index n = 0; n < Ns; ++n) exc(n) = nd(gen);
-    records.push_back(testing_loop::simulate_loop(plant, exc, e, 0, lp, 100 + static_cast<std::uint64_t>(e)));
+    records.push_back(
+        testing_loop::simulate_loop(plant, exc, e, 0, lp, 100 + static_cast<std::uint64_t>(e)));
   }
   LpmOptions opt;
   opt.f_min_hz = 2;

@@ -115,10 +115,9 @@ void score_orders(const FrfEstimate& frf, const OrderSearchOptions& o, OrderSear
     }
     if (k > 0) c.cost_ratio = c.normalized_cost / res.table[k - 1].normalized_cost;
     for (const FittedMode& md : c.modes) {
-      c.physical.push_back(md.freq_hz >= lo && md.freq_hz <= hi &&
-                           md.damping >= o.min_damping && md.damping <= o.max_damping);
-      c.stable.push_back(k + 1 < res.fits.size() &&
-                         persists(md, res.fits[k + 1].report.modes, o));
+      c.physical.push_back(md.freq_hz >= lo && md.freq_hz <= hi && md.damping >= o.min_damping &&
+                           md.damping <= o.max_damping);
+      c.stable.push_back(k + 1 < res.fits.size() && persists(md, res.fits[k + 1].report.modes, o));
     }
     res.table.push_back(std::move(c));
   }
@@ -150,14 +149,16 @@ void decide(const OrderSearchOptions& o, OrderSearchResult& res) {
         if (!c.physical[i]) {
           ok = false;
           why << "mode at " << format_number(md.freq_hz, 4) << " Hz (ζ "
-              << format_number(md.damping, 2) << ") lies outside the allowed range of frequency or damping";
+              << format_number(md.damping, 2)
+              << ") lies outside the allowed range of frequency or damping";
         } else if (!c.stable[i]) {
           ok = false;
-          why << "mode at " << format_number(md.freq_hz, 4)
-              << " Hz is not found again at order " << k + 1;
+          why << "mode at " << format_number(md.freq_hz, 4) << " Hz is not found again at order "
+              << k + 1;
         }
       }
-      if (ok) why << "χ² ratio " << format_number(c.cost_ratio, 3) << ", all modes in range and stable";
+      if (ok)
+        why << "χ² ratio " << format_number(c.cost_ratio, 3) << ", all modes in range and stable";
     }
     c.accepted = ok && open;
     if (!open && ok) why << " (not reached: a lower order was rejected)";
@@ -183,17 +184,17 @@ void decide(const OrderSearchOptions& o, OrderSearchResult& res) {
 }  // namespace
 
 void OrderSearchOptions::validate() const {
-  POISE_THROW_UNLESS(max_modes >= 0 && max_modes <= 30,
-                     "OrderSearchOptions.max_modes: expected 0 … 30, got " +
-                         std::to_string(max_modes));
+  POISE_THROW_UNLESS(
+      max_modes >= 0 && max_modes <= 30,
+      "OrderSearchOptions.max_modes: expected 0 … 30, got " + std::to_string(max_modes));
   POISE_THROW_UNLESS(max_cost_ratio > 0.0 && max_cost_ratio < 1.0,
                      "OrderSearchOptions.max_cost_ratio: expected in (0, 1), got " +
                          format_number(max_cost_ratio));
   POISE_THROW_UNLESS(max_damping > 0.0, "OrderSearchOptions.max_damping: expected > 0, got " +
                                             format_number(max_damping));
-  POISE_THROW_UNLESS(band_margin >= 0.0 && band_margin < 0.5,
-                     "OrderSearchOptions.band_margin: expected in [0, 0.5), got " +
-                         format_number(band_margin));
+  POISE_THROW_UNLESS(
+      band_margin >= 0.0 && band_margin < 0.5,
+      "OrderSearchOptions.band_margin: expected in [0, 0.5), got " + format_number(band_margin));
   POISE_THROW_UNLESS(max_extrapolation >= 1.0,
                      "OrderSearchOptions.max_extrapolation: expected ≥ 1, got " +
                          format_number(max_extrapolation));
@@ -247,13 +248,13 @@ OrderSearchResult select_model_order(const FrfEstimate& frf, const OrderSearchOp
   score_orders(frf, options, res);
   decide(options, res);
   std::ostringstream rule;
-  rule << "order k kept when χ²(k)/χ²(k−1) ≤ " << options.max_cost_ratio
-       << ", every mode in " << format_number(res.band_hz[0] * (1 + options.band_margin), 4)
-       << "–" << format_number(res.band_hz[1] * options.max_extrapolation, 4) << " Hz with "
+  rule << "order k kept when χ²(k)/χ²(k−1) ≤ " << options.max_cost_ratio << ", every mode in "
+       << format_number(res.band_hz[0] * (1 + options.band_margin), 4) << "–"
+       << format_number(res.band_hz[1] * options.max_extrapolation, 4) << " Hz with "
        << options.min_damping << " ≤ ζ ≤ " << options.max_damping
-       << ", and found again at order k+1 within "
-       << options.freq_tolerance * 100 << " % (frequency) and " << options.damping_tolerance * 100
-       << " % (damping); orders 0…" << options.max_modes;
+       << ", and found again at order k+1 within " << options.freq_tolerance * 100
+       << " % (frequency) and " << options.damping_tolerance * 100 << " % (damping); orders 0…"
+       << options.max_modes;
   res.rule = rule.str();
   return res;
 }

@@ -6,9 +6,8 @@
 #include <cmath>
 #include <random>
 #include <sstream>
-#include <vector>
-
 #include <unsupported/Eigen/FFT>
+#include <vector>
 
 #include "poise/core/error.h"
 #include "poise/core/format.h"
@@ -56,15 +55,15 @@ double crest(const Vector& x) {
 
 }  // namespace
 
-Index MultisineSpec::period() const {
-  return static_cast<Index>(std::llround(fs_hz / f0_hz));
-}
+Index MultisineSpec::period() const { return static_cast<Index>(std::llround(fs_hz / f0_hz)); }
 
 void MultisineSpec::validate() const {
-  POISE_THROW_UNLESS(std::isfinite(fs_hz) && fs_hz > 0.0,
-                     "MultisineSpec.fs_hz: expected a finite value > 0, got " + format_number(fs_hz));
-  POISE_THROW_UNLESS(std::isfinite(f0_hz) && f0_hz > 0.0,
-                     "MultisineSpec.f0_hz: expected a finite value > 0, got " + format_number(f0_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(fs_hz) && fs_hz > 0.0,
+      "MultisineSpec.fs_hz: expected a finite value > 0, got " + format_number(fs_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(f0_hz) && f0_hz > 0.0,
+      "MultisineSpec.f0_hz: expected a finite value > 0, got " + format_number(f0_hz));
   const double ratio = fs_hz / f0_hz;
   POISE_THROW_UNLESS(std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio && ratio >= 4.0,
                      "MultisineSpec.f0_hz: fs/f0 must be an integer period ≥ 4 samples, got " +
@@ -76,10 +75,12 @@ void MultisineSpec::validate() const {
                          format_number(fs_hz / 2.0) + ", got " + format_number(f_max_hz));
   const Index N = period();
   const Index k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(f_min_hz / f0_hz - 1e-9)));
-  const Index k_hi = std::min<Index>((N - 1) / 2, static_cast<Index>(std::floor(f_max_hz / f0_hz + 1e-9)));
-  POISE_THROW_UNLESS(k_hi >= k_lo, "MultisineSpec: no DFT bin (multiple of f0 = " + format_number(f0_hz) +
-                                       " Hz) in the band [" + format_number(f_min_hz) + ", " +
-                                       format_number(f_max_hz) + "] Hz");
+  const Index k_hi =
+      std::min<Index>((N - 1) / 2, static_cast<Index>(std::floor(f_max_hz / f0_hz + 1e-9)));
+  POISE_THROW_UNLESS(k_hi >= k_lo,
+                     "MultisineSpec: no DFT bin (multiple of f0 = " + format_number(f0_hz) +
+                         " Hz) in the band [" + format_number(f_min_hz) + ", " +
+                         format_number(f_max_hz) + "] Hz");
   POISE_THROW_UNLESS(high_frequency_ratio > 0.0 && high_frequency_ratio <= 1.0,
                      "MultisineSpec.high_frequency_ratio: expected in (0, 1], got " +
                          format_number(high_frequency_ratio));
@@ -101,17 +102,18 @@ void MultisineSpec::validate() const {
 }
 
 Matrix Multisine::repeat(Index periods) const {
-  POISE_THROW_UNLESS(periods >= 1, "Multisine::repeat: periods must be ≥ 1, got " +
-                                       std::to_string(periods));
+  POISE_THROW_UNLESS(periods >= 1,
+                     "Multisine::repeat: periods must be ≥ 1, got " + std::to_string(periods));
   return signal.replicate(periods, 1);
 }
 
 Multisine design_multisine(const MultisineSpec& spec) {
   spec.validate();
   const Index N = spec.period();
-  const Index k_lo = std::max<Index>(1, static_cast<Index>(std::ceil(spec.f_min_hz / spec.f0_hz - 1e-9)));
-  const Index k_hi = std::min<Index>((N - 1) / 2,
-                                     static_cast<Index>(std::floor(spec.f_max_hz / spec.f0_hz + 1e-9)));
+  const Index k_lo =
+      std::max<Index>(1, static_cast<Index>(std::ceil(spec.f_min_hz / spec.f0_hz - 1e-9)));
+  const Index k_hi = std::min<Index>(
+      (N - 1) / 2, static_cast<Index>(std::floor(spec.f_max_hz / spec.f0_hz + 1e-9)));
   std::mt19937_64 gen(spec.seed);
 
   // Line set.
@@ -124,13 +126,15 @@ Multisine design_multisine(const MultisineSpec& spec) {
     std::vector<Index> kept;
     for (size_t g = 0; g < bins.size(); g += 3) {
       const size_t len = std::min<size_t>(3, bins.size() - g);
-      const size_t drop = len == 3 ? static_cast<size_t>(uniform01(gen) * 3.0) : len;  // keep short tails
+      const size_t drop =
+          len == 3 ? static_cast<size_t>(uniform01(gen) * 3.0) : len;  // keep short tails
       for (size_t i = 0; i < len; ++i)
         if (i != drop) kept.push_back(bins[g + i]);
     }
     bins = kept;
   }
-  POISE_THROW_UNLESS(!bins.empty(), "MultisineSpec: the line set leaves no excited line in the band");
+  POISE_THROW_UNLESS(!bins.empty(),
+                     "MultisineSpec: the line set leaves no excited line in the band");
   const Index L = static_cast<Index>(bins.size());
 
   Multisine ms;
@@ -147,7 +151,8 @@ Multisine design_multisine(const MultisineSpec& spec) {
     if (!spec.amplitude_table.empty()) {
       a = interpolate_table(spec.amplitude_table, f);
     } else if (spec.linear_low_frequency_emphasis && spec.f_max_hz > spec.f_min_hz) {
-      a = 1.0 - (1.0 - spec.high_frequency_ratio) * (f - spec.f_min_hz) / (spec.f_max_hz - spec.f_min_hz);
+      a = 1.0 -
+          (1.0 - spec.high_frequency_ratio) * (f - spec.f_min_hz) / (spec.f_max_hz - spec.f_min_hz);
     }
     ms.amplitudes(l) = a;
   }
@@ -177,11 +182,13 @@ Multisine design_multisine(const MultisineSpec& spec) {
       // Clip halfway between the RMS-based target (crest 1.4) and the current peak.
       const double level = std::max(1.4 * rms, 0.5 * (peak + 1.4 * rms));
       std::vector<double> clipped(static_cast<size_t>(N));
-      for (Index n = 0; n < N; ++n) clipped[static_cast<size_t>(n)] = std::clamp(cur(n), -level, level);
+      for (Index n = 0; n < N; ++n)
+        clipped[static_cast<size_t>(n)] = std::clamp(cur(n), -level, level);
       std::vector<Complex> X;
       fft.fwd(X, clipped);
       Vector phase(L);
-      for (Index l = 0; l < L; ++l) phase(l) = std::arg(X[static_cast<size_t>(bins[static_cast<size_t>(l)])]);
+      for (Index l = 0; l < L; ++l)
+        phase(l) = std::arg(X[static_cast<size_t>(bins[static_cast<size_t>(l)])]);
       cur = synthesize(N, bins, ms.amplitudes, phase, fft);
       const double c = crest(cur);
       if (c < best) {

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <set>
-
 #include <unsupported/Eigen/FFT>
 
 #include "poise/core/error.h"
@@ -71,7 +70,8 @@ TEST(Multisine, LineSets) {
   EXPECT_EQ(ro.line_bins.size(), 20u);  // one of every three odd lines left out
   for (size_t g = 0; g < 10; ++g) {
     int kept = 0;
-    for (Index k : ro.line_bins) kept += (k >= static_cast<Index>(6 * g + 1) && k <= static_cast<Index>(6 * g + 5));
+    for (Index k : ro.line_bins)
+      kept += (k >= static_cast<Index>(6 * g + 1) && k <= static_cast<Index>(6 * g + 5));
     EXPECT_EQ(kept, 2) << "group " << g;
   }
 }
@@ -89,7 +89,7 @@ TEST(Multisine, LinearLowFrequencyEmphasisAndTable) {
   spec.amplitude_table = {{0.0, 1.0}, {50.0, 1.0}, {100.0, 0.0}};
   const auto tab = design_multisine(spec);
   EXPECT_NEAR(tab.amplitudes(74) / tab.amplitudes(0), 0.5, 1e-12);  // 75 Hz
-  EXPECT_NEAR(tab.amplitudes(100), 0.0, 1e-15);                       // 101 Hz: beyond the table
+  EXPECT_NEAR(tab.amplitudes(100), 0.0, 1e-15);                     // 101 Hz: beyond the table
   spec.amplitude_table.clear();
   spec.linear_low_frequency_emphasis = false;
   const auto flat = design_multisine(spec);

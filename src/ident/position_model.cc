@@ -1,12 +1,11 @@
 // The position-dependent modal model (see position_model.h).
 #include "poise/ident/position_model.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
-
-#include <Eigen/QR>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -23,17 +22,26 @@ struct Groups {
 Groups groups_of(const FrfData& f, const std::string& where) {
   Groups g;
   for (const Channel& c : f.outputs()) {
-    if (c.group == "y") ++g.ny;
-    else if (c.group == "z") ++g.nz;
-    else throw InvalidArgument(where + ": output " + c.name + " is in group '" + c.group + "', expected y or z");
+    if (c.group == "y")
+      ++g.ny;
+    else if (c.group == "z")
+      ++g.nz;
+    else
+      throw InvalidArgument(where + ": output " + c.name + " is in group '" + c.group +
+                            "', expected y or z");
   }
   for (const Channel& c : f.inputs()) {
-    if (c.group == "u") ++g.nu;
-    else if (c.group == "d") ++g.nd;
-    else throw InvalidArgument(where + ": input " + c.name + " is in group '" + c.group + "', expected u or d");
+    if (c.group == "u")
+      ++g.nu;
+    else if (c.group == "d")
+      ++g.nd;
+    else
+      throw InvalidArgument(where + ": input " + c.name + " is in group '" + c.group +
+                            "', expected u or d");
   }
   POISE_THROW_UNLESS(g.nz == 1 && g.nd == 1 && g.ny >= 1 && g.nu >= 1,
-                     where + ": expected outputs [y; z] with one z and inputs [u; d] with one d, got " +
+                     where +
+                         ": expected outputs [y; z] with one z and inputs [u; d] with one d, got " +
                          std::to_string(g.ny) + " y, " + std::to_string(g.nz) + " z, " +
                          std::to_string(g.nu) + " u, " + std::to_string(g.nd) + " d");
   return g;
@@ -137,7 +145,8 @@ Index distinct(const Vector& v) {
 
 Vector PositionModel::parameters_at(double x_m, double y_m) const {
   POISE_THROW_UNLESS(coefficients_.size() > 0, "PositionModel: not fitted");
-  POISE_THROW_UNLESS(std::isfinite(x_m) && std::isfinite(y_m), "PositionModel: expected a finite position");
+  POISE_THROW_UNLESS(std::isfinite(x_m) && std::isfinite(y_m),
+                     "PositionModel: expected a finite position");
   const double tx = (x_m - cx_) / sx_, ty = (y_m - cy_) / sy_;
   Vector row(coefficients_.rows());
   Index t = 0;
@@ -182,7 +191,8 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
   const Vector& f0 = frfs.front().frf.frf.freq_hz();
   for (size_t i = 0; i < frfs.size(); ++i) {
     const PositionFrf& p = frfs[i];
-    POISE_THROW_UNLESS(std::isfinite(p.x_m) && std::isfinite(p.y_m), where_of(p, i) + ": not finite");
+    POISE_THROW_UNLESS(std::isfinite(p.x_m) && std::isfinite(p.y_m),
+                       where_of(p, i) + ": not finite");
     const Groups gi = groups_of(p.frf.frf, where_of(p, i));
     POISE_THROW_UNLESS(gi.ny == g.ny && gi.nu == g.nu,
                        where_of(p, i) + ": expected the channels of position 0");
@@ -198,13 +208,15 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
     m.positions_(k, 1) = frfs[static_cast<size_t>(k)].y_m;
   }
   // The interpolation's terms first: a caller's mistake shows before the fit runs.
-  const Index nx_distinct = distinct(m.positions_.col(0)), ny_distinct = distinct(m.positions_.col(1));
+  const Index nx_distinct = distinct(m.positions_.col(0)),
+              ny_distinct = distinct(m.positions_.col(1));
   m.dx_ = o.degree_x >= 0 ? o.degree_x : std::min<Index>(3, nx_distinct - 1);
   m.dy_ = o.degree_y >= 0 ? o.degree_y : std::min<Index>(3, ny_distinct - 1);
   const Index terms = (m.dx_ + 1) * (m.dy_ + 1);
-  POISE_THROW_UNLESS(K >= terms, "fit_position_model: a polynomial of degree (" + std::to_string(m.dx_) +
-                                     ", " + std::to_string(m.dy_) + ") has " + std::to_string(terms) +
-                                     " terms, more than the " + std::to_string(K) + " positions");
+  POISE_THROW_UNLESS(K >= terms, "fit_position_model: a polynomial of degree (" +
+                                     std::to_string(m.dx_) + ", " + std::to_string(m.dy_) +
+                                     ") has " + std::to_string(terms) + " terms, more than the " +
+                                     std::to_string(K) + " positions");
   const auto range = [](const Vector& v, double& c, double& s) {
     c = 0.5 * (v.maxCoeff() + v.minCoeff());
     s = 0.5 * (v.maxCoeff() - v.minCoeff());
@@ -215,11 +227,14 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 
   // 1. The shared fit of the sensor rows: poles, c_y, b_u and every position's b_d.
   const FrfEstimate st = stack_sensor_rows(frfs, ny, nu);
-  const FitResult fit = o.fit.num_modes > 0 ? fit_modal(st, o.fit) : fit_rigid_compliance(st, o.fit);
+  const FitResult fit =
+      o.fit.num_modes > 0 ? fit_modal(st, o.fit) : fit_rigid_compliance(st, o.fit);
   m.shared_fit_ = fit.report;
-  const Index r = fit.report.rigid_rank, k = static_cast<Index>(fit.report.modes.size()), nm = r + k;
+  const Index r = fit.report.rigid_rank, k = static_cast<Index>(fit.report.modes.size()),
+              nm = r + k;
   const StateSpace& sys = fit.model.system();
-  POISE_THROW_UNLESS(sys.num_states() == 2 * nm, "fit_position_model: unexpected realization of the shared fit");
+  POISE_THROW_UNLESS(sys.num_states() == 2 * nm,
+                     "fit_position_model: unexpected realization of the shared fit");
   m.rigid_rank_ = r;
   m.freq_hz_.resize(k);
   m.damping_.resize(k);
@@ -239,7 +254,8 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 
   // The z-row of every position, [P̂_zu P̂_zd](ρ_k), with the shared modes, b_u and b_d(ρ_k)
   // fixed: linear in c_z(ρ_k), D_zu(ρ_k) and D_zd(ρ_k).
-  const double ts = o.fit.sampled_zoh && frfs.front().frf.fs_hz > 0.0 ? 1.0 / frfs.front().frf.fs_hz : 0.0;
+  const double ts =
+      o.fit.sampled_zoh && frfs.front().frf.fs_hz > 0.0 ? 1.0 / frfs.front().frf.fs_hz : 0.0;
   std::vector<Index> lines;
   for (Index l = 0; l < f0.size(); ++l) {
     const double f = f0(l);
@@ -274,16 +290,17 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
       }
     }
     const Vector th = Phi.colPivHouseholderQr().solve(rhs);
-    m.identified_.block(q, 0, 1, nm + nu) = th.head(nm + nu).transpose();   // c_z, D_zu
-    m.identified_.block(q, nm + nu, 1, nm) = bd.transpose();               // b_d
+    m.identified_.block(q, 0, 1, nm + nu) = th.head(nm + nu).transpose();          // c_z, D_zu
+    m.identified_.block(q, nm + nu, 1, nm) = bd.transpose();                       // b_d
     m.identified_.block(q, 2 * nm + nu, 1, ny) = sys.D().col(nu + q).transpose();  // D_yd
-    m.identified_(q, np - 1) = th(nm + nu);                                  // D_zd
+    m.identified_(q, np - 1) = th(nm + nu);                                        // D_zd
   }
 
   // 2. The interpolation.
   Matrix V(K, terms);
   for (Index q = 0; q < K; ++q) {
-    const double tx = (m.positions_(q, 0) - m.cx_) / m.sx_, ty = (m.positions_(q, 1) - m.cy_) / m.sy_;
+    const double tx = (m.positions_(q, 0) - m.cx_) / m.sx_,
+                 ty = (m.positions_(q, 1) - m.cy_) / m.sy_;
     Index t = 0;
     for (Index b = 0; b <= m.dy_; ++b)
       for (Index a = 0; a <= m.dx_; ++a) V(q, t++) = chebyshev(a, tx) * chebyshev(b, ty);
@@ -291,8 +308,9 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
   const Eigen::ColPivHouseholderQR<Matrix> qr(V);
   POISE_THROW_UNLESS(qr.rank() == terms,
                      "fit_position_model: the " + std::to_string(K) +
-                         " positions do not determine a polynomial of degree (" + std::to_string(m.dx_) +
-                         ", " + std::to_string(m.dy_) + ") (too few distinct x or y positions)");
+                         " positions do not determine a polynomial of degree (" +
+                         std::to_string(m.dx_) + ", " + std::to_string(m.dy_) +
+                         ") (too few distinct x or y positions)");
   m.coefficients_ = qr.solve(m.identified_);
   return m;
 }
@@ -302,14 +320,16 @@ Index nearest_to_centre(const Matrix& P) {
   const double cy = 0.5 * (P.col(1).maxCoeff() + P.col(1).minCoeff());
   Index best = 0;
   for (Index k = 1; k < P.rows(); ++k)
-    if (std::hypot(P(k, 0) - cx, P(k, 1) - cy) < std::hypot(P(best, 0) - cx, P(best, 1) - cy)) best = k;
+    if (std::hypot(P(k, 0) - cx, P(k, 1) - cy) < std::hypot(P(best, 0) - cx, P(best, 1) - cy))
+      best = k;
   return best;
 }
 
 PositionOrder choose_position_modes(const std::vector<PositionFrf>& frfs,
                                     const OrderSearchOptions& options,
                                     const OrderSearchResult* centre) {
-  POISE_THROW_UNLESS(!frfs.empty(), "choose_position_modes: expected FRFs at one or more positions");
+  POISE_THROW_UNLESS(!frfs.empty(),
+                     "choose_position_modes: expected FRFs at one or more positions");
   Matrix P(static_cast<Index>(frfs.size()), 2);
   for (size_t i = 0; i < frfs.size(); ++i) {
     groups_of(frfs[i].frf.frf, where_of(frfs[i], i));
@@ -353,12 +373,13 @@ PositionOrder choose_position_modes(const std::vector<PositionFrf>& frfs,
       groups.push_back({f});
   }
   out.freq_hz.resize(static_cast<Index>(groups.size()));
-  for (size_t i = 0; i < groups.size(); ++i) out.freq_hz(static_cast<Index>(i)) = groups[i][groups[i].size() / 2];
+  for (size_t i = 0; i < groups.size(); ++i)
+    out.freq_hz(static_cast<Index>(i)) = groups[i][groups[i].size() / 2];
   return out;
 }
 
-double position_model_error(const PositionModel& model, const PositionFrf& measured, double f_min_hz,
-                            double f_max_hz, std::vector<double>* errors) {
+double position_model_error(const PositionModel& model, const PositionFrf& measured,
+                            double f_min_hz, double f_max_hz, std::vector<double>* errors) {
   const FrfData& f = measured.frf.frf;
   const Groups g = groups_of(f, where_of(measured, 0));
   POISE_THROW_UNLESS(g.ny == model.ny() && g.nu == model.nu(),
@@ -367,11 +388,13 @@ double position_model_error(const PositionModel& model, const PositionFrf& measu
   for (Index l = 0; l < f.num_frequencies(); ++l)
     if (f.freq_hz()(l) >= f_min_hz && f.freq_hz()(l) <= f_max_hz) lines.push_back(l);
   POISE_THROW_UNLESS(!lines.empty(), "position_model_error: no line of the FRF in [" +
-                                         format_number(f_min_hz) + ", " + format_number(f_max_hz) + "] Hz");
+                                         format_number(f_min_hz) + ", " + format_number(f_max_hz) +
+                                         "] Hz");
   Vector fl(static_cast<Index>(lines.size()));
   for (size_t i = 0; i < lines.size(); ++i) fl(static_cast<Index>(i)) = f.freq_hz()(lines[i]);
   const StandardPlant p = model.plant_at(measured.x_m, measured.y_m);
-  const StateSpace sys = measured.frf.fs_hz > 0.0 ? c2d(p.system(), 1.0 / measured.frf.fs_hz) : p.system();
+  const StateSpace sys =
+      measured.frf.fs_hz > 0.0 ? c2d(p.system(), 1.0 / measured.frf.fs_hz) : p.system();
   const FrfData mf = frequency_response(sys, fl);
   const Index ny = g.ny, nu = g.nu;
   std::vector<double> e;

@@ -16,7 +16,8 @@ namespace {
 // Rigid shapes 1, y, −x (scaled) and two flexible modes, torsion x·y and saddle x² − y².
 Vector shapes(double x, double y) {
   Vector s(5);
-  s << 1.0 / std::sqrt(12.0), y / std::sqrt(0.4), -x / std::sqrt(0.4), 40.0 * x * y, 8.0 * (x * x - y * y);
+  s << 1.0 / std::sqrt(12.0), y / std::sqrt(0.4), -x / std::sqrt(0.4), 40.0 * x * y,
+      8.0 * (x * x - y * y);
   return s;
 }
 

@@ -23,8 +23,8 @@ inline constexpr double kModeZeta = 0.02;
 inline StandardPlant test_plant(double mode_hz = kModeHz, double zeta = kModeZeta) {
   const double w = 2.0 * M_PI * mode_hz;
   Matrix b(3, 3), c(3, 3);  // columns: modes; rows: [u1 u2 d] and [y1 y2 z]
-  b << 1.0, -1.0, 0.6,  //
-      1.0, 1.0, 0.6,    //
+  b << 1.0, -1.0, 0.6,      //
+      1.0, 1.0, 0.6,        //
       1.0, 0.2, -1.2;
   c << 1.0, -1.0, 0.5,  //
       1.0, 1.0, 0.5,    //
@@ -79,7 +79,10 @@ inline TimeRecord simulate_loop(const StandardPlant& plant, const Vector& exc, I
     Vector u = -lp.kp * y - lp.kd * kFs * (y - yprev);
     yprev = y;
     double d = 0.0;
-    if (excited < 2) u(excited) += exc(k); else d = exc(k);
+    if (excited < 2)
+      u(excited) += exc(k);
+    else
+      d = exc(k);
     Vector w(3);
     w << u, d;
     rec.u.row(k) = u.transpose();

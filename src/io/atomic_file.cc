@@ -27,7 +27,8 @@ void ensure_parent(const std::filesystem::path& path) {
   if (!parent.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(parent, ec);
-    if (ec) throw std::runtime_error(parent.string() + ": cannot create directory: " + ec.message());
+    if (ec)
+      throw std::runtime_error(parent.string() + ": cannot create directory: " + ec.message());
   }
 }
 

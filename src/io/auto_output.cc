@@ -24,7 +24,8 @@ json bools(const std::vector<bool>& v) {
 
 json modes_json(const std::vector<FittedMode>& modes, const char* key) {
   json a = json::array();
-  for (const FittedMode& m : modes) a.push_back(std::string(key) == "freq_hz" ? m.freq_hz : m.damping);
+  for (const FittedMode& m : modes)
+    a.push_back(std::string(key) == "freq_hz" ? m.freq_hz : m.damping);
   return a;
 }
 
@@ -40,7 +41,8 @@ json rselection_json(const RSelection& s) {
     dp.push_back(p.ok && budget ? json(p.disturbance_rms) : json(nullptr));
     np.push_back(p.ok && budget ? json(p.noise_rms) : json(nullptr));
     for (size_t i = 0; i < s.records.size(); ++i)
-      per[i].push_back(p.ok && i < p.record_rms_ez.size() ? json(p.record_rms_ez[i]) : json(nullptr));
+      per[i].push_back(p.ok && i < p.record_rms_ez.size() ? json(p.record_rms_ez[i])
+                                                          : json(nullptr));
   }
   json out = {{"r", r},
               {"criterion_kind", s.criterion},
@@ -151,8 +153,7 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
   for (const Channel& c : res.p1.model.system().outputs())
     if (c.group == "y") ch.push_back(c.name);
   D["noise"] = {{"channels", ch}, {"sigma_m", to_json(res.noise_m)}, {"source", res.noise_source}};
-  if (res.frf.noise_band_hz.size() == 2)
-    D["noise"]["band_hz"] = to_json(res.frf.noise_band_hz);
+  if (res.frf.noise_band_hz.size() == 2) D["noise"]["band_hz"] = to_json(res.frf.noise_band_hz);
   D["tradeoff_measured"] = {{"records", res.r_p1.records},
                             {"rb", {{"rms_ez", rb_criterion(res, res.r_p1.records)}}},
                             {"P1", rselection_json(res.r_p1)},

@@ -15,7 +15,8 @@ namespace poise {
 namespace {
 
 using io_detail::Reader;
-using Setter = std::function<void(const Reader&, const toml::node&, const std::string&, DemoOptions&)>;
+using Setter =
+    std::function<void(const Reader&, const toml::node&, const std::string&, DemoOptions&)>;
 
 Setter num(double DemoOptions::*f) {
   return [f](const Reader& r, const toml::node& n, const std::string& k, DemoOptions& o) {
@@ -38,7 +39,8 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
         {"transient_periods", count(&DemoOptions::transient_periods)},
         {"periods", count(&DemoOptions::periods)},
         {"sensor_noise_m", num(&DemoOptions::sensor_noise_m)},
-        {"seed", Setter([](const Reader& r, const toml::node& n, const std::string& k, DemoOptions& o) {
+        {"seed",
+         Setter([](const Reader& r, const toml::node& n, const std::string& k, DemoOptions& o) {
            const int v = r.integer(n, k);
            if (v < 0) r.fail(k, "expected an integer ≥ 0");
            o.seed = static_cast<std::uint64_t>(v);
@@ -57,7 +59,8 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
   return s;
 }
 
-using ScanSetter = std::function<void(const Reader&, const toml::node&, const std::string&, ScanOptions&)>;
+using ScanSetter =
+    std::function<void(const Reader&, const toml::node&, const std::string&, ScanOptions&)>;
 
 ScanSetter scan_num(double ScanOptions::*f) {
   return [f](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
@@ -82,9 +85,8 @@ const std::map<std::string, ScanSetter>& scan_schema() {
       {"y_min_m", path_num(&ScanSpec::y_min_m)},
       {"y_max_m", path_num(&ScanSpec::y_max_m)},
       {"speed_m_s", path_num(&ScanSpec::speed_m_s)},
-      {"lines", ScanSetter([](const Reader& r, const toml::node& n, const std::string& k, ScanOptions& o) {
-         o.path.lines = r.integer(n, k);
-       })},
+      {"lines", ScanSetter([](const Reader& r, const toml::node& n, const std::string& k,
+                              ScanOptions& o) { o.path.lines = r.integer(n, k); })},
       {"grid_x", scan_count(&ScanOptions::grid_x)},
       {"grid_y", scan_count(&ScanOptions::grid_y)},
       {"schedule_spacing_m", scan_num(&ScanOptions::schedule_spacing_m)},
@@ -102,11 +104,13 @@ void parse_config(const std::string& text, const std::string& source_name, DemoO
   const auto other = [&](const std::string& section, const toml::node& node) {
     if (section == "scan") {
       const toml::table* table = node.as_table();
-      if (!table) reader.fail(section, "expected a section [scan], got " + io_detail::type_name(node));
+      if (!table)
+        reader.fail(section, "expected a section [scan], got " + io_detail::type_name(node));
       for (auto&& [key_name, value] : *table) {
         const std::string key(key_name.str());
         const auto kt = scan_schema().find(key);
-        if (kt == scan_schema().end()) throw InvalidArgument(source_name + ": unknown key scan." + key);
+        if (kt == scan_schema().end())
+          throw InvalidArgument(source_name + ": unknown key scan." + key);
         kt->second(reader, value, "scan." + key, scan);
       }
       return true;
@@ -114,11 +118,14 @@ void parse_config(const std::string& text, const std::string& source_name, DemoO
     const auto it = schema().find(section);
     if (it == schema().end()) return false;
     const toml::table* table = node.as_table();
-    if (!table) reader.fail(section, "expected a section [" + section + "], got " + io_detail::type_name(node));
+    if (!table)
+      reader.fail(section,
+                  "expected a section [" + section + "], got " + io_detail::type_name(node));
     for (auto&& [key_name, value] : *table) {
       const std::string key(key_name.str());
       const auto kt = it->second.find(key);
-      if (kt == it->second.end()) throw InvalidArgument(source_name + ": unknown key " + section + "." + key);
+      if (kt == it->second.end())
+        throw InvalidArgument(source_name + ": unknown key " + section + "." + key);
       kt->second(reader, value, section + "." + key, o);
     }
     return true;
@@ -170,7 +177,8 @@ std::string config_to_toml(const DemoOptions& o) {
     << "f_max_hz = " << format_exact(o.f_max_hz) << "          # highest excited line (Hz)\n"
     << "excitation_rms_n = " << format_exact(o.excitation_rms_n)
     << "    # RMS force of the multisine at each input (N)\n"
-    << "transient_periods = " << o.transient_periods << "   # periods simulated and dropped before measuring\n"
+    << "transient_periods = " << o.transient_periods
+    << "   # periods simulated and dropped before measuring\n"
     << "periods = " << o.periods << "             # measured periods P per experiment (>= 2)\n"
     << "sensor_noise_m = " << format_exact(o.sensor_noise_m)
     << "   # white noise sigma of every sensor per sample (m)\n"
@@ -199,10 +207,12 @@ std::string config_to_toml(const DemoOptions& o) {
     << "            # (the turnarounds reach half a line spacing beyond x)\n"
     << "y_min_m = " << format_exact(sc.path.y_min_m) << "           # the first scan line\n"
     << "y_max_m = " << format_exact(sc.path.y_max_m) << "            # the last scan line\n"
-    << "lines = " << sc.path.lines << "             # scan lines along x, joined by half-circle turnarounds\n"
+    << "lines = " << sc.path.lines
+    << "             # scan lines along x, joined by half-circle turnarounds\n"
     << "speed_m_s = " << format_exact(sc.path.speed_m_s)
     << "        # constant speed along the path (m/s)\n"
-    << "grid_x = " << sc.grid_x << "            # identified positions along x over the path's extent\n"
+    << "grid_x = " << sc.grid_x
+    << "            # identified positions along x over the path's extent\n"
     << "grid_y = " << sc.grid_y << "            # identified positions along y\n"
     << "schedule_spacing_m = " << format_exact(sc.schedule_spacing_m)
     << "  # grid of the scheduled observer's designs (m)\n"

@@ -34,7 +34,8 @@ TEST(Config, EveryKeyIsCommented) {
   size_t pos = 0, keys = 0;
   while ((pos = text.find('\n', pos)) != std::string::npos) {
     const size_t end = text.find('\n', pos + 1);
-    const std::string line = text.substr(pos + 1, end == std::string::npos ? std::string::npos : end - pos - 1);
+    const std::string line =
+        text.substr(pos + 1, end == std::string::npos ? std::string::npos : end - pos - 1);
     pos += 1;
     if (line.empty() || line[0] == '#' || line[0] == '[') continue;
     ++keys;
@@ -44,10 +45,15 @@ TEST(Config, EveryKeyIsCommented) {
 }
 
 TEST(Config, UnknownAndBadKeysAreNamed) {
-  EXPECT_NE(config_error_of("[observer]\nrr = 1\n").find("unknown key observer.rr"), std::string::npos);
-  EXPECT_NE(config_error_of("[identifcation]\nperiods = 3\n").find("unknown section [identifcation]"), std::string::npos);
-  EXPECT_NE(config_error_of("[identification]\nperiods = \"ten\"\n").find("identification.periods"), std::string::npos);
-  EXPECT_NE(config_error_of("[identification]\nperiods = 1\n").find("identification.periods"), std::string::npos);
+  EXPECT_NE(config_error_of("[observer]\nrr = 1\n").find("unknown key observer.rr"),
+            std::string::npos);
+  EXPECT_NE(
+      config_error_of("[identifcation]\nperiods = 3\n").find("unknown section [identifcation]"),
+      std::string::npos);
+  EXPECT_NE(config_error_of("[identification]\nperiods = \"ten\"\n").find("identification.periods"),
+            std::string::npos);
+  EXPECT_NE(config_error_of("[identification]\nperiods = 1\n").find("identification.periods"),
+            std::string::npos);
   EXPECT_NE(config_error_of("[plate]\nthickness_m = -0.01\n").find("thickness"), std::string::npos);
   EXPECT_NE(config_error_of("[time_domain]\nrun_s = 0.1\n").find("time_domain"), std::string::npos);
   EXPECT_NE(config_error_of("[observer\n").find("poise.toml:1"), std::string::npos);
@@ -74,7 +80,8 @@ TEST(Config, TheScanSectionIsReadAndCheckedByKey) {
   EXPECT_NE(scan_error("[scan]\nlines = 0\n").find("scan.lines"), std::string::npos);
   EXPECT_NE(scan_error("[scan]\nspeed = 1\n").find("unknown key scan.speed"), std::string::npos);
   EXPECT_NE(scan_error("[scan]\ngrid_x = 12\n").find("scan.grid_x"), std::string::npos);
-  EXPECT_NE(scan_error("[scan]\nschedule_spacing_m = -1\n").find("scan.schedule_spacing_m"), std::string::npos);
+  EXPECT_NE(scan_error("[scan]\nschedule_spacing_m = -1\n").find("scan.schedule_spacing_m"),
+            std::string::npos);
   EXPECT_NE(scan_error("[scan]\nspeed_m_s = \"fast\"\n").find("scan.speed_m_s"), std::string::npos);
   // A demo configuration refuses a bad [scan] too: one file serves both commands.
   EXPECT_NE(config_error_of("[scan]\nlines = -2\n").find("scan.lines"), std::string::npos);

@@ -28,7 +28,8 @@ json info_json(const ControllerInfo& i) {
 }  // namespace
 
 void save_controller(const fs::path& path, const StateSpace& k, const ControllerInfo& info) {
-  POISE_THROW_UNLESS(k.is_discrete(), path.string() + ": a controller file needs a discrete system");
+  POISE_THROW_UNLESS(k.is_discrete(),
+                     path.string() + ": a controller file needs a discrete system");
   const std::string e = lower_ext(path);
   if (e == ".h") return write_controller_c_header(k, path, path.stem().string());
   if (e == ".json") {

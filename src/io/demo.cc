@@ -59,22 +59,21 @@ DemoOutput demo_documents(const DemoResult& res) {
   const double res_zeta = p2.report.modes.empty() ? 0.0 : p2.report.modes[0].damping;
   json modes_hz = json::array();
   for (const auto& m : p2.report.modes) modes_hz.push_back(m.freq_hz);
-  S["identification"] = {
-      {"band_hz", json::array({o.f_min_hz, o.f_max_hz})},
-      {"periods", o.periods},
-      {"lines", frf.frf.num_frequencies()},
-      {"rigid_rank", p1.report.rigid_rank},
-      {"modes", ar.order.chosen_modes},
-      {"modes_hz", modes_hz},
-      {"noise_m", to_json(ar.noise_m)},
-      {"P1", {{"states", p1.model.nx()}, {"cost", p1.report.cost}}},
-      {"P2",
-       {{"states", p2.model.nx()},
-        {"resonance_hz", res_hz},
-        {"damping", res_zeta},
-        {"cost", p2.report.cost},
-        {"iterations", p2.report.iterations}}},
-      {"warnings", frf.warnings}};
+  S["identification"] = {{"band_hz", json::array({o.f_min_hz, o.f_max_hz})},
+                         {"periods", o.periods},
+                         {"lines", frf.frf.num_frequencies()},
+                         {"rigid_rank", p1.report.rigid_rank},
+                         {"modes", ar.order.chosen_modes},
+                         {"modes_hz", modes_hz},
+                         {"noise_m", to_json(ar.noise_m)},
+                         {"P1", {{"states", p1.model.nx()}, {"cost", p1.report.cost}}},
+                         {"P2",
+                          {{"states", p2.model.nx()},
+                           {"resonance_hz", res_hz},
+                           {"damping", res_zeta},
+                           {"cost", p2.report.cost},
+                           {"iterations", p2.report.iterations}}},
+                         {"warnings", frf.warnings}};
 
   // --- Observers -------------------------------------------------------------------------
   const Tradeoff& tr1 = res.oracle_p1;
@@ -105,19 +104,22 @@ DemoOutput demo_documents(const DemoResult& res) {
       d.push_back(p.disturbance_rms);
       tot.push_back(p.total_rms);
     }
-    return json{{"r", r}, {"noise_rms", n}, {"disturbance_rms", d}, {"total_rms", tot},
+    return json{{"r", r},
+                {"noise_rms", n},
+                {"disturbance_rms", d},
+                {"total_rms", tot},
                 {"recommended_r", t.recommended_r}};
   };
-  D["tradeoff"] = {{"P1", tradeoff_json(tr1)},
-                   {"P2", tradeoff_json(tr2)},
-                   {"rb", {{"noise_rms", tr1.rb_noise_rms}, {"disturbance_rms", tr1.rb_disturbance_rms}}}};
+  D["tradeoff"] = {
+      {"P1", tradeoff_json(tr1)},
+      {"P2", tradeoff_json(tr2)},
+      {"rb", {{"noise_rms", tr1.rb_noise_rms}, {"disturbance_rms", tr1.rb_disturbance_rms}}}};
 
   // --- Frequency domain ------------------------------------------------------------------
   const ErrorResponse& er_key = res.key_response;
   S["frequency_response"]["freq_hz"] = to_json(er_key.freq_hz);
   for (size_t i = 0; i < er_key.names.size(); ++i)
-    S["frequency_response"]["d_to_ez_abs"][er_key.names[i]] =
-        to_json(er_key.d_to_ez[i].cwiseAbs());
+    S["frequency_response"]["d_to_ez_abs"][er_key.names[i]] = to_json(er_key.d_to_ez[i].cwiseAbs());
   const ErrorResponse& er = res.dense_response;
   D["error_response"]["freq_hz"] = to_json(er.freq_hz);
   for (size_t i = 0; i < er.names.size(); ++i)
@@ -141,8 +143,9 @@ DemoOutput demo_documents(const DemoResult& res) {
                                                  {"lower", to_json(em.lower[i])},
                                                  {"upper", to_json(em.upper[i])}};
   // Low-frequency improvement factor over ẑ_RB at 1 Hz.
-  S["frequency_response"]["improvement_1hz"] = {{"P1", at_freq(er_key, 0, 1) / at_freq(er_key, 1, 1)},
-                                                {"P2", at_freq(er_key, 0, 1) / at_freq(er_key, 2, 1)}};
+  S["frequency_response"]["improvement_1hz"] = {
+      {"P1", at_freq(er_key, 0, 1) / at_freq(er_key, 1, 1)},
+      {"P2", at_freq(er_key, 0, 1) / at_freq(er_key, 2, 1)}};
 
   // FRF and models for the report.
   D["frf"] = frf_section(frf);
@@ -178,7 +181,8 @@ DemoOutput demo_documents(const DemoResult& res) {
     TD["d"] = decimated(run.data().d.col(0), max_points);
     for (size_t i = 0; i < run.names.size(); ++i) {
       const auto& m = run.metrics[i];
-      T[run.names[i]] = {{"rms_ez", m.rms_ez}, {"max_abs_ma", m.max_abs_ma}, {"max_msd", m.max_msd}};
+      T[run.names[i]] = {
+          {"rms_ez", m.rms_ez}, {"max_abs_ma", m.max_abs_ma}, {"max_msd", m.max_msd}};
       TD["ez"][run.names[i]] = decimated(run.data().z.col(0) - run.z_hat[i], max_points);
       if (i > 0) {
         T["d_estimate_rel_error"][run.names[i]] = m.d_rel_error;
@@ -197,17 +201,24 @@ DemoOutput demo_documents(const DemoResult& res) {
     D["inferential_control"] = std::move(docs.data);
   }
 
-  const json settings = {
-      {"identification",
-       {{"f0_hz", o.f0_hz}, {"band_hz", json::array({o.f_min_hz, o.f_max_hz})},
-        {"excitation_rms_n", o.excitation_rms_n}, {"transient_periods", o.transient_periods},
-        {"periods", o.periods}, {"sensor_noise_m", o.sensor_noise_m}, {"seed", o.seed}}},
-      {"observer",
-       {{"disturbance_model", res.disturbance_model.kind}, {"q", o.q}, {"q_s", o.q_s},
-        {"r_sweep", json::array({o.r_min, o.r_max, o.r_points})}}},
-      {"time_domain",
-       {{"disturbance_n", o.disturbance_n}, {"run_s", o.run_s}, {"transient_s", o.transient_s},
-        {"window_s", o.window_s}}}};
+  const json settings = {{"identification",
+                          {{"f0_hz", o.f0_hz},
+                           {"band_hz", json::array({o.f_min_hz, o.f_max_hz})},
+                           {"excitation_rms_n", o.excitation_rms_n},
+                           {"transient_periods", o.transient_periods},
+                           {"periods", o.periods},
+                           {"sensor_noise_m", o.sensor_noise_m},
+                           {"seed", o.seed}}},
+                         {"observer",
+                          {{"disturbance_model", res.disturbance_model.kind},
+                           {"q", o.q},
+                           {"q_s", o.q_s},
+                           {"r_sweep", json::array({o.r_min, o.r_max, o.r_points})}}},
+                         {"time_domain",
+                          {{"disturbance_n", o.disturbance_n},
+                           {"run_s", o.run_s},
+                           {"transient_s", o.transient_s},
+                           {"window_s", o.window_s}}}};
   S["settings"] = settings;
   D["settings"] = settings;
   S["elapsed_s"] = res.elapsed_s;

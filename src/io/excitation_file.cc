@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "poise/io/atomic_file.h"
 #include "json_util.h"
+#include "poise/io/atomic_file.h"
 
 namespace poise {
 
@@ -13,7 +13,9 @@ using io_detail::fail;
 using json = nlohmann::json;
 
 void save_excitation_json(const std::filesystem::path& path, const Multisine& ms) {
-  const auto vec = [](const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  const auto vec = [](const Vector& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
   json j;
   j["format"] = "poise.excitation";
   j["version"] = 1;
@@ -58,7 +60,8 @@ Multisine load_excitation_json(const std::filesystem::path& path) {
                    " samples), got " + std::to_string(ms.signal.size()));
   if (!ms.signal.allFinite()) fail(path, "'signal': expected finite samples");
   if (ms.line_bins.empty() || ms.line_bins.size() != static_cast<size_t>(ms.line_freq_hz.size()))
-    fail(path, "'line_bins' and 'line_freq_hz': expected as many bins as frequencies, at least one");
+    fail(path,
+         "'line_bins' and 'line_freq_hz': expected as many bins as frequencies, at least one");
   for (const Index k : ms.line_bins)
     if (k < 1 || 2 * k >= ms.period)
       fail(path, "'line_bins': bin " + std::to_string(k) + " outside 1 … period/2 − 1");

@@ -58,7 +58,8 @@ std::string observer_c_header(const ObserverDesign& d, const std::string& prefix
   Cout << d.plant.Cz, d.plant.Cd;
 
   std::ostringstream os;
-  os << "/* " << prefix << ".h: discrete POI observer (current estimator) written by poise export --c.\n"
+  os << "/* " << prefix
+     << ".h: discrete POI observer (current estimator) written by poise export --c.\n"
      << " * Dependency-free C; include it in one translation unit (all symbols are static).\n"
      << " *\n"
      << " *   x(k) = W [x(k-1); u(k-1); y(k)],   W = [(I - M Cy) Ad, (I - M Cy) Bd - M Dyu, M]\n"
@@ -78,7 +79,8 @@ std::string observer_c_header(const ObserverDesign& d, const std::string& prefix
   const Index nv = n + nu + ny;
   os << "/* One sample: state (" << n << ") is updated in place; z_hat (" << nz << ") and d_hat ("
      << nd << ") are written. */\n"
-     << "static void " << prefix << "_step(double state[], const double u_prev[], const double y[],\n"
+     << "static void " << prefix
+     << "_step(double state[], const double u_prev[], const double y[],\n"
      << "                                 double z_hat[], double d_hat[]) {\n"
      << "  double v[" << nv << "];\n"
      << "  int i, j;\n"
@@ -87,14 +89,17 @@ std::string observer_c_header(const ObserverDesign& d, const std::string& prefix
      << "  for (i = 0; i < " << ny << "; ++i) v[" << n + nu << " + i] = y[i];\n"
      << "  for (i = 0; i < " << n << "; ++i) {\n"
      << "    double s = 0.0;\n"
-     << "    for (j = 0; j < " << nv << "; ++j) s += " << prefix << "_W[i * " << nv << " + j] * v[j];\n"
+     << "    for (j = 0; j < " << nv << "; ++j) s += " << prefix << "_W[i * " << nv
+     << " + j] * v[j];\n"
      << "    state[i] = s;\n"
      << "  }\n"
      << "  for (i = 0; i < " << nz + nd << "; ++i) {\n"
      << "    double s = 0.0;\n"
-     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_Cout[i * " << n << " + j] * state[j];\n"
+     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_Cout[i * " << n
+     << " + j] * state[j];\n"
      << "    if (i < " << nz << ") {\n"
-     << "      for (j = 0; j < " << nu << "; ++j) s += " << prefix << "_Dzu[i * " << nu << " + j] * u_prev[j];\n"
+     << "      for (j = 0; j < " << nu << "; ++j) s += " << prefix << "_Dzu[i * " << nu
+     << " + j] * u_prev[j];\n"
      << "      z_hat[i] = s;\n"
      << "    } else {\n"
      << "      d_hat[i - " << nz << "] = s;\n"
@@ -127,7 +132,8 @@ std::string controller_c_header(const StateSpace& k, const std::string& prefix) 
      << " *\n"
      << " * in  = [" << names(k.inputs()) << "]\n"
      << " * out = [" << names(k.outputs()) << "]\n"
-     << " * Call " << prefix << "_step once per sample with the inputs now; start with state[] all\n"
+     << " * Call " << prefix
+     << "_step once per sample with the inputs now; start with state[] all\n"
      << " * zeros. SI units. */\n"
      << "#ifndef " << P << "_H\n#define " << P << "_H\n\n"
      << "#define " << P << "_N " << n << "\n#define " << P << "_NIN " << ni << "\n#define " << P
@@ -142,14 +148,18 @@ std::string controller_c_header(const StateSpace& k, const std::string& prefix) 
      << "  int i, j;\n"
      << "  for (i = 0; i < " << no << "; ++i) {\n"
      << "    double s = 0.0;\n"
-     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_C[i * " << n << " + j] * state[j];\n"
-     << "    for (j = 0; j < " << ni << "; ++j) s += " << prefix << "_D[i * " << ni << " + j] * in[j];\n"
+     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_C[i * " << n
+     << " + j] * state[j];\n"
+     << "    for (j = 0; j < " << ni << "; ++j) s += " << prefix << "_D[i * " << ni
+     << " + j] * in[j];\n"
      << "    out[i] = s;\n"
      << "  }\n"
      << "  for (i = 0; i < " << n << "; ++i) {\n"
      << "    double s = 0.0;\n"
-     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_A[i * " << n << " + j] * state[j];\n"
-     << "    for (j = 0; j < " << ni << "; ++j) s += " << prefix << "_B[i * " << ni << " + j] * in[j];\n"
+     << "    for (j = 0; j < " << n << "; ++j) s += " << prefix << "_A[i * " << n
+     << " + j] * state[j];\n"
+     << "    for (j = 0; j < " << ni << "; ++j) s += " << prefix << "_B[i * " << ni
+     << " + j] * in[j];\n"
      << "    x[i] = s;\n"
      << "  }\n"
      << "  for (i = 0; i < " << n << "; ++i) state[i] = x[i];\n"

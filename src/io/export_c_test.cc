@@ -8,12 +8,12 @@
 #include <fstream>
 #include <random>
 
+#include "../observer/test_plant.h"
 #include "poise/control/inferential.h"
 #include "poise/core/error.h"
 #include "poise/core/simulate.h"
 #include "poise/io/controller_file.h"
 #include "poise/stage/stage.h"
-#include "../observer/test_plant.h"
 #include "test_util.h"
 
 namespace poise {
@@ -90,7 +90,8 @@ TEST(ExportC, RefusesBadPrefixAndContinuousDesign) {
   ObserverDesign c = d;
   c.ts = 0;
   EXPECT_THROW(observer_c_header(c), InvalidArgument);
-  EXPECT_NE(observer_c_header(d, "stage_obs").find("static void stage_obs_step("), std::string::npos);
+  EXPECT_NE(observer_c_header(d, "stage_obs").find("static void stage_obs_step("),
+            std::string::npos);
   EXPECT_NE(observer_c_header(d, "stage_obs").find("#define STAGE_OBS_N 7"), std::string::npos);
 }
 
@@ -101,7 +102,8 @@ StateSpace stage_inferential_controller() {
   const DofFeedback fb = DofFeedback::from_stage(stage);
   ObserverTuning t;
   t.r = 1e-21;
-  const ObserverDesign o = observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, fb.ts);
+  const ObserverDesign o =
+      observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, fb.ts);
   return inferential_controller_u(
       fb, &o, {.blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0});
 }
@@ -131,10 +133,12 @@ TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
     std::ofstream c(dir / "driver.c");
     c << "#include <stdio.h>\n#include \"controller.h\"\n"
          "int main(void) {\n"
-         "  double x[POISE_CONTROLLER_N] = {0}, in[POISE_CONTROLLER_NIN], out[POISE_CONTROLLER_NOUT];\n"
+         "  double x[POISE_CONTROLLER_N] = {0}, in[POISE_CONTROLLER_NIN], "
+         "out[POISE_CONTROLLER_NOUT];\n"
          "  int i;\n"
          "  for (;;) {\n"
-         "    for (i = 0; i < POISE_CONTROLLER_NIN; ++i) if (scanf(\"%lf\", &in[i]) != 1) return 0;\n"
+         "    for (i = 0; i < POISE_CONTROLLER_NIN; ++i) if (scanf(\"%lf\", &in[i]) != 1) return "
+         "0;\n"
          "    poise_controller_step(x, in, out);\n"
          "    for (i = 0; i < POISE_CONTROLLER_NOUT; ++i) printf(\"%.17g \", out[i]);\n"
          "    printf(\"\\n\");\n"

@@ -11,20 +11,19 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "json_util.h"  // fail
+#include "mat_check.h"
 #include "poise/core/error.h"
 #include "poise/core/format.h"
 #include "poise/core/state_space.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/records.h"  // MatVersion
-#include "json_util.h"         // fail
-#include "mat_check.h"
 
 namespace poise::io_detail {
 
@@ -41,10 +40,14 @@ inline std::string lower_ext(const fs::path& p) {
 // MAT reading
 
 struct MatCloser {
-  void operator()(mat_t* m) const { if (m) Mat_Close(m); }
+  void operator()(mat_t* m) const {
+    if (m) Mat_Close(m);
+  }
 };
 struct VarFree {
-  void operator()(matvar_t* v) const { if (v) Mat_VarFree(v); }
+  void operator()(matvar_t* v) const {
+    if (v) Mat_VarFree(v);
+  }
 };
 using MatPtr = std::unique_ptr<mat_t, MatCloser>;
 using VarPtr = std::unique_ptr<matvar_t, VarFree>;
@@ -57,8 +60,16 @@ inline void copy_numeric(const void* data, size_t n, double* out) {
 
 inline bool is_numeric(const matvar_t* v) {
   switch (v->class_type) {
-    case MAT_C_DOUBLE: case MAT_C_SINGLE: case MAT_C_INT8: case MAT_C_UINT8: case MAT_C_INT16:
-    case MAT_C_UINT16: case MAT_C_INT32: case MAT_C_UINT32: case MAT_C_INT64: case MAT_C_UINT64:
+    case MAT_C_DOUBLE:
+    case MAT_C_SINGLE:
+    case MAT_C_INT8:
+    case MAT_C_UINT8:
+    case MAT_C_INT16:
+    case MAT_C_UINT16:
+    case MAT_C_INT32:
+    case MAT_C_UINT32:
+    case MAT_C_INT64:
+    case MAT_C_UINT64:
       return true;
     default:
       return false;
@@ -69,7 +80,9 @@ inline bool is_numeric(const matvar_t* v) {
 inline Matrix to_matrix(const fs::path& file, const std::string& name, const matvar_t* v) {
   if (!is_numeric(v)) fail(file, "variable '" + name + "': expected a numeric array");
   if (v->isComplex) fail(file, "variable '" + name + "': expected real values, got complex");
-  if (v->rank != 2) fail(file, "variable '" + name + "': expected a 2-D array, got rank " + std::to_string(v->rank));
+  if (v->rank != 2)
+    fail(file,
+         "variable '" + name + "': expected a 2-D array, got rank " + std::to_string(v->rank));
   const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
   Matrix M(rows, cols);
   const size_t n = static_cast<size_t>(rows * cols);
@@ -79,27 +92,50 @@ inline Matrix to_matrix(const fs::path& file, const std::string& name, const mat
     fail(file, "variable '" + name + "': holds fewer values than its dimensions " +
                    shape_string(rows, cols) + " declare");
   switch (v->data_type) {
-    case MAT_T_DOUBLE: copy_numeric<double>(v->data, n, M.data()); break;
-    case MAT_T_SINGLE: copy_numeric<float>(v->data, n, M.data()); break;
-    case MAT_T_INT8: copy_numeric<int8_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT8: copy_numeric<uint8_t>(v->data, n, M.data()); break;
-    case MAT_T_INT16: copy_numeric<int16_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT16: copy_numeric<uint16_t>(v->data, n, M.data()); break;
-    case MAT_T_INT32: copy_numeric<int32_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT32: copy_numeric<uint32_t>(v->data, n, M.data()); break;
-    case MAT_T_INT64: copy_numeric<int64_t>(v->data, n, M.data()); break;
-    case MAT_T_UINT64: copy_numeric<uint64_t>(v->data, n, M.data()); break;
-    default: fail(file, "variable '" + name + "': unsupported numeric storage type");
+    case MAT_T_DOUBLE:
+      copy_numeric<double>(v->data, n, M.data());
+      break;
+    case MAT_T_SINGLE:
+      copy_numeric<float>(v->data, n, M.data());
+      break;
+    case MAT_T_INT8:
+      copy_numeric<int8_t>(v->data, n, M.data());
+      break;
+    case MAT_T_UINT8:
+      copy_numeric<uint8_t>(v->data, n, M.data());
+      break;
+    case MAT_T_INT16:
+      copy_numeric<int16_t>(v->data, n, M.data());
+      break;
+    case MAT_T_UINT16:
+      copy_numeric<uint16_t>(v->data, n, M.data());
+      break;
+    case MAT_T_INT32:
+      copy_numeric<int32_t>(v->data, n, M.data());
+      break;
+    case MAT_T_UINT32:
+      copy_numeric<uint32_t>(v->data, n, M.data());
+      break;
+    case MAT_T_INT64:
+      copy_numeric<int64_t>(v->data, n, M.data());
+      break;
+    case MAT_T_UINT64:
+      copy_numeric<uint64_t>(v->data, n, M.data());
+      break;
+    default:
+      fail(file, "variable '" + name + "': unsupported numeric storage type");
   }
   for (Index i = 0; i < M.size(); ++i)
     if (!std::isfinite(M.data()[i]))
-      fail(file, "variable '" + name + "': entry " + std::to_string(i + 1) + " is not finite (NaN or Inf)");
+      fail(file, "variable '" + name + "': entry " + std::to_string(i + 1) +
+                     " is not finite (NaN or Inf)");
   return M;
 }
 
 inline std::string to_string_var(const fs::path& file, const std::string& name, const matvar_t* v) {
   if (v->class_type != MAT_C_CHAR) fail(file, "variable '" + name + "': expected a string");
-  const size_t n = static_cast<size_t>(v->nbytes) / std::max<size_t>(1, static_cast<size_t>(v->data_size));
+  const size_t n =
+      static_cast<size_t>(v->nbytes) / std::max<size_t>(1, static_cast<size_t>(v->data_size));
   std::string s;
   if (!v->data) return s;
   if (v->data_size == 2) {
@@ -114,7 +150,8 @@ inline std::string to_string_var(const fs::path& file, const std::string& name, 
   return s;
 }
 
-inline std::vector<std::string> to_names(const fs::path& file, const std::string& name, matvar_t* v) {
+inline std::vector<std::string> to_names(const fs::path& file, const std::string& name,
+                                         matvar_t* v) {
   std::vector<std::string> out;
   if (v->class_type == MAT_C_CHAR) {  // a char matrix: one name per row
     const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
@@ -129,7 +166,8 @@ inline std::vector<std::string> to_names(const fs::path& file, const std::string
     }
     return out;
   }
-  if (v->class_type != MAT_C_CELL) fail(file, "variable '" + name + "': expected a cell array of strings");
+  if (v->class_type != MAT_C_CELL)
+    fail(file, "variable '" + name + "': expected a cell array of strings");
   if (v->rank != 2) fail(file, "variable '" + name + "': expected a 2-D cell array");
   const size_t n = static_cast<size_t>(v->dims[0] * v->dims[1]);
   if (!v->data || static_cast<size_t>(v->nbytes) / sizeof(matvar_t*) < n)
@@ -192,7 +230,9 @@ class MatReader {
     VarPtr v = get(name, required);
     if (!v) return std::nullopt;
     const Matrix m = to_matrix(path_, name, v.get());
-    if (m.size() != 1) fail(path_, "variable '" + name + "': expected a scalar, got " + shape_string(m.rows(), m.cols()));
+    if (m.size() != 1)
+      fail(path_,
+           "variable '" + name + "': expected a scalar, got " + shape_string(m.rows(), m.cols()));
     return m(0, 0);
   }
   std::vector<std::string> names(const std::string& name) {
@@ -209,9 +249,10 @@ class MatReader {
       fail(path_, "variable '" + name + "': damaged header (rank " + std::to_string(v->rank) + ")");
     double elems = 1.0;
     for (int i = 0; i < v->rank; ++i) elems *= static_cast<double>(v->dims[i]);
-    const double elem_bytes = v->class_type == MAT_C_CELL || v->class_type == MAT_C_STRUCT
-                                  ? 8.0
-                                  : static_cast<double>(std::max<size_t>(1, Mat_SizeOfClass(v->class_type)));
+    const double elem_bytes =
+        v->class_type == MAT_C_CELL || v->class_type == MAT_C_STRUCT
+            ? 8.0
+            : static_cast<double>(std::max<size_t>(1, Mat_SizeOfClass(v->class_type)));
     const double bytes = elems * elem_bytes;
     std::error_code ec;
     const double file_bytes = static_cast<double>(fs::file_size(path_, ec));
@@ -234,29 +275,38 @@ class MatReader {
 class MatWriter {
  public:
   MatWriter(const fs::path& tmp, MatVersion v) : path_(tmp) {
-    mat_.reset(Mat_CreateVer(tmp.string().c_str(), nullptr, v == MatVersion::kV73 ? MAT_FT_MAT73 : MAT_FT_MAT5));
+    mat_.reset(Mat_CreateVer(tmp.string().c_str(), nullptr,
+                             v == MatVersion::kV73 ? MAT_FT_MAT73 : MAT_FT_MAT5));
     if (!mat_) throw std::runtime_error(tmp.string() + ": cannot create the MAT-file");
   }
   void matrix(const std::string& name, const Matrix& M) {
     size_t dims[2] = {static_cast<size_t>(M.rows()), static_cast<size_t>(M.cols())};
     Matrix copy = M;
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(),
+                        MAT_F_DONT_COPY_DATA),
+          name);
   }
   void scalar(const std::string& name, double v) { matrix(name, Matrix::Constant(1, 1, v)); }
   void array3(const std::string& name, std::vector<double> data, size_t d0, size_t d1, size_t d2) {
     size_t dims[3] = {d0, d1, d2};
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(), MAT_F_DONT_COPY_DATA), name);
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(),
+                        MAT_F_DONT_COPY_DATA),
+          name);
   }
   void complex3(const std::string& name, std::vector<double> re, std::vector<double> im, size_t d0,
                 size_t d1, size_t d2) {
     size_t dims[3] = {d0, d1, d2};
     mat_complex_split_t z{re.data(), im.data()};
-    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, &z, MAT_F_DONT_COPY_DATA | MAT_F_COMPLEX), name);
+    write(Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, &z,
+                        MAT_F_DONT_COPY_DATA | MAT_F_COMPLEX),
+          name);
   }
   void string(const std::string& name, const std::string& s) {
     size_t dims[2] = {1, s.size()};
     std::string copy = s;
-    write(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UTF8, 2, dims, copy.data(), MAT_F_DONT_COPY_DATA), name);
+    write(Mat_VarCreate(name.c_str(), MAT_C_CHAR, MAT_T_UTF8, 2, dims, copy.data(),
+                        MAT_F_DONT_COPY_DATA),
+          name);
   }
   void names(const std::string& name, const std::vector<std::string>& items) {
     size_t dims[2] = {1, items.size()};
@@ -264,7 +314,8 @@ class MatWriter {
     std::vector<std::string> store = items;
     for (size_t i = 0; i < store.size(); ++i) {
       size_t sd[2] = {1, store[i].size()};
-      matvar_t* c = Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, sd, store[i].data(), 0);  // copied
+      matvar_t* c =
+          Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, sd, store[i].data(), 0);  // copied
       Mat_VarSetCell(cell, static_cast<int>(i), c);
     }
     write(cell, name);
@@ -306,8 +357,8 @@ inline void write_state_space(MatWriter& w, const StateSpace& s) {
   w.names("output_groups", groups_of(s.outputs()));
 }
 
-inline std::vector<Channel> labels_or_default(const std::vector<Channel>& c, const std::string& prefix,
-                                       Index n) {
+inline std::vector<Channel> labels_or_default(const std::vector<Channel>& c,
+                                              const std::string& prefix, Index n) {
   return c.empty() ? make_channels(prefix, n, prefix) : c;
 }
 

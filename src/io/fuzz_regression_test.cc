@@ -37,13 +37,13 @@ TEST(FuzzRegression, EveryKeptInputIsReadOrRefusedByName) {
           r.read(in);
         } catch (const InvalidArgument& err) {
           EXPECT_NE(std::string(err.what()).find(in.filename().string()), std::string::npos)
-              << r.name << ": " << e.path() << ": the refusal does not name the file: "
-              << err.what();
-          EXPECT_NE(std::string(kind), "corpus") << r.name << ": seed " << e.path()
-                                                  << " refused: " << err.what();
+              << r.name << ": " << e.path()
+              << ": the refusal does not name the file: " << err.what();
+          EXPECT_NE(std::string(kind), "corpus")
+              << r.name << ": seed " << e.path() << " refused: " << err.what();
         } catch (const std::exception& err) {
-          ADD_FAILURE() << r.name << ": " << e.path() << ": escaped as "
-                        << typeid(err).name() << ": " << err.what();
+          ADD_FAILURE() << r.name << ": " << e.path() << ": escaped as " << typeid(err).name()
+                        << ": " << err.what();
         }
       }
     }

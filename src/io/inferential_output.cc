@@ -27,7 +27,8 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
     if (!s.message.empty()) L["message"] = s.message;
     if (s.freq_hz.size()) {
       // Every loop is checked on the same grid.
-      if (!D["sensitivity"].contains("freq_hz")) D["sensitivity"]["freq_hz"] = decimated(s.freq_hz, 4000);
+      if (!D["sensitivity"].contains("freq_hz"))
+        D["sensitivity"]["freq_hz"] = decimated(s.freq_hz, 4000);
       D["sensitivity"][l.name] = decimated(s.sensitivity_max, 4000);
     }
     for (size_t k = 0; k < st.scenarios.size(); ++k) {

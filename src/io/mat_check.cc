@@ -16,19 +16,45 @@ namespace {
 
 // MAT v5 data types and array classes (MATLAB, "MAT-File Format", Level 5).
 enum : std::uint32_t {
-  miINT8 = 1, miUINT8 = 2, miINT16 = 3, miUINT16 = 4, miINT32 = 5, miUINT32 = 6,
-  miSINGLE = 7, miDOUBLE = 9, miINT64 = 12, miUINT64 = 13, miMATRIX = 14, miCOMPRESSED = 15,
-  miUTF8 = 16, miUTF16 = 17, miUTF32 = 18
+  miINT8 = 1,
+  miUINT8 = 2,
+  miINT16 = 3,
+  miUINT16 = 4,
+  miINT32 = 5,
+  miUINT32 = 6,
+  miSINGLE = 7,
+  miDOUBLE = 9,
+  miINT64 = 12,
+  miUINT64 = 13,
+  miMATRIX = 14,
+  miCOMPRESSED = 15,
+  miUTF8 = 16,
+  miUTF16 = 17,
+  miUTF32 = 18
 };
 enum : std::uint32_t { mxCELL = 1, mxSTRUCT = 2, mxOBJECT = 3, mxCHAR = 4, mxSPARSE = 5 };
 
 std::uint32_t type_size(std::uint32_t t) {
   switch (t) {
-    case miINT8: case miUINT8: case miUTF8: return 1;
-    case miINT16: case miUINT16: case miUTF16: return 2;
-    case miINT32: case miUINT32: case miSINGLE: case miUTF32: return 4;
-    case miDOUBLE: case miINT64: case miUINT64: return 8;
-    default: return 0;
+    case miINT8:
+    case miUINT8:
+    case miUTF8:
+      return 1;
+    case miINT16:
+    case miUINT16:
+    case miUTF16:
+      return 2;
+    case miINT32:
+    case miUINT32:
+    case miSINGLE:
+    case miUTF32:
+      return 4;
+    case miDOUBLE:
+    case miINT64:
+    case miUINT64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -186,8 +212,8 @@ class Checker {
     std::size_t at = 0;
     int index = 0;
     while (at < n) {
-      const std::string where = "element " + std::to_string(++index) + " at byte " +
-                                std::to_string(base + at);
+      const std::string where =
+          "element " + std::to_string(++index) + " at byte " + std::to_string(base + at);
       if (n - at < 8 && !inflated) {
         // Trailing padding of fewer than 8 bytes is tolerated only if zero.
         for (std::size_t i = at; i < n; ++i)
@@ -218,9 +244,12 @@ class Checker {
     if (f.size() < 128) fail("shorter than the 128-byte MAT header");
     if (std::memcmp(f.data(), "MATLAB", 6) != 0)
       fail("no MAT v5 header ('MATLAB 5.0 MAT-file'; MAT v4 files are not read)");
-    if (f[126] == 'I' && f[127] == 'M') swap_ = false;
-    else if (f[126] == 'M' && f[127] == 'I') swap_ = true;
-    else fail("bad endian indicator in the header");
+    if (f[126] == 'I' && f[127] == 'M')
+      swap_ = false;
+    else if (f[126] == 'M' && f[127] == 'I')
+      swap_ = true;
+    else
+      fail("bad endian indicator in the header");
     // The version decides, as in matio: 0x0200 is v7.3 (HDF5 reads and checks it), 0x0100 v5.
     const unsigned version = swap_ ? (f[124] << 8 | f[125]) : (f[125] << 8 | f[124]);
     if (version == 0x0200) return;

@@ -2,7 +2,6 @@
 #include "poise/io/observer_file.h"
 
 #include <Eigen/Eigenvalues>
-
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -61,9 +60,9 @@ struct Field {
 };
 std::vector<Field> fields(ObserverDesign& d) {
   AugmentedPlant& a = d.plant;
-  return {{"Ad", &d.Ad, true},   {"Bd", &d.Bud, true}, {"M", &d.M, true},     {"L", &d.L, false},
-          {"Ac", &a.A, true},    {"Buc", &a.Bu, false}, {"Bwc", &a.Bw, false}, {"Cy", &a.Cy, true},
-          {"Cz", &a.Cz, true},   {"Cd", &a.Cd, true},   {"Dyu", &a.Dyu, true}, {"Dzu", &a.Dzu, true}};
+  return {{"Ad", &d.Ad, true}, {"Bd", &d.Bud, true},  {"M", &d.M, true},     {"L", &d.L, false},
+          {"Ac", &a.A, true},  {"Buc", &a.Bu, false}, {"Bwc", &a.Bw, false}, {"Cy", &a.Cy, true},
+          {"Cz", &a.Cz, true}, {"Cd", &a.Cd, true},   {"Dyu", &a.Dyu, true}, {"Dzu", &a.Dzu, true}};
 }
 
 // Checks the sizes of a loaded design against one another, naming the variable.
@@ -105,7 +104,8 @@ void finish_loaded(const fs::path& file, LoadedObserver& o) {
   names(o.channels.d, d.nd(), "d");
   d.status = ObserverStatus::kSuccess;
   d.message = "loaded from " + file.string();
-  d.discrete_poles = Eigen::EigenSolver<Matrix>(d.Ad - d.Ad * d.M * d.plant.Cy, false).eigenvalues();
+  d.discrete_poles =
+      Eigen::EigenSolver<Matrix>(d.Ad - d.Ad * d.M * d.plant.Cy, false).eigenvalues();
 }
 
 }  // namespace
@@ -139,8 +139,10 @@ void save_observer_json(const fs::path& path, const ObserverDesign& d, const Obs
                    {"d", channels_json(or_default(ch.d, "d", d.nd()))}};
   j["nx"] = a.nx;
   j["na"] = a.na;
-  j["estimator"] = {{"A", matrix_json(sys.A())}, {"B", matrix_json(sys.B())},
-                    {"C", matrix_json(sys.C())}, {"D", matrix_json(sys.D())}};
+  j["estimator"] = {{"A", matrix_json(sys.A())},
+                    {"B", matrix_json(sys.B())},
+                    {"C", matrix_json(sys.C())},
+                    {"D", matrix_json(sys.D())}};
   j["Phi"] = matrix_json(p.Phi);
   j["Gamma"] = matrix_json(p.Gamma);
   ObserverDesign copy = d;
@@ -161,8 +163,10 @@ void save_observer_mat(const fs::path& path, const ObserverDesign& d, const Obse
   std::vector<std::string> in, in_g, out, out_g;
   for (const auto& c : or_default(ch.u, "u", d.nu())) in.push_back(c.name), in_g.push_back("u");
   for (const auto& c : or_default(ch.y, "y", d.ny())) in.push_back(c.name), in_g.push_back("y");
-  for (const auto& c : or_default(ch.z, "z", d.nz())) out.push_back(c.name + "_hat"), out_g.push_back("z_hat");
-  for (const auto& c : or_default(ch.d, "d", d.nd())) out.push_back(c.name + "_hat"), out_g.push_back("d_hat");
+  for (const auto& c : or_default(ch.z, "z", d.nz()))
+    out.push_back(c.name + "_hat"), out_g.push_back("z_hat");
+  for (const auto& c : or_default(ch.d, "d", d.nd()))
+    out.push_back(c.name + "_hat"), out_g.push_back("d_hat");
   write_file_atomic_with(path, [&](const fs::path& tmp) {
     MatWriter w(tmp, version);
     w.matrix("A", sys.A());
@@ -251,17 +255,23 @@ LoadedObserver load_observer(const fs::path& path) {
     d.tuning.r = r.scalar("r", false).value_or(0.0);
     d.tuning.q = r.scalar("q", false).value_or(0.0);
     d.tuning.q_s = r.scalar("q_s", false).value_or(0.0);
-    if (VarPtr v = r.get("disturbance_model", false)) d.disturbance.kind = to_string_var(path, "disturbance_model", v.get());
+    if (VarPtr v = r.get("disturbance_model", false))
+      d.disturbance.kind = to_string_var(path, "disturbance_model", v.get());
     if (a.Bu.size() == 0) a.Bu = Matrix::Zero(a.A.rows(), d.Bud.cols());
     const auto in = r.names("input_names"), in_g = r.names("input_groups");
     const auto out = r.names("output_names"), out_g = r.names("output_groups");
     if (in.size() == in_g.size())
-      for (size_t i = 0; i < in.size(); ++i) (in_g[i] == "u" ? o.channels.u : o.channels.y).push_back({in[i], in_g[i]});
-    const auto strip = [](std::string s) { return s.size() > 4 && s.ends_with("_hat") ? s.substr(0, s.size() - 4) : s; };
+      for (size_t i = 0; i < in.size(); ++i)
+        (in_g[i] == "u" ? o.channels.u : o.channels.y).push_back({in[i], in_g[i]});
+    const auto strip = [](std::string s) {
+      return s.size() > 4 && s.ends_with("_hat") ? s.substr(0, s.size() - 4) : s;
+    };
     if (out.size() == out_g.size())
       for (size_t i = 0; i < out.size(); ++i) {
-        if (out_g[i] == "z_hat") o.channels.z.push_back({strip(out[i]), "z"});
-        else o.channels.d.push_back({strip(out[i]), "d"});
+        if (out_g[i] == "z_hat")
+          o.channels.z.push_back({strip(out[i]), "z"});
+        else
+          o.channels.d.push_back({strip(out[i]), "d"});
       }
   } else {
     throw InvalidArgument(path.string() + ": unknown observer format (expected .json or .mat)");
@@ -297,7 +307,8 @@ DisturbanceModel disturbance_model_from_spec(const std::string& spec, Index nd) 
   };
   const std::string& kind = parts[0];
   if (kind == "integrator" && parts.size() == 1) return DisturbanceModel::integrator(nd);
-  if (kind == "double-integrator" && parts.size() == 1) return DisturbanceModel::double_integrator(nd);
+  if (kind == "double-integrator" && parts.size() == 1)
+    return DisturbanceModel::double_integrator(nd);
   if (kind == "resonator" && (parts.size() == 2 || parts.size() == 3))
     return DisturbanceModel::resonator(nd, number(1), parts.size() == 3 ? number(2) : 0.01);
   if (kind == "low-pass" && parts.size() == 2) return DisturbanceModel::low_pass(nd, number(1));

@@ -4,12 +4,11 @@
 
 #include <filesystem>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
+#include "../observer/test_plant.h"
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
-#include "../observer/test_plant.h"
 #include "test_util.h"
 
 namespace poise {
@@ -83,7 +82,8 @@ TEST(ObserverFile, RefusesWrongSizesAndFormatsByName) {
   write_file_atomic(bad, j.dump());
   EXPECT_THROW(load_observer(bad), InvalidArgument);
   EXPECT_THROW(load_observer(observer_file_dir() / "missing.json"), InvalidArgument);
-  EXPECT_THROW(save_observer(observer_file_dir() / "obs.txt", d, named_channels()), InvalidArgument);
+  EXPECT_THROW(save_observer(observer_file_dir() / "obs.txt", d, named_channels()),
+               InvalidArgument);
   // A continuous-only design cannot be saved as a runnable observer.
   ObserverDesign c = d;
   c.ts = 0;
@@ -113,12 +113,14 @@ TEST(ObserverFile, DisturbanceModelSpecs) {
   EXPECT_EQ(disturbance_model_from_spec("resonator:140", 1).num_states(), 2);
   EXPECT_EQ(disturbance_model_from_spec("resonator:140:0.05", 1).num_states(), 2);
   EXPECT_EQ(disturbance_model_from_spec("low-pass:20", 1).num_states(), 1);
-  for (const char* bad : {"", "integrator:3", "resonator", "resonator:-1", "resonator:x", "low-pass:20:1", "spline"}) {
+  for (const char* bad : {"", "integrator:3", "resonator", "resonator:-1", "resonator:x",
+                          "low-pass:20:1", "spline"}) {
     try {
       disturbance_model_from_spec(bad, 1);
       ADD_FAILURE() << "accepted '" << bad << "'";
     } catch (const InvalidArgument& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos)
+          << e.what();
     }
   }
 }

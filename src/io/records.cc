@@ -2,8 +2,6 @@
 // Layouts are documented in docs/formats.md and include/poise/io/records.h.
 #include "poise/io/records.h"
 
-#include "poise/io/auto_output.h"
-
 #include <matio.h>
 
 #include <algorithm>
@@ -12,16 +10,15 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
-
+#include "file_util.h"
+#include "json_util.h"
 #include "poise/core/error.h"
 #include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
-#include "file_util.h"
-#include "json_util.h"
-
+#include "poise/io/auto_output.h"
 
 namespace poise {
 namespace {
@@ -42,7 +39,8 @@ std::vector<Channel> channels_from(const std::vector<std::string>& names, const 
 }
 
 // Resolves `excited` (a name or a 1-based index) against [u; d].
-Index resolve_excited(const fs::path& file, const TimeRecord& rec, const std::string& name_or_index) {
+Index resolve_excited(const fs::path& file, const TimeRecord& rec,
+                      const std::string& name_or_index) {
   const Index m = rec.u.cols() + rec.d.cols();
   std::vector<Channel> in = rec.u_channels;
   in.insert(in.end(), rec.d_channels.begin(), rec.d_channels.end());
@@ -70,7 +68,8 @@ void finish_record(const fs::path& file, TimeRecord& rec) {
   check_rows("z", rec.z);
   check_rows("d", rec.d);
   if (rec.r.size() && rec.r.cols() != 1)
-    fail(file, "variable 'r': expected samples × 1, got " + shape_string(rec.r.rows(), rec.r.cols()));
+    fail(file,
+         "variable 'r': expected samples × 1, got " + shape_string(rec.r.rows(), rec.r.cols()));
   try {
     rec.validate();
   } catch (const InvalidArgument& e) {
@@ -91,7 +90,8 @@ TimeRecord read_time_record_mat(const fs::path& path) {
   TimeRecord rec;
   rec.fs_hz = *in.scalar("fs", true);
   if (auto p = in.scalar("period", false)) {
-    if (*p < 0 || *p != std::floor(*p)) fail(path, "variable 'period': expected a whole number of samples ≥ 0");
+    if (*p < 0 || *p != std::floor(*p))
+      fail(path, "variable 'period': expected a whole number of samples ≥ 0");
     rec.period = static_cast<Index>(*p);
   }
   rec.u = in.matrix("u", true);
@@ -123,7 +123,9 @@ TimeRecord read_time_record_mat(const fs::path& path) {
   }
   if (VarPtr pv = in.get("position", false)) {
     const Matrix m = to_matrix(path, "position", pv.get());
-    if (m.size() != 2) fail(path, "variable 'position': expected 2 numbers (x, y in m), got " + std::to_string(m.size()));
+    if (m.size() != 2)
+      fail(path,
+           "variable 'position': expected 2 numbers (x, y in m), got " + std::to_string(m.size()));
     rec.position = std::array<double, 2>{m(0), m(1)};
   }
   if (rec.u.rows() == 0) fail(path, "variable 'u': no samples");
@@ -152,16 +154,21 @@ TimeRecord read_time_record_csv(const fs::path& path) {
       };
       const std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
       try {
-        if (key == "fs_hz") { rec.fs_hz = std::stod(val); have_fs = true; }
-        else if (key == "period") rec.period = static_cast<Index>(std::stoll(val));
-        else if (key == "excited") excited = val;
+        if (key == "fs_hz") {
+          rec.fs_hz = std::stod(val);
+          have_fs = true;
+        } else if (key == "period")
+          rec.period = static_cast<Index>(std::stoll(val));
+        else if (key == "excited")
+          excited = val;
         else if (key == "position") {
           const auto comma = val.find(',');
           if (comma == std::string::npos) throw std::invalid_argument("position");
           std::size_t u1 = 0, u2 = 0;
           const std::string a = val.substr(0, comma), b = val.substr(comma + 1);
           const double x = std::stod(a, &u1), y = std::stod(b, &u2);
-          if (a.find_first_not_of(" \t", u1) != std::string::npos || b.find_first_not_of(" \t", u2) != std::string::npos)
+          if (a.find_first_not_of(" \t", u1) != std::string::npos ||
+              b.find_first_not_of(" \t", u2) != std::string::npos)
             throw std::invalid_argument("position");
           rec.position = std::array<double, 2>{x, y};
         }
@@ -182,10 +189,16 @@ TimeRecord read_time_record_csv(const fs::path& path) {
   if (!have_fs) fail(path, "missing header line '# fs_hz = …'");
   if (cols.empty()) fail(path, "missing the column-name row");
   // Column roles.
-  struct Col { char group; std::string name; };
+  struct Col {
+    char group;
+    std::string name;
+  };
   std::vector<Col> roles;
   for (const auto& c : cols) {
-    if (c == "r") { roles.push_back({'r', "r"}); continue; }
+    if (c == "r") {
+      roles.push_back({'r', "r"});
+      continue;
+    }
     const auto colon = c.find(':');
     if (colon != 1 || std::string("udyz").find(c[0]) == std::string::npos)
       fail(path, "column '" + c + "': expected 'r' or '<group>:<name>' with group u, d, y or z");
@@ -202,8 +215,12 @@ TimeRecord read_time_record_csv(const fs::path& path) {
     while (std::getline(ss, c, ',')) {
       char* end = nullptr;
       const double v = std::strtod(c.c_str(), &end);
-      if (end == c.c_str()) fail(path, "line " + std::to_string(lineno) + ": '" + c + "' is not a number");
-      if (!std::isfinite(v)) fail(path, "line " + std::to_string(lineno) + ", column '" + cols[row.size() < cols.size() ? row.size() : 0] + "': not finite (NaN or Inf)");
+      if (end == c.c_str())
+        fail(path, "line " + std::to_string(lineno) + ": '" + c + "' is not a number");
+      if (!std::isfinite(v))
+        fail(path, "line " + std::to_string(lineno) + ", column '" +
+                       cols[row.size() < cols.size() ? row.size() : 0] +
+                       "': not finite (NaN or Inf)");
       row.push_back(v);
     }
     if (row.size() != cols.size())
@@ -213,11 +230,15 @@ TimeRecord read_time_record_csv(const fs::path& path) {
   }
   const Index N = static_cast<Index>(rows.size());
   if (N == 0) fail(path, "no samples");
-  auto count = [&](char g) { return static_cast<Index>(std::count_if(roles.begin(), roles.end(), [g](const Col& c) { return c.group == g; })); };
+  auto count = [&](char g) {
+    return static_cast<Index>(
+        std::count_if(roles.begin(), roles.end(), [g](const Col& c) { return c.group == g; }));
+  };
   if (count('r') > 1) fail(path, "column 'r': appears more than once");
   if (count('u') == 0) fail(path, "missing variable 'u' (no column u:<name>)");
   if (count('y') == 0) fail(path, "missing variable 'y' (no column y:<name>)");
-  if (rec.period > 0 && count('r') == 0) fail(path, "missing variable 'r' (the excitation of a periodic record)");
+  if (rec.period > 0 && count('r') == 0)
+    fail(path, "missing variable 'r' (the excitation of a periodic record)");
   rec.r.resize(count('r') ? N : 0, count('r') ? 1 : 0);
   rec.u.resize(N, count('u'));
   rec.d.resize(count('d') ? N : 0, count('d'));
@@ -228,11 +249,30 @@ TimeRecord read_time_record_csv(const fs::path& path) {
     Matrix* M = nullptr;
     Index j = 0;
     switch (roles[c].group) {
-      case 'r': M = &rec.r; j = 0; break;
-      case 'u': M = &rec.u; j = iu++; rec.u_channels.push_back({roles[c].name, "u"}); break;
-      case 'd': M = &rec.d; j = id++; rec.d_channels.push_back({roles[c].name, "d"}); break;
-      case 'y': M = &rec.y; j = iy++; rec.y_channels.push_back({roles[c].name, "y"}); break;
-      case 'z': M = &rec.z; j = iz++; rec.z_channels.push_back({roles[c].name, "z"}); break;
+      case 'r':
+        M = &rec.r;
+        j = 0;
+        break;
+      case 'u':
+        M = &rec.u;
+        j = iu++;
+        rec.u_channels.push_back({roles[c].name, "u"});
+        break;
+      case 'd':
+        M = &rec.d;
+        j = id++;
+        rec.d_channels.push_back({roles[c].name, "d"});
+        break;
+      case 'y':
+        M = &rec.y;
+        j = iy++;
+        rec.y_channels.push_back({roles[c].name, "y"});
+        break;
+      case 'z':
+        M = &rec.z;
+        j = iz++;
+        rec.z_channels.push_back({roles[c].name, "z"});
+        break;
     }
     for (Index n = 0; n < N; ++n) (*M)(n, j) = rows[static_cast<size_t>(n)][c];
   }
@@ -258,9 +298,11 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
     const auto d = labels_or_default(rec.d_channels, "d", rec.d.cols());
     if (rec.excited) {
       const Index e = *rec.excited;
-      w.string("excited", e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name);
+      w.string("excited", e < rec.u.cols() ? u[static_cast<size_t>(e)].name
+                                           : d[static_cast<size_t>(e - rec.u.cols())].name);
     }
-    if (rec.position) w.matrix("position", Matrix(Eigen::RowVector2d((*rec.position)[0], (*rec.position)[1])));
+    if (rec.position)
+      w.matrix("position", Matrix(Eigen::RowVector2d((*rec.position)[0], (*rec.position)[1])));
     if (rec.r.size()) w.matrix("r", rec.r);
     w.matrix("u", rec.u);
     w.matrix("y", rec.y);
@@ -289,22 +331,41 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
   const auto z = labels_or_default(rec.z_channels, "z", rec.z.cols());
   if (rec.excited) {
     const Index e = *rec.excited;
-    os << "# excited = " << (e < rec.u.cols() ? u[static_cast<size_t>(e)].name : d[static_cast<size_t>(e - rec.u.cols())].name) << "\n";
+    os << "# excited = "
+       << (e < rec.u.cols() ? u[static_cast<size_t>(e)].name
+                            : d[static_cast<size_t>(e - rec.u.cols())].name)
+       << "\n";
   }
   if (rec.position)
     os << "# position = " << format_number((*rec.position)[0], kExactDigits) << ", "
        << format_number((*rec.position)[1], kExactDigits) << "\n";
   std::vector<std::string> head;
   std::vector<std::pair<const Matrix*, Index>> src;
-  if (rec.r.size()) { head.push_back("r"); src.push_back({&rec.r, 0}); }
-  for (Index j = 0; j < rec.u.cols(); ++j) { head.push_back("u:" + u[static_cast<size_t>(j)].name); src.push_back({&rec.u, j}); }
-  for (Index j = 0; j < rec.d.cols(); ++j) { head.push_back("d:" + d[static_cast<size_t>(j)].name); src.push_back({&rec.d, j}); }
-  for (Index j = 0; j < rec.y.cols(); ++j) { head.push_back("y:" + y[static_cast<size_t>(j)].name); src.push_back({&rec.y, j}); }
-  for (Index j = 0; j < rec.z.cols(); ++j) { head.push_back("z:" + z[static_cast<size_t>(j)].name); src.push_back({&rec.z, j}); }
+  if (rec.r.size()) {
+    head.push_back("r");
+    src.push_back({&rec.r, 0});
+  }
+  for (Index j = 0; j < rec.u.cols(); ++j) {
+    head.push_back("u:" + u[static_cast<size_t>(j)].name);
+    src.push_back({&rec.u, j});
+  }
+  for (Index j = 0; j < rec.d.cols(); ++j) {
+    head.push_back("d:" + d[static_cast<size_t>(j)].name);
+    src.push_back({&rec.d, j});
+  }
+  for (Index j = 0; j < rec.y.cols(); ++j) {
+    head.push_back("y:" + y[static_cast<size_t>(j)].name);
+    src.push_back({&rec.y, j});
+  }
+  for (Index j = 0; j < rec.z.cols(); ++j) {
+    head.push_back("z:" + z[static_cast<size_t>(j)].name);
+    src.push_back({&rec.z, j});
+  }
   for (size_t i = 0; i < head.size(); ++i) os << (i ? "," : "") << head[i];
   os << "\n";
   for (Index n = 0; n < rec.num_samples(); ++n) {
-    for (size_t i = 0; i < src.size(); ++i) os << (i ? "," : "") << (*src[i].first)(n, src[i].second);
+    for (size_t i = 0; i < src.size(); ++i)
+      os << (i ? "," : "") << (*src[i].first)(n, src[i].second);
     os << "\n";
   }
   write_file_atomic(path, os.str());
@@ -351,13 +412,15 @@ void save_frf_json(const fs::path& path, const FrfEstimate& est) {
     json g = json::array();
     for (Index i = 0; i < f.num_outputs(); ++i) {
       json row = json::array();
-      for (Index m = 0; m < f.num_inputs(); ++m) row.push_back({f.at(k)(i, m).real(), f.at(k)(i, m).imag()});
+      for (Index m = 0; m < f.num_inputs(); ++m)
+        row.push_back({f.at(k)(i, m).real(), f.at(k)(i, m).imag()});
       g.push_back(row);
     }
     resp.push_back(g);
     if (f.has_covariance()) {
       bound.push_back(matrix_json(est.bound(k)));
-      cov.push_back({{"re", matrix_json(f.covariance(k).real())}, {"im", matrix_json(f.covariance(k).imag())}});
+      cov.push_back({{"re", matrix_json(f.covariance(k).real())},
+                     {"im", matrix_json(f.covariance(k).imag())}});
     }
   }
   j["response"] = resp;
@@ -388,16 +451,22 @@ FrfEstimate load_frf_json(const fs::path& path) {
     const auto in = json_channels(path, j.at("inputs"), "inputs");
     const auto out = json_channels(path, j.at("outputs"), "outputs");
     const std::vector<double> fv = j.at("freq_hz").get<std::vector<double>>();
-    const Index K = static_cast<Index>(fv.size()), p = static_cast<Index>(out.size()), m = static_cast<Index>(in.size());
+    const Index K = static_cast<Index>(fv.size()), p = static_cast<Index>(out.size()),
+                m = static_cast<Index>(in.size());
     const json& resp = j.at("response");
-    if (static_cast<Index>(resp.size()) != K) fail(path, "'response': expected " + std::to_string(K) + " lines");
+    if (static_cast<Index>(resp.size()) != K)
+      fail(path, "'response': expected " + std::to_string(K) + " lines");
     std::vector<CMatrix> G;
     for (Index k = 0; k < K; ++k) {
       CMatrix g(p, m);
       const json& a = resp[static_cast<size_t>(k)];
-      if (static_cast<Index>(a.size()) != p) fail(path, "'response'[" + std::to_string(k) + "]: expected " + std::to_string(p) + " rows");
+      if (static_cast<Index>(a.size()) != p)
+        fail(path,
+             "'response'[" + std::to_string(k) + "]: expected " + std::to_string(p) + " rows");
       for (Index i = 0; i < p; ++i) {
-        if (static_cast<Index>(a[static_cast<size_t>(i)].size()) != m) fail(path, "'response'[" + std::to_string(k) + "]: expected " + std::to_string(m) + " columns");
+        if (static_cast<Index>(a[static_cast<size_t>(i)].size()) != m)
+          fail(path,
+               "'response'[" + std::to_string(k) + "]: expected " + std::to_string(m) + " columns");
         for (Index c = 0; c < m; ++c) {
           const json& z = a[static_cast<size_t>(i)][static_cast<size_t>(c)];
           g(i, c) = Complex(z.at(0).get<double>(), z.at(1).get<double>());
@@ -410,12 +479,14 @@ FrfEstimate load_frf_json(const fs::path& path) {
     if (j.contains("covariance")) {
       std::vector<CMatrix> C;
       const json& cv = j.at("covariance");
-      if (static_cast<Index>(cv.size()) != K) fail(path, "'covariance': expected " + std::to_string(K) + " lines");
+      if (static_cast<Index>(cv.size()) != K)
+        fail(path, "'covariance': expected " + std::to_string(K) + " lines");
       for (Index k = 0; k < K; ++k) {
         const Matrix re = json_matrix(path, cv[static_cast<size_t>(k)].at("re"), "covariance.re");
         const Matrix im = json_matrix(path, cv[static_cast<size_t>(k)].at("im"), "covariance.im");
         if (re.rows() != p * m || re.cols() != p * m || im.rows() != p * m || im.cols() != p * m)
-          fail(path, "'covariance'[" + std::to_string(k) + "]: expected " + shape_string(p * m, p * m));
+          fail(path,
+               "'covariance'[" + std::to_string(k) + "]: expected " + shape_string(p * m, p * m));
         CMatrix c(p * m, p * m);
         c.real() = re;
         c.imag() = im;
@@ -423,7 +494,8 @@ FrfEstimate load_frf_json(const fs::path& path) {
       }
       est.frf.set_covariance(std::move(C));
     }
-    if (j.contains("noise_level")) est.noise_level = json_matrix(path, j.at("noise_level"), "noise_level");
+    if (j.contains("noise_level"))
+      est.noise_level = json_matrix(path, j.at("noise_level"), "noise_level");
     if (j.contains("output_noise_std")) {
       const auto v = j.at("output_noise_std").get<std::vector<double>>();
       est.output_noise_std = Eigen::Map<const Vector>(v.data(), static_cast<Index>(v.size()));
@@ -442,19 +514,23 @@ FrfEstimate load_frf_json(const fs::path& path) {
 
 void save_frf_mat(const fs::path& path, const FrfEstimate& est, MatVersion version) {
   const FrfData& f = est.frf;
-  const size_t K = static_cast<size_t>(f.num_frequencies()), p = static_cast<size_t>(f.num_outputs()),
-               m = static_cast<size_t>(f.num_inputs());
+  const size_t K = static_cast<size_t>(f.num_frequencies()),
+               p = static_cast<size_t>(f.num_outputs()), m = static_cast<size_t>(f.num_inputs());
   write_file_atomic_with(path, [&](const fs::path& tmp) {
     MatWriter w(tmp, version);
     w.matrix("freq_hz", f.freq_hz());
     std::vector<double> re(p * m * K), im(p * m * K), b(p * m * K);
     for (size_t k = 0; k < K; ++k) {
-      const Matrix bk = f.has_covariance() ? est.bound(static_cast<Index>(k)) : Matrix::Zero(static_cast<Index>(p), static_cast<Index>(m));
+      const Matrix bk = f.has_covariance()
+                            ? est.bound(static_cast<Index>(k))
+                            : Matrix::Zero(static_cast<Index>(p), static_cast<Index>(m));
       for (size_t j = 0; j < m; ++j)
         for (size_t i = 0; i < p; ++i) {
           const size_t idx = i + p * j + p * m * k;
-          re[idx] = f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).real();
-          im[idx] = f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).imag();
+          re[idx] =
+              f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).real();
+          im[idx] =
+              f.at(static_cast<Index>(k))(static_cast<Index>(i), static_cast<Index>(j)).imag();
           b[idx] = bk(static_cast<Index>(i), static_cast<Index>(j));
         }
     }
@@ -466,7 +542,8 @@ void save_frf_mat(const fs::path& path, const FrfEstimate& est, MatVersion versi
       for (size_t k = 0; k < K; ++k)
         for (size_t c = 0; c < q; ++c)
           for (size_t r = 0; r < q; ++r) {
-            const Complex v = f.covariance(static_cast<Index>(k))(static_cast<Index>(r), static_cast<Index>(c));
+            const Complex v =
+                f.covariance(static_cast<Index>(k))(static_cast<Index>(r), static_cast<Index>(c));
             cr[r + q * c + q * q * k] = v.real();
             ci[r + q * c + q * q * k] = v.imag();
           }
@@ -500,16 +577,20 @@ FrfEstimate load_frf_mat(const fs::path& path) {
   std::vector<Channel> ins, outs;
   for (size_t i = 0; i < in_names.size(); ++i) ins.push_back({in_names[i], in_groups[i]});
   for (size_t i = 0; i < out_names.size(); ++i) outs.push_back({out_names[i], out_groups[i]});
-  const Index p = static_cast<Index>(outs.size()), m = static_cast<Index>(ins.size()), K = freq.size();
-  auto read3c = [&](const std::string& name, Index d0, Index d1, bool required) -> std::vector<CMatrix> {
+  const Index p = static_cast<Index>(outs.size()), m = static_cast<Index>(ins.size()),
+              K = freq.size();
+  auto read3c = [&](const std::string& name, Index d0, Index d1,
+                    bool required) -> std::vector<CMatrix> {
     VarPtr v = in.get(name, required);
     if (!v) return {};
     const Index k3 = v->rank >= 3 ? static_cast<Index>(v->dims[2]) : 1;
-    if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE || static_cast<Index>(v->dims[0]) != d0 ||
-        static_cast<Index>(v->dims[1]) != d1 || k3 != K)
-      fail(path, "variable '" + name + "': expected a double " + std::to_string(d0) + "×" + std::to_string(d1) + "×" + std::to_string(K) + " array");
+    if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE ||
+        static_cast<Index>(v->dims[0]) != d0 || static_cast<Index>(v->dims[1]) != d1 || k3 != K)
+      fail(path, "variable '" + name + "': expected a double " + std::to_string(d0) + "×" +
+                     std::to_string(d1) + "×" + std::to_string(K) + " array");
     std::vector<CMatrix> out;
-    const double* re = nullptr; const double* im = nullptr;
+    const double* re = nullptr;
+    const double* im = nullptr;
     if (v->isComplex) {
       auto* z = static_cast<mat_complex_split_t*>(v->data);
       re = static_cast<const double*>(z->Re);
@@ -563,10 +644,14 @@ FrfEstimate load_frf(const fs::path& path) {
 namespace {
 const char* status_name(FitStatus s) {
   switch (s) {
-    case FitStatus::kConverged: return "converged";
-    case FitStatus::kMaxIterations: return "max_iterations";
-    case FitStatus::kIllConditioned: return "ill_conditioned";
-    case FitStatus::kFailed: return "failed";
+    case FitStatus::kConverged:
+      return "converged";
+    case FitStatus::kMaxIterations:
+      return "max_iterations";
+    case FitStatus::kIllConditioned:
+      return "ill_conditioned";
+    case FitStatus::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -595,17 +680,20 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
     r["cost"] = report->cost;
     r["initial_cost"] = report->initial_cost;
     r["rigid_rank"] = report->rigid_rank;
-    r["rigid_singular_values"] = std::vector<double>(report->rigid_singular_values.data(),
-                                                     report->rigid_singular_values.data() + report->rigid_singular_values.size());
+    r["rigid_singular_values"] = std::vector<double>(
+        report->rigid_singular_values.data(),
+        report->rigid_singular_values.data() + report->rigid_singular_values.size());
     const Vector& wsv = report->rigid_whitened_singular_values;
     r["rigid_rank_from_data"] = report->rigid_rank_from_data;
     r["rigid_whitened_singular_values"] = std::vector<double>(wsv.data(), wsv.data() + wsv.size());
     r["rigid_rank_threshold"] = std::isnan(report->rigid_rank_threshold)
-                                    ? json(nullptr) : json(report->rigid_rank_threshold);
+                                    ? json(nullptr)
+                                    : json(report->rigid_rank_threshold);
     r["rigid_rank_decision"] = report->rigid_rank_decision;
     json modes = json::array();
     for (const auto& md : report->modes)
-      modes.push_back({{"freq_hz", md.freq_hz}, {"damping", md.damping},
+      modes.push_back({{"freq_hz", md.freq_hz},
+                       {"damping", md.damping},
                        {"b", std::vector<double>(md.b.data(), md.b.data() + md.b.size())},
                        {"c", std::vector<double>(md.c.data(), md.c.data() + md.c.size())}});
     r["modes"] = modes;
@@ -614,12 +702,13 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
       r["max_error_to_bound"] = matrix_json(report->max_error_to_bound);
     }
     r["rms_relative_error"] = matrix_json(report->rms_relative_error);
-    r["residual_peaks_hz"] = std::vector<double>(report->residual_peaks_hz.data(),
-                                                 report->residual_peaks_hz.data() + report->residual_peaks_hz.size());
+    r["residual_peaks_hz"] =
+        std::vector<double>(report->residual_peaks_hz.data(),
+                            report->residual_peaks_hz.data() + report->residual_peaks_hz.size());
     if (report->sensor_noise_m.size())
-      r["sensor_noise_m"] = std::vector<double>(report->sensor_noise_m.data(),
-                                                report->sensor_noise_m.data() +
-                                                    report->sensor_noise_m.size());
+      r["sensor_noise_m"] =
+          std::vector<double>(report->sensor_noise_m.data(),
+                              report->sensor_noise_m.data() + report->sensor_noise_m.size());
     j["fit"] = r;
   }
   if (order) j["order_search"] = order_search_json(*order);
@@ -651,8 +740,11 @@ StandardPlant load_model_json(const fs::path& path) {
   }
 }
 
-void save_position_model_json(const fs::path& path, const PositionModel& m, const PositionOrder* order) {
-  const auto vec = [](const Vector& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+void save_position_model_json(const fs::path& path, const PositionModel& m,
+                              const PositionOrder* order) {
+  const auto vec = [](const Vector& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
   json j;
   j["format"] = "poise.position_model";
   j["version"] = 1;
@@ -695,7 +787,8 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
       }
       w.matrix("mode_freq_hz", f);
       w.matrix("mode_damping", z);
-      if (report->fraction_within_bound.size()) w.matrix("fraction_within_bound", report->fraction_within_bound);
+      if (report->fraction_within_bound.size())
+        w.matrix("fraction_within_bound", report->fraction_within_bound);
       w.matrix("rms_relative_error", report->rms_relative_error);
       w.string("fit_status", status_name(report->status));
       if (report->sensor_noise_m.size()) w.matrix("sensor_noise_m", report->sensor_noise_m);
@@ -715,11 +808,13 @@ StandardPlant load_model_mat(const fs::path& path) {
     C.resize(D.rows(), 0);
   }
   const auto channels = [&](const char* side, Index n) {
-    const std::string names_var = std::string(side) + "_names", groups_var = std::string(side) + "_groups";
+    const std::string names_var = std::string(side) + "_names",
+                      groups_var = std::string(side) + "_groups";
     const auto names = r.names(names_var);
     const auto groups = r.names(groups_var);
     if (groups.empty())
-      fail(path, "missing variable '" + groups_var + "' (a cell array of 'u'/'d' or 'y'/'z', one per " +
+      fail(path, "missing variable '" + groups_var +
+                     "' (a cell array of 'u'/'d' or 'y'/'z', one per " +
                      (std::string(side) == "input" ? "column of B" : "row of C") + ")");
     if (static_cast<Index>(groups.size()) != n)
       fail(path, "variable '" + groups_var + "': expected " + std::to_string(n) + " entries, got " +

@@ -1,15 +1,15 @@
 #include "poise/io/records.h"
 
-#include <array>
 #include <gtest/gtest.h>
 #include <matio.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <string>
 #include <random>
+#include <string>
 
 #include "poise/core/error.h"
 #include "test_util.h"
@@ -125,23 +125,42 @@ TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
   ynan(7, 2) = std::nan("");
   write_raw(d / "nan.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", ynan}});
   expect_refused(d / "nan.mat", "'y'");
-  write_raw(d / "rows.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", Matrix::Ones(23, 3)}});
+  write_raw(d / "rows.mat",
+            {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", Matrix::Ones(23, 3)}});
   expect_refused(d / "rows.mat", "'y'");
-  write_raw(d / "rcols.mat", {{"fs", fs}, {"period", per}, {"r", Matrix::Ones(24, 2)}, {"u", u}, {"y", y}});
+  write_raw(d / "rcols.mat",
+            {{"fs", fs}, {"period", per}, {"r", Matrix::Ones(24, 2)}, {"u", u}, {"y", y}});
   expect_refused(d / "rcols.mat", "'r'");
-  write_raw(d / "periods.mat", {{"fs", fs}, {"period", Matrix::Constant(1, 1, 7)}, {"r", r}, {"u", u}, {"y", y}});
+  write_raw(d / "periods.mat",
+            {{"fs", fs}, {"period", Matrix::Constant(1, 1, 7)}, {"r", r}, {"u", u}, {"y", y}});
   expect_refused(d / "periods.mat", "period");
   write_raw(d / "excited.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}}, "u9");
   expect_refused(d / "excited.mat", "excited");
-  write_raw(d / "excited_idx.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"excited", Matrix::Constant(1, 1, 3)}});
+  write_raw(d / "excited_idx.mat", {{"fs", fs},
+                                    {"period", per},
+                                    {"r", r},
+                                    {"u", u},
+                                    {"y", y},
+                                    {"excited", Matrix::Constant(1, 1, 3)}});
   expect_refused(d / "excited_idx.mat", "excited");
-  write_raw(d / "position.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", Matrix::Ones(1, 3)}});
+  write_raw(d / "position.mat", {{"fs", fs},
+                                 {"period", per},
+                                 {"r", r},
+                                 {"u", u},
+                                 {"y", y},
+                                 {"position", Matrix::Ones(1, 3)}});
   expect_refused(d / "position.mat", "'position'");
   Matrix pnan = Matrix::Zero(1, 2);
   pnan(1) = std::nan("");
-  write_raw(d / "position_nan.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", pnan}});
+  write_raw(d / "position_nan.mat",
+            {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", pnan}});
   expect_refused(d / "position_nan.mat", "position");
-  write_raw(d / "position_ok.mat", {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", y}, {"position", Matrix::Constant(2, 1, 0.1)}});
+  write_raw(d / "position_ok.mat", {{"fs", fs},
+                                    {"period", per},
+                                    {"r", r},
+                                    {"u", u},
+                                    {"y", y},
+                                    {"position", Matrix::Constant(2, 1, 0.1)}});
   EXPECT_EQ(read_time_record(d / "position_ok.mat").position, (std::array<double, 2>{0.1, 0.1}));
   { std::ofstream(d / "garbage.mat") << "not a mat file"; }
   EXPECT_THROW(read_time_record(d / "garbage.mat"), InvalidArgument);
@@ -155,17 +174,27 @@ TEST(Records, BadCsvFilesAreRefused) {
     return d / name;
   };
   expect_refused(write("nofs.csv", "# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n"), "fs_hz");
-  expect_refused(write("nan.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,nan,6\n"), "not finite");
-  expect_refused(write("short.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5\n"), "line 5");
+  expect_refused(write("nan.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,nan,6\n"),
+                 "not finite");
+  expect_refused(write("short.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5\n"),
+                 "line 5");
   expect_refused(write("noy.csv", "# fs_hz = 100\n# period = 2\nr,u:u1\n1,2\n4,5\n"), "'y'");
-  expect_refused(write("periods.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n7,8,9\n"), "period");
+  expect_refused(
+      write("periods.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n7,8,9\n"),
+      "period");
   expect_refused(write("badcol.csv", "# fs_hz = 100\nr,q:u1,y:y1\n1,2,3\n"), "q:u1");
-  expect_refused(write("pos1.csv", "# fs_hz = 100\n# position = 0.1\nr,u:u1,y:y1\n1,2,3\n"), "'position'");
-  expect_refused(write("pos2.csv", "# fs_hz = 100\n# position = 0.1, y\nr,u:u1,y:y1\n1,2,3\n"), "'position'");
-  expect_refused(write("pos3.csv", "# fs_hz = 100\n# position = 0.1, inf\nr,u:u1,y:y1\n1,2,3\n"), "position");
-  EXPECT_EQ(read_time_record(write("pos4.csv", "# fs_hz = 100\n# position = -0.1, 0.05\nr,u:u1,y:y1\n1,2,3\n")).position,
+  expect_refused(write("pos1.csv", "# fs_hz = 100\n# position = 0.1\nr,u:u1,y:y1\n1,2,3\n"),
+                 "'position'");
+  expect_refused(write("pos2.csv", "# fs_hz = 100\n# position = 0.1, y\nr,u:u1,y:y1\n1,2,3\n"),
+                 "'position'");
+  expect_refused(write("pos3.csv", "# fs_hz = 100\n# position = 0.1, inf\nr,u:u1,y:y1\n1,2,3\n"),
+                 "position");
+  EXPECT_EQ(read_time_record(
+                write("pos4.csv", "# fs_hz = 100\n# position = -0.1, 0.05\nr,u:u1,y:y1\n1,2,3\n"))
+                .position,
             (std::array<double, 2>{-0.1, 0.05}));
-  const TimeRecord ok = read_time_record(write("ok.csv", "# fs_hz = 100\n# period = 1\n# excited = 1\nr,u:a,y:b\n1,2,3\n4,5,6\n"));
+  const TimeRecord ok = read_time_record(
+      write("ok.csv", "# fs_hz = 100\n# period = 1\n# excited = 1\nr,u:a,y:b\n1,2,3\n4,5,6\n"));
   EXPECT_EQ(ok.num_samples(), 2);
   EXPECT_EQ(*ok.excited, 0);
   EXPECT_EQ(ok.u_channels[0].name, "a");
@@ -256,7 +285,8 @@ TEST(Records, ModelJsonRoundTripAndMat) {
   A << 0, 1, -4, -0.1;
   B << 0, 0, 0, 1, 2, 3;
   C << 1, 0, 0.5, 0;
-  const StandardPlant m(StateSpace(A, B, C, D, 0.0, {{"u1", "u"}, {"u2", "u"}, {"d", "d"}}, {{"y1", "y"}, {"z", "z"}}));
+  const StandardPlant m(StateSpace(A, B, C, D, 0.0, {{"u1", "u"}, {"u2", "u"}, {"d", "d"}},
+                                   {{"y1", "y"}, {"z", "z"}}));
   FitReport rep;
   rep.modes.push_back({0.3, 0.01, Vector::Ones(3), Vector::Ones(2)});
   rep.rms_relative_error = Matrix::Zero(2, 3);
@@ -303,7 +333,8 @@ TEST(Records, ModelMatWithoutGroupsIsRefusedByName) {
 // near its end. It is refused before matio allocates (it once took 32 s and 2.2 GB), naming
 // the file.
 TEST(Records, MatRecordWithBytesInsertedNearItsEndIsRefusedAtOnce) {
-  const fs::path good = records_dir() / "inserted_good.mat", bad = records_dir() / "inserted_bad.mat";
+  const fs::path good = records_dir() / "inserted_good.mat",
+                 bad = records_dir() / "inserted_bad.mat";
   write_time_record_mat(good, sample_record(100, 3));
   std::ifstream in(good, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -340,10 +371,18 @@ TEST(Records, RandomMutationsAreReadOrRefusedByName) {
       for (int e = 0; e < edits && !b.empty(); ++e) {
         const size_t at = g() % b.size();
         switch (g() % 4) {
-          case 0: b[at] = static_cast<char>(g()); break;
-          case 1: b.insert(at, 1 + g() % 8, static_cast<char>(g())); break;
-          case 2: b.erase(at, 1 + g() % 8); break;
-          default: b.resize(at); break;
+          case 0:
+            b[at] = static_cast<char>(g());
+            break;
+          case 1:
+            b.insert(at, 1 + g() % 8, static_cast<char>(g()));
+            break;
+          case 2:
+            b.erase(at, 1 + g() % 8);
+            break;
+          default:
+            b.resize(at);
+            break;
         }
       }
       std::ofstream(out, std::ios::binary | std::ios::trunc) << b;

@@ -26,9 +26,9 @@ void require_numbers(const json& j, std::size_t n, const std::string& where) {
   POISE_THROW_UNLESS(j.size() == n, where + ": expected " + std::to_string(n) + " numbers, got " +
                                         std::to_string(j.size()));
   for (std::size_t k = 0; k < n; ++k)
-    POISE_THROW_UNLESS(j[k].is_number() || j[k].is_null(),
-                       where + "[" + std::to_string(k) + "]: expected a number, got " +
-                           type_name(j[k]));
+    POISE_THROW_UNLESS(
+        j[k].is_number() || j[k].is_null(),
+        where + "[" + std::to_string(k) + "]: expected a number, got " + type_name(j[k]));
 }
 
 std::size_t require_array(const json& j, const std::string& where) {
@@ -40,9 +40,8 @@ std::size_t require_array(const json& j, const std::string& where) {
 void require_cube(const json& j, std::size_t no, std::size_t ni, std::size_t nf,
                   const std::string& where) {
   POISE_THROW_UNLESS(j.is_array() && j.size() == no,
-                     where + ": expected an array of " + std::to_string(no) +
-                         " outputs, got " + (j.is_array() ? std::to_string(j.size()) + " entries"
-                                                          : type_name(j)));
+                     where + ": expected an array of " + std::to_string(no) + " outputs, got " +
+                         (j.is_array() ? std::to_string(j.size()) + " entries" : type_name(j)));
   for (std::size_t i = 0; i < no; ++i) {
     const std::string wi = where + "[" + std::to_string(i) + "]";
     POISE_THROW_UNLESS(j[i].is_array() && j[i].size() == ni,
@@ -60,16 +59,17 @@ const json& member(const json& obj, const char* key, const std::string& where) {
 }  // namespace
 
 void validate_report_data(const json& data) {
-  POISE_THROW_UNLESS(data.is_object(), "report data: expected a JSON object, got " + type_name(data));
+  POISE_THROW_UNLESS(data.is_object(),
+                     "report data: expected a JSON object, got " + type_name(data));
   if (data.contains("title"))
     POISE_THROW_UNLESS(data["title"].is_string(),
                        "title: expected a string, got " + type_name(data["title"]));
-  for (const char* key : {"stage", "excitation", "frf", "models", "error_response",
-                          "error_response_measured", "tradeoff", "time_domain", "metrics",
-                          "settings", "moving"}) {
+  for (const char* key :
+       {"stage", "excitation", "frf", "models", "error_response", "error_response_measured",
+        "tradeoff", "time_domain", "metrics", "settings", "moving"}) {
     if (data.contains(key))
-      POISE_THROW_UNLESS(data[key].is_object(), std::string(key) + ": expected an object, got " +
-                                                    type_name(data[key]));
+      POISE_THROW_UNLESS(data[key].is_object(),
+                         std::string(key) + ": expected an object, got " + type_name(data[key]));
   }
   std::size_t no = 0, ni = 0;
   if (data.contains("frf")) {

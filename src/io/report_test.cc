@@ -29,9 +29,10 @@ json small_data() {
               {"bound", {{{0.1, 0.1, 0.1}}, {{0.1, 0.1, 0.1}}}},
               {"periods", 4}};
   d["models"] = {{"freq_hz", {1.0, 2.0, 3.0, 4.0}},
-                 {"P1", {{"re", {{{1.0, 2.0, 3.0, 4.0}}, {{1.0, 2.0, 3.0, 4.0}}}},
-                         {"im", {{{0.0, 0.0, 0.0, 0.0}}, {{0.0, 0.0, 0.0, 0.0}}}},
-                         {"states", 2}}}};
+                 {"P1",
+                  {{"re", {{{1.0, 2.0, 3.0, 4.0}}, {{1.0, 2.0, 3.0, 4.0}}}},
+                   {"im", {{{0.0, 0.0, 0.0, 0.0}}, {{0.0, 0.0, 0.0, 0.0}}}},
+                   {"states", 2}}}};
   d["settings"] = {{"observer", {{"r", 1e-22}}}};
   return d;
 }
@@ -115,7 +116,8 @@ TEST(Report, ReadNamesTheFile) {
     read_report_data(p);
     FAIL() << "no exception";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find(p.string() + ": not valid JSON"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(p.string() + ": not valid JSON"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(read_report_data(dir / "absent.json"), InvalidArgument);
   fs::remove(p);

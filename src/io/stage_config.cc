@@ -1,13 +1,13 @@
 // The stage configuration file in TOML (see poise/io/stage_config.h).
 #include "poise/io/stage_config.h"
 
+#include <toml++/toml.h>
+
 #include <fstream>
 #include <functional>
 #include <map>
 #include <sstream>
 #include <string>
-
-#include <toml++/toml.h>
 
 #include "poise/core/error.h"
 #include "poise/core/format.h"
@@ -19,7 +19,8 @@ namespace {
 using io_detail::Reader;
 using io_detail::type_name;
 
-using Setter = std::function<void(const Reader&, const toml::node&, const std::string&, StageConfig&)>;
+using Setter =
+    std::function<void(const Reader&, const toml::node&, const std::string&, StageConfig&)>;
 
 const std::map<std::string, std::map<std::string, Setter>>& schema() {
   static const std::map<std::string, std::map<std::string, Setter>> s = [] {
@@ -53,11 +54,11 @@ const std::map<std::string, std::map<std::string, Setter>>& schema() {
                   {"rotary_inertia", boolean(&StageConfig::rotary_inertia)}};
     m["mesh"] = {{"elements_x", integer(&StageConfig::elements_x)},
                  {"elements_y", integer(&StageConfig::elements_y)}};
-    m["modes"] = {{"num_flexible_modes", integer(&StageConfig::num_flexible_modes)},
-                  {"damping_ratio", num(&StageConfig::damping_ratio)},
-                  {"damping_per_mode",
-                   Setter([](const Reader& r, const toml::node& n, const std::string& k,
-                             StageConfig& c) { c.damping_per_mode = r.numbers(n, k); })}};
+    m["modes"] = {
+        {"num_flexible_modes", integer(&StageConfig::num_flexible_modes)},
+        {"damping_ratio", num(&StageConfig::damping_ratio)},
+        {"damping_per_mode", Setter([](const Reader& r, const toml::node& n, const std::string& k,
+                                       StageConfig& c) { c.damping_per_mode = r.numbers(n, k); })}};
     m["geometry"] = {{"actuators", points(&StageConfig::actuators)},
                      {"sensors", points(&StageConfig::sensors)},
                      {"poi", point(&StageConfig::poi)},
@@ -112,12 +113,13 @@ void apply_stage_sections(const toml::table& root, const std::string& source_nam
     const auto it = sch.find(section);
     if (it == sch.end()) {
       if (other && other(section, node)) continue;
-      throw InvalidArgument(source_name + ": unknown " +
-                            std::string(node.is_table() ? "section [" + section + "]"
-                                                        : "key " + section));
+      throw InvalidArgument(
+          source_name + ": unknown " +
+          std::string(node.is_table() ? "section [" + section + "]" : "key " + section));
     }
     const toml::table* table = node.as_table();
-    if (!table) reader.fail(section, "expected a section [" + section + "], got " + type_name(node));
+    if (!table)
+      reader.fail(section, "expected a section [" + section + "], got " + type_name(node));
     for (auto&& [key_name, value] : *table) {
       const std::string key(key_name.str());
       const auto kt = it->second.find(key);
@@ -138,7 +140,8 @@ void apply_stage_sections(const toml::table& root, const std::string& source_nam
 
 StageConfig stage_config_from_toml(const std::string& text, const std::string& source_name) {
   StageConfig config = default_stage_config();
-  io_detail::apply_stage_sections(io_detail::parse_toml(text, source_name), source_name, config, {});
+  io_detail::apply_stage_sections(io_detail::parse_toml(text, source_name), source_name, config,
+                                  {});
   return config;
 }
 
@@ -154,7 +157,8 @@ std::string stage_config_to_toml(const StageConfig& c) {
   std::ostringstream o;
   o << "# poise stage configuration: an equivalent homogeneous plate (Kirchhoff, BFS elements),\n"
        "# its modes, the actuator/sensor geometry and the rigid-body feedback. Coordinates in\n"
-       "# metres from the plate centre; every key is optional (missing keys take the defaults).\n\n";
+       "# metres from the plate centre; every key is optional (missing keys take the "
+       "defaults).\n\n";
   o << "[plate]\n"
     << "length_x_m = " << format_exact(c.length_x_m) << "          # side along x (m)\n"
     << "length_y_m = " << format_exact(c.length_y_m) << "          # side along y (m)\n"

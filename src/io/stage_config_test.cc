@@ -32,7 +32,8 @@ TEST(StageConfigToml, RoundTripOfTheDefaultAndAModifiedConfig) {
 }
 
 TEST(StageConfigToml, MissingKeysTakeDefaults) {
-  const StageConfig c = stage_config_from_toml("[plate]\nthickness_m = 0.05\n[mesh]\nelements_x = 10\n");
+  const StageConfig c =
+      stage_config_from_toml("[plate]\nthickness_m = 0.05\n[mesh]\nelements_x = 10\n");
   StageConfig expected = default_stage_config();
   expected.thickness_m = 0.05;
   expected.elements_x = 10;
@@ -43,16 +44,19 @@ TEST(StageConfigToml, MissingKeysTakeDefaults) {
 }
 
 TEST(StageConfigToml, RefusesBadInputByName) {
-  EXPECT_EQ(stage_config_error_of("[plate]\nthicknes = 0.06\n"), "stage.toml: unknown key plate.thicknes");
-  EXPECT_EQ(stage_config_error_of("[plates]\nthickness_m = 0.06\n"), "stage.toml: unknown section [plates]");
+  EXPECT_EQ(stage_config_error_of("[plate]\nthicknes = 0.06\n"),
+            "stage.toml: unknown key plate.thicknes");
+  EXPECT_EQ(stage_config_error_of("[plates]\nthickness_m = 0.06\n"),
+            "stage.toml: unknown section [plates]");
   EXPECT_EQ(stage_config_error_of("[plate]\nthickness_m = -0.01\n"),
             "stage.toml: plate.thickness_m: expected > 0, got -0.01");
   EXPECT_EQ(stage_config_error_of("[plate]\nthickness_m = \"thick\"\n"),
             "stage.toml: plate.thickness_m: expected a number, got string");
   EXPECT_EQ(stage_config_error_of("[mesh]\nelements_x = 2.5\n"),
             "stage.toml: mesh.elements_x: expected an integer, got float");
-  EXPECT_EQ(stage_config_error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28], [0.4, 0.0]]\n"),
-            "stage.toml: geometry.sensors[2]: (0.4, 0) is off the 0.6×0.6 m plate");
+  EXPECT_EQ(
+      stage_config_error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28], [0.4, 0.0]]\n"),
+      "stage.toml: geometry.sensors[2]: (0.4, 0) is off the 0.6×0.6 m plate");
   EXPECT_EQ(stage_config_error_of("[geometry]\nsensors = [[0.28, 0.15], [-0.15, 0.28]]\n"),
             "stage.toml: geometry.sensors: expected at least 3, got 2");
   EXPECT_EQ(stage_config_error_of("[geometry]\npoi = [0.1]\n"),

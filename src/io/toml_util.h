@@ -3,11 +3,11 @@
 // Not installed; include only from src/io.
 #pragma once
 
+#include <toml++/toml.h>
+
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <toml++/toml.h>
 
 #include "poise/core/error.h"
 #include "poise/stage/stage_config.h"
@@ -16,13 +16,20 @@ namespace poise::io_detail {
 
 inline std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return "string";
-    case toml::node_type::integer: return "integer";
-    case toml::node_type::floating_point: return "float";
-    case toml::node_type::boolean: return "boolean";
-    case toml::node_type::array: return "array";
-    case toml::node_type::table: return "table";
-    default: return "date/time";
+    case toml::node_type::string:
+      return "string";
+    case toml::node_type::integer:
+      return "integer";
+    case toml::node_type::floating_point:
+      return "float";
+    case toml::node_type::boolean:
+      return "boolean";
+    case toml::node_type::array:
+      return "array";
+    case toml::node_type::table:
+      return "table";
+    default:
+      return "date/time";
   }
 }
 
@@ -80,7 +87,6 @@ class Reader {
  private:
   std::string source_;
 };
-
 
 /// Parses TOML text; a syntax error becomes an InvalidArgument "source:line:column: what".
 toml::table parse_toml(const std::string& text, const std::string& source_name);

@@ -30,7 +30,8 @@ TimeRecord match_record_to_observer(const TimeRecord& rec, const ObserverChannel
 RecordedValidation validate_recorded(const RecordedValidationInputs& in,
                                      const RecordedValidationOptions& o) {
   POISE_THROW_UNLESS(!in.records.empty(), "validate: no records");
-  POISE_THROW_UNLESS(!in.observers.empty() || in.T.size(), "validate: no estimator (observer or rigid-body map)");
+  POISE_THROW_UNLESS(!in.observers.empty() || in.T.size(),
+                     "validate: no estimator (observer or rigid-body map)");
   for (size_t i = 1; i < in.observers.size(); ++i) {
     const auto& a = in.observers[0].second.channels;
     const auto& b = in.observers[i].second.channels;
@@ -104,16 +105,19 @@ RecordedValidation validate_recorded(const RecordedValidationInputs& in,
       }
       json& SE = S["d_to_ez"][rname];
       SE["freq_hz"] = to_json(er.freq_hz);
-      for (size_t i = 0; i < er.names.size(); ++i) SE[er.names[i]] = to_json(er.d_to_ez[i].cwiseAbs());
+      for (size_t i = 0; i < er.names.size(); ++i)
+        SE[er.names[i]] = to_json(er.d_to_ez[i].cwiseAbs());
     }
   }
-  json settings = {{"transient_s", o.transient_s}, {"window_s", o.window_s},
-                   {"transient_periods", o.transient_periods}, {"level", o.level}};
+  json settings = {{"transient_s", o.transient_s},
+                   {"window_s", o.window_s},
+                   {"transient_periods", o.transient_periods},
+                   {"level", o.level}};
   for (const auto& [n, lo] : in.observers)
-    settings["observers"][n] = {{"r", lo.design.tuning.r}, {"q", lo.design.tuning.q},
-                                {"q_s", lo.design.tuning.q_s}, {"Ts", lo.design.ts},
-                                {"states", lo.design.num_states()},
-                                {"disturbance_model", lo.design.disturbance.kind}};
+    settings["observers"][n] = {
+        {"r", lo.design.tuning.r},          {"q", lo.design.tuning.q},
+        {"q_s", lo.design.tuning.q_s},      {"Ts", lo.design.ts},
+        {"states", lo.design.num_states()}, {"disturbance_model", lo.design.disturbance.kind}};
   D["settings"] = settings;
   S["settings"] = settings;
   return out;

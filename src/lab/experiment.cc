@@ -10,26 +10,32 @@
 namespace poise {
 
 void ExperimentOptions::validate() const {
-  POISE_THROW_UNLESS(transient_periods >= 0, "ExperimentOptions.transient_periods: expected ≥ 0, got " +
-                                                 std::to_string(transient_periods));
-  POISE_THROW_UNLESS(periods >= 2, "ExperimentOptions.periods: expected ≥ 2 (a variance needs two), got " +
-                                       std::to_string(periods));
+  POISE_THROW_UNLESS(transient_periods >= 0,
+                     "ExperimentOptions.transient_periods: expected ≥ 0, got " +
+                         std::to_string(transient_periods));
+  POISE_THROW_UNLESS(periods >= 2,
+                     "ExperimentOptions.periods: expected ≥ 2 (a variance needs two), got " +
+                         std::to_string(periods));
   POISE_THROW_UNLESS(sensor_noise_m >= 0.0 && z_sensor_noise_m >= 0.0,
                      "ExperimentOptions: sensor noise levels must be ≥ 0");
 }
 
-std::vector<TimeRecord> run_identification_experiments(const Stage& stage, const Multisine& excitation,
+std::vector<TimeRecord> run_identification_experiments(const Stage& stage,
+                                                       const Multisine& excitation,
                                                        const ExperimentOptions& options) {
   options.validate();
-  const Index m = stage.nu() + 1;  // [u; d]: the actuators and the identification actuator at the hood
+  const Index m =
+      stage.nu() + 1;  // [u; d]: the actuators and the identification actuator at the hood
   POISE_THROW_UNLESS(excitation.period > 0 && excitation.signal.size() == excitation.period,
                      "excitation: expected a designed multisine (signal of one period)");
   POISE_THROW_UNLESS(excitation.fs_hz == stage.config().fs_hz,
                      "excitation.fs_hz: " + std::to_string(excitation.fs_hz) +
-                         " Hz differs from the stage's control.fs_hz " + std::to_string(stage.config().fs_hz));
+                         " Hz differs from the stage's control.fs_hz " +
+                         std::to_string(stage.config().fs_hz));
   POISE_THROW_UNLESS(options.input_scale.size() == 0 || options.input_scale.size() == m,
                      "ExperimentOptions.input_scale: expected " + std::to_string(m) +
-                         " entries (one per input of [u; d]), got " + std::to_string(options.input_scale.size()));
+                         " entries (one per input of [u; d]), got " +
+                         std::to_string(options.input_scale.size()));
   std::vector<Index> inputs = options.inputs;
   if (inputs.empty())
     for (Index j = 0; j < m; ++j) inputs.push_back(j);
@@ -60,7 +66,8 @@ std::vector<TimeRecord> run_identification_experiments(const Stage& stage, const
     if (rec.d.size()) rec.d = rec.d.bottomRows(keep).eval();
     rec.period = N;
     rec.excited = j;
-    if (options.position) rec.position = std::array<double, 2>{options.position->x_m, options.position->y_m};
+    if (options.position)
+      rec.position = std::array<double, 2>{options.position->x_m, options.position->y_m};
     out.push_back(std::move(rec));
   }
   return out;

@@ -119,10 +119,9 @@ void expect_output_noise(const FrfEstimate& est, const ExperimentOptions& eo) {
   ASSERT_EQ(est.output_noise_std.size(), stage().ny() + 1);
   for (Index i = 0; i < est.output_noise_std.size(); ++i) {
     const double truth = i < stage().ny() ? eo.sensor_noise_m : eo.z_sensor_noise_m;
-    ::testing::Test::RecordProperty(
-        "P" + std::to_string(est.periods) + "_" + est.frf.outputs()[static_cast<size_t>(i)].name +
-            "_ratio",
-        std::to_string(est.output_noise_std(i) / truth));
+    ::testing::Test::RecordProperty("P" + std::to_string(est.periods) + "_" +
+                                        est.frf.outputs()[static_cast<size_t>(i)].name + "_ratio",
+                                    std::to_string(est.output_noise_std(i) / truth));
     EXPECT_NEAR(est.output_noise_std(i) / truth, 1.0, 0.30)
         << est.frf.outputs()[static_cast<size_t>(i)].name << ": " << est.output_noise_std(i)
         << " vs " << truth;
@@ -180,7 +179,8 @@ StateSpace exact_low_order(Index flexible) {
   const StateSpace full = stage().standard_plant().system();
   const Index n = full.num_states(), nk = 2 * (stage().num_rigid_modes() + flexible);
   const Matrix Ar = full.A().bottomRightCorner(n - nk, n - nk);
-  const Matrix D = -full.C().rightCols(n - nk) * Ar.partialPivLu().solve(full.B().bottomRows(n - nk));
+  const Matrix D =
+      -full.C().rightCols(n - nk) * Ar.partialPivLu().solve(full.B().bottomRows(n - nk));
   return StateSpace(full.A().topLeftCorner(nk, nk), full.B().topRows(nk), full.C().leftCols(nk), D,
                     0.0, full.inputs(), full.outputs());
 }

@@ -48,12 +48,15 @@ struct Case {
 void report(const char* kind, const Case& c, const RiccatiResult& r, double res, double fe) {
   char fwd[32] = "-";
   if (c.X) std::snprintf(fwd, sizeof fwd, "%.2e", fe);
-  const char* method = r.method == RiccatiMethod::kSchurQz ? "QZ"
-                       : r.method == RiccatiMethod::kSignFunction ? "sign" : "doubling";
+  const char* method = r.method == RiccatiMethod::kSchurQz        ? "QZ"
+                       : r.method == RiccatiMethod::kSignFunction ? "sign"
+                                                                  : "doubling";
   std::printf("%s %-9s status=%-16s residual=%.2e forward=%s rcond=%.1e method=%s\n", kind,
               c.name.c_str(), to_string(r.status), res, fwd, r.rcond, method);
 }
 
+// The problem data keeps the rows of its matrices as typed.
+// clang-format off
 // ---- CAREX ---------------------------------------------------------------------------------
 
 std::vector<Case> carex() {
@@ -341,6 +344,8 @@ TEST(Darex, DefaultParameters) {
     EXPECT_LT(test::max_abs(test::eig(c.A - c.B * r.K)), 1.0) << c.name;
   }
 }
+
+// clang-format on
 
 }  // namespace
 }  // namespace poise

@@ -27,7 +27,8 @@ TEST(Lqr, GainIsRInverseBTransposeX) {
   // Cross term N: K = R⁻¹(BᵀX + Nᵀ).
   const Matrix N = 0.2 * randn(n, m, gen);
   const GainResult gn = lqr(A, B, Q + N * R.llt().solve(N.transpose()), R, N);
-  EXPECT_LT((gn.K - R.llt().solve(B.transpose() * gn.X + N.transpose())).norm(), 1e-12 * gn.K.norm());
+  EXPECT_LT((gn.K - R.llt().solve(B.transpose() * gn.X + N.transpose())).norm(),
+            1e-12 * gn.K.norm());
   EXPECT_LT(test::max_real(test::eig(A - B * gn.K)), 0.0);
 }
 
@@ -57,7 +58,8 @@ TEST(Lqe, KalmanGainIsLqrGainOfTheDual) {
   // Independently: filter Riccati equation A P + P Aᵀ − P Cᵀ RN⁻¹ C P + G QN Gᵀ = 0, L = P Cᵀ RN⁻¹.
   const Matrix& P = e.X;
   const Matrix PCt = P * C.transpose();
-  const Matrix res = A * P + P * A.transpose() - PCt * RN.llt().solve(PCt.transpose()) + G * QN * G.transpose();
+  const Matrix res =
+      A * P + P * A.transpose() - PCt * RN.llt().solve(PCt.transpose()) + G * QN * G.transpose();
   EXPECT_LT(res.norm() / (2 * (A * P).norm() + (G * QN * G.transpose()).norm()), 1e-13);
   EXPECT_LT((e.K - RN.llt().solve(C * P).transpose()).norm(), 1e-12 * e.K.norm());
   EXPECT_LT(test::max_real(test::eig(A - e.K * C)), 0.0);
@@ -87,7 +89,8 @@ TEST(Dlqe, CurrentEstimatorAndPredictorGains) {
   EXPECT_LT(test::max_abs(test::eig(A - k.L * C)), 1.0);
   EXPECT_LT(test::max_abs(k.poles), 1.0);
   // Z ≤ P: the measurement only reduces the covariance.
-  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix>(k.P - k.Z).eigenvalues().minCoeff(), -1e-12 * k.P.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix>(k.P - k.Z).eigenvalues().minCoeff(),
+            -1e-12 * k.P.norm());
   // Dual of dlqr.
   const GainResult d = dlqr(A.transpose(), C.transpose(), W, RN);
   EXPECT_LT((k.L - d.K.transpose()).norm(), 1e-13 * k.L.norm());
@@ -105,10 +108,12 @@ TEST(Gains, BadInputAndFailures) {
     lqe(I2, Matrix::Ones(2, 1), Matrix::Ones(1, 2), I2, Matrix::Identity(1, 1));
     ADD_FAILURE();
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("QN: expected 1×1 symmetric, got 2×2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("QN: expected 1×1 symmetric, got 2×2"), std::string::npos)
+        << e.what();
   }
-  EXPECT_THROW(dlqe(I2, Matrix::Ones(3, 1), Matrix::Ones(1, 2), Matrix::Ones(1, 1), Matrix::Ones(1, 1)),
-               InvalidArgument);
+  EXPECT_THROW(
+      dlqe(I2, Matrix::Ones(3, 1), Matrix::Ones(1, 2), Matrix::Ones(1, 1), Matrix::Ones(1, 1)),
+      InvalidArgument);
   // Unreachable unstable mode: lqr throws a ComputationError.
   Matrix A(2, 2), B(2, 1);
   A << 1, 0, 0, -1;

@@ -14,8 +14,8 @@ namespace poise::detail {
 /// Buffers of invert_gauss_jordan, kept between calls so that repeated inversions of one size
 /// do not allocate.
 struct GaussJordanWorkspace {
-  Vector column;               ///< the multipliers of the current step
-  std::vector<Index> pivots;   ///< row interchanges, undone as column interchanges at the end
+  Vector column;              ///< the multipliers of the current step
+  std::vector<Index> pivots;  ///< row interchanges, undone as column interchanges at the end
 };
 
 /// M ← M⁻¹ for a square M (n×n) by Gauss–Jordan elimination with partial pivoting [1]:

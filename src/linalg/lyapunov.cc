@@ -9,6 +9,8 @@
 // The continuous and Sylvester cases are then LAPACK dtrsyl; the discrete (Stein) case has no
 // LAPACK routine and is solved here by block back-substitution over the 1×1/2×2 diagonal blocks
 // of the Schur form, O(n³).
+#include "poise/linalg/lyapunov.h"
+
 #include <cmath>
 #include <limits>
 #include <string>
@@ -16,7 +18,6 @@
 
 #include "lapack.h"
 #include "poise/core/error.h"
-#include "poise/linalg/lyapunov.h"
 
 namespace poise {
 
@@ -25,8 +26,8 @@ namespace {
 void schur_or_throw(const char* what, const Matrix& A, Matrix& T, Matrix& U) {
   const int info = detail::real_schur(A, T, U);
   if (info != 0) {
-    throw ComputationError(std::string(what) + ": real Schur form failed (dgees info = " +
-                           std::to_string(info) + ")");
+    throw ComputationError(std::string(what) +
+                           ": real Schur form failed (dgees info = " + std::to_string(info) + ")");
   }
 }
 
@@ -108,8 +109,8 @@ Matrix solve_sylvester(const Matrix& A, const Matrix& B, const Matrix& C) {
   const int ni = static_cast<int>(n), mi = static_cast<int>(m), isgn = 1;
   int info = 0;
   double scale = 1.0;
-  dtrsyl_("N", "N", &isgn, &ni, &mi, TA.data(), &ni, TB.data(), &mi, F.data(), &ni, &scale,
-          &info, 1, 1);
+  dtrsyl_("N", "N", &isgn, &ni, &mi, TA.data(), &ni, TB.data(), &mi, F.data(), &ni, &scale, &info,
+          1, 1);
   if (info < 0) throw ComputationError("solve_sylvester: dtrsyl info " + std::to_string(info));
   if (info == 1) {
     throw ComputationError(
@@ -132,8 +133,8 @@ Matrix solve_continuous_lyapunov(const Matrix& A, const Matrix& Q) {
   const int ni = static_cast<int>(n), isgn = 1;
   int info = 0;
   double scale = 1.0;
-  dtrsyl_("N", "T", &isgn, &ni, &ni, T.data(), &ni, T.data(), &ni, F.data(), &ni, &scale, &info,
-          1, 1);
+  dtrsyl_("N", "T", &isgn, &ni, &ni, T.data(), &ni, T.data(), &ni, F.data(), &ni, &scale, &info, 1,
+          1);
   if (info < 0) {
     throw ComputationError("solve_continuous_lyapunov: dtrsyl info " + std::to_string(info));
   }

@@ -18,11 +18,14 @@ using test::randn;
 Matrix kron(const Matrix& P, const Matrix& Q) {
   Matrix K(P.rows() * Q.rows(), P.cols() * Q.cols());
   for (Index i = 0; i < P.rows(); ++i)
-    for (Index j = 0; j < P.cols(); ++j) K.block(i * Q.rows(), j * Q.cols(), Q.rows(), Q.cols()) = P(i, j) * Q;
+    for (Index j = 0; j < P.cols(); ++j)
+      K.block(i * Q.rows(), j * Q.cols(), Q.rows(), Q.cols()) = P(i, j) * Q;
   return K;
 }
 
-Matrix unvec(const Vector& v, Index rows, Index cols) { return Eigen::Map<const Matrix>(v.data(), rows, cols); }
+Matrix unvec(const Vector& v, Index rows, Index cols) {
+  return Eigen::Map<const Matrix>(v.data(), rows, cols);
+}
 
 TEST(Sylvester, ResidualAndKronecker) {
   for (unsigned seed = 1; seed <= 6; ++seed) {
@@ -50,7 +53,8 @@ TEST(ContinuousLyapunov, ResidualAndKronecker) {
     const Matrix res = A * X + X * A.transpose() + Q;
     EXPECT_LT(res.norm() / (2 * A.norm() * X.norm() + Q.norm()), 1e-14) << n;
     EXPECT_EQ((X - X.transpose()).norm(), 0.0);
-    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix>(X).eigenvalues().minCoeff(), 0.0);  // A stable, Q > 0
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix>(X).eigenvalues().minCoeff(),
+              0.0);  // A stable, Q > 0
     if (n <= 17) {
       const Matrix I = Matrix::Identity(n, n);
       const Matrix K = kron(I, A) + kron(A, I);
@@ -98,8 +102,10 @@ TEST(Lyapunov, NoUniqueSolutionThrows) {
 }
 
 TEST(Lyapunov, BadInput) {
-  EXPECT_THROW(solve_continuous_lyapunov(Matrix::Ones(2, 3), Matrix::Identity(2, 2)), InvalidArgument);
-  EXPECT_THROW(solve_continuous_lyapunov(Matrix::Identity(2, 2), Matrix::Identity(3, 3)), InvalidArgument);
+  EXPECT_THROW(solve_continuous_lyapunov(Matrix::Ones(2, 3), Matrix::Identity(2, 2)),
+               InvalidArgument);
+  EXPECT_THROW(solve_continuous_lyapunov(Matrix::Identity(2, 2), Matrix::Identity(3, 3)),
+               InvalidArgument);
   Matrix Qn = Matrix::Identity(2, 2);
   Qn(0, 1) = 1;
   EXPECT_THROW(solve_discrete_lyapunov(0.5 * Matrix::Identity(2, 2), Qn), InvalidArgument);

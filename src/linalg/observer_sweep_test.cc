@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <cstdio>
-
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "poise/linalg/gains.h"
@@ -40,9 +39,7 @@ struct PlateObserverModel {
   }
   // Qn = Bd q Bd' + Bu qs Bu': disturbance random walk q = 1e2 N²/s, actuator noise
   // qs = 1e-2 N²·s (without it the rigid body is not reachable from the noise: not stabilizable).
-  Matrix Qn() const {
-    return Bd * 1e2 * Bd.transpose() + Bu * 1e-2 * Bu.transpose();
-  }
+  Matrix Qn() const { return Bd * 1e2 * Bd.transpose() + Bu * 1e-2 * Bu.transpose(); }
 };
 
 TEST(ObserverSweep, ContinuousFilterRiccatiFrom1e12To1e24) {
@@ -53,8 +50,7 @@ TEST(ObserverSweep, ContinuousFilterRiccatiFrom1e12To1e24) {
     const Matrix R = r * Matrix::Identity(2, 2);
     // Filter Riccati A P + P Aᵀ − P Cᵀ R⁻¹ C P + Qn = 0 as the CARE of (Aᵀ, Cᵀ, Qn, R).
     const RiccatiResult res = solve_care(p.A.transpose(), p.C.transpose(), Qn, R);
-    ASSERT_TRUE(res.ok()) << "r = 1e-" << k << ": " << to_string(res.status) << ": "
-                          << res.message;
+    ASSERT_TRUE(res.ok()) << "r = 1e-" << k << ": " << to_string(res.status) << ": " << res.message;
     const double resid = test::care_residual(p.A.transpose(), p.C.transpose(), Qn, R, res.X);
     const Matrix L = res.K.transpose();
     const double pole = test::max_real(test::eig(p.A - L * p.C));

@@ -38,6 +38,8 @@
 // function [6], [7], [9], whose Newton steps replay the iteration instead of a Schur form;
 // DARE: doubling [8]) proposes X; after step 7 it is kept only at a relative residual ≤ 1e-14,
 // otherwise steps 2–7 run.
+#include "poise/linalg/riccati.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -47,19 +49,25 @@
 #include "gauss_jordan.h"
 #include "lapack.h"
 #include "poise/linalg/lyapunov.h"
-#include "poise/linalg/riccati.h"
 
 namespace poise {
 
 const char* to_string(RiccatiStatus status) {
   switch (status) {
-    case RiccatiStatus::kSuccess: return "success";
-    case RiccatiStatus::kNotStabilizable: return "not stabilizable";
-    case RiccatiStatus::kEigenvaluesOnBoundary: return "eigenvalues on boundary";
-    case RiccatiStatus::kSingularR: return "singular R";
-    case RiccatiStatus::kSingularU1: return "singular U1";
-    case RiccatiStatus::kIllConditioned: return "ill-conditioned";
-    case RiccatiStatus::kLapackFailure: return "LAPACK failure";
+    case RiccatiStatus::kSuccess:
+      return "success";
+    case RiccatiStatus::kNotStabilizable:
+      return "not stabilizable";
+    case RiccatiStatus::kEigenvaluesOnBoundary:
+      return "eigenvalues on boundary";
+    case RiccatiStatus::kSingularR:
+      return "singular R";
+    case RiccatiStatus::kSingularU1:
+      return "singular U1";
+    case RiccatiStatus::kIllConditioned:
+      return "ill-conditioned";
+    case RiccatiStatus::kLapackFailure:
+      return "LAPACK failure";
   }
   return "unknown";
 }
@@ -71,9 +79,9 @@ void RiccatiOptions::validate() const {
   POISE_THROW_UNLESS(std::isfinite(residual_tol) && residual_tol > 0.0,
                      "RiccatiOptions::residual_tol: expected a positive value, got " +
                          std::to_string(residual_tol));
-  POISE_THROW_UNLESS(newton_steps >= 0 && newton_steps <= 10,
-                     "RiccatiOptions::newton_steps: expected 0..10, got " +
-                         std::to_string(newton_steps));
+  POISE_THROW_UNLESS(
+      newton_steps >= 0 && newton_steps <= 10,
+      "RiccatiOptions::newton_steps: expected 0..10, got " + std::to_string(newton_steps));
 }
 
 namespace detail {
@@ -103,12 +111,12 @@ CVector eigenvalues(const Matrix& A, int* info_out) {
   Vector wr(n), wi(n);
   int info = 0, lwork = -1, one = 1;
   double wq = 0.0, dummy = 0.0;
-  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &wq,
-         &lwork, &info, 1, 1);
+  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, &wq, &lwork,
+         &info, 1, 1);
   lwork = std::max(static_cast<int>(wq), 3 * n);
   std::vector<double> work(lwork);
-  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one,
-         work.data(), &lwork, &info, 1, 1);
+  dgeev_("N", "N", &n, M.data(), &n, wr.data(), wi.data(), &dummy, &one, &dummy, &one, work.data(),
+         &lwork, &info, 1, 1);
   for (int i = 0; i < n; ++i) ev(i) = Complex(wr(i), wi(i));
   if (info_out) *info_out = info;
   return ev;
@@ -185,9 +193,9 @@ struct Problem {
 
 // Gain, residual and closed-loop poles of a candidate X (user coordinates).
 struct Evaluation {
-  bool gain_ok = false;     // R (CARE) / R + BᵀXB (DARE) factorized
+  bool gain_ok = false;  // R (CARE) / R + BᵀXB (DARE) factorized
   Matrix K;
-  Matrix Ac;                // A − B K
+  Matrix Ac;  // A − B K
   Matrix residual_matrix;
   double residual = std::numeric_limits<double>::infinity();
 };
@@ -253,8 +261,8 @@ bool newton_correction(const Problem& p, const Evaluation& ev, const Vector& t, 
   Matrix RHS = ev.residual_matrix;
   if (p.E) {
     const auto luT = p.E->transpose().partialPivLu();
-    Ahat = luT.solve(ev.Ac.transpose()).transpose();   // Ac E⁻¹
-    RHS = luT.solve(luT.solve(RHS).transpose());       // E⁻ᵀ Res E⁻¹ (Res symmetric)
+    Ahat = luT.solve(ev.Ac.transpose()).transpose();  // Ac E⁻¹
+    RHS = luT.solve(luT.solve(RHS).transpose());      // E⁻ᵀ Res E⁻¹ (Res symmetric)
   }
   const Vector ti = t.cwiseInverse();
   Ahat = t.asDiagonal() * Ahat * ti.asDiagonal();
@@ -372,8 +380,8 @@ RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
   res.X = std::move(X);
   res.K = std::move(ev.K);
   res.residual = ev.residual;
-  const bool certified = !options.diagnostics && !p.E &&
-                         stability_certified(kind, res.X, ev.Ac, options.boundary_tol);
+  const bool certified =
+      !options.diagnostics && !p.E && stability_certified(kind, res.X, ev.Ac, options.boundary_tol);
   if (certified) return with_residual_status(std::move(res), options);
   int einfo = 0;
   res.closed_loop_poles = closed_loop_poles(p, ev.Ac, &einfo);
@@ -387,11 +395,11 @@ RiccatiResult verify(const Problem& p, Matrix X, Evaluation ev, double rcond,
   for (Index i = 0; i < res.closed_loop_poles.size(); ++i) {
     const Complex l = res.closed_loop_poles(i);
     if (!is_stable(kind, l)) {
-      RiccatiResult f = fail(RiccatiStatus::kNotStabilizable,
-                             std::string("the computed X does not stabilize the closed loop "
-                                         "(pole at ") +
-                                 complex_string(l) +
-                                 "): (A, B) not stabilizable or (Q, A) not detectable");
+      RiccatiResult f =
+          fail(RiccatiStatus::kNotStabilizable,
+               std::string("the computed X does not stabilize the closed loop "
+                           "(pole at ") +
+                   complex_string(l) + "): (A, B) not stabilizable or (Q, A) not detectable");
       f.rcond = res.rcond;
       f.residual = res.residual;
       return f;
@@ -416,8 +424,8 @@ RiccatiResult finish(const Problem& p, Matrix X, const Vector& tscale, double rc
   if (!ev.gain_ok) return singular_gain_failure(p.kind);
   refine(
       p, options.newton_steps,
-      [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, tscale, Delta); },
-      X, ev);
+      [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, tscale, Delta); }, X,
+      ev);
   return verify(p, std::move(X), std::move(ev), rcond, options);
 }
 
@@ -510,9 +518,8 @@ bool care_sign_function(const StandardForm& f, Matrix& X, SignIteration& record)
     record.scale.push_back(c);
     record.inverse_top.push_back(Zi.topRows(n));
     Z.swap(Zn);
-    const bool converged =
-        delta <= tol || (delta < 1e-8 && delta >= prev) ||
-        (c == 1.0 && 0.5 * Zi.lpNorm<1>() * zn_norm * delta * delta <= tol);
+    const bool converged = delta <= tol || (delta < 1e-8 && delta >= prev) ||
+                           (c == 1.0 && 0.5 * Zi.lpNorm<1>() * zn_norm * delta * delta <= tol);
     if (converged) return solution_from_sign(Z, X);
     if (delta < 1e-2) scale = false;  // near convergence the scaling only slows it down
     prev = delta;
@@ -625,8 +632,8 @@ std::optional<RiccatiResult> solve_fast(const Problem& p, const StandardForm& f,
   if (!(ev.residual <= kFastAcceptResidual)) {
     refine(
         p, options.newton_steps,
-        [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, ones, Delta); },
-        X, ev);
+        [&](const Evaluation& e, Matrix& Delta) { return newton_correction(p, e, ones, Delta); }, X,
+        ev);
   }
   if (!(ev.residual <= kFastAcceptResidual)) return std::nullopt;
   RiccatiResult r = verify(p, std::move(X), std::move(ev), 0.0, options);
@@ -645,8 +652,8 @@ Problem validated_problem(Kind kind, const Matrix& A, const Matrix& B, const Mat
                           const Matrix& R, const std::optional<Matrix>& E,
                           const std::optional<Matrix>& S) {
   const Index n = require_square("A", A);
-  POISE_THROW_UNLESS(n >= 1, "A: expected a non-empty square matrix, got " +
-                                 shape_string(A.rows(), A.cols()));
+  POISE_THROW_UNLESS(
+      n >= 1, "A: expected a non-empty square matrix, got " + shape_string(A.rows(), A.cols()));
   require_finite("A", A);
   if (B.rows() != n || B.cols() < 1) {
     throw InvalidArgument("B: expected " + std::to_string(n) + "×m with m ≥ 1, got " +
@@ -699,10 +706,11 @@ std::optional<RiccatiResult> singular_r_failure(const Problem& p) {
   if (p.kind == Kind::kContinuous) {
     POISE_THROW_UNLESS(emin > 0.0, "R: expected " + shape_string(m, m) +
                                        " symmetric positive definite, got smallest "
-                                       "eigenvalue " + std::to_string(emin));
-    return fail(RiccatiStatus::kSingularR,
-                "R is singular to working precision (eigenvalues from " +
-                    std::to_string(emin) + " to " + std::to_string(emax) + ")");
+                                       "eigenvalue " +
+                                       std::to_string(emin));
+    return fail(RiccatiStatus::kSingularR, "R is singular to working precision (eigenvalues from " +
+                                               std::to_string(emin) + " to " +
+                                               std::to_string(emax) + ")");
   }
   POISE_THROW_UNLESS(psd, "R: expected " + shape_string(m, m) +
                               " symmetric positive semidefinite, got smallest eigenvalue " +
@@ -790,8 +798,7 @@ void balance_pencil(Index n, Index m, Pencil& pc, Vector& tscale) {
   if (info == 0 && scale.allFinite() && (scale.array() > 0.0).all()) {
     Vector D(N);
     for (Index i = 0; i < n; ++i) {
-      const double s =
-          std::round((std::log2(scale(n + i)) - std::log2(scale(i))) / 2.0);
+      const double s = std::round((std::log2(scale(n + i)) - std::log2(scale(i))) / 2.0);
       D(i) = std::exp2(s);
       D(n + i) = std::exp2(-s);
       tscale(i) = D(i);
@@ -848,13 +855,13 @@ OrderedQz ordered_qz(Kind kind, Pencil& pc) {
   const poise_lapack_selctg sel =
       kind == Kind::kContinuous ? &select_left_half : &select_inside_unit_circle;
   dgges_("N", "V", "S", sel, &n2, Hc.data(), &n2, Jc.data(), &n2, &sdim, alphar.data(),
-         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, &wq, &lwork, bwork.data(),
-         &info, 1, 1, 1);
+         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, &wq, &lwork, bwork.data(), &info,
+         1, 1, 1);
   lwork = std::max(static_cast<int>(wq), 8 * n2 + 16);
   std::vector<double> work(lwork);
   dgges_("N", "V", "S", sel, &n2, Hc.data(), &n2, Jc.data(), &n2, &sdim, alphar.data(),
-         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, work.data(), &lwork,
-         bwork.data(), &info, 1, 1, 1);
+         alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, work.data(), &lwork, bwork.data(),
+         &info, 1, 1, 1);
   return qz;
 }
 
@@ -893,9 +900,8 @@ std::optional<RiccatiResult> qz_failure(const Problem& p, const OrderedQz& qz,
   if (n_boundary > 0) {
     return fail(RiccatiStatus::kEigenvaluesOnBoundary,
                 std::to_string(n_boundary) + " eigenvalue(s) of the " +
-                    (kind == Kind::kContinuous ? "Hamiltonian" : "symplectic") +
-                    " pencil on the " + region + " (e.g. " + complex_string(worst) +
-                    "): no stabilizing solution");
+                    (kind == Kind::kContinuous ? "Hamiltonian" : "symplectic") + " pencil on the " +
+                    region + " (e.g. " + complex_string(worst) + "): no stabilizing solution");
   }
   if (info == n2 + 2 || sdim != n) {
     return fail(RiccatiStatus::kNotStabilizable,
@@ -922,7 +928,8 @@ std::optional<RiccatiResult> stable_solution(const Problem& p, const Matrix& Z,
   if (!(rcond > kEps)) {
     RiccatiResult f = fail(RiccatiStatus::kSingularU1,
                            "the basis U1 of the stable deflating subspace is singular "
-                           "(rcond " + std::to_string(rcond) +
+                           "(rcond " +
+                               std::to_string(rcond) +
                                "): (A, B) is not stabilizable or the solution is unbounded");
     f.rcond = rcond;
     return f;

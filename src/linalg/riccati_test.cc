@@ -139,8 +139,8 @@ TEST(Diagnostics, OffGivesTheSameSolutionAndStatus) {
         const RiccatiResult on = discrete ? solve_dare(A, B, Q, R) : solve_care(A, B, Q, R);
         const RiccatiResult r = discrete ? solve_dare(A, B, Q, R, std::nullopt, std::nullopt, off)
                                          : solve_care(A, B, Q, R, std::nullopt, std::nullopt, off);
-        const std::string what = std::string(discrete ? "DARE" : "CARE") + " n=" +
-                                 std::to_string(n) + (q_full ? " Q=I" : " Q=ccᵀ");
+        const std::string what = std::string(discrete ? "DARE" : "CARE") +
+                                 " n=" + std::to_string(n) + (q_full ? " Q=I" : " Q=ccᵀ");
         ASSERT_TRUE(on.ok() && r.ok()) << what << ": " << on.message << " / " << r.message;
         EXPECT_EQ(r.X, on.X) << what;
         EXPECT_EQ(r.K, on.K) << what;
@@ -180,8 +180,7 @@ TEST(Diagnostics, OffGivesTheSameFailures) {
   const Matrix d_circle{{1.0, 0.0}, {0.0, 0.5}};
   for (const Case& c : {Case{false, unstable_unreachable, I2}, Case{false, integrator, I2},
                         Case{true, d_unstable, I2}, Case{true, d_circle, I2}}) {
-    const RiccatiResult on =
-        c.discrete ? solve_dare(c.A, B, c.Q, I1) : solve_care(c.A, B, c.Q, I1);
+    const RiccatiResult on = c.discrete ? solve_dare(c.A, B, c.Q, I1) : solve_care(c.A, B, c.Q, I1);
     const RiccatiResult r = c.discrete
                                 ? solve_dare(c.A, B, c.Q, I1, std::nullopt, std::nullopt, off)
                                 : solve_care(c.A, B, c.Q, I1, std::nullopt, std::nullopt, off);
@@ -372,8 +371,7 @@ TEST(Care, UnstabilizablePairFailsWithoutX) {
   const Matrix Q = Matrix::Identity(2, 2), R = Matrix::Identity(1, 1);
   const RiccatiResult r = solve_care(A, B, Q, R);
   EXPECT_FALSE(r.ok());
-  EXPECT_TRUE(r.status == RiccatiStatus::kNotStabilizable ||
-              r.status == RiccatiStatus::kSingularU1)
+  EXPECT_TRUE(r.status == RiccatiStatus::kNotStabilizable || r.status == RiccatiStatus::kSingularU1)
       << to_string(r.status);
   EXPECT_EQ(r.X.size(), 0);
   EXPECT_FALSE(r.message.empty());

@@ -2,20 +2,18 @@
 // and their discrete twin, and the observers as state-space systems. The runtime that steps a
 // design is runtime.cc.
 
-#include "poise/observer/observer.h"
-
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-#include <Eigen/SVD>
-
 #include "poise/core/analysis.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/observer/observer.h"
 
 namespace poise {
 
@@ -55,9 +53,9 @@ DisturbanceModel DisturbanceModel::double_integrator(Index nd) {
 }
 
 DisturbanceModel DisturbanceModel::resonator(Index nd, double freq_hz, double damping) {
-  POISE_THROW_UNLESS(std::isfinite(freq_hz) && freq_hz > 0,
-                     "freq_hz: expected a positive resonator frequency, got " +
-                         std::to_string(freq_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(freq_hz) && freq_hz > 0,
+      "freq_hz: expected a positive resonator frequency, got " + std::to_string(freq_hz));
   POISE_THROW_UNLESS(std::isfinite(damping) && damping > 0,
                      "damping: expected a positive damping ratio, got " + std::to_string(damping));
   const double w = 2 * M_PI * freq_hz;
@@ -69,9 +67,9 @@ DisturbanceModel DisturbanceModel::resonator(Index nd, double freq_hz, double da
 }
 
 DisturbanceModel DisturbanceModel::low_pass(Index nd, double freq_hz) {
-  POISE_THROW_UNLESS(std::isfinite(freq_hz) && freq_hz > 0,
-                     "freq_hz: expected a positive corner frequency, got " +
-                         std::to_string(freq_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(freq_hz) && freq_hz > 0,
+      "freq_hz: expected a positive corner frequency, got " + std::to_string(freq_hz));
   const double w = 2 * M_PI * freq_hz;
   return repeat(nd, Matrix::Constant(1, 1, -w), Matrix::Constant(1, 1, 1.0),
                 Matrix::Constant(1, 1, 1.0), Matrix::Zero(1, 1), "low-pass");
@@ -98,17 +96,16 @@ void DisturbanceModel::validate() const {
 
 void ObserverTuning::validate(Index ny, Index nw) const {
   if (R.size() == 0) {
-    POISE_THROW_UNLESS(std::isfinite(r) && r > 0,
-                       "r: expected a positive sensor noise intensity (m²·s), got " +
-                           std::to_string(r));
+    POISE_THROW_UNLESS(
+        std::isfinite(r) && r > 0,
+        "r: expected a positive sensor noise intensity (m²·s), got " + std::to_string(r));
   } else {
     require_shape("R", R, ny, ny);
     require_finite("R", R);
     require_symmetric("R", R);
     Eigen::LLT<Matrix> llt(R);
-    POISE_THROW_UNLESS(llt.info() == Eigen::Success,
-                       "R: expected a symmetric positive definite " + shape_string(ny, ny) +
-                           " matrix");
+    POISE_THROW_UNLESS(llt.info() == Eigen::Success, "R: expected a symmetric positive definite " +
+                                                         shape_string(ny, ny) + " matrix");
   }
   if (Q.size() == 0) {
     POISE_THROW_UNLESS(std::isfinite(q) && q >= 0,

@@ -80,9 +80,9 @@ TEST(Kernels, BuildKernelsMatchTheReferenceKernels) {
   const KernelSet& set = build_kernels();
   int modal_compared = 0;
   for (const StepSizes& s : sizes()) {
-    SCOPED_TRACE("n = " + std::to_string(s.n) + ", nu = " + std::to_string(s.nu) + ", ny = " +
-                 std::to_string(s.ny) + ", nz = " + std::to_string(s.nz) + ", nd = " +
-                 std::to_string(s.nd) + " (" + set.name + ")");
+    SCOPED_TRACE("n = " + std::to_string(s.n) + ", nu = " + std::to_string(s.nu) +
+                 ", ny = " + std::to_string(s.ny) + ", nz = " + std::to_string(s.nz) +
+                 ", nd = " + std::to_string(s.nd) + " (" + set.name + ")");
     const DenseCoefficients dc = random_dense(s);
     EXPECT_LT(max_relative_difference(set.pack_dense(dc), ref.pack_dense(dc), s), 1e-12);
     for (Index pairs : {Index(0), s.n / 2}) {

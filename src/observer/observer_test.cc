@@ -1,3 +1,5 @@
+#include "poise/observer/observer.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,7 +12,6 @@
 #include "poise/core/error.h"
 #include "poise/core/frf.h"
 #include "poise/linalg/gains.h"
-#include "poise/observer/observer.h"
 #include "poise/observer/scheduled.h"
 #include "poise/stage/simulate.h"
 #include "poise/stage/stage.h"
@@ -75,10 +76,10 @@ TEST(Design, ContinuousGainIsTheKalmanGainAndStable) {
   const auto k = lqe(a.A, Matrix::Identity(7, 7), a.Cy, Qn, t.r * Matrix::Identity(2, 2));
   EXPECT_LT((k.K - d.L).norm(), 1e-6 * d.L.norm());
   // Relative residual of (13).
-  const Matrix res = d.X * a.A.transpose() + a.A * d.X -
-                     d.X * a.Cy.transpose() * a.Cy * d.X / t.r + Qn;
-  const double scale = Qn.norm() + 2 * a.A.norm() * d.X.norm() +
-                       d.X.squaredNorm() * a.Cy.squaredNorm() / t.r;
+  const Matrix res =
+      d.X * a.A.transpose() + a.A * d.X - d.X * a.Cy.transpose() * a.Cy * d.X / t.r + Qn;
+  const double scale =
+      Qn.norm() + 2 * a.A.norm() * d.X.norm() + d.X.squaredNorm() * a.Cy.squaredNorm() / t.r;
   EXPECT_LT(res.norm() / scale, 1e-10);
 }
 
@@ -129,8 +130,8 @@ TEST(Design, BadDesignsAreRefusedClearly) {
   // Sensors that cannot see the rigid-body mode: the augmentation is not detectable.
   Matrix Cy = p.Cy();
   Cy.col(0).setZero();
-  const auto blind = StandardPlant::from_blocks(p.A(), p.Bu(), p.Bd(), Cy, p.Cz(), p.Dyu(),
-                                                p.Dyd(), p.Dzu(), p.Dzd());
+  const auto blind = StandardPlant::from_blocks(p.A(), p.Bu(), p.Bd(), Cy, p.Cz(), p.Dyu(), p.Dyd(),
+                                                p.Dzu(), p.Dzd());
   const auto d2 = design_observer(blind, DisturbanceModel::integrator(1), t, 1e-4);
   EXPECT_EQ(d2.status, ObserverStatus::kNotDetectable);
   EXPECT_NE(d2.message.find("not detectable"), std::string::npos) << d2.message;
@@ -352,11 +353,11 @@ TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {
   ObserverRuntime rt(d);
   const Matrix est = rt.run(rec.u, rec.y);
   const Index settle = 2500;
-  const Vector ez = rec.z.col(0).tail(rec.num_samples() - settle) -
-                    est.col(0).tail(rec.num_samples() - settle);
-  const Vector ez_rb = rec.z.col(0).tail(rec.num_samples() - settle) -
-                       (rec.y * stage.rigid_body_T().transpose()).col(0).tail(
-                           rec.num_samples() - settle);
+  const Vector ez =
+      rec.z.col(0).tail(rec.num_samples() - settle) - est.col(0).tail(rec.num_samples() - settle);
+  const Vector ez_rb =
+      rec.z.col(0).tail(rec.num_samples() - settle) -
+      (rec.y * stage.rigid_body_T().transpose()).col(0).tail(rec.num_samples() - settle);
   const double rms = std::sqrt(ez.squaredNorm() / ez.size());
   const double rms_rb = std::sqrt(ez_rb.squaredNorm() / ez_rb.size());
   const double mean = ez.mean();
@@ -368,7 +369,6 @@ TEST(Stage, ExactModelConstantDisturbanceSettlesToTheNoiseLevel) {
   EXPECT_NEAR(est.col(1).tail(1000).mean(), 1.0, 0.02);
 }
 
-
 // The test plant with the hood force's input and the POI's output moving with the position:
 // B_d and C_z scaled and tilted along x and y, the states the same everywhere.
 StandardPlant moving_plant(double x, double y) {
@@ -378,7 +378,8 @@ StandardPlant moving_plant(double x, double y) {
   Bd(3, 0) += 0.1 * y;
   Cz(0, 4) *= 1.0 - 1.5 * y;
   Cz(0, 2) += x;
-  return StandardPlant::from_blocks(p.A(), p.Bu(), Bd, p.Cy(), Cz, p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
+  return StandardPlant::from_blocks(p.A(), p.Bu(), Bd, p.Cy(), Cz, p.Dyu(), p.Dyd(), p.Dzu(),
+                                    p.Dzd());
 }
 
 Vector grid(double lo, double hi, Index n) { return Vector::LinSpaced(n, lo, hi); }
@@ -386,14 +387,16 @@ Vector grid(double lo, double hi, Index n) { return Vector::LinSpaced(n, lo, hi)
 TEST(Scheduled, WithoutPositionDependenceItIsTheFixedObserver) {
   ObserverTuning t;
   t.r = 1e-18;
-  const auto sd = design_scheduled_observer([](double, double) { return test_plant(); }, grid(-0.1, 0.1, 5),
-                                            grid(-0.1, 0.1, 3), DisturbanceModel::integrator(1), t, 1e-4);
+  const auto sd =
+      design_scheduled_observer([](double, double) { return test_plant(); }, grid(-0.1, 0.1, 5),
+                                grid(-0.1, 0.1, 3), DisturbanceModel::integrator(1), t, 1e-4);
   ASSERT_EQ(sd.designs.size(), 15u);
   ScheduledObserverRuntime srt(sd);
   ObserverRuntime fixed(sd.designs.front());
   const Index N = 600;
   Matrix u = Matrix::Random(N, 2), y = 1e-6 * Matrix::Random(N, 2), pos(N, 2);
-  for (Index k = 0; k < N; ++k) pos.row(k) << -0.12 + 0.24 * double(k) / N, 0.1 * std::sin(0.02 * k);
+  for (Index k = 0; k < N; ++k)
+    pos.row(k) << -0.12 + 0.24 * double(k) / N, 0.1 * std::sin(0.02 * k);
   const Matrix a = srt.run(u, y, pos), b = fixed.run(u, y);
   EXPECT_GT(srt.switches(), 4);  // the path crosses the grid's cells
   const double scale = b.col(0).cwiseAbs().maxCoeff();
@@ -405,7 +408,8 @@ TEST(Scheduled, UsesTheNearestDesignAndCarriesTheStateOver) {
   ObserverTuning t;
   t.r = 1e-18;
   const Vector gx = grid(-0.2, 0.2, 5), gy = grid(-0.1, 0.1, 3);
-  const auto sd = design_scheduled_observer(moving_plant, gx, gy, DisturbanceModel::integrator(1), t, 1e-4);
+  const auto sd =
+      design_scheduled_observer(moving_plant, gx, gy, DisturbanceModel::integrator(1), t, 1e-4);
   ScheduledObserverRuntime srt(sd);
   EXPECT_DOUBLE_EQ(srt.tolerance_x_m(), 0.05);
   EXPECT_DOUBLE_EQ(srt.tolerance_y_m(), 0.05);
@@ -444,7 +448,8 @@ TEST(Scheduled, StepAndHandOverDoNotAllocate) {
   const std::span<const double> us(u.data(), 2), ys(y.data(), 2);
   srt.step(us, ys, -0.2, -0.1);
   const long before = g_allocations.load();
-  for (int k = 0; k < 1000; ++k) srt.step(us, ys, -0.2 + 0.4 * k / 1000.0, 0.1 * std::sin(0.01 * k));
+  for (int k = 0; k < 1000; ++k)
+    srt.step(us, ys, -0.2 + 0.4 * k / 1000.0, 0.1 * std::sin(0.01 * k));
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_GT(srt.switches(), 4);
   EXPECT_TRUE(srt.z_hat().allFinite());
@@ -456,19 +461,23 @@ TEST(Scheduled, RefusesABadGridAndPlantsOfOtherSizes) {
   const auto dm = DisturbanceModel::integrator(1);
   Vector uneven(3);
   uneven << 0.0, 0.1, 0.3;
-  EXPECT_THROW(design_scheduled_observer(moving_plant, uneven, grid(0, 1, 2), dm, t, 1e-4), InvalidArgument);
+  EXPECT_THROW(design_scheduled_observer(moving_plant, uneven, grid(0, 1, 2), dm, t, 1e-4),
+               InvalidArgument);
   Vector down(2);
   down << 0.1, 0.0;
-  EXPECT_THROW(design_scheduled_observer(moving_plant, down, grid(0, 1, 2), dm, t, 1e-4), InvalidArgument);
+  EXPECT_THROW(design_scheduled_observer(moving_plant, down, grid(0, 1, 2), dm, t, 1e-4),
+               InvalidArgument);
   const auto other = [](double x, double) {
     if (x > 0.05) {
       const StandardPlant p = test_plant();
-      return StandardPlant::from_blocks(p.A().topLeftCorner(4, 4), p.Bu().topRows(4), p.Bd().topRows(4),
-                                        p.Cy().leftCols(4), p.Cz().leftCols(4), p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
+      return StandardPlant::from_blocks(p.A().topLeftCorner(4, 4), p.Bu().topRows(4),
+                                        p.Bd().topRows(4), p.Cy().leftCols(4), p.Cz().leftCols(4),
+                                        p.Dyu(), p.Dyd(), p.Dzu(), p.Dzd());
     }
     return test_plant();
   };
-  EXPECT_THROW(design_scheduled_observer(other, grid(0, 0.1, 2), grid(0, 1, 1), dm, t, 1e-4), InvalidArgument);
+  EXPECT_THROW(design_scheduled_observer(other, grid(0, 0.1, 2), grid(0, 1, 1), dm, t, 1e-4),
+               InvalidArgument);
 }
 
 TEST(Runtime, SetStateIsTheDesignsCoordinates) {

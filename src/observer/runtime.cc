@@ -1,13 +1,12 @@
 // The real-time observer: the realizations of the discrete current estimator (docs/method.md §4)
 // and their storage. The arithmetic of a step is a kernel's (internal/step_kernel.h); this file
 // computes the coefficients it packs.
-#include <cmath>
-#include <sstream>
-#include <vector>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <cmath>
+#include <sstream>
+#include <vector>
 
 #include "internal/step_kernel.h"
 #include "poise/core/error.h"
@@ -192,8 +191,7 @@ void setup_dense(const ObserverDesign& d, const Matrix& Phi, const Matrix& Gamma
   impl.modal_cond = 1.0;
 }
 
-[[noreturn]] EIGEN_DONT_INLINE void throw_step_sizes(Index nu, Index ny, Index got_u,
-                                                     Index got_y) {
+[[noreturn]] EIGEN_DONT_INLINE void throw_step_sizes(Index nu, Index ny, Index got_u, Index got_y) {
   throw InvalidArgument("step: expected u_prev of " + std::to_string(nu) + " and y of " +
                         std::to_string(ny) + " entries, got " + std::to_string(got_u) + " and " +
                         std::to_string(got_y));
@@ -229,7 +227,9 @@ ObserverRuntime::ObserverRuntime(const ObserverDesign& d, ObserverRealization re
 
 ObserverRuntime::~ObserverRuntime() = default;
 ObserverRuntime::ObserverRuntime(const ObserverRuntime& o)
-    : impl_(std::make_unique<Impl>(*o.impl_)), outputs_(impl_->output_ptr()), nz_(o.nz_),
+    : impl_(std::make_unique<Impl>(*o.impl_)),
+      outputs_(impl_->output_ptr()),
+      nz_(o.nz_),
       nd_(o.nd_) {}
 ObserverRuntime& ObserverRuntime::operator=(const ObserverRuntime& o) {
   if (this != &o) {

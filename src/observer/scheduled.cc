@@ -29,7 +29,8 @@ ScheduledObserverDesign design_scheduled_observer(
     const Vector& grid_y, const DisturbanceModel& model, const ObserverTuning& tuning, double ts) {
   spacing(grid_x, "grid_x");
   spacing(grid_y, "grid_y");
-  POISE_THROW_UNLESS(grid_x.size() * grid_y.size() <= 100000, "scheduled observer: at most 100000 grid points");
+  POISE_THROW_UNLESS(grid_x.size() * grid_y.size() <= 100000,
+                     "scheduled observer: at most 100000 grid points");
   ScheduledObserverDesign out;
   out.grid_x = grid_x;
   out.grid_y = grid_y;
@@ -57,8 +58,8 @@ ScheduledObserverDesign design_scheduled_observer(
 
 ScheduledObserverRuntime::ScheduledObserverRuntime(const ScheduledObserverDesign& design,
                                                    ObserverRealization realization) {
-  POISE_THROW_UNLESS(!design.designs.empty() &&
-                         static_cast<Index>(design.designs.size()) == design.nx() * design.ny_grid(),
+  POISE_THROW_UNLESS(!design.designs.empty() && static_cast<Index>(design.designs.size()) ==
+                                                    design.nx() * design.ny_grid(),
                      "ScheduledObserverRuntime: expected one design per grid point");
   nx_ = design.nx();
   ny_grid_ = design.ny_grid();

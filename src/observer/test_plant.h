@@ -25,8 +25,8 @@ inline StandardPlant test_plant(bool feedthrough = false) {
   Cz << 1, 0, 0.05, 0, -0.2, 0;
   Dzu << 1e-9, -2e-9;
   if (!feedthrough) Dzu.setZero();
-  return StandardPlant::from_blocks(A, Bu, Bd, Cy, Cz, Matrix::Zero(2, 2), Matrix::Zero(2, 1),
-                                    Dzu, Matrix::Zero(1, 1));
+  return StandardPlant::from_blocks(A, Bu, Bd, Cy, Cz, Matrix::Zero(2, 2), Matrix::Zero(2, 1), Dzu,
+                                    Matrix::Zero(1, 1));
 }
 
 inline ObserverDesign test_observer_design() {

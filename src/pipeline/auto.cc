@@ -112,9 +112,9 @@ void AutoOptions::validate() const {
                      "auto: r: expected > 0 (m²·s), got " + format_number(r.value_or(0)));
   POISE_THROW_UNLESS(r_decades > 0.0 && r_decades <= 12.0,
                      "auto: r_decades: expected in (0, 12], got " + format_number(r_decades));
-  POISE_THROW_UNLESS(r_points_per_decade >= 1 && r_points_per_decade <= 20,
-                     "auto: r_points_per_decade: expected 1 … 20, got " +
-                         std::to_string(r_points_per_decade));
+  POISE_THROW_UNLESS(
+      r_points_per_decade >= 1 && r_points_per_decade <= 20,
+      "auto: r_points_per_decade: expected 1 … 20, got " + std::to_string(r_points_per_decade));
   POISE_THROW_UNLESS(q > 0.0 && q_s >= 0.0, "auto: expected q > 0 and q_s ≥ 0");
   POISE_THROW_UNLESS(transient_s >= 0.0 && window_s > 0.0,
                      "auto: expected transient_s ≥ 0 and window_s > 0");
@@ -186,8 +186,7 @@ RSelection select_r_from_records(const StandardPlant& model, const DisturbanceMo
   for (Index i = 0; i < r_values.size(); ++i) {
     RScorePoint pt;
     pt.r = r_values(i);
-    const ObserverDesign d =
-        design_observer(model, dm, tuning_for(base, noise_shape, pt.r), sc.ts);
+    const ObserverDesign d = design_observer(model, dm, tuning_for(base, noise_shape, pt.r), sc.ts);
     pt.ok = d.ok();
     pt.message = d.message;
     if (pt.ok) score_r(d, sc, pt, sel);

@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <tuple>
 
-#include "poise/lab/experiment.h"
 #include "poise/ident/multisine.h"
+#include "poise/lab/experiment.h"
 #include "poise/pipeline/auto.h"
 #include "poise/stage/stage.h"
 #include "poise/validate/validate.h"

@@ -9,8 +9,8 @@
 
 #include "../ident/test_loop.h"
 #include "poise/core/error.h"
-#include "poise/lab/experiment.h"
 #include "poise/ident/multisine.h"
+#include "poise/lab/experiment.h"
 #include "poise/stage/stage.h"
 
 namespace poise {
@@ -31,8 +31,8 @@ std::vector<NamedRecord> small_loop_records(const testing_loop::LoopParams& lp) 
   ms.f_min_hz = 2.0;
   ms.f_max_hz = 200.0;
   ms.seed = 3;
-  const auto recs = testing_loop::run_loop_experiments(testing_loop::test_plant(),
-                                                       design_multisine(ms), lp);
+  const auto recs =
+      testing_loop::run_loop_experiments(testing_loop::test_plant(), design_multisine(ms), lp);
   std::vector<NamedRecord> out;
   const char* names[] = {"u1", "u2", "d1"};
   for (size_t i = 0; i < recs.size(); ++i) out.push_back({names[i], recs[i]});
@@ -49,8 +49,7 @@ TEST(Auto, SmallLoopRankModeNoiseAndRFromTheRecords) {
   const AutoResult res = run_auto(records, o);
   EXPECT_EQ(res.p1.report.rigid_rank, 2) << res.order.decision;
   ASSERT_EQ(res.order.chosen_modes, 1) << res.order.decision;
-  EXPECT_NEAR(res.p2.report.modes[0].freq_hz, testing_loop::kModeHz,
-              0.005 * testing_loop::kModeHz);
+  EXPECT_NEAR(res.p2.report.modes[0].freq_hz, testing_loop::kModeHz, 0.005 * testing_loop::kModeHz);
   ASSERT_EQ(res.noise_m.size(), 2);
   for (Index i = 0; i < 2; ++i) EXPECT_NEAR(res.noise_m(i), lp.noise_y, 0.3 * lp.noise_y);
   EXPECT_EQ(res.noise_source, "records");

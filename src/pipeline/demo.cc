@@ -4,19 +4,19 @@
 #include <chrono>
 #include <cmath>
 
+#include "hood_forces.h"
+#include "identification.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/lab/experiment.h"
 #include "poise/observer/observer.h"
-#include "hood_forces.h"
-#include "identification.h"
 
 namespace poise {
 
 void DemoOptions::validate() const {
   stage.validate();
-  POISE_THROW_UNLESS(periods >= 2, "identification.periods: expected ≥ 2, got " +
-                                       std::to_string(periods));
+  POISE_THROW_UNLESS(periods >= 2,
+                     "identification.periods: expected ≥ 2, got " + std::to_string(periods));
   POISE_THROW_UNLESS(transient_periods >= 0, "identification.transient_periods: expected ≥ 0");
   POISE_THROW_UNLESS(excitation_rms_n > 0, "identification.excitation_rms_n: expected > 0");
   POISE_THROW_UNLESS(sensor_noise_m >= 0, "sensor_noise_m: expected ≥ 0");
@@ -38,8 +38,8 @@ std::vector<NamedRecord> identification_records(const Stage& stage, const DemoOp
   for (TimeRecord& r : run_identification_experiments(stage, excitation, eo)) {
     const Index e = r.excited.value_or(static_cast<Index>(named.size()));
     const Index nu = r.u.cols();
-    named.push_back({e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1),
-                     std::move(r)});
+    named.push_back(
+        {e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1), std::move(r)});
   }
   return named;
 }

@@ -3,23 +3,23 @@
 
 #include <cmath>
 
+#include "hood_forces.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
-#include "hood_forces.h"
 
 namespace poise {
 
 void InferentialStudyOptions::validate() const {
   POISE_THROW_UNLESS(std::isfinite(disturbance_n), "inferential.disturbance_n: expected finite");
-  POISE_THROW_UNLESS(run_s > 0 && transient_s >= 0 && window_s > 0 &&
-                         transient_s + window_s < run_s,
-                     "inferential: expected run_s > transient_s + window_s, window_s > 0");
+  POISE_THROW_UNLESS(
+      run_s > 0 && transient_s >= 0 && window_s > 0 && transient_s + window_s < run_s,
+      "inferential: expected run_s > transient_s + window_s, window_s > 0");
   POISE_THROW_UNLESS(std::isfinite(sensor_noise_m) && sensor_noise_m >= 0,
                      "inferential.sensor_noise_m: expected ≥ 0");
-  POISE_THROW_UNLESS(std::isfinite(move_height_m) && move_duration_s > 0 &&
-                         transient_s + move_duration_s < run_s,
-                     "inferential: expected a finite move height and 0 < move_duration_s < "
-                     "run_s − transient_s");
+  POISE_THROW_UNLESS(
+      std::isfinite(move_height_m) && move_duration_s > 0 && transient_s + move_duration_s < run_s,
+      "inferential: expected a finite move height and 0 < move_duration_s < "
+      "run_s − transient_s");
   POISE_THROW_UNLESS(margin_points >= 2, "inferential.margin_points: expected ≥ 2");
 }
 
@@ -58,9 +58,8 @@ InferentialStudy study_inferential_control(const Stage& stage,
 
   const StateSpace P = c2d(stage.standard_plant().system(), ts);
   const DofFeedback fb = DofFeedback::from_stage(stage);
-  const Vector grid = margin_grid(ts, stage.modes_hz(),
-                                  stage.damping().tail(stage.num_flexible_modes()),
-                                  o.margin_points);
+  const Vector grid = margin_grid(
+      ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes()), o.margin_points);
   const auto add = [&](const std::string& name, const ObserverDesign* obs,
                        const InferentialOptions& variant) {
     InferentialLoopResult l;

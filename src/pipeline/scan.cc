@@ -1,18 +1,17 @@
 // The moving-POI chain (see scan.h).
 #include "poise/pipeline/scan.h"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include <Eigen/QR>
-
+#include "identification.h"
 #include "poise/core/error.h"
 #include "poise/core/format.h"
 #include "poise/lab/experiment.h"
 #include "poise/stage/simulate.h"
 #include "poise/validate/validate.h"
-#include "identification.h"
 
 namespace poise {
 
@@ -22,10 +21,10 @@ void ScanOptions::validate() const {
   POISE_THROW_UNLESS(grid_x >= 1 && grid_x <= 9 && grid_y >= 1 && grid_y <= 9,
                      "scan.grid_x, scan.grid_y: expected 1 … 9 positions per axis, got " +
                          std::to_string(grid_x) + " and " + std::to_string(grid_y));
-  POISE_THROW_UNLESS(std::isfinite(schedule_spacing_m) && schedule_spacing_m >= 1e-3 &&
-                         schedule_spacing_m <= 1.0,
-                     "scan.schedule_spacing_m: expected in [0.001, 1] m, got " +
-                         format_number(schedule_spacing_m));
+  POISE_THROW_UNLESS(
+      std::isfinite(schedule_spacing_m) && schedule_spacing_m >= 1e-3 && schedule_spacing_m <= 1.0,
+      "scan.schedule_spacing_m: expected in [0.001, 1] m, got " +
+          format_number(schedule_spacing_m));
   POISE_THROW_UNLESS(std::isfinite(hood_force_n), "scan.hood_force_n: expected a finite force");
   POISE_THROW_UNLESS(std::isfinite(max_speed_m_s) && max_speed_m_s > 0.0,
                      "scan.max_speed_m_s: expected > 0, got " + format_number(max_speed_m_s));
@@ -41,7 +40,8 @@ Vector linspace(double lo, double hi, Index n) {
     v(0) = 0.5 * (lo + hi);
     return v;
   }
-  for (Index i = 0; i < n; ++i) v(i) = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n - 1);
+  for (Index i = 0; i < n; ++i)
+    v(i) = lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n - 1);
   return v;
 }
 
@@ -56,8 +56,8 @@ struct Measured {
   std::vector<NamedRecord> records;
 };
 
-Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& excitation,
-                    double x, double y, std::uint64_t seed) {
+Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& excitation, double x,
+                    double y, std::uint64_t seed) {
   ExperimentOptions eo = pipeline_detail::experiment_options(o, seed);
   eo.position = PlatePoint{x, y};
   Measured m;
@@ -198,7 +198,8 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   res.holdout_error.resize(static_cast<Index>(res.holdout.size()));
   for (size_t i = 0; i < res.holdout.size(); ++i) {
     std::vector<double> e;
-    res.holdout_error(static_cast<Index>(i)) = position_model_error(res.model, res.holdout[i], 1.0, 50.0, &e);
+    res.holdout_error(static_cast<Index>(i)) =
+        position_model_error(res.model, res.holdout[i], 1.0, 50.0, &e);
     all.insert(all.end(), e.begin(), e.end());
   }
   if (!all.empty()) {
@@ -211,18 +212,20 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   const DisturbanceModel dm = DisturbanceModel::integrator(1);
   const ObserverTuning tuning = ar.observer_p2.tuning;
   res.r = tuning.r;
-  res.fixed = std::make_shared<const ObserverDesign>(observer(res.model.plant_at(cx, cy), dm, tuning, ts));
+  res.fixed =
+      std::make_shared<const ObserverDesign>(observer(res.model.plant_at(cx, cy), dm, tuning, ts));
   const ObserverDesign& fixed = *res.fixed;
   res.observer_states = fixed.num_states();
   const auto axis = [&](double lo, double hi) {
-    const Index n = std::max<Index>(1, static_cast<Index>(std::ceil((hi - lo) / o.schedule_spacing_m - 1e-9)) + 1);
+    const Index n = std::max<Index>(
+        1, static_cast<Index>(std::ceil((hi - lo) / o.schedule_spacing_m - 1e-9)) + 1);
     return linspace(lo, hi, n);
   };
   res.schedule_x = axis(ext[0], ext[1]);
   res.schedule_y = axis(ext[2], ext[3]);
-  res.schedule = std::make_shared<const ScheduledObserverDesign>(design_scheduled_observer(
-      [&](double x, double y) { return res.model.plant_at(x, y); }, res.schedule_x, res.schedule_y,
-      dm, tuning, ts));
+  res.schedule = std::make_shared<const ScheduledObserverDesign>(
+      design_scheduled_observer([&](double x, double y) { return res.model.plant_at(x, y); },
+                                res.schedule_x, res.schedule_y, dm, tuning, ts));
   const ScheduledObserverDesign& sched = *res.schedule;
 
   // 5. The scan.
@@ -240,7 +243,8 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   res.d = rec.d.col(0);
   const Estimates est = estimate_scan(res.model, fixed, sched, rec, res.positions);
   res.switches = est.switches;
-  res.transient = std::min<Index>(static_cast<Index>(std::llround(o.transient_s * fs)), res.z.size() - 1);
+  res.transient =
+      std::min<Index>(static_cast<Index>(std::llround(o.transient_s * fs)), res.z.size() - 1);
   res.window = std::max<Index>(1, static_cast<Index>(std::llround(o.base.window_s * fs)));
   res.z_hat = {est.rb, est.fixed, est.scheduled};
   const char* names[] = {"rb", "fixed", "scheduled"};
@@ -248,7 +252,8 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
     res.metrics.push_back(metrics(names[i], res.z, res.z_hat[i], res.transient, res.window));
 
   // 6. The LPV check at the maximum speed.
-  say("stability of the scheduled observer along the scan at " + format_number(o.max_speed_m_s) + " m/s");
+  say("stability of the scheduled observer along the scan at " + format_number(o.max_speed_m_s) +
+      " m/s");
   ScanSpec fast = o.path;
   fast.speed_m_s = o.max_speed_m_s;
   const ScanPath fast_path(fast);

@@ -15,10 +15,9 @@
 // modes are padded to kW and aligned, so the compiler keeps them in SIMD registers.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "poise/core/types.h"
 #include "poise/stage/stage.h"
@@ -43,26 +42,26 @@ struct FlatController {
 
 // The loop's coefficients, prepared once from the stage, the hood's and the POI's positions.
 struct LoopCoefficients {
-  Index nm = 0, nmp = 0;     // modes, padded to kW
-  Index nu = 0, ny = 0;      // actuators, sensors
-  Index ob = 0, ldc = 0;     // kW-row blocks of the mode pass's rows [Cy; cz; W], padded rows
-  AVec cext;                 // column i: [Cy; cz; W](:, i), padded to ldc
-  AVec G, Bu, bd;            // G = Bu A_dec (3 columns of nmp), Bu (nu columns), the hood's bd
-  AVec A11, A12, A21, A22, G1, G2;  // the modes' ZOH blocks Φ and Γ
+  Index nm = 0, nmp = 0;  // modes, padded to kW
+  Index nu = 0, ny = 0;   // actuators, sensors
+  Index ob = 0, ldc = 0;  // kW-row blocks of the mode pass's rows [Cy; cz; W], padded rows
+  AVec cext;              // column i: [Cy; cz; W](:, i), padded to ldc
+  AVec G, Bu, bd;         // G = Bu A_dec (3 columns of nmp), Bu (nu columns), the hood's bd
+  AVec A11, A12, A21, A22, G1, G2;          // the modes' ZOH blocks Φ and Γ
   std::vector<FlatController> controllers;  // the three DOFs
-  RowMajor S, Adec;          // sensors → DOF errors, DOF forces → actuators
-  bool delay = false;        // the computational delay of one sample
+  RowMajor S, Adec;                         // sensors → DOF errors, DOF forces → actuators
+  bool delay = false;                       // the computational delay of one sample
 };
 
 LoopCoefficients prepare_loop(const Stage& stage, const PlatePoint& hood, const PlatePoint& poi);
 
 // One sample's inputs that do not depend on the state.
 struct SampleInput {
-  double d = 0.0;                  // the hood force d(k)
-  const double* u_exc = nullptr;   // nu: the excitation added to u(k) (null: none)
-  const double* u_noise = nullptr; // nu: actuator force noise (null: none)
-  const double* noise = nullptr;   // ny: the sensor noise n(k)
-  double z_noise = 0.0;            // the POI sensor's noise
+  double d = 0.0;                   // the hood force d(k)
+  const double* u_exc = nullptr;    // nu: the excitation added to u(k) (null: none)
+  const double* u_noise = nullptr;  // nu: actuator force noise (null: none)
+  const double* noise = nullptr;    // ny: the sensor noise n(k)
+  double z_noise = 0.0;             // the POI sensor's noise
 };
 
 // One sample's outputs, written where the caller points (entry j at [j · stride]).
@@ -82,14 +81,25 @@ class ClosedLoop {
 
   // At rest: the modal state, the controllers' states and the delayed forces are zero.
   ClosedLoop(const LoopCoefficients& c, bool moving)
-      : c_(c), moving_(moving),
-        a11_(c.A11.array()), a12_(c.A12.array()), a21_(c.A21.array()), a22_(c.A22.array()),
-        g1_(c.G1.array()), g2_(c.G2.array()), bd_(c.bd.array()),
-        gc0_(c.G.segment(0, c.nmp).array()), gc1_(c.G.segment(c.nmp, c.nmp).array()),
+      : c_(c),
+        moving_(moving),
+        a11_(c.A11.array()),
+        a12_(c.A12.array()),
+        a21_(c.A21.array()),
+        a22_(c.A22.array()),
+        g1_(c.G1.array()),
+        g2_(c.G2.array()),
+        bd_(c.bd.array()),
+        gc0_(c.G.segment(0, c.nmp).array()),
+        gc1_(c.G.segment(c.nmp, c.nmp).array()),
         gc2_(c.G.segment(2 * c.nmp, c.nmp).array()),
-        q_(Arr::Zero(c.nmp)), v_(Arr::Zero(c.nmp)), qn_(Arr::Zero(c.nmp)),
-        f_(Arr::Zero(c.nmp)), h_(Arr::Zero(c.nmp)),
-        out_(static_cast<std::size_t>(c.ldc)), uprev_(static_cast<std::size_t>(c.nu), 0.0) {
+        q_(Arr::Zero(c.nmp)),
+        v_(Arr::Zero(c.nmp)),
+        qn_(Arr::Zero(c.nmp)),
+        f_(Arr::Zero(c.nmp)),
+        h_(Arr::Zero(c.nmp)),
+        out_(static_cast<std::size_t>(c.ldc)),
+        uprev_(static_cast<std::size_t>(c.nu), 0.0) {
     for (const FlatController& fc : c.controllers) {
       x_.push_back(AVec::Zero(fc.w));
       xn_.push_back(AVec::Zero(fc.w));
@@ -115,7 +125,7 @@ class ClosedLoop {
     if (in.u_exc || in.u_noise)
       for (Index j = 0; j < nu; ++j)
         h += c_.Bu.segment(j * nmp, nmp).array() *
-              ((in.u_exc ? in.u_exc[j] : 0.0) + (in.u_noise ? in.u_noise[j] : 0.0));
+             ((in.u_exc ? in.u_exc[j] : 0.0) + (in.u_noise ? in.u_noise[j] : 0.0));
     // S n, the sensor noise in the DOF errors.
     double sn[3];
     for (Index j = 0; j < 3; ++j) {
@@ -131,8 +141,7 @@ class ClosedLoop {
     // u = A_dec u_dof (applied now, or one sample late).
     const double* ud = c_.delay ? udof_prev_ : udof;
     for (Index j = 0; j < nu; ++j) {
-      const double uc =
-          c_.Adec(j, 0) * udof[0] + c_.Adec(j, 1) * udof[1] + c_.Adec(j, 2) * udof[2];
+      const double uc = c_.Adec(j, 0) * udof[0] + c_.Adec(j, 1) * udof[1] + c_.Adec(j, 2) * udof[2];
       o.u[j * o.stride] = (c_.delay ? uprev_[j] : uc) + (in.u_exc ? in.u_exc[j] : 0.0);
       uprev_[j] = uc;
     }

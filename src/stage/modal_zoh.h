@@ -6,9 +6,8 @@
 // Φ = [[1, T], [0, 1]], Γ = [T²/2, T].
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Dense>
+#include <cmath>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "poise/core/types.h"

@@ -1,6 +1,11 @@
 // Bogner–Fox–Schmit plate elements, assembly and the modal solution (see plate_fe.h).
 #include "poise/stage/plate_fe.h"
 
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <Spectra/SymGEigsShiftSolver.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -8,17 +13,12 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/SparseCholesky>
-#include <Spectra/SymGEigsShiftSolver.h>
-#include <Spectra/MatOp/SparseSymMatProd.h>
-
 #include "poise/core/error.h"
 
 namespace poise {
 namespace {
 
-constexpr int kDofsPerNode = 4;   // w, w_x, w_y, w_xy
+constexpr int kDofsPerNode = 4;  // w, w_x, w_y, w_xy
 constexpr int kElementDofs = 16;
 
 // Cubic Hermite functions on [0, L] at ξ = x/L and their first and second x-derivatives:
@@ -31,8 +31,7 @@ struct Hermite {
 Hermite hermite(double xi, double L) {
   Hermite h;
   const double x2 = xi * xi, x3 = x2 * xi;
-  h.v = {1.0 - 3.0 * x2 + 2.0 * x3, L * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3,
-         L * (-x2 + x3)};
+  h.v = {1.0 - 3.0 * x2 + 2.0 * x3, L * (xi - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, L * (-x2 + x3)};
   h.d1 = {(-6.0 * xi + 6.0 * x2) / L, 1.0 - 4.0 * xi + 3.0 * x2, (6.0 * xi - 6.0 * x2) / L,
           -2.0 * xi + 3.0 * x2};
   h.d2 = {(-6.0 + 12.0 * xi) / (L * L), (-4.0 + 6.0 * xi) / L, (6.0 - 12.0 * xi) / (L * L),
@@ -94,9 +93,8 @@ void element_matrices(const PlateModelSpec& spec, double hx, double hy, ElementM
   const std::array<double, 4> gw = {w2, w1, w1, w2};
   const double D = spec.bending_stiffness(), nu = spec.poisson_ratio;
   const double rho_h = spec.density_kg_m3 * spec.thickness_m;
-  const double rot = spec.rotary_inertia
-                         ? spec.density_kg_m3 * std::pow(spec.thickness_m, 3) / 12.0
-                         : 0.0;
+  const double rot =
+      spec.rotary_inertia ? spec.density_kg_m3 * std::pow(spec.thickness_m, 3) / 12.0 : 0.0;
   Eigen::Matrix3d Dm;
   Dm << D, nu * D, 0.0, nu * D, D, 0.0, 0.0, 0.0, D * (1.0 - nu) / 2.0;
   Ke.setZero();
@@ -131,8 +129,8 @@ class ShiftInvertCholesky {
     const SparseMatrix A = K_ - sigma * M_;
     llt_.compute(A);
     if (llt_.info() != Eigen::Success) {
-      throw ComputationError("solve_modes: K − σM is not positive definite (σ = " +
-                             std::to_string(sigma) + ")");
+      throw ComputationError(
+          "solve_modes: K − σM is not positive definite (σ = " + std::to_string(sigma) + ")");
     }
   }
   void perform_op(const double* x_in, double* y_out) const {
@@ -179,9 +177,9 @@ PlateModel::PlateModel(const PlateModelSpec& spec) : spec_(spec) {
   positive("thickness_m", spec.thickness_m);
   positive("youngs_modulus_pa", spec.youngs_modulus_pa);
   positive("density_kg_m3", spec.density_kg_m3);
-  POISE_THROW_UNLESS(spec.poisson_ratio > -1.0 && spec.poisson_ratio < 0.5,
-                     "poisson_ratio: expected in (-1, 0.5), got " +
-                         std::to_string(spec.poisson_ratio));
+  POISE_THROW_UNLESS(
+      spec.poisson_ratio > -1.0 && spec.poisson_ratio < 0.5,
+      "poisson_ratio: expected in (-1, 0.5), got " + std::to_string(spec.poisson_ratio));
   POISE_THROW_UNLESS(spec.elements_x >= 2 && spec.elements_y >= 2,
                      "elements: expected at least 2 per side, got " +
                          std::to_string(spec.elements_x) + "×" + std::to_string(spec.elements_y));
@@ -289,11 +287,11 @@ Matrix PlateModel::rigid_shapes() const {
     for (int i = 0; i <= ex; ++i) {
       const Index base = kDofsPerNode * (static_cast<Index>(j) * (ex + 1) + i);
       const double x = -0.5 * spec_.length_x_m + i * hx, y = -0.5 * spec_.length_y_m + j * hy;
-      R(base, 0) = 1.0;         // heave: w = 1
-      R(base, 1) = y;           // roll:  w = y
-      R(base + 2, 1) = 1.0;     //        w_y = 1
-      R(base, 2) = -x;          // pitch: w = −x
-      R(base + 1, 2) = -1.0;    //        w_x = −1
+      R(base, 0) = 1.0;       // heave: w = 1
+      R(base, 1) = y;         // roll:  w = y
+      R(base + 2, 1) = 1.0;   //        w_y = 1
+      R(base, 2) = -x;        // pitch: w = −x
+      R(base + 1, 2) = -1.0;  //        w_x = −1
     }
   }
   return R;
@@ -334,8 +332,8 @@ ModalSolution solve_modes(const PlateModel& model, Index num_flexible, Index den
     // first flexible eigenvalue of a free square plate (λ₁ ≈ 13.5).
     const auto& s = model.spec();
     const double a = std::max(s.length_x_m, s.length_y_m);
-    const double w1 = 13.5 / (a * a) *
-                      std::sqrt(s.bending_stiffness() / (s.density_kg_m3 * s.thickness_m));
+    const double w1 =
+        13.5 / (a * a) * std::sqrt(s.bending_stiffness() / (s.density_kg_m3 * s.thickness_m));
     const double sigma = -w1 * w1;
     ShiftInvertCholesky op(K, M);
     Spectra::SparseSymMatProd<double> bop(M);

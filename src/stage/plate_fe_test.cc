@@ -62,7 +62,8 @@ TEST(PlateFe, ConvergesFromAboveUnderRefinement) {
   for (int i = 0; i < 8; ++i) {
     EXPECT_GE(l4(i), l8(i) * (1.0 - 1e-9)) << "mode " << i + 1;
     EXPECT_GE(l8(i), l16(i) * (1.0 - 1e-9)) << "mode " << i + 1;
-    EXPECT_LT(std::abs(l16(i) - kLeissaFreeSquare[i]), std::abs(l4(i) - kLeissaFreeSquare[i]) + 1e-3)
+    EXPECT_LT(std::abs(l16(i) - kLeissaFreeSquare[i]),
+              std::abs(l4(i) - kLeissaFreeSquare[i]) + 1e-3)
         << "mode " << i + 1;
   }
 }

@@ -21,8 +21,7 @@ void ScanSpec::validate() const {
   for (double v : {x_min_m, x_max_m, y_min_m, y_max_m, speed_m_s}) {
     require(std::isfinite(v), "scan", "finite values", v);
   }
-  require(x_max_m > x_min_m, "scan.x_max_m", "> scan.x_min_m = " + format_number(x_min_m),
-          x_max_m);
+  require(x_max_m > x_min_m, "scan.x_max_m", "> scan.x_min_m = " + format_number(x_min_m), x_max_m);
   require(lines >= 1 && lines <= 100000, "scan.lines", "in [1, 100000]",
           static_cast<double>(lines));
   if (lines >= 2) {
@@ -38,8 +37,8 @@ ScanPath::ScanPath(const ScanSpec& spec) : spec_(spec) {
                          : 0.0;
   line_s_ = (spec_.x_max_m - spec_.x_min_m) / spec_.speed_m_s;
   turn_s_ = M_PI * 0.5 * dy_ / spec_.speed_m_s;
-  duration_ = static_cast<double>(spec_.lines) * line_s_ +
-              static_cast<double>(spec_.lines - 1) * turn_s_;
+  duration_ =
+      static_cast<double>(spec_.lines) * line_s_ + static_cast<double>(spec_.lines - 1) * turn_s_;
   require(duration_ <= 3600.0, "scan", "a meander of at most an hour", duration_);
 }
 
@@ -55,7 +54,8 @@ PlatePoint ScanPath::position(double t) const {
   const double v = spec_.speed_m_s;
   if (tau <= line_s_ || i == spec_.lines - 1) {
     tau = std::min(tau, line_s_);
-    return forward ? PlatePoint{spec_.x_min_m + v * tau, y} : PlatePoint{spec_.x_max_m - v * tau, y};
+    return forward ? PlatePoint{spec_.x_min_m + v * tau, y}
+                   : PlatePoint{spec_.x_max_m - v * tau, y};
   }
   // The half circle: angle θ = π (τ − line)/turn from the line's end around its centre.
   const double th = M_PI * (tau - line_s_) / turn_s_, radius = 0.5 * dy_;

@@ -58,8 +58,16 @@ TEST(ScanPath, MeanderAtConstantSpeedWithContinuousVelocity) {
 TEST(ScanPath, RefusesBadSpecsByKey) {
   ScanSpec s;
   s.lines = 0;
-  EXPECT_THROW({ try { ScanPath p(s); } catch (const InvalidArgument& e) {
-      EXPECT_NE(std::string(e.what()).find("scan.lines"), std::string::npos); throw; } }, InvalidArgument);
+  EXPECT_THROW(
+      {
+        try {
+          ScanPath p(s);
+        } catch (const InvalidArgument& e) {
+          EXPECT_NE(std::string(e.what()).find("scan.lines"), std::string::npos);
+          throw;
+        }
+      },
+      InvalidArgument);
   s = ScanSpec{};
   s.speed_m_s = 0.0;
   EXPECT_THROW(ScanPath{s}, InvalidArgument);
@@ -79,10 +87,12 @@ TEST(Stage, ModeShapesIntoASpanMatchTheAllocatingOne) {
   const Stage& s = scan_stage();
   const Index nm = s.omega_rad_s().size();
   std::vector<double> buf(static_cast<size_t>(nm));
-  for (const PlatePoint p : {PlatePoint{0.12, 0.09}, PlatePoint{-0.3, 0.3}, PlatePoint{0.013, -0.271}}) {
+  for (const PlatePoint p :
+       {PlatePoint{0.12, 0.09}, PlatePoint{-0.3, 0.3}, PlatePoint{0.013, -0.271}}) {
     s.mode_shapes_at(p, buf);
     const Vector ref = s.mode_shapes_at(p);
-    for (Index i = 0; i < nm; ++i) EXPECT_NEAR(buf[size_t(i)], ref(i), 1e-12 * ref.cwiseAbs().maxCoeff());
+    for (Index i = 0; i < nm; ++i)
+      EXPECT_NEAR(buf[size_t(i)], ref(i), 1e-12 * ref.cwiseAbs().maxCoeff());
   }
   EXPECT_THROW(s.mode_shapes_at(PlatePoint{0.4, 0.0}, buf), InvalidArgument);
   std::vector<double> small(3);

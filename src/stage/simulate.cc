@@ -3,6 +3,7 @@
 #include "poise/stage/simulate.h"
 
 #include <algorithm>
+#include <boost/random/normal_distribution.hpp>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -11,13 +12,11 @@
 #include <string>
 #include <vector>
 
-#include <boost/random/normal_distribution.hpp>
-
-#include "poise/core/error.h"
-#include "poise/core/format.h"
 #include "closed_loop.h"
 #include "memory_advice.h"
 #include "modal_zoh.h"
+#include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
@@ -40,9 +39,9 @@ void check_scenario(const Stage& stage, const SimulationScenario& sc) {
                      "disturbance.constant_n: expected a finite value");
   for (std::size_t i = 0; i < sc.disturbance.sines.size(); ++i) {
     const Sinusoid& s = sc.disturbance.sines[i];
-    POISE_THROW_UNLESS(std::isfinite(s.amplitude_n) && std::isfinite(s.freq_hz) &&
-                           std::isfinite(s.phase_rad),
-                       "disturbance.sines[" + std::to_string(i) + "]: expected finite values");
+    POISE_THROW_UNLESS(
+        std::isfinite(s.amplitude_n) && std::isfinite(s.freq_hz) && std::isfinite(s.phase_rad),
+        "disturbance.sines[" + std::to_string(i) + "]: expected finite values");
   }
   POISE_THROW_UNLESS(sc.period >= 0, "period: expected ≥ 0, got " + std::to_string(sc.period));
   const Index nu = stage.nu();
@@ -62,8 +61,7 @@ void check_scenario(const Stage& stage, const SimulationScenario& sc) {
       const double x = sc.moving_point(k, 0), y = sc.moving_point(k, 1);
       if (!(std::abs(x) <= 0.5 * cfg.length_x_m && std::abs(y) <= 0.5 * cfg.length_y_m)) {
         throw InvalidArgument("moving_point: sample " + std::to_string(k) + ", (" +
-                              format_number(x) + ", " + format_number(y) +
-                              ") m, is off the plate");
+                              format_number(x) + ", " + format_number(y) + ") m, is off the plate");
       }
     }
   }
@@ -95,16 +93,22 @@ TimeRecord empty_record(const Stage& stage, const SimulationScenario& sc) {
 class ScenarioSignals {
  public:
   ScenarioSignals(const SimulationScenario& sc, Index nu, Index ny, double ts)
-      : sc_(sc), nu_(nu), ts_(ts), gen_(sc.seed), normal_(0.0, 1.0),
+      : sc_(sc),
+        nu_(nu),
+        ts_(ts),
+        gen_(sc.seed),
+        normal_(0.0, 1.0),
         rw_step_(std::sqrt(sc.disturbance.random_walk_intensity * ts)),
         excited_(sc.excitation.size() > 0),
-        noise_(static_cast<std::size_t>(ny), 0.0), unoise_(static_cast<std::size_t>(nu), 0.0),
+        noise_(static_cast<std::size_t>(ny), 0.0),
+        unoise_(static_cast<std::size_t>(nu), 0.0),
         uexc_(static_cast<std::size_t>(nu), 0.0) {}
 
   // Sample k's inputs; the pointers in @p in stay valid until the next call.
   EIGEN_ALWAYS_INLINE void draw(Index k, stage_internal::SampleInput& in) {
     const double t = static_cast<double>(k) * ts_;
-    for (double& n : noise_) n = sc_.sensor_noise_m > 0.0 ? sc_.sensor_noise_m * normal_(gen_) : 0.0;
+    for (double& n : noise_)
+      n = sc_.sensor_noise_m > 0.0 ? sc_.sensor_noise_m * normal_(gen_) : 0.0;
     in.z_noise = sc_.z_sensor_noise_m > 0.0 ? sc_.z_sensor_noise_m * normal_(gen_) : 0.0;
     double dk = sc_.disturbance.constant_n + random_walk_;
     for (const Sinusoid& sn : sc_.disturbance.sines)
@@ -156,8 +160,8 @@ void run_loop(const Stage& stage, const SimulationScenario& sc,
   for (Index k = 0; k < N; ++k) {
     signals.draw(k, in);
     rec.d(k, 0) = in.d;
-    if (moving) stage.mode_shapes_at({sc.moving_point(k, 0), sc.moving_point(k, 1)},
-                                     loop.hood_shapes());
+    if (moving)
+      stage.mode_shapes_at({sc.moving_point(k, 0), sc.moving_point(k, 1)}, loop.hood_shapes());
     out.y = rec.y.data() + k;
     out.u = rec.u.data() + k;
     loop.step(in, out);
@@ -251,13 +255,27 @@ TimeRecord simulate_closed_loop(const Stage& stage, const SimulationScenario& sc
   TimeRecord rec = empty_record(stage, sc);
   using stage_internal::kW;
   switch (coef.nmp / kW) {
-    case 1: run_loop<kW>(stage, sc, coef, rec); break;
-    case 2: run_loop<2 * kW>(stage, sc, coef, rec); break;
-    case 3: run_loop<3 * kW>(stage, sc, coef, rec); break;
-    case 4: run_loop<4 * kW>(stage, sc, coef, rec); break;
-    case 5: run_loop<5 * kW>(stage, sc, coef, rec); break;
-    case 6: run_loop<6 * kW>(stage, sc, coef, rec); break;
-    default: run_loop<Eigen::Dynamic>(stage, sc, coef, rec); break;
+    case 1:
+      run_loop<kW>(stage, sc, coef, rec);
+      break;
+    case 2:
+      run_loop<2 * kW>(stage, sc, coef, rec);
+      break;
+    case 3:
+      run_loop<3 * kW>(stage, sc, coef, rec);
+      break;
+    case 4:
+      run_loop<4 * kW>(stage, sc, coef, rec);
+      break;
+    case 5:
+      run_loop<5 * kW>(stage, sc, coef, rec);
+      break;
+    case 6:
+      run_loop<6 * kW>(stage, sc, coef, rec);
+      break;
+    default:
+      run_loop<Eigen::Dynamic>(stage, sc, coef, rec);
+      break;
   }
   return rec;
 }

@@ -2,15 +2,14 @@
 // decoupled rigid-body controller and its margins (see stage.h).
 #include "poise/stage/stage.h"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <complex>
 #include <limits>
 #include <string>
 
-#include <Eigen/Eigenvalues>
-
-#include "poise/core/error.h"
 #include "modal_zoh.h"
+#include "poise/core/error.h"
 
 namespace poise {
 namespace {
@@ -79,26 +78,26 @@ Abcd dof_controller_abcd(const StageConfig& c, double modal_mass, double notch_h
   const double wi = c.integrator_ratio * wc;
   const double wz = wc / std::sqrt(c.lead_ratio), wp = wc * std::sqrt(c.lead_ratio);
   const double wl = c.lowpass_ratio * wc;
-  const Abcd pi = scalar_system({0.0}, {1.0}, {wi}, 1.0);                       // (s + ωi)/s
-  const Abcd lead = scalar_system({-wp}, {1.0}, {(wp / wz) * (wz - wp)}, wp / wz);  // (1+s/ωz)/(1+s/ωp)
+  const Abcd pi = scalar_system({0.0}, {1.0}, {wi}, 1.0);  // (s + ωi)/s
+  const Abcd lead =
+      scalar_system({-wp}, {1.0}, {(wp / wz) * (wz - wp)}, wp / wz);  // (1+s/ωz)/(1+s/ωp)
   const Abcd lp = scalar_system({0.0, 1.0, -wl * wl, -2.0 * kLowpassDamping * wl}, {0.0, 1.0},
                                 {wl * wl, 0.0}, 0.0);
   Abcd s = series(series(pi, lead), lp);
   if (notch_hz > 0.0) {
     // N(s) = 1 + 2(ζz − ζp)ωn s/(s² + 2ζp ωn s + ωn²).
     const double wn = 2.0 * M_PI * notch_hz;
-    const Abcd notch = scalar_system({0.0, 1.0, -wn * wn, -2.0 * kNotchPoleDamping * wn},
-                                     {0.0, 1.0},
-                                     {0.0, 2.0 * (kNotchZeroDamping - kNotchPoleDamping) * wn},
-                                     1.0);
+    const Abcd notch =
+        scalar_system({0.0, 1.0, -wn * wn, -2.0 * kNotchPoleDamping * wn}, {0.0, 1.0},
+                      {0.0, 2.0 * (kNotchZeroDamping - kNotchPoleDamping) * wn}, 1.0);
     s = series(s, notch);
   }
   // Gain: |C(jωc)| / (m ωc²) = 1.
   const Index n = s.A.rows();
   const Complex jw(0.0, wc);
   const CMatrix Mz = jw * CMatrix::Identity(n, n) - s.A.cast<Complex>();
-  const Complex g = (s.C.cast<Complex>() * Mz.partialPivLu().solve(s.B.cast<Complex>()))(0, 0) +
-                    s.D(0, 0);
+  const Complex g =
+      (s.C.cast<Complex>() * Mz.partialPivLu().solve(s.B.cast<Complex>()))(0, 0) + s.D(0, 0);
   const double k = modal_mass * wc * wc / std::abs(g);
   s.C *= k;
   s.D *= k;
@@ -144,7 +143,8 @@ Stage::Stage(const StageConfig& config)
   inertia_y_ = MR(2, 2);
 
   // Automatic notches: the estimated resonance peak of each flexible mode in each loop,
-  // |C_j(jω_i)| / (m_j ω_i²) · |r_ij| / (2ζ_i), r_ij = m_j (S φ_i(sensors))_j (Aᵀ φ_i(actuators))_j.
+  // |C_j(jω_i)| / (m_j ω_i²) · |r_ij| / (2ζ_i), r_ij = m_j (S φ_i(sensors))_j (Aᵀ
+  // φ_i(actuators))_j.
   if (config_.auto_notch) {
     const Matrix S = sensor_to_dof(), Adec = dof_to_actuator();
     Matrix Phi_u(nu(), nm), Phi_y(ny(), nm);
@@ -159,9 +159,8 @@ Stage::Stage(const StageConfig& config)
         const double w = omega_(i);
         const Index n = c.A.rows();
         const CMatrix Mz = Complex(0.0, w) * CMatrix::Identity(n, n) - c.A.cast<Complex>();
-        const double gain = std::abs((c.C.cast<Complex>() *
-                                      Mz.partialPivLu().solve(c.B.cast<Complex>()))(0, 0) +
-                                     c.D(0, 0));
+        const double gain = std::abs(
+            (c.C.cast<Complex>() * Mz.partialPivLu().solve(c.B.cast<Complex>()))(0, 0) + c.D(0, 0));
         const double peak = gain / (mj * w * w) * std::abs(mj * Cm(j, i) * Bm(j, i)) /
                             (2.0 * std::max(zeta_(i), 1e-4));
         if (peak > worst) {
@@ -173,18 +172,16 @@ Stage::Stage(const StageConfig& config)
   }
 }
 
-Vector Stage::modes_hz() const {
-  return omega_.tail(num_flexible_modes()) / (2.0 * M_PI);
-}
+Vector Stage::modes_hz() const { return omega_.tail(num_flexible_modes()) / (2.0 * M_PI); }
 
 Matrix Stage::rigid_mass_matrix() const {
   return Eigen::Vector3d(mass_, inertia_x_, inertia_y_).asDiagonal();
 }
 
 double Stage::mode_shape_at(Index mode, PlatePoint p) const {
-  POISE_THROW_UNLESS(mode >= 0 && mode < omega_.size(),
-                     "mode_shape_at: mode: expected in [0, " + std::to_string(omega_.size()) +
-                         "), got " + std::to_string(mode));
+  POISE_THROW_UNLESS(mode >= 0 && mode < omega_.size(), "mode_shape_at: mode: expected in [0, " +
+                                                            std::to_string(omega_.size()) +
+                                                            "), got " + std::to_string(mode));
   return plate_.interpolate(shapes_.col(mode), p)(0);
 }
 
@@ -250,15 +247,15 @@ Matrix Stage::rigid_body_T() const {
 }
 
 StateSpace Stage::dof_controller_continuous(Index dof) const {
-  POISE_THROW_UNLESS(dof >= 0 && dof < 3, "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " +
-                                              std::to_string(dof));
+  POISE_THROW_UNLESS(dof >= 0 && dof < 3,
+                     "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " + std::to_string(dof));
   const Abcd s = dof_controller_abcd(config_, rigid_mass_matrix()(dof, dof), notch_hz_(dof));
   return StateSpace(s.A, s.B, s.C, s.D);
 }
 
 StateSpace Stage::dof_controller(Index dof) const {
-  POISE_THROW_UNLESS(dof >= 0 && dof < 3, "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " +
-                                              std::to_string(dof));
+  POISE_THROW_UNLESS(dof >= 0 && dof < 3,
+                     "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " + std::to_string(dof));
   const double ts = 1.0 / config_.fs_hz;
   const Abcd c = dof_controller_abcd(config_, rigid_mass_matrix()(dof, dof), notch_hz_(dof));
   const Abcd d = tustin_prewarp(c, ts, 2.0 * M_PI * config_.bandwidth_hz);
@@ -340,7 +337,8 @@ LoopMargins Stage::margins() const {
           const double t = prev.imag() / (prev.imag() - L.imag());
           const Complex Lx = prev + t * (L - prev);
           if (Lx.real() < 0.0 && std::abs(Lx) < 1.0) {
-            out.gain_margin_db(j) = std::min(out.gain_margin_db(j), -20.0 * std::log10(std::abs(Lx)));
+            out.gain_margin_db(j) =
+                std::min(out.gain_margin_db(j), -20.0 * std::log10(std::abs(Lx)));
           }
         }
       }

@@ -29,7 +29,9 @@ void require_damping(const std::string& key, double v) {
   }
 }
 
-std::string point_string(PlatePoint p) { return "(" + format_number(p.x_m) + ", " + format_number(p.y_m) + ")"; }
+std::string point_string(PlatePoint p) {
+  return "(" + format_number(p.x_m) + ", " + format_number(p.y_m) + ")";
+}
 
 void require_on_plate(const std::string& key, PlatePoint p, double lx, double ly) {
   const double tol = 1e-12 * std::max(lx, ly);
@@ -41,8 +43,8 @@ void require_on_plate(const std::string& key, PlatePoint p, double lx, double ly
 }
 
 // Rigid-body geometry rows [1, y, −x]; the points must span heave, roll and pitch.
-void require_spanning(const std::string& key, const std::vector<PlatePoint>& points,
-                      double lx, double ly) {
+void require_spanning(const std::string& key, const std::vector<PlatePoint>& points, double lx,
+                      double ly) {
   if (points.size() < 3) {
     throw InvalidArgument(key + ": expected at least 3, got " + std::to_string(points.size()));
   }
@@ -57,8 +59,9 @@ void require_spanning(const std::string& key, const std::vector<PlatePoint>& poi
   Eigen::JacobiSVD<Matrix> svd(G);
   const Vector s = svd.singularValues();
   if (s(2) <= 1e-6 * s(0)) {
-    throw InvalidArgument(key + ": the points lie on one line and cannot determine heave, roll "
-                                "and pitch");
+    throw InvalidArgument(key +
+                          ": the points lie on one line and cannot determine heave, roll "
+                          "and pitch");
   }
 }
 
@@ -77,7 +80,8 @@ void StageConfig::validate() const {
   require_positive("plate.thickness_m", thickness_m);
   require_positive("plate.youngs_modulus_pa", youngs_modulus_pa);
   if (!(std::isfinite(poisson_ratio) && poisson_ratio > -1.0 && poisson_ratio < 0.5)) {
-    throw InvalidArgument("plate.poisson_ratio: expected in (-1, 0.5), got " + format_number(poisson_ratio));
+    throw InvalidArgument("plate.poisson_ratio: expected in (-1, 0.5), got " +
+                          format_number(poisson_ratio));
   }
   require_positive("plate.density_kg_m3", density_kg_m3);
   require_min_int("mesh.elements_x", elements_x, 2);
@@ -110,9 +114,11 @@ void StageConfig::validate() const {
   require_positive("control.fs_hz", fs_hz);
   require_positive("control.bandwidth_hz", bandwidth_hz);
   if (bandwidth_hz * lowpass_ratio >= 0.5 * fs_hz) {
-    throw InvalidArgument("control.bandwidth_hz: expected bandwidth_hz·lowpass_ratio below the "
-                          "Nyquist frequency " + format_number(0.5 * fs_hz) + " Hz, got " +
-                          format_number(bandwidth_hz * lowpass_ratio) + " Hz");
+    throw InvalidArgument(
+        "control.bandwidth_hz: expected bandwidth_hz·lowpass_ratio below the "
+        "Nyquist frequency " +
+        format_number(0.5 * fs_hz) + " Hz, got " + format_number(bandwidth_hz * lowpass_ratio) +
+        " Hz");
   }
   require_positive("control.integrator_ratio", integrator_ratio);
   if (!(std::isfinite(lead_ratio) && lead_ratio >= 1.0)) {

@@ -70,10 +70,10 @@ TEST(Stage, StandardPlantShapesAndGroups) {
   // Modal residues: the transfer u_j → y_i at s = jω equals Σ φ_k(s_i) φ_k(a_j)/(s² + 2ζωs + ω²).
   const Complex sv(0.0, 2 * M_PI * 57.0);
   const Index n = P.nx();
-  const CMatrix G = P.system().C().cast<Complex>() *
-                    (sv * CMatrix::Identity(n, n) - P.A().cast<Complex>())
-                        .partialPivLu()
-                        .solve(P.system().B().cast<Complex>());
+  const CMatrix G =
+      P.system().C().cast<Complex>() * (sv * CMatrix::Identity(n, n) - P.A().cast<Complex>())
+                                           .partialPivLu()
+                                           .solve(P.system().B().cast<Complex>());
   Complex ref = 0.0;
   for (Index k = 0; k < 23; ++k) {
     const double w = s.omega_rad_s()(k), z = s.damping()(k);
@@ -150,9 +150,11 @@ TEST(Stage, AllModesReproduceTheDirectStaticSolveExactly) {
   const Matrix R = sol.shapes.leftCols(3);
   const Matrix MR = fe.M() * R;
   const Vector f = fe.interpolation_row({0.12, 0.09});
-  const Vector x = Matrix(Matrix(fe.K()) + MR * MR.transpose()).llt().solve(f - MR * (R.transpose() * f));
+  const Vector x =
+      Matrix(Matrix(fe.K()) + MR * MR.transpose()).llt().solve(f - MR * (R.transpose() * f));
   Vector xm = Vector::Zero(n);
-  for (Index k = 3; k < n; ++k) xm += sol.shapes.col(k) * (sol.shapes.col(k).dot(f) / sol.omega2(k));
+  for (Index k = 3; k < n; ++k)
+    xm += sol.shapes.col(k) * (sol.shapes.col(k).dot(f) / sol.omega2(k));
   EXPECT_LT((x - xm).norm(), 1e-8 * x.norm());
 }
 
@@ -195,10 +197,11 @@ TEST(Stage, ControllerShapes) {
   const StateSpace cj = s.dof_controller_continuous(1);
   const Complex jw(0.0, 2 * M_PI * 30.0);
   const Index n = cj.num_states();
-  const Complex c = (cj.C().cast<Complex>() *
-                     (jw * CMatrix::Identity(n, n) - cj.A().cast<Complex>())
-                         .partialPivLu()
-                         .solve(cj.B().cast<Complex>()))(0, 0) + cj.D()(0, 0);
+  const Complex c =
+      (cj.C().cast<Complex>() * (jw * CMatrix::Identity(n, n) - cj.A().cast<Complex>())
+                                    .partialPivLu()
+                                    .solve(cj.B().cast<Complex>()))(0, 0) +
+      cj.D()(0, 0);
   EXPECT_NEAR(std::abs(c) / (s.inertia_x_kg_m2() * std::norm(jw)), 1.0, 1e-10);
 }
 

@@ -72,9 +72,11 @@ std::vector<RecordedRun> validate_records(
     const TimeRecord rec =
         est.observers.empty() ? rec0 : match_record_channels(rec0, est.u, est.y, rname);
     const Index N = rec.num_samples();
-    const Index window = std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * rec.fs_hz)));
-    const Index transient = std::min<Index>(static_cast<Index>(std::llround(o.transient_s * rec.fs_hz)),
-                                            std::max<Index>(0, N - window));
+    const Index window =
+        std::max<Index>(1, static_cast<Index>(std::llround(o.window_s * rec.fs_hz)));
+    const Index transient =
+        std::min<Index>(static_cast<Index>(std::llround(o.transient_s * rec.fs_hz)),
+                        std::max<Index>(0, N - window));
     if (est.T.size())
       POISE_THROW_UNLESS(est.T.cols() == rec.y.cols(),
                          rname + ": the rigid-body map expects " + std::to_string(est.T.cols()) +

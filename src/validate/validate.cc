@@ -23,8 +23,8 @@ namespace {
 
 // Everything the loop algebra needs at one frequency.
 struct LoopAt {
-  CMatrix P;   // sampled plant, (ny+nz)×(nu+nd)
-  CMatrix K;   // controller incl. delay, nu×ny
+  CMatrix P;  // sampled plant, (ny+nz)×(nu+nd)
+  CMatrix K;  // controller incl. delay, nu×ny
   Complex zinv;
 };
 
@@ -62,8 +62,7 @@ DisturbancePaths disturbance_paths(const CMatrix& P, const CMatrix& K, Complex z
   const CMatrix Kd = delay ? CMatrix(K * zinv) : K;
   const CMatrix Pyu = P.topLeftCorner(ny, nu), Pyd = P.topRightCorner(ny, nd);
   const CMatrix Pzu = P.bottomLeftCorner(nz, nu), Pzd = P.bottomRightCorner(nz, nd);
-  const CMatrix Sy =
-      (CMatrix::Identity(ny, ny) + Pyu * Kd).partialPivLu().solve(Pyd);  // y per d
+  const CMatrix Sy = (CMatrix::Identity(ny, ny) + Pyu * Kd).partialPivLu().solve(Pyd);  // y per d
   const CMatrix U = -Kd * Sy;
   const CMatrix Z = Pzu * U + Pzd;
   DisturbancePaths r;
@@ -82,8 +81,7 @@ ErrorResponse disturbance_error_response(const LoopModel& loop,
                                          const std::vector<const ObserverDesign*>& observers,
                                          const std::vector<std::string>& names,
                                          const Vector& freq_hz) {
-  POISE_THROW_UNLESS(names.size() == observers.size(),
-                     "names: expected one name per observer");
+  POISE_THROW_UNLESS(names.size() == observers.size(), "names: expected one name per observer");
   POISE_THROW_UNLESS(loop.plant.nd() > 0 && loop.plant.nz() > 0,
                      "loop: the plant needs a disturbance input and a performance output");
   const LoopFrf fr = loop_frf(loop, observers, freq_hz);
@@ -100,8 +98,8 @@ ErrorResponse disturbance_error_response(const LoopModel& loop,
     const Complex zinv = std::exp(Complex(0, -2 * M_PI * freq_hz(k) * loop.ts));
     std::vector<CMatrix> O;
     for (const auto& o : fr.observers) O.push_back(o.at(k));
-    const auto paths = disturbance_paths(fr.plant.at(k), fr.controller.at(k), zinv, O, loop.T,
-                                         nu, ny, nz, loop.computational_delay);
+    const auto paths = disturbance_paths(fr.plant.at(k), fr.controller.at(k), zinv, O, loop.T, nu,
+                                         ny, nz, loop.computational_delay);
     out.d_to_ez[0](k) = paths.e_rb;
     for (Index i = 0; i < no; ++i) {
       out.d_to_ez[static_cast<size_t>(i + 1)](k) = paths.e_obs[static_cast<size_t>(i)];
@@ -115,8 +113,7 @@ ErrorResponse disturbance_error_response_measured(
     const FrfEstimate& measured, const LoopModel& loop,
     const std::vector<const ObserverDesign*>& observers, const std::vector<std::string>& names,
     Index draws, std::uint64_t seed) {
-  POISE_THROW_UNLESS(names.size() == observers.size(),
-                     "names: expected one name per observer");
+  POISE_THROW_UNLESS(names.size() == observers.size(), "names: expected one name per observer");
   const FrfData& frf = measured.frf;
   const Index nu = loop.plant.nu(), ny = loop.plant.ny(), nz = loop.plant.nz();
   const Index p = frf.num_outputs(), m = frf.num_inputs();
@@ -145,8 +142,8 @@ ErrorResponse disturbance_error_response_measured(
     const Complex zinv = std::exp(Complex(0, -2 * M_PI * f(k) * loop.ts));
     std::vector<CMatrix> O;
     for (const auto& o : fr.observers) O.push_back(o.at(k));
-    const auto nominal = disturbance_paths(frf.at(k), fr.controller.at(k), zinv, O, loop.T, nu,
-                                           ny, nz, loop.computational_delay);
+    const auto nominal = disturbance_paths(frf.at(k), fr.controller.at(k), zinv, O, loop.T, nu, ny,
+                                           nz, loop.computational_delay);
     out.d_to_ez[0](k) = nominal.e_rb;
     for (Index i = 0; i < no; ++i) {
       out.d_to_ez[static_cast<size_t>(i + 1)](k) = nominal.e_obs[static_cast<size_t>(i)];
@@ -174,7 +171,8 @@ ErrorResponse disturbance_error_response_measured(
       auto& v = mags[static_cast<size_t>(i)];
       std::sort(v.begin(), v.end());
       const auto at = [&](double q) {
-        return v[static_cast<size_t>(std::clamp<double>(std::round(q * (draws - 1)), 0, draws - 1))];
+        return v[static_cast<size_t>(
+            std::clamp<double>(std::round(q * (draws - 1)), 0, draws - 1))];
       };
       out.lower[static_cast<size_t>(i)](k) = at(0.025);
       out.upper[static_cast<size_t>(i)](k) = at(0.975);
@@ -195,8 +193,8 @@ Vector noise_power(const LoopModel& loop, const ObserverDesign* obs, const Vecto
   for (Index k = 0; k < f.size(); ++k) {
     const Complex zinv = std::exp(Complex(0, -2 * M_PI * f(k) * loop.ts));
     const CMatrix P = fr.plant.at(k);
-    const CMatrix Kd = loop.computational_delay ? CMatrix(fr.controller.at(k) * zinv)
-                                                : fr.controller.at(k);
+    const CMatrix Kd =
+        loop.computational_delay ? CMatrix(fr.controller.at(k) * zinv) : fr.controller.at(k);
     const CMatrix Pyu = P.topLeftCorner(ny, nu), Pzu = P.bottomLeftCorner(nz, nu);
     // u = −(I + Kd Pyu)⁻¹ Kd n;  y_meas = Pyu u + n;  z = Pzu u.
     const CMatrix Un = -(CMatrix::Identity(nu, nu) + Kd * Pyu).partialPivLu().solve(Kd);
@@ -261,8 +259,8 @@ double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observ
 }
 
 Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
-                 const DisturbanceModel& disturbance, ObserverTuning tuning,
-                 const Vector& r_values, double sigma_m, double q) {
+                 const DisturbanceModel& disturbance, ObserverTuning tuning, const Vector& r_values,
+                 double sigma_m, double q) {
   Tradeoff out;
   out.rb_noise_rms = noise_error_rms(loop, nullptr, sigma_m);
   out.rb_disturbance_rms = disturbance_error_rms(loop, nullptr, q);
@@ -332,15 +330,14 @@ EstimateMetrics metrics_of(const Vector& ez, Index window) {
 
 TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
-                              const std::vector<std::string>& names, Index transient,
-                              Index window, bool keep_record) {
-  POISE_THROW_UNLESS(names.size() == observers.size(),
-                     "names: expected one name per observer");
+                              const std::vector<std::string>& names, Index transient, Index window,
+                              bool keep_record) {
+  POISE_THROW_UNLESS(names.size() == observers.size(), "names: expected one name per observer");
   const Index N = rec.num_samples();
   POISE_THROW_UNLESS(window >= 1 && transient >= 0 && transient + window <= N,
                      name + ": expected 0 ≤ transient, 1 ≤ window and transient + window ≤ " +
-                         std::to_string(N) + " samples, got transient " + std::to_string(transient) +
-                         " and window " + std::to_string(window));
+                         std::to_string(N) + " samples, got transient " +
+                         std::to_string(transient) + " and window " + std::to_string(window));
   if (T.size())
     POISE_THROW_UNLESS(T.cols() == rec.y.cols() && T.rows() >= 1,
                        "T: expected nz × " + std::to_string(rec.y.cols()) + ", got " +
@@ -373,8 +370,9 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
     const ObserverDesign& o = *observers[i];
     POISE_THROW_UNLESS(o.nu() == rec.u.cols() && o.ny() == rec.y.cols(),
                        name + ": observer " + names[i] + " expects " + std::to_string(o.nu()) +
-                           " inputs u and " + std::to_string(o.ny()) + " sensors y, the record has " +
-                           std::to_string(rec.u.cols()) + " and " + std::to_string(rec.y.cols()));
+                           " inputs u and " + std::to_string(o.ny()) +
+                           " sensors y, the record has " + std::to_string(rec.u.cols()) + " and " +
+                           std::to_string(rec.y.cols()));
     ObserverRuntime rt(o);
     const Matrix est = rt.run(rec.u, rec.y);
     run.names.push_back(names[i]);
@@ -384,7 +382,7 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
     if (run.has_d && o.nd() > 0) {
       const Vector dd = (est.col(o.nz()) - d).tail(keep);
       m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms
-                                 : std::numeric_limits<double>::quiet_NaN();
+                                : std::numeric_limits<double>::quiet_NaN();
     }
     run.metrics.push_back(m);
   }
@@ -455,8 +453,8 @@ FrfEstimate error_frf(const TimeDomainRun& run, Index transient_periods, double 
 
 }  // namespace
 
-ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
-                                                  Index transient_periods, double level) {
+ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run, Index transient_periods,
+                                                  double level) {
   const FrfEstimate est = error_frf(run, transient_periods, level);
   ErrorResponse out;
   out.freq_hz = est.frf.freq_hz();

@@ -8,6 +8,8 @@
 //     against a time-domain run with a sinusoidal disturbance;
 //   - the r trade-off: the recommendation is the argmin of the total, noise and disturbance
 //     parts move in opposite directions with r, and the optimum sits at the Kalman tuning.
+#include "poise/validate/validate.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,11 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "../ident/test_loop.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/core/frf.h"
-#include "poise/validate/validate.h"
-#include "../ident/test_loop.h"
 
 namespace poise {
 namespace {
@@ -113,8 +114,8 @@ TEST(EstimateRecord, ExactModelConvergesAfterADisturbanceStep) {
   Vector d = Vector::Zero(N);
   d.tail(N - 200).setConstant(1.0);
   const TimeRecord rec = tl::simulate_loop(tl::test_plant(), d, /*excited=*/2, 0, noise_free(), 3);
-  const TimeDomainRun run = estimate_record(rec, "d step", test_T(), {&o}, {"exact"}, transient,
-                                            200);
+  const TimeDomainRun run =
+      estimate_record(rec, "d step", test_T(), {&o}, {"exact"}, transient, 200);
   const Vector z = rec.z.col(0).tail(N - transient);
   EXPECT_LT(run.metrics[1].rms_ez, 1e-9 * rms(z));
   EXPECT_LT(run.metrics[1].d_rel_error, 1e-9);
@@ -241,10 +242,10 @@ TEST(DisturbanceErrorResponse, RigidBodyEstimateOfAOneStateLoopHasItsClosedForm)
   //   e_rb = z − t y = (c − t) y + g d.
   const double a = 2 * M_PI * 5.0, c = 1.7, g = 0.2, t = 0.4, k = 100.0, ts = 1e-3;
   LoopModel loop;
-  loop.plant = StandardPlant::from_blocks(
-      Matrix::Constant(1, 1, -a), Matrix::Ones(1, 1), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
-      Matrix::Constant(1, 1, c), Matrix::Zero(1, 1), Matrix::Zero(1, 1), Matrix::Zero(1, 1),
-      Matrix::Constant(1, 1, g));
+  loop.plant =
+      StandardPlant::from_blocks(Matrix::Constant(1, 1, -a), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                                 Matrix::Ones(1, 1), Matrix::Constant(1, 1, c), Matrix::Zero(1, 1),
+                                 Matrix::Zero(1, 1), Matrix::Zero(1, 1), Matrix::Constant(1, 1, g));
   loop.controller = StateSpace::gain(Matrix::Constant(1, 1, k), ts);
   loop.ts = ts;
   loop.T = Matrix::Constant(1, 1, t);
@@ -356,8 +357,7 @@ TEST(DisturbanceErrorResponse, ObserverMatchesTheExplicitlyInterconnectedLoop) {
     low << 1e-3, 1e-2;
     const ErrorResponse rl = disturbance_error_response(loop, {&o}, {"exact"}, low);
     EXPECT_NEAR(std::abs(rl.d_to_ez[1](1)) / std::abs(rl.d_to_ez[1](0)), 10.0, 0.1);
-    EXPECT_NEAR(std::abs(1.0 - rl.d_to_dhat[1](1)) / std::abs(1.0 - rl.d_to_dhat[1](0)), 10.0,
-                0.1);
+    EXPECT_NEAR(std::abs(1.0 - rl.d_to_dhat[1](1)) / std::abs(1.0 - rl.d_to_dhat[1](0)), 10.0, 0.1);
     EXPECT_LT(std::abs(1.0 - rl.d_to_dhat[1](0)), 1e-3);
     EXPECT_NEAR(std::abs(rl.d_to_ez[0](1)) / std::abs(rl.d_to_ez[0](0)), 1.0, 1e-3);
   }
@@ -457,8 +457,7 @@ struct KalmanProblem {
     return r;
   }
   Tradeoff sweep(const Vector& r) const {
-    return sweep_r(loop, tl::test_plant(), DisturbanceModel::integrator(1), tuning(), r, sigma,
-                   q);
+    return sweep_r(loop, tl::test_plant(), DisturbanceModel::integrator(1), tuning(), r, sigma, q);
   }
 };
 
@@ -496,8 +495,7 @@ TEST(SweepR, RecommendationIsTheArgminAndThePartsMoveOppositeWithR) {
   EXPECT_NEAR(p.noise_rms, noise_error_rms(kp.loop, &o, kp.sigma), 1e-12 * p.noise_rms);
   EXPECT_NEAR(p.disturbance_rms, disturbance_error_rms(kp.loop, &o, kp.q),
               1e-12 * p.disturbance_rms);
-  EXPECT_NEAR(t.rb_noise_rms, noise_error_rms(kp.loop, nullptr, kp.sigma),
-              1e-12 * t.rb_noise_rms);
+  EXPECT_NEAR(t.rb_noise_rms, noise_error_rms(kp.loop, nullptr, kp.sigma), 1e-12 * t.rb_noise_rms);
   EXPECT_NEAR(t.rb_disturbance_rms, disturbance_error_rms(kp.loop, nullptr, kp.q),
               1e-12 * t.rb_disturbance_rms);
 }

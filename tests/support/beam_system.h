@@ -117,8 +117,8 @@ inline constexpr Index kNumRigidModes = 2;
 
 /// The five mass-normalized mode shapes ψ_i(x) at position @p x (m), in state order (5 × 1).
 inline Vector mode_shapes_at(double x) {
-  POISE_THROW_UNLESS(x >= 0.0 && x <= kLength, "mode_shapes_at: x = " + std::to_string(x) +
-                                                   " m outside the beam [0, 0.8]");
+  POISE_THROW_UNLESS(x >= 0.0 && x <= kLength,
+                     "mode_shapes_at: x = " + std::to_string(x) + " m outside the beam [0, 0.8]");
   const double xi = x / kLength, s = 1.0 / std::sqrt(kMass);
   Vector psi(5);
   psi(0) = s;
@@ -178,9 +178,9 @@ struct BeamOptions {
   double noise_scale = 1.0;         ///< multiplies kSensorNoiseM and kPoiNoiseM (0: noise-free)
 
   void validate() const {
-    POISE_THROW_UNLESS(bandwidth_hz > 0.0 && bandwidth_hz < 100.0,
-                       "BeamOptions.bandwidth_hz: expected in (0, 100), got " +
-                           std::to_string(bandwidth_hz));
+    POISE_THROW_UNLESS(
+        bandwidth_hz > 0.0 && bandwidth_hz < 100.0,
+        "BeamOptions.bandwidth_hz: expected in (0, 100), got " + std::to_string(bandwidth_hz));
     POISE_THROW_UNLESS(excitation_rms_n > 0.0, "BeamOptions.excitation_rms_n: expected > 0");
     POISE_THROW_UNLESS(transient_periods >= 0 && periods >= 2,
                        "BeamOptions: expected transient_periods ≥ 0 and periods ≥ 2, got " +
@@ -375,9 +375,7 @@ inline TimeRecord simulate_beam(const BeamOptions& options, const Vector& excita
 }
 
 /// Name of input @p j of [u1 u2 u3; d1]: "u1" … "u3", "d1".
-inline std::string beam_input_name(Index j) {
-  return j < 3 ? "u" + std::to_string(j + 1) : "d1";
-}
+inline std::string beam_input_name(Index j) { return j < 3 ? "u" + std::to_string(j + 1) : "d1"; }
 
 /// The four identification records (see the file comment): record j excites input j of
 /// [u1 u2 u3; d1] with beam_multisine(options), (transient_periods + periods)·N samples each,
@@ -403,8 +401,7 @@ struct BeamScenario {
 /// constant force of @p amplitude_n at d from t = 0 ("d_constant") and a 10 Hz sine of that
 /// amplitude ("d_10hz"); noise seeds noise_seed + 100 and + 101.
 inline std::vector<BeamScenario> beam_scenarios(const BeamOptions& options = {},
-                                                double seconds = 1.0,
-                                                double amplitude_n = 0.5) {
+                                                double seconds = 1.0, double amplitude_n = 0.5) {
   options.validate();
   const Index N = static_cast<Index>(std::lround(seconds * kFs));
   POISE_THROW_UNLESS(N >= 1, "beam_scenarios: seconds must give at least one sample");
@@ -412,11 +409,11 @@ inline std::vector<BeamScenario> beam_scenarios(const BeamOptions& options = {},
   Vector sine(N);
   for (Index k = 0; k < N; ++k) sine(k) = amplitude_n * std::sin(2.0 * M_PI * 10.0 * k / kFs);
   std::vector<BeamScenario> out;
-  out.push_back({"d_constant", simulate_beam(options, none, std::nullopt, 0,
-                                             Vector::Constant(N, amplitude_n),
-                                             options.noise_seed + 100)});
-  out.push_back({"d_10hz", simulate_beam(options, none, std::nullopt, 0, sine,
-                                         options.noise_seed + 101)});
+  out.push_back(
+      {"d_constant", simulate_beam(options, none, std::nullopt, 0, Vector::Constant(N, amplitude_n),
+                                   options.noise_seed + 100)});
+  out.push_back(
+      {"d_10hz", simulate_beam(options, none, std::nullopt, 0, sine, options.noise_seed + 101)});
   return out;
 }
 

@@ -212,8 +212,8 @@ TEST(BeamSystem, RecordsArePeriodicAfterTheTransientAtTheNoiseLevel) {
   const Vector expected = period_difference_std(BeamOptions{}, N);
   for (Index i = 0; i < 5; ++i) {
     const double sigma = i < 4 ? kSensorNoiseM[static_cast<size_t>(i)] : kPoiNoiseM;
-    EXPECT_GT(expected(i), std::sqrt(2.0) * sigma);         // the loop adds to the noise
-    EXPECT_LT(expected(i), 1.2 * std::sqrt(2.0) * sigma);   // but little
+    EXPECT_GT(expected(i), std::sqrt(2.0) * sigma);        // the loop adds to the noise
+    EXPECT_LT(expected(i), 1.2 * std::sqrt(2.0) * sigma);  // but little
   }
   for (const TimeRecord& r : records()) {
     Matrix v(r.num_samples(), 5);
@@ -289,9 +289,8 @@ TEST(BeamSystem, RigidLoopsCrossOverAtTheBandwidth) {
   CMatrix C = CMatrix::Zero(2, 2);
   C(0, 0) = ch;
   C(1, 1) = cp;
-  const CMatrix Lg = C * sensor_to_rigid().cast<std::complex<double>>() *
-                     P.topLeftCorner(4, 3) * rigid_to_actuator().cast<std::complex<double>>() *
-                     delay;
+  const CMatrix Lg = C * sensor_to_rigid().cast<std::complex<double>>() * P.topLeftCorner(4, 3) *
+                     rigid_to_actuator().cast<std::complex<double>>() * delay;
   EXPECT_NEAR(std::abs(Lg(0, 0)), 1.0, 0.05);
   EXPECT_NEAR(std::abs(Lg(1, 1)), 1.0, 0.05);
   EXPECT_LT(std::abs(Lg(0, 1)), 0.02);

@@ -7,11 +7,12 @@
 /// Structure. The conventional loop measures the rigid-body coordinates m = S y (heave, roll,
 /// pitch at the plate centre; S = sensor_to_dof) and drives each to its setpoint with its SISO
 /// controller C_j: u = A · diag(C_j) · (r_dof − m). The POI height of a rigid plate is
-/// g m with g = [1, y_poi, −x_poi], so ẑ_RB = g S y = T y. The inferential loop keeps roll and pitch
-/// on the sensors and replaces the heave coordinate by the one that makes the three coordinates
-/// span the estimated POI height:
+/// g m with g = [1, y_poi, −x_poi], so ẑ_RB = g S y = T y. The inferential loop keeps roll and
+/// pitch on the sensors and replaces the heave coordinate by the one that makes the three
+/// coordinates span the estimated POI height:
 ///
-///     m_heave = ẑ − g₂ (S y)_roll − g₃ (S y)_pitch,   m_roll = (S y)_roll,   m_pitch = (S y)_pitch,
+///     m_heave = ẑ − g₂ (S y)_roll − g₃ (S y)_pitch,   m_roll = (S y)_roll,   m_pitch = (S
+///     y)_pitch,
 ///
 /// so that g m = ẑ: the heave controller now holds ẑ at the POI setpoint r_z, with r_dof =
 /// [r_z, 0, 0] in both loops. The controllers keep their tuning.
@@ -22,7 +23,8 @@
 /// stage's computational delay. The whole controller is one discrete system K with
 ///
 ///     inputs [y(k) (ny); r_z(k)],  outputs [u(k) (nu); ẑ(k)],
-///     state ξ = [x̂(k−1) (observer); x_f, x_g (the low-passes); x_c (the three DOF controllers); u(k−1);
+///     state ξ = [x̂(k−1) (observer); x_f, x_g (the low-passes); x_c (the three DOF controllers);
+///     u(k−1);
 ///                u_c(k−1) (delay only)],
 ///
 /// where the conventional K has no observer state and outputs ẑ_RB = T y.
@@ -48,14 +50,14 @@ namespace poise {
 
 /// The decoupled rigid-body feedback that the inferential controller is built from.
 struct DofFeedback {
-  Matrix S;                          ///< 3×ny: sensors → (heave, roll, pitch)
-  Matrix A;                          ///< nu×3: DOF forces → actuator forces
+  Matrix S;                             ///< 3×ny: sensors → (heave, roll, pitch)
+  Matrix A;                             ///< nu×3: DOF forces → actuator forces
   std::vector<StateSpace> controllers;  ///< 3 discrete SISO controllers C_j, sample time ts
-  Vector poi_row;                    ///< g = [1, y_poi, −x_poi]: POI height from the DOFs
+  Vector poi_row;                       ///< g = [1, y_poi, −x_poi]: POI height from the DOFs
   /// g_d = [1, y_d, −x_d]: the generalized (heave, roll, pitch) force of a unit hood force
   Vector disturbance_row;
-  bool computational_delay = false;  ///< apply u_c(k−1) at sample k
-  double ts = 0.0;                   ///< sample time of the controllers (s)
+  bool computational_delay = false;      ///< apply u_c(k−1) at sample k
+  double ts = 0.0;                       ///< sample time of the controllers (s)
   Index ny() const { return S.cols(); }  ///< sensors
   Index nu() const { return A.rows(); }  ///< actuators
   /// Throws InvalidArgument naming the member when the sizes or sample times do not fit.
@@ -98,14 +100,14 @@ StateSpace close_inferential_loop(const StateSpace& plant_d, const StateSpace& c
 
 /// Stability of one loop on the true plant.
 struct LoopStability {
-  bool stable = false;        ///< every closed-loop pole strictly inside the unit circle
-  double max_abs_pole = 0.0;  ///< largest |λ| of the closed loop
-  double max_abs_pole_hz = 0.0;  ///< |arg λ|/(2π Ts) of that pole
-  double modulus_margin = 0.0;   ///< min over freq_hz of σ_min(I + L)
+  bool stable = false;             ///< every closed-loop pole strictly inside the unit circle
+  double max_abs_pole = 0.0;       ///< largest |λ| of the closed loop
+  double max_abs_pole_hz = 0.0;    ///< |arg λ|/(2π Ts) of that pole
+  double modulus_margin = 0.0;     ///< min over freq_hz of σ_min(I + L)
   double modulus_margin_hz = 0.0;  ///< where it is attained
-  Vector freq_hz;             ///< the grid of the margin
-  Vector sensitivity_max;     ///< σ_max((I + L)⁻¹) = 1/σ_min(I + L) on freq_hz
-  std::string message;        ///< empty when stable; otherwise names the pole
+  Vector freq_hz;                  ///< the grid of the margin
+  Vector sensitivity_max;          ///< σ_max((I + L)⁻¹) = 1/σ_min(I + L) on freq_hz
+  std::string message;             ///< empty when stable; otherwise names the pole
 };
 
 /// The frequency grid of the margin: @p points log-spaced from 0.1 Hz to 0.499/ts, with seven
@@ -135,10 +137,10 @@ struct InferentialScenario {
 
 /// The true POI error e = z − r_z of one loop in one scenario.
 struct InferentialRun {
-  Vector z_error;      ///< z − r_z, every sample (m)
-  Vector z_hat_error;  ///< z − ẑ of the loop's own estimate (m)
-  Vector setpoint;     ///< r_z (m)
-  double rms_z = 0.0;  ///< RMS of z − r_z after the transient (m)
+  Vector z_error;           ///< z − r_z, every sample (m)
+  Vector z_hat_error;       ///< z − ẑ of the loop's own estimate (m)
+  Vector setpoint;          ///< r_z (m)
+  double rms_z = 0.0;       ///< RMS of z − r_z after the transient (m)
   double max_abs_ma = 0.0;  ///< max |MA| of z − r_z after the transient (m)
 };
 

@@ -31,9 +31,9 @@ class ComputationError : public std::runtime_error {
 };
 
 /// Throws InvalidArgument with @p message when @p condition is false.
-#define POISE_THROW_UNLESS(condition, message)                  \
-  do {                                                          \
-    if (!(condition)) throw ::poise::InvalidArgument(message);  \
+#define POISE_THROW_UNLESS(condition, message)                 \
+  do {                                                         \
+    if (!(condition)) throw ::poise::InvalidArgument(message); \
   } while (false)
 
 /// "3×4": the shape of a matrix for error messages.

@@ -2,9 +2,8 @@
 /// Matrix and vector types used throughout poise (Eigen, column-major, dynamic size).
 #pragma once
 
-#include <complex>
-
 #include <Eigen/Dense>
+#include <complex>
 
 namespace poise {
 

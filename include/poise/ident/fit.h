@@ -162,7 +162,7 @@ struct FittedMode {
 struct FitReport {
   FitStatus status = FitStatus::kConverged;  ///< how the fit ended
   std::string message;                       ///< one line: the method and how it ended
-  int iterations = 0;         ///< LM trial steps over all LM runs (0 for P1)
+  int iterations = 0;                        ///< LM trial steps over all LM runs (0 for P1)
   double cost = 0.0;          ///< V(θ) at the result (with the rank constraints, final weights)
   double initial_cost = 0.0;  ///< V at the start values (P2) or the cost of P1, first-pass weights
   int reweight_passes = 0;    ///< model-error reweighting passes done (FitOptions::reweight_passes)
@@ -203,8 +203,8 @@ struct FitResult {
 };
 
 /// P1 = M_inv/s² + D by weighted linear least squares, rank M_inv = r by truncated SVD (exact
-/// for the common per-line weight); r from the data unless FitOptions::rigid_rank is set. Throws InvalidArgument for bad options or an FRF without
-/// inputs in group "u" / outputs in group "y".
+/// for the common per-line weight); r from the data unless FitOptions::rigid_rank is set. Throws
+/// InvalidArgument for bad options or an FRF without inputs in group "u" / outputs in group "y".
 FitResult fit_rigid_compliance(const FrfEstimate& frf, const FitOptions& options = {});
 
 /// P2 = P1 + k resonant modes by variable projection (see the file comment).

@@ -96,14 +96,14 @@ struct FrfEstimate {
   /// Number of periods averaged (periodic estimator), or the residual degrees of freedom
   /// q = 2n+1 − 2(R+1) of the local models plus 1 (LPM), i.e. the P of the radius factor.
   Index periods = 0;
-  double fs_hz = 0.0;  ///< sample rate of the records (Hz)
+  double fs_hz = 0.0;   ///< sample rate of the records (Hz)
   double level = 0.95;  ///< confidence level of the bounds
   /// factor in radius = factor·σ̂ (confidence_radius_factor(periods, level)).
   double radius_factor = 0.0;
   /// Diagnostic, p × m: RMS over the non-excited bins 1 … 2·k_max (k_max the highest excited
   /// bin) of the period-averaged output spectra |V̄_i(k)| in experiment j, divided by the RMS of
-  /// the same output over the excited lines (0 when there is no such bin). Much larger than 1/√(P·SNR) indicates nonlinear distortion
-  /// or leakage (a transient). Empty for the LPM.
+  /// the same output over the excited lines (0 when there is no such bin). Much larger than
+  /// 1/√(P·SNR) indicates nonlinear distortion or leakage (a transient). Empty for the LPM.
   Matrix noise_level;
   /// Sensor noise σ̂ of every output, p entries in the order of frf.outputs() ([y; z]), per
   /// sample in the output's unit: the white level of the period-to-period scatter on the
@@ -133,7 +133,8 @@ struct FrfEstimate {
 ///
 /// Throws InvalidArgument naming the record and field for inconsistent records; a singular
 /// Û on a line (an input never excited) throws ComputationError naming the line.
-FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& options = {});
+FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments,
+                         const FrfOptions& options = {});
 
 /// Local Polynomial Method for non-periodic (e.g. random-noise) excitation [2].
 ///

@@ -68,31 +68,31 @@ struct OrderSearchOptions {
 
 /// One row of the stabilization table: the fit with k modes.
 struct OrderCandidate {
-  Index num_modes = 0;               ///< k, the flexible modes of the fit
+  Index num_modes = 0;                       ///< k, the flexible modes of the fit
   FitStatus status = FitStatus::kConverged;  ///< how the fit ended
-  double normalized_cost = 0.0;      ///< χ²(k) (see the file comment)
-  double cost_ratio = 0.0;           ///< χ²(k)/χ²(k − 1) (0 for k = 0)
+  double normalized_cost = 0.0;              ///< χ²(k) (see the file comment)
+  double cost_ratio = 0.0;                   ///< χ²(k)/χ²(k − 1) (0 for k = 0)
   /// Share of all elements and lines where |P̂ − P| is within the 95 % radius (0 without
   /// covariance).
   double fraction_within_bound = 0.0;
-  std::vector<FittedMode> modes;     ///< k modes, by increasing frequency
+  std::vector<FittedMode> modes;  ///< k modes, by increasing frequency
   /// Per mode: in the allowed range of frequency and damping (rule 2).
   std::vector<bool> physical;
   /// Per mode: found again in fit k + 1 (rule 3); false in the last row.
   std::vector<bool> stable;
-  bool accepted = false;             ///< this order passed rules 1–3 (k = 0 is always accepted)
-  std::string verdict;               ///< one line: why it was accepted or rejected
+  bool accepted = false;  ///< this order passed rules 1–3 (k = 0 is always accepted)
+  std::string verdict;    ///< one line: why it was accepted or rejected
 };
 
 /// What the search found.
 struct OrderSearchResult {
-  Index chosen_modes = 0;                  ///< k of the chosen model
-  Index rigid_rank = 0;                    ///< the rank used by every fit
-  std::vector<OrderCandidate> table;       ///< k = 0 … K + 1 (the stabilization table)
-  std::vector<FitResult> fits;             ///< the fits of the table, same order
-  std::string rule;                        ///< the rule with its numbers, one line
-  std::string decision;                    ///< one line: the chosen order and why
-  double band_hz[2] = {0.0, 0.0};          ///< the fitted lines' band
+  Index chosen_modes = 0;             ///< k of the chosen model
+  Index rigid_rank = 0;               ///< the rank used by every fit
+  std::vector<OrderCandidate> table;  ///< k = 0 … K + 1 (the stabilization table)
+  std::vector<FitResult> fits;        ///< the fits of the table, same order
+  std::string rule;                   ///< the rule with its numbers, one line
+  std::string decision;               ///< one line: the chosen order and why
+  double band_hz[2] = {0.0, 0.0};     ///< the fitted lines' band
   /// The chosen fit (fits[chosen_modes]).
   const FitResult& chosen() const { return fits[static_cast<size_t>(chosen_modes)]; }
 };

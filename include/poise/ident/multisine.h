@@ -59,18 +59,18 @@ enum class PhaseKind {
 /// Scaling: the whole signal is multiplied so that its RMS equals @ref rms, or, when @ref peak
 /// is set, so that max |r(n)| equals peak.
 struct MultisineSpec {
-  double fs_hz = 10000.0;  ///< sample rate (Hz)
-  double f0_hz = 1.0;      ///< frequency resolution (Hz); the period N = fs/f0 must be an integer
-  double f_min_hz = 1.0;   ///< lowest excited frequency (Hz), > 0
-  double f_max_hz = 150.0; ///< highest excited frequency (Hz), < fs/2
+  double fs_hz = 10000.0;   ///< sample rate (Hz)
+  double f0_hz = 1.0;       ///< frequency resolution (Hz); the period N = fs/f0 must be an integer
+  double f_min_hz = 1.0;    ///< lowest excited frequency (Hz), > 0
+  double f_max_hz = 150.0;  ///< highest excited frequency (Hz), < fs/2
   LineSet lines = LineSet::kAll;         ///< which bins of the band are excited
   PhaseKind phase = PhaseKind::kRandom;  ///< how the phases are chosen
   std::uint64_t seed = 1;  ///< seed of the random phases and of the random-odd line choice
   bool linear_low_frequency_emphasis = true;  ///< amplitude falling linearly from f_min to f_max
   double high_frequency_ratio = 0.1;  ///< ρ in the linear emphasis: A(f_max)/A(f_min), in (0, 1]
   std::vector<std::pair<double, double>> amplitude_table;  ///< optional (Hz, amplitude) pairs
-  double rms = 1.0;             ///< target RMS of the signal (used unless @ref peak is set)
-  std::optional<double> peak;   ///< target peak |r| (overrides rms when set)
+  double rms = 1.0;            ///< target RMS of the signal (used unless @ref peak is set)
+  std::optional<double> peak;  ///< target peak |r| (overrides rms when set)
   /// Crest-factor minimization: iterations of the time/frequency swapping algorithm [3]: clip
   /// the time signal at a level that shrinks each iteration, take its DFT, keep the phases on
   /// the excited lines and restore the designed amplitudes (energy only on the lines is kept

@@ -64,9 +64,9 @@ struct PositionFitOptions {
 class PositionModel {
  public:
   PositionModel() = default;
-  Index nu() const { return Bu_.cols(); }               ///< actuator inputs u
-  Index ny() const { return Cy_.rows(); }               ///< sensor outputs y
-  Index rigid_rank() const { return rigid_rank_; }      ///< r, the number of rigid-body modes
+  Index nu() const { return Bu_.cols(); }           ///< actuator inputs u
+  Index ny() const { return Cy_.rows(); }           ///< sensor outputs y
+  Index rigid_rank() const { return rigid_rank_; }  ///< r, the number of rigid-body modes
   /// Modes of the model, rigid first: rigid_rank() + num_flexible().
   Index num_modes() const { return Cy_.cols(); }
   Index num_flexible() const { return num_modes() - rigid_rank_; }  ///< flexible modes
@@ -104,14 +104,13 @@ class PositionModel {
   /// The shared fit of step 1 (its report: cost, rank decision, modes).
   const FitReport& shared_fit() const { return shared_fit_; }
 
-
  private:
   friend PositionModel fit_position_model(const std::vector<PositionFrf>&,
                                           const PositionFitOptions&);
   Index rigid_rank_ = 0, dx_ = 0, dy_ = 0;
   Vector freq_hz_, damping_;
   Matrix Cy_, Bu_, Dyu_;
-  Matrix positions_, identified_, coefficients_;  // coefficients: terms × parameters
+  Matrix positions_, identified_, coefficients_;      // coefficients: terms × parameters
   double cx_ = 0.0, sx_ = 1.0, cy_ = 0.0, sy_ = 1.0;  // x̃ = (x − cx)/sx
   FitReport shared_fit_;
 };
@@ -135,11 +134,11 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 inline constexpr double kPositionModeMerge = 0.05;
 /// The modes that choose_position_modes chose for the shared fit, with the searches behind them.
 struct PositionOrder {
-  Index centre = 0;                ///< index of the position whose full FRF was searched
-  Index rigid_rank = 0;            ///< the centre search's rigid-body rank
-  std::vector<Index> per_position; ///< the order chosen in each position's hood column
-  Vector freq_hz;                  ///< the merged modes: the shared fit's start values (Hz)
-  std::string centre_decision;     ///< the centre search's decision, one line
+  Index centre = 0;                 ///< index of the position whose full FRF was searched
+  Index rigid_rank = 0;             ///< the centre search's rigid-body rank
+  std::vector<Index> per_position;  ///< the order chosen in each position's hood column
+  Vector freq_hz;                   ///< the merged modes: the shared fit's start values (Hz)
+  std::string centre_decision;      ///< the centre search's decision, one line
 };
 /// @p centre, when given, is the search already done on the centre position's full FRF (the
 /// measured-data chain's) and is not repeated.
@@ -152,6 +151,7 @@ PositionOrder choose_position_modes(const std::vector<PositionFrf>& frfs,
 /// [f_min_hz, f_max_hz], the model ZOH-sampled at the FRF's rate (as measured) when fs_hz > 0.
 /// Also gives every element's error per line in @p errors when not null.
 double position_model_error(const PositionModel& model, const PositionFrf& measured,
-                            double f_min_hz, double f_max_hz, std::vector<double>* errors = nullptr);
+                            double f_min_hz, double f_max_hz,
+                            std::vector<double>* errors = nullptr);
 
 }  // namespace poise

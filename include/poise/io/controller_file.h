@@ -24,9 +24,9 @@ namespace poise {
 
 /// What a controller file records about the controller besides its matrices.
 struct ControllerInfo {
-  std::string kind = "inferential";  ///< "inferential" or "conventional"
-  std::string observer;              ///< the observer file it was built from (may be empty)
-  InferentialOptions options;       ///< the options it was built with
+  std::string kind = "inferential";        ///< "inferential" or "conventional"
+  std::string observer;                    ///< the observer file it was built from (may be empty)
+  InferentialOptions options;              ///< the options it was built with
   std::optional<LoopStability> stability;  ///< on the virtual stage, when checked
 };
 

@@ -16,9 +16,9 @@
 #include "poise/core/standard_plant.h"
 #include "poise/core/time_record.h"
 #include "poise/ident/fit.h"
-#include "poise/ident/position_model.h"
-#include "poise/ident/model_order.h"
 #include "poise/ident/frf_estimate.h"
+#include "poise/ident/model_order.h"
+#include "poise/ident/position_model.h"
 
 namespace poise {
 
@@ -74,13 +74,13 @@ FrfEstimate load_frf(const std::filesystem::path& path);
 /// With @p order (the order search that chose the model), also its stabilization table as
 /// `order_search` (order_search_json).
 void save_model_json(const std::filesystem::path& path, const StandardPlant& model,
-                     const FitReport* report = nullptr,
-                     const OrderSearchResult* order = nullptr);
+                     const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
 /// Reads the model of what save_model_json writes (`"format": "poise.model"`; the report and the
 /// order search are not read).
 StandardPlant load_model_json(const std::filesystem::path& path);
-/// The same to MAT: A, B, C, D, Ts (s; 0 for a continuous model), input_names/groups, output_names/groups, and with a report
-/// `mode_freq_hz`, `mode_damping`, `fraction_within_bound`, `rms_relative_error`.
+/// The same to MAT: A, B, C, D, Ts (s; 0 for a continuous model), input_names/groups,
+/// output_names/groups, and with a report `mode_freq_hz`, `mode_damping`, `fraction_within_bound`,
+/// `rms_relative_error`.
 void save_model_mat(const std::filesystem::path& path, const StandardPlant& model,
                     const FitReport* report = nullptr, MatVersion version = MatVersion::kV5);
 /// Reads what save_model_mat writes (also `ts` for Ts). `input_groups` and `output_groups`

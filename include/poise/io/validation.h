@@ -1,17 +1,16 @@
 /// @file
 /// The files of the validation on recorded data (`poise validate`; the computation is
-/// validate_records, poise/validate/recorded.h): the summary and the report data (docs/report.md schema, `source: "recorded"`) from what the files hold:
-/// the FRF and the model fits (Fig. 6), |d → e_ẑ| with 95 % bounds from every periodic record
-/// that excites the disturbance input (Fig. 7), e_ẑ and d̂ against d per record (Fig. 8),
-/// and the MA/MSD metrics.
+/// validate_records, poise/validate/recorded.h): the summary and the report data (docs/report.md
+/// schema, `source: "recorded"`) from what the files hold: the FRF and the model fits (Fig. 6), |d
+/// → e_ẑ| with 95 % bounds from every periodic record that excites the disturbance input (Fig. 7),
+/// e_ẑ and d̂ against d per record (Fig. 8), and the MA/MSD metrics.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "poise/core/standard_plant.h"
 #include "poise/core/time_record.h"
@@ -40,8 +39,9 @@ struct RecordedValidation {
   nlohmann::json data;     ///< report data
 };
 
-/// Runs validate_records on the inputs and serializes the result. Throws InvalidArgument naming the record or observer when they do not
-/// fit together (different channel names or counts, a record shorter than transient + window).
+/// Runs validate_records on the inputs and serializes the result. Throws InvalidArgument naming the
+/// record or observer when they do not fit together (different channel names or counts, a record
+/// shorter than transient + window).
 RecordedValidation validate_recorded(const RecordedValidationInputs& inputs,
                                      const RecordedValidationOptions& options = {});
 

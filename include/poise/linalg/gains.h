@@ -15,9 +15,9 @@ void throw_unless_ok(const RiccatiResult& result, const char* what);
 
 /// Result of lqr/dlqr/lqe: gain, Riccati solution, closed-loop eigenvalues.
 struct GainResult {
-  Matrix K;        ///< the gain: u = −K x (lqr), or the observer gain L (lqe)
-  Matrix X;        ///< the Riccati solution (lqe: the estimation error covariance P)
-  CVector poles;   ///< closed-loop eigenvalues (A − BK, or A − LC)
+  Matrix K;               ///< the gain: u = −K x (lqr), or the observer gain L (lqe)
+  Matrix X;               ///< the Riccati solution (lqe: the estimation error covariance P)
+  CVector poles;          ///< closed-loop eigenvalues (A − BK, or A − LC)
   RiccatiResult riccati;  ///< full solver outcome
 };
 
@@ -34,12 +34,12 @@ GainResult lqe(const Matrix& A, const Matrix& G, const Matrix& C, const Matrix& 
 
 /// Discrete Kalman filter gains for x(k+1) = A x + G w, y = C x + v.
 struct DiscreteKalmanResult {
-  Matrix L;        ///< predictor gain: x̂(k+1|k) = A x̂(k|k−1) + B u + L (y − C x̂(k|k−1))
-  Matrix M;        ///< current-estimator (innovation) gain: x̂(k|k) = x̂(k|k−1) + M (y − C x̂(k|k−1)),
-                   ///< L = A M when there is no cross covariance
-  Matrix P;        ///< a-priori error covariance (DARE solution)
-  Matrix Z;        ///< a-posteriori error covariance (I − MC) P
-  CVector poles;   ///< eigenvalues of A − LC
+  Matrix L;  ///< predictor gain: x̂(k+1|k) = A x̂(k|k−1) + B u + L (y − C x̂(k|k−1))
+  Matrix M;  ///< current-estimator (innovation) gain: x̂(k|k) = x̂(k|k−1) + M (y − C x̂(k|k−1)),
+             ///< L = A M when there is no cross covariance
+  Matrix P;               ///< a-priori error covariance (DARE solution)
+  Matrix Z;               ///< a-posteriori error covariance (I − MC) P
+  CVector poles;          ///< eigenvalues of A − LC
   RiccatiResult riccati;  ///< full outcome of the dual DARE
 };
 /// Discrete Kalman filter (dlqe); throws on failure.

@@ -43,16 +43,16 @@ namespace poise {
 
 /// How a Riccati solve ended.
 enum class RiccatiStatus {
-  kSuccess,               ///< stabilizing X found and the closed loop checked stable
-  kNotStabilizable,       ///< (A, B) not stabilizable or (Q, A) not detectable: no n stable
-                          ///< deflating eigenvalues could be selected
-  kEigenvaluesOnBoundary, ///< the Hamiltonian/symplectic pencil has eigenvalues on the
-                          ///< imaginary axis / unit circle (within tolerance)
-  kSingularR,             ///< R (or R + BᵀXB) is singular / not positive definite to working
-                          ///< precision
-  kSingularU1,            ///< the basis U1 of the stable subspace is singular: no solution
-  kIllConditioned,        ///< a solution was found but its residual or condition is poor
-  kLapackFailure,         ///< a LAPACK routine reported failure (see message)
+  kSuccess,                ///< stabilizing X found and the closed loop checked stable
+  kNotStabilizable,        ///< (A, B) not stabilizable or (Q, A) not detectable: no n stable
+                           ///< deflating eigenvalues could be selected
+  kEigenvaluesOnBoundary,  ///< the Hamiltonian/symplectic pencil has eigenvalues on the
+                           ///< imaginary axis / unit circle (within tolerance)
+  kSingularR,              ///< R (or R + BᵀXB) is singular / not positive definite to working
+                           ///< precision
+  kSingularU1,             ///< the basis U1 of the stable subspace is singular: no solution
+  kIllConditioned,         ///< a solution was found but its residual or condition is poor
+  kLapackFailure,          ///< a LAPACK routine reported failure (see message)
 };
 
 /// Which algorithm produced a Riccati solution (see RiccatiOptions::fast_path).
@@ -67,14 +67,14 @@ const char* to_string(RiccatiStatus status);
 
 /// Options for the Riccati solvers; defaults suit almost every problem.
 struct RiccatiOptions {
-  bool balance = true;            ///< symplectic/structure-preserving balancing of the pencil
-  bool normalize_r = true;        ///< scale R to the identity before forming the pencil
+  bool balance = true;      ///< symplectic/structure-preserving balancing of the pencil
+  bool normalize_r = true;  ///< scale R to the identity before forming the pencil
   /// Relative distance to the axis/circle counted as "on" it: continuous |Re λ| ≤ tol·|λ|
   /// (or |λ| ≤ tol·ρ, ρ the largest |λ|), discrete ||λ| − 1| ≤ tol. Small on purpose: CAREX
   /// example 2.8 has genuine closed-loop poles with |Re λ|/|λ| = 5e-13.
   double boundary_tol = 1e-14;
-  double residual_tol = 1e-8;     ///< relative residual above which the status is
-                                  ///< kIllConditioned
+  double residual_tol = 1e-8;  ///< relative residual above which the status is
+                               ///< kIllConditioned
   /// At most this many Newton (Kleinman / Hewer) refinement steps in correction form after the
   /// Schur solution. Steps are taken only while the relative residual is above 4·eps, kept
   /// only when they lower it, and stop after the first that does not halve it (0 switches
@@ -102,7 +102,7 @@ struct RiccatiOptions {
 /// The outcome of a Riccati solve.
 struct RiccatiResult {
   RiccatiStatus status = RiccatiStatus::kLapackFailure;  ///< how the solve ended
-  std::string message;        ///< why it failed, or "" on success
+  std::string message;                                   ///< why it failed, or "" on success
   Matrix X;                   ///< n×n symmetric stabilizing solution (empty on failure,
                               ///< except kIllConditioned, where it holds the best X found)
   Matrix K;                   ///< m×n gain (see the equations above)
@@ -118,7 +118,7 @@ struct RiccatiResult {
   /// For the fast path: the 2-norm reciprocal condition of U1 of the orthonormal basis
   /// [I; X](I + X²)^{-1/2} (0 when RiccatiOptions::diagnostics is off).
   double rcond = 0.0;
-  RiccatiMethod method = RiccatiMethod::kSchurQz;  ///< the algorithm that produced X
+  RiccatiMethod method = RiccatiMethod::kSchurQz;                ///< the algorithm that produced X
   bool ok() const { return status == RiccatiStatus::kSuccess; }  ///< status is kSuccess
 };
 

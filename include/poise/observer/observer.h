@@ -108,7 +108,7 @@ struct AugmentedPlant {
   Matrix A, Bu, Bw, Cy, Cz, Cd, Dyu, Dzu;  ///< Dzu (nz×nu): D̃zu, from u to z
   /// @var nx
   /// Number of plant states x.
-  Index nx = 0, na = 0;                    ///< number of disturbance-model states x_a
+  Index nx = 0, na = 0;  ///< number of disturbance-model states x_a
 };
 
 /// Builds (12) from a continuous standard plant and a disturbance model with
@@ -117,42 +117,42 @@ AugmentedPlant augment(const StandardPlant& plant, const DisturbanceModel& model
 
 /// How an observer design ended.
 enum class ObserverStatus {
-  kSuccess,             ///< gains found and the observer poles checked stable
-  kNotDetectable,       ///< a mode of the augmented pair (A, C̃y) cannot be seen from y
-  kNotStabilizable,     ///< the noise does not reach a marginal mode (q_s = 0?)
-  kRiccatiFailure,      ///< the Riccati solver failed (see message)
+  kSuccess,          ///< gains found and the observer poles checked stable
+  kNotDetectable,    ///< a mode of the augmented pair (A, C̃y) cannot be seen from y
+  kNotStabilizable,  ///< the noise does not reach a marginal mode (q_s = 0?)
+  kRiccatiFailure,   ///< the Riccati solver failed (see message)
 };
 
 /// An immutable observer design: the continuous gain (13)–(14) and its discrete
 /// current-estimator twin at the sample time ts.
 struct ObserverDesign {
   ObserverStatus status = ObserverStatus::kRiccatiFailure;  ///< how the design ended
-  std::string message;       ///< why it failed, or "" on success
-  AugmentedPlant plant;      ///< continuous augmented model
-  ObserverTuning tuning;     ///< the tuning it was designed with
+  std::string message;                                      ///< why it failed, or "" on success
+  AugmentedPlant plant;                                     ///< continuous augmented model
+  ObserverTuning tuning;                                    ///< the tuning it was designed with
   DisturbanceModel disturbance;  ///< the disturbance model it was designed with
   // Continuous design.
-  Matrix X;                  ///< CARE solution (error covariance)
-  Matrix L;                  ///< continuous gain, n×ny
-  CVector poles;             ///< eig(A − L C̃y)
-  RiccatiResult care;        ///< the dual CARE solve that gave X and L
+  Matrix X;            ///< CARE solution (error covariance)
+  Matrix L;            ///< continuous gain, n×ny
+  CVector poles;       ///< eig(A − L C̃y)
+  RiccatiResult care;  ///< the dual CARE solve that gave X and L
   // Discrete design (ts > 0).
-  double ts = 0.0;           ///< sample time (s); 0: continuous design only
+  double ts = 0.0;  ///< sample time (s); 0: continuous design only
   /// @var Ad
   /// n×n: the ZOH state matrix e^{A Ts} of the augmented plant.
   /// @var Bud
   /// n×nu: the ZOH input matrix from u (Bd).
-  Matrix Ad, Bud, Qd;        ///< Qd (n×n): process noise covariance ∫₀^Ts e^{Aτ} Qn e^{Aᵀτ} dτ
-  Matrix P;                  ///< a-priori covariance (DARE)
-  Matrix M;                  ///< current-estimator gain, n×ny
-  CVector discrete_poles;    ///< eig(Ad − Ad M C̃y)
-  RiccatiResult dare;        ///< the dual DARE solve that gave P
+  Matrix Ad, Bud, Qd;  ///< Qd (n×n): process noise covariance ∫₀^Ts e^{Aτ} Qn e^{Aᵀτ} dτ
+  Matrix P;            ///< a-priori covariance (DARE)
+  Matrix M;            ///< current-estimator gain, n×ny
+  CVector discrete_poles;  ///< eig(Ad − Ad M C̃y)
+  RiccatiResult dare;      ///< the dual DARE solve that gave P
   bool ok() const { return status == ObserverStatus::kSuccess; }  ///< status is kSuccess
-  Index num_states() const { return plant.A.rows(); }  ///< n = nx + na
-  Index nu() const { return plant.Bu.cols(); }  ///< actuator inputs
-  Index ny() const { return plant.Cy.rows(); }  ///< sensors
-  Index nz() const { return plant.Cz.rows(); }  ///< performance outputs
-  Index nd() const { return plant.Cd.rows(); }  ///< disturbance channels
+  Index num_states() const { return plant.A.rows(); }             ///< n = nx + na
+  Index nu() const { return plant.Bu.cols(); }                    ///< actuator inputs
+  Index ny() const { return plant.Cy.rows(); }                    ///< sensors
+  Index nz() const { return plant.Cz.rows(); }                    ///< performance outputs
+  Index nd() const { return plant.Cd.rows(); }                    ///< disturbance channels
 };
 
 /// Designs the observer (continuous and, for ts > 0, discrete). Data-dependent failures come
@@ -203,9 +203,9 @@ class ObserverRuntime {
   explicit ObserverRuntime(const ObserverDesign& design,
                            ObserverRealization realization = ObserverRealization::kAuto);
   ~ObserverRuntime();
-  ObserverRuntime(const ObserverRuntime& other);             ///< an independent copy
-  ObserverRuntime& operator=(const ObserverRuntime& other);  ///< an independent copy
-  ObserverRuntime(ObserverRuntime&& other) noexcept;         ///< takes @p other's storage
+  ObserverRuntime(const ObserverRuntime& other);                 ///< an independent copy
+  ObserverRuntime& operator=(const ObserverRuntime& other);      ///< an independent copy
+  ObserverRuntime(ObserverRuntime&& other) noexcept;             ///< takes @p other's storage
   ObserverRuntime& operator=(ObserverRuntime&& other) noexcept;  ///< takes @p other's storage
 
   /// Sets x̂ to @p x0 (empty: zero).

@@ -30,9 +30,9 @@ namespace poise {
 struct ScheduledObserverDesign {
   /// @var grid_x
   /// Positions x of the grid (m): strictly increasing, evenly spaced, ≥ 1 point.
-  Vector grid_x, grid_y;  ///< grid_y: positions y of the grid (m), likewise
-  std::vector<ObserverDesign> designs;  ///< nx()·ny_grid() designs, x fastest
-  Index nx() const { return grid_x.size(); }       ///< points along x
+  Vector grid_x, grid_y;                      ///< grid_y: positions y of the grid (m), likewise
+  std::vector<ObserverDesign> designs;        ///< nx()·ny_grid() designs, x fastest
+  Index nx() const { return grid_x.size(); }  ///< points along x
   Index ny_grid() const { return grid_y.size(); }  ///< points along y (ny is the sensor count)
 };
 

@@ -53,8 +53,8 @@ namespace poise {
 
 /// A record and the name it goes by in results (e.g. the file stem).
 struct NamedRecord {
-  std::string name;    ///< e.g. the file stem
-  TimeRecord record;   ///< the record
+  std::string name;   ///< e.g. the file stem
+  TimeRecord record;  ///< the record
 };
 
 /// Options of run_auto; the defaults are the documented rule.
@@ -66,28 +66,28 @@ struct AutoOptions {
   /// σ per sensor (ny values, or one for every sensor; m) instead of the FRF's estimate;
   /// empty: estimated from the records.
   Vector noise_m;
-  std::optional<double> r;                 ///< fixed r (m²·s) for both observers (no search)
-  double r_decades = 5.0;                  ///< D: the grid spans r₀·10^{±D}
-  Index r_points_per_decade = 2;           ///< grid points per decade of r (1 … 20)
-  DisturbanceModel disturbance;            ///< empty: a random walk per channel (9)
-  double q = 1.0;                          ///< disturbance random-walk intensity (N²/s)
-  double q_s = 1e-8;                       ///< actuator force noise intensity (N²·s)
-  double transient_s = 0.1;                ///< left out of J and the metrics (s), at least
-                                           ///< the FRF's transient periods
-  double window_s = 0.01;                  ///< MA/MSD window (s)
+  std::optional<double> r;        ///< fixed r (m²·s) for both observers (no search)
+  double r_decades = 5.0;         ///< D: the grid spans r₀·10^{±D}
+  Index r_points_per_decade = 2;  ///< grid points per decade of r (1 … 20)
+  DisturbanceModel disturbance;   ///< empty: a random walk per channel (9)
+  double q = 1.0;                 ///< disturbance random-walk intensity (N²/s)
+  double q_s = 1e-8;              ///< actuator force noise intensity (N²·s)
+  double transient_s = 0.1;       ///< left out of J and the metrics (s), at least
+                                  ///< the FRF's transient periods
+  double window_s = 0.01;         ///< MA/MSD window (s)
   /// Throws InvalidArgument naming the option when one is out of range.
   void validate() const;
 };
 
 /// One point of the measured r trade-off.
 struct RScorePoint {
-  double r = 0.0;               ///< sensor-noise intensity of the design (m²·s)
-  bool ok = false;              ///< the design succeeded
-  std::string message;          ///< the design's message when it failed
-  double criterion = 0.0;       ///< J(r), m (the budget, or rms_ez without a budget record)
-  double disturbance_rms = 0.0; ///< the budget's disturbance part, m (0 without)
-  double noise_rms = 0.0;       ///< the budget's noise part, m (0 without)
-  double rms_ez = 0.0;          ///< RMS of e_ẑ over all scored records, m
+  double r = 0.0;                     ///< sensor-noise intensity of the design (m²·s)
+  bool ok = false;                    ///< the design succeeded
+  std::string message;                ///< the design's message when it failed
+  double criterion = 0.0;             ///< J(r), m (the budget, or rms_ez without a budget record)
+  double disturbance_rms = 0.0;       ///< the budget's disturbance part, m (0 without)
+  double noise_rms = 0.0;             ///< the budget's noise part, m (0 without)
+  double rms_ez = 0.0;                ///< RMS of e_ẑ over all scored records, m
   std::vector<double> record_rms_ez;  ///< per scored record, m
 };
 
@@ -97,13 +97,13 @@ struct RSelection {
   std::vector<std::string> records;  ///< names of the scored records
   /// "budget" (the error budget of @ref budget_record) or "rms" (RMS e_ẑ over the records).
   std::string criterion;
-  std::string budget_record;         ///< the d-excited periodic record of the budget
+  std::string budget_record;  ///< the d-excited periodic record of the budget
   /// Lowest excited line of the budget's disturbance band (Hz); 0 without a budget record.
   double band_lo_hz = 0.0, band_hi_hz = 0.0;  ///< highest excited line of that band (Hz)
-  double r = 0.0;                    ///< the chosen r
-  double r_noise_matched = 0.0;      ///< r₀ = σ̄²·Ts
-  bool at_edge = false;              ///< the chosen r is the first or last grid point
-  std::string warning;               ///< set when at_edge
+  double r = 0.0;                             ///< the chosen r
+  double r_noise_matched = 0.0;               ///< r₀ = σ̄²·Ts
+  bool at_edge = false;                       ///< the chosen r is the first or last grid point
+  std::string warning;                        ///< set when at_edge
 };
 
 /// What step 4 scores on (run_auto fills it from the records and options).
@@ -120,31 +120,31 @@ struct RScoring {
 
 /// Everything the pipeline found.
 struct AutoResult {
-  FrfEstimate frf;                        ///< step 1: P̂ with its covariance and the noise σ_i
-  std::vector<std::string> frf_records;   ///< names of the records the FRF used
-  OrderSearchResult order;                ///< the stabilization table and the fits
+  FrfEstimate frf;                       ///< step 1: P̂ with its covariance and the noise σ_i
+  std::vector<std::string> frf_records;  ///< names of the records the FRF used
+  OrderSearchResult order;               ///< the stabilization table and the fits
   /// P1: the k = 0 fit (M_inv/s² + D).
-  FitResult p1, p2;                       ///< P2: the fit of the chosen order (at least one mode)
-  Vector noise_m;                         ///< σ per sensor y (m)
-  std::string noise_source;               ///< "records" (estimated) or "given"
-  Vector noise_shape;                     ///< diag of R(1): σ_i²/σ̄²
+  FitResult p1, p2;          ///< P2: the fit of the chosen order (at least one mode)
+  Vector noise_m;            ///< σ per sensor y (m)
+  std::string noise_source;  ///< "records" (estimated) or "given"
+  Vector noise_shape;        ///< diag of R(1): σ_i²/σ̄²
   /// Step 4's trade-off and chosen r for P1.
-  RSelection r_p1, r_p2;                  ///< step 4's trade-off and chosen r for P2
+  RSelection r_p1, r_p2;  ///< step 4's trade-off and chosen r for P2
   /// P1's observer at r_p1.r (discrete, at the records' sample time).
   ObserverDesign observer_p1, observer_p2;  ///< P2's observer at r_p2.r
-  Matrix T;                               ///< ẑ_RB = T y, from P1's rigid-body part
-  std::vector<TimeDomainRun> runs;        ///< per record: rb, P1, P2
+  Matrix T;                                 ///< ẑ_RB = T y, from P1's rigid-body part
+  std::vector<TimeDomainRun> runs;          ///< per record: rb, P1, P2
   /// |d → e_ẑ| (rb, P1, P2) with bounds from the first periodic d-excited record with z;
   /// empty freq_hz when there is none.
   ErrorResponse d_to_ez;
-  std::string d_to_ez_record;             ///< the name of that record; empty when there is none
+  std::string d_to_ez_record;  ///< the name of that record; empty when there is none
   /// The error budget of step 4 for rb, P1 and P2 at the chosen r, on the budget record
   /// (RSelection::budget_record); empty names when there is none. Its noise part is
   /// budget_noise_rms(scatter_rms, z_noise_m).
   MeasuredErrorBudget budget;
-  double z_noise_m = 0.0;                 ///< σ_z of the z sensor (m), 0: not estimated
-  double q = 0.0;                         ///< the design's random-walk intensity (N²/s)
-  std::vector<std::string> warnings;      ///< the FRF's, the order's, the r edges
+  double z_noise_m = 0.0;             ///< σ_z of the z sensor (m), 0: not estimated
+  double q = 0.0;                     ///< the design's random-walk intensity (N²/s)
+  std::vector<std::string> warnings;  ///< the FRF's, the order's, the r edges
 };
 
 /// The noise part of the error budget: √((scatter)² − σ_z²), 0 where the scatter is below σ_z.

@@ -31,8 +31,8 @@ struct InferentialStudyOptions {
   /// low-passed at 50 Hz: the variant that reaches the 10 Hz figure, at a cost in margin.
   bool with_compensation = true;
   /// The compensated loops' variant: blended as `loop`, d̂ cancelled through a 50 Hz low-pass.
-  InferentialOptions compensated = {.blend_hz = 20.0, .compensate_disturbance = true,
-                                    .compensation_hz = 50.0};
+  InferentialOptions compensated = {
+      .blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0};
   /// Throws InvalidArgument naming the setting.
   void validate() const;
 };
@@ -40,9 +40,9 @@ struct InferentialStudyOptions {
 /// One loop: its controller, its stability on the true plant and its runs (one per scenario,
 /// in InferentialStudy::scenarios' order; empty when the loop is unstable, which is not run).
 struct InferentialLoopResult {
-  std::string name;          ///< "conventional", or the observer's name
-  StateSpace controller;     ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
-  LoopStability stability;   ///< on the true plant; its message also names a failed design
+  std::string name;                  ///< "conventional", or the observer's name
+  StateSpace controller;             ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
+  LoopStability stability;           ///< on the true plant; its message also names a failed design
   std::vector<InferentialRun> runs;  ///< one per scenario; empty when not run
 };
 
@@ -51,9 +51,9 @@ struct InferentialStudy {
   std::vector<std::string> scenarios;  ///< "constant", "sine_10hz", "sine_140hz", "setpoint"
   /// conventional first, then the observers, then their compensated loops
   std::vector<InferentialLoopResult> loops;
-  double ts = 0.0;                     ///< sample time (s)
+  double ts = 0.0;  ///< sample time (s)
   /// Samples left out of the metrics.
-  Index transient = 0, window = 0;     ///< MA window (samples)
+  Index transient = 0, window = 0;  ///< MA window (samples)
   /// The loop named @p name; throws InvalidArgument when there is none.
   const InferentialLoopResult& loop(const std::string& name) const;
 };

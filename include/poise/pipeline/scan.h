@@ -42,59 +42,59 @@ namespace poise {
 /// Settings of the scan; the stage, the identification and the observer's q, q_s come from
 /// the demo's settings (the same TOML sections), the rest from [scan].
 struct ScanOptions {
-  DemoOptions base;                ///< stage, identification, q, q_s, noise σ, seed, window_s
-  ScanSpec path;                   ///< scan.{x_min_m, x_max_m, y_min_m, y_max_m, lines, speed_m_s}
+  DemoOptions base;  ///< stage, identification, q, q_s, noise σ, seed, window_s
+  ScanSpec path;     ///< scan.{x_min_m, x_max_m, y_min_m, y_max_m, lines, speed_m_s}
   /// scan.grid_x: identified positions along x over the path's extent (1 … 9).
-  Index grid_x = 3, grid_y = 3;    ///< scan.grid_y: identified positions along y (1 … 9)
+  Index grid_x = 3, grid_y = 3;      ///< scan.grid_y: identified positions along y (1 … 9)
   double schedule_spacing_m = 0.01;  ///< scan.schedule_spacing_m: the scheduled observer's grid
-  double hood_force_n = 1.0;       ///< scan.hood_force_n: the constant hood force (N)
-  double max_speed_m_s = 1.0;      ///< scan.max_speed_m_s: speed of the stability check
-  double transient_s = 0.2;        ///< scan.transient_s: left out of the metrics
+  double hood_force_n = 1.0;         ///< scan.hood_force_n: the constant hood force (N)
+  double max_speed_m_s = 1.0;        ///< scan.max_speed_m_s: speed of the stability check
+  double transient_s = 0.2;          ///< scan.transient_s: left out of the metrics
   /// Throws InvalidArgument naming the setting (its TOML key); checks base and path too.
   void validate() const;
 };
 
 /// One estimator on the scan.
 struct ScanMetrics {
-  std::string name;    ///< "rb", "fixed", "scheduled"
+  std::string name;         ///< "rb", "fixed", "scheduled"
   double rms_ez = 0.0;      ///< RMS of e_ẑ = z − ẑ after the transient (m)
   double max_abs_ma = 0.0;  ///< max |MA| of e_ẑ after the transient (m)
 };
 
 /// Everything the scan computed, by the steps of the file comment.
 struct ScanResult {
-  ScanOptions options;                           ///< the settings it ran with
-  std::shared_ptr<const Stage> stage;            ///< the stage built from options.base.stage
+  ScanOptions options;                 ///< the settings it ran with
+  std::shared_ptr<const Stage> stage;  ///< the stage built from options.base.stage
   /// Step 1's FRFs at the grid positions, grid_x·grid_y of them, x varying fastest.
   std::vector<PositionFrf> identified, holdout;  ///< step 1's FRFs at the held-out positions
   AutoResult centre;                             ///< step 2
-  PositionOrder order;                           ///< step 3's number of modes (choose_position_modes)
-  PositionModel model;                           ///< step 3
-  Vector holdout_error;                          ///< per held-out position, the median
-  double holdout_median = 0.0;                   ///< over all held-out positions and lines
-  double r = 0.0;                                ///< the chosen r (m²·s)
+  PositionOrder order;          ///< step 3's number of modes (choose_position_modes)
+  PositionModel model;          ///< step 3
+  Vector holdout_error;         ///< per held-out position, the median
+  double holdout_median = 0.0;  ///< over all held-out positions and lines
+  double r = 0.0;               ///< the chosen r (m²·s)
   /// x of the scheduled observer's grid (m), at most schedule_spacing_m apart.
-  Vector schedule_x, schedule_y;                 ///< y of the scheduled observer's grid (m)
-  Index observer_states = 0;                     ///< states of the fixed and each scheduled design
-  std::shared_ptr<const ObserverDesign> fixed;   ///< the fixed observer (path centre)
+  Vector schedule_x, schedule_y;                ///< y of the scheduled observer's grid (m)
+  Index observer_states = 0;                    ///< states of the fixed and each scheduled design
+  std::shared_ptr<const ObserverDesign> fixed;  ///< the fixed observer (path centre)
   std::shared_ptr<const ScheduledObserverDesign> schedule;  ///< the scheduled observer
   // The scan.
-  double duration_s = 0.0;                       ///< duration of the scan path (s)
-  Matrix positions;                              ///< N×2
+  double duration_s = 0.0;  ///< duration of the scan path (s)
+  Matrix positions;         ///< N×2
   /// True z at the POI along the scan, N samples (m).
-  Vector z, d;                                   ///< hood force along the scan, N samples (N)
-  std::vector<Vector> z_hat;                     ///< rb, fixed, scheduled
-  std::vector<ScanMetrics> metrics;              ///< rb, fixed, scheduled
-  Index switches = 0;                            ///< hand-overs of the scheduled observer
+  Vector z, d;                       ///< hood force along the scan, N samples (N)
+  std::vector<Vector> z_hat;         ///< rb, fixed, scheduled
+  std::vector<ScanMetrics> metrics;  ///< rb, fixed, scheduled
+  Index switches = 0;                ///< hand-overs of the scheduled observer
   /// Samples left out of the metrics (transient_s).
-  Index transient = 0, window = 0;               ///< MA window (samples)
+  Index transient = 0, window = 0;  ///< MA window (samples)
   // The LPV check at max speed.
-  double check_speed_m_s = 0.0;                  ///< speed of the check scan (m/s)
-  double check_initial_difference = 0.0;         ///< max |Δẑ| over the first 10 ms (m)
-  double check_final_difference = 0.0;           ///< max |Δẑ| over the last 10 % (m)
-  bool check_stable = false;                     ///< final ≤ 1e-6 · initial
-  Index check_switches = 0;                      ///< hand-overs on the check scan
-  double elapsed_s = 0.0;                        ///< wall-clock time of run_scan (s)
+  double check_speed_m_s = 0.0;           ///< speed of the check scan (m/s)
+  double check_initial_difference = 0.0;  ///< max |Δẑ| over the first 10 ms (m)
+  double check_final_difference = 0.0;    ///< max |Δẑ| over the last 10 % (m)
+  bool check_stable = false;              ///< final ≤ 1e-6 · initial
+  Index check_switches = 0;               ///< hand-overs on the check scan
+  double elapsed_s = 0.0;                 ///< wall-clock time of run_scan (s)
 };
 
 /// Runs the chain of the file comment. @p progress receives one line per step.

@@ -17,11 +17,9 @@
 /// [2] A. W. Leissa, "Vibration of Plates", NASA SP-160, 1969, §4.4 (completely free plates).
 #pragma once
 
-#include <array>
-
-#include <string>
-
 #include <Eigen/SparseCore>
+#include <array>
+#include <string>
 
 #include "poise/core/types.h"
 #include "poise/stage/stage_config.h"
@@ -116,11 +114,11 @@ enum class ModalStatus {
 /// increasing frequency; shapes M-orthonormal (Φᵀ M Φ = I, Φᵀ K Φ = diag(ω²)).
 struct ModalSolution {
   ModalStatus status = ModalStatus::kSuccess;  ///< kSuccess, or why the solve failed
-  std::string message;      ///< what went wrong; empty on success
-  Index num_rigid = 0;      ///< 3 on success
-  Vector omega2;            ///< eigenvalues ω² (rad²/s²), rigid entries set to exactly 0
-  Matrix shapes;            ///< n × (num_rigid + num_flexible) nodal mode shapes
-  Vector raw_rigid_hz;      ///< the solver's frequencies of the rigid modes before replacement
+  std::string message;                         ///< what went wrong; empty on success
+  Index num_rigid = 0;                         ///< 3 on success
+  Vector omega2;        ///< eigenvalues ω² (rad²/s²), rigid entries set to exactly 0
+  Matrix shapes;        ///< n × (num_rigid + num_flexible) nodal mode shapes
+  Vector raw_rigid_hz;  ///< the solver's frequencies of the rigid modes before replacement
 };
 
 /// Solves K φ = ω² M φ for the three rigid-body modes and the lowest @p num_flexible flexible

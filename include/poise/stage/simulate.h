@@ -30,17 +30,19 @@ struct DisturbanceSignal {
 
 /// One closed-loop experiment.
 struct SimulationScenario {
-  Index num_samples = 0;             ///< N > 0
-  std::uint64_t seed = 1;            ///< seeds the std::mt19937_64 of all noise (normal draws: Boost.Random, ziggurat)
-  double sensor_noise_m = 1e-9;      ///< σ of white noise on each y (m)
-  double actuator_noise_n = 0.0;     ///< σ of white noise added to each applied force (not logged in u)
-  double z_sensor_noise_m = 0.0;     ///< σ of the identification-only POI sensor (0: log the true z)
-  DisturbanceSignal disturbance;     ///< at the hood
+  Index num_samples = 0;  ///< N > 0
+  std::uint64_t seed =
+      1;  ///< seeds the std::mt19937_64 of all noise (normal draws: Boost.Random, ziggurat)
+  double sensor_noise_m = 1e-9;  ///< σ of white noise on each y (m)
+  double actuator_noise_n =
+      0.0;  ///< σ of white noise added to each applied force (not logged in u)
+  double z_sensor_noise_m = 0.0;  ///< σ of the identification-only POI sensor (0: log the true z)
+  DisturbanceSignal disturbance;  ///< at the hood
   /// Optional excitation, num_samples × 1, added at input excited_input (0-based index into
   /// [u; d]; index nu is the identification actuator at the hood). Empty: none.
   Matrix excitation;
-  Index excited_input = -1;          ///< the input of [u; d] that excitation is added at
-  Index period = 0;                  ///< copied into the TimeRecord
+  Index excited_input = -1;  ///< the input of [u; d] that excitation is added at
+  Index period = 0;          ///< copied into the TimeRecord
   /// @var disturbance_at
   /// Where the hood force (and the identification actuator at input nu) acts, when not at
   /// config().disturbance: an identification experiment at another position.

@@ -3,7 +3,8 @@
 /// truncation), its rigid-body geometry, the standard plant P̃ of eq. (10) and a decoupled
 /// rigid-body feedback controller.
 ///
-/// Modal model (eq. (8), docs/method.md §2): with mass-normalized mode shapes φ_i (rigid modes first),
+/// Modal model (eq. (8), docs/method.md §2): with mass-normalized mode shapes φ_i (rigid modes
+/// first),
 ///
 ///     q̈_i + 2 ζ_i ω_i q̇_i + ω_i² q_i = φ_i(actuators)ᵀ u + φ_i(disturbance) d,
 ///     y_j = Σ_i φ_i(sensor_j) q_i,   z = Σ_i φ_i(poi) q_i,
@@ -33,9 +34,9 @@ namespace poise {
 /// the complete sampled MIMO closed loop lies strictly inside the unit circle;
 /// spectral_radius: the largest eigenvalue modulus.
 struct LoopMargins {
-  Vector gain_margin_db;    ///< 3: z, Rx, Ry
-  Vector phase_margin_deg;  ///< 3
-  Vector crossover_hz;      ///< 3
+  Vector gain_margin_db;            ///< 3: z, Rx, Ry
+  Vector phase_margin_deg;          ///< 3
+  Vector crossover_hz;              ///< 3
   bool closed_loop_stable = false;  ///< spectral_radius < 1
   double spectral_radius = 0.0;     ///< largest eigenvalue modulus of the sampled closed loop
 };

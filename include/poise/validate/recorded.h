@@ -20,7 +20,7 @@ namespace poise {
 
 /// What runs on the records.
 struct RecordedEstimators {
-  std::vector<std::string> names;               ///< one per observer
+  std::vector<std::string> names;                ///< one per observer
   std::vector<const ObserverDesign*> observers;  ///< discrete designs
   /// The observers' u and y channels: a record whose channel names include them all is
   /// reordered to them; otherwise its columns are taken in order (counts must agree).
@@ -49,7 +49,7 @@ struct RecordedRun {
 
 /// The models' sampled (ZOH) responses on a common grid, for the FRF plot.
 struct ModelResponses {
-  Vector freq_hz;  ///< the common grid (Hz)
+  Vector freq_hz;                                       ///< the common grid (Hz)
   std::vector<std::pair<std::string, FrfData>> models;  ///< (name, response on freq_hz) per model
 };
 

@@ -26,11 +26,11 @@ namespace poise {
 
 /// The sampled feedback loop an estimator runs in.
 struct LoopModel {
-  StandardPlant plant;     ///< continuous true plant (inputs [u; d], outputs [y; z])
-  StateSpace controller;   ///< discrete, input e = r − y (ny), output u (nu)
+  StandardPlant plant;               ///< continuous true plant (inputs [u; d], outputs [y; z])
+  StateSpace controller;             ///< discrete, input e = r − y (ny), output u (nu)
   bool computational_delay = false;  ///< the controller output is applied one sample late
-  double ts = 0.0;         ///< sample time (s)
-  Matrix T;                ///< nz×ny rigid-body map, ẑ_RB = T y
+  double ts = 0.0;                   ///< sample time (s)
+  Matrix T;                          ///< nz×ny rigid-body map, ẑ_RB = T y
 };
 
 /// The loop of the virtual stage: its full modal plant, its controller and T.
@@ -38,13 +38,13 @@ LoopModel stage_loop(const Stage& stage);
 
 /// |d → e_ẑ| and the other transfers, per estimator, at a set of frequencies.
 struct ErrorResponse {
-  Vector freq_hz;                     ///< the frequencies (Hz)
-  std::vector<std::string> names;     ///< "rb", then the observer names
-  std::vector<CVector> d_to_ez;       ///< complex d → e_ẑ (first disturbance, first z), m/N
-  std::vector<CVector> d_to_dhat;     ///< d → d̂ (observers only; empty vector for rb)
+  Vector freq_hz;                  ///< the frequencies (Hz)
+  std::vector<std::string> names;  ///< "rb", then the observer names
+  std::vector<CVector> d_to_ez;    ///< complex d → e_ẑ (first disturbance, first z), m/N
+  std::vector<CVector> d_to_dhat;  ///< d → d̂ (observers only; empty vector for rb)
   /// Lower confidence bound (95 % by default) of |d → e_ẑ| per estimator, m/N (from measured
   /// data only; empty otherwise).
-  std::vector<Vector> lower, upper;   ///< upper confidence bound of |d → e_ẑ|, likewise
+  std::vector<Vector> lower, upper;  ///< upper confidence bound of |d → e_ẑ|, likewise
 };
 
 /// d → e_ẑ with the true (model) loop, for ẑ_RB and each observer (exact, from the sampled
@@ -75,24 +75,24 @@ double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observ
 
 /// One point of the r trade-off.
 struct TradeoffPoint {
-  double r = 0;                  ///< sensor-noise intensity of the design (m²·s)
-  bool ok = false;               ///< the design succeeded
-  double noise_rms = 0;          ///< noise_error_rms at the given σ
-  double disturbance_rms = 0;    ///< disturbance_error_rms at the given q
-  double total_rms = 0;          ///< √(noise² + disturbance²)
-  double gain_1hz = 0;           ///< |d → e_ẑ| at 1 Hz (m/N)
+  double r = 0;                ///< sensor-noise intensity of the design (m²·s)
+  bool ok = false;             ///< the design succeeded
+  double noise_rms = 0;        ///< noise_error_rms at the given σ
+  double disturbance_rms = 0;  ///< disturbance_error_rms at the given q
+  double total_rms = 0;        ///< √(noise² + disturbance²)
+  double gain_1hz = 0;         ///< |d → e_ẑ| at 1 Hz (m/N)
 };
 /// The r trade-off of one model (sweep_r).
 struct Tradeoff {
   std::vector<TradeoffPoint> points;  ///< one per r, in the order given
-  double recommended_r = 0;      ///< the r of the smallest total_rms
+  double recommended_r = 0;           ///< the r of the smallest total_rms
   /// noise_error_rms of ẑ_RB at the given σ (m).
   double rb_noise_rms = 0, rb_disturbance_rms = 0;  ///< disturbance_error_rms of ẑ_RB at q (m)
 };
 /// Designs an observer for each r in @p r_values on @p model and evaluates it in @p loop.
 Tradeoff sweep_r(const LoopModel& loop, const StandardPlant& model,
-                 const DisturbanceModel& disturbance, ObserverTuning tuning,
-                 const Vector& r_values, double sigma_m, double q);
+                 const DisturbanceModel& disturbance, ObserverTuning tuning, const Vector& r_values,
+                 double sigma_m, double q);
 
 /// Moving average (2) and moving standard deviation (3) of e over a centred window of
 /// @p window samples, for every sample where the window fits (N − window + 1 values).
@@ -105,9 +105,9 @@ MovingStats moving_stats(const Vector& e, Index window);
 
 /// Metrics of one estimator in one run.
 struct EstimateMetrics {
-  double rms_ez = 0;       ///< RMS of e_ẑ after the transient (m)
-  double max_abs_ma = 0;   ///< max |MA| (m)
-  double max_msd = 0;      ///< max MSD (m)
+  double rms_ez = 0;      ///< RMS of e_ẑ after the transient (m)
+  double max_abs_ma = 0;  ///< max |MA| (m)
+  double max_msd = 0;     ///< max MSD (m)
   /// RMS(d̂ − d)/RMS(d) (observers); NaN (null in JSON) for ẑ_RB, a record without d, or a
   /// record whose d is zero, where the ratio is undefined.
   double d_rel_error = std::numeric_limits<double>::quiet_NaN();
@@ -115,21 +115,21 @@ struct EstimateMetrics {
 
 /// A time-domain validation run: the record, the estimates and the metrics.
 struct TimeDomainRun {
-  std::string name;                    ///< the record's or the scenario's name
-  TimeRecord record;                   ///< a copy of the record (empty when not kept)
+  std::string name;   ///< the record's or the scenario's name
+  TimeRecord record;  ///< a copy of the record (empty when not kept)
   /// The caller's record when estimate_record did not copy it (keep_record false): it must
   /// outlive the run. data() is the record either way.
   const TimeRecord* source = nullptr;
   /// The run's record: *source when set, otherwise record.
   const TimeRecord& data() const { return source ? *source : record; }
-  std::vector<std::string> names;      ///< "rb", observers
+  std::vector<std::string> names;  ///< "rb", observers
   /// ẑ (first z) per estimator, N samples (m).
-  std::vector<Vector> z_hat, d_hat;    ///< d̂ (first d) per estimator (N); empty for rb
+  std::vector<Vector> z_hat, d_hat;      ///< d̂ (first d) per estimator (N); empty for rb
   std::vector<EstimateMetrics> metrics;  ///< per estimator
-  Index transient = 0;                 ///< samples left out of the metrics
-  Index window = 0;                    ///< MA/MSD window (samples)
-  bool has_z = true;                   ///< z was recorded: rms_ez, MA, MSD are meaningful
-  bool has_d = true;                   ///< d was recorded: d_rel_error is meaningful
+  Index transient = 0;                   ///< samples left out of the metrics
+  Index window = 0;                      ///< MA/MSD window (samples)
+  bool has_z = true;                     ///< z was recorded: rms_ez, MA, MSD are meaningful
+  bool has_d = true;                     ///< d was recorded: d_rel_error is meaningful
 };
 
 /// The estimators on a recorded experiment (the simulator's or a user's): ẑ_RB = T y when @p T
@@ -142,15 +142,14 @@ struct TimeDomainRun {
 /// the estimates.
 TimeDomainRun estimate_record(const TimeRecord& record, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
-                              const std::vector<std::string>& names, Index transient,
-                              Index window, bool keep_record = true);
+                              const std::vector<std::string>& names, Index transient, Index window,
+                              bool keep_record = true);
 
 /// Runs @p scenario on the stage and the estimators on its record.
 TimeDomainRun run_time_domain(const Stage& stage, const SimulationScenario& scenario,
                               const std::string& name,
                               const std::vector<const ObserverDesign*>& observers,
-                              const std::vector<std::string>& names, Index transient,
-                              Index window);
+                              const std::vector<std::string>& names, Index transient, Index window);
 
 /// The rigid-body map T (nz×ny) implied by a continuous model with a rigid-body part,
 /// T = M_z M_y⁺ with M = lim s² P(s) evaluated at 1 mHz (M_y: u → y, M_z: u → z), i.e. what
@@ -166,8 +165,7 @@ Matrix rigid_body_map(const StandardPlant& model);
 /// Returns the ErrorResponse with names, d_to_ez and lower/upper = |d → e_ẑ| ∓ bound
 /// (lower clipped at 0). Throws InvalidArgument naming what the record lacks.
 ErrorResponse disturbance_error_response_recorded(const TimeDomainRun& run,
-                                                  Index transient_periods = 1,
-                                                  double level = 0.95);
+                                                  Index transient_periods = 1, double level = 0.95);
 
 /// The measured counterparts of disturbance_error_rms and noise_error_rms, per estimator of
 /// @p run, from a recorded periodic experiment that excites a disturbance input d and has z

@@ -4,7 +4,6 @@
 // set's intrinsics. Not compiled with POISE_NO_CUSTOM_KERNELS. Each kernel computes what the
 // reference kernel of its realization computes (reference_kernels.cc), to rounding.
 #include <Eigen/Core>
-
 #include <algorithm>
 #include <string>
 
@@ -147,19 +146,29 @@ void dense_fixed(double* w, const double* u, const double* y) {
 StepFn small_gemv_kernel(const StepSizes& d) {
   if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
     switch (d.n) {
-      case 7: return &dense_fixed<4, 4, 7, 1, 1>;
-      case 8: return &dense_fixed<4, 4, 8, 1, 1>;
-      case 9: return &dense_fixed<4, 4, 9, 1, 1>;
-      case 10: return &dense_fixed<4, 4, 10, 1, 1>;
-      default: break;
+      case 7:
+        return &dense_fixed<4, 4, 7, 1, 1>;
+      case 8:
+        return &dense_fixed<4, 4, 8, 1, 1>;
+      case 9:
+        return &dense_fixed<4, 4, 9, 1, 1>;
+      case 10:
+        return &dense_fixed<4, 4, 10, 1, 1>;
+      default:
+        break;
     }
   }
   switch ((d.n + d.nz + d.nd + kLanes - 1) / kLanes) {
-    case 1: return &dense_dynamic<1>;
-    case 2: return &dense_dynamic<2>;
-    case 3: return &dense_dynamic<3>;
-    case 4: return &dense_dynamic<4>;
-    default: return nullptr;
+    case 1:
+      return &dense_dynamic<1>;
+    case 2:
+      return &dense_dynamic<2>;
+    case 3:
+      return &dense_dynamic<3>;
+    case 4:
+      return &dense_dynamic<4>;
+    default:
+      return nullptr;
   }
 }
 
@@ -277,8 +286,7 @@ constexpr int packets_for(int rows) { return (rows + kLanes - 1) / kLanes; }
 // The coefficient buffer, in packets: G_c (column j, packet p at j·kPc + p), λd (kPx packets),
 // λo (kPc, plus one when two remainder rows may form a pair), the remainder rows g_i (kPv
 // packets each), then per output c_i (kPx packets) and h_i (kPv packets).
-#if defined(EIGEN_VECTORIZE_AVX512) || defined(EIGEN_VECTORIZE_AVX) || \
-    defined(EIGEN_VECTORIZE_SSE2)
+#if defined(EIGEN_VECTORIZE_AVX512) || defined(EIGEN_VECTORIZE_AVX) || defined(EIGEN_VECTORIZE_SSE2)
 constexpr bool kHaveSplit = true;
 #else
 constexpr bool kHaveSplit = false;
@@ -288,8 +296,8 @@ constexpr bool kHaveSplit = false;
 // packet, the others zero.
 #if defined(EIGEN_VECTORIZE_AVX512)
 EIGEN_ALWAYS_INLINE __m128d sum_pair_lanes(const Packet& a, const Packet& b) {
-  const Packet p = _mm512_add_pd(_mm512_mask_unpacklo_pd(a, 0xFF, a, b),
-                                 _mm512_mask_unpackhi_pd(a, 0xFF, a, b));
+  const Packet p =
+      _mm512_add_pd(_mm512_mask_unpacklo_pd(a, 0xFF, a, b), _mm512_mask_unpackhi_pd(a, 0xFF, a, b));
   const __m256d zero = _mm256_setzero_pd();
   const __m256d h = _mm256_add_pd(_mm512_mask_extractf64x4_pd(zero, 0xF, p, 0),
                                   _mm512_mask_extractf64x4_pd(zero, 0xF, p, 1));
@@ -377,11 +385,10 @@ EIGEN_ALWAYS_INLINE void split_modal(const double* coef, const double* u, const 
   };
   if constexpr (kNr > 0) {
     const Packet t0 = dot_v(rows, pset1<Packet>(0.0));
-    const Packet t1 = kNr == 2 ? dot_v(rows + kPv * kLanes, pset1<Packet>(0.0))
-                               : pset1<Packet>(0.0);
+    const Packet t1 =
+        kNr == 2 ? dot_v(rows + kPv * kLanes, pset1<Packet>(0.0)) : pset1<Packet>(0.0);
     Packet t = pmadd(pload<Packet>(lam_d + kPc * kLanes), x[kPc], widen(sum_pair_lanes(t0, t1)));
-    if constexpr (kNr == 2)
-      t = pmadd(pload<Packet>(lam_o + kPc * kLanes), swap_pairs(x[kPc]), t);
+    if constexpr (kNr == 2) t = pmadd(pload<Packet>(lam_o + kPc * kLanes), swap_pairs(x[kPc]), t);
     pstore(r + kPc * kLanes, t);
   }
   auto output = [&](int i) {
@@ -417,28 +424,43 @@ ModalChoice modal_kernel(const StepSizes& d) {
   if (d.nu == 4 && d.ny == 4 && d.nz == 1 && d.nd == 1) {
     if constexpr (kHaveSplit) {
       switch (d.n) {
-        case 7: return {&split_fixed<7>, true, split_shape(7, 8)};
-        case 8: return {&split_fixed<8>, true, split_shape(8, 8)};
-        case 9: return {&split_fixed<9>, true, split_shape(9, 8)};
-        case 10: return {&split_fixed<10>, true, split_shape(10, 8)};
-        default: break;
+        case 7:
+          return {&split_fixed<7>, true, split_shape(7, 8)};
+        case 8:
+          return {&split_fixed<8>, true, split_shape(8, 8)};
+        case 9:
+          return {&split_fixed<9>, true, split_shape(9, 8)};
+        case 10:
+          return {&split_fixed<10>, true, split_shape(10, 8)};
+        default:
+          break;
       }
     } else {
       switch (d.n) {
-        case 7: return {&modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>};
-        case 8: return {&modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>};
-        case 9: return {&modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>};
-        case 10: return {&modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>};
-        default: break;
+        case 7:
+          return {&modal_fixed<packets_for(7 + 2), 7, 4, 4, 1, 1>};
+        case 8:
+          return {&modal_fixed<packets_for(8 + 2), 8, 4, 4, 1, 1>};
+        case 9:
+          return {&modal_fixed<packets_for(9 + 2), 9, 4, 4, 1, 1>};
+        case 10:
+          return {&modal_fixed<packets_for(10 + 2), 10, 4, 4, 1, 1>};
+        default:
+          break;
       }
     }
   }
   switch (packets) {
-    case 1: return {&modal_dynamic<1>};
-    case 2: return {&modal_dynamic<2>};
-    case 3: return {&modal_dynamic<3>};
-    case 4: return {&modal_dynamic<4>};
-    default: return {};
+    case 1:
+      return {&modal_dynamic<1>};
+    case 2:
+      return {&modal_dynamic<2>};
+    case 3:
+      return {&modal_dynamic<3>};
+    case 4:
+      return {&modal_dynamic<4>};
+    default:
+      return {};
   }
 }
 
@@ -472,8 +494,8 @@ bool pack_modal(const ModalCoefficients& c, PackedStep& out) {
     // The layout of split_modal, packet by packet.
     const SplitShape& sh = kernel.shape;
     const Index nc = std::min<Index>(n, sh.pc * kLanes);  // the states in column packets
-    Matrix buf = Matrix::Zero(kLanes, nin * sh.pc + sh.px + sh.po + sh.nr * sh.pv +
-                                          no * (sh.px + sh.pv));
+    Matrix buf =
+        Matrix::Zero(kLanes, nin * sh.pc + sh.px + sh.po + sh.nr * sh.pv + no * (sh.px + sh.pv));
     double* at = buf.data();
     for (Index j = 0; j < nin; ++j, at += sh.pc * kLanes)
       for (Index i = 0; i < nc; ++i) at[i] = c.G(i, j);
@@ -522,8 +544,8 @@ PackedStep pack_dense(const DenseCoefficients& c) {
   const Index ld = (rows + kLanes - 1) / kLanes * kLanes;
   PackedStep p;
   p.work = Vector::Zero(kHeader + ld * cols + ld);
-  p.work.head(7) << double(s.n), double(s.nu), double(s.ny), double(s.nz), double(s.nd),
-      double(ld), double(cols);
+  p.work.head(7) << double(s.n), double(s.nu), double(s.ny), double(s.nz), double(s.nd), double(ld),
+      double(cols);
   Eigen::Map<Matrix>(p.work.data() + kHeader, ld, cols).topRows(rows) = c.K;
   p.state_offset = kHeader + ld * cols;
   p.output_offset = p.state_offset + s.n;

@@ -32,12 +32,12 @@ struct StepSizes {
 /// The modal realization's coefficients.
 struct ModalCoefficients {
   StepSizes sizes;
-  Index pairs = 0;      ///< complex pairs: Λ's 2×2 blocks on the states 0 … 2·pairs − 1
-  Vector lambda_diag;   ///< n: Λ's diagonal
-  Vector lambda_off;    ///< n: Λ(i, i xor 1) for i < 2·pairs, else 0
-  Matrix G;             ///< n × (nu + ny): x̃'s columns of v
-  Matrix H;             ///< (nz + nd) × (nu + ny): the outputs' columns of v
-  Matrix C;             ///< (nz + nd) × n: the outputs' coefficients of x̃(k−1)
+  Index pairs = 0;     ///< complex pairs: Λ's 2×2 blocks on the states 0 … 2·pairs − 1
+  Vector lambda_diag;  ///< n: Λ's diagonal
+  Vector lambda_off;   ///< n: Λ(i, i xor 1) for i < 2·pairs, else 0
+  Matrix G;            ///< n × (nu + ny): x̃'s columns of v
+  Matrix H;            ///< (nz + nd) × (nu + ny): the outputs' columns of v
+  Matrix C;            ///< (nz + nd) × n: the outputs' coefficients of x̃(k−1)
 };
 
 /// The dense realization's coefficients: K, (n + nz + nd) × (nu + ny + n), columns u, y, x̂.
