@@ -49,9 +49,11 @@ if(POISE_FUZZ)
   add_link_options(-fsanitize=address)
 endif()
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
-# GCC 12 reports false positives inside its own AVX-512 intrinsics when inlining Eigen.
+# GCC 12 reports false positives inside its own AVX-512 intrinsics when inlining Eigen, and in
+# std::string's operator+ on a literal once inlined (-Wrestrict, GCC bug 105651).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>
+                      $<$<COMPILE_LANGUAGE:CXX>:-Wno-restrict>)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -9,14 +9,6 @@
 
 namespace poise {
 
-void throw_unless_ok(const RiccatiResult& result, const char* what) {
-  if (result.ok()) return;
-  const std::string msg =
-      std::string(what) + ": " + to_string(result.status) + ": " + result.message;
-  if (result.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
-  throw RiccatiError(msg);
-}
-
 namespace {
 
 // Shapes of the estimator data; the CARE/DARE check the rest with the dual names.

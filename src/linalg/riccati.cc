@@ -1002,14 +1002,21 @@ RiccatiResult solve_are(Kind kind, const Matrix& A, const Matrix& B, const Matri
   return out;
 }
 
-Matrix throw_unless_ok(RiccatiResult&& r, const char* what) {
-  if (r.ok()) return std::move(r.X);
-  const std::string msg = std::string(what) + ": " + to_string(r.status) + ": " + r.message;
-  if (r.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
-  throw RiccatiError(msg);
+// X of a result that succeeded (throw_unless_ok otherwise).
+Matrix solution_or_throw(RiccatiResult&& r, const char* what) {
+  throw_unless_ok(r, what);
+  return std::move(r.X);
 }
 
 }  // namespace
+
+void throw_unless_ok(const RiccatiResult& result, const char* what) {
+  if (result.ok()) return;
+  const std::string msg =
+      std::string(what) + ": " + to_string(result.status) + ": " + result.message;
+  if (result.status == RiccatiStatus::kNotStabilizable) throw NotStabilizableError(msg);
+  throw RiccatiError(msg);
+}
 
 RiccatiResult solve_care(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                          const std::optional<Matrix>& E, const std::optional<Matrix>& S,
@@ -1028,14 +1035,14 @@ Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, c
                             const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
   RiccatiOptions options;
   options.diagnostics = false;
-  return throw_unless_ok(solve_care(A, B, Q, R, E, S, options), "solve_continuous_are");
+  return solution_or_throw(solve_care(A, B, Q, R, E, S, options), "solve_continuous_are");
 }
 
 Matrix solve_discrete_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,
                           const std::optional<Matrix>& E, const std::optional<Matrix>& S) {
   RiccatiOptions options;
   options.diagnostics = false;
-  return throw_unless_ok(solve_dare(A, B, Q, R, E, S, options), "solve_discrete_are");
+  return solution_or_throw(solve_dare(A, B, Q, R, E, S, options), "solve_discrete_are");
 }
 
 }  // namespace poise

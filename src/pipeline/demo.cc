@@ -35,12 +35,8 @@ std::vector<NamedRecord> identification_records(const Stage& stage, const DemoOp
   excitation = design_multisine(pipeline_detail::excitation_spec(o));
   const ExperimentOptions eo = pipeline_detail::experiment_options(o, o.seed);
   std::vector<NamedRecord> named;
-  for (TimeRecord& r : run_identification_experiments(stage, excitation, eo)) {
-    const Index e = r.excited.value_or(static_cast<Index>(named.size()));
-    const Index nu = r.u.cols();
-    named.push_back(
-        {e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1), std::move(r)});
-  }
+  for (TimeRecord& r : run_identification_experiments(stage, excitation, eo))
+    named.push_back(pipeline_detail::named_record(std::move(r), static_cast<Index>(named.size())));
   return named;
 }
 

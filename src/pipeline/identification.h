@@ -3,9 +3,12 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <utility>
 
 #include "poise/ident/multisine.h"
 #include "poise/lab/experiment.h"
+#include "poise/pipeline/auto.h"
 #include "poise/pipeline/demo.h"
 
 namespace poise::pipeline_detail {
@@ -29,6 +32,15 @@ inline ExperimentOptions experiment_options(const DemoOptions& o, std::uint64_t 
   eo.z_sensor_noise_m = o.sensor_noise_m;
   eo.seed = seed;
   return eo;
+}
+
+// An identification record named by the input it excites: "u1"…"u<nu>", then "d1"…; @p
+// fallback is the excited input when the record does not say.
+inline NamedRecord named_record(TimeRecord&& r, Index fallback) {
+  const Index e = r.excited.value_or(fallback);
+  const Index nu = r.u.cols();
+  std::string name = e < nu ? "u" + std::to_string(e + 1) : "d" + std::to_string(e - nu + 1);
+  return {std::move(name), std::move(r)};
 }
 
 }  // namespace poise::pipeline_detail

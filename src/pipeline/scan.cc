@@ -65,11 +65,9 @@ Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& e
   m.frf.x_m = x;
   m.frf.y_m = y;
   m.frf.frf = estimate_frf(recs, FrfOptions{});
-  const Index nu = stage.nu();
-  for (TimeRecord& r : recs) {
-    const Index e = r.excited.value_or(0);
-    m.records.push_back({e < nu ? "u" + std::to_string(e + 1) : "d1", std::move(r)});
-  }
+  for (TimeRecord& r : recs)
+    m.records.push_back(
+        pipeline_detail::named_record(std::move(r), static_cast<Index>(m.records.size())));
   return m;
 }
 
@@ -116,13 +114,8 @@ Estimates estimate_scan(const PositionModel& model, const ObserverDesign& fixed,
 
 ScanMetrics metrics(const std::string& name, const Vector& z, const Vector& zh, Index transient,
                     Index window) {
-  const Index keep = z.size() - transient;
-  const Vector ez = (z - zh).tail(keep);
-  ScanMetrics m;
-  m.name = name;
-  m.rms_ez = std::sqrt(ez.squaredNorm() / static_cast<double>(keep));
-  m.max_abs_ma = moving_stats(ez, std::min<Index>(window, keep)).ma.cwiseAbs().maxCoeff();
-  return m;
+  const EstimateMetrics e = error_metrics((z - zh).tail(z.size() - transient), window);
+  return ScanMetrics{name, e.rms_ez, e.max_abs_ma};
 }
 
 }  // namespace

@@ -317,8 +317,9 @@ MovingStats moving_stats(const Vector& e, Index window) {
   return s;
 }
 
-namespace {
-EstimateMetrics metrics_of(const Vector& ez, Index window) {
+EstimateMetrics error_metrics(const Vector& ez, Index window) {
+  POISE_THROW_UNLESS(ez.size() > 0 && window >= 1,
+                     "error_metrics: expected a non-empty error and a window of at least 1");
   EstimateMetrics m;
   m.rms_ez = std::sqrt(ez.squaredNorm() / static_cast<double>(ez.size()));
   const MovingStats s = moving_stats(ez, std::min<Index>(window, ez.size()));
@@ -326,7 +327,6 @@ EstimateMetrics metrics_of(const Vector& ez, Index window) {
   m.max_msd = s.msd.maxCoeff();
   return m;
 }
-}  // namespace
 
 TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, const Matrix& T,
                               const std::vector<const ObserverDesign*>& observers,
@@ -358,7 +358,7 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
   const Vector d_keep = d.tail(keep);
   const double d_rms = std::sqrt(d_keep.squaredNorm() / keep);
   const auto metrics = [&](const Vector& z_hat) {
-    return run.has_z ? metrics_of((z - z_hat).tail(keep), window) : EstimateMetrics{};
+    return run.has_z ? error_metrics((z - z_hat).tail(keep), window) : EstimateMetrics{};
   };
   if (T.size()) {
     run.names.push_back("rb");

@@ -235,6 +235,26 @@ TEST(MovingStats, RefusesWindowsThatDoNotFit) {
 
 // --- |d → e_ẑ| --------------------------------------------------------------------------------
 
+TEST(ErrorMetrics, RampHasItsRmsAndTheExtremeWindows) {
+  // e(i) = b i, i = 0…N−1: RMS² = b² (N−1)(2N−1)/6; the last window has the largest mean,
+  // b (N − (w+1)/2); every window has the MSD |b| √((w² − 1)/12). A window beyond the record
+  // is the whole record.
+  const Index N = 400;
+  const double b = 1e-3;
+  const Vector e = b * Vector::LinSpaced(N, 0.0, static_cast<double>(N - 1));
+  const double n = static_cast<double>(N);
+  for (Index w : std::vector<Index>{1, 10, N, 2 * N}) {
+    const EstimateMetrics m = error_metrics(e, w);
+    const double wu = static_cast<double>(std::min(w, N));
+    EXPECT_NEAR(m.rms_ez, b * std::sqrt((n - 1.0) * (2.0 * n - 1.0) / 6.0), 1e-12) << w;
+    EXPECT_NEAR(m.max_abs_ma, b * (n - (wu + 1.0) / 2.0), 1e-12) << w;
+    EXPECT_NEAR(m.max_msd, b * std::sqrt((wu * wu - 1.0) / 12.0), 1e-7 * b * n) << w;
+    EXPECT_TRUE(std::isnan(m.d_rel_error)) << w;
+  }
+  EXPECT_THROW(error_metrics(Vector(), 5), InvalidArgument);
+  EXPECT_THROW(error_metrics(e, 0), InvalidArgument);
+}
+
 TEST(DisturbanceErrorResponse, RigidBodyEstimateOfAOneStateLoopHasItsClosedForm) {
   // x' = −a x + u + d, y = x, z = c x + g d, u = −k y (static, discrete), ẑ_RB = t y.
   // ZOH: x(k+1) = α x(k) + β (u + d), α = e^{−a Ts}, β = (1 − α)/a, so with q = e^{jωTs}

@@ -8,11 +8,6 @@
 
 namespace poise {
 
-/// Returns when @p result succeeded; otherwise throws NotStabilizableError (status
-/// kNotStabilizable) or RiccatiError (every other failed status) with the message
-/// "WHAT: status: message", @p what naming the caller ("lqr", "solve_continuous_are").
-void throw_unless_ok(const RiccatiResult& result, const char* what);
-
 /// Result of lqr/dlqr/lqe: gain, Riccati solution, closed-loop eigenvalues.
 struct GainResult {
   Matrix K;               ///< the gain: u = −K x (lqr), or the observer gain L (lqe)

@@ -146,6 +146,11 @@ class RiccatiError : public ComputationError {
   using ComputationError::ComputationError;
 };
 
+/// Returns when @p result succeeded; otherwise throws NotStabilizableError (status
+/// kNotStabilizable) or RiccatiError (every other failed status) with the message
+/// "WHAT: status: message", @p what naming the caller ("lqr", "solve_continuous_are").
+void throw_unless_ok(const RiccatiResult& result, const char* what);
+
 /// X of solve_care, or throws NotStabilizableError / RiccatiError on failure. The diagnostics
 /// are off (RiccatiOptions::diagnostics); the status is decided as with them.
 Matrix solve_continuous_are(const Matrix& A, const Matrix& B, const Matrix& Q, const Matrix& R,

@@ -113,6 +113,11 @@ struct EstimateMetrics {
   double d_rel_error = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// The metrics of an estimation error @p ez (samples after the transient): its RMS, and the
+/// largest |MA| and MSD over windows of @p window samples (the whole of @p ez when shorter);
+/// d_rel_error is left NaN. @p ez must not be empty.
+EstimateMetrics error_metrics(const Vector& ez, Index window);
+
 /// A time-domain validation run: the record, the estimates and the metrics.
 struct TimeDomainRun {
   std::string name;   ///< the record's or the scenario's name
