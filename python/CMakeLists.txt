@@ -40,5 +40,6 @@ if(POISE_BUILD_TESTS)
   endif()
   set_tests_properties(python_tests PROPERTIES
     ENVIRONMENT "${_py_env}"
-    LABELS python TIMEOUT 900)
+    LABELS python TIMEOUT 900
+    COST 500)  # the longest test (544 s under the sanitizers): started first by a parallel ctest
 endif()

@@ -46,7 +46,9 @@ if(POISE_BUILD_TESTS)
   add_test(NAME report_browser
            COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/report/browser_test.py
                    --poise $<TARGET_FILE:poise_cli> --out ${PROJECT_BINARY_DIR}/report-test)
-  set_tests_properties(report_browser PROPERTIES LABELS report SKIP_RETURN_CODE 77 TIMEOUT 240)
+  # 88 s in the release build, 195 s under the sanitizers (docs/hardening.md, "CI's budget").
+  set_tests_properties(report_browser PROPERTIES LABELS report SKIP_RETURN_CODE 77 TIMEOUT 600
+                                                 COST 200)
   add_test(NAME report_cli_errors
            COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/report/cli_test.py
                    --poise $<TARGET_FILE:poise_cli> --out ${PROJECT_BINARY_DIR}/report-test/cli)
@@ -65,4 +67,7 @@ if(POISE_BUILD_TESTS)
                      --out ${PROJECT_BINARY_DIR}/cli-test/${_t})
     set_tests_properties(cli_${_t} PROPERTIES LABELS cli TIMEOUT 600)
   endforeach()
+  # The end-to-end runs first, so that a parallel ctest does not end on them alone.
+  set_tests_properties(cli_readme PROPERTIES COST 350)
+  set_tests_properties(cli_workflow PROPERTIES COST 60)
 endif()
