@@ -17,7 +17,6 @@
 
 #include <Eigen/Core>
 #include <span>
-#include <type_traits>
 #include <vector>
 
 #include "poise/core/types.h"
@@ -96,13 +95,11 @@ class ClosedLoop {
         gc2_(c.G.segment(2 * c.nmp, c.nmp).array()),
         q_(Arr::Zero(c.nmp)),
         v_(Arr::Zero(c.nmp)),
+        qn_(Arr::Zero(c.nmp)),
+        f_(Arr::Zero(c.nmp)),
+        h_(Arr::Zero(c.nmp)),
         out_(static_cast<std::size_t>(c.ldc)),
         uprev_(static_cast<std::size_t>(c.nu), 0.0) {
-    if constexpr (kRows == Eigen::Dynamic) {
-      scratch_.qn = Arr::Zero(c.nmp);
-      scratch_.f = Arr::Zero(c.nmp);
-      scratch_.h = Arr::Zero(c.nmp);
-    }
     for (const FlatController& fc : c.controllers) {
       x_.push_back(AVec::Zero(fc.w));
       xn_.push_back(AVec::Zero(fc.w));
@@ -121,8 +118,8 @@ class ClosedLoop {
     // Temporaries over the modes: locals (registers) for the fixed sizes, members for Dynamic
     // (no allocation in a step; a default-constructed dynamic array holds nothing).
     Arr h_local, f_local;
-    Arr& h = temporary(h_local, &DynamicScratch::h);
-    Arr& f = temporary(f_local, &DynamicScratch::f);
+    Arr& h = kRows == Eigen::Dynamic ? h_ : h_local;
+    Arr& f = kRows == Eigen::Dynamic ? f_ : f_local;
     // The forces' part that does not depend on the state: h = Bu (u_exc + noise) + bd d.
     h = bd_ * in.d;
     if (in.u_exc || in.u_noise)
@@ -152,9 +149,9 @@ class ClosedLoop {
     // modes).
     f = gc0_ * ud[0] + gc1_ * ud[1] + gc2_ * ud[2] + h;
     if constexpr (kRows == Eigen::Dynamic) {
-      scratch_.qn = a11_ * q_ + a12_ * v_ + g1_ * f;
+      qn_ = a11_ * q_ + a12_ * v_ + g1_ * f;
       v_ = a21_ * q_ + a22_ * v_ + g2_ * f;
-      q_.swap(scratch_.qn);  // swaps the storage
+      q_.swap(qn_);  // swaps the storage
     } else {
       const Arr q = q_, v = v_;  // in registers
       q_ = a11_ * q + a12_ * v + g1_ * f;
@@ -164,23 +161,6 @@ class ClosedLoop {
   }
 
  private:
-  // The temporaries over the modes that a dynamic size keeps as members (the next q, the
-  // forces and their state-independent part); the fixed sizes keep none.
-  struct DynamicScratch {
-    Arr qn, f, h;
-  };
-  struct NoScratch {};
-  using Scratch = std::conditional_t<kRows == Eigen::Dynamic, DynamicScratch, NoScratch>;
-
-  // The member @p field of the scratch for Dynamic, else @p local.
-  EIGEN_ALWAYS_INLINE Arr& temporary(Arr& local, [[maybe_unused]] Arr DynamicScratch::*field) {
-    if constexpr (kRows == Eigen::Dynamic) {
-      return scratch_.*field;
-    } else {
-      return local;
-    }
-  }
-
   // out = [Cy; cz; W] q, one pass over the modes.
   EIGEN_ALWAYS_INLINE void mode_pass() {
     const Index nm = c_.nm, ldc = c_.ldc;
@@ -237,8 +217,8 @@ class ClosedLoop {
   const Arr a11_, a12_, a21_, a22_, g1_, g2_;
   Arr bd_;
   const Arr gc0_, gc1_, gc2_;
-  Arr q_, v_;  // modal displacements and velocities
-  [[no_unique_address]] Scratch scratch_;
+  Arr q_, v_;       // modal displacements and velocities
+  Arr qn_, f_, h_;  // Dynamic only: the next q, the forces, their state-independent part
   std::vector<double> out_;
   std::vector<AVec> x_, xn_;  // the controllers' states and their next values
   double udof_prev_[3] = {0.0, 0.0, 0.0};
