@@ -156,7 +156,18 @@ class Checker {
       }
       return;
     }
-    if (cls == mxSPARSE) return;  // bounded by its element; poise refuses it after reading
+    if (cls == mxSPARSE) {
+      // Row indices, column starts, then the real (and imaginary) values. matio allocates each
+      // part by its tag's byte count, so every tag must fit inside this element. poise refuses
+      // a sparse array after reading it; a file may still hold one it does not ask for.
+      const char* parts[] = {"row indices", "column starts", "real part", "imaginary part"};
+      for (int part = 0; part < (complex ? 4 : 3); ++part) {
+        const auto [d, data] = next(parts[part]);
+        (void)data;
+        if (type_size(d.type) == 0) fail(var + ": unknown data type " + std::to_string(d.type));
+      }
+      return;
+    }
     // Function handles, objects and opaque classes (MATLAB strings, tables): matio reads
     // them through paths that leak on damaged data, and poise reads none of them.
     if (cls < mxCELL || cls > 15)
