@@ -5,6 +5,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -350,6 +352,48 @@ TEST(Records, MatRecordWithBytesInsertedNearItsEndIsRefusedAtOnce) {
       EXPECT_NE(std::string(e.what()).find("inserted_bad.mat"), std::string::npos) << e.what();
     }
   }
+}
+
+// A sparse variable poise does not ask for is read past; the same file with the sparse array's
+// row-index tag claiming 800 MB (a fuzzer's find: matio allocated by that count) is refused.
+TEST(Records, SparseVariableIsCheckedBeforeMatioAllocatesItsParts) {
+  const fs::path good = records_dir() / "sparse_good.mat", bad = records_dir() / "sparse_bad.mat";
+  write_time_record_mat(good, sample_record(20, 2));
+  {
+    mat_t* m = Mat_Open(good.string().c_str(), MAT_ACC_RDWR);
+    ASSERT_NE(m, nullptr);
+    std::array<mat_uint32_t, 2> ir = {0, 2};
+    std::array<mat_uint32_t, 3> jc = {0, 1, 2};
+    std::array<double, 2> values = {1.5, -2.0};
+    mat_sparse_t sp{};
+    sp.nzmax = 2;
+    sp.ir = ir.data();
+    sp.nir = 2;
+    sp.jc = jc.data();
+    sp.njc = 3;
+    sp.ndata = 2;
+    sp.data = values.data();
+    size_t dims[2] = {3, 2};
+    matvar_t* v = Mat_VarCreate("sparse_extra", MAT_C_SPARSE, MAT_T_DOUBLE, 2, dims, &sp,
+                                MAT_F_DONT_COPY_DATA);
+    ASSERT_NE(v, nullptr);
+    ASSERT_EQ(Mat_VarWrite(m, v, MAT_COMPRESSION_NONE), 0);
+    v->data = nullptr;  // the parts are this test's
+    Mat_VarFree(v);
+    Mat_Close(m);
+  }
+  expect_same(read_time_record(good), sample_record(20, 2));
+  std::ifstream in(good, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t name = bytes.find("sparse_extra");
+  ASSERT_NE(name, std::string::npos);
+  // The name element (8-byte tag, 12 bytes padded to 16) is followed by the row indices' tag.
+  const size_t ir_tag = name + 16;
+  ASSERT_TRUE(bytes[ir_tag] == 5 || bytes[ir_tag] == 6);  // miINT32 or (matio's) miUINT32
+  const std::uint32_t huge = 0x30000008;
+  std::memcpy(&bytes[ir_tag + 4], &huge, 4);
+  std::ofstream(bad, std::ios::binary) << bytes;
+  expect_refused(bad, "row indices");
 }
 
 // 400 random mutations (byte flips, insertions, deletions, truncations) of a MAT and a CSV
