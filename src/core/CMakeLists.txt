@@ -4,3 +4,5 @@ poise_layer(core DEPS Eigen3::Eigen LAPACK::LAPACK)
 if(POISE_NATIVE)
   target_compile_options(poise_core INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-march=native>)
 endif()
+# The Eigen instantiations' own unit: its macro must come before every include of the header.
+set_source_files_properties(eigen_instances.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

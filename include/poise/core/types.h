@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <complex>
 
+#include "poise/core/eigen_instances.h"
+
 namespace poise {
 
 using Matrix = Eigen::MatrixXd;        ///< real matrix (double)
