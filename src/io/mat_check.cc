@@ -132,6 +132,13 @@ class Checker {
     if (elems * 8.0 > cap_ && cls != mxCHAR)
       fail(var + ": " + std::to_string(static_cast<double>(elems)) +
            " elements, above the per-variable cap");
+    // A data element of this array, of a known type: its tag and its type's size in bytes.
+    const auto data_part = [&](const char* what) {
+      const Tag d = next(what).first;
+      const std::uint32_t s = type_size(d.type);
+      if (s == 0) fail(var + ": unknown data type " + std::to_string(d.type));
+      return std::pair<Tag, std::uint32_t>(d, s);
+    };
     if (cls == mxCELL) {
       for (double i = 0; i < elems; ++i) {
         const auto [c, cdata] = next("cell");
@@ -161,11 +168,7 @@ class Checker {
       // part by its tag's byte count, so every tag must fit inside this element. poise refuses
       // a sparse array after reading it; a file may still hold one it does not ask for.
       const char* parts[] = {"row indices", "column starts", "real part", "imaginary part"};
-      for (int part = 0; part < (complex ? 4 : 3); ++part) {
-        const auto [d, data] = next(parts[part]);
-        (void)data;
-        if (type_size(d.type) == 0) fail(var + ": unknown data type " + std::to_string(d.type));
-      }
+      for (int part = 0; part < (complex ? 4 : 3); ++part) data_part(parts[part]);
       return;
     }
     // Function handles, objects and opaque classes (MATLAB strings, tables): matio reads
@@ -174,10 +177,7 @@ class Checker {
       fail(var + ": MATLAB class " + std::to_string(cls) +
            " (a function handle, object or opaque value) is not read; save the file without it");
     for (int part = 0; part < (complex ? 2 : 1); ++part) {
-      const auto [d, data] = next(part ? "imaginary part" : "real part");
-      (void)data;
-      const std::uint32_t s = type_size(d.type);
-      if (s == 0) fail(var + ": unknown data type " + std::to_string(d.type));
+      const auto [d, s] = data_part(part ? "imaginary part" : "real part");
       const double want = elems * s;
       const bool exact = !(cls == mxCHAR && d.type == miUTF8);
       if (exact ? d.bytes != want : d.bytes < elems)
