@@ -18,6 +18,7 @@
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"
 #include "poise/ident/multisine.h"
+#include "poise/ident/stabilization.h"
 #include "poise/lab/experiment.h"
 #include "poise/stage/stage.h"
 
@@ -235,5 +236,106 @@ void BM_IdentDesignMultisine_10000(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_IdentDesignMultisine_10000)->Arg(0)->Arg(50)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+namespace {
+
+// A synthetic p×m FRF with @p nm flexible modes spread over [f_lo, f_hi] (one pair 3 % apart),
+// ζ 0.5–1.2 %, rank-@p rank rigid part, a compliance D, on K lines of [f_1, f_K], continuous
+// (fs = 0) or the ZOH discretization at fs; circular complex noise of 1e-3 of each element
+// with that variance as the covariance. Inputs u1 … u_{m−1}, d1; outputs y1 … y_{p−1}, z1.
+poise::FrfEstimate many_mode_frf(Index p, Index m, Index K, Index nm, double f1, double fK,
+                                 double f_lo, double f_hi, Index rank, double fs_hz) {
+  PortableRandom rng{std::mt19937_64(41)};
+  Matrix Cr(p, rank), Br(m, rank);
+  for (Index i = 0; i < Cr.size(); ++i) Cr.data()[i] = 2.0 * rng.uniform() - 1.0;
+  for (Index i = 0; i < Br.size(); ++i) Br.data()[i] = 2.0 * rng.uniform() - 1.0;
+  const Matrix M = Cr * Br.transpose() / 10.0;
+  Matrix D(p, m);
+  for (Index i = 0; i < D.size(); ++i) D.data()[i] = -1e-8 * (1.0 + rng.uniform());
+  std::vector<poise::FittedMode> modes(static_cast<size_t>(nm));
+  for (Index i = 0; i < nm; ++i) {
+    auto& md = modes[static_cast<size_t>(i)];
+    md.freq_hz = f_lo * std::pow(f_hi / f_lo, static_cast<double>(i) / static_cast<double>(nm - 1));
+    if (i == nm / 2) md.freq_hz = modes[static_cast<size_t>(i - 1)].freq_hz * 1.03;
+    md.damping = 0.005 + 0.007 * rng.uniform();
+    md.c = poise::Vector(p);
+    md.b = poise::Vector(m);
+    for (Index j = 0; j < p; ++j) md.c(j) = 2.0 * rng.uniform() - 1.0;
+    for (Index j = 0; j < m; ++j) md.b(j) = 2.0 * rng.uniform() - 1.0;
+  }
+  const poise::StandardPlant plant = poise::realize_modal_model(
+      M, rank, D, modes, channels("u", m - 1, "d", 1), channels("y", p - 1, "z", 1));
+  const poise::Vector f = poise::Vector::LinSpaced(K, f1, fK);
+  const poise::FrfData exact = poise::frequency_response(
+      fs_hz > 0.0 ? poise::c2d(plant.system(), 1.0 / fs_hz) : plant.system(), f);
+  std::vector<poise::CMatrix> G, cov;
+  for (Index k = 0; k < K; ++k) {
+    poise::CMatrix g = exact.at(k);
+    poise::CMatrix c = poise::CMatrix::Zero(p * m, p * m);
+    for (Index i = 0; i < g.size(); ++i) {
+      const double s = 1e-3 * std::abs(g.data()[i]);
+      g.data()[i] += s / std::sqrt(2.0) * poise::Complex(rng.normal(), rng.normal());
+      c(i, i) = s * s;
+    }
+    G.push_back(g);
+    cov.push_back(c);
+  }
+  poise::FrfEstimate est;
+  est.frf = poise::FrfData(f, G, exact.inputs(), exact.outputs());
+  est.frf.set_covariance(cov);
+  est.periods = 8;
+  est.radius_factor = poise::confidence_radius_factor(est.periods, est.level);
+  est.fs_hz = fs_hz;
+  return est;
+}
+
+// The whole order search (`poise fit --modes auto`: diagram, rank, structured fit of every mode)
+// on a 5×4 FRF of 1000 lines holding 20 modes (issue target ≤ 2 s).
+void BM_IdentOrderSearch_Synthetic5x4_20Modes(benchmark::State& state) {
+  static const poise::FrfEstimate est =
+      many_mode_frf(5, 4, 1000, 20, 2.0, 1000.0, 40.0, 800.0, 2, 5000.0);
+  Index chosen = -1;
+  for (auto _ : state) {
+    const auto res = poise::select_model_order(est);
+    chosen = res.chosen_modes;
+    benchmark::DoNotOptimize(res);
+  }
+  state.counters["chosen_modes"] = static_cast<double>(chosen);
+}
+BENCHMARK(BM_IdentOrderSearch_Synthetic5x4_20Modes)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// A 7-mode fit of a 4×2 FRF of 1800 lines, continuous basis (`poise fit --modes 7 --continuous`:
+// start values from the diagram; issue target ≤ 0.5 s).
+void BM_IdentFitSevenModes_4x2_1800Lines(benchmark::State& state) {
+  static const poise::FrfEstimate est =
+      many_mode_frf(4, 2, 1800, 7, 5.0, 300.0, 40.0, 260.0, 1, 0.0);
+  poise::OrderSearchOptions o;
+  o.num_modes = 7;
+  o.fit.sampled_zoh = false;
+  for (auto _ : state) {
+    const auto res = poise::select_model_order(est, o);
+    benchmark::DoNotOptimize(res);
+  }
+}
+BENCHMARK(BM_IdentFitSevenModes_4x2_1800Lines)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// The stabilization diagram up to model order 80 of a 13×4 FRF of 4000 lines holding 20 modes
+// (issue target ≤ 2 s).
+void BM_IdentDiagram_13x4_4000Lines_Order80(benchmark::State& state) {
+  static const poise::FrfEstimate est =
+      many_mode_frf(13, 4, 4000, 20, 1.0, 1000.0, 40.0, 800.0, 3, 5000.0);
+  poise::StabilizationOptions o;
+  o.max_order = 80;
+  std::size_t modes = 0;
+  for (auto _ : state) {
+    const auto sd = poise::stabilization_diagram(est, o);
+    modes = sd.modes.size();
+    benchmark::DoNotOptimize(sd);
+  }
+  state.counters["modes"] = static_cast<double>(modes);
+}
+BENCHMARK(BM_IdentDiagram_13x4_4000Lines_Order80)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace

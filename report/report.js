@@ -435,108 +435,106 @@
     var s = autoSection(D, "stabilization", "stabilization", "Model order (stabilization diagram)", "The model-order search");
     if (!s) return;
     var S = D.stabilization, orders = (Array.isArray(S.orders) ? S.orders : []).filter(isObj);
+    var G = isObj(S.diagram) ? S.diagram : {}, poles = Array.isArray(G.poles) ? G.poles : [];
+    var clusters = (Array.isArray(G.clusters) ? G.clusters : []).filter(isObj);
+    var fitted = (Array.isArray(S.modes) ? S.modes : []).filter(isObj);
     var chosen = S.chosen, b = Array.isArray(S.band_hz) && S.band_hz.length === 2 ? S.band_hz : null;
-    explain(s, "P2 needs the number k of flexible modes. The structured model is fitted with k = 0, 1, … modes (k = 0 is P1: rigid body " +
-               "and compliance) and every fitted mode is drawn at its frequency on the row of its order. A mode the data show lowers the " +
-               "misfit χ² (in units of the FRF's own noise variance) decisively, is physical (a lightly damped resonance in the measured band, " +
-               "or a little above it) and stays put as the order grows: a column of filled circles. Filled: physical and found again at " +
-               "order k + 1; open: physical, not found again; grey ×: not physical (frequency outside the allowed range, or damping too high " +
-               "or too low). Grey background: above the highest fitted line. The shaded row is the chosen order; the dotted lines its modes.");
-    var last = orders.length ? orders[orders.length - 1].modes : null;
-    var fr = [["chosen order", typeof chosen === "number" ? chosen + " mode" + (chosen === 1 ? "" : "s") : "–"],
-              ["orders fitted", typeof last === "number" ? "0…" + last : "–"], ["rigid-body rank", fmt(S.rigid_rank)]];
+    var allowed = Array.isArray(G.allowed_hz) && G.allowed_hz.length === 2 ? G.allowed_hz : null;
+    explain(s, "P2 needs the number k of flexible modes. A linear estimator (pLSCF, the polyreference least-squares " +
+               "complex-frequency method of modal analysis) gives the poles of rational models of every order in one pass, " +
+               "weighted by the FRF's variance; each pole is drawn at its frequency on the row of its model order (the number of poles). " +
+               "Physical poles that stay put as the order grows (frequency, damping and participation vector) are linked into chains; " +
+               "a chain long enough is a mode (filled). Open circles: linked but on a chain too short to count; grey dots: physical but " +
+               "not linked; crosses: outside the physical band or with non-physical damping. The structured fit (rigid body, compliance " +
+               "and the modes) then refines all modes together; the dotted lines are its modes.");
+    var fr = [["modes", typeof chosen === "number" ? chosen + " mode" + (chosen === 1 ? "" : "s") : "–"],
+              ["rigid-body rank", fmt(S.rigid_rank)], ["method", G.method || "–"], ["references", fmt(G.references)]];
+    if (Array.isArray(G.orders) && G.orders.length === 2) fr.push(["orders (poles)", G.orders[0] + "…" + G.orders[1]]);
+    if (typeof G.min_cluster_size === "number") fr.push(["a mode: a chain of at least", G.min_cluster_size + " poles"]);
     if (b) fr.push(["fitted band", hzBand(b)]);
+    if (allowed) fr.push(["physical band", hzBand(allowed)]);
     facts(s, fr);
 
-    // The diagram: one trace per marker kind, each point on the row of its order.
-    // x: the fitted band, widened to the physical modes (the rule allows some a little above the
-    // highest line); modes beyond that are drawn at the edge (their hover says where they are).
-    var lo = b ? b[0] : Infinity, hi = b ? b[1] : -Infinity, top = hi;
-    orders.forEach(function (o) {
-      (o.freq_hz || []).forEach(function (f, i) {
-        if (!positive(f)) return;
-        if (!b) { lo = Math.min(lo, f); hi = Math.max(hi, f); }
-        if ((o.physical || [])[i]) top = Math.max(top, f);
-      });
-    });
-    if (!(hi >= lo)) { lo = 0; hi = 1; }
-    top = Math.max(top, hi);
-    var pad = 0.02 * ((top - lo) || 1), x0 = Math.max(0, lo - pad), x1 = top + pad;
+    var lo = b ? b[0] : 0, hi = allowed ? allowed[1] : (b ? b[1] : 1);
+    if (!(hi > lo)) { lo = 0; hi = 1; }
+    var pad = 0.02 * (hi - lo), x0 = Math.max(0, lo - pad), x1 = hi + pad;
     var kinds = {
-      sp: { name: "physical, found again at k + 1", marker: { symbol: "circle", color: "#17324f", line: { color: "#17324f", width: 1 } }, size: 9 },
-      p: { name: "physical, not found again", marker: { symbol: "circle-open", color: "#17324f", line: { width: 1.6 } }, size: 9 },
-      n: { name: "not physical (f or ζ out of range)", marker: { symbol: "x-thin-open", color: "#8a93a0", line: { width: 1.6 } }, size: 7 }
+      m: { name: "on a mode chain", marker: { symbol: "circle", color: "#17324f", size: 7 } },
+      c: { name: "linked, chain too short", marker: { symbol: "circle-open", color: "#17324f", size: 7, line: { width: 1.2 } } },
+      p: { name: "physical, not linked", marker: { symbol: "circle", color: "#9aa3b0", size: 4 } },
+      n: { name: "not physical", marker: { symbol: "x-thin-open", color: "#c3c8cf", size: 5, line: { width: 1 } } }
     };
-    var pts = { sp: { x: [], y: [], text: [], size: [] }, p: { x: [], y: [], text: [], size: [] }, n: { x: [], y: [], text: [], size: [] } };
-    var kmax = 0;
-    orders.forEach(function (o, idx) {
-      var k = typeof o.modes === "number" ? o.modes : idx, f = o.freq_hz || [], z = o.damping || [], st = o.stable || [], ph = o.physical || [];
-      kmax = Math.max(kmax, k);
-      f.forEach(function (fi, i) {
-        if (typeof fi !== "number" || !isFinite(fi)) return;
-        var kind = ph[i] ? (st[i] ? "sp" : "p") : "n", P = pts[kind], big = k === chosen ? 1.35 : 1;
-        var out = fi < x0 || fi > x1 ? " (off the plot)" : (b && fi > b[1] ? " (above the fitted lines)" : "");
-        P.x.push(Math.min(Math.max(fi, x0), x1)); P.y.push(k);
-        P.size.push(kinds[kind].size * big);
-        P.text.push("order k = " + k + "<br>f = " + fmt(fi) + " Hz" + out + "<br>ζ = " + fmt(z[i]) +
-                    "<br>stable: " + (st[i] ? "yes" : "no") + "<br>physical: " + (ph[i] ? "yes" : "no"));
-      });
+    var pts = { m: { x: [], y: [], text: [] }, c: { x: [], y: [], text: [] }, p: { x: [], y: [], text: [] }, n: { x: [], y: [], text: [] } };
+    var omax = 0;
+    poles.forEach(function (q) {
+      if (!Array.isArray(q) || q.length < 6) return;
+      var o = q[0], f = q[1], z = q[2], kind = !q[3] ? "n" : (q[5] >= 0 ? "m" : (q[4] ? "c" : "p"));
+      if (typeof f !== "number" || !isFinite(f) || f < x0 || f > x1) return;
+      omax = Math.max(omax, o);
+      var P = pts[kind];
+      P.x.push(f); P.y.push(o);
+      P.text.push("order " + o + "<br>f = " + fmt(f) + " Hz<br>ζ = " + fmt(z));
     });
     var tr = [];
-    ["sp", "p", "n"].forEach(function (kind) {
-      var P = pts[kind], m = Object.assign({}, kinds[kind].marker, { size: P.size });
-      tr.push({ x: P.x, y: P.y, text: P.text, mode: "markers", marker: m, name: kinds[kind].name, hovertemplate: "%{text}<extra></extra>",
-                cliponaxis: false });
+    ["n", "p", "c", "m"].forEach(function (kind) {
+      var P = pts[kind];
+      if (P.x.length) tr.push({ x: P.x, y: P.y, text: P.text, mode: "markers", marker: kinds[kind].marker, name: kinds[kind].name,
+                                hovertemplate: "%{text}<extra></extra>", cliponaxis: false });
     });
-    var shapes = [], cm = orders.filter(function (o) { return o.modes === chosen; })[0];
+    var shapes = [];
     if (b && x1 > b[1] + pad)
       shapes.push({ type: "rect", xref: "x", x0: b[1], x1: x1, yref: "paper", y0: 0, y1: 1, fillcolor: "rgba(90,99,115,0.08)",
                     line: { width: 0 }, layer: "below" });
-    if (cm) {
-      shapes.push({ type: "rect", xref: "paper", x0: 0, x1: 1, yref: "y", y0: chosen - 0.42, y1: chosen + 0.42,
-                    fillcolor: hexA(colorOf("P2"), 0.14), line: { width: 0 }, layer: "below" });
-      (cm.freq_hz || []).forEach(function (f) {
-        if (positive(f) && f >= x0 && f <= x1)
-          shapes.push({ type: "line", xref: "x", x0: f, x1: f, yref: "paper", y0: 0, y1: 1, layer: "below",
-                        line: { color: colorOf("P2"), width: 1.2, dash: "dot" } });
-      });
-    }
-    plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "linear", { range: [x0, x1] }),
-                             yaxis: axis("model order k (modes)", "linear", { range: [-0.6, kmax + 0.6], dtick: 1, zeroline: false }),
-                             shapes: shapes, margin: { l: 72, r: 24, t: 36, b: 52 } }), Math.max(300, 48 * (kmax + 1) + 110));
+    fitted.forEach(function (m) {
+      if (positive(m.freq_hz) && m.freq_hz >= x0 && m.freq_hz <= x1)
+        shapes.push({ type: "line", xref: "x", x0: m.freq_hz, x1: m.freq_hz, yref: "paper", y0: 0, y1: 1, layer: "below",
+                      line: { color: colorOf("P2"), width: 1.2, dash: "dot" } });
+    });
+    if (tr.length)
+      plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "linear", { range: [x0, x1] }),
+                               yaxis: axis("model order (poles)", "linear", { range: [0, omax + 2], zeroline: false }),
+                               shapes: shapes, margin: { l: 72, r: 24, t: 36, b: 52 } }), 420);
 
-    // χ² against k: the misfit each added mode removes.
-    var ok = orders.filter(function (o) { return positive(o.cost); });
-    if (ok.length) {
-      var acc = ok.filter(function (o) { return o.accepted; }), rej = ok.filter(function (o) { return !o.accepted; });
-      var ct = [{ x: ok.map(function (o) { return o.modes; }), y: ok.map(function (o) { return o.cost; }), mode: "lines", line: { color: "#9aa3b0", width: 1.5 },
-                  hoverinfo: "skip", showlegend: false }];
-      [[acc, "accepted", "circle", "#1a9a7a"], [rej, "rejected", "x", "#c0392b"]].forEach(function (g) {
-        if (g[0].length) ct.push({ x: g[0].map(function (o) { return o.modes; }), y: g[0].map(function (o) { return o.cost; }), mode: "markers", name: g[1],
-                                   marker: { symbol: g[2], size: 9, color: g[3] }, hovertemplate: "k = %{x}<br>χ² = %{y:.4g}<extra>" + g[1] + "</extra>" });
+    // The modes: the diagram's cluster and the refined mode with its standard deviation.
+    if (clusters.length || fitted.length) {
+      var mrows = [], used = {};
+      clusters.forEach(function (c, i) {
+        var best = null, bi = -1;
+        fitted.forEach(function (m, j) {
+          if (used[j] || !positive(m.freq_hz)) return;
+          var e = Math.abs(m.freq_hz - c.freq_hz) / c.freq_hz;
+          if (e <= 0.01 && (best === null || e < Math.abs(best.freq_hz - c.freq_hz) / c.freq_hz)) { best = m; bi = j; }
+        });
+        if (bi >= 0) used[bi] = true;
+        mrows.push([String(i + 1), fmt(c.freq_hz), fmt(c.damping), String(c.size) + " (" + c.first_order + "–" + c.last_order + ")",
+                    best ? fmt(best.freq_hz) + (typeof best.freq_std_hz === "number" ? " ± " + fmt(best.freq_std_hz) : "") : "–",
+                    best ? fmt(best.damping) + (typeof best.damping_std === "number" ? " ± " + fmt(best.damping_std) : "") : "–"]);
       });
-      var cc = ok.filter(function (o) { return o.modes === chosen; })[0];
-      if (cc) ct.push({ x: [chosen], y: [cc.cost], mode: "markers", name: "chosen k = " + chosen, hoverinfo: "skip",
-                        marker: { symbol: "diamond-open", size: 16, color: colorOf("P2"), line: { width: 2 } } });
-      plot(s, ct, baseLayout({ xaxis: axis("model order k (modes)", "linear", { dtick: 1 }), yaxis: axis("χ²(k)", "log"),
-                               margin: { l: 72, r: 24, t: 36, b: 52 } }), 280);
+      fitted.forEach(function (m, j) {
+        if (!used[j]) mrows.push(["–", "–", "–", "–", fmt(m.freq_hz) + (typeof m.freq_std_hz === "number" ? " ± " + fmt(m.freq_std_hz) : ""),
+                                  fmt(m.damping) + (typeof m.damping_std === "number" ? " ± " + fmt(m.damping_std) : "")]);
+      });
+      table(s, ["mode", "diagram f (Hz)", "diagram ζ", "chain (orders)", "refined f (Hz) ± σ", "refined ζ ± σ"], mrows);
     }
 
     var rows = orders.map(function (o) {
       var f = o.freq_hz || [], z = o.damping || [];
-      return [String(o.modes) + (o.modes === chosen ? " (chosen)" : ""), fmt(o.cost), o.modes > 0 ? fmt(o.cost_ratio) : "–",
+      return [String(o.modes) + (o.accepted ? " (chosen)" : ""), fmt(o.cost),
               typeof o.fraction_within_bound === "number" ? fmt(100 * o.fraction_within_bound) + " %" : "–",
-              f.length ? f.map(function (fi, i) { return fmt(fi) + " (" + fmt(z[i]) + ")"; }).join(", ") : "–",
-              o.accepted ? "✓" : "✗", o.verdict || ""];
+              f.length ? f.map(function (fi, i) { return fmt(fi) + " (" + fmt(z[i]) + ")"; }).join(", ") : "–", o.verdict || ""];
     });
-    var t = table(s, ["k", "χ²", "χ²(k)/χ²(k−1)", "within 95 % bounds", "modes: f in Hz (ζ)", "accepted", "verdict"], rows);
-    Array.prototype.forEach.call(t.rows, function (row, i) {
-      if (i > 0 && orders[i - 1].modes === chosen) { row.style.background = hexA(colorOf("P2"), 0.12); row.style.fontWeight = "600"; }
-      var last = row.cells[row.cells.length - 1];
-      if (last) last.style.textAlign = "left";
-      if (row.cells[4]) row.cells[4].style.textAlign = "left";
-      row.cells[0].style.whiteSpace = "nowrap";
-    });
+    if (rows.length) {
+      var t = table(s, ["k", "χ²", "within 95 % bounds", "modes: f in Hz (ζ)", "what"], rows);
+      Array.prototype.forEach.call(t.rows, function (row, i) {
+        if (i > 0 && orders[i - 1].accepted) { row.style.background = hexA(colorOf("P2"), 0.12); row.style.fontWeight = "600"; }
+        var last = row.cells[row.cells.length - 1];
+        if (last) last.style.textAlign = "left";
+        if (row.cells[3]) row.cells[3].style.textAlign = "left";
+        row.cells[0].style.whiteSpace = "nowrap";
+      });
+    }
+    (Array.isArray(S.warnings) ? S.warnings : []).forEach(function (w) { warn(s, w); });
+    if (S.rank_decision) labeled(s, "Rigid-body rank", S.rank_decision);
     if (S.rule) labeled(s, "Rule", S.rule);
     if (S.decision) labeled(s, "Decision", S.decision);
   }

@@ -126,7 +126,7 @@ void bind_pipeline(py::module_& m) {
         return out;
       },
       py::arg("records"), py::arg("names") = py::none(), py::kw_only(),
-      py::arg("modes") = py::none(), py::arg("max_modes") = 6, py::arg("rigid_rank") = py::none(),
+      py::arg("modes") = py::none(), py::arg("max_modes") = 0, py::arg("rigid_rank") = py::none(),
       py::arg("noise") = py::none(), py::arg("r") = py::none(), py::arg("r_decades") = 5.0,
       py::arg("r_points_per_decade") = 2, py::arg("q") = 1.0, py::arg("q_s") = 1e-8,
       py::arg("transient_periods") = 1,

@@ -18,7 +18,7 @@ struct Args {
   std::vector<std::string> files;
   std::string out;
   Index transient = 1;
-  Index max_modes = 6;
+  Index max_modes = 0;
   std::string modes = "auto";
   std::string rank = "auto";
   std::vector<double> noise;
@@ -123,7 +123,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-o,--out", a->out, "Output directory")->required();
   cmd->add_option("--transient", a->transient, "Periods dropped at the start of each record")
       ->capture_default_str();
-  cmd->add_option("--max-modes", a->max_modes, "Largest number of modes the search may choose")
+  cmd->add_option("--max-modes", a->max_modes,
+                  "Largest number of modes the search may keep (0: no limit)")
       ->capture_default_str();
   cmd->add_option("--modes", a->modes, "P2's number of modes: auto or a count")
       ->capture_default_str();

@@ -59,7 +59,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::string frf = "frf.json", out = "model.json";
     FitOptions opt;
     std::string modes = "0";
-    Index max_modes = 6;
+    Index max_modes = 0;
     Index rank = -1;
     bool continuous = false;
     std::vector<std::string> records;
@@ -72,7 +72,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
                   "Resonant modes k (0: P1), or auto: the order chosen from the data "
                   "(stabilization rules, docs/identification.md)")
       ->capture_default_str();
-  cmd->add_option("--max-modes", a->max_modes, "With --modes auto: the largest order chosen")
+  cmd->add_option("--max-modes", a->max_modes,
+                  "With --modes auto: the most modes kept (0: no limit)")
       ->capture_default_str();
   cmd->add_option("--rank", a->rank, "Rank of M_inv (default: chosen from the data)");
   cmd->add_option("--fmin", a->opt.f_min_hz, "Lowest line used (Hz)");
@@ -160,13 +161,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
     }
     const FrfEstimate est = load_frf(a->frf);
     std::optional<OrderSearchResult> order;
-    if (search) {
+    if (search || opt.num_modes > 0) {
+      // The order from the diagram, or the order given with start values from the diagram.
       OrderSearchOptions so;
       so.fit = opt;
       so.max_modes = a->max_modes;
+      if (!search) so.num_modes = opt.num_modes;
       order = select_model_order(est, so);
       progress(global, stabilization_table(*order));
       opt.num_modes = order->chosen_modes;
+      if (opt.num_modes == 0) progress(global, "the data show no resonant mode: the model is P1");
     }
     const FitResult res = order                ? order->chosen()
                           : opt.num_modes == 0 ? fit_rigid_compliance(est, opt)
@@ -184,6 +188,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     if (r.residual_peaks_hz.size())
       os << "; residual peaks at " << r.residual_peaks_hz.transpose() << " Hz";
     progress(global, os.str());
+    for (const std::string& w : r.warnings) progress(global, "warning: " + w);
     std::cout << a->out << std::endl;
   });
 }

@@ -1,6 +1,7 @@
 // Tables the commands print on their progress output.
 #include "tables.h"
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -10,17 +11,33 @@ namespace poise::cli {
 
 std::string stabilization_table(const OrderSearchResult& o) {
   std::ostringstream os;
-  os << "stabilization table (rigid-body rank " << o.rigid_rank << "):\n"
-     << "   k  χ²/χ²(k−1)  in 95 %  modes: f Hz (ζ), * stable\n";
-  for (const OrderCandidate& c : o.table) {
-    os << "  " << std::setw(2) << c.num_modes << "  " << std::setw(10)
-       << (c.num_modes ? format_number(c.cost_ratio, 3) : "-") << "  " << std::setw(6)
-       << format_number(100 * c.fraction_within_bound, 3) << " %  ";
-    for (size_t i = 0; i < c.modes.size(); ++i)
-      os << format_number(c.modes[i].freq_hz, 5) << " (" << format_number(c.modes[i].damping, 2)
-         << ")" << (c.stable[i] && c.physical[i] ? "*" : "") << " ";
-    os << (c.num_modes == o.chosen_modes ? " <- chosen" : "") << "\n";
+  const StabilizationDiagram& sd = o.diagram;
+  os << "stabilization diagram (" << sd.rule << "):\n"
+     << "  " << sd.poles.size() << " poles over " << sd.orders.size() << " orders, "
+     << sd.clusters.size() << " chains, " << sd.modes.size() << " modes\n";
+  os << "  rigid-body " << o.rank_decision << "\n";
+  os << "   #  f Hz (diagram)  ζ       chain  orders     f Hz (refined) ± σ          ζ ± σ\n";
+  const std::vector<FittedMode>& fitted = o.chosen().report.modes;
+  for (size_t i = 0; i < sd.modes.size(); ++i) {
+    const PoleCluster& c = sd.clusters[static_cast<size_t>(sd.modes[i])];
+    os << "  " << std::setw(2) << i + 1 << "  " << std::setw(14) << format_number(c.freq_hz, 6)
+       << "  " << std::setw(6) << format_number(c.damping, 3) << "  " << std::setw(5) << c.size
+       << "  " << std::setw(4) << c.first_order << "–" << std::setw(4) << c.last_order;
+    const FittedMode* best = nullptr;
+    for (const FittedMode& m : fitted)
+      if (std::abs(m.freq_hz - c.freq_hz) <= 0.01 * c.freq_hz &&
+          (!best || std::abs(m.freq_hz - c.freq_hz) < std::abs(best->freq_hz - c.freq_hz)))
+        best = &m;
+    if (best)
+      os << "  " << std::setw(12) << format_number(best->freq_hz, 7) << " ± " << std::setw(8)
+         << format_number(best->freq_std_hz, 2) << "  " << format_number(best->damping, 4) << " ± "
+         << format_number(best->damping_std, 2);
+    os << "\n";
   }
+  for (const OrderCandidate& c : o.table)
+    os << "  k = " << c.num_modes << ": χ² " << format_number(c.normalized_cost, 4) << ", "
+       << format_number(100 * c.fraction_within_bound, 3) << " % within the 95 % bounds — "
+       << c.verdict << (c.accepted ? " <- chosen" : "") << "\n";
   os << "  " << o.decision;
   return os.str();
 }

@@ -17,6 +17,13 @@
 namespace poise {
 namespace {
 
+double median_of(const Matrix& a) {
+  std::vector<double> v(a.data(), a.data() + a.size());
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 std::string sci(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2g", v);
@@ -621,6 +628,70 @@ void set_rank_report(const RankDecision& rd, FitReport& rep) {
   rep.rigid_rank_decision = rd.text;
 }
 
+// The standard deviations of the modes' ln ω and ln ζ by the sandwich rule of FitReport::modes:
+// J_q = −vec(u_q θ_lᵀ + v_l g_qᵀ) (the variable-projection Jacobian of varpro_derivatives, at the
+// final Θ), H = JᵀJ, S = JᵀΣ_r J with Σ_r = diag(w_k var P̂_e(f_k)/2), cov x = H⁻¹ S H⁻¹. J is
+// formed one element e at a time (a 2K × 2k block), so memory stays O(K·k).
+void mode_uncertainty(const FitData& fd, const Projection& pr, const Matrix& theta,
+                      const std::vector<Pole>& poles, std::vector<FittedMode>& modes) {
+  const Index k = static_cast<Index>(poles.size()), K = fd.num_lines(), pm = fd.p * fd.m;
+  if (k == 0 || !fd.has_covariance() || !pr.full_rank) return;
+  const Vector sw = fd.weight.cwiseSqrt();
+  CMatrix dphi;
+  basis_matrix(fd, poles, &dphi);
+  const Matrix dA = stacked(dphi, sw);  // 2K × 2k: a_q
+  const Matrix R = stacked(fd.Gv, sw) - pr.A * theta;
+  const Matrix U = pr.orthogonal(dA);         // u_q
+  const Matrix V = pr.A * pr.gram_inverse();  // column l: v_l
+  const Matrix G = R.transpose() * dA;        // pm × 2k: column q is g_q
+  Matrix H = Matrix::Zero(2 * k, 2 * k), S = Matrix::Zero(2 * k, 2 * k), B(2 * K, 2 * k);
+  Vector sig(2 * K);
+  for (Index e = 0; e < pm; ++e) {
+    for (Index q = 0; q < 2 * k; ++q) {
+      const Index l = 2 + q / 2;
+      B.col(q) = -(U.col(q) * theta(l, e) + V.col(l) * G(e, q));
+    }
+    for (Index kk = 0; kk < K; ++kk)
+      sig(2 * kk) = sig(2 * kk + 1) = 0.5 * fd.weight(kk) * fd.variance(kk, e);
+    H.noalias() += B.transpose() * B;
+    S.noalias() += B.transpose() * sig.asDiagonal() * B;
+  }
+  Eigen::LDLT<Matrix> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return;
+  const Matrix Hi = ldlt.solve(Matrix::Identity(2 * k, 2 * k));
+  const Matrix C = Hi * S * Hi;
+  for (Index i = 0; i < k && static_cast<size_t>(i) < modes.size(); ++i) {
+    const double vw = C(2 * i, 2 * i), vz = C(2 * i + 1, 2 * i + 1);
+    if (vw >= 0.0 && std::isfinite(vw))
+      modes[static_cast<size_t>(i)].freq_std_hz =
+          modes[static_cast<size_t>(i)].freq_hz * std::sqrt(vw);
+    if (vz >= 0.0 && std::isfinite(vz))
+      modes[static_cast<size_t>(i)].damping_std =
+          modes[static_cast<size_t>(i)].damping * std::sqrt(vz);
+  }
+}
+
+// The warnings of FitReport::warnings.
+void fit_warnings(const FitData& fd, FitReport& rep) {
+  if (rep.status == FitStatus::kMaxIterations)
+    rep.warnings.push_back("the fit stopped at the iteration limit (" +
+                           std::to_string(rep.iterations) +
+                           " Levenberg–Marquardt steps): the result may not be the optimum");
+  if (rep.status == FitStatus::kIllConditioned) rep.warnings.push_back(rep.message);
+  if (!fd.bound.empty() && rep.fraction_within_bound.size()) {
+    rep.overall_fraction_within_bound = rep.fraction_within_bound.mean();
+    const double out = 1.0 - rep.overall_fraction_within_bound;
+    if (out > kPoorFitShare) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "the model lies outside the 95 %% bounds on %.0f %% of the (line, element) "
+                    "pairs (more than %.0f %%); median relative error %.2g",
+                    100.0 * out, 100.0 * kPoorFitShare, median_of(rep.rms_relative_error));
+      rep.warnings.push_back(buf);
+    }
+  }
+}
+
 // The model and the report from the final constrained Θ at @p poles.
 FitResult finish(const FrfEstimate& est, const FitData& fd, const Projection& pr,
                  const Matrix& theta, const std::vector<Pole>& poles, Index r, FitReport rep) {
@@ -629,7 +700,9 @@ FitResult finish(const FrfEstimate& est, const FitData& fd, const Projection& pr
   rep.rigid_singular_values =
       Eigen::JacobiSVD<Matrix>(pr.theta.row(0).reshaped(p, m)).singularValues();
   rep.modes = modes_from(theta, poles, p, m);
+  mode_uncertainty(fd, pr, theta, poles, rep.modes);
   fill_report(fd, phi, theta, rep);
+  fit_warnings(fd, rep);
   // σ of the y outputs (the FRF's outputs are [y; z], y first).
   Index ny = 0;
   for (const Channel& c : est.frf.outputs()) ny += c.group == "y" ? 1 : 0;
@@ -853,6 +926,12 @@ LmResult levenberg_marquardt(const FitData& fd, const WeightedData& wd, const Ve
 // (computed once) projected on the current basis: two matrix products per mode.
 std::vector<Pole> start_poles(const FitData& fd, const WeightedData& wd, const FitOptions& opt) {
   const Index K = fd.num_lines(), k = opt.num_modes;
+  if (opt.initial_damping.size() > 0) {  // both given: no search
+    std::vector<Pole> start;
+    for (Index i = 0; i < k; ++i)
+      start.push_back({2.0 * M_PI * opt.initial_freq_hz(i), opt.initial_damping(i)});
+    return start;
+  }
   const std::vector<double> zetas = {0.003, 0.01, 0.03, 0.1};
   const bool given = opt.initial_freq_hz.size() > 0;
   std::vector<Pole> cand;
@@ -996,6 +1075,13 @@ void FitOptions::validate() const {
                          " entries (num_modes), got " + std::to_string(initial_freq_hz.size()));
   for (Index k = 0; k < initial_freq_hz.size(); ++k)
     POISE_THROW_UNLESS(initial_freq_hz(k) > 0.0, "FitOptions.initial_freq_hz: entries must be > 0");
+  POISE_THROW_UNLESS(
+      initial_damping.size() == 0 || initial_damping.size() == initial_freq_hz.size(),
+      "FitOptions.initial_damping: expected " + std::to_string(initial_freq_hz.size()) +
+          " entries (as initial_freq_hz), got " + std::to_string(initial_damping.size()));
+  for (Index k = 0; k < initial_damping.size(); ++k)
+    POISE_THROW_UNLESS(initial_damping(k) > 0.0 && initial_damping(k) < 1.0,
+                       "FitOptions.initial_damping: entries must lie in (0, 1)");
 }
 
 StandardPlant realize_modal_model(const Matrix& M_inv, Index rigid_rank, const Matrix& D,
@@ -1067,6 +1153,36 @@ FitResult fit_rigid_compliance(const FrfEstimate& est, const FitOptions& options
   if (rep.reweight_passes > 0)
     rep.message += ", " + std::to_string(rep.reweight_passes) + " model-error reweighting passes";
   return finish(est, fd, pr, theta, {}, r, std::move(rep));
+}
+
+FitResult fit_at_poles(const FrfEstimate& est, const FitOptions& options,
+                       const std::vector<FittedMode>& modes) {
+  FitOptions opt = options;
+  opt.num_modes = 0;
+  opt.initial_freq_hz.resize(0);
+  opt.initial_damping.resize(0);
+  FitData fd = prepare(est, opt);
+  check_rank_option(opt, fd.p, fd.m);
+  std::vector<Pole> poles;
+  for (const FittedMode& md : modes) {
+    POISE_THROW_UNLESS(md.freq_hz > 0.0 && md.damping > 0.0 && std::isfinite(md.freq_hz) &&
+                           std::isfinite(md.damping),
+                       "fit_at_poles: a mode's frequency and damping must be finite and > 0");
+    poles.push_back({2.0 * M_PI * md.freq_hz, md.damping});
+  }
+  poles = sorted_by_frequency(poles);
+  FitReport rep;
+  const RankDecision rd = decide_rank(fd, opt, poles);
+  const Index r = rd.rank;
+  set_rank_report(rd, rep);
+  const WeightedData wd = weighted_data(fd, fd.weight);
+  Projection pr;
+  const Matrix theta = constrained_at(fd, wd, poles, r, pr);
+  rep.cost = rep.initial_cost = (wd.Y - pr.A * theta).squaredNorm();
+  rep.status = pr.full_rank ? FitStatus::kConverged : FitStatus::kIllConditioned;
+  rep.message = pr.full_rank ? "linear least squares at fixed poles"
+                             : "the regressor is rank deficient at the given poles";
+  return finish(est, fd, pr, theta, poles, r, std::move(rep));
 }
 
 FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {

@@ -371,6 +371,74 @@ TEST(FitModal, FindsThreeModesOfASynthetic5x4Frf) {
   EXPECT_EQ(res.model.nx(), 2 * 2 + 2 * 3);
 }
 
+// The modes' standard deviations (FitReport::modes) by Monte Carlo: a 2×2 system with two
+// modes (the structure exact, continuous), circular complex noise of 1 % of each element with
+// that variance as the covariance, 200 draws; the 95 % interval f ± 1.96 σ_f (and ζ alike)
+// must cover the truth about 95 % of the time.
+TEST(FitModal, ModeStandardDeviationsCoverTheTruth) {
+  std::vector<FittedMode> truth(2);
+  truth[0].freq_hz = 40.0;
+  truth[0].damping = 0.02;
+  truth[0].b = Vector(2);
+  truth[0].b << 1.0, 0.4;
+  truth[0].c = Vector(2);
+  truth[0].c << 0.8, -0.5;
+  truth[1].freq_hz = 63.0;
+  truth[1].damping = 0.01;
+  truth[1].b = Vector(2);
+  truth[1].b << -0.3, 1.0;
+  truth[1].c = Vector(2);
+  truth[1].c << 0.6, 0.9;
+  const Matrix D = Matrix::Constant(2, 2, 1e-4);
+  const StandardPlant plant =
+      realize_modal_model(Matrix::Zero(2, 2), 0, D, truth, io("u", 2, "d", 0), io("y", 2, "z", 0));
+  const Vector f = lines(20, 90, 0.5);
+  const FrfData exact = frequency_response(plant.system(), f);
+  PortableRandom rng{std::mt19937_64(99)};
+  const int draws = 200;
+  int covered[4] = {0, 0, 0, 0}, finite = 0;
+  for (int d = 0; d < draws; ++d) {
+    std::vector<CMatrix> G, cov;
+    for (Index k = 0; k < f.size(); ++k) {
+      CMatrix g = exact.at(k);
+      CMatrix c = CMatrix::Zero(4, 4);
+      for (Index i = 0; i < 4; ++i) {
+        const double sigma = 0.01 * std::abs(g.data()[i]);
+        g.data()[i] += sigma / std::sqrt(2.0) * Complex(rng.normal(), rng.normal());
+        c(i, i) = sigma * sigma;
+      }
+      G.push_back(g);
+      cov.push_back(c);
+    }
+    FrfEstimate est;
+    est.frf = FrfData(f, G, exact.inputs(), exact.outputs());
+    est.frf.set_covariance(cov);
+    est.periods = 10;
+    est.radius_factor = confidence_radius_factor(est.periods, est.level);
+    FitOptions opt;
+    opt.num_modes = 2;
+    opt.rigid_rank = 0;
+    opt.sampled_zoh = false;
+    opt.initial_freq_hz = (Vector(2) << 41.0, 62.0).finished();
+    const FitResult res = fit_modal(est, opt);
+    ASSERT_EQ(res.report.modes.size(), 2u);
+    bool all = true;
+    for (size_t i = 0; i < 2; ++i) {
+      const FittedMode& m = res.report.modes[i];
+      all = all && std::isfinite(m.freq_std_hz) && std::isfinite(m.damping_std);
+      covered[2 * i] += std::abs(m.freq_hz - truth[i].freq_hz) <= 1.96 * m.freq_std_hz;
+      covered[2 * i + 1] += std::abs(m.damping - truth[i].damping) <= 1.96 * m.damping_std;
+    }
+    finite += all;
+  }
+  EXPECT_EQ(finite, draws);
+  for (int q = 0; q < 4; ++q) {
+    const double share = static_cast<double>(covered[q]) / draws;
+    EXPECT_GT(share, 0.89) << "parameter " << q;
+    EXPECT_LT(share, 0.995) << "parameter " << q;
+  }
+}
+
 TEST(Fit, RefusesBadOptions) {
   const Truth t = make_truth();
   const auto est = exact_frf(t.plant(true), lines(1, 150, 1));

@@ -1,7 +1,9 @@
-// The number of flexible modes chosen from the data: fits of increasing order scored by their
-// bound-normalized cost, with the stabilization rules of include/poise/ident/model_order.h.
+// The rigid-body rank and the number of flexible modes chosen from the data: the stabilization
+// diagram proposes the modes, χ² comparisons choose the rank, the structured fit refines them
+// together (include/poise/ident/model_order.h).
 #include "poise/ident/model_order.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -31,178 +33,246 @@ void fitted_band(const FrfEstimate& frf, const FitOptions& o, double band[2]) {
   }
 }
 
-// Rule 3: mode @p a is found again among @p next.
-bool persists(const FittedMode& a, const std::vector<FittedMode>& next,
-              const OrderSearchOptions& o) {
-  for (const FittedMode& b : next) {
-    const bool freq = std::abs(b.freq_hz - a.freq_hz) <= o.freq_tolerance * a.freq_hz;
-    const bool damp = std::abs(b.damping - a.damping) <= o.damping_tolerance * a.damping;
-    if (freq && damp) return true;
+// The candidate modes: the diagram's mode clusters (or, with a fixed order, the longest chains,
+// modes first), as start values (frequency, damping).
+std::vector<FittedMode> candidates(const StabilizationDiagram& sd, const OrderSearchOptions& o) {
+  std::vector<Index> pick;
+  if (!o.num_modes) {
+    pick = sd.modes;
+    if (o.max_modes > 0 && static_cast<Index>(pick.size()) > o.max_modes) {
+      std::stable_sort(pick.begin(), pick.end(), [&](Index a, Index b) {
+        return sd.clusters[static_cast<size_t>(a)].size > sd.clusters[static_cast<size_t>(b)].size;
+      });
+      pick.resize(static_cast<size_t>(o.max_modes));
+    }
+  } else {
+    std::vector<Index> all(sd.clusters.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<Index>(i);
+    std::stable_sort(all.begin(), all.end(), [&](Index a, Index b) {
+      const PoleCluster &ca = sd.clusters[static_cast<size_t>(a)],
+                        &cb = sd.clusters[static_cast<size_t>(b)];
+      if (ca.mode != cb.mode) return ca.mode;
+      return ca.size > cb.size;
+    });
+    for (Index c : all)
+      if (static_cast<Index>(pick.size()) < *o.num_modes) pick.push_back(c);
   }
-  return false;
+  std::vector<FittedMode> out;
+  for (Index c : pick) {
+    FittedMode m;
+    m.freq_hz = sd.clusters[static_cast<size_t>(c)].freq_hz;
+    m.damping = sd.clusters[static_cast<size_t>(c)].damping;
+    out.push_back(m);
+  }
+  std::sort(out.begin(), out.end(),
+            [](const FittedMode& a, const FittedMode& b) { return a.freq_hz < b.freq_hz; });
+  return out;
 }
 
-// Start values of the k-mode fit, nested in the (k−1)-mode fit: its modes, and a new one at
-// the largest residual peak that is not one of them (a missing resonance has its peak there;
-// FitReport::residual_peaks_hz), else above the band. Nesting keeps the sequence of fits
-// comparable: order k starts where order k − 1 ended. Empty (the fit's own grid search) for
-// k = 1 or when the previous fit failed.
-Vector nested_start(const FitResult& prev, Index k, const double band[2]) {
-  const auto& modes = prev.report.modes;
-  if (k == 1 || prev.report.status == FitStatus::kFailed ||
-      static_cast<Index>(modes.size()) != k - 1)
-    return Vector();
-  Vector f(k);
-  for (Index i = 0; i + 1 < k; ++i) {
-    f(i) = modes[static_cast<size_t>(i)].freq_hz;
-    if (!(std::isfinite(f(i)) && f(i) > 0.0)) return Vector();
+// Step 2: the rigid-body rank by χ² of the linear fits at the candidate poles.
+Index choose_rank(const FrfEstimate& frf, const OrderSearchOptions& o,
+                  const std::vector<FittedMode>& cand, OrderSearchResult& res) {
+  if (o.fit.rigid_rank) {
+    res.rank_decision = "rank " + std::to_string(*o.fit.rigid_rank) + " given";
+    return *o.fit.rigid_rank;
   }
-  f(k - 1) = 1.2 * band[1];
-  const Vector& peaks = prev.report.residual_peaks_hz;
-  for (Index j = 0; j < peaks.size(); ++j) {
-    bool taken = false;
-    for (Index i = 0; i + 1 < k; ++i) taken |= std::abs(peaks(j) - f(i)) < 0.01 * f(i);
-    if (!taken) {
-      f(k - 1) = peaks(j);
+  const Index rmax = std::min(frf.frf.num_outputs(), frf.frf.num_inputs());
+  FitOptions fo = o.fit;
+  fo.reweight_passes = 0;
+  std::ostringstream why;
+  why << "χ² of the linear fits at the " << cand.size() << " candidate poles:";
+  for (Index r = 0; r <= rmax; ++r) {
+    fo.rigid_rank = r;
+    RankScore sc;
+    sc.rank = r;
+    try {
+      sc.normalized_cost = normalized_fit_cost(frf, fit_at_poles(frf, fo, cand).model, fo);
+    } catch (const std::exception&) {
+      sc.normalized_cost = INFINITY;
+    }
+    if (r > 0) {
+      const double prev = res.rank_scores.back().normalized_cost;
+      sc.cost_ratio = prev > 0.0 ? sc.normalized_cost / prev : 1.0;
+    }
+    why << " r = " << r << " " << format_number(sc.normalized_cost, 3);
+    res.rank_scores.push_back(sc);
+  }
+  // The smallest r beyond which no higher rank reaches max_cost_ratio·χ²(r).
+  Index rank = rmax;
+  for (Index r = 0; r <= rmax; ++r) {
+    bool beaten = false;
+    for (Index q = r + 1; q <= rmax; ++q)
+      beaten |= res.rank_scores[static_cast<size_t>(q)].normalized_cost <=
+                o.max_cost_ratio * res.rank_scores[static_cast<size_t>(r)].normalized_cost;
+    if (!beaten) {
+      rank = r;
       break;
     }
   }
-  return f;
+  for (RankScore& sc : res.rank_scores) sc.accepted = sc.rank == rank;
+  res.rank_decision = "rank " + std::to_string(rank) + ": " + why.str() +
+                      "; the smallest r that no higher rank beats by χ²(r')/χ²(r) ≤ " +
+                      format_number(o.max_cost_ratio);
+  return rank;
 }
 
-// Step 1: the fits k = 0 … K + 1, all at the rigid-body rank of the k = 0 fit.
-void fit_orders(const FrfEstimate& frf, const OrderSearchOptions& o, OrderSearchResult& res) {
+bool physical(const FittedMode& m, const StabilizationDiagram& sd, const StabilizationOptions& o,
+              double fs_hz) {
+  return m.freq_hz >= sd.allowed_hz[0] && m.freq_hz <= sd.allowed_hz[1] &&
+         (fs_hz <= 0.0 || m.freq_hz < 0.5 * fs_hz) && m.damping >= o.min_damping &&
+         m.damping <= o.max_damping && std::isfinite(m.freq_hz);
+}
+
+// Step 3: the structured fit from the candidates; drops modes that leave the physical band or
+// merge, and refits (at most three rounds).
+FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
+                 const StabilizationDiagram& sd, std::vector<FittedMode> cand, Index rank,
+                 std::string& note) {
   FitOptions fo = o.fit;
-  fo.num_modes = 0;
-  res.fits.push_back(fit_rigid_compliance(frf, fo));
-  res.rigid_rank = res.fits.front().report.rigid_rank;
-  fo.rigid_rank = res.rigid_rank;
-  for (Index k = 1; k <= o.max_modes + 1; ++k) {
+  fo.rigid_rank = rank;
+  for (int round = 0; round < 3; ++round) {
+    const Index k = static_cast<Index>(cand.size());
     fo.num_modes = k;
-    fo.initial_freq_hz = nested_start(res.fits.back(), k, res.band_hz);
+    fo.initial_freq_hz.resize(k);
+    fo.initial_damping.resize(k);
+    for (Index i = 0; i < k; ++i) {
+      fo.initial_freq_hz(i) = cand[static_cast<size_t>(i)].freq_hz;
+      fo.initial_damping(i) = std::clamp(cand[static_cast<size_t>(i)].damping, 1e-5, 0.9);
+    }
+    FitResult fit;
     try {
-      res.fits.push_back(fit_modal(frf, fo));
+      fit = fit_modal(frf, fo);
     } catch (const std::exception& e) {
-      // A fit of an order the data do not support can break down numerically (poles driven to
-      // infinity); that rejects the order, it does not end the search.
-      FitResult failed;
-      failed.report.status = FitStatus::kFailed;
-      failed.report.message = e.what();
-      res.fits.push_back(std::move(failed));
+      fit.report.status = FitStatus::kFailed;
+      fit.report.message = e.what();
     }
+    if (fit.report.status == FitStatus::kFailed) {
+      note += (note.empty() ? "" : "; ") + std::string("the refinement failed (") +
+              fit.report.message + "): the linear fit at the diagram's poles is used";
+      return fit_at_poles(frf, fo, cand);
+    }
+    std::vector<FittedMode> keep;
+    Index dropped = 0;
+    for (const FittedMode& m : fit.report.modes) {
+      const bool merged = !keep.empty() && std::abs(m.freq_hz - keep.back().freq_hz) <=
+                                               o.merge_tolerance * m.freq_hz;
+      if (!physical(m, sd, o.diagram, frf.fs_hz) || merged) {
+        ++dropped;
+        note += (note.empty() ? "" : "; ") + std::string("dropped ") + format_number(m.freq_hz, 5) +
+                " Hz (ζ " + format_number(m.damping, 2) + ")" +
+                (merged ? ": merged with its neighbour" : ": left the physical band");
+        continue;
+      }
+      keep.push_back(m);
+    }
+    if (dropped == 0 || keep.empty()) return fit;
+    cand = keep;
   }
+  fo.num_modes = static_cast<Index>(cand.size());
+  return fit_at_poles(frf, fo, cand);
 }
 
-// Step 2: the rows of the stabilization table (rules 1–3 per order, without the decision).
-void score_orders(const FrfEstimate& frf, const OrderSearchOptions& o, OrderSearchResult& res) {
-  const double lo = res.band_hz[0] * (1.0 + o.band_margin);
-  const double hi = res.band_hz[1] * o.max_extrapolation;
-  for (size_t k = 0; k < res.fits.size(); ++k) {
-    FitResult& fit = res.fits[k];
-    OrderCandidate c;
-    c.num_modes = static_cast<Index>(k);
-    c.status = fit.report.status;
-    c.modes = fit.report.modes;
-    c.normalized_cost = INFINITY;
-    if (fit.report.status != FitStatus::kFailed) {
+// Step 3b: a mode above the band that the diagram cannot see. A resonance above the highest line
+// shows only as a quasi-static tail 1/(f_i² − f²), which the compliance D cannot follow while
+// f_i is near the band, but whose damping the lines do not determine, so its poles do not form
+// a chain. Tried on a grid of frequencies in (f_L, allowed_hi] at fixed poles (linear fits);
+// the best is refined with the others and kept when it lowers χ² by at least max_cost_ratio
+// and stays physical. At most two such modes.
+FitResult tail_modes(const FrfEstimate& frf, const OrderSearchOptions& o,
+                     const StabilizationDiagram& sd, FitResult fit, Index rank, std::string& note) {
+  const double fL = sd.band_hz[1], hi = sd.allowed_hz[1];
+  if (!(hi > 1.02 * fL)) return fit;
+  FitOptions fo = o.fit;
+  fo.rigid_rank = rank;
+  fo.reweight_passes = 0;
+  for (int round = 0; round < 2; ++round) {
+    const std::vector<FittedMode> base = fit.report.modes;
+    double base_cost = INFINITY;
+    try {
+      base_cost = normalized_fit_cost(frf, fit.model, o.fit);
+    } catch (const std::exception&) {
+      return fit;
+    }
+    double best = INFINITY;
+    FittedMode best_mode;
+    const int n = 12;
+    for (int i = 0; i < n; ++i) {
+      FittedMode t;
+      t.freq_hz = 1.02 * fL * std::pow(hi / (1.02 * fL), static_cast<double>(i) / (n - 1));
+      t.damping = 0.01;
+      bool clash = false;
+      for (const FittedMode& m : base) clash |= std::abs(m.freq_hz - t.freq_hz) < 0.02 * t.freq_hz;
+      if (clash) continue;
+      std::vector<FittedMode> c = base;
+      c.push_back(t);
       try {
-        c.normalized_cost = normalized_fit_cost(frf, fit.model, o.fit, &c.fraction_within_bound);
-      } catch (const InvalidArgument& e) {  // a model with non-finite parameters
-        c.status = FitStatus::kFailed;
-        res.fits[k].report.status = FitStatus::kFailed;
-        res.fits[k].report.message = e.what();
+        const double cost = normalized_fit_cost(frf, fit_at_poles(frf, fo, c).model, fo);
+        if (cost < best) best = cost, best_mode = t;
+      } catch (const std::exception&) {
       }
     }
-    if (k > 0) c.cost_ratio = c.normalized_cost / res.table[k - 1].normalized_cost;
-    for (const FittedMode& md : c.modes) {
-      c.physical.push_back(md.freq_hz >= lo && md.freq_hz <= hi && md.damping >= o.min_damping &&
-                           md.damping <= o.max_damping);
-      c.stable.push_back(k + 1 < res.fits.size() && persists(md, res.fits[k + 1].report.modes, o));
+    if (!(best <= o.max_cost_ratio * base_cost)) return fit;
+    std::vector<FittedMode> c = base;
+    c.push_back(best_mode);
+    std::sort(c.begin(), c.end(),
+              [](const FittedMode& a, const FittedMode& b) { return a.freq_hz < b.freq_hz; });
+    std::string sub;
+    FitResult next = refine(frf, o, sd, c, rank, sub);
+    double next_cost = INFINITY;
+    try {
+      next_cost = normalized_fit_cost(frf, next.model, o.fit);
+    } catch (const std::exception&) {
     }
-    res.table.push_back(std::move(c));
+    if (!(next_cost <= o.max_cost_ratio * base_cost) || next.report.modes.size() != c.size())
+      return fit;
+    note += (note.empty() ? "" : "; ") + std::string("a mode above the band at ") +
+            format_number(best_mode.freq_hz, 4) + " Hz (start) lowered χ² by " +
+            format_number(next_cost / base_cost, 3);
+    fit = std::move(next);
   }
+  return fit;
 }
 
-// Step 3: the sequential decision, k = 1, 2, … up to the first rejected order.
-void decide(const OrderSearchOptions& o, OrderSearchResult& res) {
-  res.table[0].accepted = true;
-  res.table[0].verdict = "rigid body + compliance (always a candidate)";
-  res.chosen_modes = 0;
-  bool open = true;
-  for (Index k = 1; k < static_cast<Index>(res.table.size()); ++k) {
-    OrderCandidate& c = res.table[static_cast<size_t>(k)];
-    std::ostringstream why;
-    bool ok = true;
-    if (k > o.max_modes) {
-      ok = false;
-      why << "fitted only to check the stability of order " << o.max_modes;
-    } else if (c.status == FitStatus::kFailed) {
-      ok = false;
-      why << "the fit failed: " << res.fits[static_cast<size_t>(k)].report.message;
-    } else if (!(c.cost_ratio <= o.max_cost_ratio)) {
-      ok = false;
-      why << "χ² ratio " << format_number(c.cost_ratio, 3) << " > " << o.max_cost_ratio
-          << ": the added mode does not remove enough of the misfit";
-    } else {
-      for (size_t i = 0; i < c.modes.size() && ok; ++i) {
-        const FittedMode& md = c.modes[i];
-        if (!c.physical[i]) {
-          ok = false;
-          why << "mode at " << format_number(md.freq_hz, 4) << " Hz (ζ "
-              << format_number(md.damping, 2)
-              << ") lies outside the allowed range of frequency or damping";
-        } else if (!c.stable[i]) {
-          ok = false;
-          why << "mode at " << format_number(md.freq_hz, 4) << " Hz is not found again at order "
-              << k + 1;
-        }
-      }
-      if (ok)
-        why << "χ² ratio " << format_number(c.cost_ratio, 3) << ", all modes in range and stable";
-    }
-    c.accepted = ok && open;
-    if (!open && ok) why << " (not reached: a lower order was rejected)";
-    c.verdict = why.str();
-    if (c.accepted) res.chosen_modes = k;
-    if (!ok) open = false;
+// A row of the table.
+OrderCandidate row(const FrfEstimate& frf, const OrderSearchOptions& o,
+                   const StabilizationDiagram& sd, const FitResult& fit) {
+  OrderCandidate c;
+  c.num_modes = static_cast<Index>(fit.report.modes.size());
+  c.status = fit.report.status;
+  c.modes = fit.report.modes;
+  c.normalized_cost = INFINITY;
+  try {
+    c.normalized_cost = normalized_fit_cost(frf, fit.model, o.fit, &c.fraction_within_bound);
+  } catch (const InvalidArgument&) {
+    c.status = FitStatus::kFailed;
   }
-  std::ostringstream d;
-  d << res.chosen_modes << " mode" << (res.chosen_modes == 1 ? "" : "s");
-  if (res.chosen_modes > 0) {
-    d << " (";
-    const auto& modes = res.table[static_cast<size_t>(res.chosen_modes)].modes;
-    for (size_t i = 0; i < modes.size(); ++i)
-      d << (i ? ", " : "") << format_number(modes[i].freq_hz, 5) << " Hz";
-    d << ")";
+  for (const FittedMode& m : c.modes) {
+    c.physical.push_back(physical(m, sd, o.diagram, frf.fs_hz));
+    bool on = false;
+    for (Index ci : sd.modes)
+      on |= std::abs(sd.clusters[static_cast<size_t>(ci)].freq_hz - m.freq_hz) <=
+            o.diagram.freq_tolerance * m.freq_hz;
+    c.stable.push_back(on);
   }
-  const Index next = res.chosen_modes + 1;
-  if (next < static_cast<Index>(res.table.size()))
-    d << "; order " << next << " rejected: " << res.table[static_cast<size_t>(next)].verdict;
-  res.decision = d.str();
+  return c;
 }
 
 }  // namespace
 
 void OrderSearchOptions::validate() const {
   POISE_THROW_UNLESS(
-      max_modes >= 0 && max_modes <= 30,
-      "OrderSearchOptions.max_modes: expected 0 … 30, got " + std::to_string(max_modes));
+      max_modes >= 0,
+      "OrderSearchOptions.max_modes: expected ≥ 0 (0: no limit), got " + std::to_string(max_modes));
+  POISE_THROW_UNLESS(
+      !num_modes || *num_modes >= 0,
+      "OrderSearchOptions.num_modes: expected ≥ 0, got " + std::to_string(num_modes.value_or(0)));
   POISE_THROW_UNLESS(max_cost_ratio > 0.0 && max_cost_ratio < 1.0,
                      "OrderSearchOptions.max_cost_ratio: expected in (0, 1), got " +
                          format_number(max_cost_ratio));
-  POISE_THROW_UNLESS(max_damping > 0.0, "OrderSearchOptions.max_damping: expected > 0, got " +
-                                            format_number(max_damping));
-  POISE_THROW_UNLESS(
-      band_margin >= 0.0 && band_margin < 0.5,
-      "OrderSearchOptions.band_margin: expected in [0, 0.5), got " + format_number(band_margin));
-  POISE_THROW_UNLESS(max_extrapolation >= 1.0,
-                     "OrderSearchOptions.max_extrapolation: expected ≥ 1, got " +
-                         format_number(max_extrapolation));
-  POISE_THROW_UNLESS(min_damping > 0.0 && min_damping < max_damping,
-                     "OrderSearchOptions.min_damping: expected in (0, max_damping), got " +
-                         format_number(min_damping));
-  POISE_THROW_UNLESS(freq_tolerance > 0.0 && damping_tolerance > 0.0,
-                     "OrderSearchOptions: freq_tolerance and damping_tolerance must be > 0");
+  POISE_THROW_UNLESS(merge_tolerance >= 0.0 && merge_tolerance < 0.1,
+                     "OrderSearchOptions.merge_tolerance: expected in [0, 0.1), got " +
+                         format_number(merge_tolerance));
+  diagram.validate();
   fit.validate();
 }
 
@@ -244,18 +314,74 @@ OrderSearchResult select_model_order(const FrfEstimate& frf, const OrderSearchOp
   OrderSearchResult res;
   fitted_band(frf, options.fit, res.band_hz);
   POISE_THROW_UNLESS(res.band_hz[1] > 0.0, "select_model_order: no FRF line in the fitted band");
-  fit_orders(frf, options, res);
-  score_orders(frf, options, res);
-  decide(options, res);
-  std::ostringstream rule;
-  rule << "order k kept when χ²(k)/χ²(k−1) ≤ " << options.max_cost_ratio << ", every mode in "
-       << format_number(res.band_hz[0] * (1 + options.band_margin), 4) << "–"
-       << format_number(res.band_hz[1] * options.max_extrapolation, 4) << " Hz with "
-       << options.min_damping << " ≤ ζ ≤ " << options.max_damping
-       << ", and found again at order k+1 within " << options.freq_tolerance * 100
-       << " % (frequency) and " << options.damping_tolerance * 100 << " % (damping); orders 0…"
-       << options.max_modes;
-  res.rule = rule.str();
+  // 1. The diagram and the candidates.
+  StabilizationOptions dopt = options.diagram;
+  dopt.f_min_hz = options.fit.f_min_hz;
+  dopt.f_max_hz = options.fit.f_max_hz;
+  res.diagram = stabilization_diagram(frf, dopt);
+  OrderSearchOptions o = options;
+  o.diagram = dopt;
+  const std::vector<FittedMode> cand = candidates(res.diagram, o);
+  // 2. The rank.
+  res.rigid_rank = choose_rank(frf, o, cand, res);
+  // 3. P1 and the structured fit.
+  FitOptions f1 = o.fit;
+  f1.rigid_rank = res.rigid_rank;
+  f1.num_modes = 0;
+  f1.initial_freq_hz.resize(0);
+  f1.initial_damping.resize(0);
+  res.fits.push_back(fit_rigid_compliance(frf, f1));
+  std::string note;
+  const bool want = o.num_modes ? *o.num_modes > 0 : !cand.empty();
+  if (want) {
+    if (o.num_modes && static_cast<Index>(cand.size()) < *o.num_modes) {
+      // Not enough chains for the fixed order: fit_modal's own grid search.
+      FitOptions fo = f1;
+      fo.num_modes = *o.num_modes;
+      res.fits.push_back(fit_modal(frf, fo));
+      note = "the diagram holds fewer chains than the " + std::to_string(*o.num_modes) +
+             " modes asked: start values from the grid search";
+    } else {
+      res.fits.push_back(refine(frf, o, res.diagram, cand, res.rigid_rank, note));
+    }
+  }
+  if (!o.num_modes &&
+      (o.max_modes == 0 || res.chosen().report.modes.size() < static_cast<size_t>(o.max_modes))) {
+    FitResult t = tail_modes(frf, o, res.diagram, res.chosen(), res.rigid_rank, note);
+    if (t.report.modes.size() > res.chosen().report.modes.size()) {
+      if (res.fits.size() == 1)
+        res.fits.push_back(std::move(t));
+      else
+        res.fits.back() = std::move(t);
+    }
+  }
+  res.chosen_modes = static_cast<Index>(res.chosen().report.modes.size());
+  // 4. The table.
+  for (const FitResult& f : res.fits) res.table.push_back(row(frf, o, res.diagram, f));
+  res.table.front().verdict = "P1: rigid body + compliance";
+  if (res.table.size() > 1) {
+    OrderCandidate& c = res.table.back();
+    c.cost_ratio = c.normalized_cost / res.table.front().normalized_cost;
+    c.verdict = "the diagram's " + std::to_string(cand.size()) + " modes refined together" +
+                (note.empty() ? "" : " (" + note + ")");
+  }
+  res.table.back().accepted = true;
+  std::ostringstream d;
+  d << res.chosen_modes << " mode" << (res.chosen_modes == 1 ? "" : "s");
+  if (res.chosen_modes > 0) {
+    d << " (";
+    const auto& modes = res.chosen().report.modes;
+    for (size_t i = 0; i < modes.size(); ++i)
+      d << (i ? ", " : "") << format_number(modes[i].freq_hz, 5) << " Hz";
+    d << ")";
+  }
+  d << (o.num_modes ? " (the order given)" : " from the stabilization diagram") << ", "
+    << res.diagram.modes.size() << " mode cluster" << (res.diagram.modes.size() == 1 ? "" : "s")
+    << " of ≥ " << res.diagram.min_cluster_size << " poles; " << res.rank_decision;
+  if (!note.empty()) d << "; " << note;
+  res.decision = d.str();
+  res.rule = res.diagram.rule + "; the rank: the smallest r no higher rank beats by a χ² ratio ≤ " +
+             format_number(o.max_cost_ratio) + " at the diagram's poles";
   return res;
 }
 

@@ -101,6 +101,17 @@ RecordedValidation validation_of(const AutoResult& res, const std::vector<NamedR
 
 }  // namespace
 
+static json modes_with_std(const std::vector<FittedMode>& modes) {
+  json out = json::array();
+  for (const FittedMode& md : modes)
+    out.push_back(
+        {{"freq_hz", md.freq_hz},
+         {"freq_std_hz", std::isfinite(md.freq_std_hz) ? json(md.freq_std_hz) : json(nullptr)},
+         {"damping", md.damping},
+         {"damping_std", std::isfinite(md.damping_std) ? json(md.damping_std) : json(nullptr)}});
+  return out;
+}
+
 json order_search_json(const OrderSearchResult& order) {
   json orders = json::array();
   for (const OrderCandidate& c : order.table)
@@ -114,11 +125,52 @@ json order_search_json(const OrderSearchResult& order) {
                       {"damping", modes_json(c.modes, "damping")},
                       {"stable", bools(c.stable)},
                       {"physical", bools(c.physical)}});
+  // The diagram: every pole of every order (order, frequency, damping, physical, stable,
+  // cluster), the clusters that are modes, and the chosen model's modes.
+  const StabilizationDiagram& sd = order.diagram;
+  json poles = json::array(), clusters = json::array(), ranks = json::array();
+  for (const DiagramPole& p : sd.poles)
+    if (p.freq_hz <= 2.0 * sd.allowed_hz[1])
+      poles.push_back(json::array(
+          {p.order, p.freq_hz, p.damping, p.physical, p.stable,
+           p.cluster >= 0 && sd.clusters[static_cast<size_t>(p.cluster)].mode ? p.cluster : -1}));
+  for (Index c : sd.modes) {
+    const PoleCluster& cl = sd.clusters[static_cast<size_t>(c)];
+    clusters.push_back({{"id", c},
+                        {"freq_hz", cl.freq_hz},
+                        {"damping", cl.damping},
+                        {"size", cl.size},
+                        {"first_order", cl.first_order},
+                        {"last_order", cl.last_order}});
+  }
+  json warnings = json::array();
+  for (const std::string& w : order.p1().report.warnings) warnings.push_back("P1: " + w);
+  if (order.fits.size() > 1)
+    for (const std::string& w : order.chosen().report.warnings) warnings.push_back("P2: " + w);
+  for (const RankScore& r : order.rank_scores)
+    ranks.push_back({{"rank", r.rank}, {"cost", r.normalized_cost}, {"accepted", r.accepted}});
+  json diagram = {{"method", "pLSCF"},
+                  {"references", sd.references},
+                  {"orders", sd.orders.empty()
+                                 ? json::array()
+                                 : json::array({sd.orders.front().order, sd.orders.back().order})},
+                  {"allowed_hz", json::array({sd.allowed_hz[0], sd.allowed_hz[1]})},
+                  {"min_cluster_size", sd.min_cluster_size},
+                  {"pole_columns",
+                   json::array({"order", "freq_hz", "damping", "physical", "stable", "cluster"})},
+                  {"poles", poles},
+                  {"clusters", clusters},
+                  {"rule", sd.rule}};
   return {{"band_hz", json::array({order.band_hz[0], order.band_hz[1]})},
           {"chosen", order.chosen_modes},
           {"rigid_rank", order.rigid_rank},
+          {"rank_decision", order.rank_decision},
+          {"rank_scores", ranks},
           {"rule", order.rule},
           {"decision", order.decision},
+          {"diagram", diagram},
+          {"modes", modes_with_std(order.chosen().report.modes)},
+          {"warnings", warnings},
           {"orders", orders}};
 }
 
@@ -138,7 +190,12 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
   S["observers"]["P1"] = observer_summary(res.r_p1, res.observer_p1);
   S["observers"]["P2"] = observer_summary(res.r_p2, res.observer_p2);
   S["observers"]["P2"]["modes"] = static_cast<Index>(res.p2.report.modes.size());
-  S["order_search"] = {{"decision", res.order.decision}, {"rule", res.order.rule}};
+  S["order_search"] = {{"decision", res.order.decision},
+                       {"rule", res.order.rule},
+                       {"rank_decision", res.order.rank_decision}};
+  S["order_search"]["p2_modes"] = modes_with_std(res.p2.report.modes);
+  S["order_search"]["p1_warnings"] = res.p1.report.warnings;
+  S["order_search"]["p2_warnings"] = res.p2.report.warnings;
   S["frf"] = {{"records", res.frf_records},
               {"lines", res.frf.frf.num_frequencies()},
               {"periods", res.frf.periods},

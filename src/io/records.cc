@@ -692,12 +692,17 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
     r["rigid_rank_decision"] = report->rigid_rank_decision;
     json modes = json::array();
     for (const auto& md : report->modes)
-      modes.push_back({{"freq_hz", md.freq_hz},
-                       {"damping", md.damping},
-                       {"b", std::vector<double>(md.b.data(), md.b.data() + md.b.size())},
-                       {"c", std::vector<double>(md.c.data(), md.c.data() + md.c.size())}});
+      modes.push_back(
+          {{"freq_hz", md.freq_hz},
+           {"damping", md.damping},
+           {"freq_std_hz", std::isfinite(md.freq_std_hz) ? json(md.freq_std_hz) : json(nullptr)},
+           {"damping_std", std::isfinite(md.damping_std) ? json(md.damping_std) : json(nullptr)},
+           {"b", std::vector<double>(md.b.data(), md.b.data() + md.b.size())},
+           {"c", std::vector<double>(md.c.data(), md.c.data() + md.c.size())}});
     r["modes"] = modes;
+    r["warnings"] = report->warnings;
     if (report->fraction_within_bound.size()) {
+      r["overall_fraction_within_bound"] = report->overall_fraction_within_bound;
       r["fraction_within_bound"] = matrix_json(report->fraction_within_bound);
       r["max_error_to_bound"] = matrix_json(report->max_error_to_bound);
     }

@@ -223,19 +223,26 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   res.frf = estimate_frf(frf_records, o.frf);
   res.warnings = res.frf.warnings;
   // 2. Models.
-  say("fitting models of 0 … " + std::to_string(o.modes.value_or(o.order.max_modes) + 1) +
-      " modes (rank and order from the data)");
+  say(o.modes ? "fitting P1 and P2 with " + std::to_string(*o.modes) + " modes"
+              : std::string("the stabilization diagram, the rigid-body rank and the modes "
+                            "from the data"));
   OrderSearchOptions so = o.order;
   so.fit.rigid_rank = o.rigid_rank;
-  if (o.modes) so.max_modes = *o.modes;
+  if (o.modes) so.num_modes = *o.modes;
   res.order = select_model_order(res.frf, so);
-  if (o.modes) res.order.chosen_modes = *o.modes;
-  res.p1 = res.order.fits.front();
-  const Index k2 = std::max<Index>(1, res.order.chosen_modes);
-  res.p2 = res.order.fits[static_cast<size_t>(k2)];
-  if (res.order.chosen_modes == 0)
+  res.p1 = res.order.p1();
+  res.p2 = res.order.chosen();
+  if (res.order.chosen_modes == 0) {
     res.warnings.push_back("the data show no resonant mode (" + res.order.decision +
                            "); P2 is the one-mode fit");
+    OrderSearchOptions one = so;
+    one.num_modes = 1;
+    one.fit.rigid_rank = res.order.rigid_rank;
+    res.p2 = select_model_order(res.frf, one).chosen();
+  }
+  for (const auto* f : {&res.p1, &res.p2})
+    for (const std::string& w : f->report.warnings)
+      res.warnings.push_back((f == &res.p1 ? "P1: " : "P2: ") + w);
   // 3. Noise.
   say("sensor noise and the shape of R");
   choose_noise(o, res);

@@ -127,11 +127,15 @@ def main():
         if ids != want:
             fail("sections in the order %s, expected %s" % (ids, want))
         st = section_html(dom, "stabilization") or ""
-        # One table row per order k = 0 … 6, the chosen one (k = 3) marked; the rule and the decision.
-        if st.count("<tr") != 1 + 7 or "3 (chosen)" not in st or "Decision: " not in st or "Rule: " not in st:
-            fail("stabilization: the order table, the chosen row, the rule or the decision is missing")
-        if "331.9 (0.021)" not in st:
-            fail("stabilization: the modes column does not list f (ζ)")
+        # The modes table (3 diagram modes with the refined f ± σ) and the fits table (P1 and the
+        # chosen model, marked); the warning, the rank decision, the rule and the decision.
+        if (st.count("<tr") != (1 + 3) + (1 + 2) or "3 (chosen)" not in st or "Decision: " not in st
+                or "Rule: " not in st or "Rigid-body rank: " not in st):
+            fail("stabilization: the tables, the chosen row, the rank, the rule or the decision is missing")
+        if "121.3 (0.01)" not in st or "± 0.0041" not in st:
+            fail("stabilization: the modes column does not list f (ζ), or the refined modes lack ± σ")
+        if "outside the 95 % bounds on 96 %" not in st:
+            fail("stabilization: the fit's warning is missing")
         nz = section_html(dom, "noise") or ""
         if nz.count("<tr") != 1 + 4 or "period-to-period scatter" not in nz or "2500–4999 Hz" not in nz:
             fail("noise: the table of four sensors or the text with the band is missing")

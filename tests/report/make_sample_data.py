@@ -169,37 +169,49 @@ def order(k, f, z, stable, physical, cost, ratio, frac, accepted, verdict):
             "freq_hz": f, "damping": z, "stable": stable, "physical": physical}
 
 
-# k = 0 … K + 1 with K = 5: modes 1–3 are found and persist; the fourth moves at order 5
-# (331.9 → 338.4 Hz, beyond the 1 % tolerance) and ends the search at k = 3. Order 6 has a
-# physical mode above the highest line (allowed up to 1.5 times it) and an overdamped pole
-# below the band.
-costs = [4817320.6, 1304711.2, 311876.4, 64233.9, 22091.7, 9127.5, 8733.1]
-rows = [
-    ([], [], [], []),
-    ([121.2], [0.0104], [True], [True]),
-    ([121.3, 183.5], [0.0101, 0.0108], [True, True], [True, True]),
-    ([121.3, 183.7, 248.1], [0.0100, 0.0102, 0.0111], [True] * 3, [True] * 3),
-    ([121.3, 183.7, 247.9, 331.9], [0.0100, 0.0101, 0.0104, 0.021], [True, True, True, False], [True] * 4),
-    ([121.3, 183.7, 247.9, 338.4, 402.1], [0.0100, 0.0100, 0.0102, 0.046, 0.0107],
-     [True, True, True, False, False], [True] * 5),
-    ([0.95, 121.3, 183.7, 247.9, 331.0, 1187.0], [0.41, 0.0100, 0.0100, 0.0102, 0.012, 0.08],
-     [False] * 6, [False] + [True] * 5),
-]
-fracs = [0.04, 0.11, 0.27, 0.52, 0.71, 0.83, 0.84]
-verdicts = ["rigid body + compliance (always a candidate)"] + [None] * 3 + [
-    "mode at 331.9 Hz is not found again at order 5",
-    "mode at 338.4 Hz is not found again at order 6",
-    "fitted only to check the stability of order 5"]
-orders = []
-for k, (f, z, st, ph) in enumerate(rows):
-    ratio = costs[k] / costs[k - 1] if k else 0.0
-    v = verdicts[k] or "χ² ratio %.3g, all modes in range and stable" % ratio
-    orders.append(order(k, f, z, st, ph, costs[k], ratio, fracs[k], k <= 3, v))
+# The stabilization diagram of a 5-reference pLSCF over orders 5 … 150: three modes whose chains
+# start at orders 15, 25 and 40 and settle; poles that fit noise scatter over the band (physical
+# but not linked, or linked for a few orders only), and some lie outside the physical band.
+rng_d = np.random.default_rng(12)  # its own stream: the rest of the sample stays as it was
+true_modes = [(121.3, 0.0100), (183.7, 0.0102), (248.1, 0.0111)]
+starts = [15, 25, 40]
+diagram_poles, clusters = [], []
+for i, ((f0, z0), o0) in enumerate(zip(true_modes, starts)):
+    n = 0
+    for o in range(o0, 151, 5):
+        e = 0.02 * np.exp(-(o - o0) / 30.0)
+        diagram_poles.append([o, f0 * (1 + e * rng_d.normal()), z0 * (1 + 10 * e * rng_d.normal()), True, o > o0, i])
+        n += 1
+    clusters.append({"id": i, "freq_hz": f0, "damping": z0, "size": n, "first_order": o0, "last_order": 150})
+for o in range(5, 151, 5):
+    for _ in range(o // 25):
+        f = float(rng_d.uniform(5.0, 400.0))
+        diagram_poles.append([o, f, float(rng_d.uniform(0.002, 0.3)), bool(rng_d.uniform() < 0.7),
+                              bool(rng_d.uniform() < 0.2), -1])
+p1_row = order(0, [], [], [], [], 4817320.6, 0.0, 0.04, False, "P1: rigid body + compliance")
+p2_row = order(3, [121.3, 183.7, 248.1], [0.0100, 0.0102, 0.0111], [True] * 3, [True] * 3,
+               64233.9, 64233.9 / 4817320.6, 0.52, True, "the diagram's 3 modes refined together")
+orders = [p1_row, p2_row]
 stabilization = {
     "band_hz": [float(lines[0]), float(lines[-1])], "chosen": 3, "rigid_rank": 3,
-    "rule": "order k kept when χ²(k)/χ²(k−1) ≤ 0.5, every mode in 2.04–1500 Hz with 0.0001 ≤ ζ ≤ 0.2, "
-            "and found again at order k+1 within 1 % (frequency) and 50 % (damping); orders 0…5",
-    "decision": "3 modes (121.3 Hz, 183.7 Hz, 248.1 Hz); order 4 rejected: " + verdicts[4],
+    "rank_decision": "rank 3: χ² of the linear fits at the 3 candidate poles: r = 0 9.1e+09 r = 1 "
+                     "2.2e+09 r = 2 6.3e+08 r = 3 7.4e+04 r = 4 7.1e+04",
+    "rank_scores": [{"rank": r, "cost": c, "accepted": r == 3}
+                    for r, c in enumerate([9.1e9, 2.2e9, 6.3e8, 7.4e4, 7.1e4])],
+    "rule": "pLSCF on 150 lines, 5 input references, orders 5…150; a mode is a chain of ≥ 8 poles "
+            "in 2.04–450 Hz with 0.0001 ≤ ζ ≤ 0.2, linked across orders within 1 % (frequency), "
+            "30 % (damping) and MAC ≥ 0.9",
+    "decision": "3 modes (121.3 Hz, 183.7 Hz, 248.1 Hz) from the stabilization diagram, 3 mode "
+                "clusters of ≥ 8 poles; rank 3",
+    "diagram": {"method": "pLSCF", "references": 5, "orders": [5, 150], "allowed_hz": [2.04, 450.0],
+                "min_cluster_size": 8,
+                "pole_columns": ["order", "freq_hz", "damping", "physical", "stable", "cluster"],
+                "poles": diagram_poles, "clusters": clusters, "rule": "pLSCF"},
+    "modes": [{"freq_hz": 121.3021, "freq_std_hz": 0.0041, "damping": 0.01003, "damping_std": 3.1e-5},
+              {"freq_hz": 183.6978, "freq_std_hz": 0.0062, "damping": 0.01018, "damping_std": 3.9e-5},
+              {"freq_hz": 248.1033, "freq_std_hz": 0.0093, "damping": 0.01107, "damping_std": 4.4e-5}],
+    "warnings": ["P1: the model lies outside the 95 % bounds on 96 % of the (line, element) pairs "
+                 "(more than 50 %); median relative error 0.41"],
     "orders": orders}
 
 # J(r) on the records, r = r0·10^(−4 … +4), two points per decade; r0 = σ̄²·Ts. Each record's

@@ -67,6 +67,7 @@
 ///     Wiley–IEEE Press, 2012, ch. 9 (frequency-domain LS and the role of weights).
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,6 +82,10 @@ inline constexpr double kRigidRankKappa = 10.0;
 /// The rank rule without covariance: the least ratio of consecutive whitened singular values
 /// that counts as a gap.
 inline constexpr double kRigidRankGap = 1e3;
+
+/// A fit whose model lies outside the 95 % bounds on more than this share of the (line,
+/// element) pairs gets a warning (FitReport::warnings).
+inline constexpr double kPoorFitShare = 0.5;
 
 /// Options of the parametric fits.
 struct FitOptions {
@@ -133,6 +138,9 @@ struct FitOptions {
   bool sampled_zoh = true;
   /// Start values of the mode frequencies (Hz), k entries; empty: found at the FRF peaks.
   Vector initial_freq_hz;
+  /// Start values of the modes' damping ratios, k entries with initial_freq_hz (each in
+  /// (0, 1)); empty: the best of ζ ∈ {0.003, 0.01, 0.03, 0.1} at each start frequency.
+  Vector initial_damping;
   /// Levenberg–Marquardt trial steps per LM run (one cost and Jacobian evaluation each).
   int max_iterations = 100;
   double tolerance = 1e-10;  ///< relative reduction of the cost below which LM stops
@@ -156,6 +164,10 @@ struct FittedMode {
   double damping = 0.0;  ///< ζ
   Vector c;              ///< output shape (p), scaled so that ‖c‖ = ‖b‖
   Vector b;              ///< input shape (m)
+  /// Standard deviations of freq_hz and damping from the FRF's covariance (see
+  /// FitReport::modes); NaN when not available (no covariance, or a singular Jacobian).
+  double freq_std_hz = std::numeric_limits<double>::quiet_NaN();
+  double damping_std = std::numeric_limits<double>::quiet_NaN();  ///< σ of ζ
 };
 
 /// What a fit reports.
@@ -179,7 +191,20 @@ struct FitReport {
   /// One line: the rank, the whitened singular values and the threshold, e.g. "rank 2:
   /// whitened singular values 3.1e+06, 2.2e+06, 0.9 against threshold 35 = 10·(√3 + √3)".
   std::string rigid_rank_decision;
-  std::vector<FittedMode> modes;  ///< k modes, by increasing frequency
+  /// k modes, by increasing frequency. Their standard deviations come from the FRF's
+  /// covariance by the sandwich rule at the optimum of the weighted cost: with J the Jacobian of
+  /// the weighted residual r (2K·p·m real entries) with respect to x = (ln ω_i, ln ζ_i), the
+  /// linear parameters projected out (variable projection), and Σ_r = diag(w_k var P̂_ij(f_k)/2)
+  /// the residual's covariance, cov x = (JᵀJ)⁻¹ JᵀΣ_r J (JᵀJ)⁻¹, σ_f = f σ_ln ω, σ_ζ = ζ σ_ln ζ
+  /// (first order; the rank constraints on the residues are not counted, which makes the
+  /// figures slightly conservative). Checked by Monte Carlo (fit_test.cc).
+  std::vector<FittedMode> modes;
+  /// Warnings a user must see (also in the CLI, the model file and the summary): the fit ended
+  /// at the iteration limit, or the model lies outside the 95 % bounds on more than
+  /// kPoorFitShare of the (line, element) pairs.
+  std::vector<std::string> warnings;
+  /// Share of all (line, element) pairs within the 95 % radius (0 without covariance).
+  double overall_fraction_within_bound = 0.0;
   /// Per element (p × m), over the lines used in the fit: the fraction of lines where
   /// |P̂_ij − P_ij| ≤ 95 % radius, the largest ratio |P̂_ij − P_ij| / radius, and the RMS
   /// relative error |P̂_ij − P_ij| / |P̂_ij|. The bound figures are empty without covariance.
@@ -209,6 +234,13 @@ FitResult fit_rigid_compliance(const FrfEstimate& frf, const FitOptions& options
 
 /// P2 = P1 + k resonant modes by variable projection (see the file comment).
 FitResult fit_modal(const FrfEstimate& frf, const FitOptions& options);
+
+/// The structured model with the poles fixed at @p modes (their freq_hz and damping; the shapes
+/// are ignored): one linear solve with the rank constraints (the fixed-pole step of fit_modal),
+/// no pole refinement. Used to compare rigid-body ranks at given poles. @p modes may be empty
+/// (then this is fit_rigid_compliance without reweighting).
+FitResult fit_at_poles(const FrfEstimate& frf, const FitOptions& options,
+                       const std::vector<FittedMode>& modes);
 
 /// The realization described in the file comment, from the fitted parameters: M_inv (p×m, its
 /// rank-r part used), D (p×m) and the modes; channels from @p inputs and @p outputs.

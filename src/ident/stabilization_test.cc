@@ -1,0 +1,115 @@
+#include "poise/ident/stabilization.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "../../tests/support/modal_body.h"
+#include "poise/core/discretize.h"
+#include "poise/core/error.h"
+
+namespace poise {
+namespace {
+
+namespace tbody = testing_body;
+
+// The ZOH-sampled FRF of a body on its multisine lines, with circular complex noise of
+// standard deviation rel·|P_ij(f_k)| + floor·max|P| per element and that variance as the
+// covariance (noise 0: exact, no covariance).
+FrfEstimate body_frf(const tbody::BodySpec& s, double rel, std::uint64_t seed = 3) {
+  const Index K = static_cast<Index>(std::floor((s.f_max_hz - s.f_min_hz) / s.f0_hz + 1e-9)) + 1;
+  const Vector f =
+      Vector::LinSpaced(K, s.f_min_hz, s.f_min_hz + s.f0_hz * static_cast<double>(K - 1));
+  const FrfData exact = frequency_response(c2d(tbody::body_plant(s).system(), 1.0 / s.fs_hz), f);
+  FrfEstimate est;
+  est.fs_hz = s.fs_hz;
+  est.periods = 8;
+  est.radius_factor = confidence_radius_factor(est.periods, est.level);
+  if (rel <= 0.0) {
+    est.frf = exact;
+    return est;
+  }
+  std::mt19937_64 gen(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<CMatrix> G, cov;
+  for (Index k = 0; k < K; ++k) {
+    CMatrix g = exact.at(k);
+    const Index pm = g.size();
+    CMatrix c = CMatrix::Zero(pm, pm);
+    for (Index i = 0; i < pm; ++i) {
+      const double sigma = rel * std::abs(g.data()[i]);
+      g.data()[i] += sigma / std::sqrt(2.0) * Complex(normal(gen), normal(gen));
+      c(i, i) = sigma * sigma;
+    }
+    G.push_back(g);
+    cov.push_back(c);
+  }
+  est.frf = FrfData(f, G, exact.inputs(), exact.outputs());
+  est.frf.set_covariance(cov);
+  return est;
+}
+
+// Every true mode has a diagram mode within @p tol (relative); returns the number of extra
+// modes (diagram modes matched by no true mode).
+Index check_modes(const StabilizationDiagram& sd, const tbody::BodySpec& s, double tol) {
+  std::vector<bool> used(sd.modes.size(), false);
+  for (size_t i = 0; i < s.freq_hz.size(); ++i) {
+    const double f = s.freq_hz[i];
+    double best = INFINITY;
+    size_t bj = 0;
+    for (size_t j = 0; j < sd.modes.size(); ++j) {
+      const double e = std::abs(sd.clusters[static_cast<size_t>(sd.modes[j])].freq_hz - f) / f;
+      if (e < best && !used[j]) best = e, bj = j;
+    }
+    EXPECT_LT(best, tol) << s.name << ": true mode " << f << " Hz";
+    if (best < tol) used[bj] = true;
+  }
+  Index extra = 0;
+  for (bool u : used) extra += u ? 0 : 1;
+  return extra;
+}
+
+TEST(Stabilization, FindsEveryModeOfAnExactTenModeFrf) {
+  const tbody::BodySpec s = tbody::body10();
+  const StabilizationDiagram sd = stabilization_diagram(body_frf(s, 0.0));
+  EXPECT_EQ(sd.references, s.nu + 1 <= s.ny + 1 ? s.nu + 1 : s.ny + 1);
+  EXPECT_LE(check_modes(sd, s, 1e-4), 2) << sd.rule;
+}
+
+TEST(Stabilization, FindsEveryModeOfANoisyTenModeFrf) {
+  const tbody::BodySpec s = tbody::body10();
+  const StabilizationDiagram sd = stabilization_diagram(body_frf(s, 1e-3));
+  EXPECT_LE(check_modes(sd, s, 1e-3), 2) << sd.rule;
+}
+
+TEST(Stabilization, FindsEveryModeOfANoisyTwentyModeFrf) {
+  const tbody::BodySpec s = tbody::body20();
+  const StabilizationDiagram sd = stabilization_diagram(body_frf(s, 1e-3));
+  EXPECT_LE(check_modes(sd, s, 1e-3), 2) << sd.rule;
+}
+
+TEST(Stabilization, NoModeAtOrAboveNyquist) {
+  tbody::BodySpec s = tbody::body10();
+  FrfEstimate est = body_frf(s, 1e-3);
+  est.fs_hz = 700.0;  // claims a rate whose Nyquist frequency lies inside the band
+  const StabilizationDiagram sd = stabilization_diagram(est);
+  EXPECT_LE(sd.allowed_hz[1], 350.0);
+  for (const DiagramPole& p : sd.poles)
+    if (p.physical) EXPECT_LT(p.freq_hz, 350.0);
+  for (Index c : sd.modes) EXPECT_LT(sd.clusters[static_cast<size_t>(c)].freq_hz, 350.0);
+}
+
+TEST(Stabilization, RefusesBadOptionsAndTooFewLines) {
+  const FrfEstimate est = body_frf(tbody::body10(), 0.0);
+  StabilizationOptions o;
+  o.min_mac = 1.5;
+  EXPECT_THROW(stabilization_diagram(est, o), InvalidArgument);
+  o = {};
+  o.f_min_hz = 100.0;
+  o.f_max_hz = 104.0;
+  EXPECT_THROW(stabilization_diagram(est, o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace poise
