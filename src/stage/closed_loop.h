@@ -99,7 +99,8 @@ class ClosedLoop {
         f_(Arr::Zero(c.nmp)),
         h_(Arr::Zero(c.nmp)),
         out_(static_cast<std::size_t>(c.ldc)),
-        uprev_(static_cast<std::size_t>(c.nu), 0.0) {
+        uprev_(static_cast<std::size_t>(c.nu), 0.0),
+        zeros_(static_cast<std::size_t>(c.nu), 0.0) {
     for (const FlatController& fc : c.controllers) {
       x_.push_back(AVec::Zero(fc.w));
       xn_.push_back(AVec::Zero(fc.w));
@@ -115,6 +116,12 @@ class ClosedLoop {
   // Sample k: the outputs at t_k from the state, then the state to t_{k+1}.
   EIGEN_ALWAYS_INLINE void step(const SampleInput& in, SampleOutput& o) {
     const Index nu = c_.nu, ny = c_.ny, nm = c_.nm, nmp = c_.nmp;
+    // An absent input reads zeros, so no load below depends on a null test: GCC vectorizes
+    // `p ? p[j] : 0.0` over j as AVX-512 masked loads from p, and a masked load from a null
+    // pointer, with every lane masked off, still takes the fault-suppression path: on this
+    // stage's loop about 190 ns a sample on Zen 5, two thirds of the step (docs/benchmarks.md).
+    const double* u_exc = in.u_exc ? in.u_exc : zeros_.data();
+    const double* u_noise = in.u_noise ? in.u_noise : zeros_.data();
     // Temporaries over the modes: locals (registers) for the fixed sizes, members for Dynamic
     // (no allocation in a step; a default-constructed dynamic array holds nothing).
     Arr h_local, f_local;
@@ -125,7 +132,7 @@ class ClosedLoop {
     if (in.u_exc || in.u_noise)
       for (Index j = 0; j < nu; ++j)
         h += c_.Bu.segment(j * nmp, nmp).array() *
-             ((in.u_exc ? in.u_exc[j] : 0.0) + (in.u_noise ? in.u_noise[j] : 0.0));
+             (u_exc[j] + u_noise[j]);
     // S n, the sensor noise in the DOF errors.
     double sn[3];
     for (Index j = 0; j < 3; ++j) {
@@ -142,7 +149,7 @@ class ClosedLoop {
     const double* ud = c_.delay ? udof_prev_ : udof;
     for (Index j = 0; j < nu; ++j) {
       const double uc = c_.Adec(j, 0) * udof[0] + c_.Adec(j, 1) * udof[1] + c_.Adec(j, 2) * udof[2];
-      o.u[j * o.stride] = (c_.delay ? uprev_[j] : uc) + (in.u_exc ? in.u_exc[j] : 0.0);
+      o.u[j * o.stride] = (c_.delay ? uprev_[j] : uc) + u_exc[j];
       uprev_[j] = uc;
     }
     // f = G u_dof + h, then the exact ZOH step of every mode (Eigen's packets over the padded
@@ -223,6 +230,7 @@ class ClosedLoop {
   std::vector<AVec> x_, xn_;  // the controllers' states and their next values
   double udof_prev_[3] = {0.0, 0.0, 0.0};
   std::vector<double> uprev_;
+  std::vector<double> zeros_;  // nu zeros: an absent excitation or actuator noise
 };
 
 }  // namespace poise::stage_internal
