@@ -3,8 +3,8 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz format \
-	format-check package clean
+.PHONY: all deps configure build test demo docs bench bench-check sanitize reference-kernels fuzz \
+	format format-check package clean
 
 all: build
 
@@ -36,6 +36,14 @@ bench:
 	@$(MAKE) --no-print-directory build
 	$(BUILD)/bin/poise_bench --benchmark_counters_tabular=true
 	/usr/bin/python3 bench/compare.py --build $(BUILD)
+
+# The benchmarks behind every speed target in a short mode (about two minutes), each as a ratio
+# to a reference of the same run, against the ratios recorded in bench/targets.json; fails on a
+# regression beyond the tolerance (docs/benchmarks.md, "make bench-check"). Not in CI (too
+# noisy on shared machines): run it before each stop.
+bench-check: configure
+	cmake --build $(BUILD) --target poise_bench _poise -j $(JOBS)
+	/usr/bin/python3 bench/check.py --build $(BUILD)
 
 # The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own
 # build folder (docs/hardening.md).

@@ -131,8 +131,7 @@ class ClosedLoop {
     h = bd_ * in.d;
     if (in.u_exc || in.u_noise)
       for (Index j = 0; j < nu; ++j)
-        h += c_.Bu.segment(j * nmp, nmp).array() *
-             (u_exc[j] + u_noise[j]);
+        h += c_.Bu.segment(j * nmp, nmp).array() * (u_exc[j] + u_noise[j]);
     // S n, the sensor noise in the DOF errors.
     double sn[3];
     for (Index j = 0; j < 3; ++j) {
