@@ -4,7 +4,7 @@ PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
 .PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz format \
-	format-check package clean
+	format-check package bare-check clean
 
 all: build
 
@@ -73,6 +73,13 @@ format:
 # binary and the Python package: $(BUILD)/poise_<version>_<arch>.deb.
 package: build
 	cmake --build $(BUILD) --target package
+
+# The README's quick start in a bare Debian 12 root (debootstrap minbase + git and make, a clone
+# of HEAD, `make $(BARE_TARGETS)` in a chroot): run before a release, not in CI; it needs root
+# and takes long (docs/hardening.md, "Before a release").
+BARE_TARGETS ?= test
+bare-check:
+	scripts/bare-debian-check $(BARE_TARGETS)
 
 clean:
 	rm -rf $(BUILD)

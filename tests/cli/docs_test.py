@@ -9,6 +9,7 @@ The generated files are read from BUILD/cli-docs (scripts/make-cli-docs)."""
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -45,13 +46,18 @@ def main():
         check(re.match(r"^  \S+\s{2,}\S", l) is not None and len(l) <= 110, f"one short line per subcommand: {l!r}")
     fit = subprocess.run([P, "fit", "--help"], capture_output=True, text=True).stdout
     check("variable projection" in fit and "Example:" in fit, "poise fit --help holds the details and the example")
+    # man (man-db) is one of the packages scripts/install-deps installs; without it the pages
+    # are not rendered and the test says so instead of failing with FileNotFoundError.
+    man = shutil.which("man")
+    check(man is not None, "man (Debian package man-db, scripts/install-deps) is installed")
     for n in names + ["stage-modes", "stage-config"]:
         page = os.path.join(docs, "man1", f"poise-{n}.1")
         if not check(os.path.exists(page), f"man page {page}"):
             continue
-        r = subprocess.run(["man", "-l", page], capture_output=True, text=True, env=dict(os.environ, MANWIDTH="80"))
-        if r.returncode == 0:  # man-db may be absent on a minimal machine; the page is still checked
-            check("OPTIONS" in r.stdout and "--help" in r.stdout, f"{page} renders with its options")
+        if man is not None:
+            r = subprocess.run([man, "-l", page], capture_output=True, text=True, env=dict(os.environ, MANWIDTH="80"))
+            check(r.returncode == 0 and "OPTIONS" in r.stdout and "--help" in r.stdout,
+                  f"{page} renders with its options (man exit {r.returncode}: {r.stderr.strip()[:200]})")
         text = open(page, encoding="utf-8").read()
         check(text.startswith(".\\\"") or ".TH" in text, f"{page} is a man page")
     comp = os.path.join(docs, "bash-completion", "poise")
