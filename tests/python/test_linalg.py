@@ -462,6 +462,43 @@ def test_carex_darex_at_least_as_good_as_scipy(kind, name, case):
         assert fe_p <= max(10 * fe_s if fe_s is not None else 0.0, 1e-14)
 
 
+# scipy's own CARE test (scipy/linalg/tests/test_solvers.py, test_solve_continuous_are) with
+# poise's solver: the absolute residual X A + Aᵀ X + Q − X B R⁻¹ Bᵀ X, entry-wise within
+# 1.5·10^-d for scipy's min_decimal d of each case (carex #k is scipy's "Test Case k-1").
+# scipy gives no bound (None) for carex #7, #12, #17, #19, #20. For carex #7 none can hold:
+# X11 = (1 + √(1+ε²))/ε² ≈ 2e12 and one ulp of X11 (2.4e-4) moves the (1,1) residual by 4.9e-4,
+# so the closed-form solution rounded to double leaves |res| = 4.9e-4 when evaluated in double
+# (3.6e-4 in exact arithmetic). There the test asserts what can regress: X equals the closed
+# form to 1e-15 relative (measured: X11 is the rounded closed form, 4e-29) and the absolute
+# residual stays at that rounding floor (two ulps of X11 times ∂res₁₁/∂X11 = 2 − 2ε²X11).
+SCIPY_CARE_MIN_DECIMAL = (14, 12, 13, 14, 11, 6, None, 5, 7, 14, 14,
+                          None, 9, 14, 13, 14, None, 12, None, None)
+
+
+def scipy_absolute_residual(a, b, q, r, x):
+    res = x.dot(a) + a.conj().T.dot(x) + q
+    out_fact = x.dot(b)
+    return res - out_fact.dot(np.linalg.solve(np.atleast_2d(r), out_fact.conj().T))
+
+
+@pytest.mark.parametrize("case", _carex_cases(), ids=lambda c: c[0])
+def test_scipy_care_suite_bounds_hold_for_poise(case):
+    name, a, b, q, r, xref = case
+    k = int(name[len("carex"):])
+    dec = SCIPY_CARE_MIN_DECIMAL[k - 1]
+    x = poise.solve_continuous_are(a, b, q, r)
+    res = np.abs(scipy_absolute_residual(a, b, q, r, x)).max()
+    print(f"{name} (scipy's Test Case {k - 1}): max |res| {res:.2e}, scipy's bound "
+          f"{'none' if dec is None else f'{1.5 * 10.0 ** -dec:.1e}'}")
+    if dec is not None:
+        assert res < 1.5 * 10.0 ** -dec, (name, res)
+    if name == "carex7":
+        assert np.linalg.norm(x - xref) / np.linalg.norm(xref) <= 1e-15
+        x11 = xref[0, 0]
+        floor = 2 * np.spacing(x11) * abs(2 - 2 * b[0, 0] ** 2 * x11)
+        assert res <= floor, (res, floor)
+
+
 # ---------------------------------------------------------------------------------------------
 # The observer sweep (SI units; see src/linalg/observer_sweep_test.cc for the model).
 
