@@ -58,9 +58,9 @@ endif()
 # The measured-data workflow through the command line (records → FRF → fits → observers →
 # validation, report and exports) with the bad-input cases of those commands, the documentation's
 # examples run as written (README.md and docs/cli.md, ```sh blocks), and mistyped commands and
-# options refused by name (usage).
+# options refused by name (usage), and input paths that are directories or unreadable (paths).
 if(POISE_BUILD_TESTS)
-  foreach(_t IN ITEMS workflow readme usage docs)
+  foreach(_t IN ITEMS workflow readme usage docs paths)
     add_test(NAME cli_${_t}
              COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/cli/${_t}_test.py
                      --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "command.h"
+#include "poise/io/atomic_file.h"
 #include "poise/io/report.h"
 
 namespace poise::cli::cmd_report {
@@ -16,8 +17,7 @@ struct ReportOptions {
 };
 
 void run_report(const ReportOptions& opt) {
-  if (!std::filesystem::is_regular_file(opt.data))
-    throw UsageError(opt.data + ": no such data file (see poise report --help)");
+  require_readable_file(opt.data);  // a missing file, a directory: bad input, named
   const nlohmann::json data = read_report_data(opt.data);
   write_report(data, opt.out);
   std::cout << opt.out << std::endl;

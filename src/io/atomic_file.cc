@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -63,11 +65,34 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
   });
 }
 
+void require_readable_file(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (st.type() == fs::file_type::not_found) throw InvalidArgument(path.string() + ": no such file");
+  if (ec) throw InvalidArgument(path.string() + ": cannot read: " + ec.message());
+  if (fs::is_directory(st)) throw InvalidArgument(path.string() + ": is a directory, expected a file");
+  // Opening decides what the permission bits and the file system allow (root reads anything).
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) {
+    throw InvalidArgument(path.string() + ": cannot open for reading: " + std::strerror(errno));
+  }
+  std::fclose(f);
+}
+
 std::string read_file(const std::filesystem::path& path) {
+  require_readable_file(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument(path.string() + ": cannot open for reading");
+  if (!in) {
+    throw InvalidArgument(path.string() + ": cannot open for reading: " + std::strerror(errno));
+  }
   std::ostringstream ss;
-  ss << in.rdbuf();
+  try {
+    ss << in.rdbuf();
+  } catch (const std::exception& e) {  // libstdc++ throws std::ios_base::failure from underflow
+    throw InvalidArgument(path.string() + ": read failed: " + e.what());
+  }
+  if (in.bad()) throw InvalidArgument(path.string() + ": read failed: " + std::strerror(errno));
   return ss.str();
 }
 

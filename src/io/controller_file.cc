@@ -67,6 +67,7 @@ void save_controller(const fs::path& path, const StateSpace& k, const Controller
 }
 
 StateSpace load_controller(const fs::path& path) {
+  require_readable_file(path);
   const std::string e = lower_ext(path);
   Matrix A, B, C, D;
   double ts = 0.0;

@@ -207,6 +207,7 @@ void save_observer(const fs::path& path, const ObserverDesign& d, const Observer
 }
 
 LoadedObserver load_observer(const fs::path& path) {
+  require_readable_file(path);
   LoadedObserver o;
   ObserverDesign& d = o.design;
   AugmentedPlant& a = d.plant;

@@ -3,12 +3,22 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "../observer/test_plant.h"
 #include "poise/core/error.h"
 #include "poise/io/atomic_file.h"
+#include "poise/io/config.h"
+#include "poise/io/controller_file.h"
+#include "poise/io/excitation_file.h"
+#include "poise/io/records.h"
+#include "poise/io/report.h"
+#include "poise/io/stage_config.h"
 #include "test_util.h"
 
 namespace poise {
@@ -122,6 +132,49 @@ TEST(ObserverFile, DisturbanceModelSpecs) {
       EXPECT_NE(std::string(e.what()).find(std::string("'") + bad + "'"), std::string::npos)
           << e.what();
     }
+  }
+}
+
+}  // namespace
+}  // namespace poise
+
+namespace poise {
+namespace {
+
+// Every reader refuses a directory, a missing file and a path through a file by
+// InvalidArgument naming the path and what is wrong (require_readable_file), whatever the
+// extension says; the CLI turns that into exit code 2 (tests/cli/paths_test.py).
+TEST(Readers, DirectoriesAndMissingFilesAreRefusedNamingThePath) {
+  const std::filesystem::path dir = test::scratch_dir("readers");
+  const std::vector<std::pair<std::string, std::function<void(const std::string&)>>> readers = {
+      {"rec.mat", [](const std::string& p) { read_time_record(p); }},
+      {"rec.csv", [](const std::string& p) { read_time_record(p); }},
+      {"records", [](const std::string& p) { read_time_record(p); }},
+      {"frf.json", [](const std::string& p) { load_frf(p); }},
+      {"frf.mat", [](const std::string& p) { load_frf(p); }},
+      {"model.json", [](const std::string& p) { load_model(p); }},
+      {"model.mat", [](const std::string& p) { load_model(p); }},
+      {"observer.json", [](const std::string& p) { load_observer(p); }},
+      {"observer.mat", [](const std::string& p) { load_observer(p); }},
+      {"controller.json", [](const std::string& p) { load_controller(p); }},
+      {"excitation.json", [](const std::string& p) { load_excitation_json(p); }},
+      {"poise.toml", [](const std::string& p) { config_from_file(p); }},
+      {"scan.toml", [](const std::string& p) { scan_config_from_file(p); }},
+      {"stage.toml", [](const std::string& p) { stage_config_from_file(p); }},
+      {"data.json", [](const std::string& p) { read_report_data(p); }},
+  };
+  std::ofstream(dir / "plain") << "x\n";
+  for (const auto& [name, read] : readers) {
+    const std::string d = (dir / name).string();
+    std::filesystem::create_directories(d);
+    const std::string m = test::invalid_argument_message([&] { read(d); }, "(accepted)");
+    EXPECT_NE(m.find(d + ": is a directory"), std::string::npos) << name << ": " << m;
+    const std::string missing = (dir / ("missing-" + name)).string();
+    const std::string mm = test::invalid_argument_message([&] { read(missing); }, "(accepted)");
+    EXPECT_NE(mm.find(missing + ": no such file"), std::string::npos) << name << ": " << mm;
+    const std::string through = (dir / "plain" / name).string();
+    const std::string mt = test::invalid_argument_message([&] { read(through); }, "(accepted)");
+    EXPECT_NE(mt.find(through + ": no such file"), std::string::npos) << name << ": " << mt;
   }
 }
 

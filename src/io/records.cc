@@ -282,6 +282,7 @@ TimeRecord read_time_record_csv(const fs::path& path) {
 }
 
 TimeRecord read_time_record(const fs::path& path) {
+  require_readable_file(path);  // before the extension: a directory is named as one
   const std::string e = lower_ext(path);
   if (e == ".mat") return read_time_record_mat(path);
   if (e == ".csv") return read_time_record_csv(path);
@@ -632,6 +633,7 @@ void save_frf(const fs::path& path, const FrfEstimate& frf) {
 }
 
 FrfEstimate load_frf(const fs::path& path) {
+  require_readable_file(path);
   const std::string e = lower_ext(path);
   if (e == ".json") return load_frf_json(path);
   if (e == ".mat") return load_frf_mat(path);
@@ -864,6 +866,7 @@ Vector load_model_sensor_noise(const fs::path& path) {
 }
 
 StandardPlant load_model(const fs::path& path) {
+  require_readable_file(path);
   const std::string e = lower_ext(path);
   if (e == ".json") return load_model_json(path);
   if (e == ".mat") return load_model_mat(path);

@@ -11,6 +11,7 @@
 
 #include "poise/core/error.h"
 #include "poise/core/format.h"
+#include "poise/io/atomic_file.h"
 #include "toml_util.h"
 
 namespace poise {
@@ -146,11 +147,7 @@ StageConfig stage_config_from_toml(const std::string& text, const std::string& s
 }
 
 StageConfig stage_config_from_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InvalidArgument("stage config: cannot read " + path);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return stage_config_from_toml(os.str(), path);
+  return stage_config_from_toml(read_file(path), path);
 }
 
 std::string stage_config_to_toml(const StageConfig& c) {

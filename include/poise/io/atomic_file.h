@@ -19,7 +19,16 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 void write_file_atomic_with(const std::filesystem::path& path,
                             const std::function<void(const std::filesystem::path& tmp)>& writer);
 
-/// Reads a whole file; throws InvalidArgument naming the path when it cannot be read.
+/// Checks that @p path names a file that can be opened for reading. Throws InvalidArgument
+/// naming the path when it does not exist ("no such file"), is a directory ("is a directory,
+/// expected a file") or cannot be opened (the system's reason, e.g. "Permission denied").
+/// Every reader of the io layer (records, FRFs, models, observers, controllers, excitations,
+/// configurations, report data) calls it before it opens a file, through read_file or the MAT
+/// reader.
+void require_readable_file(const std::filesystem::path& path);
+
+/// Reads a whole file; throws InvalidArgument naming the path when it cannot be read
+/// (require_readable_file, then any error while reading).
 std::string read_file(const std::filesystem::path& path);
 
 }  // namespace poise
