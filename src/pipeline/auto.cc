@@ -33,6 +33,19 @@ std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records)
   return set;
 }
 
+// Step 1a': z in the FRF set. Without the identification sensor at the POI the FRF has no z
+// row, so neither model maps the state to z: there is no ẑ to estimate, score or validate,
+// whatever r is. Refused before the FRF, saying what is needed.
+void require_z(const std::vector<const NamedRecord*>& set) {
+  for (const NamedRecord* nr : set)
+    if (nr->record.z.cols() > 0) return;
+  throw InvalidArgument(
+      "auto: no record has z (the identification sensor at the point of interest): without it "
+      "the FRF has no POI row, so the models cannot map the state to z and there is no ẑ to "
+      "estimate or validate, whatever r is; the records of the FRF (one periodic record per "
+      "input of [u; d]) need z (a MAT variable 'z' or CSV columns 'z:NAME', docs/formats.md)");
+}
+
 // Step 3: σ per sensor and R's shape.
 void choose_noise(const AutoOptions& o, AutoResult& res) {
   const Index ny = res.p1.model.ny();
@@ -172,8 +185,8 @@ RSelection select_r_from_records(const StandardPlant& model, const DisturbanceMo
                                  const ObserverTuning& base, const Vector& noise_shape,
                                  const Vector& r_values, const RScoring& sc) {
   POISE_THROW_UNLESS(!sc.scored.empty(),
-                     "auto: no record has z (the identification sensor at the POI): r cannot be "
-                     "chosen from the records; give r");
+                     "auto: no record to score has z after the transient and one MA window: r "
+                     "cannot be chosen from the records");
   POISE_THROW_UNLESS(!sc.budget_record || std::find(sc.scored.begin(), sc.scored.end(),
                                                     sc.budget_record) != sc.scored.end(),
                      "auto: the budget record must be one of the scored records");
@@ -216,7 +229,9 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   // 1. FRF.
   say("estimating the FRF with 95 % bounds");
   std::vector<TimeRecord> frf_records;
-  for (const NamedRecord* nr : frf_set(records)) {
+  const std::vector<const NamedRecord*> set = frf_set(records);
+  require_z(set);
+  for (const NamedRecord* nr : set) {
     frf_records.push_back(nr->record);
     res.frf_records.push_back(nr->name);
   }
@@ -267,6 +282,7 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   sc.budget_record = budget_record(sc.scored, transient, o.frf.transient_periods);
   const double r0 = res.noise_shape.size() ? res.noise_m.cwiseAbs2().mean() * ts : 0.0;
   const Vector grid = o.r ? Vector::Constant(1, *o.r) : r_grid(r0, o);
+  // (The FRF records have z (require_z), so they are scored; a given r is a one-point grid.)
   res.r_p1 = select_r_from_records(res.p1.model, dm, base, res.noise_shape, grid, sc);
   res.r_p2 = select_r_from_records(res.p2.model, dm, base, res.noise_shape, grid, sc);
   res.r_p1.r_noise_matched = res.r_p2.r_noise_matched = r0;

@@ -74,11 +74,24 @@ TEST(Auto, RecordsThatDoNotCoverEveryInputAreRefusedByName) {
   }
 }
 
-TEST(Auto, RecordsWithoutZNeedAGivenR) {
+TEST(Auto, RecordsWithoutZAreRefusedSayingWhatIsNeededWithOrWithoutR) {
   auto records = small_loop_records({});
   for (auto& nr : records) nr.record.z.resize(nr.record.num_samples(), 0);
-  // No z: the FRF has no z row; the model then has no z either, and the error names it.
-  EXPECT_THROW(run_auto(records), std::exception);
+  // No z: the FRF has no z row and the models no z either, so a given r does not help; the
+  // error says so and what the records need (it once asked for r, and failed alike with it).
+  AutoOptions with_r;
+  with_r.r = 1e-20;
+  for (const AutoOptions& o : {AutoOptions{}, with_r}) {
+    try {
+      run_auto(records, o);
+      ADD_FAILURE() << "expected InvalidArgument (r given: " << o.r.has_value() << ")";
+    } catch (const InvalidArgument& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("no record has z"), std::string::npos) << m;
+      EXPECT_NE(m.find("whatever r is"), std::string::npos) << m;
+      EXPECT_NE(m.find("'z:NAME'"), std::string::npos) << m;
+    }
+  }
 }
 
 TEST(Auto, FixedOrderRankAndRAreHonoured) {
