@@ -131,6 +131,16 @@ if(POISE_BUILD_TESTS)
                                ${PROJECT_SOURCE_DIR})
   set_tests_properties(layers PROPERTIES LABELS layers)
 endif()
+if(POISE_BUILD_TESTS AND NOT POISE_SANITIZE)
+  # The demo's figures quoted in docs/method.md §6 against a fresh full demo (what make demo
+  # runs: 4 s on the CI machine, 24 s on a loaded 2-core one), within their rounding
+  # (scripts/doc-figures.py). Not in the sanitizer build: the figures are the release build's.
+  add_test(NAME doc_figures
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/doc_figures_test.py
+                   --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}
+                   --out ${PROJECT_BINARY_DIR}/doc-figures)
+  set_tests_properties(doc_figures PROPERTIES LABELS docs TIMEOUT 300 COST 30)
+endif()
 if(POISE_BUILD_TESTS AND POISE_BUILD_PYTHON AND NOT POISE_SANITIZE)
   # (Not in the sanitizer build, whose libraries need the sanitizer runtimes in every consumer.)
   # Installs the build into a scratch prefix and builds and runs an out-of-tree consumer
