@@ -69,9 +69,11 @@ void require_readable_file(const std::filesystem::path& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
-  if (st.type() == fs::file_type::not_found) throw InvalidArgument(path.string() + ": no such file");
+  if (st.type() == fs::file_type::not_found)
+    throw InvalidArgument(path.string() + ": no such file");
   if (ec) throw InvalidArgument(path.string() + ": cannot read: " + ec.message());
-  if (fs::is_directory(st)) throw InvalidArgument(path.string() + ": is a directory, expected a file");
+  if (fs::is_directory(st))
+    throw InvalidArgument(path.string() + ": is a directory, expected a file");
   // Opening decides what the permission bits and the file system allow (root reads anything).
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) {

@@ -204,7 +204,7 @@ inline double mat_variable_cap_bytes() {
 class MatReader {
  public:
   explicit MatReader(const fs::path& path) : path_(path) {
-    require_readable_file(path);  // no such file, a directory, unreadable
+    require_readable_file(path);                     // no such file, a directory, unreadable
     check_mat_file(path, mat_variable_cap_bytes());  // before matio trusts any size in it
     mat_.reset(Mat_Open(path.string().c_str(), MAT_ACC_RDONLY));
     if (!mat_) fail(path, "not a MAT-file matio can read (v5 or v7.3 expected)");
