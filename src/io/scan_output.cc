@@ -75,6 +75,8 @@ ScanOutput scan_documents(const ScanResult& r) {
                    {"initial_difference_m", r.check_initial_difference},
                    {"final_difference_m", r.check_final_difference},
                    {"stable", r.check_stable},
+                   {"settle_time_s", r.check_settle_time_s},
+                   {"equal_time_s", r.check_equal_time_s},
                    {"switches", r.check_switches}}}};
   S["elapsed_s"] = r.elapsed_s;
 

@@ -262,6 +262,7 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   const Index N = fpos.rows(), first = std::min<Index>(N, static_cast<Index>(0.01 * fs));
   Vector u_prev = Vector::Zero(frec.u.cols()), yk(frec.y.cols());
   double d_first = 0.0, d_last = 0.0;
+  std::vector<double> diff(static_cast<size_t>(N));
   for (Index k = 0; k < N; ++k) {
     yk = frec.y.row(k).transpose();
     const std::span<const double> us(u_prev.data(), static_cast<size_t>(u_prev.size()));
@@ -269,6 +270,7 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
     a.step(us, ys, fpos(k, 0), fpos(k, 1));
     b.step(us, ys, fpos(k, 0), fpos(k, 1));
     const double dz = std::abs(a.z_hat()(0) - b.z_hat()(0));
+    diff[static_cast<size_t>(k)] = dz;
     if (k < first) d_first = std::max(d_first, dz);
     if (k >= N - N / 10) d_last = std::max(d_last, dz);
     u_prev = frec.u.row(k).transpose();
@@ -277,6 +279,16 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   res.check_initial_difference = d_first;
   res.check_final_difference = d_last;
   res.check_stable = std::isfinite(d_last) && d_last <= 1e-6 * d_first;
+  // The last samples above the threshold and above zero: the difference settles, then the two
+  // runs coincide bit for bit (the same inputs from the same x̂ give the same ẑ thereafter).
+  Index above_threshold = N, nonzero = N;
+  for (Index k = N - 1; k >= 0 && (above_threshold == N || nonzero == N); --k) {
+    const double dz = diff[static_cast<size_t>(k)];
+    if (above_threshold == N && !(dz <= 1e-6 * d_first)) above_threshold = k;
+    if (nonzero == N && dz != 0.0) nonzero = k;
+  }
+  if (above_threshold < N - 1) res.check_settle_time_s = double(above_threshold + 1) / fs;
+  if (nonzero < N - 1) res.check_equal_time_s = double(nonzero + 1) / fs;
   res.check_switches = a.switches();
   res.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

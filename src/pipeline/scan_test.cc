@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "poise/core/error.h"
 
 namespace poise {
@@ -47,6 +49,15 @@ TEST(Scan, TheScheduledObserverIsStableAlongTheScanAtMaximumSpeed) {
   EXPECT_GT(r.check_initial_difference, 0.0);
   EXPECT_TRUE(r.check_stable) << r.check_final_difference << " of " << r.check_initial_difference;
   EXPECT_GT(r.check_switches, 10);
+  // What the check computed, beyond pass/fail: when the difference settled below its threshold,
+  // and when (if ever) the two runs coincided exactly, which can only be later.
+  std::printf("check: settles at %.4f s, runs equal from %.4f s, final %.3g of initial %.3g m\n",
+              r.check_settle_time_s, r.check_equal_time_s, r.check_final_difference,
+              r.check_initial_difference);
+  EXPECT_GT(r.check_settle_time_s, 0.0);
+  if (r.check_equal_time_s >= 0.0) {
+    EXPECT_GE(r.check_equal_time_s, r.check_settle_time_s);
+  }
 }
 
 TEST(Scan, RefusesBadOptionsByKey) {

@@ -21,8 +21,9 @@
 ///      RMS e_ẑ and max |MA| of each estimator after transient_s.
 ///   6. The LPV check: frozen-position designs do not prove the moving observer stable, so the
 ///      scheduled observer runs on a scan at max_speed_m_s twice, from x̂ = 0 and from a
-///      perturbed x̂(0); the decay of the difference (the switched error system's own
-///      response) is reported.
+///      perturbed x̂(0); the decay of the difference Δẑ (the switched error system's own
+///      response) is reported: its largest value over the first 10 ms and over the last tenth,
+///      when it settles below 1e-6 of the first and when the two runs coincide exactly.
 #pragma once
 
 #include <functional>
@@ -93,8 +94,15 @@ struct ScanResult {
   double check_initial_difference = 0.0;  ///< max |Δẑ| over the first 10 ms (m)
   double check_final_difference = 0.0;    ///< max |Δẑ| over the last 10 % (m)
   bool check_stable = false;              ///< final ≤ 1e-6 · initial
-  Index check_switches = 0;               ///< hand-overs on the check scan
-  double elapsed_s = 0.0;                 ///< wall-clock time of run_scan (s)
+  /// Time (s from the check's start) from which |Δẑ| stays at or below 1e-6 · initial (the
+  /// check's threshold); -1 when it never does.
+  double check_settle_time_s = -1.0;
+  /// Time (s) from which |Δẑ| is exactly 0: the two runs' ẑ are equal in double precision (the
+  /// perturbation has fallen below the rounding of x̂ and the runs coincide from then on); -1
+  /// when they never do.
+  double check_equal_time_s = -1.0;
+  Index check_switches = 0;  ///< hand-overs on the check scan
+  double elapsed_s = 0.0;    ///< wall-clock time of run_scan (s)
 };
 
 /// Runs the chain of the file comment. @p progress receives one line per step.
