@@ -99,7 +99,8 @@ TEST(AutoStage, ChosenRWithinAFactorTenOfTheOracle) {
 // dynamic part below 150 Hz a one-mode P2 would leave as model error) and P2 far below ẑ_RB on
 // the actuator-excited records. On the d-excited record the ratio is smaller (measured 14×:
 // 2.1e-8 against 3.0e-7 m): there e_ẑ is the part of the 1–150 Hz disturbance response that the
-// observer at the chosen r does not follow, the trade-off of docs/method.md §7, not model error.
+// observer at the chosen r does not follow, the trade-off of docs/method.md §7, not model error
+// (DisturbanceRecordRatioAndWhatLimitsIt measures it).
 TEST(AutoStage, P2FarBelowTheRigidBodyEstimateOnTheActuatorRecords) {
   const StageRun& run = stage_run();
   const AutoResult& res = run.result;
@@ -112,6 +113,55 @@ TEST(AutoStage, P2FarBelowTheRigidBodyEstimateOnTheActuatorRecords) {
       EXPECT_GT(gain, 50.0) << name << ": ẑ_RB / P2 RMS e_ẑ";
     }
   }
+}
+
+// The d-excited record (d1): ẑ_RB's RMS e_ẑ over P2's, and what bounds it. The same record
+// through P2's observer at other r (the noise–bandwidth trade-off of docs/method.md §7) and
+// through an observer of the same kind built on the simulator's true plant (all its flexible
+// modes) at the chosen r: if the ratio were limited by P2's model error, the true plant would do
+// far better at the same r; if by the observer's bandwidth, a larger gain (smaller r) would.
+TEST(AutoStage, DisturbanceRecordRatioAndWhatLimitsIt) {
+  const StageRun& run = stage_run();
+  const AutoResult& res = run.result;
+  const TimeDomainRun* d1 = nullptr;
+  for (const TimeDomainRun& tr : res.runs)
+    if (tr.name == "d1") d1 = &tr;
+  ASSERT_NE(d1, nullptr);
+  double rb = 0.0, p2 = 0.0;
+  for (size_t i = 0; i < d1->names.size(); ++i) {
+    if (d1->names[i] == "rb") rb = d1->metrics[i].rms_ez;
+    if (d1->names[i] == "P2") p2 = d1->metrics[i].rms_ez;
+  }
+  const TimeRecord& rec = run.records.back().record;
+  const double ts = 1.0 / rec.fs_hz;
+  const DisturbanceModel dm = DisturbanceModel::integrator(1);
+  const auto rms_with = [&](const StandardPlant& model, double r) -> double {
+    ObserverTuning t;
+    t.r = r;
+    t.R = r * Matrix(res.noise_shape.asDiagonal());
+    const ObserverDesign d = design_observer(model, dm, t, ts);
+    if (!d.ok()) return NAN;
+    const TimeDomainRun tr =
+        estimate_record(rec, "d1", Matrix(), {&d}, {"x"}, d1->transient, d1->window, false);
+    return tr.metrics[0].rms_ez;
+  };
+  const double r = res.r_p2.r;
+  std::printf("d1: ẑ_RB %.3g m, P2 %.3g m: ratio %.3g at r = %.3g m²·s\n", rb, p2, rb / p2, r);
+  double at_r100 = NAN;
+  for (const double f : {1e-2, 1e-1, 1.0, 1e1}) {
+    const double e = rms_with(res.p2.model, f * r);
+    if (f == 1e-2) at_r100 = e;
+    std::printf("d1: P2 at %g·r: RMS e_ẑ %.3g m\n", f, e);
+  }
+  const double truth = rms_with(run.stage.standard_plant(), r);
+  std::printf("d1: the true plant (%d flexible modes) at r: RMS e_ẑ %.3g m\n",
+              static_cast<int>(run.stage.num_flexible_modes()), truth);
+  EXPECT_GT(rb / p2, 10.0) << "d1: ẑ_RB / P2 RMS e_ẑ";
+  EXPECT_NEAR(rms_with(res.p2.model, r), p2, 1e-3 * p2) << "the record's P2 run is reproduced";
+  // Measured: 8.8e-9 m at r/100 against 2.1e-8 m at r (bandwidth-limited: a larger gain follows
+  // more of the 1–150 Hz hood force), 3.2e-8 m for the true plant at r (not model-limited).
+  EXPECT_LT(at_r100, 0.6 * p2) << "d1 at r/100";
+  EXPECT_GT(truth, 0.7 * p2) << "d1 with the true plant at r";
 }
 
 }  // namespace
