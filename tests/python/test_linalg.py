@@ -469,8 +469,10 @@ def test_carex_darex_at_least_as_good_as_scipy(kind, name, case):
 # X11 = (1 + √(1+ε²))/ε² ≈ 2e12 and one ulp of X11 (2.4e-4) moves the (1,1) residual by 4.9e-4,
 # so the closed-form solution rounded to double leaves |res| = 4.9e-4 when evaluated in double
 # (3.6e-4 in exact arithmetic). There the test asserts what can regress: X equals the closed
-# form to 1e-15 relative (measured: X11 is the rounded closed form, 4e-29) and the absolute
-# residual stays at that rounding floor (two ulps of X11 times ∂res₁₁/∂X11 = 2 − 2ε²X11).
+# form to 1e-15 relative, X11 lies within one ulp of the root of 2X11 + 1 − ε²X11² = 0 (in
+# long double; measured 0.74 ulp on the sign-function path, 0.26 on the QZ path, which gave a
+# double-evaluated residual of 1e-16 before the fast path existed) and the absolute residual
+# stays at that rounding floor (two ulps of X11 times ∂res₁₁/∂X11 = 2 − 2ε²X11).
 SCIPY_CARE_MIN_DECIMAL = (14, 12, 13, 14, 11, 6, None, 5, 7, 14, 14,
                           None, 9, 14, 13, 14, None, 12, None, None)
 
@@ -497,6 +499,9 @@ def test_scipy_care_suite_bounds_hold_for_poise(case):
         x11 = xref[0, 0]
         floor = 2 * np.spacing(x11) * abs(2 - 2 * b[0, 0] ** 2 * x11)
         assert res <= floor, (res, floor)
+        el = np.longdouble(b[0, 0])
+        root = (1 + np.sqrt(1 + el * el)) / (el * el)
+        assert abs(np.longdouble(x[0, 0]) - root) <= np.spacing(x11), float((x[0, 0] - root) / np.spacing(x11))
 
 
 # ---------------------------------------------------------------------------------------------
