@@ -420,6 +420,13 @@
   function warn(parent, text) {
     parent.appendChild(el("p", { "class": "warning", style: "color: #9a5a00; font-weight: 600; margin: 6px 0 10px;", text: "⚠ " + text }));
   }
+  // A value with its standard deviation: the value to the σ's second significant digit.
+  function withStd(v, sd) {
+    if (typeof v !== "number" || !isFinite(v)) return "–";
+    if (typeof sd !== "number" || !isFinite(sd) || !(sd > 0)) return fmt(v);
+    var d = Math.min(12, Math.max(0, Math.ceil(-Math.log10(sd)) + 1));
+    return v.toFixed(d) + " ± " + sd.toPrecision(2);
+  }
   function hzBand(b) { return Array.isArray(b) && b.length === 2 ? fmt(b[0]) + "–" + fmt(b[1]) + " Hz" : null; }
   function positive(v) { return typeof v === "number" && isFinite(v) && v > 0; }
   /* The sections of the measured-data pipeline are left out of other reports; in a report of
@@ -507,12 +514,10 @@
         });
         if (bi >= 0) used[bi] = true;
         mrows.push([String(i + 1), fmt(c.freq_hz), fmt(c.damping), String(c.size) + " (" + c.first_order + "–" + c.last_order + ")",
-                    best ? fmt(best.freq_hz) + (typeof best.freq_std_hz === "number" ? " ± " + fmt(best.freq_std_hz) : "") : "–",
-                    best ? fmt(best.damping) + (typeof best.damping_std === "number" ? " ± " + fmt(best.damping_std) : "") : "–"]);
+                    best ? withStd(best.freq_hz, best.freq_std_hz) : "–", best ? withStd(best.damping, best.damping_std) : "–"]);
       });
       fitted.forEach(function (m, j) {
-        if (!used[j]) mrows.push(["–", "–", "–", "–", fmt(m.freq_hz) + (typeof m.freq_std_hz === "number" ? " ± " + fmt(m.freq_std_hz) : ""),
-                                  fmt(m.damping) + (typeof m.damping_std === "number" ? " ± " + fmt(m.damping_std) : "")]);
+        if (!used[j]) mrows.push(["–", "–", "–", "–", withStd(m.freq_hz, m.freq_std_hz), withStd(m.damping, m.damping_std)]);
       });
       table(s, ["mode", "diagram f (Hz)", "diagram ζ", "chain (orders)", "refined f (Hz) ± σ", "refined ζ ± σ"], mrows);
     }

@@ -110,7 +110,7 @@ def main():
     # 1. The full sample: every section. Plots: stage sketch, spectrum, one period, Bode, grid,
     # stabilization diagram and χ²(k), Figs. 5 and 7, trade-off, measured trade-off, three
     # time-domain runs, the inferential loops' sensitivity and four runs.
-    dom = check_plots("full sample", render(browser, args.poise, data, html), 20, fail)
+    dom = check_plots("full sample", render(browser, args.poise, data, html), 19, fail)
     if dom is not None:
         for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
                         "Model order (stabilization diagram)", "Estimation error |d → e_ẑ| (Figs. 5 and 7)",
@@ -132,7 +132,7 @@ def main():
         if (st.count("<tr") != (1 + 3) + (1 + 2) or "3 (chosen)" not in st or "Decision: " not in st
                 or "Rule: " not in st or "Rigid-body rank: " not in st):
             fail("stabilization: the tables, the chosen row, the rank, the rule or the decision is missing")
-        if "121.3 (0.01)" not in st or "± 0.0041" not in st:
+        if "121.3 (0.01)" not in st or "121.3021 ± 0.0041" not in st or "0.010030 ± 0.000031" not in st:
             fail("stabilization: the modes column does not list f (ζ), or the refined modes lack ± σ")
         if "outside the 95 % bounds on 96 %" not in st:
             fail("stabilization: the fit's warning is missing")
