@@ -17,6 +17,9 @@ endif()
 option(POISE_BUILD_TESTS "Build the tests" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_BENCH "Build the benchmarks" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_PYTHON "Build the Python module" ${POISE_TOP_LEVEL})
+option(POISE_BUILD_OCTAVE
+       "Build the Octave package and the MEX file (needs mkoctfile: POISE_DEPS=octave; docs/octave.md)"
+       OFF)
 option(POISE_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(POISE_NATIVE "Optimize for the build machine (-march=native)" ON)
 option(POISE_NO_CUSTOM_KERNELS
@@ -106,6 +109,9 @@ include(cmake/PoiseInstall.cmake)
 
 if(POISE_BUILD_PYTHON)
   add_subdirectory(python)
+endif()
+if(POISE_BUILD_OCTAVE)
+  add_subdirectory(octave)
 endif()
 
 # API documentation (`make docs`): Doxygen HTML of the public headers with docs/*.md as pages,

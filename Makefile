@@ -3,8 +3,9 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
+.PHONY: octave-configure
 .PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz format \
-	format-check package clean
+	format-check package octave-package octave-test clean
 
 all: build
 
@@ -73,6 +74,24 @@ format:
 # binary and the Python package: $(BUILD)/poise_<version>_<arch>.deb.
 package: build
 	cmake --build $(BUILD) --target package
+
+# The Octave package (octave/, docs/octave.md): installs Octave, octave-control and mkoctfile
+# (POISE_DEPS=octave), turns POISE_BUILD_OCTAVE on in the build folder of `make test` and builds
+# only what the package needs: $(BUILD)/octave/poise-<version>.tar.gz for `pkg install`.
+octave-configure: configure
+	@POISE_DEPS=octave scripts/install-deps
+	@if ! grep -q '^POISE_BUILD_OCTAVE:BOOL=ON' $(BUILD)/CMakeCache.txt; then \
+	  cmake -B $(BUILD) -DPOISE_BUILD_OCTAVE=ON >/dev/null; fi
+
+octave-package: octave-configure
+	cmake --build $(BUILD) --target poise_octave_package -j $(JOBS)
+	@echo $(BUILD)/octave/poise-*.tar.gz
+
+# The package and the MEX file (built by `mkoctfile --mex`) against the CLI on the same records
+# (tests/octave/run_tests.m).
+octave-test: octave-configure
+	cmake --build $(BUILD) --target poise_cli poise_octave_package poise_gateway_mex -j $(JOBS)
+	ctest --test-dir $(BUILD) --output-on-failure -L octave
 
 clean:
 	rm -rf $(BUILD)
