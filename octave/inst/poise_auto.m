@@ -35,7 +35,8 @@ function [summary, result] = poise_auto(varargin)
 %
 %   Example:
 %     s = poise_auto(glob('exp/*.mat'), 'transient', 1, 'out', 'auto');
-%     s.identification.P2   % the chosen modes
+%     [s.rigid_rank, s.modes]   % the rigid-body rank and the modes chosen from the data
+%     s.modes_hz                % their frequencies (Hz)
 %
 %   See also: poise_frf, poise_fit, poise_design.
   [summary, result] = poise_gateway('auto', varargin{:});

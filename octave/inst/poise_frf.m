@@ -10,9 +10,9 @@ function frf = poise_frf(varargin)
 %   Records are structs with the fields of poise's record files (docs/formats.md): fs (Hz),
 %   period (samples), excited (name or 1-based index of the excited input), r (N x 1), u
 %   (N x nu), y (N x ny), and where you have them z (N x nz), d (N x nd), u_names, y_names,
-%   z_names, d_names (cell arrays of strings) -- so rec = load('experiment_1.mat') is one. A
-%   struct array, a cell array of structs, or file names (as glob('exp/*.mat') returns) also
-%   work.
+%   z_names, d_names (cell arrays of strings) -- so rec = load('exp/experiment_1_u1.mat')
+%   is one. A struct array, a cell array of structs, or file names (as glob('exp/*.mat')
+%   returns) also work.
 %
 %   Options:
 %     'transient'  periods dropped at the start of every record (default 0)

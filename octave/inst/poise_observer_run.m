@@ -24,7 +24,7 @@ function [z_hat, d_hat, x_hat] = poise_observer_run(observer, u, y, varargin)
 %   a non-finite sample.
 %
 %   Example:
-%     rec = load('exp/experiment_5.mat');
+%     rec = load('exp/experiment_5_d1.mat');
 %     [z_hat, d_hat] = poise_observer_run(obs, rec.u, rec.y);
 %     plot(rec.z - z_hat);
 %

@@ -327,6 +327,22 @@ for f = {'poise_frf', 'poise_fit', 'poise_design', 'poise_auto', 'poise_observer
   check(~isempty(strfind(h, upper(f{1}))) && ~isempty(strfind(h, 'Example')), ['help ' f{1}]);
 end
 
+% The chain of docs/octave.md ("On your own data, in Octave") runs as written, without its plot.
+t = tic();
+doc = strsplit(fileread(fullfile(fileparts(mfilename('fullpath')), '..', '..', 'docs', ...
+                                 'octave.md')), "\n");
+first = find(strcmp(doc, '## On your own data, in Octave'));
+from = first + find(strcmp(doc(first + 1:end), '```matlab'), 1);
+to = from + find(strcmp(doc(from + 1:end), '```'), 1);
+code = doc(from + 1:to - 1);
+code(strncmp(code, 'loglog(', 7)) = [];
+check(numel(code) > 20, 'the chain of docs/octave.md found');
+evalc(strjoin(code, "\n"));
+last = load(files{end});
+check(exist('e_z', 'var') && numel(e_z) == rows(last.u), 'the chain of docs/octave.md ran');
+files = sort(glob('exp/*.mat'));
+printf('the chain of docs/octave.md: %.1f s\n', toc(t));
+
 suite('oct', files);
 addpath(mexdir);  % the MEX file before the package's oct-file; the same .m functions
 suite('mex', files);
