@@ -11,7 +11,7 @@
 # value.h); CMake links them with poise_octave and the static layers (built with -fPIC,
 # CMAKE_POSITION_INDEPENDENT_CODE) into the shared objects, with mkoctfile's -Wl,-Bsymbolic.
 find_program(POISE_MKOCTFILE mkoctfile REQUIRED)
-find_program(POISE_OCTAVE octave-cli NAMES octave-cli octave REQUIRED)
+find_program(POISE_OCTAVE NAMES octave-cli octave REQUIRED)
 
 file(GLOB _core_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/value.cc
      ${CMAKE_CURRENT_SOURCE_DIR}/src/convert.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/functions.cc)

@@ -137,6 +137,8 @@ function suite(kind, files)
       check(strcmp(fit.report.status, 'converged'), 'P2 converged');
     end
   end
+  [~, fit_frd] = poise_fit(frf, 'modes', 1);  % poise_frf's struct, its frd field skipped
+  close_to(fit_frd.A, cli.A, 1e-9, 'P2 from the struct of poise_frf');
   [~, fit_auto] = poise_fit(ref, 'modes', 'auto');
   cli = load('pauto.mat');
   close_to(fit_auto.A, cli.A, 1e-9, 'P(auto).A');
@@ -178,6 +180,19 @@ function suite(kind, files)
   end
   close_to(z_hat, zr, 1e-8, 'z_hat');
   close_to(d_hat, dr, 1e-8, 'd_hat');
+  % The CLI's observer file through poise_observer_run against the CLI's C header, sample by
+  % sample.
+  [z_cli, d_cli, x_cli] = poise_observer_run(load('observer_p2.mat'), rec.u, rec.y);
+  fid = fopen('driver_in.bin', 'w');
+  fwrite(fid, [rec.u rec.y]', 'double');
+  fclose(fid);
+  sh(sprintf('./observer_driver %d driver_in.bin driver_out.bin', N));
+  fid = fopen('driver_out.bin', 'r');
+  c = fread(fid, [columns(z_cli) + columns(d_cli) + columns(x_cli), N], 'double')';
+  fclose(fid);
+  close_to(z_cli, c(:, 1:columns(z_cli)), 1e-9, 'z_hat against the C header');
+  close_to(d_cli, c(:, columns(z_cli) + (1:columns(d_cli))), 1e-9, 'd_hat against the C header');
+  close_to(x_cli, c(:, columns(z_cli) + columns(d_cli) + 1:end), 1e-9, 'state against the C header');
   [z_dense, d_dense] = poise_observer_run(obs, rec.u, rec.y, 'realization', 'dense');
   close_to(z_dense, z_hat, 1e-8, 'dense and modal z_hat');
   out = lsim(obs.sys, [[zeros(1, columns(rec.u)); rec.u(1:end - 1, :)] rec.y]);
@@ -298,6 +313,10 @@ sh([poise ' -q fit --frf frf.mat --modes auto --out pauto.mat']);
 sh([poise ' -q design --model p2.mat --fs 10000 --noise 1e-9 --out observer_p2.mat']);
 sh([poise ' -q design --model p2.mat --fs 10000 --out observer_p2_auto.mat']);
 sh([poise ' -q auto exp/*.mat --transient 1 --out auto_cli']);
+% The C header of the observer and a driver that steps it over a record (observer_driver.c).
+sh([poise ' -q export --observer observer_p2.mat --c obs.h --prefix obs']);
+sh(sprintf('cc -std=c89 -O1 -I. -o observer_driver %s', ...
+           fullfile(fileparts(mfilename('fullpath')), 'observer_driver.c')));
 printf('  %.1f s\n', toc(t));
 files = sort(glob('exp/*.mat'));
 
