@@ -2,6 +2,7 @@
 // arguments of its .m function (octave/inst/poise_*.m), parses the name/value options the way
 // the corresponding `poise` command parses its flags, runs the same library calls as that
 // command (src/cli/cmd_*.cc), and returns structs in the layouts of docs/formats.md.
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -33,8 +34,15 @@ using Args = std::vector<Value>;
 // ---------------------------------------------------------------------------------------------
 // Arguments
 
-// Name/value options after the positional arguments: names are matched exactly (lower case,
-// as documented in the help texts); an unknown name is refused with the list of known ones.
+// An option name in lower case: names match without regard to case, as MATLAB's do.
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Name/value options after the positional arguments: names are matched without regard to case
+// (the help texts write them in lower case); an unknown name is refused with the list of known
+// ones.
 class Options {
  public:
   Options(const std::string& fn, const Args& args, size_t first,
@@ -48,11 +56,12 @@ class Options {
       if (args[i].kind != Value::Kind::kChar)
         throw InvalidArgument(fn + ": argument " + std::to_string(i + 1) +
                               ": expected an option name (a string)");
-      const std::string& name = args[i].text;
+      const std::string name = lower(args[i].text);
       if (!known_.count(name)) {
         std::string list;
         for (const auto& k : known_) list += (list.empty() ? "" : ", ") + k;
-        throw InvalidArgument(fn + ": unknown option '" + name + "'; the options are " + list);
+        throw InvalidArgument(fn + ": unknown option '" + args[i].text + "'; the options are " +
+                              list);
       }
       values_[name] = &args[i + 1];
     }
@@ -131,7 +140,7 @@ size_t first_option(const Args& args, size_t from, std::initializer_list<const c
   for (size_t i = from; i < args.size(); ++i) {
     if (args[i].kind != Value::Kind::kChar) continue;
     for (const char* n : names)
-      if (args[i].text == n) return i;
+      if (lower(args[i].text) == n) return i;
   }
   return args.size();
 }

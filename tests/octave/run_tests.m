@@ -139,6 +139,8 @@ function suite(kind, files)
   end
   [~, fit_frd] = poise_fit(frf, 'modes', 1);  % poise_frf's struct, its frd field skipped
   close_to(fit_frd.A, cli.A, 1e-9, 'P2 from the struct of poise_frf');
+  [~, fit_case] = poise_fit(ref, 'Modes', 1);  % option names in any case, as MATLAB's
+  close_to(fit_case.A, cli.A, 1e-9, 'P2 with the option written Modes');
   [~, fit_auto] = poise_fit(ref, 'modes', 'auto');
   cli = load('pauto.mat');
   close_to(fit_auto.A, cli.A, 1e-9, 'P(auto).A');
