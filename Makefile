@@ -3,9 +3,8 @@ BUILD ?= build
 PRESET ?= default
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 
-.PHONY: octave-configure
 .PHONY: all deps configure build test demo docs bench sanitize reference-kernels fuzz format \
-	format-check package octave-package octave-test clean
+	format-check package octave-configure octave-package octave-test clean
 
 all: build
 
