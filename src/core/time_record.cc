@@ -6,6 +6,36 @@
 
 namespace poise {
 
+const char* output_kind_name(OutputKind kind) {
+  switch (kind) {
+    case OutputKind::kDisplacement:
+      return "displacement";
+    case OutputKind::kVelocity:
+      return "velocity";
+    case OutputKind::kAcceleration:
+      return "acceleration";
+  }
+  return "displacement";
+}
+
+const char* input_kind_name(InputKind kind) {
+  return kind == InputKind::kMeasured ? "measured" : "zoh";
+}
+
+OutputKind parse_output_kind(const std::string& word, const std::string& what) {
+  if (word == "displacement" || word == "disp") return OutputKind::kDisplacement;
+  if (word == "velocity" || word == "vel") return OutputKind::kVelocity;
+  if (word == "acceleration" || word == "acc") return OutputKind::kAcceleration;
+  throw InvalidArgument(what + ": expected displacement, velocity or acceleration, got '" + word +
+                        "'");
+}
+
+InputKind parse_input_kind(const std::string& word, const std::string& what) {
+  if (word == "zoh" || word == "held") return InputKind::kZeroOrderHold;
+  if (word == "measured") return InputKind::kMeasured;
+  throw InvalidArgument(what + ": expected zoh or measured, got '" + word + "'");
+}
+
 void TimeRecord::validate() const {
   POISE_THROW_UNLESS(std::isfinite(fs_hz) && fs_hz > 0.0,
                      "fs: expected a positive sample rate in Hz, got " + std::to_string(fs_hz));
@@ -34,6 +64,13 @@ void TimeRecord::validate() const {
   labels("y", y_channels, y);
   labels("z", z_channels, z);
   labels("d", d_channels, d);
+  const auto kinds = [](const char* name, const std::vector<OutputKind>& k, const Matrix& m) {
+    if (!k.empty() && static_cast<Index>(k.size()) != m.cols())
+      throw InvalidArgument(std::string(name) + "_kind: expected " + std::to_string(m.cols()) +
+                            " kinds (one per column), got " + std::to_string(k.size()));
+  };
+  kinds("y", y_kinds, y);
+  kinds("z", z_kinds, z);
   POISE_THROW_UNLESS(period >= 0, "period: expected ≥ 0 samples, got " + std::to_string(period));
   POISE_THROW_UNLESS(!position || (std::isfinite((*position)[0]) && std::isfinite((*position)[1])),
                      "position: expected finite coordinates (m)");

@@ -14,7 +14,27 @@
 namespace poise {
 namespace {
 
-std::string rec_name(size_t e) { return "experiments[" + std::to_string(e) + "]"; }
+// A record in messages: its source (the file it was read from) when known, else its index.
+std::string rec_name(const std::vector<TimeRecord>& ex, size_t e) {
+  return ex[e].source.empty() ? "experiments[" + std::to_string(e) + "]" : ex[e].source;
+}
+
+// The kinds of the outputs [y; z] of a record, displacements where it does not say.
+std::vector<OutputKind> output_kinds_of(const TimeRecord& r) {
+  std::vector<OutputKind> k = r.y_kinds;
+  if (k.empty()) k.assign(static_cast<size_t>(r.y.cols()), OutputKind::kDisplacement);
+  if (r.z_kinds.empty())
+    k.insert(k.end(), static_cast<size_t>(r.z.cols()), OutputKind::kDisplacement);
+  else
+    k.insert(k.end(), r.z_kinds.begin(), r.z_kinds.end());
+  return k;
+}
+
+std::string kinds_string(const std::vector<OutputKind>& k) {
+  std::string s;
+  for (size_t i = 0; i < k.size(); ++i) s += (i ? "," : "") + std::string(output_kind_name(k[i]));
+  return s;
+}
 
 // Channel labels of a record with the standard-plant groups filled in.
 std::vector<Channel> labels(const std::vector<Channel>& given, const std::string& prefix, Index n,
@@ -32,6 +52,8 @@ struct Layout {
   Index m() const { return nu + nd; }
   double fs = 0.0;
   std::vector<Channel> inputs, outputs;
+  std::vector<OutputKind> kinds;  // of [y; z]
+  InputKind input_kind = InputKind::kZeroOrderHold;
 };
 
 Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
@@ -48,29 +70,43 @@ Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
     try {
       r.validate();
     } catch (const InvalidArgument& err) {
-      throw InvalidArgument(rec_name(e) + ": " + err.what());
+      throw InvalidArgument(rec_name(ex, e) + ": " + err.what());
+    }
+    if (e == 0) {
+      L.kinds = output_kinds_of(r);
+      L.input_kind = r.input_kind;
     }
     POISE_THROW_UNLESS(
         r.u.cols() == L.nu && r.y.cols() == L.ny && r.z.cols() == L.nz && r.d.cols() == L.nd,
-        rec_name(e) + ": channel counts (u " + std::to_string(r.u.cols()) + ", d " +
+        rec_name(ex, e) + ": channel counts (u " + std::to_string(r.u.cols()) + ", d " +
             std::to_string(r.d.cols()) + ", y " + std::to_string(r.y.cols()) + ", z " +
-            std::to_string(r.z.cols()) + ") differ from experiments[0]");
-    POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(e) + ".fs_hz: " + format_number(r.fs_hz) +
-                                            " differs from experiments[0] (" + format_number(L.fs) +
-                                            ")");
+            std::to_string(r.z.cols()) + ") differ from " + rec_name(ex, 0));
+    POISE_THROW_UNLESS(r.fs_hz == L.fs, rec_name(ex, e) + ": fs " + format_number(r.fs_hz) +
+                                            " Hz differs from " + rec_name(ex, 0) + " (" +
+                                            format_number(L.fs) + " Hz)");
+    POISE_THROW_UNLESS(output_kinds_of(r) == L.kinds,
+                       rec_name(ex, e) + ": output kinds (" + kinds_string(output_kinds_of(r)) +
+                           ") differ from " + rec_name(ex, 0) + " (" + kinds_string(L.kinds) +
+                           ")");
+    POISE_THROW_UNLESS(r.input_kind == L.input_kind,
+                       rec_name(ex, e) + ": input kind " + input_kind_name(r.input_kind) +
+                           " differs from " + rec_name(ex, 0) + " (" +
+                           input_kind_name(L.input_kind) + ")");
     POISE_THROW_UNLESS(r.r.rows() == r.num_samples() && r.r.cols() >= 1,
-                       rec_name(e) + ".r: expected the excitation, " +
+                       rec_name(ex, e) + ": r: expected the excitation, " +
                            shape_string(r.num_samples(), 1) + ", got " +
                            shape_string(r.r.rows(), r.r.cols()));
     if (need_period) {
-      POISE_THROW_UNLESS(r.period > 0, rec_name(e) + ".period: expected > 0 (periodic record)");
-      POISE_THROW_UNLESS(
-          r.period == r0.period,
-          rec_name(e) + ".period: " + std::to_string(r.period) + " differs from experiments[0]");
+      POISE_THROW_UNLESS(r.period > 0,
+                         rec_name(ex, e) + ": period: expected > 0 (a periodic record)");
+      POISE_THROW_UNLESS(r.period == r0.period, rec_name(ex, e) + ": period " +
+                                                    std::to_string(r.period) + " differs from " +
+                                                    rec_name(ex, 0) + " (" +
+                                                    std::to_string(r0.period) + ")");
     }
     if (r.excited)
       POISE_THROW_UNLESS(*r.excited >= 0 && *r.excited < L.m(),
-                         rec_name(e) + ".excited: expected an index into [u; d] below " +
+                         rec_name(ex, e) + ": excited: expected an index into [u; d] below " +
                              std::to_string(L.m()) + ", got " + std::to_string(*r.excited));
   }
   POISE_THROW_UNLESS(L.nu > 0 && L.ny > 0, "experiments: records need u and y channels");
@@ -156,6 +192,8 @@ void FrfOptions::validate() const {
   POISE_THROW_UNLESS(
       line_threshold > 0.0 && line_threshold < 1.0,
       "FrfOptions.line_threshold: expected in (0, 1), got " + format_number(line_threshold));
+  POISE_THROW_UNLESS(free_lines >= 2,
+                     "FrfOptions.free_lines: expected ≥ 2, got " + std::to_string(free_lines));
 }
 
 void LpmOptions::validate() const {
@@ -169,6 +207,9 @@ void LpmOptions::validate() const {
   POISE_THROW_UNLESS(step >= 1, "LpmOptions.step: expected ≥ 1, got " + std::to_string(step));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
                      "LpmOptions.level: expected in (0, 1), got " + format_number(level));
+  POISE_THROW_UNLESS(power_threshold > 0.0 && power_threshold < 1.0,
+                     "LpmOptions.power_threshold: expected in (0, 1), got " +
+                         format_number(power_threshold));
 }
 
 Matrix FrfEstimate::bound(Index k) const {
@@ -184,6 +225,8 @@ namespace {
 struct PeriodicBins {
   Index N = 0;
   std::vector<Index> excited, quiet, band;
+  // One period only: per excited line, the free bins F(k) its noise covariance comes from.
+  std::vector<std::vector<Index>> free_of_line;
 };
 
 // The per-experiment statistics of a periodic estimate, filled experiment by experiment.
@@ -211,9 +254,11 @@ std::vector<Index> excited_bins(const std::vector<TimeRecord>& experiments,
   for (size_t e = 0; e < experiments.size(); ++e) {
     const TimeRecord& r = experiments[e];
     const Index total = r.num_samples() / N;
-    POISE_THROW_UNLESS(total >= options.transient_periods + 2,
-                       rec_name(e) + ": " + std::to_string(total) + " periods, need transient (" +
-                           std::to_string(options.transient_periods) + ") + 2");
+    POISE_THROW_UNLESS(total >= options.transient_periods + 1,
+                       rec_name(experiments, e) + ": " + std::to_string(total) +
+                           " period(s) of " + std::to_string(N) +
+                           " samples, need at least the transient (" +
+                           std::to_string(options.transient_periods) + ") + 1");
     Vector rr = r.r.col(0);
     // Several excitation columns: their sum.
     for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
@@ -221,14 +266,15 @@ std::vector<Index> excited_bins(const std::vector<TimeRecord>& experiments,
     double peak = 0.0;
     for (Index k = 1; k < (N + 1) / 2; ++k)
       peak = std::max(peak, std::abs(buf[static_cast<size_t>(k)]));
-    POISE_THROW_UNLESS(peak > 0.0, rec_name(e) + ".r: the excitation is zero");
+    POISE_THROW_UNLESS(peak > 0.0, rec_name(experiments, e) + ": r: the excitation is zero");
     std::vector<Index> b;
     for (Index k = 1; k < (N + 1) / 2; ++k)
       if (std::abs(buf[static_cast<size_t>(k)]) > options.line_threshold * peak) b.push_back(k);
     if (e == 0) {
       bins = b;
     } else {
-      POISE_THROW_UNLESS(b == bins, rec_name(e) + ".r: excites other lines than experiments[0] (" +
+      POISE_THROW_UNLESS(b == bins, rec_name(experiments, e) + ": r excites other lines than " +
+                                        rec_name(experiments, 0) + " (" +
                                         std::to_string(b.size()) + " vs " +
                                         std::to_string(bins.size()) + " lines)");
     }
@@ -318,11 +364,83 @@ void experiment_statistics(size_t e, const RecordSpectra& rs, const PeriodicBins
   }
 }
 
+// One period: the free bins (0 < j < N/2, not excited) and per excited line the n_f nearest of
+// them, half below and half above where there are so many (header, "One period"). Refuses, by
+// the first record's name, an excitation that leaves too few lines free between its lines.
+void free_line_neighbours(const std::vector<TimeRecord>& experiments, const FrfOptions& options,
+                          PeriodicBins& pb) {
+  const std::vector<Index>& ex = pb.excited;
+  std::vector<Index> free;
+  for (Index j = 1; j < (pb.N + 1) / 2; ++j)
+    if (!std::binary_search(ex.begin(), ex.end(), j)) free.push_back(j);
+  const Index nl = static_cast<Index>(ex.size());
+  const Index between = static_cast<Index>(
+      std::count_if(free.begin(), free.end(), [&](Index j) { return j > ex.front() && j < ex.back(); }));
+  const Index nf = options.free_lines;
+  if (between < nl / 2 || static_cast<Index>(free.size()) < nf) {
+    std::ostringstream os;
+    os << rec_name(experiments, 0) << ": one period after the transient, and the excitation "
+       << "leaves " << between << " line(s) free between its " << nl << " excited lines ("
+       << "need at least " << nl / 2 << ", and " << nf
+       << " free lines in all): the noise cannot be estimated; record at least 2 periods, or "
+          "excite an odd or random-odd multisine";
+    throw InvalidArgument(os.str());
+  }
+  pb.free_of_line.assign(ex.size(), {});
+  for (size_t l = 0; l < ex.size(); ++l) {
+    const auto at = std::lower_bound(free.begin(), free.end(), ex[l]);
+    Index below = static_cast<Index>(at - free.begin());  // free bins below the line
+    Index above = static_cast<Index>(free.end() - at);
+    Index take_lo = std::min(below, nf / 2);
+    Index take_hi = std::min(above, nf - take_lo);
+    take_lo = std::min(below, nf - take_hi);
+    std::vector<Index>& F = pb.free_of_line[l];
+    for (Index i = 0; i < take_lo; ++i) F.push_back(*(at - 1 - i));
+    for (Index i = 0; i < take_hi; ++i) F.push_back(*(at + i));
+  }
+}
+
+// One period of record r: the line spectra W̄_e = V(k), their covariance from the free bins,
+// Ĉ(k) = 1/n_f Σ_{j ∈ F(k)} V(j)V(j)ᴴ, the levels of experiment_statistics, and added to
+// st.scatter the outputs' Σ_k |X(k)|² on the noise band (E|X(k)|² = N·σ² for white noise).
+void one_period_statistics(size_t e, const TimeRecord& r, const Layout& L, const PeriodicBins& pb,
+                           Index transient_periods, Eigen::FFT<double>& fft,
+                           std::vector<Complex>& buf, PeriodicStats& st) {
+  const Index N = pb.N, p = L.p(), nw = L.p() + L.m(), half = N / 2 + 1;
+  const double scale = 2.0 / static_cast<double>(N);
+  CMatrix V(half, nw);
+  for (Index c = 0; c < nw; ++c) {
+    fft.fwd(buf.data(), signal_column(r, L, c) + transient_periods * N, N);
+    for (Index k = 0; k < half; ++k) V(k, c) = scale * buf[static_cast<size_t>(k)];
+    if (c < p)
+      for (Index k : pb.band) st.scatter(c) += std::norm(buf[static_cast<size_t>(k)]);
+  }
+  for (size_t l = 0; l < pb.excited.size(); ++l) {
+    st.means[l][e] = V.row(pb.excited[l]).transpose();
+    CMatrix C = CMatrix::Zero(nw, nw);
+    for (Index j : pb.free_of_line[l]) {
+      const CVector v = V.row(j).transpose();
+      C += v * v.adjoint();
+    }
+    st.covs[l][e] = C / static_cast<double>(pb.free_of_line[l].size());
+  }
+  const double nl = static_cast<double>(pb.excited.size());
+  for (Index i = 0; i < p; ++i) {
+    double s2 = 0.0, q2 = 0.0;
+    for (Index k : pb.excited) s2 += std::norm(V(k, i));
+    for (Index k : pb.quiet) q2 += std::norm(V(k, i));
+    st.sig_level(i, static_cast<Index>(e)) = std::sqrt(s2 / nl);
+    st.noise_level(i, static_cast<Index>(e)) =
+        pb.quiet.empty() ? 0.0 : std::sqrt(q2 / static_cast<double>(pb.quiet.size()));
+  }
+}
+
 // Periodicity check on the outputs: the change between the first two periods against the
 // change between the last two. Noise alone gives a ratio near 1; a dying transient more.
 // The warning, or std::nullopt (also below 4 periods).
-std::optional<std::string> transient_warning(size_t e, const TimeRecord& r, const Layout& L,
-                                             Index N, Index P, Index transient_periods) {
+std::optional<std::string> transient_warning(const std::string& name, const TimeRecord& r,
+                                             const Layout& L, Index N, Index P,
+                                             Index transient_periods) {
   if (P < 4) return std::nullopt;
   const Index p = L.p();
   double first = 0.0, last = 0.0;
@@ -335,7 +453,7 @@ std::optional<std::string> transient_warning(size_t e, const TimeRecord& r, cons
   }
   if (!(first > 2.0 * last && first > 0.0)) return std::nullopt;
   std::ostringstream os;
-  os << rec_name(e) << ": the first two periods differ "
+  os << name << ": the first two periods differ "
      << std::sqrt(first / std::max(last, 1e-300))
      << "× more (RMS) than the last two: the transient has not died out (drop more "
         "transient periods)";
@@ -362,17 +480,29 @@ void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOption
   est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
   est.frf.set_covariance(std::move(cov));
   est.periods = periods;
-  est.radius_factor = confidence_radius_factor(periods, options.level);
+  // One period: Ĉ from n_f free bins has the degrees of freedom of n_f + 1 periods.
+  est.radius_factor = confidence_radius_factor(
+      periods == 1 ? options.free_lines + 1 : periods, options.level);
   est.noise_level = st.noise_level.cwiseQuotient(st.sig_level.cwiseMax(1e-300));
-  // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise.
+  // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise
+  // (one period: Σ_k |X(k)|², E|X(k)|² = N·σ², so the factor P − 1 becomes 1).
   if (nb > 0) {
-    const double denom = static_cast<double>(periods - 1) * static_cast<double>(N) *
+    const double denom = static_cast<double>(std::max<Index>(1, periods - 1)) *
+                         static_cast<double>(N) *
                          static_cast<double>(nb) * static_cast<double>(experiments.size());
     est.output_noise_std = (st.scatter / denom).cwiseSqrt();
     est.noise_band_hz.resize(2);
     est.noise_band_hz << static_cast<double>(band.front()) * f0,
         static_cast<double>(band.back()) * f0;
   }
+}
+
+// The input kind of the records, and the FRF in displacement per force (to_displacement).
+void finish_kinds(const Layout& L, FrfEstimate& est) {
+  est.input_kind = L.input_kind;
+  const bool all_disp = std::all_of(L.kinds.begin(), L.kinds.end(),
+                                    [](OutputKind k) { return k == OutputKind::kDisplacement; });
+  if (!all_disp) to_displacement(est, L.kinds);
 }
 
 }  // namespace
@@ -405,25 +535,85 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
   PeriodicStats st(nl, p, m);
 
   for (size_t e = 0; e < experiments.size(); ++e) {
-    const TimeRecord& r = experiments[e];
-    const Index P = r.num_samples() / N - options.transient_periods;
-    POISE_THROW_UNLESS(st.periods < 0 || P == st.periods, rec_name(e) + ": " + std::to_string(P) +
-                                                              " periods after the transient, "
-                                                              "experiments[0] has " +
-                                                              std::to_string(st.periods));
+    const Index P = experiments[e].num_samples() / N - options.transient_periods;
+    POISE_THROW_UNLESS(e == 0 || P == st.periods,
+                       rec_name(experiments, e) + ": " + std::to_string(P) +
+                           " period(s) after the transient, " + rec_name(experiments, 0) +
+                           " has " + std::to_string(st.periods));
     st.periods = P;
+  }
+  // One period: the noise from the free lines next to each excited line (header, "One period").
+  if (st.periods == 1) {
+    free_line_neighbours(experiments, options, pb);
+    est.variance_source = FrfVarianceSource::kFreeLines;
+  }
+
+  for (size_t e = 0; e < experiments.size(); ++e) {
+    const TimeRecord& r = experiments[e];
+    const Index P = st.periods;
+    if (P == 1) {
+      one_period_statistics(e, r, L, pb, options.transient_periods, fft, buf, st);
+      continue;
+    }
     const RecordSpectra rs =
         record_spectra(r, L, pb, P, options.transient_periods, fft, buf, st.scatter);
     experiment_statistics(e, rs, pb, P, p, st);
-    if (std::optional<std::string> w =
-            transient_warning(e, r, L, N, P, options.transient_periods)) {
+    if (std::optional<std::string> w = transient_warning(rec_name(experiments, e), r, L, N, P,
+                                                         options.transient_periods)) {
       est.warnings.push_back(std::move(*w));
     }
   }
 
   finish_periodic(experiments, options, L, pb, st, est);
+  finish_kinds(L, est);
   return est;
 }
+
+namespace {
+
+// The LPM's local model on the window of 2n+1 bins around k (shifted inside [1, kmax] at the band
+// edges): regressors K (width × npar; the reference's polynomial first when @p with_reference,
+// then the transient's), and for the signals @p W the estimate Θ and the residual E.
+struct LocalFit {
+  CMatrix K, Theta, E;
+  bool full_rank = true;
+};
+
+LocalFit local_fit(const CVector& Rk, const CMatrix& W, Index k, Index n, Index R, Index kmax,
+                   bool with_reference) {
+  const Index width = 2 * n + 1, nref = with_reference ? R + 1 : 0, npar = nref + R + 1;
+  const Index start = std::clamp<Index>(k - n, 1, kmax - width + 1);
+  LocalFit f;
+  f.K.resize(width, npar);
+  for (Index s = 0; s < width; ++s) {
+    const double x = static_cast<double>(start + s - k) / static_cast<double>(n);
+    double pw = 1.0;
+    for (Index t = 0; t <= R; ++t) {
+      if (with_reference) f.K(s, t) = pw * Rk(start + s);
+      f.K(s, nref + t) = pw;
+      pw *= x;
+    }
+  }
+  Eigen::ColPivHouseholderQR<CMatrix> qr(f.K);
+  f.full_rank = qr.rank() == npar;
+  const CMatrix Wwin = W.middleRows(start, width);
+  f.Theta = qr.solve(Wwin);
+  f.E = Wwin - f.K * f.Theta;
+  return f;
+}
+
+// The window mean of |R(k)|² over 2n+1 bins, per bin 1 … kmax (index k; 0 unused).
+Vector window_power(const CVector& Rk, Index n, Index kmax) {
+  const Index width = 2 * n + 1;
+  Vector pw = Vector::Zero(kmax + 1);
+  for (Index k = 1; k <= kmax; ++k) {
+    const Index start = std::clamp<Index>(k - n, 1, kmax - width + 1);
+    pw(k) = Rk.segment(start, width).cwiseAbs2().mean();
+  }
+  return pw;
+}
+
+}  // namespace
 
 FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
                              const LpmOptions& options) {
@@ -432,14 +622,16 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
   const Index Ns = experiments.front().num_samples();
   for (size_t e = 0; e < experiments.size(); ++e)
     POISE_THROW_UNLESS(experiments[e].num_samples() == Ns,
-                       rec_name(e) + ": " + std::to_string(experiments[e].num_samples()) +
-                           " samples, experiments[0] has " + std::to_string(Ns));
+                       rec_name(experiments, e) + ": " +
+                           std::to_string(experiments[e].num_samples()) + " samples, " +
+                           rec_name(experiments, 0) + " has " + std::to_string(Ns));
   const Index p = L.p(), m = L.m(), nw = p + m;
   const Index n = options.half_width, R = options.degree;
   const Index width = 2 * n + 1, npar = 2 * (R + 1), q = width - npar;
   const double df = L.fs / static_cast<double>(Ns);
   const Index kmax_all = (Ns - 1) / 2;  // highest bin below Nyquist
-  POISE_THROW_UNLESS(kmax_all >= width, "experiments: records too short for the LPM window (" +
+  POISE_THROW_UNLESS(kmax_all >= width, rec_name(experiments, 0) +
+                                            ": too short for the LPM window (" +
                                             std::to_string(Ns) + " samples)");
   Index k_lo = 1, k_hi = kmax_all;
   if (options.f_min_hz > 0.0)
@@ -447,25 +639,62 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
   if (options.f_max_hz > 0.0)
     k_hi = std::min<Index>(kmax_all, static_cast<Index>(std::floor(options.f_max_hz / df + 1e-9)));
   POISE_THROW_UNLESS(k_hi >= k_lo, "LpmOptions: no DFT bin in the band");
-  std::vector<Index> bins;
-  for (Index k = k_lo; k <= k_hi; k += options.step) bins.push_back(k);
-  const Index nl = static_cast<Index>(bins.size());
 
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
   std::vector<Complex> buf(static_cast<size_t>(Ns / 2 + 1));
+  const double scale = 2.0 / static_cast<double>(Ns);
+
+  // The references' spectra and their window power: a line is kept where every reference has
+  // power (LpmOptions::power_threshold), then every step-th of those.
+  std::vector<CVector> Rks;
+  std::vector<Vector> powers;
+  std::vector<double> peaks;
+  for (const TimeRecord& r : experiments) {
+    Vector rr = r.r.col(0);
+    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
+    fft.fwd(buf.data(), rr.data(), Ns);
+    Rks.push_back(scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1));
+    powers.push_back(window_power(Rks.back(), n, kmax_all));
+    peaks.push_back(powers.back().maxCoeff());
+  }
+  for (size_t e = 0; e < experiments.size(); ++e)
+    POISE_THROW_UNLESS(peaks[e] > 0.0, rec_name(experiments, e) + ": r: the reference is zero");
+  const auto has_power = [&](Index k) {
+    for (size_t e = 0; e < experiments.size(); ++e)
+      if (!(std::norm(Rks[e](k)) >= options.power_threshold * peaks[e])) return false;
+    return true;
+  };
+  std::vector<Index> bins;
+  Index kept = 0;
+  for (Index k = k_lo; k <= k_hi; ++k)
+    if (has_power(k) && kept++ % options.step == 0) bins.push_back(k);
+  POISE_THROW_UNLESS(!bins.empty(), rec_name(experiments, 0) + ": the references have no power in " +
+                                        format_number(static_cast<double>(k_lo) * df) + " … " +
+                                        format_number(static_cast<double>(k_hi) * df) +
+                                        " Hz (LPM: no line to estimate)");
+  const Index nl = static_cast<Index>(bins.size());
+
+  // The output-noise band [fs/4, fs/2): up to 512 bins evenly spread.
+  std::vector<Index> band;
+  {
+    const Index b_lo = std::max<Index>(1, (Ns + 3) / 4), b_hi = kmax_all;
+    const Index count = std::max<Index>(0, b_hi - b_lo + 1);
+    const Index stride = std::max<Index>(1, (count + 511) / 512);
+    for (Index k = b_lo; k <= b_hi; k += stride) band.push_back(k);
+  }
+  Vector noise_sum = Vector::Zero(p);
+  double noise_count = 0.0;
+
   std::vector<std::vector<CVector>> means(static_cast<size_t>(nl),
                                           std::vector<CVector>(static_cast<size_t>(m)));
   std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl),
                                          std::vector<CMatrix>(static_cast<size_t>(m)));
-  const double scale = 2.0 / static_cast<double>(Ns);
+  std::vector<bool> usable(static_cast<size_t>(nl), true);
 
   for (size_t e = 0; e < experiments.size(); ++e) {
     const TimeRecord& r = experiments[e];
-    Vector rr = r.r.col(0);
-    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
-    fft.fwd(buf.data(), rr.data(), Ns);
-    CVector Rk = scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1);
+    const CVector& Rk = Rks[e];
     CMatrix W(Ns / 2 + 1, nw);
     for (Index c = 0; c < nw; ++c) {
       fft.fwd(buf.data(), signal_column(r, L, c), Ns);
@@ -473,51 +702,135 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
     }
     for (Index l = 0; l < nl; ++l) {
       const Index k = bins[static_cast<size_t>(l)];
-      // Window of 2n+1 bins around k, shifted inside [1, kmax] at the band edges.
-      const Index start = std::clamp<Index>(k - n, 1, kmax_all - width + 1);
-      CMatrix K(width, npar);
-      for (Index s = 0; s < width; ++s) {
-        const double x = static_cast<double>(start + s - k) / static_cast<double>(n);
-        double pw = 1.0;
-        for (Index t = 0; t <= R; ++t) {
-          K(s, t) = pw * Rk(start + s);
-          K(s, R + 1 + t) = pw;
-          pw *= x;
-        }
+      const LocalFit f = local_fit(Rk, W, k, n, R, kmax_all, true);
+      // Too few excited bins in the window to tell the reference's polynomial from the
+      // transient's (a sparse multisine at its band edge): the line is left out.
+      if (!f.full_rank) {
+        usable[static_cast<size_t>(l)] = false;
+        continue;
       }
-      Eigen::ColPivHouseholderQR<CMatrix> qr(K);
-      POISE_THROW_UNLESS(qr.rank() == npar, rec_name(e) +
-                                                ".r: the reference has no energy around " +
-                                                format_number(static_cast<double>(k) * df) +
-                                                " Hz (LPM regressor rank deficient)");
-      const CMatrix Wwin = W.middleRows(start, width);
-      const CMatrix Theta = qr.solve(Wwin);
-      const CMatrix E = Wwin - K * Theta;
-      // [(KᴴK)⁻¹]_00 from the R factor: (KᴴK)⁻¹ = Π R⁻¹ R⁻ᴴ Πᵀ.
-      const CMatrix KhK = K.adjoint() * K;
+      // [(KᴴK)⁻¹]_00, the variance factor of g_0.
+      const CMatrix KhK = f.K.adjoint() * f.K;
       const CMatrix KhKinv = KhK.ldlt().solve(CMatrix::Identity(npar, npar));
       const double g00 = std::real(KhKinv(0, 0));
-      const CMatrix Cv = (E.adjoint() * E).transpose() / static_cast<double>(q);
-      means[static_cast<size_t>(l)][e] = Theta.row(0).transpose();
+      const CMatrix Cv = (f.E.adjoint() * f.E).transpose() / static_cast<double>(q);
+      means[static_cast<size_t>(l)][e] = f.Theta.row(0).transpose();
       covs[static_cast<size_t>(l)][e] = Cv * g00;
+    }
+    // Sensor noise: the residual variance of the outputs on the band (header).
+    for (Index k : band) {
+      const bool ref = powers[e](k) >= options.power_threshold * peaks[e];
+      LocalFit f = local_fit(Rk, W, k, n, R, kmax_all, ref);
+      if (!f.full_rank) f = local_fit(Rk, W, k, n, R, kmax_all, false);
+      const double dof = static_cast<double>(width - f.K.cols());
+      for (Index i = 0; i < p; ++i) noise_sum(i) += f.E.col(i).squaredNorm() / dof;
+      noise_count += 1.0;
     }
   }
 
   FrfEstimate est;
   est.fs_hz = L.fs;
   est.level = options.level;
-  Vector freq(nl);
-  std::vector<CMatrix> G(static_cast<size_t>(nl)), cov(static_cast<size_t>(nl));
-  for (Index l = 0; l < nl; ++l) {
-    freq(l) = static_cast<double>(bins[static_cast<size_t>(l)]) * df;
-    stack_line(means[static_cast<size_t>(l)], covs[static_cast<size_t>(l)], p, m, freq(l),
-               G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
+  est.variance_source = FrfVarianceSource::kLocalPolynomial;
+  std::vector<Index> keep;
+  for (Index l = 0; l < nl; ++l)
+    if (usable[static_cast<size_t>(l)]) keep.push_back(l);
+  POISE_THROW_UNLESS(!keep.empty(), rec_name(experiments, 0) +
+                                        ": the references' windows hold too few excited bins for "
+                                        "the local models on every line (LPM regressors rank "
+                                        "deficient; a wider half_width or a lower degree)");
+  if (static_cast<Index>(keep.size()) < nl)
+    est.warnings.push_back(
+        "LPM: " + std::to_string(nl - static_cast<Index>(keep.size())) +
+        " line(s) with power left out: their windows hold too few excited bins to separate the "
+        "reference's local model from the transient's");
+  const Index nk = static_cast<Index>(keep.size());
+  Vector freq(nk);
+  std::vector<CMatrix> G(static_cast<size_t>(nk)), cov(static_cast<size_t>(nk));
+  for (Index i = 0; i < nk; ++i) {
+    const size_t l = static_cast<size_t>(keep[static_cast<size_t>(i)]);
+    freq(i) = static_cast<double>(bins[l]) * df;
+    stack_line(means[l], covs[l], p, m, freq(i), G[static_cast<size_t>(i)],
+               cov[static_cast<size_t>(i)]);
   }
   est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
   est.frf.set_covariance(std::move(cov));
   est.periods = q + 1;
   est.radius_factor = confidence_radius_factor(q + 1, options.level);
+  if (noise_count > 0.0) {
+    // E|V|² = 4σ²/N for the 2/N amplitude spectrum of white noise.
+    est.output_noise_std = (noise_sum / noise_count * (static_cast<double>(Ns) / 4.0)).cwiseSqrt();
+    est.noise_band_hz.resize(2);
+    est.noise_band_hz << static_cast<double>(band.front()) * df,
+        static_cast<double>(band.back()) * df;
+  }
+  finish_kinds(L, est);
   return est;
+}
+
+const char* frf_variance_source_name(FrfVarianceSource source) {
+  switch (source) {
+    case FrfVarianceSource::kPeriods:
+      return "periods";
+    case FrfVarianceSource::kFreeLines:
+      return "free_lines";
+    case FrfVarianceSource::kLocalPolynomial:
+      return "local_polynomial";
+    case FrfVarianceSource::kGiven:
+      return "given";
+    case FrfVarianceSource::kNone:
+      return "none";
+  }
+  return "none";
+}
+
+FrfVarianceSource parse_frf_variance_source(const std::string& word, const std::string& what) {
+  for (FrfVarianceSource s :
+       {FrfVarianceSource::kPeriods, FrfVarianceSource::kFreeLines,
+        FrfVarianceSource::kLocalPolynomial, FrfVarianceSource::kGiven, FrfVarianceSource::kNone})
+    if (word == frf_variance_source_name(s)) return s;
+  throw InvalidArgument(what +
+                        ": expected periods, free_lines, local_polynomial, given or none, got '" +
+                        word + "'");
+}
+
+void to_displacement(FrfEstimate& est, const std::vector<OutputKind>& kinds) {
+  FrfData& f = est.frf;
+  const Index p = f.num_outputs(), m = f.num_inputs(), K = f.num_frequencies();
+  POISE_THROW_UNLESS(static_cast<Index>(kinds.size()) == p,
+                     "to_displacement: expected " + std::to_string(p) +
+                         " output kinds (one per output), got " + std::to_string(kinds.size()));
+  POISE_THROW_UNLESS(std::all_of(est.output_kinds.begin(), est.output_kinds.end(),
+                                 [](OutputKind k) { return k == OutputKind::kDisplacement; }),
+                     "to_displacement: the FRF is in displacement per force already (its outputs "
+                     "were converted from their measured kinds)");
+  std::vector<CMatrix> G = f.response();
+  std::vector<CMatrix> C = f.covariance();
+  for (Index k = 0; k < K; ++k) {
+    const double w = 2.0 * M_PI * f.freq_hz()(k);
+    CVector c(p);  // the factor of each output's row: 1, 1/(jω) or 1/(jω)²
+    for (Index i = 0; i < p; ++i) {
+      const OutputKind kind = kinds[static_cast<size_t>(i)];
+      if (kind != OutputKind::kDisplacement)
+        POISE_THROW_UNLESS(w > 0.0, "to_displacement: output " + std::to_string(i) + " is a " +
+                                        output_kind_name(kind) +
+                                        ": its line at 0 Hz cannot be divided by jω");
+      c(i) = kind == OutputKind::kVelocity       ? 1.0 / Complex(0.0, w)
+             : kind == OutputKind::kAcceleration ? Complex(-1.0 / (w * w), 0.0)
+                                                 : Complex(1.0, 0.0);
+    }
+    G[static_cast<size_t>(k)] = c.asDiagonal() * G[static_cast<size_t>(k)];
+    if (!C.empty()) {
+      CVector s(p * m);  // over vec P̂: element (i, j) at i + p·j
+      for (Index j = 0; j < m; ++j) s.segment(p * j, p) = c;
+      CMatrix& Ck = C[static_cast<size_t>(k)];
+      Ck = (s.asDiagonal() * Ck * s.conjugate().asDiagonal()).eval();
+    }
+  }
+  FrfData out(f.freq_hz(), std::move(G), f.inputs(), f.outputs());
+  if (!C.empty()) out.set_covariance(std::move(C));
+  f = std::move(out);
+  est.output_kinds = kinds;
 }
 
 }  // namespace poise

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <unsupported/Eigen/FFT>
+#include <vector>
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -173,15 +175,25 @@ TEST(EstimateFrf, OutputNoiseStdMatchesTheSensorNoise) {
     EXPECT_DOUBLE_EQ(est.noise_band_hz(0), 500.0);
     EXPECT_DOUBLE_EQ(est.noise_band_hz(1), 998.0);
   }
-  // Not estimated by the LPM.
+  // The LPM's residuals on the same band (periodic records read as non-periodic ones).
   LoopParams lp;
   lp.periods = 4;
+  lp.noise_y = 3e-9;
+  lp.noise_z = 1e-9;
   const auto records = run_loop_experiments(plant, ms, lp);
   LpmOptions lo;
   lo.f_min_hz = 2;
   lo.f_max_hz = 100;
   lo.step = 10;
-  EXPECT_EQ(estimate_frf_lpm(records, lo).output_noise_std.size(), 0);
+  const FrfEstimate lpm = estimate_frf_lpm(records, lo);
+  ASSERT_EQ(lpm.output_noise_std.size(), 3);
+  const double truth[3] = {3e-9, 3e-9, 1e-9};
+  for (Index i = 0; i < 3; ++i) {
+    RecordProperty("lpm_" + std::to_string(i) + "_ratio",
+                   std::to_string(lpm.output_noise_std(i) / truth[i]));
+    EXPECT_NEAR(lpm.output_noise_std(i) / truth[i], 1.0, 0.10) << i;
+  }
+  EXPECT_EQ(lpm.variance_source, FrfVarianceSource::kLocalPolynomial);
 }
 
 TEST(EstimateFrf, RefusesInconsistentRecords) {
@@ -236,6 +248,169 @@ TEST(EstimateFrfLpm, NoiseExcitationRecoversTheFrf) {
   EXPECT_GT(c.inside, 0.85) << c.inside;
   EXPECT_LT(c.inside, 0.995) << c.inside;
   EXPECT_LT(c.rms_error, 0.05);
+}
+
+// The LPM on a multisine read as a non-periodic record: lines only where the reference has power,
+// i.e. the multisine's lines (every fourth bin of the 4-period record), none in between.
+TEST(EstimateFrfLpm, ReportsOnlyLinesWhereTheExcitationHasPower) {
+  const StandardPlant plant = test_plant();
+  const Multisine ms = test_multisine();  // 2 … 300 Hz every 2 Hz
+  LoopParams lp;
+  lp.periods = 4;
+  auto records = run_loop_experiments(plant, ms, lp);
+  for (auto& r : records) r.period = 0;
+  LpmOptions lo;
+  lo.f_max_hz = 400;
+  const FrfEstimate est = estimate_frf_lpm(records, lo);
+  // All 150 lines but those whose window holds too few lines (the band's edges), none between.
+  EXPECT_GE(est.frf.num_frequencies(), static_cast<Index>(ms.line_bins.size()) - 4);
+  EXPECT_LE(est.frf.num_frequencies(), static_cast<Index>(ms.line_bins.size()));
+  for (Index k = 0; k < est.frf.num_frequencies(); ++k) {
+    const double f = est.frf.freq_hz()(k);
+    EXPECT_NEAR(f / 2.0, std::round(f / 2.0), 1e-9) << f;
+    EXPECT_LE(f, 300.0 + 1e-9);
+  }
+  // A reference without power in the band is refused by the record's name.
+  lo.f_min_hz = 350;
+  lo.f_max_hz = 400;
+  records[0].source = "lab/u1.csv";
+  try {
+    estimate_frf_lpm(records, lo);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("lab/u1.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no power"), std::string::npos) << e.what();
+  }
+}
+
+// One period of an odd multisine (after the transient): the noise from the even lines between the
+// excited ones; the true sampled FRF inside the 95 % discs on about 95 % of the pairs.
+TEST(EstimateFrf, OnePeriodOfAnOddMultisineCoversTheTruth) {
+  const StandardPlant plant = test_plant();
+  for (LineSet lines : {LineSet::kOdd, LineSet::kRandomOdd}) {
+    MultisineSpec spec;
+    spec.fs_hz = 2000;
+    spec.f0_hz = 0.5;  // N = 4000: 300 odd lines in 1–300 Hz
+    spec.f_min_hz = 1;
+    spec.f_max_hz = 300;
+    spec.rms = 1.0;
+    spec.lines = lines;
+    const Multisine ms = design_multisine(spec);
+    LoopParams lp;
+    lp.noise_y = 2e-8;
+    lp.noise_z = 2e-8;
+    lp.periods = 3;
+    const auto records = run_loop_experiments(plant, ms, lp);
+    FrfOptions opt;
+    opt.transient_periods = 2;
+    const FrfEstimate est = estimate_frf(records, opt);
+    EXPECT_EQ(est.periods, 1);
+    EXPECT_EQ(est.variance_source, FrfVarianceSource::kFreeLines);
+    EXPECT_DOUBLE_EQ(est.radius_factor, confidence_radius_factor(opt.free_lines + 1));
+    const FrfData truth = frequency_response(c2d(plant.system(), 1.0 / 2000.0), est.frf.freq_hz());
+    const Coverage c = coverage(est, truth);
+    RecordProperty(std::string(lines == LineSet::kOdd ? "odd" : "random_odd") + "_coverage",
+                   std::to_string(c.inside));
+    EXPECT_GT(c.inside, 0.90) << "coverage " << c.inside;
+    EXPECT_LT(c.inside, 0.99) << "coverage " << c.inside;
+    // E|δ|²/σ̂² = n_f/(n_f − 1) = 1.2 for σ̂² from n_f = 6 complex samples.
+    EXPECT_NEAR(c.mean_z2, 1.2, 0.25);
+    RecordProperty(std::string(lines == LineSet::kOdd ? "odd" : "random_odd") + "_mean_z2",
+                   std::to_string(c.mean_z2));
+    // The sensor noise from the free bins of [fs/4, fs/2) of the one period.
+    ASSERT_EQ(est.output_noise_std.size(), 3);
+    for (Index i = 0; i < 3; ++i) EXPECT_NEAR(est.output_noise_std(i) / 2e-8, 1.0, 0.1) << i;
+  }
+}
+
+// One period of a full multisine leaves no line free: refused, naming the file and the cause.
+TEST(EstimateFrf, OnePeriodWithoutFreeLinesIsRefusedByTheFile) {
+  const StandardPlant plant = test_plant();
+  const Multisine ms = test_multisine();  // every bin of 2–300 Hz
+  LoopParams lp;
+  lp.periods = 2;
+  auto records = run_loop_experiments(plant, ms, lp);
+  for (size_t e = 0; e < records.size(); ++e)
+    records[e].source = "exp/experiment_" + std::to_string(e + 1) + ".mat";
+  FrfOptions opt;
+  opt.transient_periods = 1;
+  try {
+    estimate_frf(records, opt);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("exp/experiment_1.mat: one period", 0), 0u) << what;
+    EXPECT_NE(what.find("free"), std::string::npos) << what;
+  }
+  // Not even one period after the transient: also by the file.
+  opt.transient_periods = 2;
+  try {
+    estimate_frf(records, opt);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("exp/experiment_1.mat: 2 period(s)", 0), 0u) << e.what();
+  }
+}
+
+// The band-limited derivative of a periodic signal, spectrally: the samples an ideal velocity
+// (order 1) or acceleration (order 2) sensor with an anti-aliasing filter would give.
+Matrix spectral_derivative(const Matrix& x, double fs, int order) {
+  Eigen::FFT<double> fft;
+  const Index N = x.rows();
+  Matrix out(N, x.cols());
+  for (Index c = 0; c < x.cols(); ++c) {
+    std::vector<Complex> X;
+    std::vector<double> col(x.col(c).data(), x.col(c).data() + N), back;
+    fft.fwd(X, col);
+    for (Index k = 0; k < N; ++k) {
+      const Index kk = k <= N / 2 ? k : k - N;
+      const Complex jw(0.0, 2.0 * M_PI * fs * static_cast<double>(kk) / static_cast<double>(N));
+      X[static_cast<size_t>(k)] *= (2 * k == N) ? Complex(0.0) : std::pow(jw, order);
+    }
+    fft.inv(back, X);
+    for (Index n = 0; n < N; ++n) out(n, c) = back[static_cast<size_t>(n)];
+  }
+  return out;
+}
+
+// Velocity and acceleration sensors of a known loop: the estimate is converted to displacement
+// per force and covers the true sampled displacement FRF like a displacement sensor's.
+TEST(EstimateFrf, VelocityAndAccelerationOutputsGiveDisplacementPerForce) {
+  const StandardPlant plant = test_plant();
+  const Multisine ms = test_multisine();
+  LoopParams lp;
+  lp.noise_y = 2e-8;
+  lp.noise_z = 2e-8;
+  lp.periods = 2 + 8;
+  auto records = run_loop_experiments(plant, ms, lp);
+  for (auto& t : records) {  // the steady state alone: a periodic signal plus noise
+    const Index n0 = 2 * ms.period, n = 8 * ms.period;
+    t.r = t.r.middleRows(n0, n).eval();
+    t.u = t.u.middleRows(n0, n).eval();
+    t.d = t.d.middleRows(n0, n).eval();
+    t.z = t.z.middleRows(n0, n).eval();
+    Matrix y = t.y.middleRows(n0, n);
+    t.y.resize(n, 2);
+    t.y.col(0) = spectral_derivative(y.col(0), t.fs_hz, 1);
+    t.y.col(1) = spectral_derivative(y.col(1), t.fs_hz, 2);
+    t.y_kinds = {OutputKind::kVelocity, OutputKind::kAcceleration};
+  }
+  const FrfEstimate est = estimate_frf(records);
+  ASSERT_EQ(est.output_kinds.size(), 3u);
+  EXPECT_EQ(est.output_kinds[1], OutputKind::kAcceleration);
+  EXPECT_EQ(est.output_kinds[2], OutputKind::kDisplacement);
+  const FrfData truth = frequency_response(c2d(plant.system(), 1.0 / 2000.0), est.frf.freq_hz());
+  const Coverage c = coverage(est, truth);
+  RecordProperty("coverage", std::to_string(c.inside));
+  EXPECT_GT(c.inside, 0.90) << "coverage " << c.inside;
+  EXPECT_LT(c.inside, 0.99) << "coverage " << c.inside;
+  EXPECT_NEAR(c.mean_z2, 1.0, 0.25);
+  // Converting twice is refused; records that disagree on the kinds too.
+  FrfEstimate twice = est;
+  EXPECT_THROW(to_displacement(twice, est.output_kinds), InvalidArgument);
+  auto mixed = records;
+  mixed[1].y_kinds.clear();
+  EXPECT_THROW(estimate_frf(mixed), InvalidArgument);
 }
 
 }  // namespace

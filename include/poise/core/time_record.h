@@ -12,6 +12,28 @@
 
 namespace poise {
 
+/// What an output channel measures: the displacement (poise's own sensors), or its first or
+/// second time derivative (a velocity or an acceleration sensor). FRFs and models are always in
+/// displacement per force; estimators divide the lines of a velocity or acceleration output by
+/// jω or (jω)² (to_displacement in poise/ident/frf_estimate.h).
+enum class OutputKind { kDisplacement, kVelocity, kAcceleration };
+
+/// What the inputs [u; d] of a record are: the held (zero-order-hold) output of the sampled
+/// controller, constant between samples (poise's own experiments; the fit's basis is then the
+/// ZOH equivalent at fs), or a measured signal such as a force from a load cell (continuous
+/// basis).
+enum class InputKind { kZeroOrderHold, kMeasured };
+
+/// "displacement", "velocity" or "acceleration".
+const char* output_kind_name(OutputKind kind);
+/// "zoh" or "measured".
+const char* input_kind_name(InputKind kind);
+/// Parses output_kind_name's words (also "disp", "vel", "acc"); throws InvalidArgument naming
+/// @p what and the words it accepts otherwise.
+OutputKind parse_output_kind(const std::string& word, const std::string& what);
+/// Parses "zoh" (also "held") or "measured"; throws InvalidArgument naming @p what otherwise.
+InputKind parse_input_kind(const std::string& word, const std::string& what);
+
 /// One experiment, sampled at fs_hz, each signal laid out samples × channels:
 /// r (excitation, N × 1 or N × nr), u (actuator inputs, N × nu), y (sensors, N × ny) and
 /// optionally z (performance outputs, N × nz) and d (disturbances, N × nd; empty when unknown).
@@ -45,12 +67,23 @@ struct TimeRecord {
   /// Where the identification actuator d and sensor z sat on the stage (x, y in m), for
   /// experiments at several positions (a moving point of interest); unset: not given.
   std::optional<std::array<double, 2>> position;
+  /// @var y_kinds
+  /// What each column of y measures (ny entries); empty: displacements.
+  /// @var z_kinds
+  /// What each column of z measures (nz entries); empty: displacements.
+  std::vector<OutputKind> y_kinds, z_kinds;
+  /// The inputs u and d: held by the controller (ZOH, the default) or measured.
+  InputKind input_kind = InputKind::kZeroOrderHold;
+  /// Where the record came from, e.g. its file (set by the readers of poise/io/records.h);
+  /// estimators name the record by it in their messages (empty: by its index).
+  std::string source;
 
   /// Number of samples N (the rows of u).
   Index num_samples() const { return u.rows(); }
   /// Checks that every signal has num_samples() rows, finite entries, fs_hz > 0, channel
   /// labels (when given) of the right count, and when period > 0 that the record is a whole
-  /// number of periods; throws InvalidArgument naming the signal otherwise.
+  /// number of periods, and y_kinds / z_kinds (when given) of the right count; throws
+  /// InvalidArgument naming the signal otherwise.
   void validate() const;
 };
 

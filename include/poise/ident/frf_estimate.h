@@ -49,6 +49,35 @@
 /// force noise on a lightly damped high mode) reaches the output there; the noise reported is
 /// then that of the output, not of the sensor alone.
 ///
+/// One period (estimate_frf with one period after the transient). Without a second period there
+/// is no period-to-period scatter; the noise covariance then comes from the lines the excitation
+/// leaves free ([1], the odd and random-odd multisines: their non-excited lines hold noise and
+/// nonlinear distortion only). With V(j) = [Y; Z; U; D](j) the one-period spectrum (the same
+/// 2/N amplitude scaling) on a non-excited bin j, the covariance of the spectrum on an excited
+/// line k is interpolated from its n_f nearest free bins F(k) (FrfOptions::free_lines, half below
+/// and half above k where there are so many, as flat as a local average),
+///
+///     Ĉ(k) = 1/n_f Σ_{j ∈ F(k)} V(j) V(j)ᴴ,
+///
+/// which is then propagated exactly as Ĉ_e above (with P = 1, W̄_e(k) the one period's spectrum).
+/// Ĉ(k) has n_f complex degrees of freedom, so the radius factor is that of P = n_f + 1 periods.
+/// It assumes a noise spectrum that is smooth over the few bins of F(k); a transient that has not
+/// died out leaks onto the free bins as well and widens the bounds there rather than biasing
+/// them. A record set whose excitation leaves fewer than ⌊L/2⌋ free bins between its lowest and
+/// highest of L excited lines (a full multisine) is refused by name: record ≥ 2 periods, or
+/// excite an odd or random-odd multisine. The sensor noise (output_noise_std) of one period is
+/// the level on the free bins of [fs/4, fs/2) itself, σ̂² = Σ_e Σ_k |X_e(k)|² / (N·n_b·n_e),
+/// which a deterministic response on those bins (nonlinear distortion) would bias upwards.
+///
+/// Output kinds. A record's y and z channels may measure the displacement, the velocity or the
+/// acceleration (TimeRecord::y_kinds, z_kinds). The estimators return the FRF in displacement per
+/// force: the rows of a velocity or acceleration output are divided by jω or (jω)² at each line
+/// (to_displacement). For sampled data this is exact for the samples of a signal with no content
+/// above fs/2 (the sensor's anti-aliasing filter; the DTFT of the samples of ẋ is then jω times
+/// that of the samples of x on |ω| < π fs): the sensor measures the derivative itself, not a
+/// difference of samples, so no discrete differentiator (1 − z⁻¹)/Ts is inverted. The ZOH basis
+/// of the fit then describes the sampled displacement, as for a displacement sensor.
+///
 /// Local Polynomial Method (estimate_frf_lpm) for records that are not periodic: see there.
 ///
 /// [1] R. Pintelon, J. Schoukens, System Identification: A Frequency Domain Approach, 2nd ed.,
@@ -66,12 +95,29 @@
 
 namespace poise {
 
+/// Where the variance of an FRF estimate comes from.
+enum class FrfVarianceSource {
+  kPeriods,          ///< the period-to-period scatter (periodic records, ≥ 2 periods)
+  kFreeLines,        ///< one period: the non-excited lines next to each excited line
+  kLocalPolynomial,  ///< the residuals of the Local Polynomial Method
+  kGiven,            ///< read from a file (covariance or bounds of an FRF measured elsewhere)
+  kNone,             ///< no variance (an FRF file without covariance or bounds)
+};
+
+/// "periods", "free_lines", "local_polynomial", "given" or "none".
+const char* frf_variance_source_name(FrfVarianceSource source);
+/// Parses frf_variance_source_name's words; throws InvalidArgument naming @p what otherwise.
+FrfVarianceSource parse_frf_variance_source(const std::string& word, const std::string& what);
+
 /// Options of the periodic estimator.
 struct FrfOptions {
   Index transient_periods = 0;  ///< periods dropped at the start of every record
   double level = 0.95;          ///< confidence level of the bounds, in (0, 1)
   /// Relative threshold that decides which bins of the excitation r are excited lines.
   double line_threshold = 1e-6;
+  /// One period only: the free (non-excited) bins n_f whose spectra give the noise covariance
+  /// of each excited line (file comment, "One period"); ≥ 2.
+  Index free_lines = 6;
   /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
@@ -84,6 +130,10 @@ struct LpmOptions {
   double f_max_hz = 0.0;  ///< (≤ 0: up to fs/2)
   Index step = 1;         ///< return every step-th bin of the band
   double level = 0.95;    ///< confidence level of the bounds, in (0, 1)
+  /// Lines are returned only where every experiment's reference has power: |R_e(k)|² at least
+  /// power_threshold times the largest window-averaged |R_e|² (the mean over 2n+1 bins) of
+  /// that reference. In (0, 1).
+  double power_threshold = 1e-6;
   /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
@@ -113,6 +163,16 @@ struct FrfEstimate {
   /// Lowest and highest frequency (Hz) of the bins output_noise_std was pooled over (2 entries;
   /// empty when not estimated).
   Vector noise_band_hz;
+  /// Where the covariance comes from (file comment): the period-to-period scatter, the free
+  /// lines of one period, the LPM residuals, a file.
+  FrfVarianceSource variance_source = FrfVarianceSource::kPeriods;
+  /// The inputs [u; d] of the records: held by the controller (ZOH; the fit's basis is then the
+  /// ZOH equivalent at fs_hz) or measured (continuous basis). FitOptions::sampled_zoh follows it
+  /// in `poise fit` and `poise auto`.
+  InputKind input_kind = InputKind::kZeroOrderHold;
+  /// What each output measured before the conversion to displacement (p entries in the order of
+  /// frf.outputs(); empty: displacements). frf is in displacement per force either way.
+  std::vector<OutputKind> output_kinds;
   /// Non-fatal findings, e.g. "experiment 2 (u2): periods 1–2 differ 12× more than the last
   /// two: the transient has not died out".
   std::vector<std::string> warnings;
@@ -128,13 +188,24 @@ struct FrfEstimate {
 /// r (N_s × 1), u (N_s × nu), y (N_s × ny), optional z (N_s × nz) and d (N_s × nd; all-zero
 /// columns allowed, missing d means nd = 0), a whole number of periods, and (optionally) the
 /// 0-based index `excited` of the excited input. All records must share fs, N, the channel
-/// counts and the channel labels. The number of records must equal m = nu + nd so that Û is
-/// square. At least transient_periods + 2 periods per record.
+/// counts, the channel labels, the output kinds and the input kind. The number of records must
+/// equal m = nu + nd so that Û is square. At least transient_periods + 1 periods per record;
+/// with exactly one after the transient the variance comes from the free lines (file comment,
+/// "One period").
 ///
-/// Throws InvalidArgument naming the record and field for inconsistent records; a singular
+/// Throws InvalidArgument naming the record (its TimeRecord::source, the file, when set) and
+/// field for inconsistent records; a singular
 /// Û on a line (an input never excited) throws ComputationError naming the line.
 FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments,
                          const FrfOptions& options = {});
+
+/// Converts @p est to displacement per force: the row of every output i whose kind[i] is a
+/// velocity is divided by jω_k, of an acceleration by (jω_k)² = −ω_k², at every line k, and the
+/// covariance with it (cov ← S cov Sᴴ, S the diagonal of those factors over vec P̂); sets
+/// est.output_kinds = @p kinds. @p kinds has p entries. Throws InvalidArgument when the sizes
+/// differ, when est was converted already (output_kinds not all displacements), or when a
+/// line at 0 Hz would be divided by zero.
+void to_displacement(FrfEstimate& est, const std::vector<OutputKind>& kinds);
 
 /// Local Polynomial Method for non-periodic (e.g. random-noise) excitation [2].
 ///
@@ -149,6 +220,13 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments,
 /// cov(G_We) = Ĉ_V·[(KᴴK)⁻¹]_00. The columns G_We are then stacked and solved and the
 /// covariance propagated exactly as in the periodic estimator (P̂ = Ŷ Û⁻¹). Working through the
 /// reference avoids the bias of using the noisy closed-loop inputs as regressors.
+///
+/// Only lines where every reference has power are returned (LpmOptions::power_threshold); a
+/// band without such a line is refused. The sensor noise output_noise_std comes from the
+/// residual covariance of the same local models on (up to 512 evenly spread) bins of
+/// [fs/4, fs/2): for white noise of variance σ² the amplitude spectrum 2X/N has E|V|² = 4σ²/N,
+/// so σ̂² = N/4 · mean_k Ĉ_V,ii(k) (with the reference regressors where the reference has
+/// power there, the polynomial alone elsewhere).
 ///
 /// All records must have the same length, fs and channels; `period` is ignored.
 /// Requires q ≥ 1.
