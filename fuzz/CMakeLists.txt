@@ -4,7 +4,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "POISE_FUZZ needs clang (libFuzzer): configure with the preset 'fuzz'")
 endif()
-set(POISE_FUZZ_READERS mat_record csv_record config model_json model_mat frf_json frf_mat
+set(POISE_FUZZ_READERS mat_record csv_record config model_json model_mat frf_json frf_mat frf_uff
     observer_json observer_mat excitation_json)
 foreach(reader ${POISE_FUZZ_READERS})
   add_executable(fuzz_${reader} fuzz_reader.cc)

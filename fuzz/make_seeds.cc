@@ -16,6 +16,7 @@
 #include "poise/io/excitation_file.h"
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
+#include "poise/io/uff.h"
 #include "poise/observer/observer.h"
 
 namespace fs = std::filesystem;
@@ -86,6 +87,14 @@ int main(int argc, char** argv) {
   const FrfEstimate frf = estimate_frf({record(0), record(1), record(2)}, fo);
   save_frf_json(dir_of(root, "frf_json") / "seed.json", frf);
   save_frf_mat(dir_of(root, "frf_mat") / "seed.mat", frf);
+  save_frf_uff(dir_of(root, "frf_uff") / "seed.uff", frf);
+  UffWriteOptions uo;
+  uo.binary = true;
+  save_frf_uff(dir_of(root, "frf_uff") / "seed_binary.uff", frf, uo);
+  uo.binary = false;
+  uo.single_precision = true;
+  uo.kinds = std::vector<OutputKind>(3, OutputKind::kAcceleration);
+  save_frf_uff(dir_of(root, "frf_uff") / "seed_single_acceleration.uff", frf, uo);
   const StandardPlant p = model();
   FitReport rep;
   rep.sensor_noise_m = Vector::Constant(2, 1e-9);

@@ -11,6 +11,7 @@
 #include "poise/io/excitation_file.h"
 #include "poise/io/observer_file.h"
 #include "poise/io/records.h"
+#include "poise/io/uff.h"
 
 namespace poise::fuzz {
 
@@ -37,6 +38,7 @@ inline const std::vector<Reader>& readers() {
        }},
       {"frf_json", ".json", [](const std::filesystem::path& p) { load_frf_json(p); }},
       {"frf_mat", ".mat", [](const std::filesystem::path& p) { load_frf_mat(p); }},
+      {"frf_uff", ".uff", [](const std::filesystem::path& p) { load_frf_uff(p); }},
       {"observer_json", ".json", [](const std::filesystem::path& p) { load_observer(p); }},
       {"observer_mat", ".mat", [](const std::filesystem::path& p) { load_observer(p); }},
       {"excitation_json", ".json", [](const std::filesystem::path& p) { load_excitation_json(p); }},

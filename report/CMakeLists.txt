@@ -58,9 +58,10 @@ endif()
 # The measured-data workflow through the command line (records → FRF → fits → observers →
 # validation, report and exports) with the bad-input cases of those commands, the documentation's
 # examples run as written (README.md and docs/cli.md, ```sh blocks), and mistyped commands and
-# options refused by name (usage).
+# options refused by name (usage); real records and FRFs measured elsewhere (frfio: one period,
+# accelerometers, records without a period, UFF 58, external MAT FRFs and their bad files).
 if(POISE_BUILD_TESTS)
-  foreach(_t IN ITEMS workflow readme usage docs)
+  foreach(_t IN ITEMS workflow readme usage docs frfio)
     add_test(NAME cli_${_t}
              COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/cli/${_t}_test.py
                      --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}

@@ -12,6 +12,23 @@
 #include "poise/stage/stage.h"
 
 namespace poise::python {
+namespace {
+
+std::vector<std::string> ident_kind_words(const std::vector<OutputKind>& k) {
+  std::vector<std::string> w;
+  for (OutputKind x : k) w.push_back(output_kind_name(x));
+  return w;
+}
+
+std::vector<OutputKind> ident_parse_kinds(const std::vector<std::string>& w,
+                                          const std::string& what) {
+  std::vector<OutputKind> k;
+  for (const std::string& s : w) k.push_back(parse_output_kind(s, what));
+  return k;
+}
+
+}  // namespace
+
 void bind_ident(py::module_& m) {
   py::enum_<LineSet>(m, "LineSet")
       .value("ALL", LineSet::kAll)
@@ -83,6 +100,27 @@ void bind_ident(py::module_& m) {
       .def_readwrite("y_channels", &TimeRecord::y_channels)
       .def_readwrite("z_channels", &TimeRecord::z_channels)
       .def_readwrite("d_channels", &TimeRecord::d_channels)
+      .def_property(
+          "y_kinds", [](const TimeRecord& r) { return ident_kind_words(r.y_kinds); },
+          [](TimeRecord& r, const std::vector<std::string>& w) {
+            r.y_kinds = ident_parse_kinds(w, "y_kinds");
+          },
+          "What each y column measures: 'displacement', 'velocity' or 'acceleration' (empty: "
+          "displacements).")
+      .def_property(
+          "z_kinds", [](const TimeRecord& r) { return ident_kind_words(r.z_kinds); },
+          [](TimeRecord& r, const std::vector<std::string>& w) {
+            r.z_kinds = ident_parse_kinds(w, "z_kinds");
+          },
+          "What each z column measures (as y_kinds).")
+      .def_property(
+          "input_kind",
+          [](const TimeRecord& r) { return std::string(input_kind_name(r.input_kind)); },
+          [](TimeRecord& r, const std::string& w) {
+            r.input_kind = parse_input_kind(w, "input_kind");
+          },
+          "'zoh' (u, d held by the controller) or 'measured'.")
+      .def_readwrite("source", &TimeRecord::source, "Where the record came from (its file).")
       .def_property_readonly("num_samples", &TimeRecord::num_samples)
       .def("validate", &TimeRecord::validate);
 
@@ -134,6 +172,19 @@ void bind_ident(py::module_& m) {
       .def_readonly("noise_band_hz", &FrfEstimate::noise_band_hz,
                     "Lowest and highest frequency (Hz) of the bins output_noise_std pools.")
       .def_readonly("warnings", &FrfEstimate::warnings)
+      .def_property_readonly(
+          "variance_source",
+          [](const FrfEstimate& e) {
+            return std::string(frf_variance_source_name(e.variance_source));
+          },
+          "'periods', 'free_lines', 'local_polynomial', 'given' or 'none'.")
+      .def_property_readonly(
+          "input_kind",
+          [](const FrfEstimate& e) { return std::string(input_kind_name(e.input_kind)); },
+          "'zoh' or 'measured': the fits' basis follows it.")
+      .def_property_readonly(
+          "output_kinds", [](const FrfEstimate& e) { return ident_kind_words(e.output_kinds); },
+          "What each output measured; the response is displacement per force.")
       .def("bound", &FrfEstimate::bound, py::arg("k"), "95 % radius per element at line k.")
       .def_property_readonly(
           "bounds",

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "data_options.h"
 #include "poise/core/format.h"
 #include "poise/io/auto_output.h"
 #include "poise/io/records.h"
@@ -27,6 +28,8 @@ struct Args {
   Index r_points = 2;
   double q = 1.0, q_s = 1e-8;
   bool json = false;
+  std::string frf, inputs, outputs, output_kind;
+  bool lpm = false, continuous = false;
 };
 
 std::optional<Index> auto_or_count(const std::string& s, const char* option, Index lo) {
@@ -85,16 +88,50 @@ void run(const Args& a, const GlobalOptions& global) {
   o.r_points_per_decade = a.r_points;
   o.q = a.q;
   o.q_s = a.q_s;
+  if (a.lpm) o.frf_method = AutoFrfMethod::kLpm;
+  if (a.continuous) o.order.fit.sampled_zoh = false;
+  if (a.frf.empty() == a.files.empty())
+    throw UsageError(a.frf.empty() ? "auto: expected record files or --frf FILE"
+                                   : "auto: --frf and record files: give one (the FRF of "
+                                     "--frf is fitted alone; records make their own FRF)");
+  if (a.frf.empty() && !(a.inputs.empty() && a.outputs.empty()))
+    throw UsageError(
+        "auto: --inputs and --outputs regroup the FRF of --frf; records say their "
+        "groups themselves");
+  const std::vector<OutputKind> kinds = parse_output_kind_option(a.output_kind);
   std::vector<NamedRecord> records;
-  for (const auto& f : a.files)
-    records.push_back({std::filesystem::path(f).stem().string(), read_time_record(f)});
+  std::vector<TimeRecord> recs = read_records(a.files, kinds);
+  for (size_t i = 0; i < recs.size(); ++i)
+    records.push_back({std::filesystem::path(a.files[i]).stem().string(), std::move(recs[i])});
   ProgressBar bar(global, 8);
-  const AutoResult res = run_auto(records, o, [&](const std::string& s) { bar.step(s); });
+  const auto step = [&](const std::string& s) { bar.step(s); };
+  AutoResult res;
+  if (a.frf.empty()) {
+    res = run_auto(records, o, step);
+  } else {
+    const FrfEstimate est = load_frf_to_fit(a.frf, a.inputs, a.outputs, kinds);
+    try {
+      res = run_auto_frf(est, o, step);
+    } catch (const InvalidArgument& e) {  // e.g. no covariance and no --modes: name the file
+      throw InvalidArgument(a.frf + ": " + e.what());
+    }
+  }
   bar.step("writing the files and the report");
   const AutoDocuments doc = auto_documents(res, records);
   write_auto_outputs(a.out, res, doc);
   bar.finish();
-  progress(global, stabilization_table(res.order));
+  progress(global, basis_line(res.frf, res.sampled_zoh, a.continuous));
+  if (!res.order.table.empty()) progress(global, stabilization_table(res.order));
+  if (res.identification_only) {
+    progress(global, "identification only: P1 and P2 from the FRF; not run:");
+    for (const auto& s : res.skipped) progress(global, "  " + s);
+    for (const auto& w : res.warnings) progress(global, "warning: " + w);
+    if (a.json) std::cout << doc.summary.dump(2) << std::endl;
+    const std::filesystem::path dir(a.out);
+    std::cout << "summary: " << (dir / "summary.json").string() << "\n"
+              << "report:  " << (dir / "report.html").string() << std::endl;
+    return;
+  }
   std::ostringstream noise;
   noise << "sensor noise σ (" << res.noise_source << "):";
   for (Index i = 0; i < res.noise_m.size(); ++i) noise << " " << format_number(res.noise_m(i), 3);
@@ -118,8 +155,20 @@ void setup(CLI::App& app, GlobalOptions& global) {
   auto a = std::make_shared<Args>();
   cmd->add_option("records", a->files,
                   "Record files (.mat or .csv): one periodic record per input of [u; d] for the "
-                  "FRF; further records are scored and validated too")
-      ->required();
+                  "FRF (or, without a period, one record per input for the LPM); further records "
+                  "are scored and validated too");
+  cmd->add_option("--frf", a->frf,
+                  "Instead of records: an FRF file (poise's .json/.mat, a MAT-file with freq_hz "
+                  "and G, or UFF 58 .uff/.unv); runs the identification alone (P1, P2, report) "
+                  "and says which record-based steps it skips");
+  cmd->add_option("--inputs", a->inputs, "With --frf: the groups of its inputs, e.g. u,u,d");
+  cmd->add_option("--outputs", a->outputs, "With --frf: the groups of its outputs, e.g. y,y,y,z");
+  cmd->add_option("--output-kind", a->output_kind, kOutputKindHelp);
+  cmd->add_flag("--lpm", a->lpm,
+                "Estimate the FRF by the Local Polynomial Method even when the records are "
+                "periodic (default: LPM only for records without a period)");
+  cmd->add_flag("--continuous", a->continuous,
+                "Fit the continuous models (default: the basis from the FRF's input kind)");
   cmd->add_option("-o,--out", a->out, "Output directory")->required();
   cmd->add_option("--transient", a->transient, "Periods dropped at the start of each record")
       ->capture_default_str();
@@ -141,7 +190,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  poise auto exp/*.mat --transient 1 --out out/auto\n"
       "  -> out/auto/frf.json p1.json p2.json observer_p1.json observer_p2.json\n"
       "     validation.json report.html summary.json; prints the stabilization table, the\n"
-      "     measured noise and the r trade-off. docs/cli.md, docs/method.md §7.");
+      "     measured noise and the r trade-off. docs/cli.md, docs/method.md §7.\n"
+      "  poise auto --frf modal_test.uff --outputs y,y,y,z --out out/ident\n"
+      "  -> frf.json p1.json p2.json report.html summary.json: the identification alone.");
   cmd->callback([a, &global]() { run(*a, global); });
 }
 

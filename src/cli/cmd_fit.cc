@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "data_options.h"
 #include "poise/core/error.h"
 #include "poise/ident/fit.h"
 #include "poise/ident/frf_estimate.h"
@@ -64,10 +65,20 @@ void setup(CLI::App& app, GlobalOptions& global) {
     bool continuous = false;
     std::vector<std::string> records;
     Index transient = 0;
+    std::string inputs, outputs, output_kind;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--frf", a->frf, "FRF file from `poise frf` (.json or .mat)")
+  cmd->add_option("--frf", a->frf,
+                  "FRF file: from `poise frf` (.json or .mat), a MAT-file with freq_hz and G "
+                  "measured elsewhere, or UFF dataset 58/58b (.uff, .unv)")
       ->capture_default_str();
+  cmd->add_option("--inputs", a->inputs,
+                  "Groups of the FRF's inputs in order, e.g. u,u,d (default: as the file says; "
+                  "all u for a file without groups)");
+  cmd->add_option("--outputs", a->outputs,
+                  "Groups of the FRF's outputs in order, e.g. y,y,y,z (default: as the file says; "
+                  "all y for a file without groups)");
+  cmd->add_option("--output-kind", a->output_kind, kOutputKindHelp);
   cmd->add_option("--modes", a->modes,
                   "Resonant modes k (0: P1), or auto: the order chosen from the data "
                   "(stabilization rules, docs/identification.md)")
@@ -80,7 +91,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--inverse-variance", a->opt.inverse_variance_weight,
                 "Multiply the weight by 1/(element-averaged FRF variance)");
   cmd->add_flag("--continuous", a->continuous,
-                "Fit the continuous model directly (default: its ZOH equivalent at the FRF's fs)");
+                "Fit the continuous model directly (default: from the FRF's input kind, the ZOH "
+                "equivalent at its fs for inputs held by the controller, continuous for measured "
+                "ones)");
   cmd->add_option("--max-iterations", a->opt.max_iterations, "Levenberg–Marquardt iterations")
       ->capture_default_str();
   cmd->add_option("--reweight-passes", a->opt.reweight_passes,
@@ -103,6 +116,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> p2.json: A, B, C, D (8 states for rank 3 + 1 mode), channels, and the fit report\n"
       "     (status, cost, modes with freq_hz and damping, per-element fraction within bounds);\n"
       "     prints the modes and the residual peaks (an aid to choose --modes).\n"
+      "  poise fit --frf modal_test.uff --outputs y,y,y,z --modes auto --out p2.json\n"
+      "  -> an FRF measured elsewhere (UFF 58, or a MAT-file with freq_hz and G): inputs u1…,\n"
+      "     outputs regrouped by --inputs/--outputs; a measured force: the continuous basis.\n"
       "  poise fit --records pos*/experiment_*.mat --modes auto --out position_model.json\n"
       "  -> a position-dependent model (format poise.position_model) from records at several\n"
       "     positions (`poise experiment --position x,y`, or a user's records with `position`).");
@@ -146,7 +162,6 @@ void setup(CLI::App& app, GlobalOptions& global) {
     }
     FitOptions opt = a->opt;
     if (a->rank >= 0) opt.rigid_rank = a->rank;
-    opt.sampled_zoh = !a->continuous;
     const bool search = a->modes == "auto";
     if (!search) {
       std::size_t used = 0;
@@ -158,7 +173,13 @@ void setup(CLI::App& app, GlobalOptions& global) {
       if (used != a->modes.size() || opt.num_modes < 0)
         throw UsageError("--modes '" + a->modes + "': expected auto or a whole number ≥ 0");
     }
-    const FrfEstimate est = load_frf(a->frf);
+    const FrfEstimate est =
+        load_frf_to_fit(a->frf, a->inputs, a->outputs, parse_output_kind_option(a->output_kind));
+    // The basis from the FRF's input kind; --continuous overrides (ZOH needs fs).
+    opt.sampled_zoh =
+        !a->continuous && est.input_kind == InputKind::kZeroOrderHold && est.fs_hz > 0.0;
+    progress(global, basis_line(est, opt.sampled_zoh, a->continuous));
+    for (const auto& w : est.warnings) progress(global, "warning: " + w);
     std::optional<OrderSearchResult> order;
     if (search) {
       OrderSearchOptions so;

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "data_options.h"
 #include "poise/core/error.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/io/records.h"
@@ -23,6 +24,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     FrfOptions opt;
     bool lpm = false;
     LpmOptions lpm_opt;
+    std::string output_kind;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("records", a->files, "Experiment files (.mat or .csv), one per input of [u; d]")
@@ -38,17 +40,22 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--fmin", a->lpm_opt.f_min_hz, "LPM: lowest frequency (Hz)");
   cmd->add_option("--fmax", a->lpm_opt.f_max_hz, "LPM: highest frequency (Hz)");
   cmd->add_option("--step", a->lpm_opt.step, "LPM: every step-th bin")->capture_default_str();
-  cmd->add_option("-o,--out", a->out, "Output FRF file (.json or .mat)")->capture_default_str();
+  cmd->add_option("--output-kind", a->output_kind, kOutputKindHelp);
+  cmd->add_option("-o,--out", a->out,
+                  "Output FRF file (.json, .mat, or .uff: ASCII UFF dataset 58)")
+      ->capture_default_str();
   cmd->footer(
       "Example:\n"
       "  poise frf exp/experiment_*.mat --out frf.json\n"
       "  -> frf.json: freq_hz, response [line][output][input], bound, covariance, periods;\n"
       "     prints the number of lines, the radius factor and the sensor noise σ per output\n"
       "     (white level of the period-to-period scatter in [fs/4, fs/2)).\n"
-      "  poise frf --lpm --fmin 1 --fmax 200 --step 4 noise_*.csv --out frf_lpm.mat");
+      "  poise frf --lpm --fmin 1 --fmax 200 --step 4 noise_*.csv --out frf_lpm.mat\n"
+      "  One period (after --transient) of an odd or random-odd multisine: the noise from the\n"
+      "  lines it leaves free. Accelerometers: --output-kind acceleration (FRF in m/N).");
   cmd->callback([a, &global]() {
-    std::vector<TimeRecord> records;
-    for (const auto& f : a->files) records.push_back(read_time_record(f));
+    const std::vector<TimeRecord> records =
+        read_records(a->files, parse_output_kind_option(a->output_kind));
     FrfEstimate est;
     if (a->lpm) {
       a->lpm_opt.level = a->opt.level;
@@ -61,7 +68,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
     progress(global, std::to_string(est.frf.num_frequencies()) + " lines, " +
                          std::to_string(est.frf.num_outputs()) + " outputs × " +
                          std::to_string(est.frf.num_inputs()) + " inputs, radius factor " +
-                         std::to_string(est.radius_factor));
+                         std::to_string(est.radius_factor) + ", variance from " +
+                         frf_variance_source_name(est.variance_source));
     if (est.output_noise_std.size()) {
       // σ̂ per output channel, in the output's unit (header of estimate_frf, "Output noise").
       std::ostringstream os;

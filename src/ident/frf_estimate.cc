@@ -86,12 +86,11 @@ Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
                                             format_number(L.fs) + " Hz)");
     POISE_THROW_UNLESS(output_kinds_of(r) == L.kinds,
                        rec_name(ex, e) + ": output kinds (" + kinds_string(output_kinds_of(r)) +
-                           ") differ from " + rec_name(ex, 0) + " (" + kinds_string(L.kinds) +
-                           ")");
-    POISE_THROW_UNLESS(r.input_kind == L.input_kind,
-                       rec_name(ex, e) + ": input kind " + input_kind_name(r.input_kind) +
-                           " differs from " + rec_name(ex, 0) + " (" +
-                           input_kind_name(L.input_kind) + ")");
+                           ") differ from " + rec_name(ex, 0) + " (" + kinds_string(L.kinds) + ")");
+    POISE_THROW_UNLESS(r.input_kind == L.input_kind, rec_name(ex, e) + ": input kind " +
+                                                         input_kind_name(r.input_kind) +
+                                                         " differs from " + rec_name(ex, 0) + " (" +
+                                                         input_kind_name(L.input_kind) + ")");
     POISE_THROW_UNLESS(r.r.rows() == r.num_samples() && r.r.cols() >= 1,
                        rec_name(ex, e) + ": r: expected the excitation, " +
                            shape_string(r.num_samples(), 1) + ", got " +
@@ -205,11 +204,13 @@ void LpmOptions::validate() const {
                      "of freedom), got half_width " +
                          std::to_string(half_width) + ", degree " + std::to_string(degree));
   POISE_THROW_UNLESS(step >= 1, "LpmOptions.step: expected ≥ 1, got " + std::to_string(step));
+  POISE_THROW_UNLESS(max_lines >= 0,
+                     "LpmOptions.max_lines: expected ≥ 0, got " + std::to_string(max_lines));
   POISE_THROW_UNLESS(level > 0.0 && level < 1.0,
                      "LpmOptions.level: expected in (0, 1), got " + format_number(level));
-  POISE_THROW_UNLESS(power_threshold > 0.0 && power_threshold < 1.0,
-                     "LpmOptions.power_threshold: expected in (0, 1), got " +
-                         format_number(power_threshold));
+  POISE_THROW_UNLESS(
+      power_threshold > 0.0 && power_threshold < 1.0,
+      "LpmOptions.power_threshold: expected in (0, 1), got " + format_number(power_threshold));
 }
 
 Matrix FrfEstimate::bound(Index k) const {
@@ -255,9 +256,8 @@ std::vector<Index> excited_bins(const std::vector<TimeRecord>& experiments,
     const TimeRecord& r = experiments[e];
     const Index total = r.num_samples() / N;
     POISE_THROW_UNLESS(total >= options.transient_periods + 1,
-                       rec_name(experiments, e) + ": " + std::to_string(total) +
-                           " period(s) of " + std::to_string(N) +
-                           " samples, need at least the transient (" +
+                       rec_name(experiments, e) + ": " + std::to_string(total) + " period(s) of " +
+                           std::to_string(N) + " samples, need at least the transient (" +
                            std::to_string(options.transient_periods) + ") + 1");
     Vector rr = r.r.col(0);
     // Several excitation columns: their sum.
@@ -274,9 +274,8 @@ std::vector<Index> excited_bins(const std::vector<TimeRecord>& experiments,
       bins = b;
     } else {
       POISE_THROW_UNLESS(b == bins, rec_name(experiments, e) + ": r excites other lines than " +
-                                        rec_name(experiments, 0) + " (" +
-                                        std::to_string(b.size()) + " vs " +
-                                        std::to_string(bins.size()) + " lines)");
+                                        rec_name(experiments, 0) + " (" + std::to_string(b.size()) +
+                                        " vs " + std::to_string(bins.size()) + " lines)");
     }
   }
   return bins;
@@ -374,8 +373,8 @@ void free_line_neighbours(const std::vector<TimeRecord>& experiments, const FrfO
   for (Index j = 1; j < (pb.N + 1) / 2; ++j)
     if (!std::binary_search(ex.begin(), ex.end(), j)) free.push_back(j);
   const Index nl = static_cast<Index>(ex.size());
-  const Index between = static_cast<Index>(
-      std::count_if(free.begin(), free.end(), [&](Index j) { return j > ex.front() && j < ex.back(); }));
+  const Index between = static_cast<Index>(std::count_if(
+      free.begin(), free.end(), [&](Index j) { return j > ex.front() && j < ex.back(); }));
   const Index nf = options.free_lines;
   if (between < nl / 2 || static_cast<Index>(free.size()) < nf) {
     std::ostringstream os;
@@ -453,8 +452,7 @@ std::optional<std::string> transient_warning(const std::string& name, const Time
   }
   if (!(first > 2.0 * last && first > 0.0)) return std::nullopt;
   std::ostringstream os;
-  os << name << ": the first two periods differ "
-     << std::sqrt(first / std::max(last, 1e-300))
+  os << name << ": the first two periods differ " << std::sqrt(first / std::max(last, 1e-300))
      << "× more (RMS) than the last two: the transient has not died out (drop more "
         "transient periods)";
   return os.str();
@@ -481,15 +479,15 @@ void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOption
   est.frf.set_covariance(std::move(cov));
   est.periods = periods;
   // One period: Ĉ from n_f free bins has the degrees of freedom of n_f + 1 periods.
-  est.radius_factor = confidence_radius_factor(
-      periods == 1 ? options.free_lines + 1 : periods, options.level);
+  est.radius_factor =
+      confidence_radius_factor(periods == 1 ? options.free_lines + 1 : periods, options.level);
   est.noise_level = st.noise_level.cwiseQuotient(st.sig_level.cwiseMax(1e-300));
   // σ̂² = scatter / ((P−1)·N·n_b·n_e): E Σ_q |X_q − X̄|² = (P−1)·N·σ² per bin for white noise
   // (one period: Σ_k |X(k)|², E|X(k)|² = N·σ², so the factor P − 1 becomes 1).
   if (nb > 0) {
     const double denom = static_cast<double>(std::max<Index>(1, periods - 1)) *
-                         static_cast<double>(N) *
-                         static_cast<double>(nb) * static_cast<double>(experiments.size());
+                         static_cast<double>(N) * static_cast<double>(nb) *
+                         static_cast<double>(experiments.size());
     est.output_noise_std = (st.scatter / denom).cwiseSqrt();
     est.noise_band_hz.resize(2);
     est.noise_band_hz << static_cast<double>(band.front()) * f0,
@@ -538,8 +536,8 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
     const Index P = experiments[e].num_samples() / N - options.transient_periods;
     POISE_THROW_UNLESS(e == 0 || P == st.periods,
                        rec_name(experiments, e) + ": " + std::to_string(P) +
-                           " period(s) after the transient, " + rec_name(experiments, 0) +
-                           " has " + std::to_string(st.periods));
+                           " period(s) after the transient, " + rec_name(experiments, 0) + " has " +
+                           std::to_string(st.periods));
     st.periods = P;
   }
   // One period: the noise from the free lines next to each excited line (header, "One period").
@@ -558,8 +556,8 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
     const RecordSpectra rs =
         record_spectra(r, L, pb, P, options.transient_periods, fft, buf, st.scatter);
     experiment_statistics(e, rs, pb, P, p, st);
-    if (std::optional<std::string> w = transient_warning(rec_name(experiments, e), r, L, N, P,
-                                                         options.transient_periods)) {
+    if (std::optional<std::string> w =
+            transient_warning(rec_name(experiments, e), r, L, N, P, options.transient_periods)) {
       est.warnings.push_back(std::move(*w));
     }
   }
@@ -665,11 +663,17 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
       if (!(std::norm(Rks[e](k)) >= options.power_threshold * peaks[e])) return false;
     return true;
   };
-  std::vector<Index> bins;
-  Index kept = 0;
+  std::vector<Index> powered;
   for (Index k = k_lo; k <= k_hi; ++k)
-    if (has_power(k) && kept++ % options.step == 0) bins.push_back(k);
-  POISE_THROW_UNLESS(!bins.empty(), rec_name(experiments, 0) + ": the references have no power in " +
+    if (has_power(k)) powered.push_back(k);
+  Index step = options.step;
+  if (options.max_lines > 0)
+    step = std::max<Index>(
+        step, (static_cast<Index>(powered.size()) + options.max_lines - 1) / options.max_lines);
+  std::vector<Index> bins;
+  for (size_t i = 0; i < powered.size(); i += static_cast<size_t>(step)) bins.push_back(powered[i]);
+  POISE_THROW_UNLESS(!bins.empty(), rec_name(experiments, 0) +
+                                        ": the references have no power in " +
                                         format_number(static_cast<double>(k_lo) * df) + " … " +
                                         format_number(static_cast<double>(k_hi) * df) +
                                         " Hz (LPM: no line to estimate)");
@@ -789,9 +793,8 @@ FrfVarianceSource parse_frf_variance_source(const std::string& word, const std::
        {FrfVarianceSource::kPeriods, FrfVarianceSource::kFreeLines,
         FrfVarianceSource::kLocalPolynomial, FrfVarianceSource::kGiven, FrfVarianceSource::kNone})
     if (word == frf_variance_source_name(s)) return s;
-  throw InvalidArgument(what +
-                        ": expected periods, free_lines, local_polynomial, given or none, got '" +
-                        word + "'");
+  throw InvalidArgument(
+      what + ": expected periods, free_lines, local_polynomial, given or none, got '" + word + "'");
 }
 
 void to_displacement(FrfEstimate& est, const std::vector<OutputKind>& kinds) {

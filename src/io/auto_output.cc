@@ -9,6 +9,7 @@
 #include "poise/io/records.h"
 #include "poise/io/report.h"
 #include "poise/io/validation.h"
+#include "poise/validate/recorded.h"
 
 namespace poise {
 namespace {
@@ -122,8 +123,67 @@ json order_search_json(const OrderSearchResult& order) {
           {"orders", orders}};
 }
 
+namespace {
+
+// What the summary says about the FRF and the fits' basis (both kinds of run).
+json frf_summary(const AutoResult& res) {
+  json kinds = json::array();
+  for (OutputKind k : res.frf.output_kinds) kinds.push_back(output_kind_name(k));
+  return {{"records", res.frf_records},
+          {"lines", res.frf.frf.num_frequencies()},
+          {"periods", res.frf.periods},
+          {"fs_hz", res.frf.fs_hz},
+          {"method", res.frf_method},
+          {"variance_source", frf_variance_source_name(res.frf.variance_source)},
+          {"input_kind", input_kind_name(res.frf.input_kind)},
+          {"output_kinds", kinds},
+          {"unit", "m/N"}};
+}
+
+// An identification-only run (run_auto_frf, or records of velocities or accelerations): the
+// fits, the stabilization table and the FRF with the models for the report; no records.
+AutoDocuments identification_documents(const AutoResult& res, const std::string& title) {
+  AutoDocuments out;
+  json& S = out.summary;
+  S["identification_only"] = true;
+  S["skipped"] = res.skipped;
+  S["rigid_rank"] = res.p1.report.rigid_rank;
+  S["modes"] = res.order.chosen_modes;
+  S["modes_hz"] = modes_json(res.p2.report.modes, "freq_hz");
+  S["modes_damping"] = modes_json(res.p2.report.modes, "damping");
+  S["fit_basis"] = res.sampled_zoh ? "zoh" : "continuous";
+  S["order_search"] = {{"decision", res.order.decision}, {"rule", res.order.rule}};
+  S["frf"] = frf_summary(res);
+  S["warnings"] = res.warnings;
+  json& D = out.data;
+  D["title"] = title;
+  D["source"] = "recorded";
+  D["frf"] = frf_section(res.frf);
+  const std::vector<std::pair<std::string, StandardPlant>> models = {{"P1", res.p1.model},
+                                                                     {"P2", res.p2.model}};
+  ModelResponses mr;
+  if (res.sampled_zoh) {
+    mr = model_responses(models, res.frf.fs_hz);
+  } else {  // continuous models on the FRF's band
+    const Vector& f = res.frf.frf.freq_hz();
+    mr.freq_hz = logspace_hz(std::max(f(0) / 2.0, 1e-3), 1.5 * f(f.size() - 1), 400);
+    for (const auto& [n, m] : models)
+      mr.models.emplace_back(n, frequency_response(m.system(), mr.freq_hz));
+  }
+  D["models"]["freq_hz"] = to_json(mr.freq_hz);
+  for (size_t i = 0; i < mr.models.size(); ++i) {
+    D["models"][mr.models[i].first] = frf_parts(mr.models[i].second);
+    D["models"][mr.models[i].first]["states"] = models[i].second.nx();
+  }
+  if (!res.order.table.empty()) D["stabilization"] = order_search_json(res.order);
+  return out;
+}
+
+}  // namespace
+
 AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecord>& records,
                              const std::string& title) {
+  if (res.identification_only) return identification_documents(res, title);
   AutoDocuments out;
   const RecordedValidation val = validation_of(res, records, title);
   out.validation = val.summary;
@@ -139,10 +199,8 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
   S["observers"]["P2"] = observer_summary(res.r_p2, res.observer_p2);
   S["observers"]["P2"]["modes"] = static_cast<Index>(res.p2.report.modes.size());
   S["order_search"] = {{"decision", res.order.decision}, {"rule", res.order.rule}};
-  S["frf"] = {{"records", res.frf_records},
-              {"lines", res.frf.frf.num_frequencies()},
-              {"periods", res.frf.periods},
-              {"fs_hz", res.frf.fs_hz}};
+  S["frf"] = frf_summary(res);
+  S["fit_basis"] = res.sampled_zoh ? "zoh" : "continuous";
   S["records"] = val.summary.value("records", json::object());
   if (val.summary.contains("d_to_ez")) S["d_to_ez"] = val.summary["d_to_ez"];
   S["warnings"] = res.warnings;
@@ -184,7 +242,13 @@ void write_auto_outputs(const std::filesystem::path& dir, const AutoResult& res,
   const std::string html = render_report(doc.data);
   save_frf(dir / "frf.json", res.frf);
   save_model(dir / "p1.json", res.p1.model, &res.p1.report);
-  save_model(dir / "p2.json", res.p2.model, &res.p2.report, &res.order);
+  save_model(dir / "p2.json", res.p2.model, &res.p2.report,
+             res.order.table.empty() ? nullptr : &res.order);
+  if (res.identification_only) {  // no observers, no validation (AutoResult::skipped)
+    write_file_atomic(dir / "report.html", html);
+    write_file_atomic(dir / "summary.json", doc.summary.dump(2) + "\n");
+    return;
+  }
   save_observer(dir / "observer_p1.json", res.observer_p1, observer_channels(res.p1.model));
   save_observer(dir / "observer_p2.json", res.observer_p2, observer_channels(res.p2.model));
   write_file_atomic(dir / "validation.json", doc.validation.dump(2) + "\n");

@@ -362,4 +362,20 @@ inline std::vector<Channel> labels_or_default(const std::vector<Channel>& c,
   return c.empty() ? make_channels(prefix, n, prefix) : c;
 }
 
+// Drops a line at 0 Hz (the first, as freq_hz increases) from an FRF measured elsewhere, with a
+// warning: the models' rigid-body terms 1/s² have their poles there, and a velocity or
+// acceleration cannot be converted to a displacement at 0 Hz.
+inline void drop_zero_hz_line(FrfEstimate& est) {
+  const FrfData& f = est.frf;
+  if (f.num_frequencies() == 0 || f.freq_hz()(0) > 0.0) return;
+  const Index K = f.num_frequencies() - 1;
+  std::vector<CMatrix> G(f.response().begin() + 1, f.response().end());
+  FrfData out(f.freq_hz().tail(K), std::move(G), f.inputs(), f.outputs());
+  if (f.has_covariance())
+    out.set_covariance(std::vector<CMatrix>(f.covariance().begin() + 1, f.covariance().end()));
+  est.frf = std::move(out);
+  est.warnings.push_back(
+      "the line at 0 Hz was dropped (the models have their rigid-body poles there)");
+}
+
 }  // namespace poise::io_detail

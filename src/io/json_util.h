@@ -119,11 +119,12 @@ inline nlohmann::json frf_parts(const FrfData& f) {
   return {{"re", re}, {"im", im}};
 }
 
-// The report's `frf` section: parts, bound, freq_hz, periods, input and output names.
+// The report's `frf` section: parts, bound (when the FRF has a covariance), freq_hz, periods,
+// input and output names.
 inline nlohmann::json frf_section(const FrfEstimate& frf) {
   nlohmann::json F = frf_parts(frf.frf);
   nlohmann::json bound = nlohmann::json::array();
-  for (Index i = 0; i < frf.frf.num_outputs(); ++i) {
+  for (Index i = 0; frf.frf.has_covariance() && i < frf.frf.num_outputs(); ++i) {
     nlohmann::json row = nlohmann::json::array();
     for (Index j = 0; j < frf.frf.num_inputs(); ++j) {
       Vector b(frf.frf.num_frequencies());
@@ -132,7 +133,7 @@ inline nlohmann::json frf_section(const FrfEstimate& frf) {
     }
     bound.push_back(row);
   }
-  F["bound"] = bound;
+  if (frf.frf.has_covariance()) F["bound"] = bound;
   F["freq_hz"] = to_json(frf.frf.freq_hz());
   F["periods"] = frf.periods;
   nlohmann::json ins = nlohmann::json::array(), outs = nlohmann::json::array();

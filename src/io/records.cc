@@ -19,6 +19,7 @@
 #include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/auto_output.h"
+#include "poise/io/uff.h"
 
 namespace poise {
 namespace {
@@ -77,6 +78,60 @@ void finish_record(const fs::path& file, TimeRecord& rec) {
   }
 }
 
+// A list of output kinds, one word for every column or one per column ("acceleration" or
+// "velocity, acceleration"); @p what names the variable or header line.
+std::vector<OutputKind> parse_kinds(const fs::path& file, const std::vector<std::string>& words,
+                                    Index columns, const std::string& what) {
+  std::vector<OutputKind> out;
+  try {
+    for (const std::string& w : words) out.push_back(parse_output_kind(w, what));
+  } catch (const InvalidArgument& e) {
+    fail(file, e.what());
+  }
+  if (out.size() == 1 && columns > 1) out.assign(static_cast<size_t>(columns), out.front());
+  if (!out.empty() && static_cast<Index>(out.size()) != columns)
+    fail(file, what + ": expected one kind for every column or one per column (" +
+                   std::to_string(columns) + "), got " + std::to_string(out.size()));
+  return out;
+}
+
+InputKind input_kind_of(const fs::path& file, const std::string& word, const std::string& what) {
+  try {
+    return parse_input_kind(word, what);
+  } catch (const InvalidArgument& e) {
+    fail(file, e.what());
+  }
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string w;
+  while (std::getline(ss, w, ',')) {
+    w.erase(0, w.find_first_not_of(" \t"));
+    w.erase(w.find_last_not_of(" \t") + 1);
+    out.push_back(w);
+  }
+  return out;
+}
+
+bool all_displacement(const std::vector<OutputKind>& k) {
+  return std::all_of(k.begin(), k.end(),
+                     [](OutputKind x) { return x == OutputKind::kDisplacement; });
+}
+
+std::vector<std::string> kind_words(const std::vector<OutputKind>& k) {
+  std::vector<std::string> w;
+  for (OutputKind x : k) w.push_back(output_kind_name(x));
+  return w;
+}
+
+std::string join_words(const std::vector<std::string>& w) {
+  std::string s;
+  for (size_t i = 0; i < w.size(); ++i) s += (i ? ", " : "") + w[i];
+  return s;
+}
+
 // ---------------------------------------------------------------------------------------------
 // MAT writing
 
@@ -128,15 +183,36 @@ TimeRecord read_time_record_mat(const fs::path& path) {
            "variable 'position': expected 2 numbers (x, y in m), got " + std::to_string(m.size()));
     rec.position = std::array<double, 2>{m(0), m(1)};
   }
+  for (const char* g : {"y", "z"}) {
+    const std::string var = std::string(g) + "_kind";
+    VarPtr k = in.get(var, false);
+    if (!k) continue;
+    const std::vector<std::string> words =
+        k->class_type == MAT_C_CHAR ? std::vector<std::string>{to_string_var(path, var, k.get())}
+                                    : to_names(path, var, k.get());
+    const Matrix& sig = g[0] == 'y' ? rec.y : rec.z;
+    (g[0] == 'y' ? rec.y_kinds : rec.z_kinds) =
+        parse_kinds(path, words, sig.cols(), "variable '" + var + "'");
+  }
+  if (VarPtr k = in.get("input_kind", false)) {
+    try {
+      rec.input_kind =
+          parse_input_kind(to_string_var(path, "input_kind", k.get()), "variable 'input_kind'");
+    } catch (const InvalidArgument& e) {
+      if (std::string(e.what()).rfind(path.string(), 0) == 0) throw;
+      fail(path, e.what());
+    }
+  }
   if (rec.u.rows() == 0) fail(path, "variable 'u': no samples");
   finish_record(path, rec);
+  rec.source = path.string();
   return rec;
 }
 
 TimeRecord read_time_record_csv(const fs::path& path) {
   std::istringstream in(read_file(path));
   TimeRecord rec;
-  std::string line, excited;
+  std::string line, excited, y_kind, z_kind, input_kind;
   std::vector<std::string> cols;
   bool have_fs = false;
   Index lineno = 0;
@@ -161,6 +237,12 @@ TimeRecord read_time_record_csv(const fs::path& path) {
           rec.period = static_cast<Index>(std::stoll(val));
         else if (key == "excited")
           excited = val;
+        else if (key == "y_kind")
+          y_kind = val;
+        else if (key == "z_kind")
+          z_kind = val;
+        else if (key == "input_kind")
+          input_kind = val;
         else if (key == "position") {
           const auto comma = val.find(',');
           if (comma == std::string::npos) throw std::invalid_argument("position");
@@ -277,7 +359,13 @@ TimeRecord read_time_record_csv(const fs::path& path) {
     for (Index n = 0; n < N; ++n) (*M)(n, j) = rows[static_cast<size_t>(n)][c];
   }
   if (!excited.empty()) rec.excited = resolve_excited(path, rec, excited);
+  if (!y_kind.empty())
+    rec.y_kinds = parse_kinds(path, split_list(y_kind), rec.y.cols(), "'# y_kind'");
+  if (!z_kind.empty())
+    rec.z_kinds = parse_kinds(path, split_list(z_kind), rec.z.cols(), "'# z_kind'");
+  if (!input_kind.empty()) rec.input_kind = input_kind_of(path, input_kind, "'# input_kind'");
   finish_record(path, rec);
+  rec.source = path.string();
   return rec;
 }
 
@@ -316,6 +404,10 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
       w.matrix("d", rec.d);
       w.names("d_names", names_of(d));
     }
+    if (!all_displacement(rec.y_kinds)) w.names("y_kind", kind_words(rec.y_kinds));
+    if (!all_displacement(rec.z_kinds)) w.names("z_kind", kind_words(rec.z_kinds));
+    if (rec.input_kind != InputKind::kZeroOrderHold)
+      w.string("input_kind", input_kind_name(rec.input_kind));
   });
 }
 
@@ -339,6 +431,12 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
   if (rec.position)
     os << "# position = " << format_number((*rec.position)[0], kExactDigits) << ", "
        << format_number((*rec.position)[1], kExactDigits) << "\n";
+  if (!all_displacement(rec.y_kinds))
+    os << "# y_kind = " << join_words(kind_words(rec.y_kinds)) << "\n";
+  if (!all_displacement(rec.z_kinds))
+    os << "# z_kind = " << join_words(kind_words(rec.z_kinds)) << "\n";
+  if (rec.input_kind != InputKind::kZeroOrderHold)
+    os << "# input_kind = " << input_kind_name(rec.input_kind) << "\n";
   std::vector<std::string> head;
   std::vector<std::pair<const Matrix*, Index>> src;
   if (rec.r.size()) {
@@ -395,6 +493,49 @@ void check_output_noise(const fs::path& path, const FrfEstimate& est) {
                    std::to_string(est.noise_band_hz.size()) + " entries");
 }
 
+namespace {
+
+// The response of every FRF file: displacement per force (the records' units, SI in poise).
+constexpr const char* kFrfUnit = "m/N";
+
+// What each output measured (output_kinds, or displacements when the estimate does not say).
+std::vector<OutputKind> measured_kinds(const FrfEstimate& est) {
+  if (!est.output_kinds.empty()) return est.output_kinds;
+  return std::vector<OutputKind>(static_cast<size_t>(est.frf.num_outputs()),
+                                 OutputKind::kDisplacement);
+}
+
+// The kinds, unit, input kind and variance source a file carries (all optional).
+void read_frf_kinds(const fs::path& path, FrfEstimate& est, const std::optional<std::string>& unit,
+                    const std::vector<std::string>& kinds,
+                    const std::optional<std::string>& input_kind,
+                    const std::optional<std::string>& variance_source) {
+  if (unit && *unit != kFrfUnit)
+    fail(path, "'unit': expected \"" + std::string(kFrfUnit) +
+                   "\" (displacement per force), got \"" + *unit +
+                   "\"; an FRF of velocities or accelerations is converted on reading with "
+                   "--output-kind (docs/formats.md)");
+  if (!kinds.empty()) {
+    est.output_kinds = parse_kinds(path, kinds, est.frf.num_outputs(), "'output_kinds'");
+    if (est.output_kinds.size() != static_cast<size_t>(est.frf.num_outputs()))
+      fail(path, "'output_kinds': expected " + std::to_string(est.frf.num_outputs()) +
+                     " entries (one per output)");
+  }
+  if (input_kind) est.input_kind = input_kind_of(path, *input_kind, "'input_kind'");
+  if (variance_source) {
+    try {
+      est.variance_source = parse_frf_variance_source(*variance_source, "'variance_source'");
+    } catch (const InvalidArgument& e) {
+      fail(path, e.what());
+    }
+  } else {
+    est.variance_source =
+        est.frf.has_covariance() ? FrfVarianceSource::kPeriods : FrfVarianceSource::kNone;
+  }
+}
+
+}  // namespace
+
 void save_frf_json(const fs::path& path, const FrfEstimate& est) {
   const FrfData& f = est.frf;
   json j;
@@ -435,6 +576,10 @@ void save_frf_json(const fs::path& path, const FrfEstimate& est) {
     if (est.noise_band_hz.size() == 2)
       j["output_noise_band_hz"] = {est.noise_band_hz(0), est.noise_band_hz(1)};
   }
+  j["unit"] = kFrfUnit;
+  j["input_kind"] = input_kind_name(est.input_kind);
+  j["variance_source"] = frf_variance_source_name(est.variance_source);
+  j["output_kinds"] = kind_words(measured_kinds(est));
   j["warnings"] = est.warnings;
   write_file_atomic(path, j.dump(1) + "\n");
 }
@@ -506,6 +651,14 @@ FrfEstimate load_frf_json(const fs::path& path) {
     }
     check_output_noise(path, est);
     if (j.contains("warnings")) est.warnings = j.at("warnings").get<std::vector<std::string>>();
+    const auto opt_string = [&](const char* key) -> std::optional<std::string> {
+      if (!j.contains(key)) return std::nullopt;
+      return j.at(key).get<std::string>();
+    };
+    read_frf_kinds(path, est, opt_string("unit"),
+                   j.contains("output_kinds") ? j.at("output_kinds").get<std::vector<std::string>>()
+                                              : std::vector<std::string>{},
+                   opt_string("input_kind"), opt_string("variance_source"));
     return est;
   } catch (const json::exception& e) {
     fail(path, std::string("malformed FRF file: ") + e.what());
@@ -562,6 +715,10 @@ void save_frf_mat(const fs::path& path, const FrfEstimate& est, MatVersion versi
       w.matrix("output_noise_std", est.output_noise_std);  // p×1
       if (est.noise_band_hz.size() == 2) w.matrix("output_noise_band_hz", est.noise_band_hz);
     }
+    w.string("unit", kFrfUnit);
+    w.string("input_kind", input_kind_name(est.input_kind));
+    w.string("variance_source", frf_variance_source_name(est.variance_source));
+    w.names("output_kinds", kind_words(measured_kinds(est)));
   });
 }
 
@@ -570,24 +727,59 @@ FrfEstimate load_frf_mat(const fs::path& path) {
   FrfEstimate est;
   const Matrix fm = in.matrix("freq_hz", true);
   const Vector freq = fm.reshaped();
-  const auto in_names = in.names("input_names"), in_groups = in.names("input_groups");
-  const auto out_names = in.names("output_names"), out_groups = in.names("output_groups");
-  if (in_names.size() != in_groups.size() || out_names.size() != out_groups.size())
-    fail(path, "variables 'input_groups'/'output_groups': expected one group per name");
-  std::vector<Channel> ins, outs;
-  for (size_t i = 0; i < in_names.size(); ++i) ins.push_back({in_names[i], in_groups[i]});
-  for (size_t i = 0; i < out_names.size(); ++i) outs.push_back({out_names[i], out_groups[i]});
-  const Index p = static_cast<Index>(outs.size()), m = static_cast<Index>(ins.size()),
-              K = freq.size();
-  auto read3c = [&](const std::string& name, Index d0, Index d1,
+  const Index K = freq.size();
+  // G's sizes from its header: p × m × K (× 1 when K = 1).
+  Index p = 0, m = 0;
+  {
+    VarPtr g = in.get("G", true);
+    const Index k3 = g->rank >= 3 ? static_cast<Index>(g->dims[2]) : 1;
+    if (g->rank < 2 || g->rank > 3 || k3 != K)
+      fail(path, "variable 'G': expected outputs × inputs × " + std::to_string(K) +
+                     " (one p×m matrix per line of freq_hz), got " +
+                     (g->rank >= 2 ? std::to_string(g->dims[0]) + "×" + std::to_string(g->dims[1]) +
+                                         "×" + std::to_string(k3)
+                                   : "rank " + std::to_string(g->rank)));
+    p = static_cast<Index>(g->dims[0]);
+    m = static_cast<Index>(g->dims[1]);
+  }
+  // The channels: poise's names and groups, or defaults (u1 … / y1 …) for an FRF measured
+  // elsewhere; `poise fit --inputs/--outputs` regroup those (docs/formats.md).
+  const auto channels = [&](const char* side, Index n, const char* group) {
+    const std::string nv = std::string(side) + "_names", gv = std::string(side) + "_groups";
+    const auto names = in.names(nv);
+    const auto groups = in.names(gv);
+    if (!names.empty() && static_cast<Index>(names.size()) != n)
+      fail(path, "variable '" + nv + "': expected " + std::to_string(n) + " names (one per " +
+                     (group[0] == 'u' ? "column" : "row") + " of G), got " +
+                     std::to_string(names.size()));
+    if (!groups.empty() && static_cast<Index>(groups.size()) != n)
+      fail(path, "variable '" + gv + "': expected " + std::to_string(n) + " groups (one per " +
+                     (group[0] == 'u' ? "column" : "row") + " of G), got " +
+                     std::to_string(groups.size()));
+    std::vector<Channel> c;
+    std::vector<Index> count(256, 0);
+    for (Index i = 0; i < n; ++i) {
+      const std::string g = groups.empty() ? group : groups[static_cast<size_t>(i)];
+      const Index no = ++count[static_cast<unsigned char>(g.empty() ? ' ' : g[0])];
+      c.push_back({names.empty() ? g + std::to_string(no) : names[static_cast<size_t>(i)], g});
+    }
+    return c;
+  };
+  const bool poise_file = in.get("input_groups", false) != nullptr;
+  const std::vector<Channel> ins = channels("input", m, "u"), outs = channels("output", p, "y");
+  auto read3c = [&](const std::string& name, Index d0, Index d1, bool complex_ok,
                     bool required) -> std::vector<CMatrix> {
     VarPtr v = in.get(name, required);
     if (!v) return {};
     const Index k3 = v->rank >= 3 ? static_cast<Index>(v->dims[2]) : 1;
-    if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE ||
+    if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE || v->rank < 2 ||
         static_cast<Index>(v->dims[0]) != d0 || static_cast<Index>(v->dims[1]) != d1 || k3 != K)
       fail(path, "variable '" + name + "': expected a double " + std::to_string(d0) + "×" +
-                     std::to_string(d1) + "×" + std::to_string(K) + " array");
+                     std::to_string(d1) + "×" + std::to_string(K) + " array, got " +
+                     (v->rank >= 2 ? std::to_string(v->dims[0]) + "×" + std::to_string(v->dims[1]) +
+                                         "×" + std::to_string(k3)
+                                   : "rank " + std::to_string(v->rank)));
+    if (v->isComplex && !complex_ok) fail(path, "variable '" + name + "': expected real values");
     std::vector<CMatrix> out;
     const double* re = nullptr;
     const double* im = nullptr;
@@ -598,6 +790,7 @@ FrfEstimate load_frf_mat(const fs::path& path) {
     } else {
       re = static_cast<const double*>(v->data);
     }
+    if (!re && d0 * d1 * K > 0) fail(path, "variable '" + name + "': no data");
     for (Index k = 0; k < K; ++k) {
       CMatrix g(d0, d1);
       for (Index j = 0; j < d1; ++j)
@@ -610,17 +803,59 @@ FrfEstimate load_frf_mat(const fs::path& path) {
     }
     return out;
   };
-  est.frf = FrfData(freq, read3c("G", p, m, true), ins, outs);
-  auto cov = read3c("covariance", p * m, p * m, false);
-  if (!cov.empty()) est.frf.set_covariance(std::move(cov));
-  est.periods = static_cast<Index>(in.scalar("periods", true).value());
+  try {
+    est.frf = FrfData(freq, read3c("G", p, m, true, true), ins, outs);
+  } catch (const InvalidArgument& e) {
+    if (std::string(e.what()).rfind(path.string(), 0) == 0) throw;
+    fail(path, std::string("variable 'freq_hz': ") + e.what());
+  }
   est.level = in.scalar("level", false).value_or(0.95);
+  if (!(est.level > 0.0 && est.level < 1.0))
+    fail(path, "variable 'level': expected in (0, 1), got " + format_number(est.level));
   est.radius_factor = in.scalar("radius_factor", false).value_or(0.0);
+  auto cov = read3c("covariance", p * m, p * m, true, false);
+  if (!cov.empty()) {
+    est.frf.set_covariance(std::move(cov));
+  } else if (auto bound = read3c("bound", p, m, false, false); !bound.empty()) {
+    // Bounds alone (an FRF measured elsewhere): a diagonal covariance, σ = bound / factor, with
+    // the factor of a known variance when the file gives none, √(−ln(1 − level)).
+    if (!(est.radius_factor > 0.0)) est.radius_factor = std::sqrt(-std::log(1.0 - est.level));
+    std::vector<CMatrix> c;
+    for (const CMatrix& b : bound) {
+      if ((b.real().array() < 0.0).any()) fail(path, "variable 'bound': expected radii ≥ 0");
+      const Vector var = (b.real() / est.radius_factor).cwiseAbs2().reshaped();
+      c.push_back(CMatrix(var.cast<Complex>().asDiagonal()));
+    }
+    est.frf.set_covariance(std::move(c));
+    est.variance_source = FrfVarianceSource::kGiven;
+  }
+  const std::optional<double> periods = in.scalar("periods", false);
+  if (periods && (*periods < 0 || *periods != std::floor(*periods) || *periods > 1e9))
+    fail(path, "variable 'periods': expected a whole number ≥ 0");
+  est.periods = static_cast<Index>(periods.value_or(0.0));
   est.fs_hz = in.scalar("fs", false).value_or(0.0);
+  if (!(est.fs_hz >= 0.0)) fail(path, "variable 'fs': expected a sample rate ≥ 0 (Hz)");
   est.noise_level = in.matrix("noise_level", false);
   est.output_noise_std = in.matrix("output_noise_std", false).reshaped();  // p×1 or 1×p
   est.noise_band_hz = in.matrix("output_noise_band_hz", false).reshaped();
   check_output_noise(path, est);
+  const auto opt_string = [&](const char* name) -> std::optional<std::string> {
+    VarPtr v = in.get(name, false);
+    if (!v) return std::nullopt;
+    return to_string_var(path, name, v.get());
+  };
+  const FrfVarianceSource from_bound = est.variance_source;
+  std::optional<std::string> vs = opt_string("variance_source");
+  read_frf_kinds(path, est, opt_string("unit"), in.names("output_kinds"), opt_string("input_kind"),
+                 vs);
+  if (!vs && from_bound == FrfVarianceSource::kGiven) est.variance_source = from_bound;
+  if (!vs && !poise_file && est.frf.has_covariance())
+    est.variance_source = FrfVarianceSource::kGiven;
+  // An FRF measured elsewhere: a measured force unless the file says (the ZOH basis needs fs).
+  if (!opt_string("input_kind") && (!poise_file || est.fs_hz <= 0.0))
+    est.input_kind = InputKind::kMeasured;
+  if (!poise_file) drop_zero_hz_line(est);
+  if (est.frf.num_frequencies() == 0) fail(path, "variable 'freq_hz': no line above 0 Hz");
   return est;
 }
 
@@ -628,14 +863,16 @@ void save_frf(const fs::path& path, const FrfEstimate& frf) {
   const std::string e = lower_ext(path);
   if (e == ".json") return save_frf_json(path, frf);
   if (e == ".mat") return save_frf_mat(path, frf);
-  throw InvalidArgument(path.string() + ": unknown FRF format (expected .json or .mat)");
+  if (e == ".uff" || e == ".unv") return save_frf_uff(path, frf);
+  throw InvalidArgument(path.string() + ": unknown FRF format (expected .json, .mat or .uff)");
 }
 
 FrfEstimate load_frf(const fs::path& path) {
   const std::string e = lower_ext(path);
   if (e == ".json") return load_frf_json(path);
   if (e == ".mat") return load_frf_mat(path);
-  fail(path, "unknown FRF format (expected .json or .mat)");
+  if (e == ".uff" || e == ".unv" || e == ".uf") return load_frf_uff(path);
+  fail(path, "unknown FRF format (expected .json, .mat, or .uff/.unv for UFF dataset 58)");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -282,6 +282,138 @@ TEST(Records, FrfOutputNoiseStdRoundTripAndOptional) {
   }
 }
 
+// Output and input kinds: MAT variables y_kind / z_kind / input_kind and CSV header lines, read
+// back; a bad word is refused by the file and the variable; the readers set the source.
+TEST(Records, OutputAndInputKindsRoundTrip) {
+  TimeRecord r = sample_record();
+  r.y_kinds = {OutputKind::kAcceleration, OutputKind::kVelocity, OutputKind::kAcceleration};
+  r.input_kind = InputKind::kMeasured;
+  for (const char* name : {"kinds.mat", "kinds.csv"}) {
+    const fs::path p = records_dir() / name;
+    write_time_record(p, r);
+    const TimeRecord b = read_time_record(p);
+    EXPECT_EQ(b.y_kinds, r.y_kinds) << name;
+    EXPECT_TRUE(b.z_kinds.empty()) << name;
+    EXPECT_EQ(b.input_kind, InputKind::kMeasured) << name;
+    EXPECT_EQ(b.source, p.string());
+  }
+  // One word for every column.
+  const fs::path c = records_dir() / "one_kind.csv";
+  {
+    std::ofstream out(c);
+    out << "# fs_hz = 1000\n# y_kind = acceleration\n# input_kind = zoh\nu:a,y:b,y:c\n1,2,3\n";
+  }
+  const TimeRecord one = read_time_record(c);
+  EXPECT_EQ(one.y_kinds, std::vector<OutputKind>(2, OutputKind::kAcceleration));
+  {
+    std::ofstream out(c);
+    out << "# fs_hz = 1000\n# y_kind = jerk\nu:a,y:b\n1,2\n";
+  }
+  const std::string msg = test::invalid_argument_message([&] { read_time_record(c); });
+  EXPECT_NE(msg.find("one_kind.csv"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("y_kind"), std::string::npos) << msg;
+  {
+    std::ofstream out(c);
+    out << "# fs_hz = 1000\n# y_kind = velocity, velocity, velocity\nu:a,y:b,y:c\n1,2,3\n";
+  }
+  EXPECT_NE(test::invalid_argument_message([&] { read_time_record(c); }).find("one per column"),
+            std::string::npos);
+}
+
+// The FRF files name their unit, what the outputs measured, the input kind and the variance's
+// source, and read them back.
+TEST(Records, FrfFilesCarryUnitsAndKinds) {
+  FrfEstimate e = sample_frf();
+  e.output_kinds = {OutputKind::kAcceleration, OutputKind::kDisplacement};
+  e.input_kind = InputKind::kMeasured;
+  e.variance_source = FrfVarianceSource::kFreeLines;
+  for (const char* name : {"kinds_frf.json", "kinds_frf.mat"}) {
+    const fs::path p = records_dir() / name;
+    save_frf(p, e);
+    const FrfEstimate b = load_frf(p);
+    EXPECT_EQ(b.output_kinds, e.output_kinds) << name;
+    EXPECT_EQ(b.input_kind, InputKind::kMeasured) << name;
+    EXPECT_EQ(b.variance_source, FrfVarianceSource::kFreeLines) << name;
+  }
+  std::ifstream in(records_dir() / "kinds_frf.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"unit\": \"m/N\""), std::string::npos);
+}
+
+// A MAT-file with the complex 3-D array G.
+void write_frf_raw(const fs::path& p, const Vector& freq, Index no, Index ni, const CVector& g,
+                   const std::vector<std::pair<std::string, std::vector<double>>>& real3 = {},
+                   std::array<size_t, 3> real_dims = {0, 0, 0}) {
+  mat_t* m = Mat_CreateVer(p.string().c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  {
+    Vector f = freq;
+    size_t dims[2] = {static_cast<size_t>(f.size()), 1};
+    matvar_t* v = Mat_VarCreate("freq_hz", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, f.data(), 0);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  {
+    Vector re = g.real(), im = g.imag();
+    mat_complex_split_t z{re.data(), im.data()};
+    size_t dims[3] = {static_cast<size_t>(no), static_cast<size_t>(ni),
+                      static_cast<size_t>(g.size() / (no * ni))};
+    matvar_t* v = Mat_VarCreate("G", MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, &z, MAT_F_COMPLEX);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  for (auto [name, data] : real3) {
+    size_t dims[3] = {real_dims[0], real_dims[1], real_dims[2]};
+    matvar_t* v = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 3, dims, data.data(), 0);
+    Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+}
+
+// An FRF measured elsewhere: freq_hz and G (p × m × K) alone, optional bound; default channels,
+// a measured input, the 0 Hz line dropped; sizes that do not match refused by file and variable.
+TEST(Records, FrfMatMeasuredElsewhere) {
+  const fs::path d = records_dir();
+  Vector f(4);
+  f << 0.0, 1.0, 2.0, 3.0;
+  CVector g(2 * 3 * 4);
+  for (Index i = 0; i < g.size(); ++i) g(i) = Complex(1.0 + i, -0.5 * i);
+  write_frf_raw(d / "ext.mat", f, 2, 3, g);
+  const FrfEstimate e = load_frf(d / "ext.mat");
+  ASSERT_EQ(e.frf.num_frequencies(), 3);
+  EXPECT_EQ(e.frf.freq_hz()(0), 1.0);
+  EXPECT_EQ(e.frf.at(0)(1, 2), g(1 + 2 * 2 + 6 * 1));
+  EXPECT_EQ(e.frf.inputs()[2].name, "u3");
+  EXPECT_EQ(e.frf.outputs()[1].group, "y");
+  EXPECT_EQ(e.input_kind, InputKind::kMeasured);
+  EXPECT_FALSE(e.frf.has_covariance());
+  EXPECT_EQ(e.variance_source, FrfVarianceSource::kNone);
+  EXPECT_EQ(e.warnings.size(), 1u);
+  // Bounds: a diagonal covariance with the known-variance factor √(−ln 0.05).
+  std::vector<double> b(2 * 3 * 4, 0.3);
+  write_frf_raw(d / "ext_bound.mat", f, 2, 3, g, {{"bound", b}}, {2, 3, 4});
+  const FrfEstimate eb = load_frf(d / "ext_bound.mat");
+  ASSERT_TRUE(eb.frf.has_covariance());
+  EXPECT_NEAR(eb.bound(0)(1, 1), 0.3, 1e-12);
+  EXPECT_EQ(eb.variance_source, FrfVarianceSource::kGiven);
+  // Mismatched sizes.
+  const auto refused = [&](const fs::path& p, const std::string& what) {
+    const std::string msg = test::invalid_argument_message([&] { load_frf(p); }, "accepted");
+    EXPECT_NE(msg.find(p.filename().string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find(what), std::string::npos) << msg;
+  };
+  write_frf_raw(d / "ext_bad_g.mat", f.head(3), 2, 3, g);  // G has 4 lines, freq_hz 3
+  refused(d / "ext_bad_g.mat", "variable 'G'");
+  write_frf_raw(d / "ext_bad_bound.mat", f, 2, 3, g,
+                {{"bound", std::vector<double>(3 * 2 * 4, 0.1)}}, {3, 2, 4});
+  refused(d / "ext_bad_bound.mat", "variable 'bound'");
+  Vector fdown = f;
+  fdown(2) = 0.5;
+  write_frf_raw(d / "ext_bad_freq.mat", fdown, 2, 3, g);
+  refused(d / "ext_bad_freq.mat", "freq_hz");
+}
+
 TEST(Records, ModelJsonRoundTripAndMat) {
   Matrix A(2, 2), B(2, 3), C(2, 2), D = Matrix::Zero(2, 3);
   A << 0, 1, -4, -0.1;

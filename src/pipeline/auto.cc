@@ -14,23 +14,60 @@ namespace {
 
 using Progress = std::function<void(const std::string&)>;
 
-// Step 1a: the FRF set, the first periodic record that excites each input of [u; d].
-std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records) {
+// Step 1a: the FRF set, the first periodic (or, for the LPM, any) record that excites each
+// input of [u; d].
+std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records, bool periodic) {
   POISE_THROW_UNLESS(!records.empty(), "auto: no records");
   const TimeRecord& r0 = records.front().record;
   const Index m = r0.u.cols() + r0.d.cols();
   std::vector<const NamedRecord*> set(static_cast<size_t>(m), nullptr);
   for (const NamedRecord& nr : records) {
     const TimeRecord& r = nr.record;
-    if (r.period <= 0 || !r.excited || *r.excited < 0 || *r.excited >= m) continue;
+    if ((periodic && r.period <= 0) || !r.excited || *r.excited < 0 || *r.excited >= m) continue;
     if (!set[static_cast<size_t>(*r.excited)]) set[static_cast<size_t>(*r.excited)] = &nr;
   }
   for (Index e = 0; e < m; ++e)
     POISE_THROW_UNLESS(set[static_cast<size_t>(e)],
-                       "auto: no periodic record excites input " + std::to_string(e) +
-                           " of [u; d] (" + std::to_string(m) +
-                           " inputs; each needs one record with `period` > 0 and `excited`)");
+                       std::string("auto: no ") + (periodic ? "periodic " : "") +
+                           "record excites input " + std::to_string(e) + " of [u; d] (" +
+                           std::to_string(m) + " inputs; each needs one record with " +
+                           (periodic ? "`period` > 0 and " : "") + "`excited`)");
   return set;
+}
+
+// Step 1b: the FRF of the set, periodic or by the LPM (AutoOptions::frf_method).
+FrfEstimate estimate_auto_frf(const std::vector<TimeRecord>& recs, bool periodic,
+                              const AutoOptions& o) {
+  if (periodic) return estimate_frf(recs, o.frf);
+  LpmOptions lo = o.lpm;
+  lo.level = o.frf.level;
+  if (lo.max_lines == 0) lo.max_lines = o.lpm_max_lines;
+  return estimate_frf_lpm(recs, lo);
+}
+
+// Step 2: P1 and P2, the basis from the FRF's input kind.
+void fit_models(const AutoOptions& o, AutoResult& res) {
+  OrderSearchOptions so = o.order;
+  so.fit.rigid_rank = o.rigid_rank;
+  res.sampled_zoh = o.order.fit.sampled_zoh && res.frf.input_kind == InputKind::kZeroOrderHold &&
+                    res.frf.fs_hz > 0.0;
+  so.fit.sampled_zoh = res.sampled_zoh;
+  if (o.modes) so.max_modes = *o.modes;
+  res.order = select_model_order(res.frf, so);
+  if (o.modes) res.order.chosen_modes = *o.modes;
+  res.p1 = res.order.fits.front();
+  const Index k2 = std::max<Index>(1, res.order.chosen_modes);
+  res.p2 = res.order.fits[static_cast<size_t>(k2)];
+  if (res.order.chosen_modes == 0)
+    res.warnings.push_back("the data show no resonant mode (" + res.order.decision +
+                           "); P2 is the one-mode fit");
+}
+
+// The record-based steps an identification-only run leaves out, each with @p why.
+std::vector<std::string> skipped_steps(const std::string& why) {
+  return {"sensor noise from the records (" + why + ")",
+          "r chosen on the records and the observers (" + why + ")",
+          "time-domain validation on the records (" + why + ")"};
 }
 
 // Step 3: σ per sensor and R's shape.
@@ -116,6 +153,8 @@ void AutoOptions::validate() const {
       r_points_per_decade >= 1 && r_points_per_decade <= 20,
       "auto: r_points_per_decade: expected 1 … 20, got " + std::to_string(r_points_per_decade));
   POISE_THROW_UNLESS(q > 0.0 && q_s >= 0.0, "auto: expected q > 0 and q_s ≥ 0");
+  lpm.validate();
+  POISE_THROW_UNLESS(lpm_max_lines >= 0, "auto: lpm_max_lines: expected ≥ 0");
   POISE_THROW_UNLESS(transient_s >= 0.0 && window_s > 0.0,
                      "auto: expected transient_s ≥ 0 and window_s > 0");
   for (Index i = 0; i < noise_m.size(); ++i)
@@ -163,6 +202,46 @@ void score_r(const ObserverDesign& d, const RScoring& sc, RScorePoint& pt, RSele
 }
 
 }  // namespace
+
+AutoResult run_auto_frf(const FrfEstimate& frf, const AutoOptions& o, const Progress& progress) {
+  o.validate();
+  AutoResult res;
+  res.frf = frf;
+  res.frf_method = "file";
+  res.warnings = frf.warnings;
+  if (!frf.frf.has_covariance()) {
+    // No covariance (UFF 58 has no place for one): no order search, no rank rule; the given
+    // number of modes with the fits' relative weight.
+    POISE_THROW_UNLESS(o.modes,
+                       "auto: the FRF carries no covariance or bounds (variance source "
+                       "none): the order search needs them; give the number of modes "
+                       "(--modes K), or an FRF with bounds (a MAT-file with `bound`)");
+    if (progress) progress("fitting P1 and P2 with " + std::to_string(*o.modes) + " modes");
+    FitOptions fo = o.order.fit;
+    fo.rigid_rank = o.rigid_rank;
+    res.sampled_zoh =
+        o.order.fit.sampled_zoh && frf.input_kind == InputKind::kZeroOrderHold && frf.fs_hz > 0.0;
+    fo.sampled_zoh = res.sampled_zoh;
+    res.p1 = fit_rigid_compliance(frf, fo);
+    fo.num_modes = *o.modes;
+    res.p2 = fit_modal(frf, fo);
+    res.order.chosen_modes = *o.modes;
+    res.order.rigid_rank = res.p1.report.rigid_rank;
+    res.order.rule = "given: --modes (no covariance for the stabilization rules)";
+    res.order.decision = std::to_string(*o.modes) + " mode(s), given; the FRF has no covariance";
+    res.warnings.push_back(
+        "the FRF has no covariance: P1 and P2 fitted with the relative weight, "
+        "the number of modes given, no stabilization table");
+  } else {
+    if (progress)
+      progress("fitting models of 0 … " + std::to_string(o.modes.value_or(o.order.max_modes) + 1) +
+               " modes (rank and order from the data)");
+    fit_models(o, res);
+  }
+  res.identification_only = true;
+  res.skipped = skipped_steps("an FRF file, no records");
+  return res;
+}
 
 double budget_noise_rms(double scatter_rms, double z_noise_m) {
   return std::sqrt(std::max(0.0, scatter_rms * scatter_rms - z_noise_m * z_noise_m));
@@ -215,27 +294,30 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   AutoResult res;
   // 1. FRF.
   say("estimating the FRF with 95 % bounds");
+  const bool periodic = o.frf_method == AutoFrfMethod::kPeriodic ||
+                        (o.frf_method == AutoFrfMethod::kAuto &&
+                         std::any_of(records.begin(), records.end(),
+                                     [](const NamedRecord& r) { return r.record.period > 0; }));
   std::vector<TimeRecord> frf_records;
-  for (const NamedRecord* nr : frf_set(records)) {
+  for (const NamedRecord* nr : frf_set(records, periodic)) {
     frf_records.push_back(nr->record);
     res.frf_records.push_back(nr->name);
   }
-  res.frf = estimate_frf(frf_records, o.frf);
+  res.frf = estimate_auto_frf(frf_records, periodic, o);
+  res.frf_method = periodic ? "periodic" : "lpm";
   res.warnings = res.frf.warnings;
   // 2. Models.
   say("fitting models of 0 … " + std::to_string(o.modes.value_or(o.order.max_modes) + 1) +
       " modes (rank and order from the data)");
-  OrderSearchOptions so = o.order;
-  so.fit.rigid_rank = o.rigid_rank;
-  if (o.modes) so.max_modes = *o.modes;
-  res.order = select_model_order(res.frf, so);
-  if (o.modes) res.order.chosen_modes = *o.modes;
-  res.p1 = res.order.fits.front();
-  const Index k2 = std::max<Index>(1, res.order.chosen_modes);
-  res.p2 = res.order.fits[static_cast<size_t>(k2)];
-  if (res.order.chosen_modes == 0)
-    res.warnings.push_back("the data show no resonant mode (" + res.order.decision +
-                           "); P2 is the one-mode fit");
+  fit_models(o, res);
+  // Velocity or acceleration outputs: the FRF is in displacement per force, the records are
+  // not; the observers need displacements.
+  if (std::any_of(res.frf.output_kinds.begin(), res.frf.output_kinds.end(),
+                  [](OutputKind k) { return k != OutputKind::kDisplacement; })) {
+    res.identification_only = true;
+    res.skipped = skipped_steps("the records' outputs are not all displacements");
+    return res;
+  }
   // 3. Noise.
   say("sensor noise and the shape of R");
   choose_noise(o, res);

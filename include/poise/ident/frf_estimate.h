@@ -128,8 +128,11 @@ struct LpmOptions {
   Index degree = 2;       ///< R: polynomial degree of the local FRF and transient models
   double f_min_hz = 0.0;  ///< band of the returned lines (0 / ≤ 0: from the first usable bin)
   double f_max_hz = 0.0;  ///< (≤ 0: up to fs/2)
-  Index step = 1;         ///< return every step-th bin of the band
-  double level = 0.95;    ///< confidence level of the bounds, in (0, 1)
+  Index step = 1;         ///< return every step-th bin of the band (of those with power)
+  /// At most this many lines (the step is raised so that the lines with power fit); 0: no
+  /// limit.
+  Index max_lines = 0;
+  double level = 0.95;  ///< confidence level of the bounds, in (0, 1)
   /// Lines are returned only where every experiment's reference has power: |R_e(k)|² at least
   /// power_threshold times the largest window-averaged |R_e|² (the mean over 2n+1 bins) of
   /// that reference. In (0, 1).

@@ -50,21 +50,30 @@ void write_time_record(const std::filesystem::path& path, const TimeRecord& reco
 
 /// FRF estimate to JSON: freq_hz, inputs/outputs (name, group), response and bound as
 /// [line][output][input] (response as [re, im] pairs), covariance per line as re/im matrices of
-/// size (p·m)², periods, level, radius_factor, fs_hz, noise_level, warnings.
+/// size (p·m)², periods, level, radius_factor, fs_hz, noise_level, warnings, and the units:
+/// `unit` "m/N" (displacement per force), `output_kinds` (what each output measured),
+/// `input_kind` ("zoh" or "measured"), `variance_source`.
 void save_frf_json(const std::filesystem::path& path, const FrfEstimate& frf);
 /// Reads what save_frf_json writes (`"format": "poise.frf"`; the covariance optional).
 FrfEstimate load_frf_json(const std::filesystem::path& path);
 /// FRF estimate to MAT: `freq_hz` (K×1), `G` (p×m×K complex), `bound` (p×m×K), `covariance`
 /// ((p·m)×(p·m)×K complex), `periods`, `level`, `radius_factor`, `fs`, `input_names`,
-/// `input_groups`, `output_names`, `output_groups` (cells), `noise_level` (p×m).
+/// `input_groups`, `output_names`, `output_groups` (cells), `noise_level` (p×m), `unit`,
+/// `output_kinds`, `input_kind`, `variance_source` (as in JSON).
 void save_frf_mat(const std::filesystem::path& path, const FrfEstimate& frf,
                   MatVersion version = MatVersion::kV5);
-/// Reads what save_frf_mat writes (`covariance` optional; `bound` is not read, the bounds
-/// follow from the covariance).
+/// Reads what save_frf_mat writes (`covariance` optional; `bound` is read only without it, the
+/// bounds follow from the covariance), and an FRF measured elsewhere: `freq_hz` and `G` alone,
+/// with optional `bound` (95 % radii, p×m×K: a diagonal covariance, variance_source kGiven),
+/// `covariance`, `fs`, `input_kind` and channel names or groups; without `input_groups` the
+/// inputs are u1 … um (group u), the outputs y1 … yp (group y), the input kind measured and a
+/// line at 0 Hz is dropped. Sizes that do not match G (bound, covariance, names, freq_hz) are
+/// refused naming the file and the variable.
 FrfEstimate load_frf_mat(const std::filesystem::path& path);
-/// By extension (.json or .mat).
+/// By extension (.json, .mat, or .uff / .unv: ASCII UFF dataset 58, poise/io/uff.h).
 void save_frf(const std::filesystem::path& path, const FrfEstimate& frf);
-/// Reads by extension (.json or .mat).
+/// Reads by extension (.json, .mat, or .uff / .unv / .uf: UFF datasets 58 and 58b,
+/// load_frf_uff).
 FrfEstimate load_frf(const std::filesystem::path& path);
 
 /// A fitted model to JSON: the state-space matrices A, B, C, D (row-major nested arrays), ts,

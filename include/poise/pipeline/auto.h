@@ -6,11 +6,18 @@
 /// Steps (each a function of the previous step's values):
 ///   1. FRF. The periodic records that excite one input of [u; d] each go to estimate_frf
 ///      (P̂ with its covariance, and the sensor noise σ_i of every output from the
-///      period-to-period scatter, FrfEstimate::output_noise_std).
-///   2. Models. select_model_order fits k = 0 … K + 1 modes with the rigid-body rank chosen from
-///      the data (FitOptions::rigid_rank unset) and keeps the order that its stabilization rules
-///      accept. P1 is the k = 0 fit (M_inv/s² + D); P2 the chosen order (at least one mode: with
-///      no accepted mode P2 is the one-mode fit, and a warning says so).
+///      period-to-period scatter, FrfEstimate::output_noise_std); records without a period
+///      (AutoOptions::frf_method) go to estimate_frf_lpm (σ_i from the local models'
+///      residuals), and step 4 then uses the RMS criterion (no periodic budget record). When
+///      the records' outputs are velocities or accelerations the FRF is converted to
+///      displacement per force and the pipeline stops after step 2 (the observers need
+///      displacements): AutoResult::identification_only, with the reason in skipped.
+///   2. Models. The basis follows the FRF's input kind (ZOH for inputs held by the controller,
+///      continuous for measured ones; AutoResult::sampled_zoh). select_model_order fits k = 0 … K +
+///      1 modes with the rigid-body rank chosen from the data (FitOptions::rigid_rank unset) and
+///      keeps the order that its stabilization rules accept. P1 is the k = 0 fit (M_inv/s² + D); P2
+///      the chosen order (at least one mode: with no accepted mode P2 is the one-mode fit, and a
+///      warning says so).
 ///   3. Noise. R has the shape of the measured noise: R(r) = r · diag(σ_i²)/σ̄², σ̄² = mean σ_i²
 ///      over the sensors y, so r is the paper's knob (R = r·I when all σ_i are equal) and the
 ///      noise-matched value is r₀ = σ̄²·Ts (white noise σ̄ sampled at Ts has intensity σ̄²Ts; the
@@ -57,12 +64,24 @@ struct NamedRecord {
   TimeRecord record;  ///< the record
 };
 
+/// How run_auto estimates the FRF.
+enum class AutoFrfMethod {
+  kAuto,      ///< periodic when a record has a period, else the Local Polynomial Method
+  kPeriodic,  ///< estimate_frf on one periodic record per input of [u; d]
+  kLpm,       ///< estimate_frf_lpm on one record per input (`period` ignored)
+};
+
 /// Options of run_auto; the defaults are the documented rule.
 struct AutoOptions {
-  FrfOptions frf{.transient_periods = 1};  ///< periods dropped, confidence level
-  OrderSearchOptions order;                ///< max_modes, the fit band, the rules
-  std::optional<Index> modes;              ///< fixed number of modes of P2 (no search)
-  std::optional<Index> rigid_rank;         ///< fixed rigid-body rank (no rule)
+  FrfOptions frf{.transient_periods = 1};           ///< periods dropped, confidence level
+  AutoFrfMethod frf_method = AutoFrfMethod::kAuto;  ///< periodic or LPM (step 1)
+  /// The LPM's options (frf.level is used for its bounds). With step 1 the step is raised so
+  /// that the band holds at most lpm_max_lines lines (the fits' cost grows with the lines).
+  LpmOptions lpm;
+  Index lpm_max_lines = 500;        ///< see lpm; 0: no limit
+  OrderSearchOptions order;         ///< max_modes, the fit band, the rules
+  std::optional<Index> modes;       ///< fixed number of modes of P2 (no search)
+  std::optional<Index> rigid_rank;  ///< fixed rigid-body rank (no rule)
   /// σ per sensor (ny values, or one for every sensor; m) instead of the FRF's estimate;
   /// empty: estimated from the records.
   Vector noise_m;
@@ -145,6 +164,16 @@ struct AutoResult {
   double z_noise_m = 0.0;             ///< σ_z of the z sensor (m), 0: not estimated
   double q = 0.0;                     ///< the design's random-walk intensity (N²/s)
   std::vector<std::string> warnings;  ///< the FRF's, the order's, the r edges
+  /// "periodic", "lpm" (estimated from the records) or "file" (run_auto_frf).
+  std::string frf_method;
+  /// The fits' basis: the ZOH equivalent at the FRF's fs (inputs held by the controller) or the
+  /// continuous model (measured inputs, or an FRF without fs), from FrfEstimate::input_kind.
+  bool sampled_zoh = true;
+  /// Only steps 1–2 ran (an FRF file, or records whose outputs are not displacements): the
+  /// observers, runs, r selections and budget are empty.
+  bool identification_only = false;
+  /// The steps that did not run, each with the reason (one line each).
+  std::vector<std::string> skipped;
 };
 
 /// The noise part of the error budget: √((scatter)² − σ_z²), 0 where the scatter is below σ_z.
@@ -156,6 +185,16 @@ double budget_noise_rms(double scatter_rms, double z_noise_m);
 /// the steps (ComputationError, ObserverDesignError) when a computation fails.
 AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options = {},
                     const std::function<void(const std::string&)>& progress = {});
+
+/// Steps 2 alone on an FRF measured elsewhere (or saved earlier): P1 and P2 with the rank and
+/// order from the data, the basis from @p frf's input kind (unless options.order.fit.sampled_zoh
+/// is false: continuous). Sets identification_only and lists the record-based steps in skipped
+/// (noise and r from records, observers, time-domain validation). An FRF without covariance
+/// (UFF 58, a MAT-file without bounds) has no order search: options.modes is then required, P1
+/// and P2 are fitted with the relative weight and the order's table stays empty. Throws
+/// InvalidArgument for that, and what the fits throw.
+AutoResult run_auto_frf(const FrfEstimate& frf, const AutoOptions& options = {},
+                        const std::function<void(const std::string&)>& progress = {});
 
 /// Step 4 alone: the measured trade-off of @p model for the grid @p r_values, with
 /// R(r) = r·diag(@p noise_shape).
