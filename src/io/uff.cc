@@ -138,7 +138,10 @@ struct Record {
 };
 
 std::string channel_name(long long node, long long dir) {
-  return std::to_string(node) + ":" + (dir < 0 ? "-" : "+") + std::to_string(std::llabs(dir));
+  // The magnitude as unsigned: llabs of the most negative value is undefined.
+  const unsigned long long mag =
+      dir < 0 ? 0ULL - static_cast<unsigned long long>(dir) : static_cast<unsigned long long>(dir);
+  return std::to_string(node) + ":" + (dir < 0 ? "-" : "+") + std::to_string(mag);
 }
 
 std::string pair_name(const Function& f) {

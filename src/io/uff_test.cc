@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -168,6 +170,57 @@ TEST(Uff, TruncatedAndInconsistentFilesAreRefusedByName) {
   refused(uff_dir() / "abscissa.uff",
           ta.substr(0, second) + tc.substr(tc.find("    -1\n    58", 10)),
           "lines, the first record has 10");
+}
+
+// Random edits of an ASCII and a binary file (bytes changed, inserted, erased, the file cut):
+// each is read or refused with an InvalidArgument naming the file, never anything else.
+TEST(Uff, RandomMutationsAreReadOrRefusedByName) {
+  const fs::path a = uff_dir() / "mutant_src.uff", b = uff_dir() / "mutant_src_binary.uff";
+  save_frf_uff(a, known_frf(6));
+  save_frf_uff(b, known_frf(6), written(true));
+  std::mt19937_64 g(17);
+  int refused = 0, total = 0;
+  for (const fs::path& src : {a, b}) {
+    std::ifstream in(src, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const fs::path out = uff_dir() / "mutant.uff";
+    for (int k = 0; k < 400; ++k) {
+      std::string m = bytes;
+      const int edits = 1 + static_cast<int>(g() % 4);
+      for (int e = 0; e < edits && !m.empty(); ++e) {
+        const size_t at = g() % m.size();
+        switch (g() % 5) {
+          case 0:
+            m[at] = static_cast<char>(g());
+            break;
+          case 1:
+            m[at] = "0123456789-+. E\n"[g() % 16];  // plausible characters
+            break;
+          case 2:
+            m.insert(at, 1 + g() % 8, static_cast<char>(g()));
+            break;
+          case 3:
+            m.erase(at, 1 + g() % 8);
+            break;
+          default:
+            m.resize(at);
+            break;
+        }
+      }
+      std::ofstream(out, std::ios::binary | std::ios::trunc) << m;
+      ++total;
+      try {
+        load_frf_uff(out);
+      } catch (const InvalidArgument& e) {
+        ++refused;
+        EXPECT_NE(std::string(e.what()).find(out.filename().string()), std::string::npos)
+            << e.what();
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "mutation " << k << " of " << src.filename() << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(refused, total / 2);  // most edits break the file; some only change a value
 }
 
 }  // namespace
