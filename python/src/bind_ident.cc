@@ -149,6 +149,8 @@ void bind_ident(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("transient_periods", &FrfOptions::transient_periods)
       .def_readwrite("level", &FrfOptions::level)
+      .def_readwrite("free_lines", &FrfOptions::free_lines,
+                     "One period: the free bins per excited line that give its noise covariance.")
       .def_readwrite("line_threshold", &FrfOptions::line_threshold);
   py::class_<LpmOptions>(m, "LpmOptions")
       .def(py::init<>())
@@ -157,6 +159,9 @@ void bind_ident(py::module_& m) {
       .def_readwrite("f_min_hz", &LpmOptions::f_min_hz)
       .def_readwrite("f_max_hz", &LpmOptions::f_max_hz)
       .def_readwrite("step", &LpmOptions::step)
+      .def_readwrite("max_lines", &LpmOptions::max_lines, "At most this many lines (0: no limit).")
+      .def_readwrite("power_threshold", &LpmOptions::power_threshold,
+                     "Lines only where every reference has this relative power.")
       .def_readwrite("level", &LpmOptions::level);
 
   py::class_<FrfEstimate>(m, "FrfEstimate", "A non-parametric FRF with covariance and bounds.")

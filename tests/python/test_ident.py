@@ -81,6 +81,33 @@ def test_files_round_trip(identified):
             poise.read_time_record(bad)
 
 
+def test_kinds_and_sources(identified):
+    _, records, est, _ = identified
+    assert est.variance_source == "periods" and est.input_kind == "zoh"
+    with tempfile.TemporaryDirectory() as d:
+        files = []
+        for i, rec in enumerate(records):
+            files.append(os.path.join(d, f"u{i + 1}.mat"))
+            poise.write_time_record(files[-1], rec)
+        r = poise.read_time_record(files[0])
+        assert r.source == files[0]
+        r.y_kinds = ["acceleration"] * r.y.shape[1]
+        r.input_kind = "measured"
+        p = os.path.join(d, "acc.csv")
+        poise.write_time_record(p, r)
+        back = poise.read_time_record(p)
+        assert back.y_kinds == ["acceleration"] * r.y.shape[1]
+        assert back.input_kind == "measured" and back.source == p
+        with pytest.raises(ValueError, match="y_kinds"):
+            r.y_kinds = ["jerk"]
+        # The estimator names a record by its file: one period of a full multisine is refused.
+        recs = [poise.read_time_record(f) for f in files]
+        opt = poise.FrfOptions()
+        opt.transient_periods = recs[0].num_samples // recs[0].period - 1
+        with pytest.raises(ValueError, match="u1.mat: one period"):
+            poise.estimate_frf(recs, opt)
+
+
 def test_cli_chain():
     """poise excite → experiment → frf → fit, end to end, on a short excitation."""
     import subprocess
