@@ -79,8 +79,28 @@ Index choose_rank(const FrfEstimate& frf, const OrderSearchOptions& o,
   const Index rmax = std::min(frf.frf.num_outputs(), frf.frf.num_inputs());
   FitOptions fo = o.fit;
   fo.reweight_passes = 0;
+  // The rigid body dominates below the first mode: score there when the band holds enough lines
+  // below half the first candidate's frequency (at least 5 and a tenth of the band), else over
+  // the whole band. The modes' misfit elsewhere then does not dilute the rank's gain.
+  if (!cand.empty()) {
+    const double f_cut = 0.5 * cand.front().freq_hz;
+    Index below = 0, all = 0;
+    for (Index k = 0; k < frf.frf.num_frequencies(); ++k) {
+      const double f = frf.frf.freq_hz()(k);
+      if (f <= 0.0 || (fo.f_min_hz > 0.0 && f < fo.f_min_hz) ||
+          (fo.f_max_hz > 0.0 && f > fo.f_max_hz))
+        continue;
+      ++all;
+      below += f <= f_cut ? 1 : 0;
+    }
+    if (below >= std::max<Index>(5, all / 10)) fo.f_max_hz = f_cut;
+  }
   std::ostringstream why;
-  why << "χ² of the linear fits at the " << cand.size() << " candidate poles:";
+  why << "χ² of the linear fits at the " << cand.size() << " candidate poles"
+      << (fo.f_max_hz > 0.0 && fo.f_max_hz != o.fit.f_max_hz
+              ? " on the lines up to " + format_number(fo.f_max_hz, 4) + " Hz (half the first mode)"
+              : std::string())
+      << ":";
   for (Index r = 0; r <= rmax; ++r) {
     fo.rigid_rank = r;
     RankScore sc;
@@ -165,7 +185,13 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
       }
       keep.push_back(m);
     }
-    if (dropped == 0 || keep.empty()) return fit;
+    if (dropped == 0) return fit;
+    if (keep.empty()) {
+      note += (note.empty() ? "" : "; ") +
+              std::string("no refined mode stayed physical: the linear fit at the diagram's poles");
+      fo.num_modes = static_cast<Index>(cand.size());
+      return fit_at_poles(frf, fo, cand);
+    }
     cand = keep;
   }
   fo.num_modes = static_cast<Index>(cand.size());
@@ -342,7 +368,28 @@ OrderSearchResult select_model_order(const FrfEstimate& frf, const OrderSearchOp
       note = "the diagram holds fewer chains than the " + std::to_string(*o.num_modes) +
              " modes asked: start values from the grid search";
     } else {
-      res.fits.push_back(refine(frf, o, res.diagram, cand, res.rigid_rank, note));
+      FitResult refined = refine(frf, o, res.diagram, cand, res.rigid_rank, note);
+      // A refinement that ends worse than the linear fit at the diagram's poles (LM driven off
+      // by a poor FRF) is not used.
+      FitOptions fl = f1;
+      fl.num_modes = static_cast<Index>(cand.size());
+      FitResult linear = fit_at_poles(frf, fl, cand);
+      double c_ref = INFINITY, c_lin = INFINITY;
+      try {
+        c_ref = normalized_fit_cost(frf, refined.model, o.fit);
+        c_lin = normalized_fit_cost(frf, linear.model, o.fit);
+      } catch (const std::exception&) {
+      }
+      if (c_lin < c_ref) {
+        note +=
+            (note.empty() ? "" : "; ") +
+            std::string("the refinement ended above the linear fit at the diagram's poles (χ² ") +
+            format_number(c_ref, 3) + " against " + format_number(c_lin, 3) +
+            "): the linear fit is used";
+        res.fits.push_back(std::move(linear));
+      } else {
+        res.fits.push_back(std::move(refined));
+      }
     }
   }
   if (!o.num_modes &&

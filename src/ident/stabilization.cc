@@ -13,6 +13,9 @@
 namespace poise {
 namespace {
 
+// The highest polynomial degree n (the power basis z^r loses accuracy beyond it).
+constexpr Index kMaxDegree = 100;
+
 // The lines of the band, the FRF with the references as columns (H_k: n_o × m_r), the weights
 // w_o(k) and the column balance.
 struct DiagramData {
@@ -327,11 +330,16 @@ StabilizationDiagram stabilization_diagram(const FrfEstimate& est, const Stabili
   sd.allowed_hz[0] = sd.band_hz[0] * (1.0 + o.band_margin);
   sd.allowed_hz[1] = sd.band_hz[1] * o.max_extrapolation;
   if (est.fs_hz > 0.0) sd.allowed_hz[1] = std::min(sd.allowed_hz[1], 0.5 * est.fs_hz);
-  sd.dt = 1.0 / (2.0 * 1.05 * std::max(sd.allowed_hz[1], sd.band_hz[1]));
+  // Δt from the band ([1] §2): the lines span the upper half of the unit circle, which keeps
+  // the power basis well conditioned at high orders; poles above 1.05 f_L would alias and are
+  // not physical in the diagram (a mode above the band shows only as a quasi-static tail, which
+  // the order search tests separately, model_order.h).
+  sd.dt = 1.0 / (2.0 * 1.05 * sd.band_hz[1]);
+  const double diagram_hi = std::min(sd.allowed_hz[1], 1.02 * sd.band_hz[1]);
   // 2. The orders: n·m_r poles, n + 1 ≤ K (R_o of full rank), by default n·m_r ≤ K/2 (two
   // lines per pole) and at most kDefaultMaxPoles.
   const Index cap = o.max_order > 0 ? o.max_order : std::min(K / 2, kDefaultMaxPoles);
-  const Index n_max = std::max<Index>(1, std::min(cap / mr, K - 1));
+  const Index n_max = std::max<Index>(1, std::min({cap / mr, K - 1, kMaxDegree}));
   // 3. The Toeplitz blocks at the highest order, once per output.
   std::vector<OutputBlocks> blocks;
   for (Index r = 0; r < dd.no; ++r) blocks.push_back(output_blocks(dd, r, n_max, sd.dt));
@@ -345,7 +353,7 @@ StabilizationDiagram stabilization_diagram(const FrfEstimate& est, const Stabili
     sd.orders.push_back(so);
     std::vector<Index> idx;
     for (DiagramPole& p : ps) {
-      p.physical = p.freq_hz >= sd.allowed_hz[0] && p.freq_hz <= sd.allowed_hz[1] &&
+      p.physical = p.freq_hz >= sd.allowed_hz[0] && p.freq_hz <= diagram_hi &&
                    (est.fs_hz <= 0.0 || p.freq_hz < 0.5 * est.fs_hz) &&
                    p.damping >= o.min_damping && p.damping <= o.max_damping;
       idx.push_back(static_cast<Index>(sd.poles.size()));

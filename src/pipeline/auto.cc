@@ -249,7 +249,8 @@ AutoResult run_auto_frf(const FrfEstimate& frf, const AutoOptions& o, const Prog
         "the FRF has no covariance: P1 and P2 fitted with the relative weight, "
         "the number of modes given, no stabilization table");
   } else {
-    if (progress) progress("the stabilization diagram, the rigid-body rank and the modes from the FRF");
+    if (progress)
+      progress("the stabilization diagram, the rigid-body rank and the modes from the FRF");
     if (!frf.frf.has_covariance())
       res.warnings.push_back(
           "the FRF has no covariance: the diagram and the χ² of the rank rule use the relative "

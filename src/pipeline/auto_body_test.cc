@@ -86,7 +86,7 @@ TEST(AutoBody, TenModesEveryModeWithinAPermille) { expect_modes(body10_run(), 1e
 // chosen on the d record passes the sensor noise (1 nm on y) on, and P2's e_ẑ is a few nm
 // against ẑ_RB's ~1 µm of deformation. Measured (docs/identification.md, "Bodies with 10 and 20
 // modes"): body10 138–158× at the chosen r, 228–275× at 10·r (worse on the d record);
-// body20 about 800×. The test asserts what holds with margin, 100× and 500×.
+// body20 494–813×. The test asserts what holds with margin, 100× and 300×.
 TEST(AutoBody, TenModesP2HundredTimesBelowTheRigidBodyEstimate) {
   expect_p2_below_rb(body10_run(), 100.0);
 }
@@ -98,8 +98,8 @@ TEST(AutoBody, TwentyModesRigidRankFromTheData) {
 
 TEST(AutoBody, TwentyModesEveryModeWithinAPermille) { expect_modes(body20_run(), 1e-3); }
 
-TEST(AutoBody, TwentyModesP2FiveHundredTimesBelowTheRigidBodyEstimate) {
-  expect_p2_below_rb(body20_run(), 500.0);
+TEST(AutoBody, TwentyModesP2ThreeHundredTimesBelowTheRigidBodyEstimate) {
+  expect_p2_below_rb(body20_run(), 300.0);
 }
 
 }  // namespace

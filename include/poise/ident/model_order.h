@@ -16,14 +16,21 @@
 ///      (never at or above fs/2), are the candidate modes, with their frequency and damping.
 ///   2. The rigid-body rank (FitOptions::rigid_rank unset): the linear fits at the candidate
 ///      poles (fit_at_poles) of rank r = 0, 1, …, min(p, m), scored by the bound-normalized
-///      cost χ²(r) (below); the rank is the smallest r that no higher rank r' beats by
-///      χ²(r') ≤ max_cost_ratio·χ²(r). A 1/s² direction the model lacks leaves its whole
+///      cost χ²(r) (below) on the lines below half the first mode when there are enough (≥ 5 and
+///      a tenth of the band), else on all; the rank is the smallest r that no higher rank r' beats
+///      by χ²(r') ≤ max_cost_ratio·χ²(r). A 1/s² direction the model lacks leaves its whole
 ///      low-frequency response as misfit, so the rule finds a clear rigid body at a
 ///      signal-to-noise ratio where a test on the whitened singular values of M̂ does not.
 ///   3. The structured fit: fit_modal with the candidates as start values (frequency and
 ///      damping) and the rank of step 2: variable projection refines all modes together, with
 ///      the covariance weights of FitOptions. Modes that the refinement moves out of the physical
 ///      band, or onto each other (within merge_tolerance), are dropped and the fit repeated.
+///   3b. A mode above the band (not with a fixed order): the diagram cannot see a resonance
+///      above the highest line f_L (only its quasi-static tail 1/(f_i² − f²) reaches the band,
+///      and the lines do not determine its damping), yet near the band the compliance D cannot
+///      follow that tail. Twelve frequencies in (1.02 f_L, allowed_hi] are tried at fixed poles
+///      (linear fits); the best is refined with the others and kept when χ² drops to at most
+///      max_cost_ratio of the model without it and every mode stays physical; at most two.
 ///   4. P1 = fit_rigid_compliance at the same rank, and the table: P1 and the chosen model.
 ///
 ///     χ²(model) = Σ_lines Σ_ij |P̂_ij(f_l) − P_ij(f_l)|² / var(P̂_ij(f_l)),

@@ -15,9 +15,11 @@
 ///     H(ω) = B(z) A(z)⁻¹,   A(z) = Σ_{r=0}^{n} z^r α_r (α_r ∈ ℝ^{m_r×m_r}),
 ///     B_o(z) = Σ_{r=0}^{n} z^r β_{o,r} (β_{o,r} ∈ ℝ^{1×m_r}) for every output o,
 ///
-/// with Δt = 1 / (2 f_top) (f_top the highest frequency a kept mode may have), which spreads the
-/// lines over the upper half of the unit circle, the conditioning that the z-domain basis is
-/// chosen for ([1] §2). The model order (number of poles) is n·m_r.
+/// with Δt = 1 / (2·1.05 f_L) (f_L the highest line), which spreads the lines over the upper
+/// half of the unit circle, the conditioning that the z-domain basis is chosen for ([1] §2);
+/// poles above 1.02 f_L are not physical in the diagram (they would alias; a mode above the band
+/// is tested by the order search, model_order.h). The model order (number of poles) is n·m_r,
+/// with n ≤ 100.
 ///
 /// Cost (linearized, [1] eqs. (4)–(9)): Σ_o Σ_k w_o(k)² ‖B_o(z_k) − H_o(z_k) A(z_k)‖², with
 /// the weight w_o(k) = 1/σ_o(k), σ_o² the mean variance of output o's entries (the FRF's
@@ -36,8 +38,8 @@
 /// problem per order).
 ///
 /// Diagram and clusters. A pole of order n is *physical* when it lies in the allowed band
-/// [f_1 (1 + band_margin), min(f_L·max_extrapolation, fs/2)) (f_1, f_L the lowest and highest
-/// fitted line, fs the records' sample rate: no mode at or above Nyquist) with
+/// [f_1 (1 + band_margin), min(1.02 f_L, f_L·max_extrapolation, fs/2)) (f_1, f_L the lowest and
+/// highest fitted line, fs the records' sample rate: no mode at or above Nyquist) with
 /// min_damping ≤ ζ ≤ max_damping. It is *stable* when a physical pole of order n − 1 (or
 /// n − 2: one order may miss it) agrees within freq_tolerance (relative) in frequency,
 /// damping_tolerance (relative) in damping and has MAC(l, l') ≥ min_mac; each pole links to at
