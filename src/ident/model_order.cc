@@ -368,28 +368,7 @@ OrderSearchResult select_model_order(const FrfEstimate& frf, const OrderSearchOp
       note = "the diagram holds fewer chains than the " + std::to_string(*o.num_modes) +
              " modes asked: start values from the grid search";
     } else {
-      FitResult refined = refine(frf, o, res.diagram, cand, res.rigid_rank, note);
-      // A refinement that ends worse than the linear fit at the diagram's poles (LM driven off
-      // by a poor FRF) is not used.
-      FitOptions fl = f1;
-      fl.num_modes = static_cast<Index>(cand.size());
-      FitResult linear = fit_at_poles(frf, fl, cand);
-      double c_ref = INFINITY, c_lin = INFINITY;
-      try {
-        c_ref = normalized_fit_cost(frf, refined.model, o.fit);
-        c_lin = normalized_fit_cost(frf, linear.model, o.fit);
-      } catch (const std::exception&) {
-      }
-      if (c_lin < c_ref) {
-        note +=
-            (note.empty() ? "" : "; ") +
-            std::string("the refinement ended above the linear fit at the diagram's poles (χ² ") +
-            format_number(c_ref, 3) + " against " + format_number(c_lin, 3) +
-            "): the linear fit is used";
-        res.fits.push_back(std::move(linear));
-      } else {
-        res.fits.push_back(std::move(refined));
-      }
+      res.fits.push_back(refine(frf, o, res.diagram, cand, res.rigid_rank, note));
     }
   }
   if (!o.num_modes &&
