@@ -19,7 +19,7 @@ function [summary, result] = poise_auto(varargin)
 %                  the CLI writes them (default: no files)
 %     'names'      cell array of record names, one per record
 %     'transient'  periods dropped at the start of each record (default 1)
-%     'max_modes'  largest number of modes the search may choose (default 6)
+%     'max_modes'  the most modes the search may keep (default 0: no limit)
 %     'modes'      P2's number of modes: 'auto' (default) or a count
 %     'rank'       rigid-body rank: 'auto' (default) or a count
 %     'noise'      sensor noise sigma (m): one value or one per sensor (default: from the

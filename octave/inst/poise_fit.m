@@ -13,7 +13,7 @@ function [sys, fit] = poise_fit(frf, varargin)
 %
 %   Options:
 %     'modes'             k >= 0 (default 0: P1), or 'auto'
-%     'max_modes'         with 'auto': the largest order chosen (default 6)
+%     'max_modes'         with 'auto': the most modes kept (default 0: no limit)
 %     'rank'              rank of M_inv (default: chosen from the data)
 %     'fmin', 'fmax'      band of the lines used (Hz; default: all)
 %     'inverse_variance'  true: weight by 1/(element-averaged FRF variance)

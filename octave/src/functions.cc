@@ -187,16 +187,19 @@ Args fit(const Args& args) {
   opt.max_iterations = static_cast<int>(o.count("max_iterations", opt.max_iterations, 1, 1000000));
   opt.reweight_passes = static_cast<int>(o.count("reweight_passes", opt.reweight_passes, 0, 1000));
   if (o.get("rank")) opt.rigid_rank = o.count("rank", 0, 0, 1000);
-  const Index max_modes = o.count("max_modes", 6, 0, 30);
+  const Index max_modes = o.count("max_modes", 0, 0, 1000);
   const Value* modes = o.get("modes");
   const bool search = modes && modes->kind == Value::Kind::kChar && modes->text == "auto";
   if (!search) opt.num_modes = o.count("modes", 0, 0, 30);
   const FrfEstimate est = frf_from_value(args[0], std::string(fn) + ": frf");
   std::optional<OrderSearchResult> order;
-  if (search) {
+  if (search || opt.num_modes > 0) {
+    // As `poise fit`: the order from the diagram, or the order given with the diagram's start
+    // values.
     OrderSearchOptions so;
     so.fit = opt;
     so.max_modes = max_modes;
+    if (!search) so.num_modes = opt.num_modes;
     order = select_model_order(est, so);
     opt.num_modes = order->chosen_modes;
   }
@@ -287,7 +290,7 @@ Args run_auto_fn(const Args& args) {
   const Options o(fn, args, opt, known);
   AutoOptions ao;
   ao.frf.transient_periods = o.count("transient", 1, 0, 1000000);
-  ao.order.max_modes = o.count("max_modes", 6, 0, 30);
+  ao.order.max_modes = o.count("max_modes", 0, 0, 1000);
   ao.modes = o.auto_or_count("modes", 1, 30);
   ao.rigid_rank = o.auto_or_count("rank", 0, 30);
   if (const Value* n = o.get("noise")) ao.noise_m = to_matrix(*n, o.what("noise")).reshaped();
