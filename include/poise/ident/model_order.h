@@ -91,10 +91,10 @@ struct OrderCandidate {
 
 /// The rank rule's scores: χ² of the linear fit at the candidate poles for r = 0 … max.
 struct RankScore {
-  Index rank = 0;
-  double normalized_cost = 0.0;
-  double cost_ratio = 0.0;  ///< χ²(r)/χ²(r − 1) (0 for r = 0)
-  bool accepted = false;    ///< the chosen rank
+  Index rank = 0;                ///< r
+  double normalized_cost = 0.0;  ///< χ²(r) of the linear fit at the candidate poles
+  double cost_ratio = 0.0;       ///< χ²(r)/χ²(r − 1) (0 for r = 0)
+  bool accepted = false;         ///< the chosen rank
 };
 
 /// What the search found.

@@ -93,10 +93,10 @@ inline constexpr Index kDefaultMaxPoles = 160;
 
 /// One pole of the diagram.
 struct DiagramPole {
-  Index order = 0;       ///< model order n·m_r of the model it belongs to
-  double freq_hz = 0.0;  ///< |λ|/2π
-  double damping = 0.0;  ///< −Re λ/|λ|
-  bool physical = false;
+  Index order = 0;        ///< model order n·m_r of the model it belongs to
+  double freq_hz = 0.0;   ///< |λ|/2π
+  double damping = 0.0;   ///< −Re λ/|λ|
+  bool physical = false;  ///< in the physical band with physical damping (file comment)
   bool stable = false;    ///< linked to a pole of a lower order
   Index cluster = -1;     ///< index into StabilizationDiagram::clusters, −1: in none
   CVector participation;  ///< l (m_r), unit norm
@@ -104,10 +104,10 @@ struct DiagramPole {
 
 /// A chain of poles linked across orders.
 struct PoleCluster {
-  double freq_hz = 0.0;  ///< median over the upper half of the chain
-  double damping = 0.0;  ///< median over the upper half of the chain
-  Index first_order = 0;
-  Index last_order = 0;
+  double freq_hz = 0.0;      ///< median over the upper half of the chain
+  double damping = 0.0;      ///< median over the upper half of the chain
+  Index first_order = 0;     ///< the lowest model order of the chain
+  Index last_order = 0;      ///< the highest model order of the chain
   Index size = 0;            ///< poles in the chain
   bool mode = false;         ///< size ≥ min_cluster_size (and not merged into another)
   std::vector<Index> poles;  ///< indices into StabilizationDiagram::poles, by order
@@ -121,15 +121,15 @@ struct StabilizationOrder {
 
 /// The diagram: every pole of every order, the clusters and the modes.
 struct StabilizationDiagram {
-  Index references = 0;               ///< m_r
-  bool transposed = false;            ///< the outputs were the references
-  double dt = 0.0;                    ///< Δt of z = e^{jωΔt} (s)
-  double band_hz[2] = {0.0, 0.0};     ///< lowest and highest line used
-  double allowed_hz[2] = {0.0, 0.0};  ///< the physical band
-  Index min_cluster_size = 0;         ///< the rule's threshold
-  std::vector<StabilizationOrder> orders;
-  std::vector<DiagramPole> poles;
-  std::vector<PoleCluster> clusters;
+  Index references = 0;                    ///< m_r
+  bool transposed = false;                 ///< the outputs were the references
+  double dt = 0.0;                         ///< Δt of z = e^{jωΔt} (s)
+  double band_hz[2] = {0.0, 0.0};          ///< lowest and highest line used
+  double allowed_hz[2] = {0.0, 0.0};       ///< the physical band
+  Index min_cluster_size = 0;              ///< the rule's threshold
+  std::vector<StabilizationOrder> orders;  ///< the orders n·m_r, n = 1 … N
+  std::vector<DiagramPole> poles;          ///< every pole (Im λ > 0) of every order, by order
+  std::vector<PoleCluster> clusters;       ///< the chains of linked physical poles
   /// Indices into clusters of the modes, by increasing frequency.
   std::vector<Index> modes;
   std::string rule;  ///< the rule with its numbers, one line
