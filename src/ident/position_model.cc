@@ -343,8 +343,9 @@ PositionOrder choose_position_modes(const std::vector<PositionFrf>& frfs,
   const OrderSearchResult& c = centre ? *centre : *own;
   out.rigid_rank = c.rigid_rank;
   out.centre_decision = c.decision;
-  std::vector<double> all;
-  for (const FittedMode& m : c.chosen().report.modes) all.push_back(m.freq_hz);
+  // (frequency, source): −1 for the centre's full FRF, i for position i's hood column.
+  std::vector<std::pair<double, Index>> all;
+  for (const FittedMode& m : c.chosen().report.modes) all.push_back({m.freq_hz, -1});
   for (size_t i = 0; i < frfs.size(); ++i) {
     const FrfData& f = frfs[i].frf.frf;
     const Index nu = f.num_inputs() - 1;
@@ -362,19 +363,33 @@ PositionOrder choose_position_modes(const std::vector<PositionFrf>& frfs,
     so.fit.rigid_rank = std::min<Index>(c.rigid_rank, 1);
     const OrderSearchResult s = select_model_order(col, so);
     out.per_position.push_back(s.chosen_modes);
-    for (const FittedMode& m : s.chosen().report.modes) all.push_back(m.freq_hz);
+    for (const FittedMode& m : s.chosen().report.modes)
+      all.push_back({m.freq_hz, static_cast<Index>(i)});
   }
   std::sort(all.begin(), all.end());
-  std::vector<std::vector<double>> groups;
-  for (double f : all) {
-    if (!groups.empty() && f <= groups.back().front() * (1.0 + kPositionModeMerge))
-      groups.back().push_back(f);
+  // Groups of modes within kPositionModeMerge; a group is kept when the centre's full FRF has it
+  // or the hood columns of at least two positions do (a chain that only one column's noise
+  // forms is not a mode of the plate).
+  std::vector<std::vector<std::pair<double, Index>>> groups;
+  for (const auto& fm : all) {
+    if (!groups.empty() && fm.first <= groups.back().front().first * (1.0 + kPositionModeMerge))
+      groups.back().push_back(fm);
     else
-      groups.push_back({f});
+      groups.push_back({fm});
   }
-  out.freq_hz.resize(static_cast<Index>(groups.size()));
-  for (size_t i = 0; i < groups.size(); ++i)
-    out.freq_hz(static_cast<Index>(i)) = groups[i][groups[i].size() / 2];
+  std::vector<double> kept;
+  for (const auto& g : groups) {
+    std::vector<Index> src;
+    bool centre_has = false;
+    for (const auto& fm : g) {
+      centre_has |= fm.second < 0;
+      if (fm.second >= 0 && std::find(src.begin(), src.end(), fm.second) == src.end())
+        src.push_back(fm.second);
+    }
+    if (centre_has || src.size() >= 2) kept.push_back(g[g.size() / 2].first);
+  }
+  out.freq_hz.resize(static_cast<Index>(kept.size()));
+  for (size_t i = 0; i < kept.size(); ++i) out.freq_hz(static_cast<Index>(i)) = kept[i];
   return out;
 }
 

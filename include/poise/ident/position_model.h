@@ -127,7 +127,10 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 /// rank 1). A mode that the actuators do not excite, or that has a node at one position, is
 /// seen where the hood excites it. A one-column fit places a mode less precisely (it absorbs
 /// its neighbours), so modes within kPositionModeMerge of the lowest of a group are one start
-/// value, the group's median; the shared fit then places them. (A search on step 1's stacked
+/// value, the group's median; a group is kept when the centre's full FRF has it or the hood
+/// columns of at least two positions do (a chain that one column's noise forms is not a mode:
+/// in the portable build one position's column once gave nine); the shared fit then places
+/// them. (A search on step 1's stacked
 /// FRF instead finds too few: on the default stage its residual's largest peak lies at the
 /// lowest line, where the nested fit places a spurious mode, and the misfit of all columns hides
 /// a mode that lives in a few; docs/method.md §9.)
