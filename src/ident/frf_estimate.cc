@@ -434,28 +434,65 @@ void one_period_statistics(size_t e, const TimeRecord& r, const Layout& L, const
   }
 }
 
-// Periodicity check on the outputs: the change between the first two periods against the
-// change between the last two. Noise alone gives a ratio near 1; a dying transient more.
-// The warning, or std::nullopt (also below 4 periods).
-std::optional<std::string> transient_warning(const std::string& name, const TimeRecord& r,
-                                             const Layout& L, Index N, Index P,
-                                             Index transient_periods) {
-  if (P < 4) return std::nullopt;
-  const Index p = L.p();
-  double first = 0.0, last = 0.0;
-  for (Index c = 0; c < p; ++c) {
-    const double* x = signal_column(r, L, c) + transient_periods * N;
+// Steady-state check on the outputs (header, "Steady state"): the change between the first two of
+// the P periods after @p t dropped ones against the change between the last two, the largest
+// ratio over the channels. P ≥ 3.
+double settling_ratio(const TimeRecord& r, const Layout& L, Index N, Index t, Index P) {
+  double worst = 0.0;
+  for (Index c = 0; c < L.p(); ++c) {
+    const double* x = signal_column(r, L, c) + t * N;
+    double first = 0.0, last = 0.0;
     for (Index n = 0; n < N; ++n) {
       first += std::pow(x[N + n] - x[n], 2);
       last += std::pow(x[(P - 1) * N + n] - x[(P - 2) * N + n], 2);
     }
+    if (first > 0.0) worst = std::max(worst, first / std::max(last, 1e-300 * first));
   }
-  if (!(first > 2.0 * last && first > 0.0)) return std::nullopt;
-  std::ostringstream os;
-  os << name << ": the first two periods differ " << std::sqrt(first / std::max(last, 1e-300))
-     << "× more (RMS) than the last two: the transient has not died out (drop more "
-        "transient periods)";
-  return os.str();
+  return worst;
+}
+
+// ρ_max of the header: above the 99.9 % point of an F(N, N) ratio for every N.
+double settling_limit(Index N) {
+  return std::max(2.0, std::exp(6.2 / std::sqrt(static_cast<double>(N))));
+}
+
+// The periods to drop (header, "Steady state"), with the warnings it gives.
+Index settled_transient(const std::vector<TimeRecord>& experiments, const FrfOptions& options,
+                        const Layout& L, Index N, std::vector<std::string>& warnings) {
+  const Index given = options.transient_periods;
+  const double limit = settling_limit(N);
+  Index t = given;
+  for (;;) {
+    Index P = experiments.front().num_samples() / N - t;
+    for (const TimeRecord& r : experiments) P = std::min(P, r.num_samples() / N - t);
+    if (P < 3) break;
+    double worst = 0.0;
+    size_t worst_e = 0;
+    for (size_t e = 0; e < experiments.size(); ++e) {
+      const double rho = settling_ratio(experiments[e], L, N, t, P);
+      if (rho > worst) worst = rho, worst_e = e;
+    }
+    if (worst <= limit) break;
+    if (!options.settle || P == 3) {
+      std::ostringstream os;
+      os << rec_name(experiments, worst_e) << ": after " << t << " transient period(s) the first "
+         << "two periods differ " << format_number(std::sqrt(worst), 3)
+         << "× more (RMS) than the last two: the transient has not died out ("
+         << (options.settle ? "record more periods" : "drop more transient periods") << ")";
+      warnings.push_back(os.str());
+      if (!options.settle) break;
+    }
+    if (!options.settle) break;
+    ++t;
+  }
+  if (t > given) {
+    std::ostringstream os;
+    os << "the records were still settling after " << given << " transient period(s): " << t
+       << " dropped (steady-state check, |Δ first two periods| ≤ "
+       << format_number(std::sqrt(limit), 3) << "× |Δ last two|)";
+    warnings.push_back(os.str());
+  }
+  return t;
 }
 
 // The FRF, its covariance and the noise figures from the statistics of all experiments
@@ -505,11 +542,15 @@ void finish_kinds(const Layout& L, FrfEstimate& est) {
 
 }  // namespace
 
-FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& options) {
-  options.validate();
+FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& given) {
+  given.validate();
   const Layout L = check_records(experiments, true);
   const Index N = experiments.front().period;
   const Index p = L.p(), m = L.m();
+  // The periods to drop (header, "Steady state").
+  std::vector<std::string> settle_warnings;
+  FrfOptions options = given;
+  options.transient_periods = settled_transient(experiments, given, L, N, settle_warnings);
 
   Eigen::FFT<double> fft;
   fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
@@ -530,6 +571,8 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
   FrfEstimate est;
   est.fs_hz = L.fs;
   est.level = options.level;
+  est.transient_periods = options.transient_periods;
+  est.warnings = std::move(settle_warnings);
   PeriodicStats st(nl, p, m);
 
   for (size_t e = 0; e < experiments.size(); ++e) {
@@ -556,10 +599,6 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
     const RecordSpectra rs =
         record_spectra(r, L, pb, P, options.transient_periods, fft, buf, st.scatter);
     experiment_statistics(e, rs, pb, P, p, st);
-    if (std::optional<std::string> w =
-            transient_warning(rec_name(experiments, e), r, L, N, P, options.transient_periods)) {
-      est.warnings.push_back(std::move(*w));
-    }
   }
 
   finish_periodic(experiments, options, L, pb, st, est);

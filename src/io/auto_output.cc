@@ -184,6 +184,7 @@ json frf_summary(const AutoResult& res) {
   return {{"records", res.frf_records},
           {"lines", res.frf.frf.num_frequencies()},
           {"periods", res.frf.periods},
+          {"transient_periods", res.frf.transient_periods},
           {"fs_hz", res.frf.fs_hz},
           {"method", res.frf_method},
           {"variance_source", frf_variance_source_name(res.frf.variance_source)},

@@ -305,9 +305,10 @@ RSelection select_r_from_records(const StandardPlant& model, const DisturbanceMo
   return sel;
 }
 
-AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& o,
+AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options,
                     const Progress& progress) {
-  o.validate();
+  options.validate();
+  AutoOptions o = options;
   const auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
@@ -328,6 +329,9 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   res.frf = estimate_auto_frf(frf_records, periodic, o);
   res.frf_method = periodic ? "periodic" : "lpm";
   res.warnings = res.frf.warnings;
+  // The periods the FRF dropped (more than given when the records were still settling) are
+  // dropped from the scores as well.
+  if (periodic) o.frf.transient_periods = res.frf.transient_periods;
   // 2. Models.
   say(o.modes ? "fitting P1 and P2 with " + std::to_string(*o.modes) + " modes"
               : std::string("the stabilization diagram, the rigid-body rank and the modes "

@@ -52,7 +52,10 @@ struct BodySpec {
   double excitation_rms_n = 1.0;
   double sensor_noise_m = 1e-9;
   double poi_noise_m = 0.5e-9;
-  Index transient_periods = 1, periods = 4;
+  /// The periods are short against the slowest decay (the 60 Hz modes at 0.8 % lose a factor
+  /// of 5 per period): the records keep 8 periods, of which estimate_frf's steady-state check
+  /// drops those still settling, starting from the transient period given.
+  Index transient_periods = 1, periods = 7;
   std::uint64_t seed = 11;
 };
 

@@ -49,6 +49,22 @@
 /// force noise on a lightly damped high mode) reaches the output there; the noise reported is
 /// then that of the output, not of the sensor alone.
 ///
+/// Steady state (estimate_frf, FrfOptions::settle). The periodic estimator assumes that the
+/// records are in steady state after the transient periods; a lightly damped mode (a time
+/// constant 1/(ζω) of a sizable part of a period) leaves a decaying transient whose leakage
+/// biases P̂ and inflates the noise estimates. With x the outputs after t dropped periods and
+/// P ≥ 3 periods left, the change between the first two kept periods against the change
+/// between the last two, channel by channel,
+///
+///     ρ_i = Σ_n (x_i(N + n) − x_i(n))² / Σ_n (x_i((P−1)N + n) − x_i((P−2)N + n))²,
+///
+/// is near 1 for noise alone (an F(N, N) ratio: log ρ has standard deviation about 2/√N) and
+/// 1/a² for a transient that decays by a per period. A record is settled when max_i ρ_i ≤
+/// ρ_max = max(2, exp(6.2/√N)) (above the 99.9 % point of noise alone for every N). While a
+/// record is not settled and more than 2 periods are left, one more period is dropped; the
+/// number dropped is FrfEstimate::transient_periods and a warning names it. With 2 periods or
+/// fewer left the check cannot run, and a record that was still settling at 3 gets a warning.
+///
 /// One period (estimate_frf with one period after the transient). Without a second period there
 /// is no period-to-period scatter; the noise covariance then comes from the lines the excitation
 /// leaves free ([1], the odd and random-odd multisines: their non-excited lines hold noise and
@@ -118,6 +134,10 @@ struct FrfOptions {
   /// One period only: the free (non-excited) bins n_f whose spectra give the noise covariance
   /// of each excited line (file comment, "One period"); ≥ 2.
   Index free_lines = 6;
+  /// Drop more leading periods while the records' outputs show a transient that has not died
+  /// out (periodic estimator; file comment, "Steady state"): transient_periods is then the
+  /// least number dropped. FrfEstimate::transient_periods says how many were.
+  bool settle = true;
   /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
 };
@@ -149,6 +169,9 @@ struct FrfEstimate {
   /// Number of periods averaged (periodic estimator), or the residual degrees of freedom
   /// q = 2n+1 − 2(R+1) of the local models plus 1 (LPM), i.e. the P of the radius factor.
   Index periods = 0;
+  /// Leading periods dropped from every record (periodic estimator): FrfOptions::transient_periods,
+  /// or more when FrfOptions::settle found the records still settling.
+  Index transient_periods = 0;
   double fs_hz = 0.0;   ///< sample rate of the records (Hz)
   double level = 0.95;  ///< confidence level of the bounds
   /// factor in radius = factor·σ̂ (confidence_radius_factor(periods, level)).
