@@ -8,6 +8,7 @@
 #include "../../tests/support/modal_body.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/ident/model_order.h"
 
 namespace poise {
 namespace {
@@ -109,6 +110,60 @@ TEST(Stabilization, RefusesBadOptionsAndTooFewLines) {
   o.f_min_hz = 100.0;
   o.f_max_hz = 104.0;
   EXPECT_THROW(stabilization_diagram(est, o), InvalidArgument);
+}
+
+
+// Two modes 0.5 % apart at 0.5 % damping (half-power bands of 1 % overlap), between two others,
+// on the body's shapes: the fitted modes of the whole order search within `tol` of each true
+// mode, and the number of fitted modes within 2 % of the pair's centre.
+struct PairResult {
+  bool all_found = true;
+  Index near_pair = 0;
+};
+PairResult close_pair(Index nu, Index ny, double sep, double f0, double rel, double tol) {
+  tbody::BodySpec s = tbody::body10();
+  s.nu = nu;
+  s.ny = ny;
+  s.rigid = std::min<Index>(nu, 3);
+  s.freq_hz = {80.0, 120.0, 120.0 * (1.0 + sep), 200.0};
+  s.damping = {0.008, 0.005, 0.005, 0.008};
+  s.f0_hz = f0;
+  s.f_min_hz = 20.0;
+  s.f_max_hz = 300.0;
+  const OrderSearchResult r = select_model_order(body_frf(s, rel));
+  PairResult out;
+  for (double f : s.freq_hz) {
+    double best = INFINITY;
+    for (const FittedMode& m : r.chosen().report.modes)
+      best = std::min(best, std::abs(m.freq_hz - f) / f);
+    out.all_found = out.all_found && best < tol;
+  }
+  for (const FittedMode& m : r.chosen().report.modes)
+    out.near_pair += std::abs(m.freq_hz - 120.3) < 0.02 * 120.3 ? 1 : 0;
+  return out;
+}
+
+// With shapes that differ between the two modes (3 actuators and 4 sensors of the body), the
+// pair is resolved from 2 Hz lines at 1 % noise (and so is a pair 0.1 % apart); within 0.05 %.
+TEST(OrderSearch, ClosePairResolvedByDistinctShapes) {
+  const PairResult half = close_pair(3, 4, 0.005, 2.0, 1e-2, 5e-4);
+  EXPECT_TRUE(half.all_found);
+  EXPECT_EQ(half.near_pair, 2);
+  const PairResult tenth = close_pair(3, 4, 0.001, 2.0, 1e-2, 5e-4);
+  EXPECT_TRUE(tenth.all_found);
+  EXPECT_EQ(tenth.near_pair, 2);
+}
+
+// On one channel the shapes cannot tell the two modes apart and the resolution must: the limit.
+// At 1 Hz lines (1 % noise) the pair is fitted as one mode between them; at 0.1 Hz lines and
+// 0.1 % noise both are found within 0.05 % (docs/identification.md, "Close pairs").
+TEST(OrderSearch, ClosePairOnOneChannelNeedsFineLines) {
+  const PairResult coarse = close_pair(1, 1, 0.005, 1.0, 1e-2, 5e-4);
+  EXPECT_FALSE(coarse.all_found);
+  EXPECT_EQ(coarse.near_pair, 1);
+  const PairResult fine = close_pair(1, 1, 0.005, 0.1, 1e-3, 5e-4);
+  EXPECT_TRUE(fine.all_found);
+  EXPECT_EQ(fine.near_pair, 2);
 }
 
 }  // namespace
