@@ -112,7 +112,6 @@ TEST(Stabilization, RefusesBadOptionsAndTooFewLines) {
   EXPECT_THROW(stabilization_diagram(est, o), InvalidArgument);
 }
 
-
 // Two modes 0.5 % apart at 0.5 % damping (half-power bands of 1 % overlap), between two others,
 // on the body's shapes: the fitted modes of the whole order search within `tol` of each true
 // mode, and the number of fitted modes within 2 % of the pair's centre.
