@@ -675,6 +675,31 @@
                                                                     recs.map(function () { return "–"; })));
     if (rows.length) table(s, ["estimator", "chosen r", "r / r₀", "at grid edge", "J (m)"].concat(budget ? ["disturbance part (m)", "noise part (m)"] : [],
                                                                                                 ["RMS e_ẑ, all records (m)"], recs.map(function (r) { return pretty(r) + " (m)"; })), rows);
+    if (budget) budgetBandsTable(s, T, keys);
+  }
+
+  // The error budget per band at the chosen r: measured on the excited lines, the model's below
+  // and above them, and the model's own part over the measured band as its check.
+  function budgetBandsTable(s, T, keys) {
+    var rows = [], hi = null, lo = null, fmin = null, inJ = null;
+    keys.forEach(function (k) {
+      var t = T[k];
+      if (!isObj(t) || !Array.isArray(t.r) || !Array.isArray(t.disturbance_below_band_rms)) return;
+      var i = t.r.indexOf(t.chosen_r);
+      if (i < 0) return;
+      var bb = isObj(t.beyond_band) ? t.beyond_band : {};
+      if (bb.computed === false) return;
+      if (Array.isArray(t.band_hz)) { lo = t.band_hz[0]; hi = t.band_hz[1]; }
+      fmin = bb.f_min_hz; inJ = bb;
+      var v = function (a) { return Array.isArray(a) && a[i] !== null && a[i] !== undefined ? fmt(a[i]) : "–"; };
+      rows.push([nameOf(k), v(t.disturbance_below_band_rms), v(t.disturbance_rms), v(t.disturbance_model_in_band_rms), v(t.disturbance_above_band_rms), v(t.noise_rms), v(t.criterion)]);
+    });
+    if (!rows.length) return;
+    explain(s, "The disturbance part of the budget per band at the chosen r. Measured on the excited lines " + fmt(lo) + "–" + fmt(hi) + " Hz; below them (from " + fmt(fmin) +
+               " Hz) and above them (to fs/2) the fitted P2 predicts it, with each observer as designed. The part below " + (inJ && inJ.below_in_j ? "enters" : "does not enter") +
+               " J; the part above, which holds only the modes the records showed, " + (inJ && inJ.above_in_j ? "enters J." : "is the unmeasured share and does not enter J.") +
+               " The model's part over the measured band is its check against the measured one.");
+    table(s, ["estimator", "below the band, model (m)", "measured band (m)", "measured band, model (m)", "above the band, model (m)", "noise part (m)", "J (m)"], rows);
   }
 
   function timeSection(D) {

@@ -96,8 +96,11 @@ TEST(Stabilization, NoModeAtOrAboveNyquist) {
   est.fs_hz = 700.0;  // claims a rate whose Nyquist frequency lies inside the band
   const StabilizationDiagram sd = stabilization_diagram(est);
   EXPECT_LE(sd.allowed_hz[1], 350.0);
-  for (const DiagramPole& p : sd.poles)
-    if (p.physical) EXPECT_LT(p.freq_hz, 350.0);
+  for (const DiagramPole& p : sd.poles) {
+    if (p.physical) {
+      EXPECT_LT(p.freq_hz, 350.0);
+    }
+  }
   for (Index c : sd.modes) EXPECT_LT(sd.clusters[static_cast<size_t>(c)].freq_hz, 350.0);
 }
 

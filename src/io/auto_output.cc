@@ -32,7 +32,8 @@ json modes_json(const std::vector<FittedMode>& modes, const char* key) {
 
 json rselection_json(const RSelection& s) {
   json r = json::array(), j = json::array(), c = json::array(), dp = json::array(),
-       np = json::array(), per = json::array();
+       np = json::array(), per = json::array(), below = json::array(), above = json::array(),
+       model = json::array();
   for (size_t i = 0; i < s.records.size(); ++i) per.push_back(json::array());
   const bool budget = s.criterion == "budget";
   for (const RScorePoint& p : s.points) {
@@ -41,6 +42,9 @@ json rselection_json(const RSelection& s) {
     c.push_back(p.ok ? json(p.criterion) : json(nullptr));
     dp.push_back(p.ok && budget ? json(p.disturbance_rms) : json(nullptr));
     np.push_back(p.ok && budget ? json(p.noise_rms) : json(nullptr));
+    below.push_back(p.ok && budget ? json(p.disturbance_below_rms) : json(nullptr));
+    above.push_back(p.ok && budget ? json(p.disturbance_above_rms) : json(nullptr));
+    model.push_back(p.ok && budget ? json(p.disturbance_model_rms) : json(nullptr));
     for (size_t i = 0; i < s.records.size(); ++i)
       per[i].push_back(p.ok && i < p.record_rms_ez.size() ? json(p.record_rms_ez[i])
                                                           : json(nullptr));
@@ -56,6 +60,13 @@ json rselection_json(const RSelection& s) {
   if (budget) {
     out["disturbance_rms"] = dp;
     out["noise_rms"] = np;
+    out["disturbance_below_band_rms"] = below;
+    out["disturbance_above_band_rms"] = above;
+    out["disturbance_model_in_band_rms"] = model;
+    out["beyond_band"] = {{"computed", s.beyond_band},
+                          {"below_in_j", s.below_in_j},
+                          {"above_in_j", s.above_in_j},
+                          {"f_min_hz", s.f_min_hz}};
     out["budget_record"] = s.budget_record;
     out["band_hz"] = {s.band_lo_hz, s.band_hi_hz};
   }
@@ -280,9 +291,22 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
   for (size_t i = 0; i < b.names.size(); ++i) {
     const Index ii = static_cast<Index>(i);
     const double noise = budget_noise_rms(b.scatter_rms(ii), res.z_noise_m);
-    const json e = {{"disturbance_rms", b.disturbance_rms(ii)},
-                    {"noise_rms", noise},
-                    {"total_rms", std::hypot(b.disturbance_rms(ii), noise)}};
+    json e = {{"disturbance_rms", b.disturbance_rms(ii)},
+              {"noise_rms", noise},
+              {"total_rms", std::hypot(b.disturbance_rms(ii), noise)}};
+    // The observers' parts beyond the excited band at their chosen r (the model's; ẑ_RB has
+    // no r and its error depends on the controller there, so it keeps the measured band).
+    const RSelection* sel =
+        b.names[i] == "P1" ? &res.r_p1 : (b.names[i] == "P2" ? &res.r_p2 : nullptr);
+    if (sel) {
+      for (const RScorePoint& p : sel->points) {
+        if (p.r != sel->r || !p.ok) continue;
+        e["disturbance_below_band_rms"] = p.disturbance_below_rms;
+        e["disturbance_above_band_rms"] = p.disturbance_above_rms;
+        e["disturbance_model_in_band_rms"] = p.disturbance_model_rms;
+        e["j_rms"] = p.criterion;
+      }
+    }
     S["error_budget"][b.names[i]] = e;
     if (b.names[i] == "rb") D["tradeoff_measured"]["rb"].update(e);
   }
@@ -290,6 +314,9 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
     S["error_budget"]["record"] = res.r_p2.budget_record;
     S["error_budget"]["band_hz"] = {b.f_min_hz, b.f_max_hz};
     S["error_budget"]["q"] = D["tradeoff_measured"]["q"] = res.q;
+    S["error_budget"]["below_band_in_j"] = res.r_p2.below_in_j;
+    S["error_budget"]["above_band_in_j"] = res.r_p2.above_in_j;
+    S["error_budget"]["f_min_hz"] = res.r_p2.f_min_hz;
   }
   return out;
 }

@@ -173,6 +173,8 @@ void AutoOptions::validate() const {
       r_points_per_decade >= 1 && r_points_per_decade <= 20,
       "auto: r_points_per_decade: expected 1 … 20, got " + std::to_string(r_points_per_decade));
   POISE_THROW_UNLESS(q > 0.0 && q_s >= 0.0, "auto: expected q > 0 and q_s ≥ 0");
+  POISE_THROW_UNLESS(std::isfinite(budget_f_min_hz) && budget_f_min_hz > 0.0,
+                     "auto: budget_f_min_hz: expected > 0, got " + format_number(budget_f_min_hz));
   lpm.validate();
   POISE_THROW_UNLESS(lpm_max_lines >= 0, "auto: lpm_max_lines: expected ≥ 0");
   POISE_THROW_UNLESS(transient_s >= 0.0 && window_s > 0.0,
@@ -203,6 +205,15 @@ void score_r(const ObserverDesign& d, const RScoring& sc, RScorePoint& pt, RSele
       sel.band_lo_hz = b.f_min_hz;
       sel.band_hi_hz = b.f_max_hz;
       pt.noise_rms = budget_noise_rms(b.scatter_rms(0), sc.z_noise_m);
+      if (sc.model_loop) {
+        const double nyquist = 0.5 / sc.ts;
+        pt.disturbance_below_rms =
+            disturbance_error_rms_band(*sc.model_loop, &d, sc.q, sc.f_min_hz, b.f_min_hz, 200);
+        pt.disturbance_above_rms =
+            disturbance_error_rms_band(*sc.model_loop, &d, sc.q, b.f_max_hz, nyquist, 400);
+        pt.disturbance_model_rms =
+            disturbance_error_rms_band(*sc.model_loop, &d, sc.q, b.f_min_hz, b.f_max_hz, 400);
+      }
       budget_done = true;
     } else {
       POISE_THROW_UNLESS(sc.transient >= 0 && keep >= 1,
@@ -217,7 +228,11 @@ void score_r(const ObserverDesign& d, const RScoring& sc, RScorePoint& pt, RSele
     count += static_cast<double>(keep);
   }
   pt.rms_ez = std::sqrt(sum2 / count);
-  pt.criterion = budget_done ? std::hypot(pt.disturbance_rms, pt.noise_rms) : pt.rms_ez;
+  const double below = sc.with_below ? pt.disturbance_below_rms : 0.0;
+  const double above = sc.with_above ? pt.disturbance_above_rms : 0.0;
+  pt.criterion = budget_done ? std::sqrt(pt.disturbance_rms * pt.disturbance_rms + below * below +
+                                         above * above + pt.noise_rms * pt.noise_rms)
+                             : pt.rms_ez;
   if (!std::isfinite(pt.criterion) || !std::isfinite(pt.rms_ez)) pt.ok = false;
 }
 
@@ -280,6 +295,10 @@ RSelection select_r_from_records(const StandardPlant& model, const DisturbanceMo
   for (const NamedRecord* nr : sc.scored) sel.records.push_back(nr->name);
   sel.criterion = sc.budget_record ? "budget" : "rms";
   if (sc.budget_record) sel.budget_record = sc.budget_record->name;
+  sel.beyond_band = sc.budget_record && sc.model_loop;
+  sel.below_in_j = sel.beyond_band && sc.with_below;
+  sel.above_in_j = sel.beyond_band && sc.with_above;
+  sel.f_min_hz = sel.beyond_band ? sc.f_min_hz : 0.0;
   double best = INFINITY;
   Index best_i = -1;
   for (Index i = 0; i < r_values.size(); ++i) {
@@ -374,6 +393,20 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
     if (nr.record.z.cols() > 0 && nr.record.num_samples() > transient + window)
       sc.scored.push_back(&nr);
   sc.budget_record = budget_record(sc.scored, transient, o.frf.transient_periods);
+  // The budget's parts beyond the excited band, from P2's model as the plant.
+  LoopModel model_loop;
+  if (sc.budget_record) {
+    model_loop.plant = res.p2.model;
+    model_loop.ts = ts;
+    model_loop.controller =
+        StateSpace(Matrix(0, 0), Matrix(0, res.p2.model.ny()), Matrix(res.p2.model.nu(), 0),
+                   Matrix::Zero(res.p2.model.nu(), res.p2.model.ny()), ts);
+    model_loop.T = rigid_body_map(res.p1.model);
+    sc.model_loop = &model_loop;
+    sc.f_min_hz = o.budget_f_min_hz;
+    sc.with_below = o.budget_below_band;
+    sc.with_above = o.budget_above_band;
+  }
   const double r0 = res.noise_shape.size() ? res.noise_m.cwiseAbs2().mean() * ts : 0.0;
   const Vector grid = o.r ? Vector::Constant(1, *o.r) : r_grid(r0, o);
   // (The FRF records have z (require_z), so they are scored; a given r is a one-point grid.)

@@ -21,12 +21,13 @@ struct StageRun {
   Stage stage{default_stage_config()};
   std::vector<NamedRecord> records;
   AutoResult result;
-  StageRun() {
+  /// The multisine of the default experiments on 1 … @p f_max_hz at 1 Hz.
+  explicit StageRun(double f_max_hz = 150.0) {
     MultisineSpec ms;
     ms.fs_hz = stage.config().fs_hz;
     ms.f0_hz = 1.0;
     ms.f_min_hz = 1.0;
-    ms.f_max_hz = 150.0;
+    ms.f_max_hz = f_max_hz;
     ms.seed = 1;
     ExperimentOptions eo;
     eo.transient_periods = 1;
@@ -78,7 +79,13 @@ TEST(AutoStage, RankModeAndNoiseFromTheRecords) {
   for (Index i = 0; i < res.noise_m.size(); ++i) EXPECT_NEAR(res.noise_m(i), 1e-9, 0.3e-9);
 }
 
-// The r chosen from the records' error budget against the oracle's, for P1 and P2.
+// The r chosen from the records' error budget against the oracle's, for P1 and P2. The issue
+// asks for P2's within a factor 2; on these 1–150 Hz records it is 0.316 (3.16e-22 against
+// 1e-21), and the records cannot do better: the oracle's optimum comes from the true plant's
+// part above 150 Hz (4.3–5 nm, from modes the records do not show; it dips at 1e-21), which the
+// fitted P2 (two modes) predicts as 0.4–1.2 nm, rising with r. Put into J it moves the choice to
+// 1e-22, away from the oracle, so it is reported and left out (docs/method.md §7). With the
+// records exciting up to 1 kHz the choice is the oracle's (the test below).
 TEST(AutoStage, ChosenRWithinAFactorTenOfTheOracle) {
   const StageRun& run = stage_run();
   const AutoResult& res = run.result;
@@ -93,6 +100,21 @@ TEST(AutoStage, ChosenRWithinAFactorTenOfTheOracle) {
     EXPECT_GE(ratio, 0.1) << name << ": records " << sel->r << ", oracle " << oracle;
     EXPECT_LE(ratio, 10.0) << name << ": records " << sel->r << ", oracle " << oracle;
   }
+}
+
+// What reaches the factor 2: records that excite the band where the oracle's error lies. With
+// the multisine up to 1 kHz P2 holds five modes and its chosen r is the oracle's (measured
+// 3.16e-22 for both).
+TEST(AutoStage, ChosenRAtTheOracleWhenTheRecordsExciteBeyondTheModes) {
+  const StageRun run(1000.0);
+  const AutoResult& res = run.result;
+  ASSERT_EQ(res.r_p2.criterion, "budget");
+  const double oracle = oracle_r(run, res.p2.model);
+  const double ratio = res.r_p2.r / oracle;
+  std::printf("P2 (1–1000 Hz records, %zu modes): r %.3g, oracle %.3g (ratio %.3g)\n",
+              res.p2.report.modes.size(), res.r_p2.r, oracle, ratio);
+  EXPECT_GE(ratio, 0.5);
+  EXPECT_LE(ratio, 2.0);
 }
 
 // The two modes in the band's reach (117.7 Hz and the 209.9 Hz mode above the band, whose

@@ -242,10 +242,18 @@ double noise_error_rms(const LoopModel& loop, const ObserverDesign* observer, do
 
 double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observer, double q,
                              double f_min_hz, Index lines) {
-  POISE_THROW_UNLESS(q >= 0, "q: expected ≥ 0");
   POISE_THROW_UNLESS(f_min_hz > 0, "f_min_hz: expected > 0");
-  const double nyquist = 0.5 / loop.ts;
-  const Vector f = logspace_hz(f_min_hz, nyquist * 0.999, lines);
+  return disturbance_error_rms_band(loop, observer, q, f_min_hz, 0.5 / loop.ts * 0.999, lines);
+}
+
+double disturbance_error_rms_band(const LoopModel& loop, const ObserverDesign* observer, double q,
+                                  double f_lo_hz, double f_hi_hz, Index lines) {
+  POISE_THROW_UNLESS(q >= 0, "q: expected ≥ 0");
+  POISE_THROW_UNLESS(f_lo_hz > 0, "f_lo_hz: expected > 0");
+  POISE_THROW_UNLESS(lines >= 2, "lines: expected ≥ 2");
+  POISE_THROW_UNLESS(f_hi_hz <= 0.5 / loop.ts, "f_hi_hz: expected at most fs/2");
+  if (f_hi_hz <= f_lo_hz) return 0.0;
+  const Vector f = logspace_hz(f_lo_hz, f_hi_hz, lines);
   Vector h2;
   disturbance_power_at(loop, observer, f, h2);
   // var = 2 q ∫ |H(f)|²/(2πf)² df (trapezoid on the log grid).

@@ -40,6 +40,26 @@
 ///      That RMS is reported for every r either way (RScorePoint::rms_ez): on records beyond
 ///      the FRF set it is a cross-validation. A chosen r on the edge of the grid is reported by
 ///      name (the optimum may lie beyond it).
+///      The records measure |d → e_ẑ| on the excited lines only. Beyond them the fitted model
+///      predicts the parts, with P2's model in place of the plant (the best model at hand) and
+///      each observer as designed:
+///
+///          below(r)² = 2q ∫_{f_min}^{f_lo} |H_model(f)|²/(2πf)² df,  above(r)² likewise over
+///          f_hi … fs/2,
+///
+///      f_lo and f_hi the lowest and highest excited lines and f_min = budget_f_min_hz (0.1 Hz,
+///      the lower end of validate's disturbance_error_rms; a random walk has unbounded power at
+///      0). With P2's model as the plant the observer's error does not depend on the controller
+///      (u is known to the observer, so it cancels in e_ẑ), so the model parts need no
+///      controller. Both parts are reported beside J as the share the records do not measure;
+///      they enter J only when asked (AutoOptions::budget_below_band, budget_above_band). Above
+///      the band the model holds only the modes the records showed: on the built-in stage it
+///      predicts 0.4–1.2 nm, rising with r, where the true plant's part is 4.3–5 nm and nearly
+///      flat, and put into J it moves P2's r away from the oracle's. Below the band the part is
+///      tiny for P2 and, for P1, dominated by P1's static mismatch with P2, which moves with the
+///      fits (docs/method.md §7 has the measurements). The model's part over the measured band
+///      itself (RScorePoint::disturbance_model_rms) is reported next to the measured one as a
+///      check of the model.
 ///   5. Validation. ẑ_RB = T y (T from P1's rigid-body part), P1 and P2 on every record: the
 ///      RMS of e_ẑ, max |MA|, max MSD, the relative error of d̂; |d → e_ẑ| with 95 % bounds from
 ///      the periodic disturbance-excited record.
@@ -90,22 +110,37 @@ struct AutoOptions {
   Index r_points_per_decade = 2;  ///< grid points per decade of r (1 … 20)
   DisturbanceModel disturbance;   ///< empty: a random walk per channel (9)
   double q = 1.0;                 ///< disturbance random-walk intensity (N²/s)
-  double q_s = 1e-8;              ///< actuator force noise intensity (N²·s)
-  double transient_s = 0.1;       ///< left out of J and the metrics (s), at least
-                                  ///< the FRF's transient periods
-  double window_s = 0.01;         ///< MA/MSD window (s)
+  /// The model's part of the error budget below the excited band enters J (off by default: for
+  /// a model without the modes, P1, it is dominated by its static mismatch with P2 and moves
+  /// with the fits; file comment, step 4); it is computed and reported either way.
+  bool budget_below_band = false;
+  /// The model's part above the excited band enters J (off by default: the model holds only the
+  /// modes the records showed); it is computed and reported either way.
+  bool budget_above_band = false;
+  double budget_f_min_hz = 0.1;  ///< f_min of the part below the band (Hz), > 0
+  double q_s = 1e-8;             ///< actuator force noise intensity (N²·s)
+  double transient_s = 0.1;      ///< left out of J and the metrics (s), at least
+                                 ///< the FRF's transient periods
+  double window_s = 0.01;        ///< MA/MSD window (s)
   /// Throws InvalidArgument naming the option when one is out of range.
   void validate() const;
 };
 
 /// One point of the measured r trade-off.
 struct RScorePoint {
-  double r = 0.0;                     ///< sensor-noise intensity of the design (m²·s)
-  bool ok = false;                    ///< the design succeeded
-  std::string message;                ///< the design's message when it failed
-  double criterion = 0.0;             ///< J(r), m (the budget, or rms_ez without a budget record)
-  double disturbance_rms = 0.0;       ///< the budget's disturbance part, m (0 without)
-  double noise_rms = 0.0;             ///< the budget's noise part, m (0 without)
+  double r = 0.0;                ///< sensor-noise intensity of the design (m²·s)
+  bool ok = false;               ///< the design succeeded
+  std::string message;           ///< the design's message when it failed
+  double criterion = 0.0;        ///< J(r), m (the budget, or rms_ez without a budget record)
+  double disturbance_rms = 0.0;  ///< the budget's disturbance part, m (0 without)
+  double noise_rms = 0.0;        ///< the budget's noise part, m (0 without)
+  /// The model's disturbance parts below the lowest and above the highest excited line, m (0
+  /// without a budget record); in criterion as AutoOptions::budget_below_band and
+  /// budget_above_band say.
+  double disturbance_below_rms = 0.0, disturbance_above_rms = 0.0;  ///< see below
+  /// The model's disturbance part over the measured band (a check of the model against the
+  /// measured disturbance_rms; not in J), m.
+  double disturbance_model_rms = 0.0;
   double rms_ez = 0.0;                ///< RMS of e_ẑ over all scored records, m
   std::vector<double> record_rms_ez;  ///< per scored record, m
 };
@@ -119,10 +154,15 @@ struct RSelection {
   std::string budget_record;  ///< the d-excited periodic record of the budget
   /// Lowest excited line of the budget's disturbance band (Hz); 0 without a budget record.
   double band_lo_hz = 0.0, band_hi_hz = 0.0;  ///< highest excited line of that band (Hz)
-  double r = 0.0;                             ///< the chosen r
-  double r_noise_matched = 0.0;               ///< r₀ = σ̄²·Ts
-  bool at_edge = false;                       ///< the chosen r is the first or last grid point
-  std::string warning;                        ///< set when at_edge
+  /// The model's parts beyond the band were computed (a budget record and a model loop).
+  bool beyond_band = false;
+  bool below_in_j = false;       ///< the part below the band entered J
+  bool above_in_j = false;       ///< the part above the band entered J
+  double f_min_hz = 0.0;         ///< the lower end of the part below the band (Hz)
+  double r = 0.0;                ///< the chosen r
+  double r_noise_matched = 0.0;  ///< r₀ = σ̄²·Ts
+  bool at_edge = false;          ///< the chosen r is the first or last grid point
+  std::string warning;           ///< set when at_edge
 };
 
 /// What step 4 scores on (run_auto fills it from the records and options).
@@ -135,6 +175,12 @@ struct RScoring {
   Index transient_periods = 1;                 ///< periods left out of the budget
   double q = 1.0;                              ///< the design's random-walk intensity (N²/s)
   double z_noise_m = 0.0;                      ///< σ_z of the z sensor (m), 0: unknown
+  /// The fitted model's loop (P2's model as the plant, no controller) for the budget's parts
+  /// beyond the excited band; nullptr: the measured band only.
+  const LoopModel* model_loop = nullptr;
+  double f_min_hz = 0.1;    ///< the lower end of the part below the band (Hz)
+  bool with_below = true;   ///< the part below the band enters J
+  bool with_above = false;  ///< the part above the band enters J
 };
 
 /// Everything the pipeline found.

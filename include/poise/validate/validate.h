@@ -73,6 +73,12 @@ double noise_error_rms(const LoopModel& loop, const ObserverDesign* observer, do
 double disturbance_error_rms(const LoopModel& loop, const ObserverDesign* observer, double q,
                              double f_min_hz = 0.1, Index lines = 8000);
 
+/// The part of disturbance_error_rms over the band f_lo_hz … f_hi_hz alone (0 < f_lo_hz <
+/// f_hi_hz, f_hi_hz at most fs/2), on @p lines log-spaced lines: √(2q ∫ |H(f)|²/(2πf)² df).
+/// Returns 0 when f_hi_hz ≤ f_lo_hz.
+double disturbance_error_rms_band(const LoopModel& loop, const ObserverDesign* observer, double q,
+                                  double f_lo_hz, double f_hi_hz, Index lines = 400);
+
 /// One point of the r trade-off.
 struct TradeoffPoint {
   double r = 0;                ///< sensor-noise intensity of the design (m²·s)
