@@ -148,6 +148,9 @@ void bind_scan(py::module_& m) {
                              })
       .def_readonly("holdout_error", &ScanResult::holdout_error)
       .def_readonly("holdout_median", &ScanResult::holdout_median)
+      .def_readonly("holdout_error_high", &ScanResult::holdout_error_high)
+      .def_readonly("holdout_median_high", &ScanResult::holdout_median_high)
+      .def_readonly("holdout_high_band_hz", &ScanResult::holdout_high_band_hz)
       .def_readonly("r", &ScanResult::r)
       .def_property_readonly("fixed", [](const ScanResult& r) { return *r.fixed; })
       .def_property_readonly("schedule",

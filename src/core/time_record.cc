@@ -74,6 +74,16 @@ void TimeRecord::validate() const {
   POISE_THROW_UNLESS(period >= 0, "period: expected ≥ 0 samples, got " + std::to_string(period));
   POISE_THROW_UNLESS(!position || (std::isfinite((*position)[0]) && std::isfinite((*position)[1])),
                      "position: expected finite coordinates (m)");
+  if (positions.size() > 0) {
+    POISE_THROW_UNLESS(positions.rows() == n && positions.cols() == 2,
+                       "position: expected " + std::to_string(n) +
+                           " × 2 (x, y in m per sample) for a moving record, got " +
+                           std::to_string(positions.rows()) + " × " +
+                           std::to_string(positions.cols()));
+    POISE_THROW_UNLESS(positions.allFinite(), "position: expected finite coordinates (m)");
+    POISE_THROW_UNLESS(!position,
+                       "position: a record is either at one position or moving, not both");
+  }
   if (period > 0) {
     POISE_THROW_UNLESS(n % period == 0, "period: the record of " + std::to_string(n) +
                                             " samples is not a whole number of periods of " +

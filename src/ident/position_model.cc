@@ -143,6 +143,83 @@ Index distinct(const Vector& v) {
 
 }  // namespace
 
+PositionModel PositionModel::from_parts(const PositionModelParts& p) {
+  const Index k = p.freq_hz.size(), r = p.rigid_rank, nm = r + k;
+  POISE_THROW_UNLESS(r >= 0 && r <= 6, "rigid_rank: expected 0 … 6, got " + std::to_string(r));
+  POISE_THROW_UNLESS(nm >= 1, "freq_hz: expected at least one mode (rigid or flexible)");
+  require_shape("damping", Matrix(p.damping), k, 1);
+  for (Index j = 0; j < k; ++j) {
+    POISE_THROW_UNLESS(std::isfinite(p.freq_hz(j)) && p.freq_hz(j) > 0.0,
+                       "freq_hz: entry " + std::to_string(j) + " is not a frequency > 0");
+    POISE_THROW_UNLESS(std::isfinite(p.damping(j)) && p.damping(j) >= 0.0,
+                       "damping: entry " + std::to_string(j) + " is not a damping ratio ≥ 0");
+  }
+  POISE_THROW_UNLESS(p.Cy.rows() >= 1, "Cy: expected at least one sensor row");
+  require_shape("Cy", p.Cy, -1, nm);
+  const Index ny = p.Cy.rows();
+  POISE_THROW_UNLESS(p.Bu.cols() >= 1, "Bu: expected at least one actuator column");
+  require_shape("Bu", p.Bu, nm, -1);
+  const Index nu = p.Bu.cols();
+  require_shape("Dyu", p.Dyu, ny, nu);
+  const Index np = 2 * nm + nu + ny + 1;
+  POISE_THROW_UNLESS(p.degree_x >= 0 && p.degree_x <= 8 && p.degree_y >= 0 && p.degree_y <= 8,
+                     "degree: expected 0 … 8 per axis, got (" + std::to_string(p.degree_x) + ", " +
+                         std::to_string(p.degree_y) + ")");
+  const Index terms = (p.degree_x + 1) * (p.degree_y + 1);
+  require_shape("coefficients", p.coefficients, terms, np);
+  require_shape("positions", p.positions, -1, 2);
+  require_shape("identified_parameters", p.identified_parameters, p.positions.rows(), np);
+  for (const auto& [name, m] : {std::pair<const char*, const Matrix*>{"Cy", &p.Cy},
+                                {"Bu", &p.Bu},
+                                {"Dyu", &p.Dyu},
+                                {"coefficients", &p.coefficients},
+                                {"positions", &p.positions},
+                                {"identified_parameters", &p.identified_parameters}})
+    require_finite(name, *m);
+  for (int i : {0, 2})
+    POISE_THROW_UNLESS(std::isfinite(p.scaling[static_cast<size_t>(i)]) &&
+                           std::isfinite(p.scaling[static_cast<size_t>(i) + 1]) &&
+                           p.scaling[static_cast<size_t>(i) + 1] > 0.0,
+                       std::string("scaling: expected a finite centre and a scale > 0 in ") +
+                           (i == 0 ? "x" : "y"));
+  PositionModel m;
+  m.rigid_rank_ = r;
+  m.dx_ = p.degree_x;
+  m.dy_ = p.degree_y;
+  m.freq_hz_ = p.freq_hz;
+  m.damping_ = p.damping;
+  m.Cy_ = p.Cy;
+  m.Bu_ = p.Bu;
+  m.Dyu_ = p.Dyu;
+  m.positions_ = p.positions;
+  m.identified_ = p.identified_parameters;
+  m.coefficients_ = p.coefficients;
+  m.cx_ = p.scaling[0];
+  m.sx_ = p.scaling[1];
+  m.cy_ = p.scaling[2];
+  m.sy_ = p.scaling[3];
+  m.shared_fit_ = p.shared_fit;
+  return m;
+}
+
+PositionModelParts PositionModel::parts() const {
+  PositionModelParts p;
+  p.rigid_rank = rigid_rank_;
+  p.freq_hz = freq_hz_;
+  p.damping = damping_;
+  p.Cy = Cy_;
+  p.Bu = Bu_;
+  p.Dyu = Dyu_;
+  p.positions = positions_;
+  p.identified_parameters = identified_;
+  p.degree_x = dx_;
+  p.degree_y = dy_;
+  p.coefficients = coefficients_;
+  p.scaling = scaling();
+  p.shared_fit = shared_fit_;
+  return p;
+}
+
 Vector PositionModel::parameters_at(double x_m, double y_m) const {
   POISE_THROW_UNLESS(coefficients_.size() > 0, "PositionModel: not fitted");
   POISE_THROW_UNLESS(std::isfinite(x_m) && std::isfinite(y_m),

@@ -1,7 +1,9 @@
 // Closed-loop SIMO multisine experiments on the virtual stage (one per input of [u; d]).
 #include "poise/lab/experiment.h"
 
+#include <cmath>
 #include <sstream>
+#include <string>
 
 #include "poise/core/error.h"
 #include "poise/stage/simulate.h"
@@ -71,6 +73,34 @@ std::vector<TimeRecord> run_identification_experiments(const Stage& stage,
     out.push_back(std::move(rec));
   }
   return out;
+}
+
+}  // namespace poise
+
+namespace poise {
+
+void ScanExperimentOptions::validate() const {
+  POISE_THROW_UNLESS(std::isfinite(hood_force_n), "hood force: expected a finite force (N), got " +
+                                                      std::to_string(hood_force_n));
+  POISE_THROW_UNLESS(std::isfinite(sensor_noise_m) && sensor_noise_m >= 0.0,
+                     "sensor noise: expected σ ≥ 0 (m), got " + std::to_string(sensor_noise_m));
+}
+
+TimeRecord run_scan_experiment(const Stage& stage, const ScanSpec& spec,
+                               const ScanExperimentOptions& o) {
+  o.validate();
+  const ScanPath path(spec);
+  path.check_on_plate(stage.config());
+  SimulationScenario sc;
+  sc.moving_point = path.sample(stage.config().fs_hz);
+  sc.num_samples = sc.moving_point.rows();
+  sc.seed = o.seed;
+  sc.sensor_noise_m = o.sensor_noise_m;
+  sc.disturbance.constant_n = o.hood_force_n;
+  TimeRecord rec = simulate_closed_loop(stage, sc);
+  rec.positions = sc.moving_point;
+  rec.position.reset();
+  return rec;
 }
 
 }  // namespace poise

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "identification.h"
 #include "poise/core/error.h"
@@ -69,47 +70,6 @@ Measured measure_at(const Stage& stage, const DemoOptions& o, const Multisine& e
     m.records.push_back(
         pipeline_detail::named_record(std::move(r), static_cast<Index>(m.records.size())));
   return m;
-}
-
-// ẑ_RB(ρ) = c_z,rigid(ρ)ᵀ G y with G = (C_y,rigid)⁺ (r × ny).
-Matrix rigid_pinv(const PositionModel& m) {
-  const Matrix Cr = m.Cy().leftCols(m.rigid_rank());
-  return Eigen::CompleteOrthogonalDecomposition<Matrix>(Cr).pseudoInverse();
-}
-
-struct Estimates {
-  Vector rb, fixed, scheduled;
-  Index switches = 0;
-};
-
-Estimates estimate_scan(const PositionModel& model, const ObserverDesign& fixed,
-                        const ScheduledObserverDesign& sched, const TimeRecord& rec,
-                        const Matrix& pos) {
-  const Index N = rec.num_samples(), nu = rec.u.cols(), nm = model.num_modes();
-  const Index r = model.rigid_rank();
-  const Matrix G = rigid_pinv(model);
-  Estimates e;
-  e.rb.resize(N);
-  e.fixed.resize(N);
-  ObserverRuntime rt(fixed);
-  const Matrix Cd = fixed.plant.Cd;
-  Vector u_prev = Vector::Zero(nu), yk(rec.y.cols());
-  for (Index k = 0; k < N; ++k) {
-    const Vector th = model.parameters_at(pos(k, 0), pos(k, 1));
-    yk = rec.y.row(k).transpose();
-    e.rb(k) = th.head(r).dot(G * yk);
-    rt.step(u_prev, yk);
-    const Vector& x = rt.state();
-    double z = (Cd * x)(0) * th(2 * nm + nu + model.ny());  // D_zd d̂
-    for (Index j = 0; j < nm; ++j) z += th(j) * x(2 * j);
-    z += th.segment(nm, nu).dot(u_prev);
-    e.fixed(k) = z;
-    u_prev = rec.u.row(k).transpose();
-  }
-  ScheduledObserverRuntime srt(sched);
-  e.scheduled = srt.run(rec.u, rec.y, pos).col(0);
-  e.switches = srt.switches();
-  return e;
 }
 
 ScanMetrics metrics(const std::string& name, const Vector& z, const Vector& zh, Index transient,
@@ -187,18 +147,27 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   pf.fit.f_min_hz = ar.order.band_hz[0];
   pf.fit.f_max_hz = ar.order.band_hz[1];
   res.model = fit_position_model(res.identified, pf);
-  std::vector<double> all;
-  res.holdout_error.resize(static_cast<Index>(res.holdout.size()));
-  for (size_t i = 0; i < res.holdout.size(); ++i) {
-    std::vector<double> e;
-    res.holdout_error(static_cast<Index>(i)) =
-        position_model_error(res.model, res.holdout[i], 1.0, 50.0, &e);
-    all.insert(all.end(), e.begin(), e.end());
-  }
-  if (!all.empty()) {
+  // The held-out error over 1–50 Hz, dominated by the rigid body, and over the band above it
+  // up to the highest excited line, where the mode shapes move (docs/method.md §9).
+  const Vector& lines_hz = res.identified.front().frf.frf.freq_hz();
+  const double f_top = lines_hz.size() ? lines_hz.maxCoeff() : 50.0;
+  res.holdout_high_band_hz = {50.0, f_top};
+  const auto holdout = [&](double lo, double hi, Vector& per_position) {
+    std::vector<double> all;
+    per_position.resize(static_cast<Index>(res.holdout.size()));
+    for (size_t i = 0; i < res.holdout.size(); ++i) {
+      std::vector<double> e;
+      per_position(static_cast<Index>(i)) =
+          position_model_error(res.model, res.holdout[i], lo, hi, &e);
+      all.insert(all.end(), e.begin(), e.end());
+    }
+    if (all.empty()) return std::numeric_limits<double>::quiet_NaN();
     std::nth_element(all.begin(), all.begin() + static_cast<long>(all.size() / 2), all.end());
-    res.holdout_median = all[all.size() / 2];
-  }
+    return all[all.size() / 2];
+  };
+  res.holdout_median = holdout(1.0, 50.0, res.holdout_error);
+  if (f_top > 50.0)
+    res.holdout_median_high = holdout(std::nextafter(50.0, f_top), f_top, res.holdout_error_high);
 
   // 4. The observers.
   say("designing the fixed and the scheduled observers");
@@ -209,13 +178,8 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
       std::make_shared<const ObserverDesign>(observer(res.model.plant_at(cx, cy), dm, tuning, ts));
   const ObserverDesign& fixed = *res.fixed;
   res.observer_states = fixed.num_states();
-  const auto axis = [&](double lo, double hi) {
-    const Index n = std::max<Index>(
-        1, static_cast<Index>(std::ceil((hi - lo) / o.schedule_spacing_m - 1e-9)) + 1);
-    return linspace(lo, hi, n);
-  };
-  res.schedule_x = axis(ext[0], ext[1]);
-  res.schedule_y = axis(ext[2], ext[3]);
+  res.schedule_x = schedule_axis(ext[0], ext[1], o.schedule_spacing_m);
+  res.schedule_y = schedule_axis(ext[2], ext[3], o.schedule_spacing_m);
   res.schedule = std::make_shared<const ScheduledObserverDesign>(
       design_scheduled_observer([&](double x, double y) { return res.model.plant_at(x, y); },
                                 res.schedule_x, res.schedule_y, dm, tuning, ts));
@@ -234,7 +198,7 @@ ScanResult run_scan(const ScanOptions& o, const std::function<void(const std::st
   const TimeRecord rec = simulate_closed_loop(stage, sc);
   res.z = rec.z.col(0);
   res.d = rec.d.col(0);
-  const Estimates est = estimate_scan(res.model, fixed, sched, rec, res.positions);
+  const MovingEstimates est = estimate_moving(res.model, fixed, sched, rec, res.positions);
   res.switches = est.switches;
   res.transient =
       std::min<Index>(static_cast<Index>(std::llround(o.transient_s * fs)), res.z.size() - 1);

@@ -29,6 +29,13 @@ TEST(Scan, IdentifiesThePositionDependenceFromTheExperiments) {
   // Held-out FRFs, 1–50 Hz: at most 5 %.
   EXPECT_LE(r.holdout_median, 0.05);
   for (Index i = 0; i < r.holdout_error.size(); ++i) EXPECT_LE(r.holdout_error(i), 0.05);
+  // Above 50 Hz, up to the highest excited line, the flexible part shows: the error is larger
+  // than over 1–50 Hz (where the rigid body dominates), yet bounded.
+  EXPECT_EQ(r.holdout_high_band_hz[0], 50.0);
+  EXPECT_EQ(r.holdout_high_band_hz[1], r.identified.front().frf.frf.freq_hz().maxCoeff());
+  EXPECT_GT(r.holdout_median_high, r.holdout_median);
+  EXPECT_LE(r.holdout_median_high, 0.2);
+  EXPECT_EQ(r.holdout_error_high.size(), r.holdout_error.size());
 }
 
 TEST(Scan, TheScheduledObserverBeatsTheFixedOneAndTheRigidBody) {

@@ -67,6 +67,11 @@ struct TimeRecord {
   /// Where the identification actuator d and sensor z sat on the stage (x, y in m), for
   /// experiments at several positions (a moving point of interest); unset: not given.
   std::optional<std::array<double, 2>> position;
+  /// The position of the point of interest and the hood, moving together, at every sample of
+  /// a moving record (N × 2: x, y in m, plate coordinates; z is measured and the hood force
+  /// acts there at sample k); empty: they do not move (then `position`, when set, is where
+  /// they sit). A record has `position` or `positions`, not both.
+  Matrix positions;
   /// @var y_kinds
   /// What each column of y measures (ny entries); empty: displacements.
   /// @var z_kinds
@@ -82,7 +87,8 @@ struct TimeRecord {
   Index num_samples() const { return u.rows(); }
   /// Checks that every signal has num_samples() rows, finite entries, fs_hz > 0, channel
   /// labels (when given) of the right count, and when period > 0 that the record is a whole
-  /// number of periods, and y_kinds / z_kinds (when given) of the right count; throws
+  /// number of periods, y_kinds / z_kinds (when given) of the right count, and positions (when
+  /// given) N × 2 and finite, not together with position; throws
   /// InvalidArgument naming the signal otherwise.
   void validate() const;
 };

@@ -60,10 +60,35 @@ struct PositionFitOptions {
   Index degree_x = -1, degree_y = -1;  ///< the degree in y, as degree_x
 };
 
+/// The parts of a PositionModel as a file stores them (docs/formats.md,
+/// "Position-dependent model"); PositionModel::from_parts checks and assembles them.
+struct PositionModelParts {
+  Index rigid_rank = 0;  ///< r, the number of rigid-body modes
+  /// Flexible mode frequencies (Hz), one per flexible mode.
+  Vector freq_hz, damping;  ///< damping ratios ζ_j, as freq_hz
+  /// Shared sensor vectors c_y,j (ny × modes), rigid first.
+  Matrix Cy, Bu, Dyu;  ///< Bu: b_u,j as rows (modes × nu); Dyu: D_yu (ny × nu)
+  /// The identified positions (K × 2, m) and the entries fitted there (K × parameters).
+  Matrix positions, identified_parameters;
+  Index degree_x = 0, degree_y = 0;  ///< degrees n_x, n_y of the interpolation
+  /// Interpolation coefficients ((n_x + 1)(n_y + 1) × parameters, term a + (n_x + 1)·b).
+  Matrix coefficients;
+  /// The scaling {c_x, s_x, c_y, s_y} (m), s_x and s_y > 0.
+  std::array<double, 4> scaling{0.0, 1.0, 0.0, 1.0};
+  FitReport shared_fit;  ///< the shared fit's report, as far as it is known
+};
+
 /// The fitted position-dependent model; immutable.
 class PositionModel {
  public:
   PositionModel() = default;
+  /// A model from its stored parts. Throws InvalidArgument naming the part when a size does
+  /// not match the others (modes = rigid_rank + freq_hz entries; parameters = 2·modes + nu +
+  /// ny + 1), an entry is not finite, a frequency or damping is not > 0 / ≥ 0, a degree is
+  /// outside 0 … 8 or a scale is not > 0.
+  static PositionModel from_parts(const PositionModelParts& parts);
+  /// The parts of this model (from_parts(parts()) gives the same model).
+  PositionModelParts parts() const;
   Index nu() const { return Bu_.cols(); }           ///< actuator inputs u
   Index ny() const { return Cy_.rows(); }           ///< sensor outputs y
   Index rigid_rank() const { return rigid_rank_; }  ///< r, the number of rigid-body modes

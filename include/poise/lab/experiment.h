@@ -10,6 +10,7 @@
 
 #include "poise/core/time_record.h"
 #include "poise/ident/multisine.h"
+#include "poise/stage/scan.h"
 #include "poise/stage/stage_config.h"
 
 namespace poise {
@@ -42,5 +43,23 @@ struct ExperimentOptions {
 std::vector<TimeRecord> run_identification_experiments(const Stage& stage,
                                                        const Multisine& excitation,
                                                        const ExperimentOptions& options = {});
+
+/// Options of run_scan_experiment.
+struct ScanExperimentOptions {
+  double hood_force_n = 1.0;     ///< the constant hood force (N)
+  double sensor_noise_m = 1e-9;  ///< standard deviation of the white noise on y (m)
+  std::uint64_t seed = 1;        ///< the noise seed
+  /// Throws InvalidArgument naming the option (a force that is not finite, σ < 0).
+  void validate() const;
+};
+
+/// A moving record on the virtual stage: the closed loop with the POI and the hood force
+/// moving together along @p path (sampled at the stage's fs, ScanPath::sample), z taken at the
+/// POI and the constant hood force acting there at every sample (SimulationScenario::
+/// moving_point); no excitation (period 0). The record carries the path in
+/// TimeRecord::positions, so that it reads back as a moving record (docs/formats.md). Throws
+/// InvalidArgument when the path leaves the plate.
+TimeRecord run_scan_experiment(const Stage& stage, const ScanSpec& path,
+                               const ScanExperimentOptions& options = {});
 
 }  // namespace poise

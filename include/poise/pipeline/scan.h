@@ -26,6 +26,7 @@
 ///      when it settles below 1e-6 of the first and when the two runs coincide exactly.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <string>
@@ -35,6 +36,7 @@
 #include "poise/observer/scheduled.h"
 #include "poise/pipeline/auto.h"
 #include "poise/pipeline/demo.h"
+#include "poise/pipeline/moving.h"
 #include "poise/stage/scan.h"
 #include "poise/stage/stage.h"
 
@@ -55,13 +57,6 @@ struct ScanOptions {
   void validate() const;
 };
 
-/// One estimator on the scan.
-struct ScanMetrics {
-  std::string name;         ///< "rb", "fixed", "scheduled"
-  double rms_ez = 0.0;      ///< RMS of e_ẑ = z − ẑ after the transient (m)
-  double max_abs_ma = 0.0;  ///< max |MA| of e_ẑ after the transient (m)
-};
-
 /// Everything the scan computed, by the steps of the file comment.
 struct ScanResult {
   ScanOptions options;                 ///< the settings it ran with
@@ -73,7 +68,12 @@ struct ScanResult {
   PositionModel model;          ///< step 3
   Vector holdout_error;         ///< per held-out position, the median
   double holdout_median = 0.0;  ///< over all held-out positions and lines
-  double r = 0.0;               ///< the chosen r (m²·s)
+  /// The band above 1–50 Hz up to the highest excited line (Hz): {50, f_max}.
+  std::array<double, 2> holdout_high_band_hz{50.0, 50.0};
+  /// Per held-out position, the median over holdout_high_band_hz (where the mode shapes move).
+  Vector holdout_error_high;
+  double holdout_median_high = 0.0;  ///< the same over all held-out positions and lines
+  double r = 0.0;                    ///< the chosen r (m²·s)
   /// x of the scheduled observer's grid (m), at most schedule_spacing_m apart.
   Vector schedule_x, schedule_y;                ///< y of the scheduled observer's grid (m)
   Index observer_states = 0;                    ///< states of the fixed and each scheduled design
