@@ -5,7 +5,8 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "POISE_FUZZ needs clang (libFuzzer): configure with the preset 'fuzz'")
 endif()
 set(POISE_FUZZ_READERS mat_record csv_record config model_json model_mat frf_json frf_mat frf_uff
-    observer_json observer_mat excitation_json)
+    observer_json observer_mat excitation_json position_model_json position_model_mat
+    scheduled_observer_json scheduled_observer_mat)
 foreach(reader ${POISE_FUZZ_READERS})
   add_executable(fuzz_${reader} fuzz_reader.cc)
   target_compile_definitions(fuzz_${reader} PRIVATE POISE_FUZZ_READER="${reader}")

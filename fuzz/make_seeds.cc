@@ -15,9 +15,11 @@
 #include "poise/io/config.h"
 #include "poise/io/excitation_file.h"
 #include "poise/io/observer_file.h"
+#include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
 #include "poise/io/uff.h"
 #include "poise/observer/observer.h"
+#include "poise/pipeline/moving.h"
 
 namespace fs = std::filesystem;
 using namespace poise;
@@ -106,6 +108,32 @@ int main(int argc, char** argv) {
   const ObserverDesign d = observer(p, DisturbanceModel::integrator(1), t, 1e-3);
   save_observer_json(dir_of(root, "observer_json") / "seed.json", d, observer_channels(p));
   save_observer_mat(dir_of(root, "observer_mat") / "seed.mat", d, observer_channels(p));
+  // A position-dependent model with one rigid mode and one flexible mode over two positions
+  // per axis, and its scheduled observer on a 2 × 2 grid.
+  PositionModelParts pp;
+  pp.rigid_rank = 1;
+  pp.freq_hz = Vector::Constant(1, 80.0);
+  pp.damping = Vector::Constant(1, 0.02);
+  pp.Cy = (Matrix(2, 2) << 1.0, 0.2, 1.0, -0.2).finished();
+  pp.Bu = (Matrix(2, 2) << 0.1, 0.1, 0.3, -0.3).finished();
+  pp.Dyu = Matrix::Zero(2, 2);
+  pp.degree_x = 1;
+  pp.degree_y = 1;
+  pp.coefficients = Matrix::Zero(4, 9);  // c_z (2), D_zu (2), b_d (2), D_yd (2), D_zd
+  pp.coefficients.row(0) << 1.0, 0.1, 0.0, 0.0, 0.1, 0.2, 0.0, 0.0, 0.0;
+  pp.coefficients.row(1) << 0.0, 0.05, 0.0, 0.0, 0.0, 0.05, 0.0, 0.0, 0.0;
+  pp.scaling = {0.0, 0.1, 0.0, 0.1};
+  pp.positions = (Matrix(4, 2) << -0.1, -0.1, 0.1, -0.1, -0.1, 0.1, 0.1, 0.1).finished();
+  pp.identified_parameters = Matrix::Zero(4, 9);
+  pp.shared_fit.sensor_noise_m = Vector::Constant(2, 1e-9);
+  const PositionModel pm = PositionModel::from_parts(pp);
+  save_position_model_json(dir_of(root, "position_model_json") / "seed.json", pm);
+  save_position_model_mat(dir_of(root, "position_model_mat") / "seed.mat", pm);
+  const ScheduledObserverDesign sd =
+      design_position_schedule(pm, 0.2, DisturbanceModel::integrator(1), t, 1e-3);
+  const ObserverChannels sch = observer_channels(pm.plant_at(0.0, 0.0));
+  save_scheduled_observer_json(dir_of(root, "scheduled_observer_json") / "seed.json", sd, sch);
+  save_scheduled_observer_mat(dir_of(root, "scheduled_observer_mat") / "seed.mat", sd, sch);
   MultisineSpec ms;
   ms.fs_hz = 1000.0;
   ms.f0_hz = 20.0;

@@ -10,6 +10,7 @@
 #include "poise/io/config.h"
 #include "poise/io/excitation_file.h"
 #include "poise/io/observer_file.h"
+#include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
 #include "poise/io/uff.h"
 
@@ -42,6 +43,14 @@ inline const std::vector<Reader>& readers() {
       {"observer_json", ".json", [](const std::filesystem::path& p) { load_observer(p); }},
       {"observer_mat", ".mat", [](const std::filesystem::path& p) { load_observer(p); }},
       {"excitation_json", ".json", [](const std::filesystem::path& p) { load_excitation_json(p); }},
+      {"position_model_json", ".json",
+       [](const std::filesystem::path& p) { load_position_model(p); }},
+      {"position_model_mat", ".mat",
+       [](const std::filesystem::path& p) { load_position_model(p); }},
+      {"scheduled_observer_json", ".json",
+       [](const std::filesystem::path& p) { load_scheduled_observer(p); }},
+      {"scheduled_observer_mat", ".mat",
+       [](const std::filesystem::path& p) { load_scheduled_observer(p); }},
   };
   return all;
 }

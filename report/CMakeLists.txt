@@ -62,7 +62,7 @@ endif()
 # records and FRFs measured elsewhere (frfio: one period, accelerometers, records without a
 # period, UFF 58, external MAT FRFs and their bad files).
 if(POISE_BUILD_TESTS)
-  foreach(_t IN ITEMS workflow readme usage docs paths frfio realdata)
+  foreach(_t IN ITEMS workflow readme usage docs paths frfio realdata moving)
     add_test(NAME cli_${_t}
              COMMAND ${POISE_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/cli/${_t}_test.py
                      --poise $<TARGET_FILE:poise_cli> --source ${PROJECT_SOURCE_DIR}

@@ -795,12 +795,20 @@
                "held-out positions that the fit did not use. The fixed observer was designed at the centre of the path, the scheduled one on a " +
                "grid of positions; ẑ<sub>RB</sub>(ρ) is the model's rigid-body map at the POI.");
     var st = isObj(M.stability) ? M.stability : {};
-    facts(s, [["positions identified", (M.identified || []).length], ["held-out positions", (M.holdout || []).length],
-              ["held-out error (1–50 Hz)", fmt(100 * M.holdout_rel_error_1_50hz) + " %"],
-              ["scan", fmt(M.speed_m_s) + " m/s, " + fmt(M.duration_s) + " s"],
+    // A moving record validated by poise validate has no held-out positions, speed or stability check.
+    var rows = [["positions identified", (M.identified || []).length]];
+    if (Array.isArray(M.holdout) && M.holdout.length) {
+      rows.push(["held-out positions", M.holdout.length],
+                ["held-out error (1–50 Hz)", fmt(100 * M.holdout_rel_error_1_50hz) + " %"],
+                ["held-out error (" + (Array.isArray(M.holdout_high_band_hz) ? fmt(M.holdout_high_band_hz[0]) + "–" + fmt(M.holdout_high_band_hz[1]) : "above 50") +
+                 " Hz, where the mode shapes move)", typeof M.holdout_rel_error_high === "number" ? fmt(100 * M.holdout_rel_error_high) + " %" : "–"]);
+    }
+    if (typeof M.record === "string") rows.push(["moving record", M.record]);
+    rows.push(["scan", (typeof M.speed_m_s === "number" ? fmt(M.speed_m_s) + " m/s, " : "") + fmt(M.duration_s) + " s"],
               ["scheduled designs", Array.isArray(M.schedule_grid) ? M.schedule_grid[0] + " × " + M.schedule_grid[1] : "–"],
-              ["hand-overs", M.switches],
-              ["stable along the scan at " + fmt(st.speed_m_s) + " m/s", st.stable ? "yes" : "NO"]]);
+              ["hand-overs", M.switches]);
+    if (isObj(M.stability)) rows.push(["stable along the scan at " + fmt(st.speed_m_s) + " m/s", st.stable ? "yes" : "NO"]);
+    facts(s, rows);
     var Mx = isObj(D.metrics) && isObj(D.metrics.scan) ? D.metrics.scan : {};
     table(s, ["estimator", "RMS e_ẑ (m)", "max |MA(e_ẑ)| (m)"], ["rb", "fixed", "scheduled"].filter(function (k) { return isObj(Mx[k]); })
       .map(function (k) { return [SCAN_NAMES[k], fmt(Mx[k].rms_ez), fmt(Mx[k].max_abs_ma)]; }));

@@ -1,4 +1,6 @@
 // poise design: the augmented Kalman disturbance observer (docs/method.md §4) for a fitted model.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -13,9 +15,11 @@
 #include "poise/core/format.h"
 #include "poise/io/config.h"
 #include "poise/io/observer_file.h"
+#include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
 #include "poise/io/stage_config.h"
 #include "poise/observer/observer.h"
+#include "poise/pipeline/moving.h"
 #include "poise/stage/stage.h"
 #include "poise/validate/validate.h"
 
@@ -23,8 +27,10 @@ namespace poise::cli::cmd_design {
 namespace {
 
 struct Args {
-  std::string model, out = "observer.json", disturbance = "integrator", sweep, config;
+  std::string model, position_model, out = "observer.json", disturbance = "integrator", sweep,
+                                     config;
   double fs_hz = 0, r = std::numeric_limits<double>::quiet_NaN(), q = 1.0, q_s = 1e-8;
+  double spacing_m = 0.01;
   std::vector<std::string> noise = {"auto"};
   bool json = false;
 };
@@ -46,16 +52,18 @@ Vector parse_sweep(const std::string& s) {
 
 // σ per sensor y from --noise: "auto" (the model file's estimate, FitReport::sensor_noise_m;
 // 1 nm when it has none), one value for every sensor, or one per sensor.
-Vector sensor_noise(const Args& a, Index ny, std::string& source) {
+// @p file_sigma: the model file's estimate (empty: none), @p file its name.
+Vector sensor_noise(const Args& a, Index ny, const Vector& file_sigma, const std::string& file,
+                    std::string& source) {
   Vector sigma;
   if (a.noise.size() == 1 && a.noise[0] == "auto") {
-    sigma = load_model_sensor_noise(a.model);
+    sigma = file_sigma;
     if (sigma.size() == 0) {
-      source = "1e-09 m assumed: " + a.model + " holds no noise estimate (give --noise)";
+      source = "1e-09 m assumed: " + file + " holds no noise estimate (give --noise)";
       return Vector::Constant(ny, 1e-9);
     }
     if (sigma.size() != ny)
-      throw UsageError(a.model + ": sensor_noise_m has " + std::to_string(sigma.size()) +
+      throw UsageError(file + ": sensor_noise_m has " + std::to_string(sigma.size()) +
                        " entries for " + std::to_string(ny) + " sensors y; give --noise");
     source = "the model file's estimate from the FRF";
     return sigma;
@@ -81,8 +89,80 @@ Vector sensor_noise(const Args& a, Index ny, std::string& source) {
   return sigma;
 }
 
+// The tuning from --r / --noise / --q / --q-s: r = σ̄²·Ts unless given, R shaped by the σ_i.
+ObserverTuning tuning_from(const Args& a, const Vector& sigma, double ts) {
+  ObserverTuning tuning;
+  tuning.q = a.q;
+  tuning.q_s = a.q_s;
+  const Vector var = sigma.cwiseAbs2();
+  const double noise_m = std::sqrt(var.mean());
+  if (!std::isnan(a.r)) {
+    if (!(a.r > 0) || !std::isfinite(a.r))
+      throw UsageError("--r: expected a sensor noise intensity r > 0 (m²·s), got " +
+                       std::to_string(a.r));
+    tuning.r = a.r;
+  } else {
+    tuning.r = noise_m * noise_m * ts;
+  }
+  const Vector shape = var / var.mean();
+  if ((shape.array() - 1.0).abs().maxCoeff() > 1e-12)
+    tuning.R = tuning.r * Matrix(shape.asDiagonal());
+  return tuning;
+}
+
+// --position-model: the observer designed at every point of a grid over the model's identified
+// positions, written as a scheduled observer (docs/method.md §9).
+void run_scheduled(const Args& a, const GlobalOptions& global) {
+  if (!a.sweep.empty())
+    throw UsageError("--sweep: not with --position-model (give --r, or --noise for r = σ²/fs)");
+  if (!(a.spacing_m > 0) || !std::isfinite(a.spacing_m))
+    throw UsageError("--spacing: expected a grid spacing > 0 (m)");
+  const PositionModel pm = load_position_model(a.position_model);
+  const double ts = 1.0 / a.fs_hz;
+  std::string noise_source;
+  const Vector sigma =
+      sensor_noise(a, pm.ny(), pm.shared_fit().sensor_noise_m, a.position_model, noise_source);
+  const ObserverTuning tuning = tuning_from(a, sigma, ts);
+  const DisturbanceModel dm = disturbance_model_from_spec(a.disturbance, 1);
+  const Matrix& P = pm.positions();
+  const Index gx = schedule_axis(P.col(0).minCoeff(), P.col(0).maxCoeff(), a.spacing_m).size(),
+              gy = schedule_axis(P.col(1).minCoeff(), P.col(1).maxCoeff(), a.spacing_m).size();
+  progress(global, "designing the observer at " + std::to_string(gx * gy) + " positions (" +
+                       std::to_string(gx) + " × " + std::to_string(gy) + ", spacing " +
+                       format_number(a.spacing_m) + " m)");
+  const ScheduledObserverDesign sched = design_position_schedule(pm, a.spacing_m, dm, tuning, ts);
+  const std::array<double, 2> c = schedule_centre(sched);
+  save_scheduled_observer(a.out, sched, observer_channels(pm.plant_at(c[0], c[1])));
+  double max_abs = 0;
+  for (const ObserverDesign& d : sched.designs)
+    for (Index i = 0; i < d.discrete_poles.size(); ++i)
+      max_abs = std::max(max_abs, std::abs(d.discrete_poles(i)));
+  nlohmann::json info = {{"out", a.out},
+                         {"r", tuning.r},
+                         {"states", sched.designs.front().num_states()},
+                         {"schedule_grid", {sched.nx(), sched.ny_grid()}},
+                         {"schedule_spacing_m", a.spacing_m},
+                         {"designs", sched.designs.size()},
+                         {"max_abs_discrete_pole", max_abs}};
+  std::ostringstream os;
+  os << "sensor noise σ (" << noise_source << "):";
+  for (Index i = 0; i < sigma.size(); ++i) os << " " << format_number(sigma(i), 3);
+  os << " m\n"
+     << sched.designs.size() << " designs of " << sched.designs.front().num_states()
+     << " states, r = " << tuning.r << " m²·s, largest |pole| over the grid "
+     << std::setprecision(8) << max_abs;
+  progress(global, os.str());
+  if (a.json)
+    std::cout << info.dump(2) << std::endl;
+  else
+    std::cout << a.out << std::endl;
+}
+
 void run(const Args& a, const GlobalOptions& global) {
   if (!(a.fs_hz > 0)) throw UsageError("--fs: expected the sample rate of the observer (Hz) > 0");
+  if (a.model.empty() == a.position_model.empty())
+    throw UsageError("--model or --position-model: give one of them");
+  if (!a.position_model.empty()) return run_scheduled(a, global);
   const StandardPlant model = load_model(a.model);
   if (model.system().is_discrete())
     throw UsageError(a.model + ": expected a continuous model (ts = 0), as poise fit writes");
@@ -92,7 +172,8 @@ void run(const Args& a, const GlobalOptions& global) {
   tuning.q = a.q;
   tuning.q_s = a.q_s;
   std::string noise_source;
-  const Vector sigma = sensor_noise(a, model.ny(), noise_source);
+  const Vector sigma =
+      sensor_noise(a, model.ny(), load_model_sensor_noise(a.model), a.model, noise_source);
   // R(r) = r·diag(σ_i²)/σ̄² (docs/method.md §7), r₀ = σ̄²·Ts; the stage sweep uses σ̄.
   const Vector var = sigma.cwiseAbs2();
   const double noise_m = std::sqrt(var.mean());
@@ -181,7 +262,14 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "default) for a fitted model, tuned with r, and write its discrete current "
       "estimator (JSON, MAT, or a C header).");
   auto a = std::make_shared<Args>();
-  cmd->add_option("-m,--model", a->model, "Model from `poise fit` (.json or .mat)")->required();
+  cmd->add_option("-m,--model", a->model, "Model from `poise fit` (.json or .mat)");
+  cmd->add_option("--position-model", a->position_model,
+                  "Instead of --model: a position-dependent model from `poise fit --records` "
+                  "(.json or .mat); writes a scheduled observer, one design per point of a grid "
+                  "over the identified positions (docs/method.md §9)");
+  cmd->add_option("--spacing", a->spacing_m,
+                  "With --position-model: the scheduled observer's grid spacing (m)")
+      ->capture_default_str();
   cmd->add_option("--fs", a->fs_hz, "Sample rate of the observer (Hz)")->required();
   cmd->add_option("--r", a->r, "Sensor noise intensity r (m²·s); default σ²/fs from --noise");
   cmd->add_option(
@@ -210,7 +298,11 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  poise design --model p2.json --fs 10000 --sweep 1e-26:1e-18:9 --out observer_p2.json\n"
       "  -> observer_p2.json: Ts, the estimator's A, B, C, D, its parts (Ad, Bd, M, Phi, Gamma,\n"
       "     Cz, Cd, ...), the tuning and the channel names; prints states and pole figures.\n"
-      "     Next: poise validate, poise export --c observer.h");
+      "     Next: poise validate, poise export --c observer.h\n"
+      "  poise design --position-model position_model.json --fs 10000 --out scheduled.json\n"
+      "  -> scheduled.json: one design per point of a 1 cm grid over the identified positions,\n"
+      "     the grid, its spacing, the shared coordinates and the hand-over rule (.json or .mat;\n"
+      "     .h: the C header). Next: poise validate scan.mat --position-model ... --scheduled");
   cmd->callback([a, &global]() { run(*a, global); });
 }
 

@@ -1,17 +1,23 @@
 // poise experiment: closed-loop SIMO multisine experiments on the virtual stage, one record file
 // per input of [u; d] (docs/formats.md).
+#include <cstdint>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "command.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 #include "poise/io/atomic_file.h"
 #include "poise/io/config.h"
 #include "poise/io/excitation_file.h"
 #include "poise/io/records.h"
 #include "poise/io/stage_config.h"
 #include "poise/lab/experiment.h"
+#include "poise/stage/scan.h"
 #include "poise/stage/stage.h"
 
 namespace poise::cli::cmd_experiment {
@@ -26,6 +32,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::string excitation = "excitation.json", config, out = "experiments", format = "mat";
     ExperimentOptions opt;
     std::vector<double> position;
+    bool scan = false, scan_grid = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("-e,--excitation", a->excitation, "Excitation from `poise excite`")
@@ -49,6 +56,15 @@ void setup(CLI::App& app, GlobalOptions& global) {
                   "the configured hood and POI; the records carry it (`position`)")
       ->delimiter(',')
       ->expected(2);
+  cmd->add_flag("--scan", a->scan,
+                "Instead of multisine experiments: one moving record along the configured scan "
+                "path ([scan] of --config), the POI and the hood force (scan.hood_force_n) moving "
+                "together, no excitation; written as OUT/scan.<format> with a `position` per "
+                "sample (docs/formats.md)");
+  cmd->add_flag("--scan-grid", a->scan_grid,
+                "The multisine experiments at every point of the [scan] grid (scan.grid_x × "
+                "scan.grid_y over the path's extent), each in OUT/pos_<i>_<j>/ with its "
+                "`position`; the records of poise fit --records");
   cmd->add_option("-o,--out", a->out, "Output directory")->capture_default_str();
   cmd->footer(
       "Example:\n"
@@ -57,24 +73,72 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> exp/experiment_1_u1.mat … exp/experiment_5_d.mat (fs, period, excited, r, u, y, z, d\n"
       "     and channel names), one line per file on stdout. Next: poise frf exp/*.mat");
   cmd->callback([a, &global]() {
-    const Multisine ms = load_excitation_json(a->excitation);
+    if (int(a->scan) + int(a->scan_grid) + int(!a->position.empty()) > 1)
+      throw UsageError("--scan, --scan-grid and --position: give at most one of them");
+    const ScanOptions so = a->config.empty() ? ScanOptions{} : scan_config_from_file(a->config);
     const StageConfig cfg =
         a->config.empty() ? default_stage_config() : config_from_file(a->config).stage;
     progress(global, "building the stage");
     const Stage stage(cfg);
-    if (!a->position.empty()) a->opt.position = PlatePoint{a->position[0], a->position[1]};
-    progress(global, "simulating " + std::to_string(stage.nu() + 1) + " experiments");
-    const auto records = run_identification_experiments(stage, ms, a->opt);
-    for (size_t j = 0; j < records.size(); ++j) {
-      const TimeRecord& r = records[j];
-      const Index e = *r.excited;
-      const std::string name = e < r.u.cols()
-                                   ? r.u_channels[static_cast<size_t>(e)].name
-                                   : r.d_channels[static_cast<size_t>(e - r.u.cols())].name;
-      const auto path = std::filesystem::path(a->out) /
-                        ("experiment_" + std::to_string(j + 1) + "_" + name + "." + a->format);
-      write_time_record(path, r);
-      std::cout << path.string() << std::endl;
+    if (a->scan) {
+      ScanExperimentOptions eo;
+      eo.hood_force_n = so.hood_force_n;
+      eo.sensor_noise_m = a->opt.sensor_noise_m;
+      eo.seed = a->opt.seed;
+      const ScanPath path(so.path);
+      progress(global, "simulating the scan: " + format_number(path.duration_s()) + " s at " +
+                           format_number(so.path.speed_m_s) + " m/s");
+      const TimeRecord r = run_scan_experiment(stage, so.path, eo);
+      const auto file = std::filesystem::path(a->out) / ("scan." + a->format);
+      write_time_record(file, r);
+      std::cout << file.string() << std::endl;
+      return;
+    }
+    const Multisine ms = load_excitation_json(a->excitation);
+    // The positions: the configured hood and POI, --position, or the [scan] grid.
+    std::vector<std::pair<std::optional<PlatePoint>, std::filesystem::path>> where;
+    if (a->scan_grid) {
+      const ScanPath path(so.path);
+      path.check_on_plate(cfg);
+      const auto ext = path.extent();
+      const auto axis = [](double lo, double hi, Index n) {
+        Vector v(n);
+        for (Index i = 0; i < n; ++i)
+          v(i) = n == 1 ? 0.5 * (lo + hi)
+                        : lo + (hi - lo) * static_cast<double>(i) / static_cast<double>(n - 1);
+        return v;
+      };
+      const Vector gx = axis(ext[0], ext[1], so.grid_x), gy = axis(ext[2], ext[3], so.grid_y);
+      for (Index j = 0; j < gy.size(); ++j)
+        for (Index i = 0; i < gx.size(); ++i)
+          where.push_back({PlatePoint{gx(i), gy(j)},
+                           std::filesystem::path(a->out) /
+                               ("pos_" + std::to_string(i + 1) + "_" + std::to_string(j + 1))});
+    } else {
+      std::optional<PlatePoint> p;
+      if (!a->position.empty()) p = PlatePoint{a->position[0], a->position[1]};
+      where.push_back({p, std::filesystem::path(a->out)});
+    }
+    for (size_t w = 0; w < where.size(); ++w) {
+      ExperimentOptions opt = a->opt;
+      opt.position = where[w].first;
+      opt.seed = a->opt.seed + 100 * static_cast<std::uint64_t>(w);
+      progress(global, "simulating " + std::to_string(stage.nu() + 1) + " experiments" +
+                           (opt.position ? " at (" + format_number(opt.position->x_m) + ", " +
+                                               format_number(opt.position->y_m) + ") m"
+                                         : std::string()));
+      const auto records = run_identification_experiments(stage, ms, opt);
+      for (size_t j = 0; j < records.size(); ++j) {
+        const TimeRecord& r = records[j];
+        const Index e = *r.excited;
+        const std::string name = e < r.u.cols()
+                                     ? r.u_channels[static_cast<size_t>(e)].name
+                                     : r.d_channels[static_cast<size_t>(e - r.u.cols())].name;
+        const auto path = where[w].second /
+                          ("experiment_" + std::to_string(j + 1) + "_" + name + "." + a->format);
+        write_time_record(path, r);
+        std::cout << path.string() << std::endl;
+      }
     }
   });
 }

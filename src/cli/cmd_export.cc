@@ -70,7 +70,17 @@ void run(const Args& a, const GlobalOptions& global) {
   const std::string target = a.out.empty() ? a.c_header : a.out;
   const std::string source = a.observer + a.model + a.frf;
   if (same(source, target)) throw UsageError(target + ": would overwrite the input");
-  if (a.inferential) {
+  const bool scheduled = !a.observer.empty() && is_scheduled_observer_file(a.observer);
+  if (scheduled) {
+    // A scheduled observer (poise design --position-model): JSON ⇄ MAT, or the C header.
+    if (a.inferential || !a.config.empty())
+      throw UsageError(a.observer + ": a scheduled observer has no inferential export");
+    const LoadedScheduledObserver o = load_scheduled_observer(a.observer);
+    if (!a.c_header.empty() && !a.prefix.empty())
+      write_scheduled_observer_c_header(o.design, a.c_header, a.prefix);
+    else
+      save_scheduled_observer(target, o.design, o.channels);
+  } else if (a.inferential) {
     if (a.observer.empty()) throw UsageError("--inferential: give the observer (--observer FILE)");
     export_inferential(a, global, target);
   } else if (!a.config.empty()) {
@@ -102,7 +112,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "names for MATLAB), or write an observer as a dependency-free C header with a "
       "step function for a real-time target.");
   auto a = std::make_shared<Args>();
-  cmd->add_option("--observer", a->observer, "Observer from `poise design` (.json or .mat)");
+  cmd->add_option("--observer", a->observer,
+                  "Observer from `poise design` (.json or .mat), fixed or scheduled "
+                  "(--position-model)");
   cmd->add_option("--model", a->model, "Model from `poise fit` (.json or .mat)");
   cmd->add_option("--frf", a->frf, "FRF from `poise frf` (.json or .mat)");
   cmd->add_option("-o,--out", a->out, "Output file, format by extension: .mat or .json");
@@ -132,6 +144,10 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u "
       "*/);\n"
       "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
+      "  poise export --observer scheduled.json --c scheduled.h\n"
+      "  -> the scheduled observer: the gain tables of every design, scheduled_reset(&s, x, y)\n"
+      "     and scheduled_step(&s, u_prev, y, x, y, z_hat, d_hat) with the nearest-design\n"
+      "     look-up and the hand-over; no allocation, no libm\n"
       "  poise export --model p2.json --out p2.mat\n"
       "  poise export --frf frf.json --out frf.mat");
   cmd->callback([a, &global]() { run(*a, global); });

@@ -13,6 +13,7 @@
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"
 #include "poise/ident/position_model.h"
+#include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
 #include "tables.h"
 
@@ -122,7 +123,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "     outputs regrouped by --inputs/--outputs; a measured force: the continuous basis.\n"
       "  poise fit --records pos*/experiment_*.mat --modes auto --out position_model.json\n"
       "  -> a position-dependent model (format poise.position_model) from records at several\n"
-      "     positions (`poise experiment --position x,y`, or a user's records with `position`).");
+      "     positions (`poise experiment --position x,y`, or a user's records with `position`);\n"
+      "     .json or .mat. Next: poise design --position-model position_model.json");
   cmd->callback([a, &global]() {
     if (!a->records.empty()) {
       if (a->modes != "auto" && a->modes != "0" &&
@@ -149,7 +151,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       const PositionModel m = fit_position_model(frfs, po);
       if (m.shared_fit().status == FitStatus::kFailed)
         throw ComputationError("fit failed: " + m.shared_fit().message);
-      save_position_model_json(a->out, m, order ? &*order : nullptr);
+      save_position_model(a->out, m, order ? &*order : nullptr);
       std::ostringstream os;
       os << "position-dependent model from " << frfs.size() << " positions: rank " << m.rigid_rank()
          << ", " << m.num_flexible() << " modes";

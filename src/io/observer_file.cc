@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 
 #include "file_util.h"
 #include "json_util.h"
@@ -279,6 +280,373 @@ LoadedObserver load_observer(const fs::path& path) {
   }
   finish_loaded(path, o);
   return o;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The position-scheduled observer
+
+namespace {
+
+constexpr const char* kScheduledFormat = "poise.scheduled_observer";
+constexpr const char* kHandover =
+    "nearest design: the design at the grid point nearest to the position (x, y) of the POI and "
+    "the hood runs; when the position has moved more than half a spacing along an axis from the "
+    "design in use, the estimate x(k-1) is handed unchanged to the nearest design (the shared "
+    "coordinates) and that one runs on; outside the grid, the nearest edge point";
+constexpr const char* kCoordinates =
+    "shared by every design: a (position, velocity) pair per mode of the position model, rigid "
+    "first, then the disturbance model's states";
+
+// The design's parts a scheduled file stores (the required ones of an observer file).
+std::vector<Field> stored_fields(ObserverDesign& d) {
+  std::vector<Field> out;
+  for (const Field& f : fields(d))
+    if (f.required) out.push_back(f);
+  return out;
+}
+
+double grid_spacing(const Vector& g) {
+  return g.size() > 1 ? (g(g.size() - 1) - g(0)) / static_cast<double>(g.size() - 1) : 0.0;
+}
+
+void require_saveable_schedule(const ScheduledObserverDesign& s, const ObserverChannels& ch) {
+  POISE_THROW_UNLESS(s.nx() >= 1 && s.ny_grid() >= 1 &&
+                         static_cast<Index>(s.designs.size()) == s.nx() * s.ny_grid(),
+                     "scheduled observer: expected one design per grid point");
+  const ObserverDesign& d0 = s.designs.front();
+  for (size_t i = 0; i < s.designs.size(); ++i) {
+    const ObserverDesign& d = s.designs[i];
+    require_saveable(d, ch);
+    POISE_THROW_UNLESS(d.num_states() == d0.num_states() && d.nu() == d0.nu() &&
+                           d.ny() == d0.ny() && d.nz() == d0.nz() && d.nd() == d0.nd() &&
+                           d.ts == d0.ts,
+                       "scheduled observer: design " + std::to_string(i) +
+                           " differs in its sizes or Ts from the first");
+  }
+}
+
+// Checks a grid axis read from a file: finite, strictly increasing, evenly spaced.
+void check_grid(const fs::path& file, const Vector& g, const std::string& name) {
+  if (g.size() < 1) fail(file, "'" + name + "': expected at least one grid point");
+  if (!g.allFinite()) fail(file, "'" + name + "': expected finite positions (m)");
+  const double h = grid_spacing(g);
+  if (g.size() > 1 && !(h > 0.0)) fail(file, "'" + name + "': expected increasing positions");
+  for (Index i = 1; i < g.size(); ++i)
+    if (std::abs(g(i) - g(i - 1) - h) > 1e-9 * std::max(1.0, std::abs(h)) + 1e-12)
+      fail(file,
+           "'" + name + "': expected evenly spaced positions (point " + std::to_string(i) + ")");
+}
+
+// Gives every design the shared settings of the file, checks it and its sizes against the
+// first one.
+void finish_schedule(const fs::path& file, LoadedScheduledObserver& o,
+                     const ObserverDesign& shared) {
+  std::vector<ObserverDesign>& ds = o.design.designs;
+  for (size_t i = 0; i < ds.size(); ++i) {
+    ObserverDesign& d = ds[i];
+    d.ts = shared.ts;
+    d.tuning = shared.tuning;
+    d.disturbance = shared.disturbance;
+    d.plant.nx = shared.plant.nx;
+    d.plant.na = shared.plant.na;
+    if (d.plant.Bu.size() == 0) d.plant.Bu = Matrix::Zero(d.plant.A.rows(), d.Bud.cols());
+    LoadedObserver one{std::move(d), o.channels};
+    try {
+      finish_loaded(file, one);
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(std::string(e.what()) + " (design " + std::to_string(i) + ")");
+    }
+    d = std::move(one.design);
+    if (i == 0) {
+      o.channels = one.channels;
+    } else {
+      const ObserverDesign& d0 = ds.front();
+      if (d.num_states() != d0.num_states() || d.nu() != d0.nu() || d.ny() != d0.ny() ||
+          d.nz() != d0.nz() || d.nd() != d0.nd())
+        fail(file, "design " + std::to_string(i) + ": expected the sizes of design 0");
+    }
+  }
+}
+
+// One part of every design from a 3-D MAT array (rows × columns × designs).
+void read_stack(MatReader& r, const char* name, std::vector<ObserverDesign>& ds,
+                const std::function<Matrix&(ObserverDesign&)>& part) {
+  const fs::path& file = r.path();
+  VarPtr v = r.get(name, true);
+  const Index G = static_cast<Index>(ds.size());
+  const Index k3 = v->rank >= 3 ? static_cast<Index>(v->dims[2]) : 1;
+  if (v->class_type != MAT_C_DOUBLE || v->data_type != MAT_T_DOUBLE || v->isComplex ||
+      v->rank < 2 || v->rank > 3 || k3 != G)
+    fail(file, std::string("variable '") + name + "': expected a real double array of " +
+                   std::to_string(G) + " matrices (rows × columns × designs)");
+  const Index rows = static_cast<Index>(v->dims[0]), cols = static_cast<Index>(v->dims[1]);
+  const double* data = static_cast<const double*>(v->data);
+  if (!data && rows * cols * G > 0) fail(file, std::string("variable '") + name + "': no data");
+  for (Index g = 0; g < G; ++g) {
+    Matrix& m = part(ds[static_cast<size_t>(g)]);
+    m.resize(rows, cols);
+    for (Index j = 0; j < cols; ++j)
+      for (Index i = 0; i < rows; ++i) {
+        const double x = data[static_cast<size_t>(i + rows * j + rows * cols * g)];
+        if (!std::isfinite(x))
+          fail(file, std::string("variable '") + name + "': design " + std::to_string(g) +
+                         " has an entry that is not finite");
+        m(i, j) = x;
+      }
+  }
+}
+
+}  // namespace
+
+void save_scheduled_observer_json(const fs::path& path, const ScheduledObserverDesign& s,
+                                  const ObserverChannels& ch) {
+  require_saveable_schedule(s, ch);
+  const ObserverDesign& d = s.designs.front();
+  json j;
+  j["format"] = kScheduledFormat;
+  j["version"] = 1;
+  j["kind"] = "position_scheduled_current_estimator";
+  j["Ts"] = d.ts;
+  j["tuning"] = {{"r", d.tuning.r}, {"q", d.tuning.q}, {"q_s", d.tuning.q_s}};
+  if (d.tuning.R.size()) j["tuning"]["R"] = matrix_json(d.tuning.R);
+  j["disturbance_model"] = {{"kind", d.disturbance.kind},
+                            {"Aa", matrix_json(d.disturbance.Aa)},
+                            {"Ba", matrix_json(d.disturbance.Ba)},
+                            {"Ca", matrix_json(d.disturbance.Ca)},
+                            {"Da", matrix_json(d.disturbance.Da)}};
+  j["channels"] = {{"u", channels_json(or_default(ch.u, "u", d.nu()))},
+                   {"y", channels_json(or_default(ch.y, "y", d.ny()))},
+                   {"z", channels_json(or_default(ch.z, "z", d.nz()))},
+                   {"d", channels_json(or_default(ch.d, "d", d.nd()))}};
+  j["nx"] = d.plant.nx;
+  j["na"] = d.plant.na;
+  const double hx = grid_spacing(s.grid_x), hy = grid_spacing(s.grid_y);
+  j["grid"] = {{"x_m", to_json(s.grid_x)},
+               {"y_m", to_json(s.grid_y)},
+               {"spacing_m", json::array({hx, hy})},
+               {"designs", s.designs.size()},
+               {"order", "x fastest: design i + nx*j sits at (x_m[i], y_m[j])"}};
+  j["coordinates"] = kCoordinates;
+  j["handover"] = {{"rule", kHandover}, {"tolerance_m", json::array({0.5 * hx, 0.5 * hy})}};
+  json parts = json::object();
+  for (const ObserverDesign& di : s.designs) {
+    ObserverDesign copy = di;
+    for (const Field& f : stored_fields(copy)) parts[f.name].push_back(matrix_json(*f.matrix));
+  }
+  j["designs"] = parts;
+  write_file_atomic(path, j.dump() + "\n");
+}
+
+void save_scheduled_observer_mat(const fs::path& path, const ScheduledObserverDesign& s,
+                                 const ObserverChannels& ch, MatVersion version) {
+  require_saveable_schedule(s, ch);
+  const ObserverDesign& d = s.designs.front();
+  std::vector<std::string> in, in_g, out, out_g;
+  for (const auto& c : or_default(ch.u, "u", d.nu())) in.push_back(c.name), in_g.push_back("u");
+  for (const auto& c : or_default(ch.y, "y", d.ny())) in.push_back(c.name), in_g.push_back("y");
+  for (const auto& c : or_default(ch.z, "z", d.nz()))
+    out.push_back(c.name + "_hat"), out_g.push_back("z_hat");
+  for (const auto& c : or_default(ch.d, "d", d.nd()))
+    out.push_back(c.name + "_hat"), out_g.push_back("d_hat");
+  write_file_atomic_with(path, [&](const fs::path& tmp) {
+    MatWriter w(tmp, version);
+    w.string("format", kScheduledFormat);
+    w.scalar("Ts", d.ts);
+    w.matrix("grid_x", s.grid_x);
+    w.matrix("grid_y", s.grid_y);
+    w.matrix("spacing_m",
+             Matrix(Eigen::RowVector2d(grid_spacing(s.grid_x), grid_spacing(s.grid_y))));
+    w.string("handover", kHandover);
+    w.string("coordinates", kCoordinates);
+    w.names("input_names", in);
+    w.names("input_groups", in_g);
+    w.names("output_names", out);
+    w.names("output_groups", out_g);
+    w.scalar("nx", static_cast<double>(d.plant.nx));
+    w.scalar("na", static_cast<double>(d.plant.na));
+    w.scalar("r", d.tuning.r);
+    w.scalar("q", d.tuning.q);
+    w.scalar("q_s", d.tuning.q_s);
+    w.string("disturbance_model", d.disturbance.kind);
+    if (d.tuning.R.size()) w.matrix("R", d.tuning.R);
+    w.matrix("disturbance_Aa", d.disturbance.Aa);
+    w.matrix("disturbance_Ba", d.disturbance.Ba);
+    w.matrix("disturbance_Ca", d.disturbance.Ca);
+    w.matrix("disturbance_Da", d.disturbance.Da);
+    ObserverDesign first = d;
+    const std::vector<Field> names = stored_fields(first);
+    for (size_t f = 0; f < names.size(); ++f) {
+      const Index rows = names[f].matrix->rows(), cols = names[f].matrix->cols();
+      std::vector<double> data;
+      data.reserve(static_cast<size_t>(rows * cols) * s.designs.size());
+      for (const ObserverDesign& di : s.designs) {
+        ObserverDesign copy = di;
+        const Matrix& m = *stored_fields(copy)[f].matrix;
+        data.insert(data.end(), m.data(), m.data() + m.size());  // column-major, as MATLAB
+      }
+      w.array3(names[f].name, std::move(data), static_cast<size_t>(rows), static_cast<size_t>(cols),
+               s.designs.size());
+    }
+  });
+}
+
+void save_scheduled_observer(const fs::path& path, const ScheduledObserverDesign& s,
+                             const ObserverChannels& ch) {
+  const std::string e = lower_ext(path);
+  if (e == ".json") return save_scheduled_observer_json(path, s, ch);
+  if (e == ".mat") return save_scheduled_observer_mat(path, s, ch);
+  if (e == ".h") {
+    require_saveable_schedule(s, ch);
+    std::string stem = path.stem().string();
+    for (char& c : stem)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    if (stem.empty() || std::isdigit(static_cast<unsigned char>(stem[0]))) stem = "poise_" + stem;
+    return write_scheduled_observer_c_header(s, path, stem);
+  }
+  throw InvalidArgument(path.string() +
+                        ": unknown scheduled-observer format (expected .json, .mat or .h)");
+}
+
+LoadedScheduledObserver load_scheduled_observer(const fs::path& path) {
+  require_readable_file(path);
+  LoadedScheduledObserver o;
+  ObserverDesign shared;
+  std::vector<ObserverDesign>& ds = o.design.designs;
+  const std::string e = lower_ext(path);
+  const auto size_designs = [&](double count) {
+    const Index want = o.design.nx() * o.design.ny_grid();
+    if (want > 100000) fail(path, "the grid has more than 100000 points");
+    if (count != static_cast<double>(want))
+      fail(path, "expected " + std::to_string(want) + " designs (one per grid point)");
+    ds.resize(static_cast<size_t>(want));
+  };
+  if (e == ".json") {
+    const json j = parse_json_file(path);
+    try {
+      if (!j.is_object() || j.value("format", "") != kScheduledFormat)
+        fail(path, std::string("'format': expected \"") + kScheduledFormat +
+                       "\" (written by poise design --position-model)");
+      shared.ts = j.at("Ts").get<double>();
+      shared.plant.nx = j.at("nx").get<Index>();
+      shared.plant.na = j.at("na").get<Index>();
+      const json& t = j.at("tuning");
+      shared.tuning.r = t.at("r").get<double>();
+      shared.tuning.q = t.value("q", 1.0);
+      shared.tuning.q_s = t.value("q_s", 0.0);
+      if (t.contains("R")) shared.tuning.R = json_matrix(path, t.at("R"), "tuning.R");
+      const json& dm = j.at("disturbance_model");
+      shared.disturbance.kind = dm.value("kind", "custom");
+      shared.disturbance.Aa = json_matrix(path, dm.at("Aa"), "disturbance_model.Aa");
+      shared.disturbance.Ba = json_matrix(path, dm.at("Ba"), "disturbance_model.Ba");
+      shared.disturbance.Ca = json_matrix(path, dm.at("Ca"), "disturbance_model.Ca");
+      shared.disturbance.Da = json_matrix(path, dm.at("Da"), "disturbance_model.Da");
+      const json& ch = j.at("channels");
+      o.channels = {json_channels(path, ch.at("u"), "channels.u"),
+                    json_channels(path, ch.at("y"), "channels.y"),
+                    json_channels(path, ch.at("z"), "channels.z"),
+                    json_channels(path, ch.at("d"), "channels.d")};
+      const json& g = j.at("grid");
+      const auto axis = [&](const char* key) {
+        const Matrix m = json_matrix(path, json::array({g.at(key)}), std::string("grid.") + key);
+        return Vector(m.row(0).transpose());
+      };
+      o.design.grid_x = axis("x_m");
+      o.design.grid_y = axis("y_m");
+      check_grid(path, o.design.grid_x, "grid.x_m");
+      check_grid(path, o.design.grid_y, "grid.y_m");
+      const json& parts = j.at("designs");
+      if (!parts.is_object()) fail(path, "'designs': expected an object of arrays");
+      ObserverDesign probe;
+      const std::vector<Field> names = stored_fields(probe);
+      const json& first = parts.at(names.front().name);
+      if (!first.is_array())
+        fail(path, std::string("'designs.") + names.front().name + "': expected an array");
+      size_designs(static_cast<double>(first.size()));
+      for (size_t f = 0; f < names.size(); ++f) {
+        const json& a = parts.at(names[f].name);
+        const std::string key = std::string("designs.") + names[f].name;
+        if (!a.is_array() || a.size() != ds.size())
+          fail(path, "'" + key + "': expected " + std::to_string(ds.size()) + " matrices");
+        for (size_t i = 0; i < ds.size(); ++i)
+          *stored_fields(ds[i])[f].matrix =
+              json_matrix(path, a[i], key + "[" + std::to_string(i) + "]");
+      }
+    } catch (const json::exception& ex) {
+      fail(path, std::string("malformed scheduled-observer file: ") + ex.what());
+    }
+    for (ObserverDesign& d : ds) {
+      const Index n = d.plant.A.rows();
+      if (d.plant.Dyu.size() == 0) d.plant.Dyu = Matrix::Zero(d.plant.Cy.rows(), d.Bud.cols());
+      if (d.plant.Dzu.size() == 0) d.plant.Dzu = Matrix::Zero(d.plant.Cz.rows(), d.Bud.cols());
+      if (d.plant.Cd.size() == 0) d.plant.Cd.resize(0, n);
+    }
+  } else if (e == ".mat") {
+    MatReader r(path);
+    if (VarPtr f = r.get("format", true);
+        to_string_var(path, "format", f.get()) != kScheduledFormat)
+      fail(path, std::string("variable 'format': expected '") + kScheduledFormat + "'");
+    shared.ts = *r.scalar("Ts", true);
+    const double nx = *r.scalar("nx", true), na = *r.scalar("na", true);
+    if (!(nx >= 0 && nx <= 100000 && na >= 0 && na <= 100000 && nx == std::floor(nx) &&
+          na == std::floor(na)))
+      fail(path, "variables 'nx', 'na': expected whole numbers of states");
+    shared.plant.nx = static_cast<Index>(nx);
+    shared.plant.na = static_cast<Index>(na);
+    shared.tuning.r = r.scalar("r", false).value_or(0.0);
+    shared.tuning.q = r.scalar("q", false).value_or(0.0);
+    shared.tuning.q_s = r.scalar("q_s", false).value_or(0.0);
+    if (VarPtr v = r.get("disturbance_model", false))
+      shared.disturbance.kind = to_string_var(path, "disturbance_model", v.get());
+    shared.tuning.R = r.matrix("R", false);
+    shared.disturbance.Aa = r.matrix("disturbance_Aa", true);
+    shared.disturbance.Ba = r.matrix("disturbance_Ba", true);
+    shared.disturbance.Ca = r.matrix("disturbance_Ca", true);
+    shared.disturbance.Da = r.matrix("disturbance_Da", true);
+    o.design.grid_x = r.matrix("grid_x", true).reshaped();
+    o.design.grid_y = r.matrix("grid_y", true).reshaped();
+    check_grid(path, o.design.grid_x, "grid_x");
+    check_grid(path, o.design.grid_y, "grid_y");
+    size_designs(static_cast<double>(o.design.nx() * o.design.ny_grid()));
+    ObserverDesign probe;
+    const std::vector<Field> names = stored_fields(probe);
+    for (size_t f = 0; f < names.size(); ++f)
+      read_stack(r, names[f].name, ds,
+                 [f](ObserverDesign& d) -> Matrix& { return *stored_fields(d)[f].matrix; });
+    const auto in = r.names("input_names"), in_g = r.names("input_groups");
+    const auto out = r.names("output_names"), out_g = r.names("output_groups");
+    if (in.size() == in_g.size())
+      for (size_t i = 0; i < in.size(); ++i)
+        (in_g[i] == "u" ? o.channels.u : o.channels.y).push_back({in[i], in_g[i]});
+    const auto strip = [](std::string s) {
+      return s.size() > 4 && s.ends_with("_hat") ? s.substr(0, s.size() - 4) : s;
+    };
+    if (out.size() == out_g.size())
+      for (size_t i = 0; i < out.size(); ++i)
+        (out_g[i] == "z_hat" ? o.channels.z : o.channels.d)
+            .push_back({strip(out[i]), out_g[i] == "z_hat" ? "z" : "d"});
+  } else {
+    throw InvalidArgument(path.string() +
+                          ": unknown scheduled-observer format (expected .json or .mat)");
+  }
+  finish_schedule(path, o, shared);
+  return o;
+}
+
+bool is_scheduled_observer_file(const fs::path& path) {
+  try {
+    require_readable_file(path);
+    const std::string e = lower_ext(path);
+    if (e == ".json") {
+      const json j = parse_json_file(path);
+      return j.is_object() && j.value("format", "") == kScheduledFormat;
+    }
+    if (e == ".mat") {
+      MatReader r(path);
+      return r.get("grid_x", false) != nullptr;
+    }
+  } catch (const std::exception&) {
+  }
+  return false;
 }
 
 }  // namespace poise

@@ -177,11 +177,17 @@ TimeRecord read_time_record_mat(const fs::path& path) {
     }
   }
   if (VarPtr pv = in.get("position", false)) {
+    // 1 × 2 (or 2 × 1): where the POI and the hood sit; N × 2: where they are at every sample
+    // of a moving record.
     const Matrix m = to_matrix(path, "position", pv.get());
-    if (m.size() != 2)
-      fail(path,
-           "variable 'position': expected 2 numbers (x, y in m), got " + std::to_string(m.size()));
-    rec.position = std::array<double, 2>{m(0), m(1)};
+    if (m.size() == 2 && (m.rows() == 1 || m.cols() == 1))
+      rec.position = std::array<double, 2>{m(0), m(1)};
+    else if (m.cols() == 2 && m.rows() == rec.u.rows() && m.rows() > 1)
+      rec.positions = m;
+    else
+      fail(path, "variable 'position': expected 1 × 2 (x, y in m) or " +
+                     std::to_string(rec.u.rows()) + " × 2 (one row per sample of u, a moving " +
+                     "record), got " + shape_string(m.rows(), m.cols()));
   }
   for (const char* g : {"y", "z"}) {
     const std::string var = std::string(g) + "_kind";
@@ -281,9 +287,16 @@ TimeRecord read_time_record_csv(const fs::path& path) {
       roles.push_back({'r', "r"});
       continue;
     }
+    // The position of a moving record, one column per coordinate.
+    if (c == "position:x" || c == "position:y") {
+      roles.push_back({c.back() == 'x' ? 'X' : 'Y', c});
+      continue;
+    }
     const auto colon = c.find(':');
     if (colon != 1 || std::string("udyz").find(c[0]) == std::string::npos)
-      fail(path, "column '" + c + "': expected 'r' or '<group>:<name>' with group u, d, y or z");
+      fail(path, "column '" + c +
+                     "': expected 'r', 'position:x', 'position:y' or '<group>:<name>' with group "
+                     "u, d, y or z");
     roles.push_back({c[0], c.substr(2)});
   }
   std::vector<std::vector<double>> rows;
@@ -317,6 +330,14 @@ TimeRecord read_time_record_csv(const fs::path& path) {
         std::count_if(roles.begin(), roles.end(), [g](const Col& c) { return c.group == g; }));
   };
   if (count('r') > 1) fail(path, "column 'r': appears more than once");
+  if (count('X') > 1 || count('Y') > 1) fail(path, "column 'position:x' or 'position:y': twice");
+  if (count('X') != count('Y'))
+    fail(path, "columns 'position:x' and 'position:y': a moving record needs both");
+  if (count('X') && rec.position)
+    fail(path,
+         "'# position' and the columns 'position:x', 'position:y': a record is at one "
+         "position or moving, not both");
+  rec.positions.resize(count('X') ? N : 0, count('X') ? 2 : 0);
   if (count('u') == 0) fail(path, "missing variable 'u' (no column u:<name>)");
   if (count('y') == 0) fail(path, "missing variable 'y' (no column y:<name>)");
   if (rec.period > 0 && count('r') == 0)
@@ -355,6 +376,11 @@ TimeRecord read_time_record_csv(const fs::path& path) {
         j = iz++;
         rec.z_channels.push_back({roles[c].name, "z"});
         break;
+      case 'X':
+      case 'Y':
+        M = &rec.positions;
+        j = roles[c].group == 'X' ? 0 : 1;
+        break;
     }
     for (Index n = 0; n < N; ++n) (*M)(n, j) = rows[static_cast<size_t>(n)][c];
   }
@@ -392,6 +418,7 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
     }
     if (rec.position)
       w.matrix("position", Matrix(Eigen::RowVector2d((*rec.position)[0], (*rec.position)[1])));
+    if (rec.positions.size()) w.matrix("position", rec.positions);
     if (rec.r.size()) w.matrix("r", rec.r);
     w.matrix("u", rec.u);
     w.matrix("y", rec.y);
@@ -459,6 +486,10 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
   for (Index j = 0; j < rec.z.cols(); ++j) {
     head.push_back("z:" + z[static_cast<size_t>(j)].name);
     src.push_back({&rec.z, j});
+  }
+  for (Index j = 0; j < rec.positions.cols(); ++j) {
+    head.push_back(j == 0 ? "position:x" : "position:y");
+    src.push_back({&rec.positions, j});
   }
   for (size_t i = 0; i < head.size(); ++i) os << (i ? "," : "") << head[i];
   os << "\n";
@@ -982,39 +1013,6 @@ StandardPlant load_model_json(const fs::path& path) {
   } catch (const json::exception& e) {
     fail(path, std::string("malformed model file: ") + e.what());
   }
-}
-
-void save_position_model_json(const fs::path& path, const PositionModel& m,
-                              const PositionOrder* order) {
-  const auto vec = [](const Vector& v) {
-    return std::vector<double>(v.data(), v.data() + v.size());
-  };
-  json j;
-  j["format"] = "poise.position_model";
-  j["version"] = 1;
-  j["rigid_rank"] = m.rigid_rank();
-  j["freq_hz"] = vec(m.freq_hz());
-  j["damping"] = vec(m.damping());
-  j["Cy"] = matrix_json(m.Cy());
-  j["Bu"] = matrix_json(m.Bu());
-  j["Dyu"] = matrix_json(m.Dyu());
-  j["positions"] = matrix_json(m.positions());
-  j["identified_parameters"] = matrix_json(m.identified_parameters());
-  j["parameter_order"] = "c_z (modes), D_zu (nu), b_d (modes), D_yd (ny), D_zd";
-  j["degree"] = {m.degree_x(), m.degree_y()};
-  const auto sc = m.scaling();
-  j["scaling"] = {{"cx", sc[0]}, {"sx", sc[1]}, {"cy", sc[2]}, {"sy", sc[3]}};
-  j["coefficients"] = matrix_json(m.coefficients());
-  if (order) {
-    j["order"] = {{"centre", order->centre},
-                  {"per_position", order->per_position},
-                  {"start_freq_hz", vec(order->freq_hz)},
-                  {"centre_decision", order->centre_decision}};
-  }
-  j["shared_fit"] = {{"status", status_name(m.shared_fit().status)},
-                     {"cost", m.shared_fit().cost},
-                     {"rigid_rank_decision", m.shared_fit().rigid_rank_decision}};
-  write_file_atomic(path, j.dump(2) + "\n");
 }
 
 void save_model_mat(const fs::path& path, const StandardPlant& model, const FitReport* report,

@@ -578,3 +578,59 @@ TEST(Records, RandomMutationsAreReadOrRefusedByName) {
 
 }  // namespace
 }  // namespace poise
+
+namespace poise {
+namespace {
+
+// A moving record: the POI and the hood at a position per sample, in MAT (an N × 2 `position`)
+// and CSV (the columns position:x and position:y), read back bit for bit; shapes that are
+// neither a point nor one row per sample are refused by name.
+TEST(Records, MovingRecordsRoundTripAndBadShapesAreRefused) {
+  const fs::path d = records_dir();
+  TimeRecord r = sample_record();
+  r.position.reset();
+  r.positions.resize(r.num_samples(), 2);
+  for (Index k = 0; k < r.num_samples(); ++k) {
+    r.positions(k, 0) = -0.1 + 0.01 * static_cast<double>(k) / 3.0;
+    r.positions(k, 1) = 0.05 - 1e-3 * static_cast<double>(k);
+  }
+  for (const char* name : {"moving.mat", "moving.csv"}) {
+    write_time_record(d / name, r);
+    const TimeRecord b = read_time_record(d / name);
+    expect_same(r, b);
+    EXPECT_EQ(b.positions, r.positions) << name;
+    EXPECT_FALSE(b.position) << name;
+  }
+  TimeRecord both = r;
+  both.position = std::array<double, 2>{0.0, 0.0};
+  EXPECT_THROW(write_time_record(d / "both.mat", both), InvalidArgument);
+  EXPECT_FALSE(fs::exists(d / "both.mat"));
+
+  const Index N = r.num_samples();
+  write_raw(d / "moving_rows.mat", {{"fs", Matrix::Constant(1, 1, 1000)},
+                                    {"u", r.u},
+                                    {"y", r.y},
+                                    {"position", Matrix::Zero(N - 1, 2)}});
+  expect_refused(d / "moving_rows.mat", "'position'");
+  Matrix pn = r.positions;
+  pn(3, 1) = std::nan("");
+  write_raw(d / "moving_nan.mat",
+            {{"fs", Matrix::Constant(1, 1, 1000)}, {"u", r.u}, {"y", r.y}, {"position", pn}});
+  expect_refused(d / "moving_nan.mat", "position");
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(d / name) << text;
+    return d / name;
+  };
+  expect_refused(write("moving1.csv", "# fs_hz = 100\nu:u1,y:y1,position:x\n1,2,3\n"),
+                 "position:y");
+  expect_refused(write("moving2.csv",
+                       "# fs_hz = 100\n# position = 0, 0\nu:u1,y:y1,position:x,position:y\n"
+                       "1,2,3,4\n"),
+                 "not both");
+  const TimeRecord ok = read_time_record(
+      write("moving3.csv", "# fs_hz = 100\nposition:y,u:u1,y:y1,position:x\n1,2,3,4\n5,6,7,8\n"));
+  EXPECT_EQ(ok.positions, (Matrix(2, 2) << 4, 1, 8, 5).finished());
+}
+
+}  // namespace
+}  // namespace poise

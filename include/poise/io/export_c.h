@@ -24,6 +24,7 @@
 #include <string>
 
 #include "poise/observer/observer.h"
+#include "poise/observer/scheduled.h"
 
 namespace poise {
 
@@ -37,6 +38,31 @@ std::string observer_c_header(const ObserverDesign& design,
 /// Writes observer_c_header(@p design, @p prefix) to @p path atomically.
 void write_observer_c_header(const ObserverDesign& design, const std::filesystem::path& path,
                              const std::string& prefix = "poise_observer");
+
+/// A position-scheduled observer (poise/observer/scheduled.h, `poise export --c` of a file from
+/// `poise design --position-model`) as one dependency-free C89 header: the gain tables of every
+/// design, W_g = [Φ_g Γ_g M_g] (designs × N × (N + NU + NY)), [C̃z; C_d]_g and D̃zu,g, row-major
+/// and x fastest over the grid (design i + GRID_NX·j at (X0 + i·HX, Y0 + j·HY)), and
+///
+///     typedef struct { double x[N]; int design; long switches; } <prefix>_state;
+///     void <prefix>_reset(<prefix>_state* s, double px, double py);
+///     void <prefix>_step(<prefix>_state* s, const double u_prev[NU], const double y[NY],
+///                        double px, double py, double z_hat[NZ], double d_hat[ND]);
+///     int <prefix>_nearest(double px, double py);
+///
+/// The step is the library's ScheduledObserverRuntime::step: the design nearest to (px, py)
+/// (rounding per axis, clamped to the grid; no libm), a hand-over that keeps x̂ (the designs
+/// share their coordinates) and counts it, then the step of that design as in the fixed
+/// observer's header. Nothing is allocated; the state lives in the caller's struct. Macros
+/// `<PREFIX>_N`, `_NU`, `_NY`, `_NZ`, `_ND`, `_TS`, `_GRID_NX`, `_GRID_NY`, `_DESIGNS`, `_X0`,
+/// `_Y0`, `_HX`, `_HY` (m). Throws InvalidArgument for an empty or uneven grid, a failed or
+/// continuous design, designs of different sizes, or a prefix that is not a C identifier.
+std::string scheduled_observer_c_header(const ScheduledObserverDesign& design,
+                                        const std::string& prefix = "poise_scheduled");
+/// Writes scheduled_observer_c_header(@p design, @p prefix) to @p path atomically.
+void write_scheduled_observer_c_header(const ScheduledObserverDesign& design,
+                                       const std::filesystem::path& path,
+                                       const std::string& prefix = "poise_scheduled");
 
 /// A discrete controller (e.g. inferential_controller_u: inputs [y; r_z], outputs u) as a C
 /// header with one function

@@ -17,6 +17,7 @@
 #include "poise/core/standard_plant.h"
 #include "poise/io/records.h"
 #include "poise/observer/observer.h"
+#include "poise/observer/scheduled.h"
 
 namespace poise {
 
@@ -54,6 +55,45 @@ void save_observer(const std::filesystem::path& path, const ObserverDesign& desi
 /// Reads what save_observer_json / save_observer_mat write (by extension). Refuses, naming the
 /// file and the variable, a missing or wrongly sized matrix, a non-finite entry, Ts ≤ 0.
 LoadedObserver load_observer(const std::filesystem::path& path);
+
+/// A position-scheduled observer read back from a file (poise/observer/scheduled.h).
+struct LoadedScheduledObserver {
+  ScheduledObserverDesign design;  ///< the grid and one discrete design per grid point
+  ObserverChannels channels;       ///< the file's channel names (u1 … where it has none)
+};
+
+/// Writes a scheduled observer (`poise design --position-model`, docs/formats.md "Scheduled
+/// observer") as JSON, format "poise.scheduled_observer": Ts, the tuning and the disturbance
+/// model shared by every design, the channels, `grid` (x_m, y_m, spacing_m, the design order
+/// x fastest), `coordinates` and `handover` (the rule of the runtime, in words and as the
+/// tolerance per axis) and `designs`, one array per part (Ac, Ad, Bd, M, Cy, Cz, Cd, Dyu, Dzu)
+/// with one matrix per grid point. Throws InvalidArgument for an empty grid, a failed or
+/// continuous design, or designs of different sizes.
+void save_scheduled_observer_json(const std::filesystem::path& path,
+                                  const ScheduledObserverDesign& design,
+                                  const ObserverChannels& channels);
+/// The same as a MAT-file: `grid_x`, `grid_y` (column vectors, m), `spacing_m` (1 × 2), `Ts`,
+/// `nx`, `na`, `r`, `q`, `q_s`, `R` (when shaped), `disturbance_model` (and `disturbance_Aa`,
+/// `_Ba`, `_Ca`, `_Da`), `handover`, `format`, the channel names as in an observer MAT-file, and
+/// each part as a 3-D array (rows × columns × designs, in MATLAB `Ad(:, :, i + nx*(j-1))` for grid
+/// point (i, j), 1-based).
+void save_scheduled_observer_mat(const std::filesystem::path& path,
+                                 const ScheduledObserverDesign& design,
+                                 const ObserverChannels& channels,
+                                 MatVersion version = MatVersion::kV5);
+/// By extension: .json, .mat, or .h (scheduled_observer_c_header of poise/io/export_c.h).
+void save_scheduled_observer(const std::filesystem::path& path,
+                             const ScheduledObserverDesign& design,
+                             const ObserverChannels& channels);
+/// Reads what save_scheduled_observer_json / _mat write (by extension). Refuses, naming the
+/// file and the entry: another format, a grid that is not finite, strictly increasing and
+/// evenly spaced, a number of designs other than the grid's points (at most 100000), a design
+/// whose matrices do not fit one another or the first design's sizes, Ts ≤ 0.
+LoadedScheduledObserver load_scheduled_observer(const std::filesystem::path& path);
+
+/// Whether @p path holds a scheduled observer ("poise.scheduled_observer" in JSON, a `grid_x`
+/// variable in MAT) rather than a fixed one; false for other or unreadable files.
+bool is_scheduled_observer_file(const std::filesystem::path& path);
 
 }  // namespace poise
 

@@ -101,12 +101,6 @@ StandardPlant load_model(const std::filesystem::path& path);
 /// `sensor_noise_m` in MAT; FitReport::sensor_noise_m); empty when the file has none.
 /// Throws InvalidArgument naming the file when an entry is not a σ > 0.
 Vector load_model_sensor_noise(const std::filesystem::path& path);
-/// A position-dependent model (poise/ident/position_model.h, `poise fit --records` on
-/// records from several positions) as JSON, format "poise.position_model" (docs/formats.md),
-/// written whole or not at all.
-void save_position_model_json(const std::filesystem::path& path, const PositionModel& model,
-                              const PositionOrder* order = nullptr);
-
 /// By extension (.json or .mat); @p order only in JSON.
 void save_model(const std::filesystem::path& path, const StandardPlant& model,
                 const FitReport* report = nullptr, const OrderSearchResult* order = nullptr);
