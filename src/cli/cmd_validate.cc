@@ -72,8 +72,13 @@ void run(const Args& a, const GlobalOptions& global) {
       continue;
     }
     os << "\n  " << rec << ":";
-    for (const auto& [est, m] : r["metrics"].items())
+    for (const auto& [est, m] : r["metrics"].items()) {
+      if (!m["rms_ez"].is_number()) {
+        os << "  " << est << " no ẑ (its model has no z; d̂ only)";
+        continue;
+      }
       os << "  " << est << " RMS e_ẑ " << std::setprecision(3) << m["rms_ez"].get<double>() << " m";
+    }
   }
   progress(global, "validation" + os.str());
   if (a.json)

@@ -91,6 +91,12 @@ void check_loaded(const fs::path& file, const ObserverDesign& d) {
 
 void finish_loaded(const fs::path& file, LoadedObserver& o) {
   ObserverDesign& d = o.design;
+  // A model without z (or without d) has 0-row output matrices, which the files hold as empty
+  // arrays and read back as 0×0: give them their columns again.
+  const Index n = d.plant.A.rows(), nu = d.Bud.cols();
+  for (Matrix* m : {&d.plant.Cz, &d.plant.Cd})
+    if (m->size() == 0) m->resize(0, n);
+  if (d.plant.Dzu.size() == 0 && d.plant.Cz.rows() == 0) d.plant.Dzu.resize(0, nu);
   check_loaded(file, d);
   const auto names = [&](std::vector<Channel>& c, Index n, const char* g) {
     if (c.empty()) c = make_channels(g, n, g);

@@ -83,11 +83,15 @@ RecordedValidation validate_recorded(const RecordedValidationInputs& in,
     SR["has_d"] = run.has_d;
     for (size_t i = 0; i < run.names.size(); ++i) {
       const std::string& e = run.names[i];
-      if (run.has_z) TD["ez"][e] = decimated(rec.z.col(0) - run.z_hat[i], max_points);
+      const bool has_z_hat = run.z_hat[i].size() > 0;  // not for a model without z
+      if (run.has_z && has_z_hat) TD["ez"][e] = decimated(rec.z.col(0) - run.z_hat[i], max_points);
       if (run.d_hat[i].size()) TD["d_hat"][e] = decimated(run.d_hat[i], max_points);
       if (!run.has_z) continue;
       const auto& m = run.metrics[i];
-      json mj = {{"rms_ez", m.rms_ez}, {"max_abs_ma", m.max_abs_ma}, {"max_msd", m.max_msd}};
+      const auto num = [&](double v) { return has_z_hat ? json(v) : json(nullptr); };
+      json mj = {{"rms_ez", num(m.rms_ez)},
+                 {"max_abs_ma", num(m.max_abs_ma)},
+                 {"max_msd", num(m.max_msd)}};
       if (run.has_d && run.d_hat[i].size()) mj["d_rel_error"] = m.d_rel_error;
       D["metrics"][rname][e] = mj;
       SR["metrics"][e] = mj;

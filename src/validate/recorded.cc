@@ -86,8 +86,23 @@ std::vector<RecordedRun> validate_records(
     r.run = estimate_record(rec, rname, est.T, est.observers, est.names, transient, window);
     // Fig. 7 from the experiment that excites the disturbance input.
     if (rec.period > 0 && r.run.has_z && r.run.has_d && rec.excited &&
-        *rec.excited >= rec.u.cols() && rec.r.size() && N / rec.period - o.transient_periods >= 2)
-      r.d_to_ez = disturbance_error_response_recorded(r.run, o.transient_periods, o.level);
+        *rec.excited >= rec.u.cols() && rec.r.size() && N / rec.period - o.transient_periods >= 2) {
+      // Only the estimators with a ẑ (an observer of a model without z has none).
+      TimeDomainRun with_z = r.run;
+      with_z.names.clear();
+      with_z.z_hat.clear();
+      with_z.d_hat.clear();
+      with_z.metrics.clear();
+      for (size_t i = 0; i < r.run.names.size(); ++i)
+        if (r.run.z_hat[i].size()) {
+          with_z.names.push_back(r.run.names[i]);
+          with_z.z_hat.push_back(r.run.z_hat[i]);
+          with_z.d_hat.push_back(r.run.d_hat[i]);
+          with_z.metrics.push_back(r.run.metrics[i]);
+        }
+      if (!with_z.names.empty())
+        r.d_to_ez = disturbance_error_response_recorded(with_z, o.transient_periods, o.level);
+    }
     out.push_back(std::move(r));
   }
   return out;

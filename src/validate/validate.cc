@@ -376,9 +376,12 @@ TimeDomainRun estimate_record(const TimeRecord& rec, const std::string& name, co
     ObserverRuntime rt(o);
     const Matrix est = rt.run(rec.u, rec.y);
     run.names.push_back(names[i]);
-    run.z_hat.push_back(est.col(0));
+    // An observer of a model without z estimates d only: no ẑ, no e_ẑ metrics (NaN).
+    const bool has_z_hat = o.nz() > 0;
+    run.z_hat.push_back(has_z_hat ? Vector(est.col(0)) : Vector());
     run.d_hat.push_back(o.nd() > 0 ? Vector(est.col(o.nz())) : Vector());
-    EstimateMetrics m = metrics(est.col(0));
+    EstimateMetrics m = has_z_hat ? metrics(est.col(0)) : EstimateMetrics{};
+    if (!has_z_hat) m.rms_ez = m.max_abs_ma = m.max_msd = std::numeric_limits<double>::quiet_NaN();
     if (run.has_d && o.nd() > 0) {
       const Vector dd = (est.col(o.nz()) - d).tail(keep);
       m.d_rel_error = d_rms > 0 ? std::sqrt(dd.squaredNorm() / keep) / d_rms
@@ -442,6 +445,8 @@ FrfEstimate error_frf(const TimeDomainRun& run, Index transient_periods, double 
   e.u_channels = {{"d", "u"}};
   e.y.resize(rec.num_samples(), static_cast<Index>(run.names.size()));
   for (size_t i = 0; i < run.names.size(); ++i) {
+    POISE_THROW_UNLESS(run.z_hat[i].size() == rec.num_samples(),
+                       run.name + ": estimator " + run.names[i] + " has no ẑ (a model without z)");
     e.y.col(static_cast<Index>(i)) = rec.z.col(0) - run.z_hat[i];
     e.y_channels.push_back({"e_" + run.names[i], "y"});
   }
@@ -487,6 +492,8 @@ Vector period_scatter_rms(const TimeDomainRun& run, Index transient_periods) {
                                  std::to_string(skip) + " are transient: the scatter needs 2 more");
   Vector out(static_cast<Index>(run.names.size()));
   for (size_t i = 0; i < run.names.size(); ++i) {
+    POISE_THROW_UNLESS(run.z_hat[i].size() == rec.num_samples(),
+                       n + ": estimator " + run.names[i] + " has no ẑ (a model without z)");
     const Vector e = rec.z.col(0) - run.z_hat[i];
     // e_p(k) for p = skip … skip + P − 1 as the columns of a T × P map.
     const Eigen::Map<const Matrix> E(e.data() + skip * T, T, P);
