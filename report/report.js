@@ -737,13 +737,35 @@
     var order = ["conventional", "P1", "P2"].filter(function (k) { return names.indexOf(k) >= 0; });
     names.forEach(function (k) { if (order.indexOf(k) < 0) order.push(k); });
     var runs = isObj(I.metrics) ? I.metrics : {}, cases = Object.keys(runs);
+    function margin(v, hz) { return typeof v === "number" ? fmt(v) + (positive(hz) ? " at " + fmt(hz) + " Hz" : "") : "–"; }
+    var withFrf = order.some(function (k) { return L[k] && isObj(L[k].frf_check); });
     var rows = order.map(function (k) {
       var l = L[k] || {};
-      return [loopName(k), l.stable ? "yes" : "NO" + (l.message ? " (" + l.message + ")" : ""), fmt(l.max_abs_pole),
-              fmt(l.modulus_margin) + (positive(l.modulus_margin_hz) ? " at " + fmt(l.modulus_margin_hz) + " Hz" : "")]
-        .concat(cases.map(function (c) { var r = (runs[c] || {})[k]; return isObj(r) && r.rms_z !== null ? fmt(r.rms_z) : "–"; }));
+      var out = typeof l.modulus_margin_output === "number" ? l.modulus_margin_output : null;
+      var row = [loopName(k), l.stable ? "yes" : "NO" + (l.message ? " (" + l.message + ")" : ""), fmt(l.max_abs_pole),
+                 margin(typeof l.modulus_margin_input === "number" ? l.modulus_margin_input : l.modulus_margin,
+                        typeof l.modulus_margin_input_hz === "number" ? l.modulus_margin_input_hz : l.modulus_margin_hz),
+                 margin(out, l.modulus_margin_output_hz)];
+      if (withFrf) {
+        var F = l.frf_check;
+        row.push(isObj(F) ? (F.stable ? "stable" : (F.resolved ? "UNSTABLE" : "unresolved")) + "; " +
+                            margin(F.modulus_margin_input, F.modulus_margin_input_hz) + " · " +
+                            margin(F.modulus_margin_output, F.modulus_margin_output_hz) +
+                            (isObj(F.worst_case) ? " (over the bounds ≥ " + fmt(F.worst_case.input) + " · " + fmt(F.worst_case.output) + ")" : "")
+                          : "–");
+      }
+      return row.concat(cases.map(function (c) { var r = (runs[c] || {})[k]; return isObj(r) && r.rms_z !== null ? fmt(r.rms_z) : "–"; }));
     });
-    table(s, ["loop", "stable", "max |pole|", "modulus margin"].concat(cases.map(function (c) { return "RMS z − r_z, " + pretty(c) + " (m)"; })), rows);
+    table(s, ["loop", "stable", "max |pole|", "modulus margin, plant input σ_min(I + KP)", "modulus margin, plant output σ_min(I + PK)"]
+               .concat(withFrf ? ["on the measured FRF: verdict; input · output margin"] : [])
+               .concat(cases.map(function (c) { return "RMS z − r_z, " + pretty(c) + " (m)"; })), rows);
+    order.forEach(function (k) {
+      var l = L[k];
+      if (l && isObj(l.output_direction) && Array.isArray(l.output_direction.re))
+        explain(s, loopName(k) + ": the output-side margin " + fmt(l.modulus_margin_output) + " at " + fmt(l.modulus_margin_output_hz) +
+                   " Hz is attained for sensor noise in the direction [" + l.output_direction.re.map(function (v) { return v.toFixed(2); }).join(", ") +
+                   "] (real parts; the largest entry real): the output sensitivity passes it with gain " + fmt(1 / l.modulus_margin_output) + ".");
+    });
     order.forEach(function (k) { if (L[k] && L[k].stable === false) warn(s, loopName(k) + " is unstable on the true plant and was not run."); });
 
     var S = I.sensitivity;
@@ -757,6 +779,19 @@
       tr.push({ x: [S.freq_hz[0], S.freq_hz[S.freq_hz.length - 1]], y: [2.5, 2.5], mode: "lines",
                 line: { color: "#5a6373", width: 1.2, dash: "dot" }, name: "margin 0.4" });
       plot(s, tr, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("σ_max((I + L)⁻¹)", "log"),
+                               legend: { orientation: "h", x: 0, y: -0.22 }, margin: { l: 72, r: 16, t: 16, b: 96 } }), 420);
+    }
+    var So = I.sensitivity_output;
+    if (isObj(So) && Array.isArray(So.freq_hz)) {
+      s.appendChild(el("h3", { text: "Sensitivity at the plant output" }));
+      explain(s, "σ<sub>max</sub> of (I + P K)<sup>−1</sup>, the gain from sensor noise and output disturbances into the loop: its peak is 1/(output modulus margin).");
+      var to = [];
+      order.forEach(function (k) {
+        if (Array.isArray(So[k])) to.push({ x: So.freq_hz, y: So[k], mode: "lines", line: { color: colorOf(k), width: 1.5 }, name: loopName(k) });
+      });
+      to.push({ x: [So.freq_hz[0], So.freq_hz[So.freq_hz.length - 1]], y: [2.5, 2.5], mode: "lines",
+                line: { color: "#5a6373", width: 1.2, dash: "dot" }, name: "margin 0.4" });
+      plot(s, to, baseLayout({ xaxis: axis("frequency (Hz)", "log"), yaxis: axis("σ_max((I + PK)⁻¹)", "log"),
                                legend: { orientation: "h", x: 0, y: -0.22 }, margin: { l: 72, r: 16, t: 16, b: 96 } }), 420);
     }
     var R = I.runs;

@@ -46,8 +46,13 @@ void bind_control(py::module_& m) {
       .def_readonly("max_abs_pole_hz", &LoopStability::max_abs_pole_hz)
       .def_readonly("modulus_margin", &LoopStability::modulus_margin)
       .def_readonly("modulus_margin_hz", &LoopStability::modulus_margin_hz)
+      .def_readonly("modulus_margin_output", &LoopStability::modulus_margin_output)
+      .def_readonly("modulus_margin_output_hz", &LoopStability::modulus_margin_output_hz)
+      .def_readonly("output_direction", &LoopStability::output_direction)
+      .def_readonly("unstable_poles", &LoopStability::unstable_poles)
       .def_readonly("freq_hz", &LoopStability::freq_hz)
       .def_readonly("sensitivity_max", &LoopStability::sensitivity_max)
+      .def_readonly("sensitivity_output_max", &LoopStability::sensitivity_output_max)
       .def_readonly("message", &LoopStability::message);
 
   py::class_<InferentialRun>(m, "InferentialRun", "The true POI error of one loop in one scenario.")

@@ -1,8 +1,10 @@
 // poise export: models, FRFs and observers to MAT or JSON, and observers to a C header.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "command.h"
+#include "poise/control/frf_check.h"
 #include "poise/control/inferential.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -23,7 +25,9 @@ struct Args {
 };
 
 // The inferential controller of an observer on the configured stage's loop, checked on the
-// stage's true plant first: a controller that destabilizes it is refused.
+// stage's true plant first: a controller that destabilizes it is refused. With --frf the
+// controller is checked on the measured FRF (and --model outside its band) as well, and that
+// check decides: the stage's figures are then printed only, as the plant may not be the stage.
 void export_inferential(const Args& a, const GlobalOptions& global, const std::string& target) {
   InferentialOptions opt;
   opt.blend_hz = a.blend_hz;
@@ -40,18 +44,40 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
   const LoopStability s = loop_stability(
       c2d(stage.standard_plant().system(), fb.ts), k,
       margin_grid(fb.ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes())));
-  if (!s.stable)
+  if (!s.stable && a.frf.empty())
     throw InvalidArgument(a.observer + ": the inferential loop is " + s.message +
                           "; try a lower --blend-hz or no --compensate-hz");
-  progress(global, "the loop on the stage's true plant: stable, largest |pole| " +
-                       format_number(s.max_abs_pole) + ", modulus margin " +
-                       format_number(s.modulus_margin, 3) + " at " +
-                       format_number(s.modulus_margin_hz, 4) + " Hz");
+  progress(global,
+           "the loop on the stage's true plant: " +
+               (s.stable ? "stable, largest |pole| " + format_number(s.max_abs_pole) : s.message) +
+               ", modulus margin " + format_number(s.modulus_margin, 3) + " at " +
+               format_number(s.modulus_margin_hz, 4) + " Hz (input), " +
+               format_number(s.modulus_margin_output, 3) + " at " +
+               format_number(s.modulus_margin_output_hz, 4) + " Hz (output)");
   ControllerInfo info;
   info.observer = a.observer;
   info.options = opt;
   info.stability = s;
   const StateSpace ku = inferential_controller_u(fb, &o.design, opt);
+  if (!a.frf.empty()) {
+    const FrfEstimate est = load_frf(a.frf);
+    std::optional<StandardPlant> model;
+    if (!a.model.empty()) model = load_model(a.model);
+    FrfCheckOptions co;
+    co.frf_name = a.frf;
+    co.controller_name = "the inferential controller of " + a.observer;
+    const FrfLoopCheck c = check_loop_on_frf(est, ku, model ? &*model : nullptr, co);
+    if (c.resolved && !c.stable)
+      throw ComputationError(a.observer + ": the inferential loop on " + a.frf + " is " +
+                             c.message + "; try a lower --blend-hz or no --compensate-hz");
+    progress(global, "the loop on " + a.frf + ": " + c.message + "; modulus margin " +
+                         format_number(c.margins.modulus_margin, 3) + " at " +
+                         format_number(c.margins.modulus_margin_hz, 4) + " Hz (input), " +
+                         format_number(c.margins.modulus_margin_output, 3) + " at " +
+                         format_number(c.margins.modulus_margin_output_hz, 4) + " Hz (output)");
+    info.frf = a.frf;
+    info.frf_check = c;
+  }
   if (!a.c_header.empty() && !a.prefix.empty())
     write_controller_c_header(ku, target, a.prefix);
   else
@@ -59,8 +85,13 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
 }
 
 void run(const Args& a, const GlobalOptions& global) {
-  const int sources = !a.observer.empty() + !a.model.empty() + !a.frf.empty();
+  if (a.inferential && a.observer.empty())
+    throw UsageError("--inferential: give the observer (--observer FILE)");
+  const int sources =
+      a.inferential ? !a.observer.empty() : !a.observer.empty() + !a.model.empty() + !a.frf.empty();
   if (sources != 1) throw UsageError("export: give exactly one of --observer, --model, --frf");
+  if (a.inferential && !a.model.empty() && a.frf.empty())
+    throw UsageError("--inferential --model: the model is the plant outside the band of --frf");
   if (a.out.empty() == a.c_header.empty())
     throw UsageError("export: give exactly one of --out FILE (.mat or .json) and --c FILE.h");
   const auto same = [](const std::string& in, const std::string& out) {
@@ -68,8 +99,9 @@ void run(const Args& a, const GlobalOptions& global) {
     return std::filesystem::equivalent(in, out, ec);
   };
   const std::string target = a.out.empty() ? a.c_header : a.out;
-  const std::string source = a.observer + a.model + a.frf;
-  if (same(source, target)) throw UsageError(target + ": would overwrite the input");
+  const std::string source = a.inferential ? a.observer : a.observer + a.model + a.frf;
+  for (const std::string& in : {a.observer, a.model, a.frf})
+    if (!in.empty() && same(in, target)) throw UsageError(target + ": would overwrite the input");
   if (a.inferential) {
     if (a.observer.empty()) throw UsageError("--inferential: give the observer (--observer FILE)");
     export_inferential(a, global, target);
@@ -103,8 +135,12 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "step function for a real-time target.");
   auto a = std::make_shared<Args>();
   cmd->add_option("--observer", a->observer, "Observer from `poise design` (.json or .mat)");
-  cmd->add_option("--model", a->model, "Model from `poise fit` (.json or .mat)");
-  cmd->add_option("--frf", a->frf, "FRF from `poise frf` (.json or .mat)");
+  cmd->add_option("--model", a->model,
+                  "Model from `poise fit` (.json or .mat); with --inferential and --frf the "
+                  "plant outside the FRF's band in the loop check");
+  cmd->add_option("--frf", a->frf,
+                  "FRF from `poise frf` (.json or .mat); with --inferential the measured plant "
+                  "the controller is checked on (as `poise check`)");
   cmd->add_option("-o,--out", a->out, "Output file, format by extension: .mat or .json");
   cmd->add_option("--c", a->c_header, "Output C header (observers and --inferential)");
   cmd->add_flag("--inferential", a->inferential,
@@ -132,6 +168,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u "
       "*/);\n"
       "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
+      "  poise export --observer observer_p2.json --inferential --frf frf.json --model p2.json \\\n"
+      "      --out controller.json   # also checked on the measured FRF (poise check)\n"
       "  poise export --model p2.json --out p2.mat\n"
       "  poise export --frf frf.json --out frf.mat");
   cmd->callback([a, &global]() { run(*a, global); });

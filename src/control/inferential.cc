@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <boost/random/normal_distribution.hpp>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "poise/core/discretize.h"
@@ -382,38 +383,104 @@ Vector margin_grid(double ts, const Vector& modes_hz, const Vector& damping, Ind
   return Eigen::Map<const Vector>(f.data(), static_cast<Index>(f.size()));
 }
 
+namespace {
+
+// The closed loop's poles: the pole members of @p s from the closed-loop A.
+void closed_loop_poles(const Matrix& A_cl, double ts, LoopStability& s) {
+  const CVector ev = A_cl.eigenvalues();
+  Index worst = 0;
+  s.unstable_poles = 0;
+  for (Index i = 0; i < ev.size(); ++i) {
+    if (std::abs(ev(i)) > std::abs(ev(worst))) worst = i;
+    if (std::abs(ev(i)) >= 1.0) ++s.unstable_poles;
+  }
+  s.max_abs_pole = ev.size() ? std::abs(ev(worst)) : 0.0;
+  s.max_abs_pole_hz = ev.size() ? std::abs(std::arg(ev(worst))) / (2 * M_PI * ts) : 0.0;
+  s.stable = s.max_abs_pole < 1.0;
+  s.message.clear();
+  if (!s.stable)
+    s.message = "unstable on the true plant: " + std::to_string(s.unstable_poles) +
+                " closed-loop pole(s) outside the unit circle, the largest at |λ| = " +
+                format_number(s.max_abs_pole) + " (" + format_number(s.max_abs_pole_hz) + " Hz)";
+}
+
+}  // namespace
+
+void loop_margins(const std::vector<CMatrix>& plant, const std::vector<CMatrix>& controller,
+                  const Vector& freq_hz, LoopStability& s) {
+  const size_t nf = static_cast<size_t>(freq_hz.size());
+  POISE_THROW_UNLESS(plant.size() == nf && controller.size() == nf,
+                     "loop_margins: expected one plant and one controller response per frequency");
+  s.freq_hz = freq_hz;
+  s.sensitivity_max.resize(freq_hz.size());
+  s.sensitivity_output_max.resize(freq_hz.size());
+  s.modulus_margin = s.modulus_margin_output = std::numeric_limits<double>::infinity();
+  s.modulus_margin_hz = s.modulus_margin_output_hz = 0.0;
+  s.output_direction = CVector();
+  const auto inv = [](double x) {
+    return x > 0 ? 1.0 / x : std::numeric_limits<double>::infinity();
+  };
+  for (size_t k = 0; k < nf; ++k) {
+    const CMatrix &P = plant[k], &K = controller[k];
+    POISE_THROW_UNLESS(K.rows() == P.cols() && K.cols() == P.rows(),
+                       "loop_margins: controller " + shape_string(K.rows(), K.cols()) +
+                           " does not fit the plant " + shape_string(P.rows(), P.cols()));
+    const Index kk = static_cast<Index>(k);
+    // I + L_i = I − K P (plant input), I + L_o = I − P K (plant output).
+    const CMatrix Ii = CMatrix::Identity(K.rows(), K.rows()) - K * P;
+    const CMatrix Io = CMatrix::Identity(P.rows(), P.rows()) - P * K;
+    const Vector si = Eigen::JacobiSVD<CMatrix>(Ii).singularValues();
+    const Eigen::JacobiSVD<CMatrix> so(Io, Eigen::ComputeFullU);
+    const double smin_i = si(si.size() - 1), smin_o = so.singularValues()(P.rows() - 1);
+    s.sensitivity_max(kk) = inv(smin_i);
+    s.sensitivity_output_max(kk) = inv(smin_o);
+    if (smin_i < s.modulus_margin) {
+      s.modulus_margin = smin_i;
+      s.modulus_margin_hz = freq_hz(kk);
+    }
+    if (smin_o < s.modulus_margin_output) {
+      s.modulus_margin_output = smin_o;
+      s.modulus_margin_output_hz = freq_hz(kk);
+      // (I + L_o)⁻¹ = V Σ⁻¹ Uᴴ: its largest gain is for the input direction u_min.
+      CVector u = so.matrixU().col(P.rows() - 1);
+      Index big = 0;
+      u.cwiseAbs().maxCoeff(&big);
+      if (std::abs(u(big)) > 0) u *= std::conj(u(big)) / std::abs(u(big));
+      s.output_direction = u;
+    }
+  }
+}
+
 LoopStability loop_stability(const StateSpace& P, const StateSpace& K, const Vector& freq_hz) {
   const StateSpace cl = close_inferential_loop(P, K);
   LoopStability s;
-  const CVector ev = cl.A().eigenvalues();
-  Index worst = 0;
-  for (Index i = 1; i < ev.size(); ++i)
-    if (std::abs(ev(i)) > std::abs(ev(worst))) worst = i;
-  s.max_abs_pole = ev.size() ? std::abs(ev(worst)) : 0.0;
-  s.max_abs_pole_hz = ev.size() ? std::abs(std::arg(ev(worst))) / (2 * M_PI * K.ts()) : 0.0;
-  s.stable = s.max_abs_pole < 1.0;
-  if (!s.stable)
-    s.message =
-        "unstable on the true plant: a closed-loop pole at |λ| = " + format_number(s.max_abs_pole) +
-        " (" + format_number(s.max_abs_pole_hz) + " Hz)";
-  // L = −K_yu P_uy at the plant input.
+  closed_loop_poles(cl.A(), K.ts(), s);
+  // L = −K_yu P_uy at the plant input, −P_uy K_yu at the output.
   const StateSpace Puy = P.select("u", "y");
   const StateSpace Kyu = K.select("y", "u");
   const FrfData gp = frequency_response(Puy, freq_hz), gk = frequency_response(Kyu, freq_hz);
-  const Index nu = Puy.num_inputs();
-  s.freq_hz = freq_hz;
-  s.sensitivity_max.resize(freq_hz.size());
-  s.modulus_margin = std::numeric_limits<double>::infinity();
-  for (Index k = 0; k < freq_hz.size(); ++k) {
-    const CMatrix IL = CMatrix::Identity(nu, nu) - gk.at(k) * gp.at(k);
-    const Vector sv = Eigen::JacobiSVD<CMatrix>(IL).singularValues();
-    const double smin = sv(sv.size() - 1);
-    s.sensitivity_max(k) = smin > 0 ? 1.0 / smin : std::numeric_limits<double>::infinity();
-    if (smin < s.modulus_margin) {
-      s.modulus_margin = smin;
-      s.modulus_margin_hz = freq_hz(k);
-    }
-  }
+  loop_margins(gp.response(), gk.response(), freq_hz, s);
+  return s;
+}
+
+LoopStability loop_stability_uy(const StateSpace& P, const StateSpace& K, const Vector& freq_hz) {
+  POISE_THROW_UNLESS(
+      P.is_discrete() && K.is_discrete() && std::abs(P.ts() - K.ts()) <= 1e-12 * K.ts(),
+      "loop_stability_uy: expected a sampled plant at the controller's sample time");
+  POISE_THROW_UNLESS(K.num_inputs() == P.num_outputs() && K.num_outputs() == P.num_inputs(),
+                     "loop_stability_uy: the controller has " + std::to_string(K.num_inputs()) +
+                         " inputs and " + std::to_string(K.num_outputs()) + " outputs, the plant " +
+                         std::to_string(P.num_inputs()) + " inputs and " +
+                         std::to_string(P.num_outputs()) + " outputs");
+  POISE_THROW_UNLESS(P.D().size() == 0 || P.D().cwiseAbs().maxCoeff() == 0.0,
+                     "loop_stability_uy: expected a plant without feedthrough");
+  const Index np = P.num_states(), nk = K.num_states();
+  Matrix A(np + nk, np + nk);
+  A << P.A() + P.B() * K.D() * P.C(), P.B() * K.C(), K.B() * P.C(), K.A();
+  LoopStability s;
+  closed_loop_poles(A, K.ts(), s);
+  const FrfData gp = frequency_response(P, freq_hz), gk = frequency_response(K, freq_hz);
+  loop_margins(gp.response(), gk.response(), freq_hz, s);
   return s;
 }
 

@@ -4,6 +4,7 @@
 #include "file_util.h"
 #include "json_util.h"
 #include "poise/io/export_c.h"
+#include "poise/io/frf_check_output.h"
 
 namespace poise {
 
@@ -21,7 +22,13 @@ json info_json(const ControllerInfo& i) {
     j["stability"] = {{"stable", i.stability->stable},
                       {"max_abs_pole", i.stability->max_abs_pole},
                       {"modulus_margin", i.stability->modulus_margin},
-                      {"modulus_margin_hz", i.stability->modulus_margin_hz}};
+                      {"modulus_margin_hz", i.stability->modulus_margin_hz},
+                      {"modulus_margin_output", i.stability->modulus_margin_output},
+                      {"modulus_margin_output_hz", i.stability->modulus_margin_output_hz}};
+  if (i.frf_check) {
+    j["frf"] = i.frf;
+    j["frf_check"] = frf_check_json(*i.frf_check);
+  }
   return j;
 }
 
@@ -60,6 +67,14 @@ void save_controller(const fs::path& path, const StateSpace& k, const Controller
         w.scalar("max_abs_pole", info.stability->max_abs_pole);
         w.scalar("modulus_margin", info.stability->modulus_margin);
         w.scalar("modulus_margin_hz", info.stability->modulus_margin_hz);
+        w.scalar("modulus_margin_output", info.stability->modulus_margin_output);
+        w.scalar("modulus_margin_output_hz", info.stability->modulus_margin_output_hz);
+      }
+      if (info.frf_check) {
+        w.string("frf", info.frf);
+        w.scalar("frf_stable", info.frf_check->stable ? 1.0 : 0.0);
+        w.scalar("frf_modulus_margin_input", info.frf_check->margins.modulus_margin);
+        w.scalar("frf_modulus_margin_output", info.frf_check->margins.modulus_margin_output);
       }
     });
   }

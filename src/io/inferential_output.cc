@@ -2,11 +2,17 @@
 #include "poise/io/inferential_output.h"
 
 #include "json_util.h"
+#include "poise/io/frf_check_output.h"
 
 namespace poise {
 
 using nlohmann::json;
 using namespace io_detail;
+
+namespace {
+// The output direction is reported below this output margin (as FrfCheckOptions).
+constexpr double kDirectionBelow = 0.5;
+}  // namespace
 
 InferentialDocuments inferential_documents(const InferentialStudy& st) {
   InferentialDocuments docs;
@@ -23,6 +29,15 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
     L["modulus_margin"] = s.freq_hz.size() ? json(s.modulus_margin) : json(nullptr);
     L["modulus_margin_hz"] = s.freq_hz.size() ? json(s.modulus_margin_hz) : json(nullptr);
     L["max_abs_pole"] = s.freq_hz.size() ? json(s.max_abs_pole) : json(nullptr);
+    // Both sides (docs/method.md §8): modulus_margin stays the input side's.
+    L["modulus_margin_input"] = L["modulus_margin"];
+    L["modulus_margin_input_hz"] = L["modulus_margin_hz"];
+    L["modulus_margin_output"] = s.freq_hz.size() ? json(s.modulus_margin_output) : json(nullptr);
+    L["modulus_margin_output_hz"] =
+        s.freq_hz.size() ? json(s.modulus_margin_output_hz) : json(nullptr);
+    if (s.freq_hz.size() && s.modulus_margin_output < kDirectionBelow)
+      L["output_direction"] = direction_json(s);
+    if (l.frf_check) L["frf_check"] = frf_check_json(*l.frf_check);
     L["states"] = l.controller.num_states();
     if (!s.message.empty()) L["message"] = s.message;
     if (s.freq_hz.size()) {
@@ -30,6 +45,9 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
       if (!D["sensitivity"].contains("freq_hz"))
         D["sensitivity"]["freq_hz"] = decimated(s.freq_hz, 4000);
       D["sensitivity"][l.name] = decimated(s.sensitivity_max, 4000);
+      if (!D["sensitivity_output"].contains("freq_hz"))
+        D["sensitivity_output"]["freq_hz"] = D["sensitivity"]["freq_hz"];
+      D["sensitivity_output"][l.name] = decimated(s.sensitivity_output_max, 4000);
     }
     for (size_t k = 0; k < st.scenarios.size(); ++k) {
       json& R = S["runs"][st.scenarios[k]][l.name];

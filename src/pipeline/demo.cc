@@ -150,7 +150,7 @@ DemoResult run_demo(const DemoOptions& o, const std::function<void(const std::st
   io.disturbance_n = o.disturbance_n;
   io.sensor_noise_m = o.sensor_noise_m;
   io.seed = o.seed + 200;
-  res.inferential = study_inferential_control(stage, obs, names, io);
+  res.inferential = study_inferential_control(stage, obs, names, io, &ar.frf, &ar.p2.model);
   res.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }

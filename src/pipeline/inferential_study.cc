@@ -32,7 +32,8 @@ const InferentialLoopResult& InferentialStudy::loop(const std::string& name) con
 InferentialStudy study_inferential_control(const Stage& stage,
                                            const std::vector<const ObserverDesign*>& observers,
                                            const std::vector<std::string>& names,
-                                           const InferentialStudyOptions& o) {
+                                           const InferentialStudyOptions& o, const FrfEstimate* frf,
+                                           const StandardPlant* frf_model) {
   o.validate();
   o.loop.validate();
   o.compensated.validate();
@@ -71,6 +72,12 @@ InferentialStudy study_inferential_control(const Stage& stage,
     }
     l.controller = inferential_controller(fb, obs, variant);
     l.stability = loop_stability(P, l.controller, grid);
+    if (frf) {
+      FrfCheckOptions co;
+      co.frf_name = "the measured FRF";
+      co.controller_name = "loop " + name;
+      l.frf_check = check_loop_on_frf(*frf, l.controller, frf_model, co);
+    }
     if (l.stability.stable) {
       const StateSpace cl = close_inferential_loop(P, l.controller);
       for (const InferentialScenario& s : sc)

@@ -176,6 +176,62 @@ def main():
     p2 = json.load(open(os.path.join(out, "p2.json")))
     check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")
 
+    # A model without z: poise design writes an observer of d alone, and poise validate takes it
+    # (d̂ against d, no ẑ and no e_ẑ metrics for it) instead of refusing what design wrote.
+    m = json.load(open(os.path.join(out, "p1.json")))
+    keep = [i for i, c in enumerate(m["outputs"]) if c["group"] == "y"]
+    m["C"] = [m["C"][i] for i in keep]
+    m["D"] = [m["D"][i] for i in keep]
+    m["outputs"] = [m["outputs"][i] for i in keep]
+    json.dump(m, open(os.path.join(out, "p1_noz.json"), "w"))
+    for ext in ("json", "mat"):
+        poise("design", "--model", "p1_noz.json", "--fs", "10000", "--noise", "1e-9", "--out", f"observer_noz.{ext}")
+        r = poise("validate", *mats, "--observer", f"D=observer_noz.{ext}", "--observer", "P1=observer_p1.json",
+                  "--out", f"v_noz_{ext}.json", "--json")
+        v = json.loads(r.stdout) if r.returncode == 0 else {"records": {}}
+        for rec, rr in v["records"].items():
+            met = rr.get("metrics", {})
+            check(met.get("D", {}).get("rms_ez", 0) is None and met.get("P1", {}).get("rms_ez", 0) > 0,
+                  f"validate with an observer of a model without z ({ext}): {rec} {met}")
+
+    # The exported controller checked on the measured FRF (poise check): the Nyquist criterion on
+    # the lines, the margins on both sides and over the bounds; the export with --frf does the same.
+    r = poise("check", "--controller", "controller.json", "--frf", "frf.json", "--model", "p2.json", "--json")
+    c = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(c.get("stable") is True and c.get("resolved") is True and c.get("closed_loop_unstable") == 0,
+          f"poise check: the P2 loop is stable on the FRF: {c.get('message')}")
+    check(c.get("modulus_margin_input", 0) >= 0.4 and c.get("modulus_margin_output", 0) >= 0.4,
+          f"poise check: both margins ≥ 0.4: {c.get('modulus_margin_input')}, {c.get('modulus_margin_output')}")
+    w = c.get("worst_case", {})
+    check(0 < w.get("input", 0) <= c.get("modulus_margin_input", 0) and 0 < w.get("output", 0) <= c.get("modulus_margin_output", 0),
+          f"poise check: the worst case over the bounds lies below the nominal margins: {w}")
+    check(c.get("outside_band") == "model" and c.get("open_loop_unstable", {}).get("plant") == 0,
+          f"poise check: the model outside the band, no unstable plant pole: {c}")
+    r = poise("check", "--controller", "controller.mat", "--frf", "frf_csv.mat")
+    check("modulus margin at the plant output" in r.stdout and "mass line" in r.stdout,
+          f"poise check in words, without a model: {r.stdout}")
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--frf", "frf.json", "--model", "p2.json",
+          "--out", "controller_frf.json")
+    kf = json.load(open(os.path.join(out, "controller_frf.json"))) if os.path.exists(os.path.join(out, "controller_frf.json")) else {}
+    check(kf.get("info", {}).get("frf_check", {}).get("stable") is True and kf["info"].get("frf") == "frf.json",
+          f"export --inferential --frf stores the FRF check: {kf.get('info')}")
+    # A controller that destabilizes the loop (the feedback's sign flipped): exit 1, the verdict named.
+    kb = json.load(open(os.path.join(out, "controller.json")))
+    kb["C"] = [[-v for v in row] for row in kb["C"]]
+    kb["D"] = [[-v for v in row] for row in kb["D"]]
+    json.dump(kb, open(os.path.join(out, "controller_flipped.json"), "w"))
+    r = poise("check", "--controller", "controller_flipped.json", "--frf", "frf.json", "--model", "p2.json", code=1)
+    check("unstable" in r.stderr and "controller_flipped.json" in r.stderr, f"poise check of a flipped controller: {r.stderr}")
+    # Bad input: a controller with three sensors against the FRF's four, a missing file.
+    k3 = json.load(open(os.path.join(out, "controller.json")))
+    k3["B"] = [row[1:] for row in k3["B"]]
+    k3["D"] = [row[1:] for row in k3["D"]]
+    k3["inputs"] = k3["inputs"][1:]
+    json.dump(k3, open(os.path.join(out, "controller_3y.json"), "w"))
+    refused(["check", "--controller", "controller_3y.json", "--frf", "frf.json"], "3 sensor inputs")
+    refused(["check", "--controller", "missing.json", "--frf", "frf.json"], "missing.json")
+    refused(["check", "--controller", "controller.json", "--frf", "missing_frf.json"], "missing_frf.json")
+
     # --- Bad input: exit code 2, one line naming the culprit, nothing written ----------------
     refused(["design", "--model", "missing.json", "--fs", "10000", "--out", "o.json"], "missing.json", ["o.json"])
     refused(["design", "--model", "p1.json", "--fs", "10000", "--r", "-1", "--out", "o.json"], "--r", ["o.json"])

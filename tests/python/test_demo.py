@@ -131,6 +131,32 @@ def test_inferential_p2_loop_is_stable_with_margin(summary):
     assert loops["P2"]["modulus_margin"] > 0.9 * loops["conventional"]["modulus_margin"]
 
 
+def test_inferential_margins_on_both_sides_and_on_the_measured_frf(summary):
+    # Issue #25's figures: the P2 loop ≥ 0.4 at the plant input and output, on the true plant and
+    # on the demo's measured FRF (P2 outside its band); the d̂-compensated loop's output margin
+    # shown as it is, about 0.03, with the sensor direction it amplifies.
+    loops = summary["inferential_control"]["loops"]
+    for name in LOOPS + ("P1_dob", "P2_dob"):
+        loop = loops[name]
+        assert loop["modulus_margin_input"] == loop["modulus_margin"], name
+        assert 0 < loop["modulus_margin_output"] <= 1.0 + 1e-9, name
+        assert 0 < loop["modulus_margin_output_hz"] < 5000, name
+        f = loop["frf_check"]
+        assert f["resolved"] and f["stable"] == loop["stable"], (name, f["message"])
+        assert f["closed_loop_unstable"] == 0, name
+        assert f["outside_band"] == "model" and f["band_hz"] == [1.0, 150.0], name
+        assert 0 < f["worst_case"]["input"] <= f["modulus_margin_input"], name
+    p2 = loops["P2"]
+    assert p2["modulus_margin_output"] >= 0.4
+    assert p2["frf_check"]["modulus_margin_input"] >= 0.4
+    assert p2["frf_check"]["modulus_margin_output"] >= 0.4
+    dob = loops["P2_dob"]
+    assert 0.01 < dob["modulus_margin_output"] < 0.06
+    assert dob["modulus_margin_output"] < dob["modulus_margin_input"] / 4
+    assert len(dob["output_direction"]["re"]) == 4
+    assert "output_direction" not in p2
+
+
 def test_inferential_p2_loop_holds_the_poi_under_a_constant_hood_force(summary):
     runs = summary["inferential_control"]["runs"]["constant"]
     for k in ("rms_z", "max_abs_ma"):

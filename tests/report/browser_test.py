@@ -109,8 +109,8 @@ def main():
 
     # 1. The full sample: every section. Plots: stage sketch, spectrum, one period, Bode, grid,
     # stabilization diagram and χ²(k), Figs. 5 and 7, trade-off, measured trade-off, three
-    # time-domain runs, the inferential loops' sensitivity and four runs.
-    dom = check_plots("full sample", render(browser, args.poise, data, html), 19, fail)
+    # time-domain runs, the inferential loops' sensitivity at the plant input and output and four runs.
+    dom = check_plots("full sample", render(browser, args.poise, data, html), 20, fail)
     if dom is not None:
         for heading in ("The stage", "The excitation", "Frequency response and model fits (Fig. 6)",
                         "Model order (stabilization diagram)", "Estimation error |d → e_ẑ| (Figs. 5 and 7)",
@@ -153,6 +153,12 @@ def main():
         ic = section_html(dom, "inferential") or ""
         if ic.count("<tr") != 1 + 4 or "modulus margin" not in ic or "on ẑ of P2" not in ic:
             fail("inferential: the table of four loops or its columns are missing")
+        if "plant input σ_min(I + KP)" not in ic or "plant output σ_min(I + PK)" not in ic:
+            fail("inferential: the margins at the plant input and output are not both shown")
+        if "on the measured FRF" not in ic or "Sensitivity at the plant output" not in ic:
+            fail("inferential: the FRF check's column or the output sensitivity is missing")
+        if "0.03 at 6.2 Hz" not in ic or "[0.50, -0.50, 0.50, -0.50]" not in ic:
+            fail("inferential: the small output margin of the d̂ loop or its direction is not shown")
         if "order k = 3 chosen from the data" not in dom:
             fail("subtitle: the chosen order is missing")
 
@@ -165,7 +171,7 @@ def main():
     plain = os.path.join(args.out, "data_without_auto.json")
     with open(plain, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 17, fail)
+    dom = check_plots("without auto keys", render(browser, args.poise, plain, os.path.join(args.out, "report_without_auto.html")), 18, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<section id="%s">' % sid in dom:
@@ -178,7 +184,7 @@ def main():
     auto = os.path.join(args.out, "data_auto_missing.json")
     with open(auto, "w", encoding="utf-8") as fh:
         json.dump(D, fh)
-    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 17, fail)
+    dom = check_plots("auto, keys missing", render(browser, args.poise, auto, os.path.join(args.out, "report_auto_missing.html")), 18, fail)
     if dom is not None:
         for sid in AUTO_SECTIONS.values():
             if '<p class="missing">' not in (section_html(dom, sid) or ""):

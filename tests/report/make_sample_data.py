@@ -144,9 +144,25 @@ def inferential():
             e = amp * g * (np.sin(2 * np.pi * f0 * t) if f0 else np.exp(-t / 0.3) * 0 + 1) + 1e-10 * rng.normal(size=t.size)
             series[c]["z_error"][k] = e.tolist()
             metrics[c][k] = {"rms_z": float(np.sqrt(np.mean(e[t > 1] ** 2))), "max_abs_ma": float(np.max(np.abs(e[t > 1])))}
-    return {"transient_s": 1.0, "window_s": 0.01, "sensitivity": sens, "runs": series, "metrics": metrics,
-            "loops": {k: {"stable": True, "modulus_margin": mm, "modulus_margin_hz": fm, "max_abs_pole": 0.9993,
-                          "states": 30} for k, (mm, fm, _) in loops.items()}}
+    # Both sides (the output side's figures of the demo: the d̂ loop's is small, with its direction).
+    out_side = {"conventional": (0.61, 42.0), "P1": (0.59, 43.0), "P2": (0.59, 41.0), "P2_dob": (0.03, 6.2)}
+    sens_out = {"freq_hz": f.tolist()}
+    for k, (mm, fm) in out_side.items():
+        sens_out[k] = (1 / np.hypot(1 - np.exp(-(f / fm) ** 2), mm * np.exp(-np.log(f / fm) ** 2))).clip(0, 1 / mm).tolist()
+    L = {}
+    for k, (mm, fm, _) in loops.items():
+        mo, fo = out_side[k]
+        L[k] = {"stable": True, "modulus_margin": mm, "modulus_margin_hz": fm, "max_abs_pole": 0.9993, "states": 30,
+                "modulus_margin_input": mm, "modulus_margin_input_hz": fm,
+                "modulus_margin_output": mo, "modulus_margin_output_hz": fo,
+                "frf_check": {"stable": True, "resolved": True, "winding": 0, "closed_loop_unstable": 0,
+                              "modulus_margin_input": 0.99 * mm, "modulus_margin_input_hz": fm,
+                              "modulus_margin_output": 0.99 * mo, "modulus_margin_output_hz": fo,
+                              "worst_case": {"input": 0.95 * mm, "input_hz": fm, "output": 0.95 * mo, "output_hz": fo}}}
+        if mo < 0.5:
+            L[k]["output_direction"] = {"re": [0.5, -0.5, 0.5, -0.5], "im": [0, 0, 0, 0]}
+    return {"transient_s": 1.0, "window_s": 0.01, "sensitivity": sens, "sensitivity_output": sens_out, "runs": series,
+            "metrics": metrics, "loops": L}
 
 
 period = 10000

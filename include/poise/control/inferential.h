@@ -98,26 +98,58 @@ StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverD
 /// noise added to y)], outputs [z (nz); ẑ; u (nu); y (ny, noisy)].
 StateSpace close_inferential_loop(const StateSpace& plant_d, const StateSpace& controller);
 
-/// Stability of one loop on the true plant.
+/// Stability of one loop on the true plant, and its modulus margins at both loop-breaking points.
+///
+/// With the controller's sign convention (u = K_yu y, the feedback's minus inside K) the loop
+/// broken at the plant input is L_i = −K_yu P_uy (nu × nu) and at the plant output
+/// L_o = −P_uy K_yu (ny × ny). σ_min(I + L_i) is the input-side modulus margin (the distance of
+/// the MIMO loop to −1 seen by an input disturbance, 1/σ_min the peak of the input sensitivity
+/// (I + L_i)⁻¹); σ_min(I + L_o) is the output side's, 1/σ_min the peak of the output
+/// sensitivity (I + L_o)⁻¹ that passes sensor noise and output disturbances into the loop.
+/// The two differ for a multivariable loop: a direction that the controller does not see (a
+/// rank-deficient K_yu) has σ = 1 at the output only.
 struct LoopStability {
-  bool stable = false;             ///< every closed-loop pole strictly inside the unit circle
-  double max_abs_pole = 0.0;       ///< largest |λ| of the closed loop
-  double max_abs_pole_hz = 0.0;    ///< |arg λ|/(2π Ts) of that pole
-  double modulus_margin = 0.0;     ///< min over freq_hz of σ_min(I + L)
-  double modulus_margin_hz = 0.0;  ///< where it is attained
-  Vector freq_hz;                  ///< the grid of the margin
-  Vector sensitivity_max;          ///< σ_max((I + L)⁻¹) = 1/σ_min(I + L) on freq_hz
-  std::string message;             ///< empty when stable; otherwise names the pole
+  bool stable = false;                 ///< every closed-loop pole strictly inside the unit circle
+  Index unstable_poles = 0;            ///< closed-loop poles with |λ| ≥ 1
+  double max_abs_pole = 0.0;           ///< largest |λ| of the closed loop
+  double max_abs_pole_hz = 0.0;        ///< |arg λ|/(2π Ts) of that pole
+  double modulus_margin = 0.0;         ///< min over freq_hz of σ_min(I + L_i), the plant input
+  double modulus_margin_hz = 0.0;      ///< where it is attained
+  double modulus_margin_output = 0.0;  ///< min over freq_hz of σ_min(I + L_o), the output
+  double modulus_margin_output_hz = 0.0;  ///< where it is attained
+  /// The sensor-space direction (ny entries, unit norm) that the output sensitivity amplifies
+  /// most at modulus_margin_output_hz: the left singular vector of I + L_o for its smallest
+  /// singular value, with the phase turned so that its largest entry is real and positive.
+  CVector output_direction;
+  Vector freq_hz;                 ///< the grid of the margins
+  Vector sensitivity_max;         ///< σ_max((I + L_i)⁻¹) = 1/σ_min(I + L_i) on freq_hz
+  Vector sensitivity_output_max;  ///< σ_max((I + L_o)⁻¹) = 1/σ_min(I + L_o) on freq_hz
+  std::string message;            ///< empty when stable; otherwise names the pole
 };
+
+/// The modulus margins of a loop from its frequency responses: @p plant (ny × nu, one matrix per
+/// frequency) and @p controller (nu × ny, at the same frequencies, the sign convention of
+/// LoopStability). Fills the margin members of LoopStability (both sides, their frequencies,
+/// the output direction, the sensitivity peaks per frequency) and leaves the pole members as
+/// they are. Throws InvalidArgument for sizes that do not fit.
+void loop_margins(const std::vector<CMatrix>& plant, const std::vector<CMatrix>& controller,
+                  const Vector& freq_hz, LoopStability& stability);
 
 /// The frequency grid of the margin: @p points log-spaced from 0.1 Hz to 0.499/ts, with seven
 /// points across each lightly damped resonance (f_i (1 + kζ_i), k = −3..3) of @p modes_hz and
 /// @p damping (may be empty), sorted.
 Vector margin_grid(double ts, const Vector& modes_hz, const Vector& damping, Index points = 1500);
 
-/// Poles and modulus margin of K on the sampled true plant @p plant_d (see the file comment).
+/// Poles and modulus margins of K on the sampled true plant @p plant_d (see the file comment).
 LoopStability loop_stability(const StateSpace& plant_d, const StateSpace& controller,
                              const Vector& freq_hz);
+
+/// The same for any sampled loop: @p plant_uy a discrete plant from u (nu) to y (ny) without
+/// feedthrough, @p controller_yu a discrete controller from y to u at the same sample time (u =
+/// K y). The closed loop is x⁺ = [A_p + B_p D_K C_p, B_p C_K; B_K C_p, A_K] x. Throws
+/// InvalidArgument for sizes or sample times that do not fit.
+LoopStability loop_stability_uy(const StateSpace& plant_uy, const StateSpace& controller_yu,
+                                const Vector& freq_hz);
 
 /// A smooth third-order (jerk-limited) point-to-point move of height @p height_m over
 /// @p duration_s starting at @p start_s: jerk +J, −J, +J over the quarters ¼, ½, ¼ of the move,

@@ -5,10 +5,13 @@
 ///
 /// JSON ("format": "poise.controller", version 1): ts, A, B, C, D (row arrays), inputs and
 /// outputs ({name, group}), and "info" (kind, observer, blend_hz, compensate_disturbance,
-/// compensation_hz, and the loop's stability on the virtual stage when it was checked:
-/// stable, max_abs_pole, modulus_margin, modulus_margin_hz).
+/// compensation_hz, the loop's stability on the virtual stage when it was checked:
+/// stable, max_abs_pole, modulus_margin, modulus_margin_hz, modulus_margin_output,
+/// modulus_margin_output_hz; and with an FRF check "frf" and "frf_check", the keys of
+/// frf_check_json).
 /// MAT: A, B, C, D, Ts (MATLAB's ss(A, B, C, D, Ts)), input_names, input_groups, output_names,
-/// output_groups, and the info fields as variables of the same names.
+/// output_groups, and the info fields as variables of the same names (the FRF check as
+/// frf_stable, frf_modulus_margin_input, frf_modulus_margin_output).
 /// .h: the C header of controller_c_header (poise/io/export_c.h).
 #pragma once
 
@@ -16,6 +19,7 @@
 #include <optional>
 #include <string>
 
+#include "poise/control/frf_check.h"
 #include "poise/control/inferential.h"
 #include "poise/core/state_space.h"
 #include "poise/io/records.h"
@@ -28,6 +32,8 @@ struct ControllerInfo {
   std::string observer;                    ///< the observer file it was built from (may be empty)
   InferentialOptions options;              ///< the options it was built with
   std::optional<LoopStability> stability;  ///< on the virtual stage, when checked
+  std::string frf;                         ///< the FRF file it was checked on (may be empty)
+  std::optional<FrfLoopCheck> frf_check;   ///< the check on that FRF, when done
 };
 
 /// Writes @p controller (discrete) by extension: .json, .mat or .h; whole or not at all.

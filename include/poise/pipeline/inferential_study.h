@@ -4,10 +4,13 @@
 /// and compared in the hood-force and setpoint scenarios by the true POI error z − r_z.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "poise/control/frf_check.h"
 #include "poise/control/inferential.h"
+#include "poise/ident/frf_estimate.h"
 #include "poise/observer/observer.h"
 #include "poise/stage/stage.h"
 
@@ -40,9 +43,11 @@ struct InferentialStudyOptions {
 /// One loop: its controller, its stability on the true plant and its runs (one per scenario,
 /// in InferentialStudy::scenarios' order; empty when the loop is unstable, which is not run).
 struct InferentialLoopResult {
-  std::string name;                  ///< "conventional", or the observer's name
-  StateSpace controller;             ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
-  LoopStability stability;           ///< on the true plant; its message also names a failed design
+  std::string name;         ///< "conventional", or the observer's name
+  StateSpace controller;    ///< inferential_controller: inputs [y; r_z], outputs [u; ẑ]
+  LoopStability stability;  ///< on the true plant; its message also names a failed design
+  /// The same controller checked on the measured FRF (check_loop_on_frf), when one was given.
+  std::optional<FrfLoopCheck> frf_check;
   std::vector<InferentialRun> runs;  ///< one per scenario; empty when not run
 };
 
@@ -60,9 +65,13 @@ struct InferentialStudy {
 
 /// Runs the study on @p stage with the observers (discrete designs at the stage's rate) named
 /// @p names. An observer whose design failed gets a loop whose stability message says so.
+/// With @p frf (the measured FRF of the stage, inputs [u; d], outputs [y; z]) every loop is also
+/// checked on it (check_loop_on_frf), with @p frf_model (may be null) outside its band.
 InferentialStudy study_inferential_control(const Stage& stage,
                                            const std::vector<const ObserverDesign*>& observers,
                                            const std::vector<std::string>& names,
-                                           const InferentialStudyOptions& options = {});
+                                           const InferentialStudyOptions& options = {},
+                                           const FrfEstimate* frf = nullptr,
+                                           const StandardPlant* frf_model = nullptr);
 
 }  // namespace poise
