@@ -93,20 +93,6 @@ std::vector<std::string> names_of(const std::vector<Channel>& ch) {
   return n;
 }
 
-const char* status_name(FitStatus s) {
-  switch (s) {
-    case FitStatus::kConverged:
-      return "converged";
-    case FitStatus::kMaxIterations:
-      return "max_iterations";
-    case FitStatus::kIllConditioned:
-      return "ill_conditioned";
-    case FitStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 // The excited input: a name of [u; d] or a 1-based index (resolve_excited of records.cc).
 Index resolve_excited(const std::string& where, const TimeRecord& rec, const std::string& s) {
   const Index m = rec.u.cols() + rec.d.cols();
@@ -482,7 +468,7 @@ Value modes_to_value(const std::vector<FittedMode>& modes) {
 
 Value fit_report_to_value(const FitReport& r) {
   Value s = Value::structure();
-  s.set("status", Value::string(status_name(r.status)));
+  s.set("status", Value::string(fit_status_name(r.status)));
   s.set("message", Value::string(r.message));
   s.set("iterations", Value::scalar(r.iterations));
   s.set("reweight_passes", Value::scalar(r.reweight_passes));
@@ -529,7 +515,7 @@ Value order_to_value(const OrderSearchResult& o) {
       st.re[j] = j < c.stable.size() && c.stable[j];
     }
     t.set("num_modes", i, Value::scalar(static_cast<double>(c.num_modes)));
-    t.set("status", i, Value::string(status_name(c.status)));
+    t.set("status", i, Value::string(fit_status_name(c.status)));
     t.set("normalized_cost", i, Value::scalar(c.normalized_cost));
     t.set("cost_ratio", i, Value::scalar(c.cost_ratio));
     t.set("fraction_within_bound", i, Value::scalar(c.fraction_within_bound));

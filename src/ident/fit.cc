@@ -1228,4 +1228,18 @@ FitResult fit_modal(const FrfEstimate& est, const FitOptions& options) {
   return finish(est, fd, pr, theta, st.poles, r, std::move(rep));
 }
 
+const char* fit_status_name(FitStatus status) {
+  switch (status) {
+    case FitStatus::kConverged:
+      return "converged";
+    case FitStatus::kMaxIterations:
+      return "max_iterations";
+    case FitStatus::kIllConditioned:
+      return "ill_conditioned";
+    case FitStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
 }  // namespace poise

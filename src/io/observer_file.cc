@@ -115,6 +115,27 @@ void finish_loaded(const fs::path& file, LoadedObserver& o) {
       Eigen::EigenSolver<Matrix>(d.Ad - d.Ad * d.M * d.plant.Cy, false).eigenvalues();
 }
 
+// The parts a fixed and a scheduled observer file share: the tuning, the disturbance model and
+// the channel names (JSON).
+void read_tuning_json(const fs::path& path, const json& j, ObserverTuning& tuning,
+                      DisturbanceModel& disturbance, ObserverChannels& channels) {
+  const json& t = j.at("tuning");
+  tuning.r = t.at("r").get<double>();
+  tuning.q = t.value("q", 1.0);
+  tuning.q_s = t.value("q_s", 0.0);
+  if (t.contains("R")) tuning.R = json_matrix(path, t.at("R"), "tuning.R");
+  const json& dm = j.at("disturbance_model");
+  disturbance.kind = dm.value("kind", "custom");
+  disturbance.Aa = json_matrix(path, dm.at("Aa"), "disturbance_model.Aa");
+  disturbance.Ba = json_matrix(path, dm.at("Ba"), "disturbance_model.Ba");
+  disturbance.Ca = json_matrix(path, dm.at("Ca"), "disturbance_model.Ca");
+  disturbance.Da = json_matrix(path, dm.at("Da"), "disturbance_model.Da");
+  const json& ch = j.at("channels");
+  channels = {
+      json_channels(path, ch.at("u"), "channels.u"), json_channels(path, ch.at("y"), "channels.y"),
+      json_channels(path, ch.at("z"), "channels.z"), json_channels(path, ch.at("d"), "channels.d")};
+}
+
 }  // namespace
 
 ObserverChannels observer_channels(const StandardPlant& model) {
@@ -229,22 +250,7 @@ LoadedObserver load_observer(const fs::path& path) {
         if (f.required || j.contains(f.name)) *f.matrix = json_matrix(path, j.at(f.name), f.name);
       a.nx = j.at("nx").get<Index>();
       a.na = j.at("na").get<Index>();
-      const json& t = j.at("tuning");
-      d.tuning.r = t.at("r").get<double>();
-      d.tuning.q = t.value("q", 1.0);
-      d.tuning.q_s = t.value("q_s", 0.0);
-      if (t.contains("R")) d.tuning.R = json_matrix(path, t.at("R"), "tuning.R");
-      const json& dm = j.at("disturbance_model");
-      d.disturbance.kind = dm.value("kind", "custom");
-      d.disturbance.Aa = json_matrix(path, dm.at("Aa"), "disturbance_model.Aa");
-      d.disturbance.Ba = json_matrix(path, dm.at("Ba"), "disturbance_model.Ba");
-      d.disturbance.Ca = json_matrix(path, dm.at("Ca"), "disturbance_model.Ca");
-      d.disturbance.Da = json_matrix(path, dm.at("Da"), "disturbance_model.Da");
-      const json& ch = j.at("channels");
-      o.channels = {json_channels(path, ch.at("u"), "channels.u"),
-                    json_channels(path, ch.at("y"), "channels.y"),
-                    json_channels(path, ch.at("z"), "channels.z"),
-                    json_channels(path, ch.at("d"), "channels.d")};
+      read_tuning_json(path, j, d.tuning, d.disturbance, o.channels);
     } catch (const json::exception& ex) {
       fail(path, std::string("malformed observer file: ") + ex.what());
     }
@@ -535,22 +541,7 @@ LoadedScheduledObserver load_scheduled_observer(const fs::path& path) {
       shared.ts = j.at("Ts").get<double>();
       shared.plant.nx = j.at("nx").get<Index>();
       shared.plant.na = j.at("na").get<Index>();
-      const json& t = j.at("tuning");
-      shared.tuning.r = t.at("r").get<double>();
-      shared.tuning.q = t.value("q", 1.0);
-      shared.tuning.q_s = t.value("q_s", 0.0);
-      if (t.contains("R")) shared.tuning.R = json_matrix(path, t.at("R"), "tuning.R");
-      const json& dm = j.at("disturbance_model");
-      shared.disturbance.kind = dm.value("kind", "custom");
-      shared.disturbance.Aa = json_matrix(path, dm.at("Aa"), "disturbance_model.Aa");
-      shared.disturbance.Ba = json_matrix(path, dm.at("Ba"), "disturbance_model.Ba");
-      shared.disturbance.Ca = json_matrix(path, dm.at("Ca"), "disturbance_model.Ca");
-      shared.disturbance.Da = json_matrix(path, dm.at("Da"), "disturbance_model.Da");
-      const json& ch = j.at("channels");
-      o.channels = {json_channels(path, ch.at("u"), "channels.u"),
-                    json_channels(path, ch.at("y"), "channels.y"),
-                    json_channels(path, ch.at("z"), "channels.z"),
-                    json_channels(path, ch.at("d"), "channels.d")};
+      read_tuning_json(path, j, shared.tuning, shared.disturbance, o.channels);
       const json& g = j.at("grid");
       const auto axis = [&](const char* key) {
         const Matrix m = json_matrix(path, json::array({g.at(key)}), std::string("grid.") + key);

@@ -16,20 +16,6 @@ using namespace io_detail;
 constexpr const char* kFormat = "poise.position_model";
 constexpr const char* kParameterOrder = "c_z (modes), D_zu (nu), b_d (modes), D_yd (ny), D_zd";
 
-const char* status_word(FitStatus s) {
-  switch (s) {
-    case FitStatus::kConverged:
-      return "converged";
-    case FitStatus::kMaxIterations:
-      return "max_iterations";
-    case FitStatus::kIllConditioned:
-      return "ill_conditioned";
-    case FitStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 FitStatus status_of(const fs::path& file, const std::string& w) {
   if (w == "converged") return FitStatus::kConverged;
   if (w == "max_iterations") return FitStatus::kMaxIterations;
@@ -101,7 +87,7 @@ void save_position_model_json(const fs::path& path, const PositionModel& m,
                   {"centre_decision", order->centre_decision}};
   }
   const FitReport& f = m.shared_fit();
-  j["shared_fit"] = {{"status", status_word(f.status)},
+  j["shared_fit"] = {{"status", fit_status_name(f.status)},
                      {"cost", f.cost},
                      {"rigid_rank_decision", f.rigid_rank_decision}};
   if (f.sensor_noise_m.size()) j["shared_fit"]["sensor_noise_m"] = vec(f.sensor_noise_m);
@@ -127,7 +113,7 @@ void save_position_model_mat(const fs::path& path, const PositionModel& m, MatVe
     const auto sc = m.scaling();
     w.matrix("scaling", Matrix(Eigen::RowVector4d(sc[0], sc[1], sc[2], sc[3])));
     w.matrix("coefficients", m.coefficients());
-    w.string("fit_status", status_word(m.shared_fit().status));
+    w.string("fit_status", fit_status_name(m.shared_fit().status));
     if (m.shared_fit().sensor_noise_m.size())
       w.matrix("sensor_noise_m", m.shared_fit().sensor_noise_m);
   });

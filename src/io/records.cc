@@ -911,22 +911,6 @@ FrfEstimate load_frf(const fs::path& path) {
 // ---------------------------------------------------------------------------------------------
 // Models
 
-namespace {
-const char* status_name(FitStatus s) {
-  switch (s) {
-    case FitStatus::kConverged:
-      return "converged";
-    case FitStatus::kMaxIterations:
-      return "max_iterations";
-    case FitStatus::kIllConditioned:
-      return "ill_conditioned";
-    case FitStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-}  // namespace
-
 void save_model_json(const fs::path& path, const StandardPlant& model, const FitReport* report,
                      const OrderSearchResult* order) {
   const StateSpace& s = model.system();
@@ -943,7 +927,7 @@ void save_model_json(const fs::path& path, const StandardPlant& model, const Fit
   j["outputs"] = channels_json(s.outputs());
   if (report) {
     json r;
-    r["status"] = status_name(report->status);
+    r["status"] = fit_status_name(report->status);
     r["message"] = report->message;
     r["iterations"] = report->iterations;
     r["reweight_passes"] = report->reweight_passes;
@@ -1032,7 +1016,7 @@ void save_model_mat(const fs::path& path, const StandardPlant& model, const FitR
       if (report->fraction_within_bound.size())
         w.matrix("fraction_within_bound", report->fraction_within_bound);
       w.matrix("rms_relative_error", report->rms_relative_error);
-      w.string("fit_status", status_name(report->status));
+      w.string("fit_status", fit_status_name(report->status));
       if (report->sensor_noise_m.size()) w.matrix("sensor_noise_m", report->sensor_noise_m);
     }
   });

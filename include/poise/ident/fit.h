@@ -158,6 +158,10 @@ enum class FitStatus {
                     ///< not finite and positive
 };
 
+/// The word files use for @p status: "converged", "max_iterations", "ill_conditioned" or
+/// "failed".
+const char* fit_status_name(FitStatus status);
+
 /// A fitted flexible mode.
 struct FittedMode {
   double freq_hz = 0.0;  ///< undamped natural frequency ω/2π
