@@ -8,10 +8,13 @@
   "use strict";
 
   var COLORS = { meas: "#222222", rb: "#8c6bb1", P1: "#e07b00", P2: "#1a9a7a", d: "#222222",
-                 conventional: "#8c6bb1", P1_dob: "#b35806", P2_dob: "#0b5d4a" };
+                 conventional: "#8c6bb1", P1_dob: "#b35806", P2_dob: "#0b5d4a",
+                 P1_ff: "#f4a442", P2_ff: "#66c2a5" };
   var NAMES = { rb: "ẑ_RB (rigid body)", P1: "observer P1", P2: "observer P2",
                 conventional: "conventional loop (on y)", P1_dob: "on ẑ of P1 + d̂ compensation",
-                P2_dob: "on ẑ of P2 + d̂ compensation" };
+                P2_dob: "on ẑ of P2 + d̂ compensation",
+                P1_ff: "on ẑ of P1 + acceleration feedforward",
+                P2_ff: "on ẑ of P2 + acceleration feedforward" };
   var PALETTE = ["#d62728", "#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
   // The estimators (or models) present in an object keyed by name: ẑ_RB first (when wanted),
   // then P1 and P2, then any others in their order; array-valued bookkeeping keys are skipped.
@@ -757,7 +760,9 @@
                "(S y)<sub>heave</sub> + F·(ẑ − ẑ<sub>RB</sub>), the estimated local deformation at the POI added through a low-pass F, so that " +
                "the three controlled coordinates still span the rigid body and hold ẑ at its setpoint. Roll and pitch stay on the sensors, and the " +
                "controllers keep their tuning. Each loop is checked on the true plant (all modes): its closed-loop poles and its modulus margin, " +
-               "the smallest distance of the MIMO loop to −1. The “d̂ compensation” loops also cancel the estimated hood force.");
+               "the smallest distance of the MIMO loop to −1. The “d̂ compensation” loops also cancel the estimated hood force. The “acceleration " +
+               "feedforward” loops add u<sub>ff</sub> = A (S M<sub>inv</sub> A)<sup>−1</sup> e<sub>0</sub> a<sub>ref</sub> from the observer's model: " +
+               "outside the loop, so their poles and margins are those of the loop without it; they change the setpoint move only.");
     var L = I.loops || {}, names = Object.keys(L);
     var order = ["conventional", "P1", "P2"].filter(function (k) { return names.indexOf(k) >= 0; });
     names.forEach(function (k) { if (order.indexOf(k) < 0) order.push(k); });
@@ -792,6 +797,14 @@
                    "] (real parts; the largest entry real): the output sensitivity passes it with gain " + fmt(1 / l.modulus_margin_output) + ".");
     });
     order.forEach(function (k) { if (L[k] && L[k].stable === false) warn(s, loopName(k) + " is unstable on the true plant and was not run."); });
+    order.forEach(function (k) {
+      var F = L[k] && L[k].feedforward, r = (runs.setpoint || {})[k];
+      if (!isObj(F)) return;
+      explain(s, loopName(k) + ": the model's heave mass " + fmt(F.mass_kg) + " kg (true " + fmt(F.true_mass_kg) + " kg), gain error " +
+                 fmt(F.gain_relative_error) + "; a<sub>ref</sub> read " + fmt(F.a_ref_shift_s) + " s ahead" +
+                 (isObj(r) && typeof r.rms_z === "number" ? "; the setpoint move's RMS z − r<sub>z</sub> " + fmt(r.rms_z) + " m, the residual ẑ − r<sub>z</sub> " +
+                  "the feedback sees " + fmt(r.rms_z_hat) + " m" : "") + ".");
+    });
 
     var S = I.sensitivity;
     if (isObj(S) && Array.isArray(S.freq_hz)) {

@@ -25,19 +25,22 @@ void bind_control(py::module_& m) {
       .def("validate", &DofFeedback::validate);
 
   py::class_<InferentialOptions>(m, "InferentialOptions", "Variants of the inferential loop.")
-      .def(py::init([](double blend_hz, bool compensate, double compensation_hz) {
+      .def(py::init([](double blend_hz, bool compensate, double compensation_hz,
+                       const Vector& acceleration_feedforward) {
              InferentialOptions o;
              o.blend_hz = blend_hz;
              o.compensate_disturbance = compensate;
              o.compensation_hz = compensation_hz;
+             o.acceleration_feedforward = acceleration_feedforward;
              o.validate();
              return o;
            }),
            py::arg("blend_hz") = 0.0, py::arg("compensate_disturbance") = false,
-           py::arg("compensation_hz") = 0.0)
+           py::arg("compensation_hz") = 0.0, py::arg("acceleration_feedforward") = Vector())
       .def_readwrite("blend_hz", &InferentialOptions::blend_hz)
       .def_readwrite("compensate_disturbance", &InferentialOptions::compensate_disturbance)
-      .def_readwrite("compensation_hz", &InferentialOptions::compensation_hz);
+      .def_readwrite("compensation_hz", &InferentialOptions::compensation_hz)
+      .def_readwrite("acceleration_feedforward", &InferentialOptions::acceleration_feedforward);
 
   py::class_<LoopStability>(m, "LoopStability",
                             "Poles and modulus margin of a loop on the true plant.")
@@ -60,7 +63,26 @@ void bind_control(py::module_& m) {
       .def_readonly("z_hat_error", &InferentialRun::z_hat_error)
       .def_readonly("setpoint", &InferentialRun::setpoint)
       .def_readonly("rms_z", &InferentialRun::rms_z)
-      .def_readonly("max_abs_ma", &InferentialRun::max_abs_ma);
+      .def_readonly("max_abs_ma", &InferentialRun::max_abs_ma)
+      .def_readonly("rms_z_hat", &InferentialRun::rms_z_hat);
+
+  m.def("rigid_body_mass_inverse", &rigid_body_mass_inverse, py::arg("model"),
+        "M_inv = lim s² P(s) of a continuous model: its rigid-body part.");
+  m.def("controlled_mass_matrix", &controlled_mass_matrix, py::arg("feedback"), py::arg("m_inv"),
+        "M = (S M_inv A)⁻¹, the mass matrix of the controlled coordinates (3×3).");
+  m.def("acceleration_feedforward_gain",
+        py::overload_cast<const DofFeedback&, const Matrix&>(&acceleration_feedforward_gain),
+        py::arg("feedback"), py::arg("m_inv"),
+        "k_a = A M e₀: the actuator forces per m/s² of the POI setpoint.");
+  m.def(
+      "acceleration_feedforward_gain",
+      py::overload_cast<const DofFeedback&, const ObserverDesign&>(&acceleration_feedforward_gain),
+      py::arg("feedback"), py::arg("design"),
+      "k_a from the rigid body of the model an observer was designed on.");
+  m.def("feedforward_time_shift_s", &feedforward_time_shift_s, py::arg("feedback"),
+        "(½ + delay) Ts: how far ahead the a_ref input is read.");
+  m.def("third_order_move_acceleration", &third_order_move_acceleration, py::arg("height_m"),
+        py::arg("start_s"), py::arg("duration_s"), py::arg("t_s"));
 
   m.def("inferential_controller", &inferential_controller, py::arg("feedback"),
         py::arg("observer") = nullptr, py::arg("options") = InferentialOptions{},
@@ -70,7 +92,8 @@ void bind_control(py::module_& m) {
         py::arg("observer") = nullptr, py::arg("options") = InferentialOptions{},
         "The same without the z_hat output: the system to run on hardware.");
   m.def("close_inferential_loop", &close_inferential_loop, py::arg("plant_d"),
-        py::arg("controller"), "The closed loop: inputs [d; r_z; n], outputs [z; z_hat; u; y].");
+        py::arg("controller"),
+        "The closed loop: inputs [d; r_z; a_ref (with feedforward); n], outputs [z; z_hat; u; y].");
   m.def("margin_grid", &margin_grid, py::arg("ts"), py::arg("modes_hz"), py::arg("damping"),
         py::arg("points") = 1500);
   m.def("loop_stability", &loop_stability, py::arg("plant_d"), py::arg("controller"),
@@ -82,7 +105,7 @@ void bind_control(py::module_& m) {
       [](const StateSpace& loop, const std::string& name, double constant_n,
          const std::vector<std::tuple<double, double, double>>& sines, double move_height_m,
          double move_start_s, double move_duration_s, Index num_samples, double sensor_noise_m,
-         std::uint64_t seed, Index transient, Index window) {
+         std::uint64_t seed, Index transient, Index window, double feedforward_shift_s) {
         InferentialScenario s;
         s.name = name;
         s.disturbance.constant_n = constant_n;
@@ -90,14 +113,15 @@ void bind_control(py::module_& m) {
         s.move_height_m = move_height_m;
         s.move_start_s = move_start_s;
         s.move_duration_s = move_duration_s;
-        return run_inferential(loop, s, num_samples, sensor_noise_m, seed, transient, window);
+        return run_inferential(loop, s, num_samples, sensor_noise_m, seed, transient, window,
+                               feedforward_shift_s);
       },
       py::arg("loop"), py::arg("name") = "run", py::arg("constant_n") = 0.0,
       py::arg("sines") = std::vector<std::tuple<double, double, double>>{},
       py::arg("move_height_m") = 0.0, py::arg("move_start_s") = 0.0,
       py::arg("move_duration_s") = 0.0, py::arg("num_samples") = 10000,
       py::arg("sensor_noise_m") = 1e-9, py::arg("seed") = 1, py::arg("transient") = 0,
-      py::arg("window") = 100,
+      py::arg("window") = 100, py::arg("feedforward_shift_s") = 0.0,
       "Simulates a closed loop from close_inferential_loop: a hood force (constant_n and sines "
       "of (amplitude N, frequency Hz, phase rad)) and a third-order setpoint move.");
 
@@ -114,6 +138,7 @@ void bind_control(py::module_& m) {
       .def_readwrite("margin_points", &InferentialStudyOptions::margin_points)
       .def_readwrite("loop", &InferentialStudyOptions::loop)
       .def_readwrite("with_compensation", &InferentialStudyOptions::with_compensation)
+      .def_readwrite("with_feedforward", &InferentialStudyOptions::with_feedforward)
       .def_readwrite("compensated", &InferentialStudyOptions::compensated);
 
   py::class_<InferentialLoopResult>(m, "InferentialLoopResult")

@@ -20,7 +20,7 @@ namespace {
 
 struct Args {
   std::string observer, model, frf, out, c_header, prefix, config;
-  bool inferential = false;
+  bool inferential = false, feedforward = false;
   double blend_hz = 20.0, compensate_hz = 0.0;
 };
 
@@ -40,6 +40,8 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
   progress(global, "building the stage's loop");
   const Stage stage(config);
   const DofFeedback fb = DofFeedback::from_stage(stage);
+  // Setpoint acceleration feedforward from the rigid body of the observer's model.
+  if (a.feedforward) opt.acceleration_feedforward = acceleration_feedforward_gain(fb, o.design);
   const StateSpace k = inferential_controller(fb, &o.design, opt);
   const LoopStability s = loop_stability(
       c2d(stage.standard_plant().system(), fb.ts), k,
@@ -57,6 +59,7 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
   ControllerInfo info;
   info.observer = a.observer;
   info.options = opt;
+  info.feedforward_shift_s = a.feedforward ? feedforward_time_shift_s(fb) : 0.0;
   info.stability = s;
   const StateSpace ku = inferential_controller_u(fb, &o.design, opt);
   if (!a.frf.empty()) {
@@ -90,6 +93,7 @@ void run(const Args& a, const GlobalOptions& global) {
   const int sources =
       a.inferential ? !a.observer.empty() : !a.observer.empty() + !a.model.empty() + !a.frf.empty();
   if (sources != 1) throw UsageError("export: give exactly one of --observer, --model, --frf");
+  if (a.feedforward && !a.inferential) throw UsageError("--feedforward: only with --inferential");
   if (a.inferential && !a.model.empty() && a.frf.empty())
     throw UsageError("--inferential --model: the model is the plant outside the band of --frf");
   if (a.out.empty() == a.c_header.empty())
@@ -166,6 +170,10 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--compensate-hz", a->compensate_hz,
                   "--inferential: also cancel d̂, low-passed at this corner (Hz; 0: off)")
       ->capture_default_str();
+  cmd->add_flag("--feedforward", a->feedforward,
+                "--inferential: add setpoint acceleration feedforward from the rigid body of the "
+                "observer's model, u_ff = A (S M_inv A)⁻¹ e₀ a_ref, as a further input a_ref "
+                "(the reference acceleration at t_k + (½ + delay) Ts; docs/method.md §8)");
   cmd->add_option(
       "--prefix", a->prefix,
       "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
@@ -180,6 +188,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> controller_step(double state[], const double in[] /* y, r_z */, double out[] /* u "
       "*/);\n"
       "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
+      "  poise export --observer observer_p2.json --inferential --feedforward --c controller.h\n"
+      "  -> in[] = y, r_z, a_ref (the setpoint's acceleration at t_k + (1/2 + delay) Ts)\n"
       "  poise export --observer scheduled.json --c scheduled.h\n"
       "  -> the scheduled observer: the gain tables of every design, scheduled_reset(&s, x, y)\n"
       "     and scheduled_step(&s, u_prev, y, x, y, z_hat, d_hat) with the nearest-design\n"

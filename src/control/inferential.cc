@@ -65,6 +65,77 @@ void InferentialOptions::validate() const {
   POISE_THROW_UNLESS(std::isfinite(compensation_hz) && compensation_hz >= 0,
                      "inferential.compensation_hz: expected ≥ 0 (0: no low-pass), got " +
                          format_number(compensation_hz));
+  require_finite("inferential.acceleration_feedforward", Matrix(acceleration_feedforward));
+}
+
+Matrix rigid_body_mass_inverse(const StateSpace& P) {
+  POISE_THROW_UNLESS(!P.is_discrete(), "model: expected a continuous model for its M_inv");
+  require_finite("model.A", P.A());
+  require_finite("model.B", P.B());
+  require_finite("model.C", P.C());
+  const Index n = P.num_states();
+  if (n == 0) return Matrix::Zero(P.num_outputs(), P.num_inputs());
+  // σ = 10⁻⁴ ω_min: s² P(s) = M_inv + s V + s² (D + static compliance of the modes) + …, so
+  // the error is relative (σ/ω_min)² for the modes; V (a 1/s term) is checked below.
+  const CVector ev = P.A().eigenvalues();
+  const double big = ev.cwiseAbs().maxCoeff();
+  double w_min = std::numeric_limits<double>::infinity();
+  for (Index i = 0; i < ev.size(); ++i)
+    if (std::abs(ev(i)) > 1e-6 * std::max(1.0, big)) w_min = std::min(w_min, std::abs(ev(i)));
+  if (!std::isfinite(w_min)) w_min = 1.0;
+  const double sigma = 1e-4 * w_min;
+  const auto s2P = [&](double s) {
+    const Matrix X = (s * Matrix::Identity(n, n) - P.A()).fullPivLu().solve(P.B());  // (sI − A)⁻¹ B
+    return Matrix(s * s * (P.C() * X + P.D()));
+  };
+  const Matrix f1 = s2P(sigma), f2 = s2P(sigma / 2);
+  POISE_THROW_UNLESS((f1 - f2).norm() <= 1e-6 * std::max(f1.norm(), 1e-300),
+                     "model: s² P(s) does not settle as s → 0 (no rigid-body double "
+                     "integrators, a 1/s term, or a pole near 0)");
+  return f2 + (f2 - f1) / 3.0;  // Richardson on the σ² term
+}
+
+namespace {
+// S M_inv A (3×3) with its size checks; throws for a singular one.
+Eigen::FullPivLU<Matrix> controlled_inverse_mass(const DofFeedback& fb, const Matrix& m_inv) {
+  fb.validate();
+  POISE_THROW_UNLESS(m_inv.rows() == fb.ny() && m_inv.cols() == fb.nu(),
+                     "m_inv: expected " + shape_string(fb.ny(), fb.nu()) +
+                         " (sensors × actuators), got " + shape_string(m_inv.rows(), m_inv.cols()));
+  require_finite("m_inv", m_inv);
+  const Matrix W = fb.S * m_inv * fb.A;
+  Eigen::FullPivLU<Matrix> lu(W);
+  const Vector sv = Eigen::JacobiSVD<Matrix>(W).singularValues();
+  POISE_THROW_UNLESS(sv(0) > 0 && sv(sv.size() - 1) > 1e-10 * sv(0),
+                     "m_inv: S·M_inv·A is not invertible (singular values " + format_number(sv(0)) +
+                         " … " + format_number(sv(sv.size() - 1)) +
+                         "): the model has fewer than 3 rigid-body modes in the controlled "
+                         "coordinates");
+  return lu;
+}
+}  // namespace
+
+Matrix controlled_mass_matrix(const DofFeedback& fb, const Matrix& m_inv) {
+  return controlled_inverse_mass(fb, m_inv).inverse();
+}
+
+Vector acceleration_feedforward_gain(const DofFeedback& fb, const Matrix& m_inv) {
+  // k_a = A M e₀, M = (S M_inv A)⁻¹: the DOF forces that give the model's rigid body the
+  // accelerations [a_ref, 0, 0].
+  const Vector e0 = Vector::Unit(3, 0);
+  return fb.A * controlled_inverse_mass(fb, m_inv).solve(e0);
+}
+
+Vector acceleration_feedforward_gain(const DofFeedback& fb, const ObserverDesign& design) {
+  const AugmentedPlant& p = design.plant;
+  POISE_THROW_UNLESS(p.A.rows() > 0 && p.Bu.rows() == p.A.rows() && p.Cy.cols() == p.A.rows(),
+                     "observer: expected its continuous augmented plant (A, Bu, Cy)");
+  const Matrix D = p.Dyu.size() ? p.Dyu : Matrix::Zero(p.Cy.rows(), p.Bu.cols());
+  return acceleration_feedforward_gain(fb, rigid_body_mass_inverse(StateSpace(p.A, p.Bu, p.Cy, D)));
+}
+
+double feedforward_time_shift_s(const DofFeedback& fb) {
+  return (0.5 + (fb.computational_delay ? 1.0 : 0.0)) * fb.ts;
 }
 
 namespace {
@@ -165,7 +236,8 @@ struct ControllerMaps {
   Matrix Ex, Ey;          // e = Ex ξ + Ey y + Er r_z
   Vector Er;
   Matrix Sx;          // x_c = Sx ξ
-  Matrix Ux, Uy, Ur;  // u_c = Ux ξ + Uy y + Ur r_z
+  Matrix Ux, Uy, Ur;  // u_c = Ux ξ + Uy y + Ur r_z + Ua a_ref
+  Matrix Ua;          // nu × 1 with feedforward, nu × 0 without
 };
 
 ControllerMaps controller_maps(const DofFeedback& fb, const InferentialOptions& opt,
@@ -210,6 +282,9 @@ ControllerMaps controller_maps(const DofFeedback& fb, const InferentialOptions& 
   Ux = fb.A * (Cc * Sx + Dc * Ex);
   Uy = fb.A * Dc * Ey;
   mp.Ur = fb.A * Dc * Er;
+  // u_ff = k_a a_ref, outside the loop.
+  mp.Ua =
+      opt.acceleration_feedforward.size() ? Matrix(opt.acceleration_feedforward) : Matrix(nu, 0);
   if (opt.compensate_disturbance) {
     const Vector G = fb.A * fb.disturbance_row;
     Matrix Gx = Fd.D()(0, 0) * Hx;
@@ -231,7 +306,9 @@ StateSpace assemble_controller(const DofFeedback& fb, const ObserverBlocks& ob,
   const Matrix &T = mp.T, &Zx = mp.Zx, &Zy = mp.Zy, &Hx = mp.Hx, &Hy = mp.Hy;
   const Matrix &Ex = mp.Ex, &Ey = mp.Ey, &Sx = mp.Sx, &Ux = mp.Ux, &Uy = mp.Uy, &Ur = mp.Ur;
   const Vector& Er = mp.Er;
-  Matrix AK = Matrix::Zero(n, n), BK = Matrix::Zero(n, ny + 1);
+  const Matrix& Ua = mp.Ua;
+  const Index na = Ua.cols(), ni = ny + 1 + na;  // inputs [y; r_z; a_ref]
+  Matrix AK = Matrix::Zero(n, n), BK = Matrix::Zero(n, ni);
   AK.block(io, io, no, no) = ob.Ao;
   AK.block(io, ip, no, nu) = ob.Bou;
   BK.block(io, 0, no, ny) = ob.Boy;
@@ -250,25 +327,29 @@ StateSpace assemble_controller(const DofFeedback& fb, const ObserverBlocks& ob,
   AK.middleRows(ic, nc) = Ac * Sx + Bc * Ex;
   BK.block(ic, 0, nc, ny) = Bc * Ey;
   BK.block(ic, ny, nc, 1) = Bc * Er;
-  Matrix CK = Matrix::Zero(nu + 1, n), DK = Matrix::Zero(nu + 1, ny + 1);
+  Matrix CK = Matrix::Zero(nu + 1, n), DK = Matrix::Zero(nu + 1, ni);
   if (s.delay) {
     AK.middleRows(id, nu) = Ux;  // u_c(k) becomes u_c(k−1)
     BK.block(id, 0, nu, ny) = Uy;
     BK.block(id, ny, nu, 1) = Ur;
+    BK.block(id, ny + 1, nu, na) = Ua;
     AK.block(ip, id, nu, nu).setIdentity();  // u(k) = u_c(k−1) becomes u(k−1)
     CK.block(0, id, nu, nu).setIdentity();
   } else {
     AK.middleRows(ip, nu) = Ux;
     BK.block(ip, 0, nu, ny) = Uy;
     BK.block(ip, ny, nu, 1) = Ur;
+    BK.block(ip, ny + 1, nu, na) = Ua;
     CK.topRows(nu) = Ux;
     DK.block(0, 0, nu, ny) = Uy;
     DK.block(0, ny, nu, 1) = Ur;
+    DK.block(0, ny + 1, nu, na) = Ua;
   }
   CK.row(nu) = Zx;
   DK.block(nu, 0, 1, ny) = Zy;
   std::vector<Channel> in = make_channels("y", ny, "y"), out = make_channels("u", nu, "u");
   in.push_back({"r_z", "r"});
+  if (na) in.push_back({"a_ref", "a"});
   out.push_back({"z_hat", "z_hat"});
   return StateSpace(AK, BK, CK, DK, fb.ts, in, out);
 }
@@ -280,6 +361,11 @@ StateSpace inferential_controller(const DofFeedback& fb, const ObserverDesign* o
   fb.validate();
   opt.validate();
   const Index nu = fb.nu();
+  POISE_THROW_UNLESS(
+      opt.acceleration_feedforward.size() == 0 || opt.acceleration_feedforward.size() == nu,
+      "inferential.acceleration_feedforward: expected " + std::to_string(nu) +
+          " entries (one per actuator) or none, got " +
+          std::to_string(opt.acceleration_feedforward.size()));
   // The observer's current estimator: state x̂(k−1), inputs [u(k−1); y(k)], outputs ẑ(k), d̂(k).
   const ObserverBlocks ob = observer_blocks(fb, observer, opt);
   const Index no = ob.Ao.rows();
@@ -316,46 +402,55 @@ StateSpace close_inferential_loop(const StateSpace& P, const StateSpace& K) {
   const std::vector<Index> pu = P.input_indices("u"), pd = P.input_indices("d"),
                            py = P.output_indices("y"), pz = P.output_indices("z");
   const std::vector<Index> ky = K.input_indices("y"), kr = K.input_indices("r"),
-                           ku = K.output_indices("u"), kz = K.output_indices("z_hat");
+                           ka = K.input_indices("a"), ku = K.output_indices("u"),
+                           kz = K.output_indices("z_hat");
   const Index nu = static_cast<Index>(pu.size()), ny = static_cast<Index>(py.size()),
               nd = static_cast<Index>(pd.size()), nz = static_cast<Index>(pz.size());
   POISE_THROW_UNLESS(nu > 0 && ny > 0 && nz > 0 && nd > 0,
                      "plant: expected input groups u, d and output groups y, z");
   POISE_THROW_UNLESS(static_cast<Index>(ky.size()) == ny && static_cast<Index>(ku.size()) == nu &&
-                         kr.size() == 1 && kz.size() == 1,
+                         kr.size() == 1 && kz.size() == 1 && ka.size() <= 1,
                      "controller: expected inputs y (" + std::to_string(ny) +
-                         ") and r_z, outputs u (" + std::to_string(nu) + ") and z_hat");
+                         "), r_z and optionally a_ref, outputs u (" + std::to_string(nu) +
+                         ") and z_hat");
   POISE_THROW_UNLESS(P.D().cwiseAbs().maxCoeff() == 0.0,
                      "plant: expected no feedthrough (a sampled plant with a zero-order hold)");
   const StateSpace Puy = P.select("u", "y"), Pdy = P.select("d", "y"), Puz = P.select("u", "z");
   const StateSpace Kyu = K.select("y", "u"), Kru = K.select("r", "u"), Kyz = K.select("y", "z_hat"),
                    Krz = K.select("r", "z_hat");
+  // The reference inputs [r_z; a_ref]: a_ref enters like r_z (K's feedthrough and state
+  // update), so both are handled as one block of nr columns.
+  std::vector<Index> kref = kr;
+  kref.insert(kref.end(), ka.begin(), ka.end());
+  const Index nr = static_cast<Index>(kref.size());
+  const Matrix Bref = K.B()(Eigen::all, kref), Duref = K.D()(ku, kref), Dzref = K.D()(kz, kref);
   const Matrix &Ap = P.A(), &Bu = Puy.B(), &Bd = Pdy.B(), &Cy = Puy.C(), &Cz = Puz.C();
-  const Matrix &AK = K.A(), &BKy = Kyu.B(), &BKr = Kru.B(), &CKu = Kyu.C(), &CKz = Kyz.C();
-  const Matrix &DKuy = Kyu.D(), &DKur = Kru.D(), &DKzy = Kyz.D(), &DKzr = Krz.D();
-  const Index np = Ap.rows(), nk = AK.rows(), n = np + nk, nw = nd + 1 + ny;
+  const Matrix &AK = K.A(), &BKy = Kyu.B(), &CKu = Kyu.C(), &CKz = Kyz.C();
+  const Matrix &DKuy = Kyu.D(), &DKzy = Kyz.D();
+  const Index np = Ap.rows(), nk = AK.rows(), n = np + nk, nw = nd + nr + ny;
   Matrix A(n, n), B = Matrix::Zero(n, nw);
   A << Ap + Bu * DKuy * Cy, Bu * CKu, BKy * Cy, AK;
   B.block(0, 0, np, nd) = Bd;
-  B.block(0, nd, np, 1) = Bu * DKur;
-  B.block(0, nd + 1, np, ny) = Bu * DKuy;
-  B.block(np, nd, nk, 1) = BKr;
-  B.block(np, nd + 1, nk, ny) = BKy;
+  B.block(0, nd, np, nr) = Bu * Duref;
+  B.block(0, nd + nr, np, ny) = Bu * DKuy;
+  B.block(np, nd, nk, nr) = Bref;
+  B.block(np, nd + nr, nk, ny) = BKy;
   const Index no = nz + 1 + nu + ny;
   Matrix C = Matrix::Zero(no, n), D = Matrix::Zero(no, nw);
   C.block(0, 0, nz, np) = Cz;
   C.block(nz, 0, 1, np) = DKzy * Cy;
   C.block(nz, np, 1, nk) = CKz;
-  D.block(nz, nd, 1, 1) = DKzr;
-  D.block(nz, nd + 1, 1, ny) = DKzy;
+  D.block(nz, nd, 1, nr) = Dzref;
+  D.block(nz, nd + nr, 1, ny) = DKzy;
   C.block(nz + 1, 0, nu, np) = DKuy * Cy;
   C.block(nz + 1, np, nu, nk) = CKu;
-  D.block(nz + 1, nd, nu, 1) = DKur;
-  D.block(nz + 1, nd + 1, nu, ny) = DKuy;
+  D.block(nz + 1, nd, nu, nr) = Duref;
+  D.block(nz + 1, nd + nr, nu, ny) = DKuy;
   C.block(nz + 1 + nu, 0, ny, np) = Cy;
-  D.block(nz + 1 + nu, nd + 1, ny, ny).setIdentity();
+  D.block(nz + 1 + nu, nd + nr, ny, ny).setIdentity();
   std::vector<Channel> in = make_channels("d", nd, "d");
   in.push_back({"r_z", "r"});
+  if (!ka.empty()) in.push_back({"a_ref", "a"});
   for (const Channel& c : make_channels("n", ny, "n")) in.push_back(c);
   std::vector<Channel> out = make_channels("z", nz, "z");
   out.push_back({"z_hat", "z_hat"});
@@ -498,8 +593,19 @@ double third_order_move(double h, double start_s, double duration_s, double t_s)
   return tau <= T / 2 ? first_half(tau) : h - first_half(T - tau);
 }
 
+double third_order_move_acceleration(double h, double start_s, double duration_s, double t_s) {
+  const double T = duration_s, tau = t_s - start_s;
+  if (h == 0.0 || tau <= 0.0 || tau >= T) return 0.0;
+  const double J = 32.0 * h / (T * T * T);
+  // Jerk +J on [0, T/4], −J on [T/4, 3T/4], +J on [3T/4, T].
+  if (tau <= T / 4) return J * tau;
+  if (tau <= 3 * T / 4) return J * (T / 2 - tau);
+  return J * (tau - T);
+}
+
 InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario& sc, Index N,
-                               double sigma, std::uint64_t seed, Index transient, Index window) {
+                               double sigma, std::uint64_t seed, Index transient, Index window,
+                               double ff_shift_s) {
   POISE_THROW_UNLESS(loop.is_discrete(), sc.name + ": expected a sampled closed loop");
   POISE_THROW_UNLESS(
       N > 0 && transient >= 0 && window >= 1 && transient + window <= N,
@@ -509,7 +615,8 @@ InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario
                                                  sc.move_duration_s > 0 && sc.move_start_s >= 0),
                      sc.name + ": a setpoint move needs a finite height, duration > 0, start ≥ 0");
   const std::vector<Index> d = loop.input_indices("d"), r = loop.input_indices("r"),
-                           n = loop.input_indices("n");
+                           a = loop.input_indices("a"), n = loop.input_indices("n");
+  POISE_THROW_UNLESS(std::isfinite(ff_shift_s), sc.name + ": feedforward shift: expected finite");
   const std::vector<Index> z = loop.output_indices("z"), zh = loop.output_indices("z_hat");
   POISE_THROW_UNLESS(d.size() >= 1 && r.size() == 1 && z.size() >= 1 && zh.size() == 1,
                      sc.name + ": expected a loop from close_inferential_loop");
@@ -530,6 +637,9 @@ InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario
     if (rw_step > 0) walk += rw_step * normal(gen);
     setpoint(k) = third_order_move(sc.move_height_m, sc.move_start_s, sc.move_duration_s, t);
     W(k, r[0]) = setpoint(k);
+    if (!a.empty())
+      W(k, a[0]) = third_order_move_acceleration(sc.move_height_m, sc.move_start_s,
+                                                 sc.move_duration_s, t + ff_shift_s);
     if (sigma > 0)
       for (Index i : n) W(k, i) = sigma * normal(gen);
   }
@@ -541,6 +651,8 @@ InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario
   const Index keep = N - transient;
   const Vector e = run.z_error.tail(keep);
   run.rms_z = std::sqrt(e.squaredNorm() / static_cast<double>(keep));
+  const Vector eh = (run.z_error - run.z_hat_error).tail(keep);  // ẑ − r_z
+  run.rms_z_hat = std::sqrt(eh.squaredNorm() / static_cast<double>(keep));
   run.max_abs_ma = moving_stats(e, window).ma.cwiseAbs().maxCoeff();
   return run;
 }

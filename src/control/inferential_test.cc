@@ -13,6 +13,7 @@
 
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
+#include "poise/ident/fit.h"
 #include "poise/stage/simulate.h"
 
 namespace poise {
@@ -204,6 +205,112 @@ TEST(InferentialVariants, BlendKeepsTheStaticBenefitAndCompensationActsAt10Hz) {
   // The compensation needs an observer.
   EXPECT_THROW(inferential_controller(fb, nullptr, dob), InvalidArgument);
   EXPECT_THROW(inferential_controller(fb, &exact, {.blend_hz = -1.0}), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace poise
+
+namespace poise {
+namespace {
+
+// The feedforward gain from the true stage is its rigid-body mass map: k_a = A M e₀ with
+// M = diag(m, Jx, Jy) of the FE model, since S reads the rigid DOFs exactly and A applies them.
+TEST(AccelerationFeedforward, GainIsTheTrueRigidBodyMassMap) {
+  const Stage& stage = stage_with(false);
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const Matrix m_inv = rigid_body_mass_inverse(stage.standard_plant().system().select("u", "y"));
+  const Matrix M = controlled_mass_matrix(fb, m_inv);
+  const Matrix M_true = stage.rigid_mass_matrix();
+  EXPECT_LT((M - M_true).norm(), 1e-7 * M_true.norm()) << M;
+  const Vector k = acceleration_feedforward_gain(fb, m_inv);
+  const Vector k_true = fb.A * M_true.col(0);
+  EXPECT_LT((k - k_true).norm(), 1e-7 * k_true.norm());
+  EXPECT_GT(k_true.norm(), 1.0);  // a 12 kg stage: newtons per m/s²
+}
+
+// A model with a known M_inv, a compliance D and a resonance: the limit recovers M_inv.
+TEST(AccelerationFeedforward, RecoversAKnownMassInverseBesideModesAndCompliance) {
+  const Index p = 4, m = 3;
+  Matrix M_inv(p, m);
+  M_inv << 0.1, 0.02, -0.03, 0.05, 0.2, 0.01, -0.02, 0.04, 0.3, 0.07, 0.06, 0.05;
+  // Rank 3 on 4 × 3: the full M_inv is used.
+  Matrix D = Matrix::Constant(p, m, 2e-7);
+  FittedMode mode;
+  mode.freq_hz = 80.0;
+  mode.damping = 0.01;
+  mode.c = Vector::LinSpaced(p, 1.0, 2.0);
+  mode.b = Vector::LinSpaced(m, -1.0, 1.0);
+  std::vector<Channel> in = make_channels("u", m, "u"), out = make_channels("y", p, "y");
+  const StandardPlant model = realize_modal_model(M_inv, 3, D, {mode}, in, out);
+  const Matrix got = rigid_body_mass_inverse(model.system());
+  EXPECT_LT((got - M_inv).norm(), 1e-9 * M_inv.norm()) << got;
+  // A 1/s term (an integrator in velocity) has no s² limit; a discrete model is refused.
+  const StateSpace integrator(Matrix::Zero(1, 1), Matrix::Ones(1, 1), Matrix::Ones(1, 1),
+                              Matrix::Zero(1, 1));
+  EXPECT_THROW(rigid_body_mass_inverse(integrator), InvalidArgument);
+  EXPECT_THROW(rigid_body_mass_inverse(c2d(model.system(), 1e-4)), InvalidArgument);
+  // Rank 2 in the controlled coordinates: no mass matrix.
+  const Stage& stage = stage_with(false);
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  Matrix low = rigid_body_mass_inverse(stage.standard_plant().system().select("u", "y"));
+  const Eigen::JacobiSVD<Matrix> svd(low, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Vector sv = svd.singularValues();
+  sv(2) = 0.0;
+  low = svd.matrixU().leftCols(3) * sv.asDiagonal() * svd.matrixV().transpose();
+  EXPECT_THROW(acceleration_feedforward_gain(fb, low), InvalidArgument);
+  EXPECT_THROW(acceleration_feedforward_gain(fb, Matrix::Zero(2, 2)), InvalidArgument);
+}
+
+// With the exact model's feedforward the 2 µm move's servo lag vanishes (to the flexible
+// modes' share), with and without the computational delay; the gain adds one input and leaves
+// the loop's poles as they are.
+class FeedforwardLoop : public ::testing::TestWithParam<bool> {};
+
+TEST_P(FeedforwardLoop, RemovesTheServoLagOfTheMove) {
+  const Stage& stage = stage_with(GetParam());
+  const double ts = 1.0 / stage.config().fs_hz;
+  const StateSpace P = sampled_plant(stage);
+  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const ObserverDesign exact = design_on(stage.standard_plant(), ts);
+  InferentialOptions plain{.blend_hz = 20.0}, ff = plain;
+  ff.acceleration_feedforward = acceleration_feedforward_gain(fb, exact);
+  InferentialScenario move;
+  move.name = "setpoint";
+  move.move_height_m = 2e-6;
+  move.move_start_s = 0.1;
+  move.move_duration_s = 0.1;
+  const Index N = 4000;
+  const StateSpace k0 = inferential_controller(fb, &exact, plain),
+                   k1 = inferential_controller(fb, &exact, ff);
+  EXPECT_EQ(k1.num_inputs(), k0.num_inputs() + 1);
+  EXPECT_EQ(k1.input_indices("a").size(), 1u);
+  const StateSpace l0 = close_inferential_loop(P, k0), l1 = close_inferential_loop(P, k1);
+  EXPECT_LT((l0.A() - l1.A()).norm(), 1e-12 * l0.A().norm());  // outside the loop
+  const double shift = feedforward_time_shift_s(fb);
+  EXPECT_DOUBLE_EQ(shift, (GetParam() ? 1.5 : 0.5) * ts);
+  const InferentialRun r0 = run_inferential(l0, move, N, 0.0, 1, 1000, 10, shift);
+  const InferentialRun r1 = run_inferential(l1, move, N, 0.0, 1, 1000, 10, shift);
+  EXPECT_GT(r0.rms_z, 1e-8);
+  EXPECT_LT(r1.rms_z, r0.rms_z / 10);
+  // Without the shift (a_ref at t_k) the delayed loop is worse than with it.
+  const InferentialRun late = run_inferential(l1, move, N, 0.0, 1, 1000, 10, 0.0);
+  EXPECT_GT(late.rms_z, r1.rms_z);
+  // The feedforward must match the actuators.
+  InferentialOptions bad = plain;
+  bad.acceleration_feedforward = Vector::Ones(2);
+  EXPECT_THROW(inferential_controller(fb, &exact, bad), InvalidArgument);
+}
+
+INSTANTIATE_TEST_SUITE_P(Delay, FeedforwardLoop, ::testing::Values(false, true));
+
+TEST(ThirdOrderMove, AccelerationIsTheSecondDerivative) {
+  const double h = 2e-6, t0 = 0.1, T = 0.1, dt = 1e-6;
+  const auto p = [&](double t) { return third_order_move(h, t0, T, t); };
+  for (double t = t0 + T / 13; t < t0 + T; t += T / 13)
+    EXPECT_NEAR(third_order_move_acceleration(h, t0, T, t),
+                (p(t + dt) - 2 * p(t) + p(t - dt)) / (dt * dt), 1e-4 * 8 * h / (T * T));
+  EXPECT_EQ(third_order_move_acceleration(h, t0, T, t0 - 0.01), 0.0);
+  EXPECT_EQ(third_order_move_acceleration(h, t0, T, t0 + T + 0.01), 0.0);
 }
 
 }  // namespace

@@ -18,6 +18,10 @@ json info_json(const ControllerInfo& i) {
             {"blend_hz", i.options.blend_hz},
             {"compensate_disturbance", i.options.compensate_disturbance},
             {"compensation_hz", i.options.compensation_hz}};
+  if (i.options.acceleration_feedforward.size()) {
+    j["acceleration_feedforward"] = to_json(i.options.acceleration_feedforward);
+    j["a_ref_shift_s"] = i.feedforward_shift_s;
+  }
   if (i.stability)
     j["stability"] = {{"stable", i.stability->stable},
                       {"max_abs_pole", i.stability->max_abs_pole},
@@ -62,6 +66,10 @@ void save_controller(const fs::path& path, const StateSpace& k, const Controller
       w.scalar("blend_hz", info.options.blend_hz);
       w.scalar("compensate_disturbance", info.options.compensate_disturbance ? 1.0 : 0.0);
       w.scalar("compensation_hz", info.options.compensation_hz);
+      if (info.options.acceleration_feedforward.size()) {
+        w.matrix("acceleration_feedforward", Matrix(info.options.acceleration_feedforward));
+        w.scalar("a_ref_shift_s", info.feedforward_shift_s);
+      }
       if (info.stability) {
         w.scalar("stable", info.stability->stable ? 1.0 : 0.0);
         w.scalar("max_abs_pole", info.stability->max_abs_pole);

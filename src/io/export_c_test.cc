@@ -96,7 +96,8 @@ TEST(ExportC, RefusesBadPrefixAndContinuousDesign) {
 }
 
 // The inferential controller of the default stage with an observer on its first flexible mode,
-// blended and with the d̂ compensation, so that every block of K is exercised.
+// blended, with the d̂ compensation and the acceleration feedforward (input a_ref), so that
+// every block of K is exercised.
 StateSpace stage_inferential_controller() {
   const Stage stage(default_stage_config());
   const DofFeedback fb = DofFeedback::from_stage(stage);
@@ -104,8 +105,9 @@ StateSpace stage_inferential_controller() {
   t.r = 1e-21;
   const ObserverDesign o =
       observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, fb.ts);
-  return inferential_controller_u(
-      fb, &o, {.blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0});
+  InferentialOptions opt{.blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0};
+  opt.acceleration_feedforward = acceleration_feedforward_gain(fb, o);
+  return inferential_controller_u(fb, &o, opt);
 }
 
 TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
@@ -113,13 +115,21 @@ TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
   const StateSpace k = stage_inferential_controller();
   write_controller_c_header(k, dir / "controller.h");
   const Index N = 2000, ni = k.num_inputs();
-  // Sensor readings of a few nm to µm and a setpoint ramp, as the loop sees them.
+  ASSERT_EQ(k.input_indices("a").size(), 1u);
+  ASSERT_EQ(k.input_indices("a")[0], ni - 1);
+  ASSERT_EQ(k.input_indices("r")[0], ni - 2);
+  EXPECT_NE(controller_c_header(k, "c").find("r_z, a_ref]"), std::string::npos);
+  // a_ref reaches u: its columns of B and D are not zero.
+  EXPECT_GT(k.B().col(ni - 1).norm() + k.D().col(ni - 1).norm(), 0.0);
+  // Sensor readings of a few nm to µm, a setpoint ramp and a setpoint acceleration of a few
+  // 0.1 m/s², as the loop sees them.
   Matrix in(N, ni);
   std::mt19937_64 gen(5);
   std::normal_distribution<double> normal(0.0, 1e-7);
   for (Index i = 0; i < N; ++i) {
-    for (Index j = 0; j + 1 < ni; ++j) in(i, j) = normal(gen) + 1e-6 * std::sin(0.01 * i + j);
-    in(i, ni - 1) = 1e-9 * i;
+    for (Index j = 0; j + 2 < ni; ++j) in(i, j) = normal(gen) + 1e-6 * std::sin(0.01 * i + j);
+    in(i, ni - 2) = 1e-9 * i;
+    in(i, ni - 1) = 0.3 * std::sin(0.003 * i);
   }
   {
     std::ofstream f(dir / "in.txt");

@@ -39,6 +39,19 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
       L["output_direction"] = direction_json(s);
     if (l.frf_check) L["frf_check"] = frf_check_json(*l.frf_check);
     L["states"] = l.controller.num_states();
+    if (l.feedforward_gain.size()) {
+      // Setpoint acceleration feedforward: the gain, the model's masses against the true ones.
+      json& F = L["feedforward"];
+      F["gain"] = to_json(l.feedforward_gain);
+      F["true_gain"] = to_json(st.true_feedforward_gain);
+      F["gain_relative_error"] =
+          (l.feedforward_gain - st.true_feedforward_gain).norm() / st.true_feedforward_gain.norm();
+      F["mass_kg"] = l.feedforward_mass(0, 0);
+      F["true_mass_kg"] = st.true_mass(0, 0);
+      F["mass_matrix"] = matrix_json(l.feedforward_mass);
+      F["true_mass_matrix"] = matrix_json(st.true_mass);
+      F["a_ref_shift_s"] = st.feedforward_shift_s;
+    }
     if (!s.message.empty()) L["message"] = s.message;
     if (s.freq_hz.size()) {
       // Every loop is checked on the same grid.
@@ -52,11 +65,11 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
     for (size_t k = 0; k < st.scenarios.size(); ++k) {
       json& R = S["runs"][st.scenarios[k]][l.name];
       if (k >= l.runs.size()) {
-        R = {{"rms_z", nullptr}, {"max_abs_ma", nullptr}};
+        R = {{"rms_z", nullptr}, {"max_abs_ma", nullptr}, {"rms_z_hat", nullptr}};
         continue;
       }
       const InferentialRun& r = l.runs[k];
-      R = {{"rms_z", r.rms_z}, {"max_abs_ma", r.max_abs_ma}};
+      R = {{"rms_z", r.rms_z}, {"max_abs_ma", r.max_abs_ma}, {"rms_z_hat", r.rms_z_hat}};
       json& T = D["runs"][st.scenarios[k]];
       if (!T.contains("t")) {
         Vector t(r.z_error.size());

@@ -61,8 +61,14 @@ InferentialStudy study_inferential_control(const Stage& stage,
   const DofFeedback fb = DofFeedback::from_stage(stage);
   const Vector grid = margin_grid(
       ts, stage.modes_hz(), stage.damping().tail(stage.num_flexible_modes()), o.margin_points);
+  // The rigid body of the true plant: the feedforward a perfect model would give.
+  const Matrix true_m_inv =
+      rigid_body_mass_inverse(stage.standard_plant().system().select("u", "y"));
+  st.true_feedforward_gain = acceleration_feedforward_gain(fb, true_m_inv);
+  st.true_mass = controlled_mass_matrix(fb, true_m_inv);
+  st.feedforward_shift_s = feedforward_time_shift_s(fb);
   const auto add = [&](const std::string& name, const ObserverDesign* obs,
-                       const InferentialOptions& variant) {
+                       const InferentialOptions& variant, bool feedforward) {
     InferentialLoopResult l;
     l.name = name;
     if (obs && !obs->ok()) {
@@ -70,7 +76,17 @@ InferentialStudy study_inferential_control(const Stage& stage,
       st.loops.push_back(std::move(l));
       return;
     }
-    l.controller = inferential_controller(fb, obs, variant);
+    InferentialOptions v = variant;
+    if (feedforward) {
+      // M from the model the observer was designed on (P1 or P2): its M_inv, u → y.
+      const AugmentedPlant& p = obs->plant;
+      const Matrix Dyu = p.Dyu.size() ? p.Dyu : Matrix::Zero(p.Cy.rows(), p.Bu.cols());
+      const Matrix m_inv = rigid_body_mass_inverse(StateSpace(p.A, p.Bu, p.Cy, Dyu));
+      l.feedforward_mass = controlled_mass_matrix(fb, m_inv);
+      l.feedforward_gain = acceleration_feedforward_gain(fb, m_inv);
+      v.acceleration_feedforward = l.feedforward_gain;
+    }
+    l.controller = inferential_controller(fb, obs, v);
     l.stability = loop_stability(P, l.controller, grid);
     if (frf) {
       FrfCheckOptions co;
@@ -81,16 +97,18 @@ InferentialStudy study_inferential_control(const Stage& stage,
     if (l.stability.stable) {
       const StateSpace cl = close_inferential_loop(P, l.controller);
       for (const InferentialScenario& s : sc)
-        l.runs.push_back(
-            run_inferential(cl, s, N, o.sensor_noise_m, o.seed, st.transient, st.window));
+        l.runs.push_back(run_inferential(cl, s, N, o.sensor_noise_m, o.seed, st.transient,
+                                         st.window, st.feedforward_shift_s));
     }
     st.loops.push_back(std::move(l));
   };
-  add("conventional", nullptr, {});
-  for (size_t i = 0; i < observers.size(); ++i) add(names[i], observers[i], o.loop);
+  add("conventional", nullptr, {}, false);
+  for (size_t i = 0; i < observers.size(); ++i) add(names[i], observers[i], o.loop, false);
   if (o.with_compensation)
     for (size_t i = 0; i < observers.size(); ++i)
-      add(names[i] + "_dob", observers[i], o.compensated);
+      add(names[i] + "_dob", observers[i], o.compensated, false);
+  if (o.with_feedforward)
+    for (size_t i = 0; i < observers.size(); ++i) add(names[i] + "_ff", observers[i], o.loop, true);
   return st;
 }
 

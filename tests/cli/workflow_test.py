@@ -173,6 +173,21 @@ def main():
         c = subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-o", "use_k", "use_k.c"], cwd=out, capture_output=True, text=True)
         check(c.returncode == 0 and subprocess.run([os.path.join(out, "use_k")]).returncode == 0,
               f"controller.h compiles, zero in, zero out: {c.stderr}")
+    # With setpoint acceleration feedforward from P2's rigid body: a further input a_ref.
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--feedforward", "--out", "controller_ff.json")
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--feedforward", "--c", "controller_ff.h")
+    kff = json.load(open(os.path.join(out, "controller_ff.json")))
+    check([c["group"] for c in kff["inputs"]] == ["y"] * 4 + ["r", "a"] and kff["inputs"][-1]["name"] == "a_ref",
+          f"the feedforward controller's inputs: {kff['inputs']}")
+    ff = kff["info"].get("acceleration_feedforward", [])
+    check(len(ff) == 4 and sum(v * v for v in ff) ** 0.5 > 1 and kff["info"].get("a_ref_shift_s") == 0.5e-4,
+          f"the feedforward gain (N per m/s²) and the a_ref shift: {kff['info']}")
+    check(kff["A"] == k["A"], "the feedforward leaves the controller's dynamics as they are")
+    check("r_z, a_ref]" in open(os.path.join(out, "controller_ff.h")).read(), "controller_ff.h lists a_ref")
+    r = poise("check", "--controller", "controller_ff.json", "--frf", "frf.json", "--model", "p2.json", "--json")
+    c = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(c.get("stable") is True, f"poise check of the feedforward controller: {c.get('message')}")
+    refused(["export", "--observer", "observer_p2.mat", "--feedforward", "--out", "k_ff.json"], "--feedforward", ["k_ff.json"])
     p2 = json.load(open(os.path.join(out, "p2.json")))
     check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")
 

@@ -48,10 +48,31 @@ def test_study_summary_has_the_demo_keys(setup):
     o.run_s, o.transient_s, o.with_compensation = 1.2, 0.8, False
     study = poise.study_inferential_control(stage, [("exact", design)], o)
     s = study.summary()
-    assert set(s["loops"]) == {"conventional", "exact"}
+    assert set(s["loops"]) == {"conventional", "exact", "exact_ff"}
     assert set(s["runs"]) == {"constant", "sine_10hz", "sine_140hz", "setpoint"}
     assert s["runs"]["constant"]["exact"]["rms_z"] < s["runs"]["constant"]["conventional"]["rms_z"] / 10
     assert study.loop("exact").stability.stable
+    # The feedforward from the exact model: the true gain, the move's servo lag gone, the
+    # margins of the loop without it.
+    ff = s["loops"]["exact_ff"]
+    assert ff["feedforward"]["gain_relative_error"] < 1e-6
+    assert ff["feedforward"]["mass_kg"] == pytest.approx(stage.mass_kg, rel=1e-6)
+    assert ff["modulus_margin_input"] == pytest.approx(s["loops"]["exact"]["modulus_margin_input"])
+    setpoint = s["runs"]["setpoint"]
+    assert setpoint["exact_ff"]["rms_z"] < setpoint["exact"]["rms_z"] / 10
+    o.with_feedforward = False
+    assert "exact_ff" not in poise.study_inferential_control(stage, [("exact", design)], o).summary()["loops"]
+
+
+def test_feedforward_gain_is_the_true_mass_map(setup):
+    stage, fb, plant_d, design = setup
+    k = poise.acceleration_feedforward_gain(fb, design)
+    m_inv = poise.rigid_body_mass_inverse(stage.standard_plant()["system"].select("u", "y"))
+    M = stage.rigid_mass_matrix()
+    np.testing.assert_allclose(poise.controlled_mass_matrix(fb, m_inv), M, rtol=0, atol=1e-7 * np.linalg.norm(M))
+    np.testing.assert_allclose(k, fb.A @ stage.rigid_mass_matrix()[:, 0], rtol=1e-7)
+    kf = poise.inferential_controller_u(fb, design, poise.InferentialOptions(blend_hz=20.0, acceleration_feedforward=k))
+    assert [c.name for c in kf.inputs][-2:] == ["r_z", "a_ref"]
 
 
 def test_controller_file_round_trip(setup, tmp_path):

@@ -109,7 +109,7 @@ SCENARIOS = ("constant", "sine_10hz", "sine_140hz", "setpoint")
 
 def test_inferential_control_keys(summary):
     ic = summary["inferential_control"]
-    for name in LOOPS + ("P1_dob", "P2_dob"):
+    for name in LOOPS + ("P1_dob", "P2_dob", "P1_ff", "P2_ff"):
         loop = ic["loops"][name]
         assert isinstance(loop["stable"], bool)
         for k in ("modulus_margin", "max_abs_pole"):
@@ -117,7 +117,7 @@ def test_inferential_control_keys(summary):
         for case in SCENARIOS:
             run = ic["runs"][case][name]
             if loop["stable"]:
-                assert run["rms_z"] > 0 and run["max_abs_ma"] > 0, (case, name)
+                assert run["rms_z"] > 0 and run["max_abs_ma"] > 0 and run["rms_z_hat"] > 0, (case, name)
             else:
                 assert run["rms_z"] is None and "message" in loop
 
@@ -172,3 +172,29 @@ def test_inferential_10hz_servo_error_needs_the_disturbance_compensation(summary
     assert runs["P2"]["rms_z"] < conv
     assert runs["P2_dob"]["rms_z"] <= conv / 2
     assert summary["inferential_control"]["loops"]["P2_dob"]["stable"]
+
+
+def test_inferential_feedforward_removes_the_servo_lag_of_the_move(summary):
+    # Issue #26, item 1: the 2 µm third-order move with acceleration feedforward from the
+    # identified rigid body, on the true plant: ≤ 1/10 of the 23.9 nm without it (measured
+    # 0.54 nm, docs/method.md §8); the residual the feedback sees (ẑ − r_z) reported beside it.
+    ic = summary["inferential_control"]
+    runs = ic["runs"]["setpoint"]
+    for name in ("P1", "P2"):
+        ff, plain = runs[name + "_ff"], runs[name]
+        assert plain["rms_z"] > 20e-9, name
+        assert ff["rms_z"] <= 23.9e-9 / 10 / 2, (name, ff)
+        assert 0 < ff["rms_z_hat"] < plain["rms_z_hat"] / 10, (name, ff)
+        # Feedforward acts outside the loop: the same poles and margins as without it.
+        loop, base = ic["loops"][name + "_ff"], ic["loops"][name]
+        assert loop["stable"] and loop["max_abs_pole"] == pytest.approx(base["max_abs_pole"], rel=1e-9)
+        for k in ("modulus_margin_input", "modulus_margin_output"):
+            assert loop[k] == pytest.approx(base[k], rel=1e-9), (name, k)
+        f = loop["feedforward"]
+        # The identified mass is the true 12.5 kg to well within 0.1 %.
+        assert f["mass_kg"] == pytest.approx(f["true_mass_kg"], rel=1e-3), (name, f)
+        assert f["gain_relative_error"] < 1e-3 and len(f["gain"]) == 4, (name, f)
+        assert f["a_ref_shift_s"] == pytest.approx(0.5e-4), f
+        # Away from the move the feedforward does nothing.
+        assert ic["runs"]["constant"][name + "_ff"]["rms_z"] == pytest.approx(
+            ic["runs"]["constant"][name]["rms_z"], rel=1e-9)

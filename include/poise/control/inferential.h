@@ -22,12 +22,22 @@
 /// forms the errors and computes u_c(k); the applied input is u(k) = u_c(k), or u_c(k−1) with the
 /// stage's computational delay. The whole controller is one discrete system K with
 ///
-///     inputs [y(k) (ny); r_z(k)],  outputs [u(k) (nu); ẑ(k)],
+///     inputs [y(k) (ny); r_z(k); a_ref(k) (with feedforward only)],  outputs [u(k) (nu); ẑ(k)],
 ///     state ξ = [x̂(k−1) (observer); x_f, x_g (the low-passes); x_c (the three DOF controllers);
 ///     u(k−1);
 ///                u_c(k−1) (delay only)],
 ///
 /// where the conventional K has no observer state and outputs ẑ_RB = T y.
+///
+/// Setpoint feedforward (docs/method.md §8). With InferentialOptions::acceleration_feedforward
+/// = k_a (nu entries, from acceleration_feedforward_gain) the controller has a further input,
+/// the reference acceleration a_ref of the POI, and adds u_ff = k_a a_ref to u_c(k). From a
+/// rigid-body model, k_a = A M e₀ with M = (S M_inv A)⁻¹ the mass matrix of the controlled
+/// coordinates, so that the model's rigid body follows [a_ref, 0, 0] without feedback. a_ref(k)
+/// is the caller's: the acceleration of the reference profile at the centre of the interval over
+/// which u(k) is held, t_k + (½ + d) Ts with d = 1 with the computational delay and 0 without
+/// (run_inferential does so; feedforward_time_shift_s gives the shift). The profile is known
+/// ahead, so the shift costs nothing, and the feedback then sees only what the model misses.
 ///
 /// Stability on the true plant. With a reduced-order model in the observer the separation
 /// principle does not hold, so each loop is checked on the true sampled plant P (all retained
@@ -77,25 +87,61 @@ struct InferentialOptions {
   bool compensate_disturbance = false;
   /// > 0: d̂ is compensated through a second-order Butterworth low-pass at this corner (Hz).
   double compensation_hz = 0.0;
+  /// Setpoint acceleration feedforward k_a (nu entries, acceleration_feedforward_gain): the
+  /// controller gets the input a_ref (group "a") and adds k_a a_ref to its actuator commands;
+  /// empty: none. It acts outside the loop: the closed-loop poles and margins do not change.
+  Vector acceleration_feedforward = Vector();
   /// Throws InvalidArgument naming the setting.
   void validate() const;
 };
 
+/// The rigid-body part of a continuous model, M_inv = lim_{s→0} s² P(s) (p × m for a model
+/// with p outputs and m inputs), the coefficient of 1/s² in P(s) = M_inv/s² + D + Σ modes of
+/// eq. (15). Evaluated at the real point s = σ, σ = 10⁻⁴ ω_min (ω_min the smallest nonzero
+/// |pole|, 1 rad/s when every pole is at 0) and at σ/2, (σI − A) solved by LU with full
+/// pivoting; the σ² term (the model's static compliance, relative O(10⁻⁸)) is removed by
+/// Richardson extrapolation from the two. Throws InvalidArgument for a discrete or non-finite
+/// model, or one where s² P(s) does not settle (no double integrator, a 1/s term, a pole near
+/// 0: the values at σ and σ/2 differ by more than 10⁻⁶ relative).
+Matrix rigid_body_mass_inverse(const StateSpace& model);
+
+/// The acceleration feedforward gain of the loop @p feedback from the rigid-body part @p m_inv
+/// (ny × nu, rigid_body_mass_inverse of the model's u → y system): k_a = A M e₀ (nu entries),
+/// M = (S M_inv A)⁻¹ (3 × 3) the mass matrix of the controlled coordinates (heave, roll, pitch),
+/// e₀ = [1, 0, 0]ᵀ (the setpoint r_dof = [r_z, 0, 0] moves the heave coordinate only). Throws
+/// InvalidArgument for sizes that do not fit, or an S M_inv A that is not invertible (a model
+/// with rigid-body rank below 3: reciprocal condition number below 10⁻¹⁰).
+Vector acceleration_feedforward_gain(const DofFeedback& feedback, const Matrix& m_inv);
+
+/// The same from the model an observer was designed on (its continuous augmented plant, u → y:
+/// the disturbance model adds no 1/s² from u).
+Vector acceleration_feedforward_gain(const DofFeedback& feedback, const ObserverDesign& design);
+
+/// The mass matrix M = (S M_inv A)⁻¹ (3 × 3) of the controlled coordinates of @p m_inv
+/// (ny × nu), in kg and kg·m²; throws as acceleration_feedforward_gain.
+Matrix controlled_mass_matrix(const DofFeedback& feedback, const Matrix& m_inv);
+
+/// The time (s) by which the a_ref input leads the sample it is read at: (½ + d) Ts, d = 1 with
+/// the computational delay (see the file comment).
+double feedforward_time_shift_s(const DofFeedback& feedback);
+
 /// The controller as one discrete system (see the file comment). @p observer == nullptr gives
 /// the conventional loop; otherwise the observer's discrete design (ts equal to the feedback's,
-/// sizes nu and ny equal, one z) estimates the POI height. Inputs are labelled y1.. (group "y")
-/// and r_z ("r"); outputs u1.. ("u") and z_hat ("z_hat"). Throws InvalidArgument for a failed
-/// or continuous design or mismatched sizes.
+/// sizes nu and ny equal, one z) estimates the POI height. Inputs are labelled y1.. (group "y"),
+/// r_z ("r") and, with feedforward, a_ref ("a"); outputs u1.. ("u") and z_hat ("z_hat"). Throws
+/// InvalidArgument for a failed or continuous design or mismatched sizes.
 StateSpace inferential_controller(const DofFeedback& feedback, const ObserverDesign* observer,
                                   const InferentialOptions& options = {});
 
-/// The same without the z_hat output: the system to run on hardware, inputs [y; r_z], output u.
+/// The same without the z_hat output: the system to run on hardware, inputs [y; r_z] (and a_ref
+/// with feedforward), output u.
 StateSpace inferential_controller_u(const DofFeedback& feedback, const ObserverDesign* observer,
                                     const InferentialOptions& options = {});
 
 /// The closed loop of a sampled true plant (inputs [u; d], outputs [y; z], D = 0, sample time
-/// of K) with a controller K from inferential_controller: inputs [d (nd); r_z; n (ny, sensor
-/// noise added to y)], outputs [z (nz); ẑ; u (nu); y (ny, noisy)].
+/// of K) with a controller K from inferential_controller: inputs [d (nd); r_z; a_ref (with
+/// feedforward only, group "a"); n (ny, sensor noise added to y)], outputs [z (nz); ẑ; u (nu);
+/// y (ny, noisy)].
 StateSpace close_inferential_loop(const StateSpace& plant_d, const StateSpace& controller);
 
 /// Stability of one loop on the true plant, and its modulus margins at both loop-breaking points.
@@ -157,6 +203,10 @@ LoopStability loop_stability_uy(const StateSpace& plant_uy, const StateSpace& co
 /// at both ends and the peak acceleration is 8h/T². Evaluated at @p t_s.
 double third_order_move(double height_m, double start_s, double duration_s, double t_s);
 
+/// The acceleration (m/s²) of third_order_move at @p t_s: piecewise linear, ±J on the quarters.
+double third_order_move_acceleration(double height_m, double start_s, double duration_s,
+                                     double t_s);
+
 /// One scenario of the comparison: a hood force and, optionally, a setpoint move of the POI.
 struct InferentialScenario {
   std::string name;               ///< label in tables and error messages
@@ -169,19 +219,24 @@ struct InferentialScenario {
 
 /// The true POI error e = z − r_z of one loop in one scenario.
 struct InferentialRun {
-  Vector z_error;           ///< z − r_z, every sample (m)
-  Vector z_hat_error;       ///< z − ẑ of the loop's own estimate (m)
-  Vector setpoint;          ///< r_z (m)
-  double rms_z = 0.0;       ///< RMS of z − r_z after the transient (m)
+  Vector z_error;      ///< z − r_z, every sample (m)
+  Vector z_hat_error;  ///< z − ẑ of the loop's own estimate (m)
+  Vector setpoint;     ///< r_z (m)
+  double rms_z = 0.0;  ///< RMS of z − r_z after the transient (m)
+  /// RMS of ẑ − r_z after the transient (m): the residual as the loop's own estimate shows it,
+  /// which is what the feedback acts on (with a model error in the feedforward, this and rms_z
+  /// differ by the estimation error).
+  double rms_z_hat = 0.0;
   double max_abs_ma = 0.0;  ///< max |MA| of z − r_z after the transient (m)
 };
 
 /// Simulates @p loop (from close_inferential_loop) for @p num_samples with sensor noise of σ
 /// @p sensor_noise_m on every sensor (seeded), from rest; the metrics leave out @p transient
-/// samples and use MA windows of @p window samples. Throws InvalidArgument for sizes that do
-/// not fit.
+/// samples and use MA windows of @p window samples. A loop with the a_ref input gets the move's
+/// acceleration at t_k + @p feedforward_shift_s (feedforward_time_shift_s of the loop). Throws
+/// InvalidArgument for sizes that do not fit.
 InferentialRun run_inferential(const StateSpace& loop, const InferentialScenario& scenario,
                                Index num_samples, double sensor_noise_m, std::uint64_t seed,
-                               Index transient, Index window);
+                               Index transient, Index window, double feedforward_shift_s = 0.0);
 
 }  // namespace poise

@@ -28,9 +28,12 @@ namespace poise {
 
 /// What a controller file records about the controller besides its matrices.
 struct ControllerInfo {
-  std::string kind = "inferential";        ///< "inferential" or "conventional"
-  std::string observer;                    ///< the observer file it was built from (may be empty)
-  InferentialOptions options;              ///< the options it was built with
+  std::string kind = "inferential";  ///< "inferential" or "conventional"
+  std::string observer;              ///< the observer file it was built from (may be empty)
+  InferentialOptions options;        ///< the options it was built with
+  /// With acceleration feedforward: the time (s) by which the a_ref input leads the sample it is
+  /// read at (feedforward_time_shift_s).
+  double feedforward_shift_s = 0.0;
   std::optional<LoopStability> stability;  ///< on the virtual stage, when checked
   std::string frf;                         ///< the FRF file it was checked on (may be empty)
   std::optional<FrfLoopCheck> frf_check;   ///< the check on that FRF, when done

@@ -36,6 +36,9 @@ struct InferentialStudyOptions {
   /// The compensated loops' variant: blended as `loop`, d̂ cancelled through a 50 Hz low-pass.
   InferentialOptions compensated = {
       .blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0};
+  /// Also run, per observer, the loop `<name>_ff`: the loop `loop` with setpoint acceleration
+  /// feedforward from the rigid-body part of the observer's model (acceleration_feedforward_gain).
+  bool with_feedforward = true;
   /// Throws InvalidArgument naming the setting.
   void validate() const;
 };
@@ -49,14 +52,25 @@ struct InferentialLoopResult {
   /// The same controller checked on the measured FRF (check_loop_on_frf), when one was given.
   std::optional<FrfLoopCheck> frf_check;
   std::vector<InferentialRun> runs;  ///< one per scenario; empty when not run
+  /// The acceleration feedforward gain k_a (nu entries; empty for a loop without feedforward).
+  Vector feedforward_gain;
+  /// The model's mass matrix of the controlled coordinates, (S M_inv A)⁻¹ (3 × 3; empty without
+  /// feedforward).
+  Matrix feedforward_mass;
 };
 
 /// The study's result: its scenarios and every loop's.
 struct InferentialStudy {
   std::vector<std::string> scenarios;  ///< "constant", "sine_10hz", "sine_140hz", "setpoint"
-  /// conventional first, then the observers, then their compensated loops
+  /// conventional first, then the observers, their compensated loops, their feedforward loops
   std::vector<InferentialLoopResult> loops;
   double ts = 0.0;  ///< sample time (s)
+  /// The feedforward gain from the true plant's rigid body (what a perfect model gives).
+  Vector true_feedforward_gain;
+  /// The true plant's mass matrix of the controlled coordinates, (S M_inv A)⁻¹ (3 × 3).
+  Matrix true_mass;
+  /// The shift of the a_ref input (feedforward_time_shift_s): (½ + delay) Ts.
+  double feedforward_shift_s = 0.0;
   /// Samples left out of the metrics.
   Index transient = 0, window = 0;  ///< MA window (samples)
   /// The loop named @p name; throws InvalidArgument when there is none.
