@@ -65,12 +65,14 @@ struct PositionFitOptions {
 struct PositionModelParts {
   Index rigid_rank = 0;  ///< r, the number of rigid-body modes
   /// Flexible mode frequencies (Hz), one per flexible mode.
-  Vector freq_hz, damping;  ///< damping ratios ζ_j, as freq_hz
-  /// Shared sensor vectors c_y,j (ny × modes), rigid first.
-  Matrix Cy, Bu, Dyu;  ///< Bu: b_u,j as rows (modes × nu); Dyu: D_yu (ny × nu)
-  /// The identified positions (K × 2, m) and the entries fitted there (K × parameters).
-  Matrix positions, identified_parameters;
-  Index degree_x = 0, degree_y = 0;  ///< degrees n_x, n_y of the interpolation
+  Vector freq_hz, damping;       ///< damping ratios ζ_j, as freq_hz
+  Matrix Cy;                     ///< shared sensor vectors c_y,j (ny × modes), rigid first
+  Matrix Bu;                     ///< shared actuator vectors b_u,j as rows (modes × nu)
+  Matrix Dyu;                    ///< D_yu (ny × nu)
+  Matrix positions;              ///< the identified positions (K × 2, m)
+  Matrix identified_parameters;  ///< the entries fitted there (K × parameters)
+  Index degree_x = 0;            ///< degree n_x of the interpolation in x
+  Index degree_y = 0;            ///< degree n_y of the interpolation in y
   /// Interpolation coefficients ((n_x + 1)(n_y + 1) × parameters, term a + (n_x + 1)·b).
   Matrix coefficients;
   /// The scaling {c_x, s_x, c_y, s_y} (m), s_x and s_y > 0.
