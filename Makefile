@@ -46,11 +46,12 @@ bench-check: configure
 	/usr/bin/python3 bench/check.py --build $(BUILD)
 
 # The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own
-# build folder (docs/hardening.md).
+# build folder (docs/hardening.md), but for the README's examples and the report in Chromium,
+# whose C++ the other CLI tests run under the sanitizers too (CI's budget).
 sanitize: deps
 	@if [ ! -f build-sanitize/build.ninja ]; then cmake --preset sanitize; fi
 	cmake --build build-sanitize -j $(JOBS)
-	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS)
+	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS) -E '^(cli_readme|report_browser)$$'
 
 # The observer's tests in a portable build stepped by the reference kernels only
 # (POISE_NO_CUSTOM_KERNELS; docs/method.md §4), in its own build folder.
