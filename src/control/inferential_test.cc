@@ -256,7 +256,7 @@ TEST(AccelerationFeedforward, RecoversAKnownMassInverseBesideModesAndCompliance)
   const Eigen::JacobiSVD<Matrix> svd(low, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Vector sv = svd.singularValues();
   sv(2) = 0.0;
-  low = svd.matrixU().leftCols(3) * sv.asDiagonal() * svd.matrixV().transpose();
+  low = svd.matrixU() * sv.asDiagonal() * svd.matrixV().transpose();
   EXPECT_THROW(acceleration_feedforward_gain(fb, low), InvalidArgument);
   EXPECT_THROW(acceleration_feedforward_gain(fb, Matrix::Zero(2, 2)), InvalidArgument);
 }

@@ -11,6 +11,7 @@
 #include "poise/core/error.h"
 #include "poise/core/format.h"
 #include "poise/core/frf.h"
+#include "poise/ident/stabilization.h"
 
 namespace poise {
 namespace {
@@ -304,8 +305,30 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 
   // 1. The shared fit of the sensor rows: poles, c_y, b_u and every position's b_d.
   const FrfEstimate st = stack_sensor_rows(frfs, ny, nu);
-  const FitResult fit =
-      o.fit.num_modes > 0 ? fit_modal(st, o.fit) : fit_rigid_compliance(st, o.fit);
+  FitResult fit = o.fit.num_modes > 0 ? fit_modal(st, o.fit) : fit_rigid_compliance(st, o.fit);
+  // A mode that the shared fit moves out of the band the lines can place (above
+  // f_L · max_extrapolation or fs/2, or below the lowest line: the physical band of the
+  // stabilization diagram) is dropped and the others are fitted again from their start values.
+  {
+    const Vector& fl = st.frf.freq_hz();
+    double hi = fl(fl.size() - 1) * StabilizationOptions{}.max_extrapolation;
+    if (st.fs_hz > 0.0) hi = std::min(hi, 0.5 * st.fs_hz);
+    const double lo = fl(0);
+    for (int round = 0; round < 3 && o.fit.num_modes > 0; ++round) {
+      FitOptions fo = o.fit;
+      std::vector<double> start_f, start_z;
+      for (const FittedMode& fm : fit.report.modes) {
+        if (fm.freq_hz < lo || fm.freq_hz >= hi) continue;
+        start_f.push_back(fm.freq_hz);
+        start_z.push_back(fm.damping);
+      }
+      if (start_f.size() == fit.report.modes.size()) break;
+      fo.num_modes = static_cast<Index>(start_f.size());
+      fo.initial_freq_hz = Eigen::Map<const Vector>(start_f.data(), fo.num_modes);
+      fo.initial_damping = Eigen::Map<const Vector>(start_z.data(), fo.num_modes);
+      fit = fo.num_modes > 0 ? fit_modal(st, fo) : fit_rigid_compliance(st, fo);
+    }
+  }
   m.shared_fit_ = fit.report;
   const Index r = fit.report.rigid_rank, k = static_cast<Index>(fit.report.modes.size()),
               nm = r + k;
