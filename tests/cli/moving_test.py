@@ -9,6 +9,12 @@ moving record), `export --c` (the scheduled observer's C header, compiled). The 
 observer's and at most 0.1 of ẑ_RB's. Bad input is refused with exit code 2 and one line
 naming the file.
 
+Scope, stated: the figures hold in the native release build (`make test`: 0.407 and 0.040).
+The portable build (POISE_NATIVE=OFF, the sanitizers' build) finds other modes above the band
+from the same records (117.7 and 205.8 Hz, without the 169 Hz one) and gives 0.505 and 0.111,
+so `make sanitize` leaves this test out (docs/hardening.md, "CI's budget"); that the chain's
+figures depend on the build's rounding is an open defect of the order search above the band.
+
 usage: moving_test.py --poise BUILD/bin/poise --out OUT_DIR [--source SOURCE_DIR]
 """
 import argparse
