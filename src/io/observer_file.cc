@@ -117,6 +117,22 @@ void finish_loaded(const fs::path& file, LoadedObserver& o) {
 
 // The parts a fixed and a scheduled observer file share: the tuning, the disturbance model and
 // the channel names (JSON).
+void write_tuning_json(json& j, const ObserverDesign& d, const ObserverChannels& ch) {
+  j["tuning"] = {{"r", d.tuning.r}, {"q", d.tuning.q}, {"q_s", d.tuning.q_s}};
+  if (d.tuning.R.size()) j["tuning"]["R"] = matrix_json(d.tuning.R);
+  j["disturbance_model"] = {{"kind", d.disturbance.kind},
+                            {"Aa", matrix_json(d.disturbance.Aa)},
+                            {"Ba", matrix_json(d.disturbance.Ba)},
+                            {"Ca", matrix_json(d.disturbance.Ca)},
+                            {"Da", matrix_json(d.disturbance.Da)}};
+  j["channels"] = {{"u", channels_json(or_default(ch.u, "u", d.nu()))},
+                   {"y", channels_json(or_default(ch.y, "y", d.ny()))},
+                   {"z", channels_json(or_default(ch.z, "z", d.nz()))},
+                   {"d", channels_json(or_default(ch.d, "d", d.nd()))}};
+}
+
+// The parts a fixed and a scheduled observer file share: the tuning, the disturbance model and
+// the channel names (JSON).
 void read_tuning_json(const fs::path& path, const json& j, ObserverTuning& tuning,
                       DisturbanceModel& disturbance, ObserverChannels& channels) {
   const json& t = j.at("tuning");
@@ -154,17 +170,7 @@ void save_observer_json(const fs::path& path, const ObserverDesign& d, const Obs
   j["version"] = 1;
   j["kind"] = "discrete_current_estimator";
   j["Ts"] = d.ts;
-  j["tuning"] = {{"r", d.tuning.r}, {"q", d.tuning.q}, {"q_s", d.tuning.q_s}};
-  if (d.tuning.R.size()) j["tuning"]["R"] = matrix_json(d.tuning.R);
-  j["disturbance_model"] = {{"kind", d.disturbance.kind},
-                            {"Aa", matrix_json(d.disturbance.Aa)},
-                            {"Ba", matrix_json(d.disturbance.Ba)},
-                            {"Ca", matrix_json(d.disturbance.Ca)},
-                            {"Da", matrix_json(d.disturbance.Da)}};
-  j["channels"] = {{"u", channels_json(or_default(ch.u, "u", d.nu()))},
-                   {"y", channels_json(or_default(ch.y, "y", d.ny()))},
-                   {"z", channels_json(or_default(ch.z, "z", d.nz()))},
-                   {"d", channels_json(or_default(ch.d, "d", d.nd()))}};
+  write_tuning_json(j, d, ch);
   j["nx"] = a.nx;
   j["na"] = a.na;
   j["estimator"] = {{"A", matrix_json(sys.A())},
@@ -419,17 +425,7 @@ void save_scheduled_observer_json(const fs::path& path, const ScheduledObserverD
   j["version"] = 1;
   j["kind"] = "position_scheduled_current_estimator";
   j["Ts"] = d.ts;
-  j["tuning"] = {{"r", d.tuning.r}, {"q", d.tuning.q}, {"q_s", d.tuning.q_s}};
-  if (d.tuning.R.size()) j["tuning"]["R"] = matrix_json(d.tuning.R);
-  j["disturbance_model"] = {{"kind", d.disturbance.kind},
-                            {"Aa", matrix_json(d.disturbance.Aa)},
-                            {"Ba", matrix_json(d.disturbance.Ba)},
-                            {"Ca", matrix_json(d.disturbance.Ca)},
-                            {"Da", matrix_json(d.disturbance.Da)}};
-  j["channels"] = {{"u", channels_json(or_default(ch.u, "u", d.nu()))},
-                   {"y", channels_json(or_default(ch.y, "y", d.ny()))},
-                   {"z", channels_json(or_default(ch.z, "z", d.nz()))},
-                   {"d", channels_json(or_default(ch.d, "d", d.nd()))}};
+  write_tuning_json(j, d, ch);
   j["nx"] = d.plant.nx;
   j["na"] = d.plant.na;
   const double hx = grid_spacing(s.grid_x), hy = grid_spacing(s.grid_y);
