@@ -51,8 +51,6 @@ Matrix stein_quasi_triangular(const Matrix& T, const Matrix& F) {
   const Index n = T.rows();
   const std::vector<Index> st = block_starts(T);
   const Index nb = static_cast<Index>(st.size()) - 1;
-  const double tnorm = T.cwiseAbs().maxCoeff();
-  const double small = std::numeric_limits<double>::epsilon() * std::max(1.0, tnorm * tnorm);
   Matrix Y = Matrix::Zero(n, n);
   for (Index bj = nb - 1; bj >= 0; --bj) {
     const Index j0 = st[bj], q = st[bj + 1] - st[bj];
@@ -78,6 +76,10 @@ Matrix stein_quasi_triangular(const Matrix& T, const Matrix& F) {
       K -= Matrix::Identity(p * q, p * q);
       const Eigen::FullPivLU<Matrix> lu(K);
       const double piv = lu.matrixLU().diagonal().cwiseAbs().minCoeff();
+      // Singular to rounding relative to the block system itself: the size of T's off-diagonal
+      // part (large when the states are scaled unevenly) does not enter the products λi·λj.
+      const double small = std::numeric_limits<double>::epsilon() *
+                           std::max(1.0, K.cwiseAbs().maxCoeff()) * static_cast<double>(p * q);
       if (!(piv > small)) {
         throw ComputationError(
             "solve_discrete_lyapunov: A has eigenvalues λi, λj with λi·λj ≈ 1 (no unique "
@@ -154,12 +156,23 @@ Matrix solve_discrete_lyapunov(const Matrix& A, const Matrix& Q) {
   require_finite("Q", Q);
   require_symmetric("Q", Q, 1e-10);
   if (n == 0) return Matrix::Zero(0, 0);
+  // Balanced first (LAPACK dgebal, scaling only): A = D Â D⁻¹ turns the equation into
+  // Â Y Âᵀ − Y + D⁻¹ Q D⁻¹ = 0 with X = D Y D. A model whose states have very different units
+  // (positions next to the integral of a force) has a Schur form with entries 10¹⁴ apart
+  // otherwise, and rounding in the block solves.
+  Matrix Ab = A;
+  const int ni = static_cast<int>(n);
+  int ilo = 0, ihi = 0, info = 0;
+  Vector scale(n);
+  dgebal_("S", &ni, Ab.data(), &ni, &ilo, &ihi, scale.data(), &info, 1);
+  if (info != 0) scale.setOnes(), Ab = A;
+  const Matrix Qb = scale.cwiseInverse().asDiagonal() * Q * scale.cwiseInverse().asDiagonal();
   Matrix T, U;
-  schur_or_throw("solve_discrete_lyapunov", A, T, U);
+  schur_or_throw("solve_discrete_lyapunov", Ab, T, U);
   // T Y Tᵀ − Y = −Uᵀ Q U, X = U Y Uᵀ.
-  const Matrix F = -(U.transpose() * Q * U);
+  const Matrix F = -(U.transpose() * Qb * U);
   const Matrix Y = stein_quasi_triangular(T, F);
-  Matrix X = U * Y * U.transpose();
+  Matrix X = scale.asDiagonal() * (U * Y * U.transpose()) * scale.asDiagonal();
   return 0.5 * (X + X.transpose());
 }
 
