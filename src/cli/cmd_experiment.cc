@@ -32,7 +32,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::string excitation = "excitation.json", config, out = "experiments", format = "mat";
     ExperimentOptions opt;
     std::vector<double> position;
-    bool scan = false, scan_grid = false;
+    bool scan = false, scan_grid = false, operating = false;
+    OperatingExperimentOptions op;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("-e,--excitation", a->excitation, "Excitation from `poise excite`")
@@ -65,6 +66,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
                 "The multisine experiments at every point of the [scan] grid (scan.grid_x × "
                 "scan.grid_y over the path's extent), each in OUT/pos_<i>_<j>/ with its "
                 "`position`; the records of poise fit --records");
+  cmd->add_flag("--operating", a->operating,
+                "Instead of multisine experiments: one record in operation, the loop at rest "
+                "under a random-walk hood force (--random-walk, --duration), no excitation; "
+                "written as OUT/operating.<format>: the record of noise from the innovations "
+                "(poise auto's ALS step)");
+  cmd->add_option("--random-walk", a->op.random_walk_intensity,
+                  "With --operating: the hood force's random-walk intensity q (N²/s)")
+      ->capture_default_str();
+  cmd->add_option("--duration", a->op.duration_s, "With --operating: the record's length (s)")
+      ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output directory")->capture_default_str();
   cmd->footer(
       "Example:\n"
@@ -73,8 +84,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "  -> exp/experiment_1_u1.mat … exp/experiment_5_d.mat (fs, period, excited, r, u, y, z, d\n"
       "     and channel names), one line per file on stdout. Next: poise frf exp/*.mat");
   cmd->callback([a, &global]() {
-    if (int(a->scan) + int(a->scan_grid) + int(!a->position.empty()) > 1)
-      throw UsageError("--scan, --scan-grid and --position: give at most one of them");
+    if (int(a->scan) + int(a->scan_grid) + int(!a->position.empty()) + int(a->operating) > 1)
+      throw UsageError("--scan, --scan-grid, --position and --operating: give at most one of them");
     const ScanOptions so = a->config.empty() ? ScanOptions{} : scan_config_from_file(a->config);
     const StageConfig cfg =
         a->config.empty() ? default_stage_config() : config_from_file(a->config).stage;
@@ -90,6 +101,20 @@ void setup(CLI::App& app, GlobalOptions& global) {
                            format_number(so.path.speed_m_s) + " m/s");
       const TimeRecord r = run_scan_experiment(stage, so.path, eo);
       const auto file = std::filesystem::path(a->out) / ("scan." + a->format);
+      write_time_record(file, r);
+      std::cout << file.string() << std::endl;
+      return;
+    }
+    if (a->operating) {
+      OperatingExperimentOptions eo = a->op;
+      eo.sensor_noise_m = a->opt.sensor_noise_m;
+      eo.z_sensor_noise_m = a->opt.z_sensor_noise_m;
+      eo.seed = a->opt.seed;
+      progress(global, "simulating " + format_number(eo.duration_s) +
+                           " s in operation, random-walk q = " +
+                           format_number(eo.random_walk_intensity) + " N²/s");
+      const TimeRecord r = run_operating_experiment(stage, eo);
+      const auto file = std::filesystem::path(a->out) / ("operating." + a->format);
       write_time_record(file, r);
       std::cout << file.string() << std::endl;
       return;

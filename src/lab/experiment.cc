@@ -75,6 +75,37 @@ std::vector<TimeRecord> run_identification_experiments(const Stage& stage,
   return out;
 }
 
+void OperatingExperimentOptions::validate() const {
+  POISE_THROW_UNLESS(
+      std::isfinite(duration_s) && duration_s > 0,
+      "operating experiment: duration_s must be > 0, got " + std::to_string(duration_s));
+  const auto nonneg = [](const char* name, double v) {
+    POISE_THROW_UNLESS(std::isfinite(v) && v >= 0, std::string("operating experiment: ") + name +
+                                                       " must be ≥ 0, got " + std::to_string(v));
+  };
+  nonneg("random_walk_intensity", random_walk_intensity);
+  nonneg("sensor_noise_m", sensor_noise_m);
+  nonneg("z_sensor_noise_m", z_sensor_noise_m);
+  nonneg("actuator_noise_n", actuator_noise_n);
+  POISE_THROW_UNLESS(std::isfinite(constant_n), "operating experiment: constant_n must be finite");
+}
+
+TimeRecord run_operating_experiment(const Stage& stage, const OperatingExperimentOptions& o) {
+  o.validate();
+  SimulationScenario sc;
+  const double n = std::round(o.duration_s * stage.config().fs_hz);
+  POISE_THROW_UNLESS(n >= 2 && n <= 1e8, "operating experiment: duration_s gives " +
+                                             std::to_string(n) + " samples (2 … 1e8)");
+  sc.num_samples = static_cast<Index>(n);
+  sc.seed = o.seed;
+  sc.sensor_noise_m = o.sensor_noise_m;
+  sc.z_sensor_noise_m = o.z_sensor_noise_m;
+  sc.actuator_noise_n = o.actuator_noise_n;
+  sc.disturbance.constant_n = o.constant_n;
+  sc.disturbance.random_walk_intensity = o.random_walk_intensity;
+  return simulate_closed_loop(stage, sc);
+}
+
 }  // namespace poise
 
 namespace poise {

@@ -168,22 +168,22 @@ AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix
     POISE_THROW_UNLESS(s(a) > 0, "estimate_noise_als: the innovations of sensor " +
                                      std::to_string(a + 1) + " are constant");
 
-  // The regressor: one column per unknown (θ_q, ρ₁ … ρ_ny), the known part of q_s apart.
+  // The regressor: one column per unknown (θ_q, q_s, ρ₁ … ρ_ny).
   const Matrix Abar = d.Ad * (Matrix::Identity(n, n) - d.M * d.plant.Cy);
   const Matrix Qw = van_loan(d, design_q(d), 0.0);
-  const Matrix Qs = van_loan(d, Matrix::Zero(d.plant.Bw.cols(), d.plant.Bw.cols()), d.tuning.q_s);
+  const Matrix Qs = van_loan(d, Matrix::Zero(d.plant.Bw.cols(), d.plant.Bw.cols()), 1.0);
   const Matrix Z = Matrix::Zero(ny, ny);
-  const Vector data = stacked(Ch, s);
-  const Vector known = stacked(model_autocovariances(d, Abar, Qs, Z, L), s);
-  const Index p = 1 + ny;
+  const Vector b = stacked(Ch, s);
+  const Vector& data = b;
+  const Index p = 2 + ny;
   Matrix A(data.size(), p);
   A.col(0) = stacked(model_autocovariances(d, Abar, Qw, Z, L), s);
+  A.col(1) = stacked(model_autocovariances(d, Abar, Qs, Z, L), s);
   for (Index i = 0; i < ny; ++i) {
     Matrix Ei = Matrix::Zero(ny, ny);
     Ei(i, i) = 1.0;
-    A.col(1 + i) = stacked(model_autocovariances(d, Abar, Matrix::Zero(n, n), Ei, L), s);
+    A.col(2 + i) = stacked(model_autocovariances(d, Abar, Matrix::Zero(n, n), Ei, L), s);
   }
-  const Vector b = data - known;
   // Columns scaled to unit norm: the rank test and the solver see comparable columns.
   Vector c(p);
   for (Index m = 0; m < p; ++m) c(m) = A.col(m).norm();
@@ -197,7 +197,7 @@ AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix
   est.condition = sv(0) / sv(p - 1);
   est.identifiable = sv(p - 1) > 1e-8 * sv(0);
   if (!est.identifiable) {
-    est.message = "the structure (q and one variance per sensor) is not identifiable from " +
+    est.message = "the structure (q, q_s and one variance per sensor) is not identifiable from " +
                   std::to_string(L) + " lags: the regressor's condition number is " +
                   std::to_string(est.condition);
     return est;
@@ -212,6 +212,7 @@ AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix
   est.q_resolved = est.q_scale > 2.0 * est.q_scale_std_error;
   est.q = est.q_scale * d.tuning.q;
   est.Q = est.q_scale * design_q(d);
+  est.q_s = theta(1);
   est.sensor_variance = theta.tail(ny);
   est.sigma_m = est.sensor_variance.cwiseSqrt();
   est.R = Matrix(est.sensor_variance.asDiagonal()) * d.ts;
@@ -227,6 +228,9 @@ ObserverTuning als_tuning(const ObserverDesign& d, const AlsEstimate& est) {
   const double floor = 1e-4 * est.sensor_variance.maxCoeff();
   POISE_THROW_UNLESS(floor > 0, "als_tuning: every sensor variance was estimated as 0");
   t.R = Matrix(est.sensor_variance.cwiseMax(floor).asDiagonal()) * d.ts;
+  // The actuator noise keeps the rigid-body modes reachable (observer.h): an estimate below
+  // 1e-4 of the design's is raised to that.
+  t.q_s = std::max(est.q_s, 1e-4 * d.tuning.q_s);
   if (est.q_resolved) {
     t.Q = est.Q;
     t.q = est.q;
@@ -291,7 +295,7 @@ Vector predicted_error_std(const ObserverDesign& d, const AlsEstimate& est) {
   POISE_THROW_UNLESS(est.identifiable && est.sensor_variance.size() == d.ny(),
                      "predicted_error_std: needs an identifiable ALS estimate of this "
                      "observer's noise");
-  const Matrix Qd = van_loan(d, est.Q, d.tuning.q_s);
+  const Matrix Qd = van_loan(d, est.Q, est.q_s);
   const Matrix Pp = observer_error_covariance(d, Qd, Matrix(est.sensor_variance.asDiagonal()));
   return (d.plant.Cz * Pp * d.plant.Cz.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include "poise/core/error.h"
@@ -182,6 +183,7 @@ void AutoOptions::validate() const {
   for (Index i = 0; i < noise_m.size(); ++i)
     POISE_THROW_UNLESS(std::isfinite(noise_m(i)) && noise_m(i) > 0.0,
                        "auto: noise_m: entry " + std::to_string(i) + " must be > 0");
+  als_options.validate();
 }
 
 namespace {
@@ -324,6 +326,94 @@ RSelection select_r_from_records(const StandardPlant& model, const DisturbanceMo
   return sel;
 }
 
+// The samples of step 6 of a record: those after the transient, of a periodic record whole
+// periods after it (at least two).
+struct Step6Span {
+  Index begin = 0, periods = 0;  // periods = 0: not periodic
+};
+std::optional<Step6Span> step6_span(const TimeRecord& r, Index transient, Index min_samples) {
+  const Index N = r.num_samples();
+  if (r.period > 0) {
+    const Index skip = (transient + r.period - 1) / r.period, P = N / r.period - skip;
+    if (P < 2 || P * r.period < min_samples) return std::nullopt;
+    return Step6Span{skip * r.period, P};
+  }
+  if (N - transient < min_samples) return std::nullopt;
+  return Step6Span{transient, 0};
+}
+
+// @p x over the span; of a periodic record without the part that repeats from period to period
+// (the mean over the periods), scaled by √(P/(P − 1)), which restores the variance and the
+// autocovariances (at lags short against the period) of what does not repeat.
+Matrix non_periodic_part(const Matrix& x, const Step6Span& sp, Index period) {
+  Matrix v = x.bottomRows(x.rows() - sp.begin);
+  if (sp.periods == 0) return v;
+  v.conservativeResize(sp.periods * period, Eigen::NoChange);
+  Matrix mean = Matrix::Zero(period, v.cols());
+  for (Index p = 0; p < sp.periods; ++p) mean += v.middleRows(p * period, period);
+  mean /= static_cast<double>(sp.periods);
+  for (Index p = 0; p < sp.periods; ++p) v.middleRows(p * period, period) -= mean;
+  return v * std::sqrt(static_cast<double>(sp.periods) / static_cast<double>(sp.periods - 1));
+}
+
+// Step 6 for one observer (AutoAls): ALS on its innovations over the records not excited at d,
+// the redesign, its whiteness and its calibrated error bar.
+AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const StandardPlant& model,
+                               const DisturbanceModel& dm, const ObserverDesign& chosen,
+                               Index transient, double z_noise_m, const AlsOptions& ao) {
+  AutoAls out;
+  std::vector<std::pair<const NamedRecord*, Step6Span>> use;
+  for (const NamedRecord& nr : records) {
+    const TimeRecord& r = nr.record;
+    if (r.excited && *r.excited >= r.u.cols()) continue;  // a multisine at d
+    if (r.y.cols() != chosen.ny() || r.u.cols() != chosen.nu()) continue;
+    if (const auto sp = step6_span(r, transient, 2 * ao.lags)) use.emplace_back(&nr, *sp);
+  }
+  if (use.empty()) {
+    out.reason = "no record without an excitation at d that is longer than the transient + " +
+                 std::to_string(2 * ao.lags) + " samples (periodic: 2 periods)";
+    return out;
+  }
+  const auto innovations = [&](const ObserverDesign& d) {
+    std::vector<Matrix> e;
+    for (const auto& [nr, sp] : use)
+      e.push_back(non_periodic_part(observer_innovations(d, nr->record.u, nr->record.y), sp,
+                                    nr->record.period));
+    return e;
+  };
+  for (const auto& u : use) out.records.push_back(u.first->name);
+  const std::vector<Matrix> e = innovations(chosen);
+  out.designed_whiteness = whiteness_test(e, ao);
+  out.estimate = estimate_noise_als(chosen, e, ao);
+  if (!out.estimate.identifiable) {
+    out.reason = out.estimate.message;
+    return out;
+  }
+  out.redesigned = observer(model, dm, als_tuning(chosen, out.estimate), chosen.ts);
+  out.whiteness = whiteness_test(innovations(out.redesigned), ao);
+  const Index nz = out.redesigned.nz();
+  Vector sum_sq = Vector::Zero(nz);
+  Index count = 0;
+  for (const auto& [nr, sp] : use) {
+    const TimeRecord& r = nr->record;
+    if (r.z.cols() != nz) continue;
+    ObserverRuntime rt(out.redesigned);
+    const Matrix ez = non_periodic_part(r.z - rt.run(r.u, r.y).leftCols(nz), sp, r.period);
+    sum_sq += (ez.rowwise() - ez.colwise().mean()).colwise().squaredNorm().transpose();
+    count += ez.rows();
+    out.z_records.push_back(nr->name);
+  }
+  if (count > 0) {
+    out.measured_std_ez = (sum_sq / static_cast<double>(count)).cwiseSqrt();
+    out.predicted_std_ez =
+        (predicted_error_std(out.redesigned, out.estimate).array().square() + z_noise_m * z_noise_m)
+            .sqrt()
+            .matrix();
+  }
+  out.ran = true;
+  return out;
+}
+
 AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options,
                     const Progress& progress) {
   options.validate();
@@ -435,6 +525,16 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
   for (size_t i = 0; sc.budget_record && i < records.size(); ++i)
     if (&records[i] == sc.budget_record)
       res.budget = measured_error_budget(res.runs[i], o.q, o.frf.transient_periods);
+  // 6. Noise from the innovations.
+  if (o.als) {
+    say("noise from the innovations (ALS) and the whiteness test");
+    res.als_p1 = noise_from_innovations(records, res.p1.model, dm, res.observer_p1, transient,
+                                        sc.z_noise_m, o.als_options);
+    res.als_p2 = noise_from_innovations(records, res.p2.model, dm, res.observer_p2, transient,
+                                        sc.z_noise_m, o.als_options);
+  } else {
+    res.als_p1.reason = res.als_p2.reason = "not asked (AutoOptions::als)";
+  }
   return res;
 }
 

@@ -15,6 +15,9 @@
 namespace poise {
 namespace {
 
+// The random-walk intensity of the record in operation (N²/s), 4× the design's q.
+constexpr double kOperatingQ = 4.0;
+
 // The identification experiments of the demo (poise demo's defaults: 1–150 Hz multisine, one
 // record per input of [u; d], 8 periods of which 1 transient) and poise auto on their records.
 struct StageRun {
@@ -35,6 +38,13 @@ struct StageRun {
     const auto recs = run_identification_experiments(stage, design_multisine(ms), eo);
     const char* names[] = {"u1", "u2", "u3", "u4", "d1"};
     for (size_t i = 0; i < recs.size(); ++i) records.push_back({names[i], recs[i]});
+    // A record in operation (a random-walk hood force of known intensity, the sensors' 1 nm),
+    // before d1, which stays the last record: the record of step 6's ALS.
+    OperatingExperimentOptions op;
+    op.duration_s = 2.0;
+    op.random_walk_intensity = kOperatingQ;
+    op.seed = 77;
+    records.insert(records.end() - 1, NamedRecord{"op", run_operating_experiment(stage, op)});
     AutoOptions o;
     o.frf.transient_periods = 0;
     result = run_auto(records, o);
@@ -184,6 +194,81 @@ TEST(AutoStage, DisturbanceRecordRatioAndWhatLimitsIt) {
   // more of the 1–150 Hz hood force), 3.2e-8 m for the true plant at r (not model-limited).
   EXPECT_LT(at_r100, 0.6 * p2) << "d1 at r/100";
   EXPECT_GT(truth, 0.7 * p2) << "d1 with the true plant at r";
+}
+
+// Step 6 (noise from the innovations) on the stage's records.
+//
+// With the right model, the simulator's own plant, on the record in operation (a random walk of
+// 4 N²/s, the design's q being 1; 1 nm sensors): ALS recovers σ within 10 % and q within a
+// factor 2 (measured: 3.9, and σ 0.99–1.01 nm), the redesign's innovations are white, and its
+// predicted std of e_ẑ is the measured one within 30 %.
+//
+// In the pipeline P1, which lacks the resonances, fails the whiteness test on every record: the
+// loop's noise and the hood force ring the modes it does not hold (its innovations' largest
+// normalized autocorrelation is near 1). P2 fails it as well, with smaller correlations
+// (measured 0.93 against P1's 0.997): its two modes and compliance leave out the modes above the
+// band, which the controller's noise at high frequency and the hood force still ring, and its
+// path from d is not exact to the 1 nm level under a random walk that wanders to 3 N; its σ
+// estimates are 1.0 nm on y1, y3 and 1.6 nm on y2, y4 (1.0–1.2 nm with q = 1). The scope of the
+// assertions on recovery is therefore the simulator's plant as "the right model"; P2's figures
+// are reported (docs/method.md §7).
+TEST(AutoStage, NoiseFromTheInnovations) {
+  const StageRun& run = stage_run();
+  const AutoResult& res = run.result;
+  const TimeRecord* op = nullptr;
+  for (const NamedRecord& nr : run.records)
+    if (nr.name == "op") op = &nr.record;
+  ASSERT_NE(op, nullptr);
+  const Index transient = 1000;  // 0.1 s
+  const DisturbanceModel dm = DisturbanceModel::integrator(1);
+  ObserverTuning t;
+  t.r = 1e-22;
+  const StandardPlant truth = run.stage.standard_plant();
+  const ObserverDesign d = observer(truth, dm, t, 1.0 / op->fs_hz);
+  const auto innov = [&](const ObserverDesign& o) {
+    const Matrix e = observer_innovations(o, op->u, op->y);
+    return std::vector<Matrix>{e.bottomRows(e.rows() - transient)};
+  };
+  const AlsEstimate est = estimate_noise_als(d, innov(d));
+  ASSERT_TRUE(est.identifiable) << est.message;
+  const ObserverDesign redesigned = observer(truth, dm, als_tuning(d, est), d.ts);
+  const WhitenessTest before = whiteness_test(innov(d)), after = whiteness_test(innov(redesigned));
+  ObserverRuntime rt(redesigned);
+  const Vector ez =
+      (op->z.col(0) - rt.run(op->u, op->y).col(0)).tail(op->num_samples() - transient);
+  const double measured = std::sqrt((ez.array() - ez.mean()).square().mean());
+  const double predicted = std::hypot(predicted_error_std(redesigned, est)(0), 1e-9);
+  std::printf("truth ALS on op: q %.3g ± %.3g (true %.3g), q_s %.3g, σ", est.q,
+              est.q_scale_std_error, kOperatingQ, est.q_s);
+  for (Index i = 0; i < est.sigma_m.size(); ++i) std::printf(" %.3g", est.sigma_m(i) * 1e9);
+  std::printf(
+      " nm; whiteness p %.3g → %.3g (max ρ %.3g → %.3g, band %.3g); std e_ẑ predicted "
+      "%.3g measured %.3g nm\n",
+      before.p, after.p, before.max_autocorrelation, after.max_autocorrelation, after.band,
+      predicted * 1e9, measured * 1e9);
+  EXPECT_TRUE(est.q_resolved);
+  EXPECT_GT(est.q, kOperatingQ / 2);
+  EXPECT_LT(est.q, kOperatingQ * 2);
+  for (Index i = 0; i < est.sigma_m.size(); ++i) EXPECT_NEAR(est.sigma_m(i), 1e-9, 0.1e-9) << i;
+  EXPECT_TRUE(after.white) << "p = " << after.p;
+  EXPECT_NEAR(predicted, measured, 0.3 * measured);
+
+  for (const auto& [name, a] : {std::pair{"P1", &res.als_p1}, std::pair{"P2", &res.als_p2}}) {
+    ASSERT_TRUE(a->ran) << name << ": " << a->reason;
+    const AlsEstimate& e = a->estimate;
+    std::printf("%s ALS on %zu records: q %.3g ± %.3g (resolved %d), q_s %.3g, σ", name,
+                a->records.size(), e.q, e.q_scale_std_error * res.q, int(e.q_resolved), e.q_s);
+    for (Index i = 0; i < e.sigma_m.size(); ++i) std::printf(" %.3g", e.sigma_m(i) * 1e9);
+    std::printf(
+        " nm, rel.res %.3g; whiteness p %.3g (max ρ %.3g); std e_ẑ predicted %.3g "
+        "measured %.3g nm\n",
+        e.relative_residual, a->whiteness.p, a->whiteness.max_autocorrelation,
+        a->predicted_std_ez(0) * 1e9, a->measured_std_ez(0) * 1e9);
+    EXPECT_EQ(a->records.size(), 5u) << name << ": the actuator records and op";
+  }
+  EXPECT_FALSE(res.als_p1.whiteness.white);
+  EXPECT_GT(res.als_p1.whiteness.max_autocorrelation, 0.9);
+  EXPECT_LT(res.als_p2.whiteness.max_autocorrelation, res.als_p1.whiteness.max_autocorrelation);
 }
 
 }  // namespace

@@ -62,4 +62,23 @@ struct ScanExperimentOptions {
 TimeRecord run_scan_experiment(const Stage& stage, const ScanSpec& path,
                                const ScanExperimentOptions& options = {});
 
+/// Options of run_operating_experiment.
+struct OperatingExperimentOptions {
+  double duration_s = 2.0;             ///< record length (s), > 0
+  double random_walk_intensity = 1.0;  ///< q of the hood force's random walk (N²/s), ≥ 0
+  double constant_n = 0.0;             ///< a constant hood force on top (N)
+  double sensor_noise_m = 1e-9;        ///< standard deviation of the white noise on y (m)
+  double z_sensor_noise_m = 1e-9;      ///< standard deviation of the white noise on z (m)
+  double actuator_noise_n = 0.0;       ///< σ of white noise on each applied force (N)
+  std::uint64_t seed = 1;              ///< the noise seed
+  /// Throws InvalidArgument naming the option (a duration ≤ 0, a negative intensity or σ).
+  void validate() const;
+};
+
+/// A record in operation on the virtual stage: the closed loop at rest, no excitation (period
+/// 0, excited unset), the hood force a random walk of the given intensity (DisturbanceSignal),
+/// white noise on y and z. The record of noise from the innovations (docs/method.md §7): its
+/// disturbance and noise are known, so what ALS estimates from it can be checked.
+TimeRecord run_operating_experiment(const Stage& stage, const OperatingExperimentOptions& options);
+
 }  // namespace poise

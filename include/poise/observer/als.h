@@ -16,9 +16,13 @@
 ///     P = Ā P Āᵀ + Qd + Ad M Rd Mᵀ Adᵀ,
 ///
 /// linear in (Qd, Rd) (Odelson, Rajamani and Rawlings, Automatica 42, 2006). The structure
-/// estimated here is the design's: Qd = θ_q·Qd,w + Qd,s, the disturbance part Qd,w of the design
-/// (its Q, through Van Loan's integral) scaled by θ_q ≥ 0, the actuator-noise part Qd,s of q_s
-/// kept as designed, and Rd = diag(ρ₁ … ρ_ny), ρ_i ≥ 0 (white, independent sensor noise). The
+/// estimated here is the design's: Qd = θ_q·Qd,w + q_s·Qd,s, the disturbance part Qd,w of the
+/// design (its Q, through Van Loan's integral) scaled by θ_q ≥ 0, white actuator force noise of
+/// intensity q_s ≥ 0 (Qd,s for q_s = 1), and Rd = diag(ρ₁ … ρ_ny), ρ_i ≥ 0 (white, independent
+/// sensor noise). q_s is estimated rather than kept: the design's q_s (observer.h, there to keep
+/// the rigid-body modes reachable) is white force noise that a stage without it does not have,
+/// and a filter designed with it over-corrects at high frequency (negatively correlated
+/// innovations at lags 1–5, measured on the built-in stage's own plant). The
 /// sample autocovariances Ĉ₀ … Ĉ_{L−1} of the innovations (each record's mean taken out, the
 /// records pooled) give one linear equation per entry (the upper triangle of C₀, every entry
 /// of C_j, j ≥ 1), each channel scaled by the RMS of its innovations so that no sensor
@@ -69,6 +73,7 @@ struct AlsEstimate {
   /// The disturbance part is resolved: θ_q > 2 × its standard error (else the records do not
   /// show the disturbance, and θ_q says only that it is small).
   bool q_resolved = false;
+  double q_s = 0.0;        ///< the actuator force noise intensity (N²·s), ≥ 0
   Vector sensor_variance;  ///< ρ_i = Rd(i, i) (m²): the sensor noise variance per sample
   Vector sigma_m;          ///< √ρ_i (m)
   Matrix R;           ///< the continuous intensity diag(ρ_i)·Ts (m²·s) of ObserverTuning::R
@@ -88,8 +93,9 @@ AlsEstimate estimate_noise_als(const ObserverDesign& design, const std::vector<M
 
 /// The tuning of @p design with the noise of @p est: Q = est.Q and R = est.R when the
 /// disturbance is resolved; when it is not, Q stays the design's (the records do not inform it,
-/// and a zero Q leaves the disturbance integrators without a stabilizing filter) and only R
-/// changes. q_s stays.
+/// and a zero Q leaves the disturbance integrators without a stabilizing filter). R is the
+/// estimate's (a variance held at 0 raised to 1e-4 of the largest), q_s the estimate's but at
+/// least 1e-4 of the design's (the rigid-body modes stay reachable).
 ObserverTuning als_tuning(const ObserverDesign& design, const AlsEstimate& est);
 
 /// The result of the portmanteau test.
@@ -121,7 +127,7 @@ Matrix observer_error_covariance(const ObserverDesign& design, const Matrix& Qd,
 Matrix discrete_process_noise(const ObserverDesign& design, const ObserverTuning& tuning);
 
 /// The predicted standard deviation of each e_ẑ = z − ẑ of @p design under the noise of @p est
-/// (observer_error_covariance with Qd for est.Q and the design's q_s, Rd = diag(ρ)): √diag(C̃z
+/// (observer_error_covariance with Qd for est.Q and est.q_s, Rd = diag(ρ)): √diag(C̃z
 /// P⁺ C̃zᵀ) (m), without the noise of a sensor that measures z.
 Vector predicted_error_std(const ObserverDesign& design, const AlsEstimate& est);
 

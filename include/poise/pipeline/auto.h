@@ -73,6 +73,7 @@
 #include "poise/core/time_record.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/ident/model_order.h"
+#include "poise/observer/als.h"
 #include "poise/observer/observer.h"
 #include "poise/validate/validate.h"
 
@@ -122,6 +123,10 @@ struct AutoOptions {
   double transient_s = 0.1;      ///< left out of J and the metrics (s), at least
                                  ///< the FRF's transient periods
   double window_s = 0.01;        ///< MA/MSD window (s)
+  /// Step 6, noise from the innovations (ALS, the whiteness test, the calibrated error bar) for
+  /// P1 and P2; off: AutoResult::als_p1 and als_p2 say it was not asked.
+  bool als = true;
+  AlsOptions als_options;  ///< the lags of ALS and of the whiteness test, its level
   /// Throws InvalidArgument naming the option when one is out of range.
   void validate() const;
 };
@@ -183,6 +188,32 @@ struct RScoring {
   bool with_above = false;  ///< the part above the band enters J
 };
 
+/// Step 6 for one observer: its noise from the innovations (docs/method.md §7 "Noise from the
+/// innovations").
+///
+/// The records: every record whose excitation is not at a disturbance input (the actuator
+/// experiments and records in operation; a multisine at d is a deterministic disturbance, not
+/// the random walk of the model, and its innovations would not be white whatever the model),
+/// each without the transient of step 4. ALS (poise/observer/als.h) on the innovations of the
+/// observer at the chosen r gives θ_q and the sensor variances; the observer is designed again
+/// with them (als_tuning: Q only when the records resolve the disturbance); the whiteness test
+/// on the redesign's innovations is the verdict on the model; and the redesign's predicted std
+/// of e_ẑ, with the z sensor's own noise σ_z added (√(C̃z P⁺ C̃zᵀ + σ_z²)), stands next to the
+/// measured std of e_ẑ over the records with z.
+struct AutoAls {
+  bool ran = false;                  ///< step 6 ran for this observer
+  std::string reason;                ///< why not, when it did not run
+  std::vector<std::string> records;  ///< the records used
+  AlsEstimate estimate;              ///< what ALS found on the chosen observer's innovations
+  WhitenessTest designed_whiteness;  ///< the test on the chosen observer's innovations
+  ObserverDesign redesigned;         ///< the observer designed with the estimate
+  WhitenessTest whiteness;           ///< the test on the redesign's innovations: the verdict
+  /// The redesign's predicted and measured std of each e_ẑ (m), √(predicted² + σ_z²); empty
+  /// without a record with z.
+  Vector predicted_std_ez, measured_std_ez;  ///< see above
+  std::vector<std::string> z_records;        ///< the records of measured_std_ez
+};
+
 /// Everything the pipeline found.
 struct AutoResult {
   FrfEstimate frf;                       ///< step 1: P̂ with its covariance and the noise σ_i
@@ -207,8 +238,10 @@ struct AutoResult {
   /// (RSelection::budget_record); empty names when there is none. Its noise part is
   /// budget_noise_rms(scatter_rms, z_noise_m).
   MeasuredErrorBudget budget;
-  double z_noise_m = 0.0;             ///< σ_z of the z sensor (m), 0: not estimated
-  double q = 0.0;                     ///< the design's random-walk intensity (N²/s)
+  double z_noise_m = 0.0;  ///< σ_z of the z sensor (m), 0: not estimated
+  double q = 0.0;          ///< the design's random-walk intensity (N²/s)
+  /// Step 6 for P1 and P2.
+  AutoAls als_p1, als_p2;             ///< step 6 for P2
   std::vector<std::string> warnings;  ///< the FRF's, the order's, the r edges
   /// "periodic", "lpm" (estimated from the records) or "file" (run_auto_frf).
   std::string frf_method;
@@ -226,7 +259,7 @@ struct AutoResult {
 double budget_noise_rms(double scatter_rms, double z_noise_m);
 
 /// Runs the pipeline of the file comment. @p progress (optional) receives one line per step
-/// (six steps). Throws InvalidArgument naming the record or option for unusable input (no
+/// (seven steps). Throws InvalidArgument naming the record or option for unusable input (no
 /// record per input of [u; d], no z anywhere when r is to be chosen, sizes), and the errors of
 /// the steps (ComputationError, ObserverDesignError) when a computation fails.
 AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& options = {},
