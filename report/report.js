@@ -679,6 +679,29 @@
     if (rows.length) table(s, ["estimator", "chosen r", "r / r₀", "at grid edge", "J (m)"].concat(budget ? ["disturbance part (m)", "noise part (m)"] : [],
                                                                                                 ["RMS e_ẑ, all records (m)"], recs.map(function (r) { return pretty(r) + " (m)"; })), rows);
     if (budget) budgetBandsTable(s, T, keys);
+    if (isObj(D.als)) alsTable(s, D.als, keys);
+  }
+
+  // Step 6: the noise estimated from the innovations (ALS), the whiteness verdict and the
+  // calibrated error bar of each observer's redesign.
+  function alsTable(s, A, keys) {
+    var rows = [], lags = null, recs = null, level = null;
+    keys.forEach(function (k) {
+      var a = A[k];
+      if (!isObj(a)) return;
+      if (!a.ran) { rows.push([nameOf(k), "not run: " + (a.reason || "")].concat(["", "", "", "", "", ""])); return; }
+      lags = a.lags; recs = a.records; level = a.whiteness_level;
+      var sig = Array.isArray(a.sigma_m) ? a.sigma_m.map(function (v) { return fmt(v); }).join(", ") : "–";
+      rows.push([nameOf(k), fmt(a.q) + (a.q_resolved ? "" : " (not resolved)"), fmt(a.q_s), sig,
+                 fmt(a.whiteness_p) + (a.white ? " (white)" : " (not white)") + ", max ρ " + fmt(a.max_autocorrelation),
+                 a.predicted_std_ez === null ? "–" : fmt(a.predicted_std_ez), a.measured_std_ez === null ? "–" : fmt(a.measured_std_ez)]);
+    });
+    if (!rows.length) return;
+    explain(s, "Noise from the innovations: autocovariance least squares on each observer's innovations over " + (Array.isArray(recs) ? recs.map(pretty).join(", ") : "the records") +
+               " (records not excited at d; periodic ones without the part that repeats from period to period), " + fmt(lags) + " lags, q, q_s and the sensor variances kept ≥ 0. " +
+               "The observer is designed again with them; its innovations' whiteness (multivariate portmanteau test, level " + fmt(level) + ") is the verdict on the model, and its predicted " +
+               "std of e_ẑ (with the z sensor's noise) stands next to the measured one.");
+    table(s, ["estimator", "q (N²/s)", "q_s (N²·s)", "σ per sensor (m)", "whiteness p", "predicted std e_ẑ (m)", "measured std e_ẑ (m)"], rows);
   }
 
   // The error budget per band at the chosen r: measured on the excited lines, the model's below

@@ -4,6 +4,7 @@
 #include "poise/io/demo.h"
 #include "poise/io/export_c.h"
 #include "poise/io/observer_file.h"
+#include "poise/observer/als.h"
 #include "poise/observer/observer.h"
 
 namespace poise::python {
@@ -151,6 +152,52 @@ void bind_observer(py::module_& m) {
       },
       py::arg("quick") = false,
       "Runs the demo on the built-in stage; returns (summary, data) dictionaries.");
+
+  // Noise from the innovations (poise/observer/als.h).
+  py::class_<AlsOptions>(m, "AlsOptions", "Lags of ALS and of the whiteness test, its level.")
+      .def(py::init<>())
+      .def_readwrite("lags", &AlsOptions::lags)
+      .def_readwrite("whiteness_lags", &AlsOptions::whiteness_lags)
+      .def_readwrite("level", &AlsOptions::level);
+  py::class_<AlsEstimate>(m, "AlsEstimate", "What autocovariance least squares found.")
+      .def_readonly("identifiable", &AlsEstimate::identifiable)
+      .def_readonly("message", &AlsEstimate::message)
+      .def_readonly("q", &AlsEstimate::q)
+      .def_readonly("q_scale", &AlsEstimate::q_scale)
+      .def_readonly("q_scale_std_error", &AlsEstimate::q_scale_std_error)
+      .def_readonly("q_resolved", &AlsEstimate::q_resolved)
+      .def_readonly("Q", &AlsEstimate::Q)
+      .def_readonly("q_s", &AlsEstimate::q_s)
+      .def_readonly("group_q", &AlsEstimate::group_q)
+      .def_readonly("group_q_resolved", &AlsEstimate::group_q_resolved)
+      .def_readonly("sensor_variance", &AlsEstimate::sensor_variance)
+      .def_readonly("sigma_m", &AlsEstimate::sigma_m)
+      .def_readonly("R", &AlsEstimate::R)
+      .def_readonly("lags", &AlsEstimate::lags)
+      .def_readonly("samples", &AlsEstimate::samples)
+      .def_readonly("condition", &AlsEstimate::condition)
+      .def_readonly("relative_residual", &AlsEstimate::relative_residual);
+  py::class_<WhitenessTest>(m, "WhitenessTest", "The multivariate portmanteau test.")
+      .def_readonly("statistic", &WhitenessTest::statistic)
+      .def_readonly("dof", &WhitenessTest::dof)
+      .def_readonly("p", &WhitenessTest::p)
+      .def_readonly("lags", &WhitenessTest::lags)
+      .def_readonly("samples", &WhitenessTest::samples)
+      .def_readonly("white", &WhitenessTest::white)
+      .def_readonly("max_autocorrelation", &WhitenessTest::max_autocorrelation)
+      .def_readonly("band", &WhitenessTest::band);
+  m.def("observer_innovations", &observer_innovations, py::arg("design"), py::arg("u"),
+        py::arg("y"), "The innovations e(k) = y(k) − C̃y x̂⁻(k) − D̃yu u(k−1) (N×ny).");
+  m.def("estimate_noise_als", &estimate_noise_als, py::arg("design"), py::arg("innovations"),
+        py::arg("options") = AlsOptions{}, py::arg("groups") = std::vector<Index>{},
+        "ALS on the innovations (a list of N_i×ny arrays, one per record) of design's observer; "
+        "groups: a disturbance intensity per group of records.");
+  m.def("als_tuning", &als_tuning, py::arg("design"), py::arg("estimate"),
+        "The design's tuning with the estimated noise (for observer()).");
+  m.def("whiteness_test", &whiteness_test, py::arg("innovations"),
+        py::arg("options") = AlsOptions{}, "The portmanteau whiteness test of the innovations.");
+  m.def("predicted_error_std", &predicted_error_std, py::arg("design"), py::arg("estimate"),
+        "The predicted std of each e_ẑ under the estimated noise (m).");
 }
 
 }  // namespace poise::python

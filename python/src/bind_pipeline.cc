@@ -49,6 +49,22 @@ py::dict selection_dict(const RSelection& s) {
   return d;
 }
 
+py::dict als_dict(const AutoAls& a) {
+  py::dict d;
+  d["ran"] = a.ran;
+  d["reason"] = a.reason;
+  d["records"] = a.records;
+  d["q_records"] = a.q_records;
+  d["estimate"] = a.estimate;
+  d["designed_whiteness"] = a.designed_whiteness;
+  d["whiteness"] = a.whiteness;
+  if (a.ran) d["redesigned"] = a.redesigned;
+  d["predicted_std_ez"] = a.predicted_std_ez;
+  d["measured_std_ez"] = a.measured_std_ez;
+  d["z_records"] = a.z_records;
+  return d;
+}
+
 }  // namespace
 
 py::object json_to_python(const nlohmann::json& j) {
@@ -79,6 +95,10 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("observer_p2",
                              [](const PyAutoResult& a) { return a.result.observer_p2; })
       .def_property_readonly("T", [](const PyAutoResult& a) { return a.result.T; })
+      .def_property_readonly("als_p1",
+                             [](const PyAutoResult& a) { return als_dict(a.result.als_p1); })
+      .def_property_readonly("als_p2",
+                             [](const PyAutoResult& a) { return als_dict(a.result.als_p2); })
       .def_property_readonly("warnings", [](const PyAutoResult& a) { return a.result.warnings; })
       .def(
           "summary",
@@ -99,7 +119,8 @@ void bind_pipeline(py::module_& m) {
       [](const std::vector<TimeRecord>& records, std::optional<std::vector<std::string>> names,
          std::optional<Index> modes, Index max_modes, std::optional<Index> rigid_rank,
          std::optional<Vector> noise, std::optional<double> r, double r_decades,
-         Index r_points_per_decade, double q, double q_s, Index transient_periods) {
+         Index r_points_per_decade, double q, double q_s, Index transient_periods, bool als,
+         Index als_lags, Index whiteness_lags) {
         PyAutoResult out;
         if (names && names->size() != records.size())
           throw InvalidArgument("run_auto: names: expected one per record (" +
@@ -119,6 +140,9 @@ void bind_pipeline(py::module_& m) {
         o.q = q;
         o.q_s = q_s;
         o.frf.transient_periods = transient_periods;
+        o.als = als;
+        o.als_options.lags = als_lags;
+        o.als_options.whiteness_lags = whiteness_lags;
         {
           py::gil_scoped_release release;
           out.result = run_auto(out.records, o);
@@ -129,11 +153,12 @@ void bind_pipeline(py::module_& m) {
       py::arg("modes") = py::none(), py::arg("max_modes") = 0, py::arg("rigid_rank") = py::none(),
       py::arg("noise") = py::none(), py::arg("r") = py::none(), py::arg("r_decades") = 5.0,
       py::arg("r_points_per_decade") = 2, py::arg("q") = 1.0, py::arg("q_s") = 1e-8,
-      py::arg("transient_periods") = 1,
+      py::arg("transient_periods") = 1, py::arg("als") = true, py::arg("als_lags") = 50,
+      py::arg("whiteness_lags") = 20,
       "The measured-data chain of poise auto on closed-loop records (TimeRecord, one periodic "
       "record per input of [u; d] at least): FRF, P1 and P2 with the rigid-body rank and the "
-      "number of modes from the data, the noise and r from the records, validation. Options "
-      "as poise auto's; returns an AutoResult.");
+      "number of modes from the data, the noise and r from the records, validation, and the noise "
+      "from the innovations (als_p1, als_p2). Options as poise auto's; returns an AutoResult.");
 }
 
 }  // namespace poise::python

@@ -27,10 +27,34 @@ struct Args {
   double r_decades = 5.0;
   Index r_points = 2;
   double q = 1.0, q_s = 1e-8;
-  bool json = false;
+  bool json = false, no_als = false;
+  Index als_lags = 50, whiteness_lags = 20;
   std::string frf, inputs, outputs, output_kind;
   bool lpm = false, continuous = false;
 };
+
+// One line of step 6 for an observer: the noise from the innovations and the verdict.
+std::string als_line(const char* name, const AutoAls& al) {
+  std::ostringstream os;
+  os << name << ": noise from the innovations: ";
+  if (!al.ran) {
+    os << "not run (" << al.reason << ")";
+    return os.str();
+  }
+  const AlsEstimate& e = al.estimate;
+  os << "ALS on " << al.records.size() << " records, q " << format_number(e.q, 3) << " N²/s"
+     << (e.q_resolved ? "" : " (not resolved by the records: the design's q kept)") << ", q_s "
+     << format_number(e.q_s, 3) << " N²·s, σ";
+  for (Index i = 0; i < e.sigma_m.size(); ++i) os << " " << format_number(e.sigma_m(i), 3);
+  os << " m; the redesign's innovations " << (al.whiteness.white ? "white" : "not white") << " (p "
+     << format_number(al.whiteness.p, 3) << ", largest autocorrelation "
+     << format_number(al.whiteness.max_autocorrelation, 3) << " against ±"
+     << format_number(al.whiteness.band, 3) << ")";
+  if (al.predicted_std_ez.size())
+    os << "; std e_ẑ predicted " << format_number(al.predicted_std_ez(0), 3) << " m, measured "
+       << format_number(al.measured_std_ez(0), 3) << " m";
+  return os.str();
+}
 
 std::optional<Index> auto_or_count(const std::string& s, const char* option, Index lo) {
   if (s == "auto") return std::nullopt;
@@ -88,6 +112,9 @@ void run(const Args& a, const GlobalOptions& global) {
   o.r_points_per_decade = a.r_points;
   o.q = a.q;
   o.q_s = a.q_s;
+  o.als = !a.no_als;
+  o.als_options.lags = a.als_lags;
+  o.als_options.whiteness_lags = a.whiteness_lags;
   if (a.lpm) o.frf_method = AutoFrfMethod::kLpm;
   if (a.continuous) o.order.fit.sampled_zoh = false;
   if (a.frf.empty() == a.files.empty())
@@ -139,6 +166,8 @@ void run(const Args& a, const GlobalOptions& global) {
   progress(global, noise.str());
   progress(global, tradeoff_table(res.r_p1, "P1"));
   progress(global, tradeoff_table(res.r_p2, "P2"));
+  for (const auto& [name, al] : {std::pair{"P1", &res.als_p1}, std::pair{"P2", &res.als_p2}})
+    progress(global, als_line(name, *al));
   for (const auto& w : res.warnings) progress(global, "warning: " + w);
   if (a.json) std::cout << doc.summary.dump(2) << std::endl;
   const std::filesystem::path dir(a.out);
@@ -185,6 +214,14 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--r-points", a->r_points, "Grid points per decade of r")->capture_default_str();
   cmd->add_option("--q", a->q, "Disturbance random-walk intensity (N²/s)")->capture_default_str();
   cmd->add_option("--q-s", a->q_s, "Actuator force noise intensity (N²·s)")->capture_default_str();
+  cmd->add_option("--als-lags", a->als_lags,
+                  "Autocovariance lags of the noise estimate from the innovations (ALS)")
+      ->capture_default_str();
+  cmd->add_option("--whiteness-lags", a->whiteness_lags,
+                  "Lags of the innovations' whiteness test (multivariate portmanteau)")
+      ->capture_default_str();
+  cmd->add_flag("--no-als", a->no_als,
+                "Skip step 6 (noise from the innovations, whiteness, the calibrated error bar)");
   cmd->add_flag("--json", a->json, "Print summary.json on stdout");
   cmd->footer(
       "Example:\n"

@@ -204,6 +204,48 @@ json frf_summary(const AutoResult& res) {
           {"unit", "m/N"}};
 }
 
+// Step 6 of one observer (AutoAls): summary observers.<P>.als and the report's table row.
+json als_json(const AutoAls& a, const AlsOptions& o) {
+  json j;
+  j["ran"] = a.ran;
+  if (!a.ran) {
+    j["reason"] = a.reason;
+    return j;
+  }
+  const AlsEstimate& e = a.estimate;
+  j["records"] = a.records;
+  j["lags"] = e.lags;
+  j["samples"] = e.samples;
+  j["q"] = e.q;
+  j["q_std_error"] = e.q_scale_std_error * (e.q_scale > 0 ? e.q / e.q_scale : 0.0);
+  j["q_resolved"] = e.q_resolved;
+  j["q_records"] = a.q_records;
+  j["group_q"] = to_json(e.group_q);
+  j["q_s"] = e.q_s;
+  j["R"] = to_json(Vector(e.R.diagonal()));
+  j["sigma_m"] = to_json(e.sigma_m);
+  j["condition"] = e.condition;
+  j["relative_residual"] = e.relative_residual;
+  j["whiteness_p"] = a.whiteness.p;
+  j["white"] = a.whiteness.white;
+  j["whiteness_lags"] = a.whiteness.lags;
+  j["whiteness_level"] = o.level;
+  j["max_autocorrelation"] = a.whiteness.max_autocorrelation;
+  j["autocorrelation_band"] = a.whiteness.band;
+  j["designed_whiteness_p"] = a.designed_whiteness.p;
+  j["designed_max_autocorrelation"] = a.designed_whiteness.max_autocorrelation;
+  j["redesign_r"] = a.redesigned.tuning.R.size() ? to_json(Vector(a.redesigned.tuning.R.diagonal()))
+                                                 : json(nullptr);
+  if (a.predicted_std_ez.size()) {
+    j["predicted_std_ez"] = a.predicted_std_ez(0);
+    j["measured_std_ez"] = a.measured_std_ez(0);
+    j["z_records"] = a.z_records;
+  } else {
+    j["predicted_std_ez"] = j["measured_std_ez"] = nullptr;
+  }
+  return j;
+}
+
 // An identification-only run (run_auto_frf, or records of velocities or accelerations): the
 // fits, the stabilization table and the FRF with the models for the report; no records.
 AutoDocuments identification_documents(const AutoResult& res, const std::string& title) {
@@ -262,6 +304,9 @@ AutoDocuments auto_documents(const AutoResult& res, const std::vector<NamedRecor
   S["observers"]["P1"] = observer_summary(res.r_p1, res.observer_p1);
   S["observers"]["P2"] = observer_summary(res.r_p2, res.observer_p2);
   S["observers"]["P2"]["modes"] = static_cast<Index>(res.p2.report.modes.size());
+  S["observers"]["P1"]["als"] = als_json(res.als_p1, res.als_options);
+  S["observers"]["P2"]["als"] = als_json(res.als_p2, res.als_options);
+  out.data["als"] = {{"P1", S["observers"]["P1"]["als"]}, {"P2", S["observers"]["P2"]["als"]}};
   S["order_search"] = {{"decision", res.order.decision},
                        {"rule", res.order.rule},
                        {"rank_decision", res.order.rank_decision}};

@@ -137,17 +137,28 @@ Matrix discrete_process_noise(const ObserverDesign& d, const ObserverTuning& tun
 }
 
 AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix>& innovations,
-                               const AlsOptions& o) {
+                               const AlsOptions& o, const std::vector<Index>& groups) {
   o.validate();
   require_discrete(d, "estimate_noise_als");
   const Index ny = common_width(innovations, "estimate_noise_als");
   POISE_THROW_UNLESS(ny == d.ny(), "estimate_noise_als: innovations have " + std::to_string(ny) +
                                        " channels, the observer " + std::to_string(d.ny()) +
                                        " sensors");
+  POISE_THROW_UNLESS(groups.empty() || groups.size() == innovations.size(),
+                     "estimate_noise_als: groups: expected one per record (" +
+                         std::to_string(innovations.size()) + "), got " +
+                         std::to_string(groups.size()));
+  Index G = 1;
+  for (const Index g : groups) {
+    POISE_THROW_UNLESS(g >= 0 && g < static_cast<Index>(innovations.size()),
+                       "estimate_noise_als: groups: " + std::to_string(g) + " is out of range");
+    G = std::max(G, g + 1);
+  }
   const Index L = o.lags, n = d.num_states();
-  // The sample autocovariances, pooled over the records.
-  std::vector<Matrix> Ch(static_cast<size_t>(L), Matrix::Zero(ny, ny));
-  Vector count = Vector::Zero(L);
+  // The sample autocovariances, pooled over the records of each group.
+  std::vector<std::vector<Matrix>> Ch(
+      static_cast<size_t>(G), std::vector<Matrix>(static_cast<size_t>(L), Matrix::Zero(ny, ny)));
+  Matrix count = Matrix::Zero(G, L);
   AlsEstimate est;
   est.lags = L;
   for (size_t i = 0; i < innovations.size(); ++i) {
@@ -155,38 +166,54 @@ AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix
                        "estimate_noise_als: record " + std::to_string(i + 1) + " has " +
                            std::to_string(innovations[i].rows()) +
                            " innovation samples, fewer than " + "2L = " + std::to_string(2 * L));
+    const Index g = groups.empty() ? 0 : groups[i];
     const Matrix e = centred(innovations[i]);
     for (Index j = 0; j < L; ++j) {
-      Ch[static_cast<size_t>(j)] += lagged_product(e, j);
-      count(j) += static_cast<double>(e.rows() - j);
+      Ch[static_cast<size_t>(g)][static_cast<size_t>(j)] += lagged_product(e, j);
+      count(g, j) += static_cast<double>(e.rows() - j);
     }
     est.samples += e.rows();
   }
-  for (Index j = 0; j < L; ++j) Ch[static_cast<size_t>(j)] /= count(j);
-  Vector s = Ch[0].diagonal().cwiseSqrt();
+  Matrix C0all = Matrix::Zero(ny, ny);
+  for (Index g = 0; g < G; ++g) {
+    POISE_THROW_UNLESS(count(g, 0) > 0,
+                       "estimate_noise_als: groups: group " + std::to_string(g) + " has no record");
+    C0all += Ch[static_cast<size_t>(g)][0];
+    for (Index j = 0; j < L; ++j) Ch[static_cast<size_t>(g)][static_cast<size_t>(j)] /= count(g, j);
+  }
+  const Vector s = (C0all.diagonal() / count.col(0).sum()).cwiseSqrt();
   for (Index a = 0; a < ny; ++a)
     POISE_THROW_UNLESS(s(a) > 0, "estimate_noise_als: the innovations of sensor " +
                                      std::to_string(a + 1) + " are constant");
 
-  // The regressor: one column per unknown (θ_q, q_s, ρ₁ … ρ_ny).
+  // The regressor: one column per unknown (θ_q of each group, q_s, ρ₁ … ρ_ny); the rows of a
+  // group weighted by √(its samples), so that every equation has about the same scatter.
   const Matrix Abar = d.Ad * (Matrix::Identity(n, n) - d.M * d.plant.Cy);
   const Matrix Qw = van_loan(d, design_q(d), 0.0);
   const Matrix Qs = van_loan(d, Matrix::Zero(d.plant.Bw.cols(), d.plant.Bw.cols()), 1.0);
   const Matrix Z = Matrix::Zero(ny, ny);
-  const Vector b = stacked(Ch, s);
-  const Vector& data = b;
-  const Index p = 2 + ny;
-  Matrix A(data.size(), p);
-  A.col(0) = stacked(model_autocovariances(d, Abar, Qw, Z, L), s);
-  A.col(1) = stacked(model_autocovariances(d, Abar, Qs, Z, L), s);
+  const Vector col_q = stacked(model_autocovariances(d, Abar, Qw, Z, L), s);
+  const Vector col_s = stacked(model_autocovariances(d, Abar, Qs, Z, L), s);
+  std::vector<Vector> col_r;
   for (Index i = 0; i < ny; ++i) {
     Matrix Ei = Matrix::Zero(ny, ny);
     Ei(i, i) = 1.0;
-    A.col(2 + i) = stacked(model_autocovariances(d, Abar, Matrix::Zero(n, n), Ei, L), s);
+    col_r.push_back(stacked(model_autocovariances(d, Abar, Matrix::Zero(n, n), Ei, L), s));
+  }
+  const Index m = col_q.size(), p = G + 1 + ny;
+  Matrix A = Matrix::Zero(G * m, p);
+  Vector b(G * m);
+  for (Index g = 0; g < G; ++g) {
+    const double w = std::sqrt(count(g, 0));
+    b.segment(g * m, m) = w * stacked(Ch[static_cast<size_t>(g)], s);
+    A.block(g * m, g, m, 1) = w * col_q;
+    A.block(g * m, G, m, 1) = w * col_s;
+    for (Index i = 0; i < ny; ++i)
+      A.block(g * m, G + 1 + i, m, 1) = w * col_r[static_cast<size_t>(i)];
   }
   // Columns scaled to unit norm: the rank test and the solver see comparable columns.
   Vector c(p);
-  for (Index m = 0; m < p; ++m) c(m) = A.col(m).norm();
+  for (Index k = 0; k < p; ++k) c(k) = A.col(k).norm();
   if ((c.array() <= 0).any()) {
     est.message = "an unknown has no effect on the innovations' autocovariances";
     return est;
@@ -204,15 +231,18 @@ AlsEstimate estimate_noise_als(const ObserverDesign& d, const std::vector<Matrix
   }
   const NnlsResult sol = nonnegative_least_squares(As, b);
   const Vector theta = sol.x.cwiseQuotient(c);
-  est.relative_residual = sol.residual / data.norm();
-  const double dof = static_cast<double>(std::max<Index>(1, data.size() - p));
+  est.relative_residual = sol.residual / b.norm();
+  const double dof = static_cast<double>(std::max<Index>(1, b.size() - p));
   const Matrix cov = (sol.residual * sol.residual / dof) * (As.transpose() * As).inverse();
+  est.group_q = theta.head(G) * d.tuning.q;
+  for (Index g = 0; g < G; ++g)
+    est.group_q_resolved.push_back(theta(g) > 2.0 * std::sqrt(std::max(0.0, cov(g, g))) / c(g));
   est.q_scale = theta(0);
   est.q_scale_std_error = std::sqrt(std::max(0.0, cov(0, 0))) / c(0);
-  est.q_resolved = est.q_scale > 2.0 * est.q_scale_std_error;
+  est.q_resolved = est.group_q_resolved[0];
   est.q = est.q_scale * d.tuning.q;
   est.Q = est.q_scale * design_q(d);
-  est.q_s = theta(1);
+  est.q_s = theta(G);
   est.sensor_variance = theta.tail(ny);
   est.sigma_m = est.sensor_variance.cwiseSqrt();
   est.R = Matrix(est.sensor_variance.asDiagonal()) * d.ts;

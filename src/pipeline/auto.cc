@@ -381,10 +381,20 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
                                     nr->record.period));
     return e;
   };
-  for (const auto& u : use) out.records.push_back(u.first->name);
+  // Records in operation (no excitation) are group 0, the actuator experiments (no disturbance
+  // of operation) group 1 when there are both.
+  const auto in_operation = [](const TimeRecord& r) { return r.period <= 0 && !r.excited; };
+  const bool any_op = std::any_of(use.begin(), use.end(),
+                                  [&](const auto& u) { return in_operation(u.first->record); });
+  std::vector<Index> groups;
+  for (const auto& u : use) {
+    out.records.push_back(u.first->name);
+    groups.push_back(any_op && !in_operation(u.first->record) ? 1 : 0);
+    if (groups.back() == 0) out.q_records.push_back(u.first->name);
+  }
   const std::vector<Matrix> e = innovations(chosen);
   out.designed_whiteness = whiteness_test(e, ao);
-  out.estimate = estimate_noise_als(chosen, e, ao);
+  out.estimate = estimate_noise_als(chosen, e, ao, groups);
   if (!out.estimate.identifiable) {
     out.reason = out.estimate.message;
     return out;
@@ -394,9 +404,10 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
   const Index nz = out.redesigned.nz();
   Vector sum_sq = Vector::Zero(nz);
   Index count = 0;
-  for (const auto& [nr, sp] : use) {
+  for (size_t i = 0; i < use.size(); ++i) {
+    const auto& [nr, sp] = use[i];
     const TimeRecord& r = nr->record;
-    if (r.z.cols() != nz) continue;
+    if (r.z.cols() != nz || groups[i] != 0) continue;  // the records of the estimate's q
     ObserverRuntime rt(out.redesigned);
     const Matrix ez = non_periodic_part(r.z - rt.run(r.u, r.y).leftCols(nz), sp, r.period);
     sum_sq += (ez.rowwise() - ez.colwise().mean()).colwise().squaredNorm().transpose();
@@ -526,6 +537,7 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
     if (&records[i] == sc.budget_record)
       res.budget = measured_error_budget(res.runs[i], o.q, o.frf.transient_periods);
   // 6. Noise from the innovations.
+  res.als_options = o.als_options;
   if (o.als) {
     say("noise from the innovations (ALS) and the whiteness test");
     res.als_p1 = noise_from_innovations(records, res.p1.model, dm, res.observer_p1, transient,

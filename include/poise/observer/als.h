@@ -73,7 +73,11 @@ struct AlsEstimate {
   /// The disturbance part is resolved: θ_q > 2 × its standard error (else the records do not
   /// show the disturbance, and θ_q says only that it is small).
   bool q_resolved = false;
-  double q_s = 0.0;        ///< the actuator force noise intensity (N²·s), ≥ 0
+  /// θ_q·q of every record group (N²/s; one entry without groups), and whether the records
+  /// resolve it (as q_resolved).
+  Vector group_q;
+  std::vector<bool> group_q_resolved;  ///< see group_q
+  double q_s = 0.0;                    ///< the actuator force noise intensity (N²·s), ≥ 0
   Vector sensor_variance;  ///< ρ_i = Rd(i, i) (m²): the sensor noise variance per sample
   Vector sigma_m;          ///< √ρ_i (m)
   Matrix R;           ///< the continuous intensity diag(ρ_i)·Ts (m²·s) of ObserverTuning::R
@@ -86,10 +90,16 @@ struct AlsEstimate {
 };
 
 /// ALS on @p innovations (one N_i×ny block per record, already without the records' transients)
-/// of @p design's observer (file comment). Throws InvalidArgument for a continuous or failed
-/// design, blocks of the wrong width, a record shorter than 2L samples, or none.
+/// of @p design's observer (file comment). @p groups (empty: one group) gives each record a
+/// group 0 … G−1 with a disturbance intensity θ_q of its own (records in operation and records
+/// of an actuator experiment, which carry no disturbance of operation), q_s and R shared; each
+/// group's autocovariances are pooled over its records and its equations weighted by √(its
+/// samples). AlsEstimate::q and its kin are group 0's, group_q every group's. Throws
+/// InvalidArgument for a continuous or failed design, blocks of the wrong width, a record
+/// shorter than 2L samples, or none, and groups of the wrong count or with an empty group.
 AlsEstimate estimate_noise_als(const ObserverDesign& design, const std::vector<Matrix>& innovations,
-                               const AlsOptions& options = {});
+                               const AlsOptions& options = {},
+                               const std::vector<Index>& groups = {});
 
 /// The tuning of @p design with the noise of @p est: Q = est.Q and R = est.R when the
 /// disturbance is resolved; when it is not, Q stays the design's (the records do not inform it,

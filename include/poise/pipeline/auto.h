@@ -194,22 +194,27 @@ struct RScoring {
 /// The records: every record whose excitation is not at a disturbance input (the actuator
 /// experiments and records in operation; a multisine at d is a deterministic disturbance, not
 /// the random walk of the model, and its innovations would not be white whatever the model),
-/// each without the transient of step 4. ALS (poise/observer/als.h) on the innovations of the
+/// each without the transient of step 4. Records in operation (no excitation) and actuator
+/// experiments have a disturbance intensity each (estimate_noise_als's groups), q being the
+/// former's when there are any. ALS (poise/observer/als.h) on the innovations of the
 /// observer at the chosen r gives θ_q and the sensor variances; the observer is designed again
 /// with them (als_tuning: Q only when the records resolve the disturbance); the whiteness test
 /// on the redesign's innovations is the verdict on the model; and the redesign's predicted std
 /// of e_ẑ, with the z sensor's own noise σ_z added (√(C̃z P⁺ C̃zᵀ + σ_z²)), stands next to the
-/// measured std of e_ẑ over the records with z.
+/// measured std of e_ẑ over the records of q that have z.
 struct AutoAls {
   bool ran = false;                  ///< step 6 ran for this observer
   std::string reason;                ///< why not, when it did not run
   std::vector<std::string> records;  ///< the records used
+  /// The records of the estimate's q (group 0): those in operation (no excitation) when there
+  /// are any, the actuator experiments with their own q otherwise (AlsEstimate::group_q).
+  std::vector<std::string> q_records;
   AlsEstimate estimate;              ///< what ALS found on the chosen observer's innovations
   WhitenessTest designed_whiteness;  ///< the test on the chosen observer's innovations
   ObserverDesign redesigned;         ///< the observer designed with the estimate
   WhitenessTest whiteness;           ///< the test on the redesign's innovations: the verdict
-  /// The redesign's predicted and measured std of each e_ẑ (m), √(predicted² + σ_z²); empty
-  /// without a record with z.
+  /// The redesign's predicted and measured std of each e_ẑ (m), √(predicted² + σ_z²), over the
+  /// records of q (q_records) that have z; empty without one.
   Vector predicted_std_ez, measured_std_ez;  ///< see above
   std::vector<std::string> z_records;        ///< the records of measured_std_ez
 };
@@ -242,6 +247,7 @@ struct AutoResult {
   double q = 0.0;          ///< the design's random-walk intensity (N²/s)
   /// Step 6 for P1 and P2.
   AutoAls als_p1, als_p2;             ///< step 6 for P2
+  AlsOptions als_options;             ///< the options step 6 ran with
   std::vector<std::string> warnings;  ///< the FRF's, the order's, the r edges
   /// "periodic", "lpm" (estimated from the records) or "file" (run_auto_frf).
   std::string frf_method;
