@@ -60,3 +60,20 @@ def test_bad_input_is_named():
         poise.run_auto([])
     with pytest.raises(ValueError, match="names"):
         poise.run_auto([poise.TimeRecord()], ["a", "b"])
+
+
+def test_noise_from_the_innovations(auto):
+    """Step 6 on the four actuator records (their non-periodic part; d1 is excited at d and left
+    out): P1, without the resonances, leaves strongly correlated innovations; P2's estimate of
+    the sensor noise is near the simulator's 1 nm."""
+    _, _, res = auto
+    p1, p2 = res.als_p1, res.als_p2
+    assert p1["ran"] and p2["ran"], (p1["reason"], p2["reason"])
+    assert p1["records"] == ["u1", "u2", "u3", "u4"]
+    assert not p1["whiteness"].white
+    assert p2["whiteness"].max_autocorrelation < p1["whiteness"].max_autocorrelation
+    np.testing.assert_allclose(p2["estimate"].sigma_m, 1e-9, rtol=0.1)
+    s = res.summary()["observers"]["P2"]["als"]
+    for key in ("q", "R", "whiteness_p", "predicted_std_ez", "measured_std_ez"):
+        assert key in s, key
+    assert s["R"] == pytest.approx(list(p2["estimate"].R.diagonal()))
