@@ -214,7 +214,8 @@ TEST(AutoStage, DisturbanceRecordRatioAndWhatLimitsIt) {
 // normalized autocorrelation is near 1). P2 fails it as well, with smaller correlations
 // (measured 0.93 against P1's 0.997): its two modes and compliance leave out the modes above the
 // band, which the controller's noise at high frequency and the hood force still ring, and its
-// path from d is not exact to the 1 nm level under a random walk that wanders to 3 N; its σ
+// path from d is not exact to the 1 nm level below 1 Hz, where the random walk has its power and
+// the records have no line; its σ
 // estimates are 1.0 nm on y1, y3 and 1.6 nm on y2, y4 (1.0–1.2 nm with q = 1). The scope of the
 // assertions on recovery is therefore the simulator's plant as "the right model"; P2's figures
 // are reported (docs/method.md §7).
