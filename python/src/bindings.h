@@ -46,5 +46,6 @@ void bind_observer(py::module_& m);
 void bind_pipeline(py::module_& m);
 void bind_control(py::module_& m);
 void bind_scan(py::module_& m);
+void bind_frf_check(py::module_& m);
 
 }  // namespace poise::python

@@ -13,4 +13,5 @@ PYBIND11_MODULE(_poise, m) {
   poise::python::bind_pipeline(m);
   poise::python::bind_control(m);
   poise::python::bind_scan(m);
+  poise::python::bind_frf_check(m);
 }

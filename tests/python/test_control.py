@@ -85,3 +85,32 @@ def test_controller_file_round_trip(setup, tmp_path):
         np.testing.assert_array_equal(back.D, k.D)
     poise.save_controller(str(tmp_path / "k.h"), k)
     assert "k_step(double state[]" in (tmp_path / "k.h").read_text()
+
+
+def test_loop_check_on_a_measured_frf(setup):
+    """The inferential loop checked on the stage's measured FRF (poise check): stable, and its
+    margins on the FRF's lines near the true plant's (the plant above the band is the mass line,
+    so the lines decide); a controller with its sign flipped is unstable on the same FRF."""
+    stage, fb, plant_d, design = setup
+    ms = poise.design_multisine(fs_hz=10000, f0_hz=1, f_max_hz=150)
+    opt = poise.ExperimentOptions()
+    opt.periods = 4
+    opt.transient_periods = 2
+    frf = poise.estimate_frf(poise.run_identification_experiments(stage, ms, opt))
+    k = poise.inferential_controller_u(fb, design)
+    check = poise.check_loop_on_frf(frf, k)
+    assert check.resolved and check.stable, check.message
+    assert check.has_bounds and 0 < check.worst_input <= check.margins.modulus_margin
+    truth = poise.loop_stability(plant_d, poise.inferential_controller(fb, design), poise.margin_grid(fb.ts, stage.modes_hz(), stage.damping[3:]))
+    # Measured: input 0.127 on the FRF against 0.122 (at the 117.7 Hz mode), output 0.4986 both.
+    assert check.margins.modulus_margin == pytest.approx(truth.modulus_margin, rel=0.1)
+    assert check.margins.modulus_margin_output == pytest.approx(truth.modulus_margin_output, rel=0.02)
+    # The controller with its sign flipped (positive feedback) is unstable on the same FRF.
+    flipped = poise.StateSpace(k.A, k.B, -k.C, -k.D, k.dt, k.input_labels, k.output_labels,
+                               [c.group for c in k.inputs], [c.group for c in k.outputs])
+    bad = poise.check_loop_on_frf(frf, flipped)
+    assert bad.resolved and not bad.stable and bad.closed_loop_unstable > 0, bad.message
+    opts = poise.FrfCheckOptions()
+    opts.frf_name = "lab.frf"
+    with pytest.raises(ValueError, match="lab.frf"):
+        poise.check_loop_on_frf(frf, flipped.select("y", "u").subsystem([0, 1], [0, 1, 2, 3]), None, opts)
