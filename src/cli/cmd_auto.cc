@@ -1,15 +1,24 @@
 // poise auto: the whole measured-data chain on a user's records, every choice from the data.
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "command.h"
 #include "data_options.h"
 #include "poise/core/format.h"
+#include "poise/io/atomic_file.h"
 #include "poise/io/auto_output.h"
+#include "poise/io/moving_output.h"
+#include "poise/io/observer_file.h"
+#include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
+#include "poise/io/report.h"
 #include "poise/pipeline/auto.h"
+#include "poise/pipeline/auto_positions.h"
 #include "tables.h"
 
 namespace poise::cli::cmd_auto {
@@ -28,6 +37,7 @@ struct Args {
   Index r_points = 2;
   double q = 1.0, q_s = 1e-8;
   bool json = false, no_als = false;
+  double spacing = 0.01, moving_transient = 0.2;
   Index als_lags = 50, whiteness_lags = 20;
   std::string frf, inputs, outputs, output_kind;
   bool lpm = false, continuous = false;
@@ -100,6 +110,80 @@ std::string tradeoff_table(const RSelection& s, const char* name) {
   return out;
 }
 
+// Records from several positions (poise/pipeline/auto_positions.h): the chain at the centre
+// position into OUT as for one position, and the position model, the scheduled observer and the
+// moving records' validation beside it.
+void run_positions(const Args& a, const AutoOptions& o, const std::vector<NamedRecord>& records,
+                   const GlobalOptions& global) {
+  AutoPositionsOptions po;
+  po.base = o;
+  po.schedule_spacing_m = a.spacing;
+  po.moving.transient_s = a.moving_transient;
+  Index n_moving = 0;
+  for (const NamedRecord& nr : records) n_moving += nr.record.positions.size() > 0 ? 1 : 0;
+  ProgressBar bar(global, 12 + n_moving);
+  const auto step = [&](const std::string& s) { bar.step(s); };
+  const AutoPositionsResult res = run_auto_positions(records, po, step);
+  bar.step("writing the files and the reports");
+  AutoDocuments doc = auto_documents(res.centre, res.centre_records);
+  nlohmann::json positions = nlohmann::json::array();
+  for (size_t i = 0; i < res.frfs.size(); ++i)
+    positions.push_back(
+        {{"x_m", res.frfs[i].x_m}, {"y_m", res.frfs[i].y_m}, {"records", res.frf_names[i]}});
+  const std::filesystem::path dir(a.out);
+  doc.summary["positions"] = {
+      {"identified", positions},
+      {"centre_m", {res.centre_position[0], res.centre_position[1]}},
+      {"modes_hz", std::vector<double>(res.model.freq_hz().data(),
+                                       res.model.freq_hz().data() + res.model.freq_hz().size())},
+      {"rigid_rank", res.model.rigid_rank()},
+      {"position_model", (dir / "position_model.json").string()},
+      {"scheduled_observer", (dir / "scheduled_observer.json").string()}};
+  std::vector<NamedMovingValidation> runs;
+  for (const auto& [name, v] : res.moving) {
+    const auto it = std::find_if(records.begin(), records.end(),
+                                 [&](const NamedRecord& r) { return r.name == name; });
+    runs.push_back({name, it->record, v});
+  }
+  std::optional<MovingDocuments> md;
+  if (!runs.empty()) {
+    md = moving_documents(runs, res.model, res.schedule);
+    doc.summary["moving"] = md->summary["moving"];
+  }
+  write_auto_outputs(dir, res.centre, doc);
+  save_position_model(dir / "position_model.json", res.model, &res.order);
+  const std::array<double, 2> c = schedule_centre(res.schedule);
+  save_scheduled_observer(dir / "scheduled_observer.json", res.schedule,
+                          observer_channels(res.model.plant_at(c[0], c[1])));
+  if (md) {
+    write_file_atomic(dir / "moving_validation.json", md->data.dump() + "\n");
+    write_report(md->data, dir / "moving_report.html");
+  }
+  bar.finish();
+  std::ostringstream os;
+  os << "position-dependent model from " << res.frfs.size() << " positions (the chain at ("
+     << format_number(res.centre_position[0]) << ", " << format_number(res.centre_position[1])
+     << ") m): rank " << res.model.rigid_rank() << ", " << res.model.num_flexible() << " modes";
+  for (Index i = 0; i < res.model.freq_hz().size(); ++i)
+    os << (i ? ", " : " (") << format_number(res.model.freq_hz()(i), 6) << " Hz";
+  if (res.model.freq_hz().size()) os << ")";
+  os << "; scheduled observer on " << res.schedule.designs.size() << " designs";
+  for (const NamedMovingValidation& r : runs) {
+    os << "\n  " << r.name << ":";
+    for (const ScanMetrics& m : r.result.metrics)
+      os << "  " << m.name << " RMS e_ẑ " << format_number(m.rms_ez, 3) << " m";
+  }
+  progress(global, os.str());
+  for (const auto& w : res.centre.warnings) progress(global, "warning: " + w);
+  if (a.json) std::cout << doc.summary.dump(2) << std::endl;
+  std::cout << "summary: " << (dir / "summary.json").string() << "\n"
+            << "report:  " << (dir / "report.html").string() << "\n"
+            << "model:   " << (dir / "position_model.json").string() << "\n"
+            << "observer: " << (dir / "scheduled_observer.json").string();
+  if (md) std::cout << "\nmoving:  " << (dir / "moving_report.html").string();
+  std::cout << std::endl;
+}
+
 void run(const Args& a, const GlobalOptions& global) {
   AutoOptions o;
   o.frf.transient_periods = a.transient;
@@ -128,8 +212,21 @@ void run(const Args& a, const GlobalOptions& global) {
   const std::vector<OutputKind> kinds = parse_output_kind_option(a.output_kind);
   std::vector<NamedRecord> records;
   std::vector<TimeRecord> recs = read_records(a.files, kinds);
-  for (size_t i = 0; i < recs.size(); ++i)
-    records.push_back({std::filesystem::path(a.files[i]).stem().string(), std::move(recs[i])});
+  // Records are named by their file stem; where two stems repeat (the same experiment at
+  // several positions, pos_1_1/experiment_1_u1.mat …) by the folder and the stem.
+  std::vector<std::string> stems;
+  for (const std::string& f : a.files) stems.push_back(std::filesystem::path(f).stem().string());
+  for (size_t i = 0; i < recs.size(); ++i) {
+    const bool repeated = std::count(stems.begin(), stems.end(), stems[i]) > 1;
+    const std::filesystem::path f(a.files[i]);
+    const std::string name =
+        repeated ? (f.parent_path().filename() / f.stem()).generic_string() : stems[i];
+    records.push_back({name, std::move(recs[i])});
+  }
+  if (a.frf.empty() && records_at_several_positions(records)) {
+    run_positions(a, o, records, global);
+    return;
+  }
   ProgressBar bar(global, 8);
   const auto step = [&](const std::string& s) { bar.step(s); };
   AutoResult res;
@@ -219,6 +316,13 @@ void setup(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--whiteness-lags", a->whiteness_lags,
                   "Lags of the innovations' whiteness test (multivariate portmanteau)")
+      ->capture_default_str();
+  cmd->add_option("--spacing", a->spacing,
+                  "Records from several positions: the scheduled observer's grid spacing (m)")
+      ->capture_default_str();
+  cmd->add_option("--moving-transient", a->moving_transient,
+                  "Records from several positions: the start of each moving record left out of "
+                  "its metrics (s)")
       ->capture_default_str();
   cmd->add_flag("--no-als", a->no_als,
                 "Skip step 6 (noise from the innovations, whiteness, the calibrated error bar)");

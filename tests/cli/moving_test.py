@@ -113,6 +113,33 @@ def main():
     if cc.returncode == 0:
         check(subprocess.run([os.path.join(out, "use")]).returncode == 0, "zero inputs give zero estimates")
 
+    # One command: poise auto on the records of every position and the moving record does the
+    # chain above in one call (the chain at the centre position, the position model with the
+    # order from the data, the scheduled observer, the moving record's validation). The same
+    # figures are asked (measured: 0.409 and 0.040).
+    r = poise("auto", *records, "scan/scan.mat", "--out", "auto", "--json")
+    s = json.loads(r.stdout[:r.stdout.rfind("}") + 1]) if r.returncode == 0 else {}
+    m = s.get("moving", {}).get("records", {}).get("scan", {})
+    rb, fixed, sched = (m.get(k, {}).get("rms_ez", float("nan")) for k in ("rb", "fixed", "scheduled"))
+    print(f"poise auto: RMS e_z rb {rb:.4g} m, fixed {fixed:.4g} m, scheduled {sched:.4g} m; "
+          f"scheduled/fixed {sched / fixed:.3f}, scheduled/rb {sched / rb:.4f}")
+    check(sched <= 0.5 * fixed, f"auto: scheduled ≤ 0.5 × fixed: {sched} vs {fixed}")
+    check(sched <= 0.1 * rb, f"auto: scheduled ≤ 0.1 × ẑ_RB: {sched} vs {rb}")
+    check(len(s.get("positions", {}).get("identified", [])) == 9, "auto: nine positions identified")
+    for f in ("position_model.json", "scheduled_observer.json", "moving_report.html", "report.html",
+              "summary.json", "observer_p2.json"):
+        check(os.path.exists(os.path.join(out, "auto", f)), f"auto wrote {f}")
+    # Its files are the measured-data commands' own: the scheduled observer it wrote validates
+    # the moving record to the same figures.
+    r3 = poise("validate", "scan/scan.mat", "--position-model", "auto/position_model.json",
+               "--scheduled", "auto/scheduled_observer.json", "--transient", "0.2", "--json",
+               "--out", "moving_auto.json")
+    s3 = json.loads(r3.stdout) if r3.returncode == 0 else {}
+    check(s3.get("moving", {}).get("records", {}).get("scan") == m, "auto's files validate as auto did")
+    # A record that says neither where it was measured nor where it moved is refused by name.
+    poise("experiment", "--operating", "--duration", "0.5", "--out", "op")
+    refused(["auto", *records, "op/operating.mat", "--out", "auto_bad"], "operating")
+
     # Bad input: refused by name, nothing half written.
     with open(os.path.join(out, "broken.json"), "w") as f:
         f.write('{"format": "poise.position_model", "rigid_rank": 3}')
