@@ -57,6 +57,10 @@ struct BodySpec {
   /// drops those still settling, starting from the transient period given.
   Index transient_periods = 1, periods = 7;
   std::uint64_t seed = 11;
+  /// Where the disturbance acts and z is taken (unit square); experiments at several positions
+  /// (a moving point of interest) set both.
+  std::array<double, 2> d_at{0.52, 0.47}, z_at{0.5, 0.5};
+  std::uint64_t noise_seed = 0;  ///< added to the experiments' noise seeds (not the shapes')
 };
 
 /// Ten flexible modes in 60–520 Hz, one pair 3.5 % apart, ζ 0.5–1.2 %, rigid rank 3, 3
@@ -94,11 +98,13 @@ inline BodySpec body20() {
 /// The points: actuators, sensors, the disturbance point, the POI (unit square).
 struct BodyGeometry {
   std::vector<std::array<double, 2>> actuators, sensors;
-  std::array<double, 2> d{0.52, 0.47}, z{0.5, 0.5};
+  std::array<double, 2> d, z;
 };
 
 inline BodyGeometry body_geometry(const BodySpec& s) {
   BodyGeometry g;
+  g.d = s.d_at;
+  g.z = s.z_at;
   for (Index j = 0; j < s.nu; ++j) {
     const double a = 2.0 * M_PI * (static_cast<double>(j) + 0.3) / static_cast<double>(s.nu);
     g.actuators.push_back({0.5 + 0.38 * std::cos(a), 0.5 + 0.38 * std::sin(a)});
@@ -265,6 +271,59 @@ inline TimeRecord simulate_body(const BodySpec& s, const Vector& excitation, Ind
   return rec;
 }
 
+/// A moving record: the disturbance point and the POI together along @p path (N × 2, unit
+/// square), a constant force @p force_n there, no excitation; the shapes at the disturbance
+/// point and the POI evaluated at every sample (a unit modal force per mode, discretized with
+/// the plant, weighted by ψ(path(k))). The record carries the path in `positions`.
+inline TimeRecord simulate_body_moving(const BodySpec& s, const Matrix& path, double force_n,
+                                       std::uint64_t seed) {
+  const Index N = path.rows();
+  const ShapeField sf(s);
+  const StandardPlant plant = body_plant(s);
+  const Index nm = plant.nx() / 2;
+  // [u, unit modal forces] through the ZOH.
+  Matrix B(plant.nx(), s.nu + nm);
+  B.leftCols(s.nu) = plant.Bu();
+  B.rightCols(nm).setZero();
+  for (Index i = 0; i < nm; ++i) B(2 * i + 1, s.nu + i) = 1.0;
+  const StateSpace P = c2d(
+      StateSpace(plant.system().A(), B, plant.Cy(), Matrix::Zero(s.ny, s.nu + nm)), 1.0 / s.fs_hz);
+  const StateSpace K = body_controller(s);
+  TimeRecord rec;
+  rec.fs_hz = s.fs_hz;
+  rec.r = Matrix::Zero(N, 1);
+  rec.u.resize(N, s.nu);
+  rec.y.resize(N, s.ny);
+  rec.z.resize(N, 1);
+  rec.d.resize(N, 1);
+  rec.u_channels = make_channels("u", s.nu, "u");
+  rec.y_channels = make_channels("y", s.ny, "y");
+  rec.z_channels = make_channels("z", 1, "z");
+  rec.d_channels = make_channels("d", 1, "d");
+  rec.positions = path;
+  std::mt19937_64 gen(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Vector x = Vector::Zero(P.num_states()), xk = Vector::Zero(K.num_states());
+  Vector held = Vector::Zero(s.nu), y(s.ny);
+  for (Index k = 0; k < N; ++k) {
+    const Vector psi = sf.at(s, {path(k, 0), path(k, 1)});
+    y = P.C() * x;
+    for (Index i = 0; i < s.ny; ++i) y(i) += s.sensor_noise_m * normal(gen);
+    double z = s.poi_noise_m * normal(gen);
+    for (Index i = 0; i < nm; ++i) z += psi(i) * x(2 * i);
+    const Vector v = K.C() * xk + K.D() * y;
+    xk = K.A() * xk + K.B() * y;
+    const Vector u = held;
+    held = v;
+    rec.u.row(k) = u.transpose();
+    rec.y.row(k) = y.transpose();
+    rec.z(k, 0) = z;
+    rec.d(k, 0) = force_n;
+    x = P.A() * x + P.B().leftCols(s.nu) * u + P.B().rightCols(nm) * (psi * force_n);
+  }
+  return rec;
+}
+
 /// Name of input @p j of [u; d].
 inline std::string body_input_name(const BodySpec& s, Index j) {
   return j < s.nu ? "u" + std::to_string(j + 1) : "d1";
@@ -276,7 +335,7 @@ inline std::vector<TimeRecord> body_experiments(const BodySpec& s) {
   const Vector exc = ms.repeat(s.transient_periods + s.periods).col(0);
   std::vector<TimeRecord> out;
   for (Index j = 0; j <= s.nu; ++j)
-    out.push_back(simulate_body(s, exc, j, ms.period, Vector(), s.seed + 1000 + j));
+    out.push_back(simulate_body(s, exc, j, ms.period, Vector(), s.seed + s.noise_seed + 1000 + j));
   return out;
 }
 
