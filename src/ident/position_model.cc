@@ -320,7 +320,9 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
       for (const FittedMode& fm : fit.report.modes) {
         if (fm.freq_hz < lo || fm.freq_hz >= hi) continue;
         start_f.push_back(fm.freq_hz);
-        start_z.push_back(fm.damping);
+        // A fitted damping outside (0, 1) (an overdamped pair) starts the refit inside the
+        // range FitOptions accepts, as the order search does.
+        start_z.push_back(std::clamp(fm.damping, 1e-5, 0.9));
       }
       if (start_f.size() == fit.report.modes.size()) break;
       fo.num_modes = static_cast<Index>(start_f.size());

@@ -54,7 +54,9 @@ Matrix raster(double lo, double hi, Index lines, double speed, double fs) {
 // position model's quadratic interpolation and with a 0.03 spacing the nearest-design
 // quantization each held the scheduled observer at 0.30 of ẑ_RB (measured; the schedule of the
 // true body at 0.03 gave the same 0.30); 4 × 4 positions (cubic) and a 0.01 spacing reach the
-// true body's schedule at that spacing.
+// true body's schedule at that spacing. (5 × 5 positions give the same figures, 0.134 and 0.090,
+// but the order search over the positions then keeps 10 spurious modes: a mode seen at two of 25
+// positions passes its rule; measured, an open defect.)
 const Index kGrid = 4;
 const double kSpacing = 0.01;
 
