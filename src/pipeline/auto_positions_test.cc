@@ -54,9 +54,7 @@ Matrix raster(double lo, double hi, Index lines, double speed, double fs) {
 // position model's quadratic interpolation and with a 0.03 spacing the nearest-design
 // quantization each held the scheduled observer at 0.30 of ẑ_RB (measured; the schedule of the
 // true body at 0.03 gave the same 0.30); 4 × 4 positions (cubic) and a 0.01 spacing reach the
-// true body's schedule at that spacing. (5 × 5 positions give the same figures, 0.134 and 0.090,
-// but the order search over the positions then keeps 10 spurious modes: a mode seen at two of 25
-// positions passes its rule; measured, an open defect.)
+// true body's schedule at that spacing (5 × 5 positions give the same figures, 0.134 and 0.090).
 const Index kGrid = 4;
 const double kSpacing = 0.01;
 
@@ -112,9 +110,9 @@ TEST(AutoPositions, ScheduledObserverOnABodyOfAnotherGeometry) {
   std::printf(" Hz (true:");
   for (double f : run.spec.freq_hz) std::printf(" %.0f", f);
   std::printf(")\n");
-  // Every true mode within 0.5 %; the shared fit keeps two extra modes at 2.0 and 7.8 Hz here
-  // (below the loop's 12 Hz crossover; measured), which the order search over the positions
-  // does not trim: at most 2 extra are allowed, as for the bodies of auto_body_test.cc.
+  // Every true mode within 0.5 %, and no other: the hood columns' searches form spurious chains
+  // (116–396 Hz, at 1–6 of the 16 positions), which the shared fit drew to 2 Hz until it dropped
+  // a mode moved more than 10 % from every diagram frequency (kPositionModeMove).
   Index matched = 0;
   for (double f : run.spec.freq_hz) {
     bool found = false;
@@ -123,7 +121,7 @@ TEST(AutoPositions, ScheduledObserverOnABodyOfAnotherGeometry) {
     EXPECT_TRUE(found) << f << " Hz";
     matched += found ? 1 : 0;
   }
-  EXPECT_LE(res.model.freq_hz().size() - matched, 2);
+  EXPECT_EQ(res.model.freq_hz().size(), matched);
   ASSERT_EQ(res.moving.size(), 1u);
   double rb = 0, fixed = 0, sched = 0;
   for (const ScanMetrics& m : res.moving[0].second.metrics) {
