@@ -8,7 +8,10 @@
 #include "bindings.h"
 #include "poise/core/error.h"
 #include "poise/io/auto_output.h"
+#include "poise/lab/experiment.h"
 #include "poise/pipeline/auto.h"
+#include "poise/pipeline/auto_positions.h"
+#include "poise/stage/stage.h"
 
 namespace poise::python {
 namespace {
@@ -114,6 +117,67 @@ void bind_pipeline(py::module_& m) {
           py::arg("out"),
           "Writes the files of poise auto into the folder @p out (each file whole).");
 
+  py::class_<OperatingExperimentOptions>(m, "OperatingExperimentOptions",
+                                         "A record in operation on the virtual stage.")
+      .def(py::init<>())
+      .def_readwrite("duration_s", &OperatingExperimentOptions::duration_s)
+      .def_readwrite("random_walk_intensity", &OperatingExperimentOptions::random_walk_intensity)
+      .def_readwrite("constant_n", &OperatingExperimentOptions::constant_n)
+      .def_readwrite("sensor_noise_m", &OperatingExperimentOptions::sensor_noise_m)
+      .def_readwrite("z_sensor_noise_m", &OperatingExperimentOptions::z_sensor_noise_m)
+      .def_readwrite("actuator_noise_n", &OperatingExperimentOptions::actuator_noise_n)
+      .def_readwrite("seed", &OperatingExperimentOptions::seed);
+  m.def("run_operating_experiment", &run_operating_experiment, py::arg("stage"),
+        py::arg("options") = OperatingExperimentOptions{},
+        "The closed loop at rest under a random-walk hood force, no excitation (the record of "
+        "the noise from the innovations).");
+  m.def(
+      "run_auto_positions",
+      [](const std::vector<TimeRecord>& records, const std::vector<std::string>& names,
+         double schedule_spacing_m, Index transient_periods, double moving_transient_s) {
+        POISE_THROW_UNLESS(names.size() == records.size(),
+                           "run_auto_positions: names: expected one per record (" +
+                               std::to_string(records.size()) + "), got " +
+                               std::to_string(names.size()));
+        std::vector<NamedRecord> recs;
+        for (size_t i = 0; i < records.size(); ++i) recs.push_back({names[i], records[i]});
+        AutoPositionsOptions o;
+        o.base.frf.transient_periods = transient_periods;
+        o.schedule_spacing_m = schedule_spacing_m;
+        o.moving.transient_s = moving_transient_s;
+        AutoPositionsResult res;
+        {
+          py::gil_scoped_release release;
+          res = run_auto_positions(recs, o);
+        }
+        py::dict out;
+        py::list positions;
+        for (const PositionFrf& f : res.frfs) positions.append(py::make_tuple(f.x_m, f.y_m));
+        out["positions"] = positions;
+        out["centre_position"] = py::make_tuple(res.centre_position[0], res.centre_position[1]);
+        out["modes_hz"] = res.model.freq_hz();
+        out["rigid_rank"] = res.model.rigid_rank();
+        out["fixed"] = res.fixed;
+        out["r"] = res.fixed.tuning.r;
+        out["schedule_grid_x"] = res.schedule.grid_x;
+        out["schedule_grid_y"] = res.schedule.grid_y;
+        py::dict moving;
+        for (const auto& [name, v] : res.moving) {
+          py::dict m;
+          for (const ScanMetrics& s : v.metrics) m[py::str(s.name)] = s.rms_ez;
+          m["switches"] = v.estimates.switches;
+          moving[py::str(name)] = m;
+        }
+        out["moving"] = moving;
+        out["centre"] = json_to_python(auto_documents(res.centre, res.centre_records).summary);
+        return out;
+      },
+      py::arg("records"), py::arg("names"), py::kw_only(), py::arg("schedule_spacing_m") = 0.01,
+      py::arg("transient_periods") = 1, py::arg("moving_transient_s") = 0.2,
+      "poise auto on records from several positions (each with `position`) and moving records "
+      "(`positions`): the chain at the centre position, the position model, the fixed and "
+      "scheduled observers, the moving records' RMS e_ẑ (rb, fixed, scheduled). Returns a "
+      "dictionary.");
   m.def(
       "run_auto",
       [](const std::vector<TimeRecord>& records, std::optional<std::vector<std::string>> names,

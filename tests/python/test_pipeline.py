@@ -77,3 +77,38 @@ def test_noise_from_the_innovations(auto):
     for key in ("q", "R", "whiteness_p", "predicted_std_ez", "measured_std_ez"):
         assert key in s, key
     assert s["R"] == pytest.approx(list(p2["estimate"].R.diagonal()))
+
+
+def test_operating_record_and_als_recover_the_random_walk():
+    """A record in operation (random walk of 4 N²/s, 1 nm sensors) through an observer on the
+    simulator's own plant: ALS recovers σ within 10 % and q within a factor 2, the redesign's
+    innovations are white (as AutoStage.NoiseFromTheInnovations in C++)."""
+    stage = poise.Stage()
+    o = poise.OperatingExperimentOptions()
+    o.duration_s, o.random_walk_intensity, o.seed = 2.0, 4.0, 77
+    rec = poise.run_operating_experiment(stage, o)
+    tuning = poise.ObserverTuning()
+    tuning.r = 1e-22
+    plant = stage.standard_plant()["system"]
+    d = poise.design_observer(plant, poise.DisturbanceModel.integrator(1), tuning, 1e-4)
+    e = poise.observer_innovations(d, rec.u, rec.y)[1000:]
+    est = poise.estimate_noise_als(d, [e])
+    assert est.identifiable and est.q_resolved
+    assert 2.0 < est.q < 8.0
+    np.testing.assert_allclose(est.sigma_m, 1e-9, rtol=0.1)
+    d2 = poise.design_observer(plant, poise.DisturbanceModel.integrator(1), poise.als_tuning(d, est), 1e-4)
+    assert poise.whiteness_test([poise.observer_innovations(d2, rec.u, rec.y)[1000:]]).white
+    assert not poise.whiteness_test([e]).white
+
+
+def test_run_auto_positions_needs_where_each_record_was_measured(auto):
+    """run_auto_positions refuses a record without `position` by name (the moving-POI chain
+    itself is tested in C++ and tests/cli/moving_test.py)."""
+    stage, names, _ = auto
+    ms = poise.design_multisine(fs_hz=10000, f0_hz=1, f_max_hz=150)
+    opt = poise.ExperimentOptions()
+    opt.periods = 2
+    opt.transient_periods = 0
+    records = poise.run_identification_experiments(stage, ms, opt)
+    with pytest.raises(ValueError, match="u1: the record has no `position`"):
+        poise.run_auto_positions(records, names)
