@@ -313,19 +313,14 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
     const Vector& fl = st.frf.freq_hz();
     double hi = fl(fl.size() - 1) * StabilizationOptions{}.max_extrapolation;
     if (st.fs_hz > 0.0) hi = std::min(hi, 0.5 * st.fs_hz);
-    const double lo = fl(0);
-    // So is a mode that it moves more than kPositionModeMove from where the diagrams saw it (its
-    // start value): it is not that mode (a spurious start drawn to the lines' edge).
-    Vector start = o.fit.initial_freq_hz;
+    // The diagram's physical band starts band_margin above the lowest line: a mode the fit
+    // draws to the lowest line (a spurious start of a hood column's search) is not placed by it.
+    const double lo = fl(0) * (1.0 + StabilizationOptions{}.band_margin);
     for (int round = 0; round < 3 && o.fit.num_modes > 0; ++round) {
       FitOptions fo = o.fit;
       std::vector<double> start_f, start_z;
       for (const FittedMode& fm : fit.report.modes) {
         if (fm.freq_hz < lo || fm.freq_hz >= hi) continue;
-        double moved = start.size() ? INFINITY : 0.0;
-        for (Index i = 0; i < start.size(); ++i)
-          moved = std::min(moved, std::abs(fm.freq_hz - start(i)) / start(i));
-        if (moved > kPositionModeMove) continue;
         start_f.push_back(fm.freq_hz);
         // A fitted damping outside (0, 1) (an overdamped pair) starts the refit inside the
         // range FitOptions accepts, as the order search does.
@@ -335,7 +330,6 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
       fo.num_modes = static_cast<Index>(start_f.size());
       fo.initial_freq_hz = Eigen::Map<const Vector>(start_f.data(), fo.num_modes);
       fo.initial_damping = Eigen::Map<const Vector>(start_z.data(), fo.num_modes);
-      start = fo.initial_freq_hz;
       fit = fo.num_modes > 0 ? fit_modal(st, fo) : fit_rigid_compliance(st, fo);
     }
   }

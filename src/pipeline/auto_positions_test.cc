@@ -54,7 +54,9 @@ Matrix raster(double lo, double hi, Index lines, double speed, double fs) {
 // position model's quadratic interpolation and with a 0.03 spacing the nearest-design
 // quantization each held the scheduled observer at 0.30 of ẑ_RB (measured; the schedule of the
 // true body at 0.03 gave the same 0.30); 4 × 4 positions (cubic) and a 0.01 spacing reach the
-// true body's schedule at that spacing (5 × 5 positions give the same figures, 0.134 and 0.090).
+// true body's schedule at that spacing. (5 × 5 positions give the same figures, 0.134 and 0.090,
+// but keep 7 spurious modes: at 25 positions the hood columns' spurious chains pass the order
+// rule "seen at two positions"; measured, an open defect.)
 const Index kGrid = 4;
 const double kSpacing = 0.01;
 
@@ -111,8 +113,8 @@ TEST(AutoPositions, ScheduledObserverOnABodyOfAnotherGeometry) {
   for (double f : run.spec.freq_hz) std::printf(" %.0f", f);
   std::printf(")\n");
   // Every true mode within 0.5 %, and no other: the hood columns' searches form spurious chains
-  // (116–396 Hz, at 1–6 of the 16 positions), which the shared fit drew to 2 Hz until it dropped
-  // a mode moved more than 10 % from every diagram frequency (kPositionModeMove).
+  // (116–396 Hz, at 1–6 of the 16 positions), which the shared fit drew to the lowest line (2.03
+  // Hz) until it dropped modes below the diagram's physical band (2 % above that line).
   Index matched = 0;
   for (double f : run.spec.freq_hz) {
     bool found = false;

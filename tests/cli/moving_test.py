@@ -35,6 +35,17 @@ def check(cond, what):
     return cond
 
 
+def scan_figures(summary, who):
+    """The scan record's figures in @p summary, printed, and the issue's two ratios checked."""
+    m = summary.get("moving", {}).get("records", {}).get("scan", {})
+    rb, fixed, sched = (m.get(k, {}).get("rms_ez", float("nan")) for k in ("rb", "fixed", "scheduled"))
+    print(f"{who}: RMS e_z rb {rb:.4g} m, fixed {fixed:.4g} m, scheduled {sched:.4g} m; "
+          f"scheduled/fixed {sched / fixed:.3f}, scheduled/rb {sched / rb:.4f}")
+    check(sched <= 0.5 * fixed, f"{who}: scheduled ≤ 0.5 × fixed: {sched} vs {fixed}")
+    check(sched <= 0.1 * rb, f"{who}: scheduled ≤ 0.1 × ẑ_RB: {sched} vs {rb}")
+    return m
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--poise", required=True)
@@ -80,12 +91,7 @@ def main():
               "--scheduled", "scheduled.json", "--transient", "0.2", "--json",
               "--out", "moving.json", "--report", "moving.html")
     s = json.loads(r.stdout) if r.returncode == 0 else {}
-    m = s.get("moving", {}).get("records", {}).get("scan", {})
-    rb, fixed, sched = (m.get(k, {}).get("rms_ez", float("nan")) for k in ("rb", "fixed", "scheduled"))
-    print(f"RMS e_z: rb {rb:.4g} m, fixed {fixed:.4g} m, scheduled {sched:.4g} m; "
-          f"scheduled/fixed {sched / fixed:.3f}, scheduled/rb {sched / rb:.4f}")
-    check(sched <= 0.5 * fixed, f"scheduled ≤ 0.5 × fixed: {sched} vs {fixed}")
-    check(sched <= 0.1 * rb, f"scheduled ≤ 0.1 × ẑ_RB: {sched} vs {rb}")
+    m = scan_figures(s, "validate")
     check(m.get("switches", 0) > 100, f"hand-overs along the scan: {m.get('switches')}")
     check(os.path.getsize(os.path.join(out, "moving.html")) > 10000, "the report")
     # The MAT scheduled observer gives the same figures as the JSON one.
@@ -119,12 +125,7 @@ def main():
     # figures are asked (measured: 0.409 and 0.040).
     r = poise("auto", *records, "scan/scan.mat", "--out", "auto", "--json")
     s = json.loads(r.stdout[:r.stdout.rfind("}") + 1]) if r.returncode == 0 else {}
-    m = s.get("moving", {}).get("records", {}).get("scan", {})
-    rb, fixed, sched = (m.get(k, {}).get("rms_ez", float("nan")) for k in ("rb", "fixed", "scheduled"))
-    print(f"poise auto: RMS e_z rb {rb:.4g} m, fixed {fixed:.4g} m, scheduled {sched:.4g} m; "
-          f"scheduled/fixed {sched / fixed:.3f}, scheduled/rb {sched / rb:.4f}")
-    check(sched <= 0.5 * fixed, f"auto: scheduled ≤ 0.5 × fixed: {sched} vs {fixed}")
-    check(sched <= 0.1 * rb, f"auto: scheduled ≤ 0.1 × ẑ_RB: {sched} vs {rb}")
+    m = scan_figures(s, "auto")
     check(len(s.get("positions", {}).get("identified", [])) == 9, "auto: nine positions identified")
     for f in ("position_model.json", "scheduled_observer.json", "moving_report.html", "report.html",
               "summary.json", "observer_p2.json"):

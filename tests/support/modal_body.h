@@ -225,6 +225,18 @@ inline Multisine body_multisine(const BodySpec& s) {
   return design_multisine(spec);
 }
 
+/// Sizes the signals of a record of @p N samples and names its channels.
+inline void size_body_record(const BodySpec& s, Index N, TimeRecord& rec) {
+  rec.u.resize(N, s.nu);
+  rec.y.resize(N, s.ny);
+  rec.z.resize(N, 1);
+  rec.d.resize(N, 1);
+  rec.u_channels = make_channels("u", s.nu, "u");
+  rec.y_channels = make_channels("y", s.ny, "y");
+  rec.z_channels = make_channels("z", 1, "z");
+  rec.d_channels = make_channels("d", 1, "d");
+}
+
 /// The closed loop from rest over excitation.size() samples, input @p excited of [u; d]
 /// excited (−1: none), @p disturbance (empty or N) added at d; noise from @p seed.
 inline TimeRecord simulate_body(const BodySpec& s, const Vector& excitation, Index excited,
@@ -238,14 +250,7 @@ inline TimeRecord simulate_body(const BodySpec& s, const Vector& excitation, Ind
   rec.period = period;
   if (excited >= 0) rec.excited = excited;
   rec.r = excited >= 0 ? Matrix(excitation) : Matrix::Zero(N, 1);
-  rec.u.resize(N, s.nu);
-  rec.y.resize(N, s.ny);
-  rec.z.resize(N, 1);
-  rec.d.resize(N, 1);
-  rec.u_channels = make_channels("u", s.nu, "u");
-  rec.y_channels = make_channels("y", s.ny, "y");
-  rec.z_channels = make_channels("z", 1, "z");
-  rec.d_channels = make_channels("d", 1, "d");
+  size_body_record(s, N, rec);
   std::mt19937_64 gen(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   Vector x = Vector::Zero(P.num_states()), xk = Vector::Zero(K.num_states());
@@ -292,14 +297,7 @@ inline TimeRecord simulate_body_moving(const BodySpec& s, const Matrix& path, do
   TimeRecord rec;
   rec.fs_hz = s.fs_hz;
   rec.r = Matrix::Zero(N, 1);
-  rec.u.resize(N, s.nu);
-  rec.y.resize(N, s.ny);
-  rec.z.resize(N, 1);
-  rec.d.resize(N, 1);
-  rec.u_channels = make_channels("u", s.nu, "u");
-  rec.y_channels = make_channels("y", s.ny, "y");
-  rec.z_channels = make_channels("z", 1, "z");
-  rec.d_channels = make_channels("d", 1, "d");
+  size_body_record(s, N, rec);
   rec.positions = path;
   std::mt19937_64 gen(seed);
   std::normal_distribution<double> normal(0.0, 1.0);

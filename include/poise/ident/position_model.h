@@ -162,9 +162,7 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 /// lowest line, where the nested fit places a spurious mode, and the misfit of all columns hides
 /// a mode that lives in a few; docs/method.md §9.)
 inline constexpr double kPositionModeMerge = 0.05;
-/// The shared fit of fit_position_model drops a mode that it moves further than this (relative)
-/// from every start value (the diagrams' frequencies), and fits the others again.
-inline constexpr double kPositionModeMove = 0.1;
+
 /// The modes that choose_position_modes chose for the shared fit, with the searches behind them.
 struct PositionOrder {
   Index centre = 0;                 ///< index of the position whose full FRF was searched
