@@ -65,6 +65,9 @@ void InferentialOptions::validate() const {
   POISE_THROW_UNLESS(std::isfinite(compensation_hz) && compensation_hz >= 0,
                      "inferential.compensation_hz: expected ≥ 0 (0: no low-pass), got " +
                          format_number(compensation_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(compensation_gain) && compensation_gain >= 0 && compensation_gain <= 1,
+      "inferential.compensation_gain: expected in [0, 1], got " + format_number(compensation_gain));
   require_finite("inferential.acceleration_feedforward", Matrix(acceleration_feedforward));
 }
 
@@ -286,7 +289,7 @@ ControllerMaps controller_maps(const DofFeedback& fb, const InferentialOptions& 
   mp.Ua =
       opt.acceleration_feedforward.size() ? Matrix(opt.acceleration_feedforward) : Matrix(nu, 0);
   if (opt.compensate_disturbance) {
-    const Vector G = fb.A * fb.disturbance_row;
+    const Vector G = opt.compensation_gain * (fb.A * fb.disturbance_row);
     Matrix Gx = Fd.D()(0, 0) * Hx;
     if (ng) Gx.block(0, jg, 1, ng) += Fd.C();
     Ux -= G * Gx;

@@ -12,7 +12,43 @@ using namespace io_detail;
 namespace {
 // The output direction is reported below this output margin (as FrfCheckOptions).
 constexpr double kDirectionBelow = 0.5;
+// A loop's figures on the observer's model (design_figures).
+json figures_json(const DesignFigures& f) {
+  return {{"target_ratio", f.target_ratio},
+          {"above_ratio", f.above_ratio},
+          {"stable", f.stability.stable},
+          {"modulus_margin_input", f.stability.modulus_margin},
+          {"modulus_margin_input_hz", f.stability.modulus_margin_hz},
+          {"modulus_margin_output", f.stability.modulus_margin_output},
+          {"modulus_margin_output_hz", f.stability.modulus_margin_output_hz}};
+}
 }  // namespace
+
+json design_json(const InferentialDesign& d) {
+  json j;
+  j["status"] = design_status_name(d.status);
+  if (!d.message.empty()) j["message"] = d.message;
+  j["spec"] = {{"target_hz", d.spec.target_hz},
+               {"target_ratio", d.spec.target_ratio},
+               {"above_hz", d.spec.above_hz},
+               {"modulus_margin", d.spec.modulus_margin}};
+  json& sh = j["shapes"];
+  for (size_t k = 0; k < 3; ++k) {
+    const DofControllerShape& s = d.shapes[k];
+    sh.push_back({{"dof", k == 0   ? "heave"
+                          : k == 1 ? "roll"
+                                   : "pitch"},
+                  {"bandwidth_hz", s.bandwidth_hz},
+                  {"integrator_ratio", s.integrator_ratio},
+                  {"lead_ratio", s.lead_ratio},
+                  {"lowpass_ratio", s.lowpass_ratio},
+                  {"notch_hz", s.notch_hz}});
+  }
+  j["model"] = figures_json(d.model);
+  j["baseline_model"] = figures_json(d.baseline);
+  j["evaluations"] = d.evaluations;
+  return j;
+}
 
 InferentialDocuments inferential_documents(const InferentialStudy& st) {
   InferentialDocuments docs;
@@ -51,6 +87,18 @@ InferentialDocuments inferential_documents(const InferentialStudy& st) {
       F["mass_matrix"] = matrix_json(l.feedforward_mass);
       F["true_mass_matrix"] = matrix_json(st.true_mass);
       F["a_ref_shift_s"] = st.feedforward_shift_s;
+    }
+    if (l.design) L["design"] = design_json(*l.design);
+    if (l.compensation) {
+      // The d̂ compensation sized to keep the margins (design_compensation).
+      const CompensationDesign& c = *l.compensation;
+      json& C = L["compensation"];
+      C["status"] = design_status_name(c.status);
+      if (!c.message.empty()) C["message"] = c.message;
+      C["gain"] = c.options.compensate_disturbance ? c.options.compensation_gain : 0.0;
+      C["corner_hz"] =
+          c.options.compensate_disturbance ? json(c.options.compensation_hz) : json(nullptr);
+      C["model"] = figures_json(c.model);
     }
     if (!s.message.empty()) L["message"] = s.message;
     if (s.freq_hz.size()) {

@@ -21,6 +21,7 @@ void InferentialStudyOptions::validate() const {
       "inferential: expected a finite move height and 0 < move_duration_s < "
       "run_s − transient_s");
   POISE_THROW_UNLESS(margin_points >= 2, "inferential.margin_points: expected ≥ 2");
+  design.validate();
 }
 
 const InferentialLoopResult& InferentialStudy::loop(const std::string& name) const {
@@ -67,9 +68,9 @@ InferentialStudy study_inferential_control(const Stage& stage,
   st.true_feedforward_gain = acceleration_feedforward_gain(fb, true_m_inv);
   st.true_mass = controlled_mass_matrix(fb, true_m_inv);
   st.feedforward_shift_s = feedforward_time_shift_s(fb);
-  const auto add = [&](const std::string& name, const ObserverDesign* obs,
-                       const InferentialOptions& variant, bool feedforward) {
-    InferentialLoopResult l;
+  const auto add_with = [&](const std::string& name, const DofFeedback& loop_fb,
+                            const ObserverDesign* obs, const InferentialOptions& variant,
+                            bool feedforward, InferentialLoopResult l) {
     l.name = name;
     if (obs && !obs->ok()) {
       l.stability.message = "the observer design failed: " + obs->message;
@@ -82,11 +83,11 @@ InferentialStudy study_inferential_control(const Stage& stage,
       const AugmentedPlant& p = obs->plant;
       const Matrix Dyu = p.Dyu.size() ? p.Dyu : Matrix::Zero(p.Cy.rows(), p.Bu.cols());
       const Matrix m_inv = rigid_body_mass_inverse(StateSpace(p.A, p.Bu, p.Cy, Dyu));
-      l.feedforward_mass = controlled_mass_matrix(fb, m_inv);
-      l.feedforward_gain = acceleration_feedforward_gain(fb, m_inv);
+      l.feedforward_mass = controlled_mass_matrix(loop_fb, m_inv);
+      l.feedforward_gain = acceleration_feedforward_gain(loop_fb, m_inv);
       v.acceleration_feedforward = l.feedforward_gain;
     }
-    l.controller = inferential_controller(fb, obs, v);
+    l.controller = inferential_controller(loop_fb, obs, v);
     l.stability = loop_stability(P, l.controller, grid);
     if (frf) {
       FrfCheckOptions co;
@@ -102,6 +103,9 @@ InferentialStudy study_inferential_control(const Stage& stage,
     }
     st.loops.push_back(std::move(l));
   };
+  const auto add = [&](const std::string& name, const ObserverDesign* obs,
+                       const InferentialOptions& variant,
+                       bool feedforward) { add_with(name, fb, obs, variant, feedforward, {}); };
   add("conventional", nullptr, {}, false);
   for (size_t i = 0; i < observers.size(); ++i) add(names[i], observers[i], o.loop, false);
   if (o.with_compensation)
@@ -109,6 +113,29 @@ InferentialStudy study_inferential_control(const Stage& stage,
       add(names[i] + "_dob", observers[i], o.compensated, false);
   if (o.with_feedforward)
     for (size_t i = 0; i < observers.size(); ++i) add(names[i] + "_ff", observers[i], o.loop, true);
+  if (o.with_design) {
+    // The stage's controllers are the baseline shapes; the design runs on each observer's model.
+    const std::array<DofControllerShape, 3> base = {stage.dof_controller_shape(0),
+                                                    stage.dof_controller_shape(1),
+                                                    stage.dof_controller_shape(2)};
+    for (size_t i = 0; i < observers.size(); ++i) {
+      const ObserverDesign* obs = observers[i];
+      if (!obs->ok()) {
+        for (const char* suffix : {"_design", "_design_dob", "_design_ff"})
+          add(names[i] + suffix, obs, o.loop, false);
+        continue;
+      }
+      InferentialLoopResult l;
+      l.design = design_inferential_loop(fb, base, *obs, o.loop, o.design);
+      const DofFeedback& dfb = l.design->feedback;
+      add_with(names[i] + "_design", dfb, obs, o.loop, false, l);
+      InferentialLoopResult c = l;
+      c.compensation = design_compensation(dfb, fb, *obs, o.loop, o.design);
+      const InferentialOptions copt = c.compensation->options;
+      add_with(names[i] + "_design_dob", dfb, obs, copt, false, c);
+      add_with(names[i] + "_design_ff", dfb, obs, o.loop, true, l);
+    }
+  }
   return st;
 }
 

@@ -10,6 +10,7 @@
 
 #include "modal_zoh.h"
 #include "poise/core/error.h"
+#include "poise/core/format.h"
 
 namespace poise {
 namespace {
@@ -73,7 +74,8 @@ namespace {
 
 constexpr double kNotchZeroDamping = 0.02, kNotchPoleDamping = 0.4;
 
-Abcd dof_controller_abcd(const StageConfig& c, double modal_mass, double notch_hz) {
+Abcd dof_controller_abcd(const DofControllerShape& c, double modal_mass) {
+  const double notch_hz = c.notch_hz;
   const double wc = 2.0 * M_PI * c.bandwidth_hz;
   const double wi = c.integrator_ratio * wc;
   const double wz = wc / std::sqrt(c.lead_ratio), wp = wc * std::sqrt(c.lead_ratio);
@@ -123,6 +125,46 @@ Abcd tustin_prewarp(const Abcd& s, double ts, double w0) {
 
 }  // namespace
 
+DofControllerShape DofControllerShape::from_config(const StageConfig& c) {
+  DofControllerShape s;
+  s.bandwidth_hz = c.bandwidth_hz;
+  s.integrator_ratio = c.integrator_ratio;
+  s.lead_ratio = c.lead_ratio;
+  s.lowpass_ratio = c.lowpass_ratio;
+  return s;
+}
+
+void DofControllerShape::validate(double fs_hz) const {
+  POISE_THROW_UNLESS(std::isfinite(bandwidth_hz) && bandwidth_hz > 0,
+                     "shape.bandwidth_hz: expected > 0, got " + format_number(bandwidth_hz));
+  POISE_THROW_UNLESS(
+      std::isfinite(integrator_ratio) && integrator_ratio > 0,
+      "shape.integrator_ratio: expected > 0, got " + format_number(integrator_ratio));
+  POISE_THROW_UNLESS(std::isfinite(lead_ratio) && lead_ratio >= 1,
+                     "shape.lead_ratio: expected ≥ 1, got " + format_number(lead_ratio));
+  POISE_THROW_UNLESS(std::isfinite(lowpass_ratio) && lowpass_ratio > 0,
+                     "shape.lowpass_ratio: expected > 0, got " + format_number(lowpass_ratio));
+  POISE_THROW_UNLESS(std::isfinite(notch_hz) && notch_hz >= 0 && notch_hz < 0.5 * fs_hz,
+                     "shape.notch_hz: expected in [0, fs/2), got " + format_number(notch_hz));
+  POISE_THROW_UNLESS(
+      bandwidth_hz * lowpass_ratio < 0.5 * fs_hz,
+      "shape: expected bandwidth_hz·lowpass_ratio below fs/2 = " + format_number(0.5 * fs_hz) +
+          " Hz, got " + format_number(bandwidth_hz * lowpass_ratio));
+}
+
+StateSpace discrete_dof_controller(const DofControllerShape& shape, double modal_mass,
+                                   double fs_hz) {
+  POISE_THROW_UNLESS(std::isfinite(fs_hz) && fs_hz > 0,
+                     "fs_hz: expected > 0, got " + format_number(fs_hz));
+  POISE_THROW_UNLESS(std::isfinite(modal_mass) && modal_mass > 0,
+                     "modal_mass: expected > 0, got " + format_number(modal_mass));
+  shape.validate(fs_hz);
+  const double ts = 1.0 / fs_hz;
+  const Abcd c = dof_controller_abcd(shape, modal_mass);
+  const Abcd d = tustin_prewarp(c, ts, 2.0 * M_PI * shape.bandwidth_hz);
+  return StateSpace(d.A, d.B, d.C, d.D, ts);
+}
+
 Stage::Stage(const StageConfig& config)
     : config_(config), plate_((config.validate(), PlateModelSpec::from_config(config))) {
   const ModalSolution sol = solve_modes(plate_, config_.num_flexible_modes);
@@ -153,7 +195,9 @@ Stage::Stage(const StageConfig& config)
     const Matrix Cm = S * Phi_y, Bm = Adec.transpose() * Phi_u;
     for (Index j = 0; j < 3; ++j) {
       const double mj = rigid_mass_matrix()(j, j);
-      const Abcd c = dof_controller_abcd(config_, mj, 0.0);
+      DofControllerShape shape = DofControllerShape::from_config(config_);
+      shape.notch_hz = 0.0;
+      const Abcd c = dof_controller_abcd(shape, mj);
       double worst = config_.notch_threshold;
       for (Index i = num_rigid_; i < nm; ++i) {
         const double w = omega_(i);
@@ -249,17 +293,23 @@ Matrix Stage::rigid_body_T() const {
 StateSpace Stage::dof_controller_continuous(Index dof) const {
   POISE_THROW_UNLESS(dof >= 0 && dof < 3,
                      "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " + std::to_string(dof));
-  const Abcd s = dof_controller_abcd(config_, rigid_mass_matrix()(dof, dof), notch_hz_(dof));
+  const Abcd s = dof_controller_abcd(dof_controller_shape(dof), rigid_mass_matrix()(dof, dof));
   return StateSpace(s.A, s.B, s.C, s.D);
+}
+
+DofControllerShape Stage::dof_controller_shape(Index dof) const {
+  POISE_THROW_UNLESS(dof >= 0 && dof < 3,
+                     "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " + std::to_string(dof));
+  DofControllerShape s = DofControllerShape::from_config(config_);
+  s.notch_hz = notch_hz_(dof);
+  return s;
 }
 
 StateSpace Stage::dof_controller(Index dof) const {
   POISE_THROW_UNLESS(dof >= 0 && dof < 3,
                      "dof: expected 0 (z), 1 (Rx) or 2 (Ry), got " + std::to_string(dof));
-  const double ts = 1.0 / config_.fs_hz;
-  const Abcd c = dof_controller_abcd(config_, rigid_mass_matrix()(dof, dof), notch_hz_(dof));
-  const Abcd d = tustin_prewarp(c, ts, 2.0 * M_PI * config_.bandwidth_hz);
-  return StateSpace(d.A, d.B, d.C, d.D, ts);
+  return discrete_dof_controller(dof_controller_shape(dof), rigid_mass_matrix()(dof, dof),
+                                 config_.fs_hz);
 }
 
 StateSpace Stage::controller() const {

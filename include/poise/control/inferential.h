@@ -87,6 +87,10 @@ struct InferentialOptions {
   bool compensate_disturbance = false;
   /// > 0: d̂ is compensated through a second-order Butterworth low-pass at this corner (Hz).
   double compensation_hz = 0.0;
+  /// The fraction α of the estimated force that is cancelled, u_c −= α A g_dᵀ F_d d̂ (in
+  /// [0, 1]; 1: all of it). A partial cancellation keeps the output-side margin that the full
+  /// one trades away (design_compensation, docs/method.md §8).
+  double compensation_gain = 1.0;
   /// Setpoint acceleration feedforward k_a (nu entries, acceleration_feedforward_gain): the
   /// controller gets the input a_ref (group "a") and adds k_a a_ref to its actuator commands;
   /// empty: none. It acts outside the loop: the closed-loop poles and margins do not change.

@@ -17,12 +17,21 @@ struct InferentialDocuments {
   /// `modulus_margin_input_hz`, `modulus_margin_output`, `modulus_margin_output_hz`,
   /// `output_direction` (output margin below 0.5) and `frf_check` (frf_check_json, when the
   /// study had an FRF), and `runs.<scenario>.<loop>.{rms_z, max_abs_ma}` (null for a loop that
-  /// was not run)
+  /// was not run); the designed loops also have `design` (design_json) and the designed loop
+  /// with d̂ compensation `compensation.{status, message, gain, corner_hz, model}`
   nlohmann::json summary;
   /// the summary's loops and (as metrics) runs, plus sensitivity (input side),
   /// sensitivity_output and the time series
   nlohmann::json data;
 };
+
+/// A controller design as JSON: status, message (when the model misses the specification),
+/// spec.{target_hz, target_ratio, above_hz, modulus_margin}, shapes (heave, roll, pitch:
+/// dof, bandwidth_hz, integrator_ratio, lead_ratio, lowpass_ratio, notch_hz), model and
+/// baseline_model (the designed and the baseline controllers in the loop on the observer's
+/// model: target_ratio, above_ratio, stable, modulus_margin_input(_hz),
+/// modulus_margin_output(_hz)) and evaluations.
+nlohmann::json design_json(const InferentialDesign& design);
 
 /// Serializes @p study; computes nothing but the formatting (time series decimated to at most
 /// 3000 points, the sensitivity to 4000).

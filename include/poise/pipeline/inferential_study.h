@@ -10,6 +10,7 @@
 
 #include "poise/control/frf_check.h"
 #include "poise/control/inferential.h"
+#include "poise/control/inferential_design.h"
 #include "poise/ident/frf_estimate.h"
 #include "poise/observer/observer.h"
 #include "poise/stage/stage.h"
@@ -39,6 +40,14 @@ struct InferentialStudyOptions {
   /// Also run, per observer, the loop `<name>_ff`: the loop `loop` with setpoint acceleration
   /// feedforward from the rigid-body part of the observer's model (acceleration_feedforward_gain).
   bool with_feedforward = true;
+  /// Also design, per observer, the rigid-body controllers for its loop on ẑ
+  /// (design_inferential_loop on the observer's model, starting from the stage's controllers) and
+  /// run the loops `<name>_design` (the designed controllers, blended as `loop`),
+  /// `<name>_design_dob` (with the d̂ compensation sized by design_compensation) and
+  /// `<name>_design_ff` (with the acceleration feedforward).
+  bool with_design = true;
+  /// The specification of those designs.
+  InferentialDesignSpec design;
   /// Throws InvalidArgument naming the setting.
   void validate() const;
 };
@@ -57,12 +66,17 @@ struct InferentialLoopResult {
   /// The model's mass matrix of the controlled coordinates, (S M_inv A)⁻¹ (3 × 3; empty without
   /// feedforward).
   Matrix feedforward_mass;
+  /// The design of the controllers, for the designed loops.
+  std::optional<InferentialDesign> design;
+  /// The sizing of the d̂ compensation, for `<name>_design_dob`.
+  std::optional<CompensationDesign> compensation;
 };
 
 /// The study's result: its scenarios and every loop's.
 struct InferentialStudy {
   std::vector<std::string> scenarios;  ///< "constant", "sine_10hz", "sine_140hz", "setpoint"
-  /// conventional first, then the observers, their compensated loops, their feedforward loops
+  /// conventional first, then the observers, their compensated loops, their feedforward loops,
+  /// then per observer its designed loop, designed with d̂ compensation and with feedforward
   std::vector<InferentialLoopResult> loops;
   double ts = 0.0;  ///< sample time (s)
   /// The feedforward gain from the true plant's rigid body (what a perfect model gives).

@@ -25,6 +25,28 @@
 
 namespace poise {
 
+/// The shape of one rigid-body loop's controller, the stage's structure (Stage::
+/// dof_controller_continuous gives the formula): PI, lead, second-order low-pass (ζ = 0.7) and
+/// an optional notch, the gain set by |C P(jω_c)| = 1 on P = 1/(m s²).
+struct DofControllerShape {
+  double bandwidth_hz = 30.0;     ///< crossover f_c on the rigid body (Hz)
+  double integrator_ratio = 0.1;  ///< PI corner f_i = ratio · f_c
+  double lead_ratio = 16.0;       ///< lead zero f_c/√ratio, pole f_c·√ratio (≥ 1)
+  double lowpass_ratio = 10.0;    ///< low-pass corner = ratio · f_c
+  double notch_hz = 0.0;          ///< notch (ζ 0.02 over 0.4) at this frequency; 0: none
+  /// The configuration's bandwidth and ratios, no notch.
+  static DofControllerShape from_config(const StageConfig& config);
+  /// Throws InvalidArgument naming the member (at the sample rate @p fs_hz: the low-pass and
+  /// the notch below fs/2).
+  void validate(double fs_hz) const;
+};
+
+/// The discrete controller of @p shape for a rigid body of mass (or inertia) @p modal_mass at
+/// @p fs_hz (Tustin with pre-warping at ω_c), SISO: what Stage::dof_controller builds from the
+/// configuration. Throws InvalidArgument for a bad shape, mass or rate.
+StateSpace discrete_dof_controller(const DofControllerShape& shape, double modal_mass,
+                                   double fs_hz);
+
 /// Gain and phase margins of the three decoupled rigid-body loops (z, Rx, Ry), each loop
 /// L_j(z) = C_j(z) · [S P_d(z) A]_jj evaluated on the sampled flexible plant (all retained
 /// modes, ZOH, with the computational delay when configured), the other loops open.
@@ -118,6 +140,8 @@ class Stage {
   StateSpace dof_controller_continuous(Index dof) const;
   /// The notch frequency of each loop (z, Rx, Ry) in Hz, 0 where there is none.
   const Vector& notch_hz() const { return notch_hz_; }
+  /// The shape of loop @p dof: the configuration's bandwidth and ratios with its notch.
+  DofControllerShape dof_controller_shape(Index dof) const;
   /// The same discretized at ts = 1/fs_hz (Tustin with pre-warping at ω_c), SISO.
   StateSpace dof_controller(Index dof) const;
   /// The complete discrete controller (ts = 1/fs_hz): input e = r − y (ny), output u (nu),
