@@ -3,6 +3,7 @@
 // the study's summary as the same dictionary as summary.json's inferential_control.
 #include "bindings.h"
 #include "poise/control/inferential.h"
+#include "poise/control/inferential_design.h"
 #include "poise/io/controller_file.h"
 #include "poise/io/inferential_output.h"
 #include "poise/pipeline/inferential_study.h"
@@ -26,17 +27,20 @@ void bind_control(py::module_& m) {
 
   py::class_<InferentialOptions>(m, "InferentialOptions", "Variants of the inferential loop.")
       .def(py::init([](double blend_hz, bool compensate, double compensation_hz,
-                       const Vector& acceleration_feedforward) {
+                       const Vector& acceleration_feedforward, double compensation_gain) {
              InferentialOptions o;
              o.blend_hz = blend_hz;
              o.compensate_disturbance = compensate;
              o.compensation_hz = compensation_hz;
              o.acceleration_feedforward = acceleration_feedforward;
+             o.compensation_gain = compensation_gain;
              o.validate();
              return o;
            }),
            py::arg("blend_hz") = 0.0, py::arg("compensate_disturbance") = false,
-           py::arg("compensation_hz") = 0.0, py::arg("acceleration_feedforward") = Vector())
+           py::arg("compensation_hz") = 0.0, py::arg("acceleration_feedforward") = Vector(),
+           py::arg("compensation_gain") = 1.0)
+      .def_readwrite("compensation_gain", &InferentialOptions::compensation_gain)
       .def_readwrite("blend_hz", &InferentialOptions::blend_hz)
       .def_readwrite("compensate_disturbance", &InferentialOptions::compensate_disturbance)
       .def_readwrite("compensation_hz", &InferentialOptions::compensation_hz)
@@ -125,6 +129,62 @@ void bind_control(py::module_& m) {
       "Simulates a closed loop from close_inferential_loop: a hood force (constant_n and sines "
       "of (amplitude N, frequency Hz, phase rad)) and a third-order setpoint move.");
 
+  py::class_<DofControllerShape>(m, "DofControllerShape",
+                                 "One rigid-body loop's controller: PI, lead, low-pass, notch.")
+      .def(py::init<>())
+      .def_readwrite("bandwidth_hz", &DofControllerShape::bandwidth_hz)
+      .def_readwrite("integrator_ratio", &DofControllerShape::integrator_ratio)
+      .def_readwrite("lead_ratio", &DofControllerShape::lead_ratio)
+      .def_readwrite("lowpass_ratio", &DofControllerShape::lowpass_ratio)
+      .def_readwrite("notch_hz", &DofControllerShape::notch_hz);
+  m.def("discrete_dof_controller", &discrete_dof_controller, py::arg("shape"),
+        py::arg("modal_mass"), py::arg("fs_hz"),
+        "The discrete SISO controller of a shape for a rigid body of that mass.");
+
+  py::class_<InferentialDesignSpec>(m, "InferentialDesignSpec",
+                                    "What the designed loop must meet on the observer's model.")
+      .def(py::init<>())
+      .def_readwrite("target_hz", &InferentialDesignSpec::target_hz)
+      .def_readwrite("target_ratio", &InferentialDesignSpec::target_ratio)
+      .def_readwrite("above_hz", &InferentialDesignSpec::above_hz)
+      .def_readwrite("modulus_margin", &InferentialDesignSpec::modulus_margin)
+      .def_readwrite("margin_points", &InferentialDesignSpec::margin_points)
+      .def_readwrite("max_evaluations", &InferentialDesignSpec::max_evaluations)
+      .def_readwrite("compensation_hz", &InferentialDesignSpec::compensation_hz)
+      .def_readwrite("compensation_margin", &InferentialDesignSpec::compensation_margin)
+      .def("validate", &InferentialDesignSpec::validate);
+
+  py::class_<DesignFigures>(m, "DesignFigures", "A loop's figures on the observer's model.")
+      .def_readonly("target_ratio", &DesignFigures::target_ratio)
+      .def_readonly("above_ratio", &DesignFigures::above_ratio)
+      .def_readonly("stability", &DesignFigures::stability);
+
+  py::class_<InferentialDesign>(m, "InferentialDesign", "The designed rigid-body controllers.")
+      .def_property_readonly(
+          "status", [](const InferentialDesign& d) { return design_status_name(d.status); })
+      .def_readonly("message", &InferentialDesign::message)
+      .def_readonly("shapes", &InferentialDesign::shapes)
+      .def_readonly("feedback", &InferentialDesign::feedback)
+      .def_readonly("model", &InferentialDesign::model)
+      .def_readonly("baseline", &InferentialDesign::baseline)
+      .def_readonly("evaluations", &InferentialDesign::evaluations)
+      .def("ok", &InferentialDesign::ok);
+
+  m.def(
+      "design_inferential_loop",
+      [](const Stage& stage, const ObserverDesign& observer, const InferentialOptions& loop,
+         const InferentialDesignSpec& spec) {
+        const std::array<DofControllerShape, 3> base = {stage.dof_controller_shape(0),
+                                                        stage.dof_controller_shape(1),
+                                                        stage.dof_controller_shape(2)};
+        py::gil_scoped_release release;
+        return design_inferential_loop(DofFeedback::from_stage(stage), base, observer, loop, spec);
+      },
+      py::arg("stage"), py::arg("observer"), py::arg("loop") = InferentialOptions{},
+      py::arg("spec") = InferentialDesignSpec{},
+      "Designs the stage's three rigid-body controllers for the loop on the observer's ẑ, on its "
+      "model, to spec (docs/method.md §8).");
+
   py::class_<InferentialStudyOptions>(m, "InferentialStudyOptions", "Settings of the study.")
       .def(py::init<>())
       .def_readwrite("disturbance_n", &InferentialStudyOptions::disturbance_n)
@@ -139,7 +199,9 @@ void bind_control(py::module_& m) {
       .def_readwrite("loop", &InferentialStudyOptions::loop)
       .def_readwrite("with_compensation", &InferentialStudyOptions::with_compensation)
       .def_readwrite("with_feedforward", &InferentialStudyOptions::with_feedforward)
-      .def_readwrite("compensated", &InferentialStudyOptions::compensated);
+      .def_readwrite("compensated", &InferentialStudyOptions::compensated)
+      .def_readwrite("with_design", &InferentialStudyOptions::with_design)
+      .def_readwrite("design", &InferentialStudyOptions::design);
 
   py::class_<InferentialLoopResult>(m, "InferentialLoopResult")
       .def_readonly("name", &InferentialLoopResult::name)

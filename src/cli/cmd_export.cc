@@ -6,6 +6,7 @@
 #include "command.h"
 #include "poise/control/frf_check.h"
 #include "poise/control/inferential.h"
+#include "poise/control/inferential_design.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
 #include "poise/core/format.h"
@@ -20,7 +21,7 @@ namespace {
 
 struct Args {
   std::string observer, model, frf, out, c_header, prefix, config;
-  bool inferential = false, feedforward = false;
+  bool inferential = false, feedforward = false, design = false;
   double blend_hz = 20.0, compensate_hz = 0.0;
 };
 
@@ -39,7 +40,43 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
       a.config.empty() ? default_stage_config() : config_from_file(a.config).stage;
   progress(global, "building the stage's loop");
   const Stage stage(config);
-  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const DofFeedback base = DofFeedback::from_stage(stage);
+  std::optional<InferentialDesign> design;
+  if (a.design) {
+    // The stage's three controllers retuned for this loop on the observer's model
+    // (design_inferential_loop, the default specification); a design that misses it is refused.
+    progress(global, "designing the rigid-body controllers on the observer's model");
+    const std::array<DofControllerShape, 3> shapes = {stage.dof_controller_shape(0),
+                                                      stage.dof_controller_shape(1),
+                                                      stage.dof_controller_shape(2)};
+    InferentialOptions loop = opt;
+    loop.compensate_disturbance = false;
+    design = design_inferential_loop(base, shapes, o.design, loop);
+    if (!design->ok())
+      throw ComputationError(a.observer +
+                             ": the designed controllers miss the specification on "
+                             "the observer's model: " +
+                             design->message);
+    progress(global, "designed: crossover " + format_number(design->shapes[0].bandwidth_hz, 4) +
+                         " Hz, on the model 10 Hz ratio " +
+                         format_number(design->model.target_ratio, 3) + ", margins " +
+                         format_number(design->model.stability.modulus_margin, 3) + " (input), " +
+                         format_number(design->model.stability.modulus_margin_output, 3) +
+                         " (output)");
+    if (opt.compensate_disturbance) {
+      // The d̂ compensation at the corner asked, its gain sized to keep the margins.
+      InferentialDesignSpec spec;
+      spec.compensation_hz = {opt.compensation_hz};
+      const CompensationDesign c =
+          design_compensation(design->feedback, base, o.design, loop, spec);
+      if (c.status != DesignStatus::kMet)
+        throw ComputationError(a.observer + ": --compensate-hz " + format_number(a.compensate_hz) +
+                               ": " + c.message);
+      opt = c.options;
+      progress(global, "d̂ compensation sized: gain " + format_number(opt.compensation_gain, 3));
+    }
+  }
+  const DofFeedback fb = design ? design->feedback : base;
   // Setpoint acceleration feedforward from the rigid body of the observer's model.
   if (a.feedforward) opt.acceleration_feedforward = acceleration_feedforward_gain(fb, o.design);
   const StateSpace k = inferential_controller(fb, &o.design, opt);
@@ -61,6 +98,7 @@ void export_inferential(const Args& a, const GlobalOptions& global, const std::s
   info.options = opt;
   info.feedforward_shift_s = a.feedforward ? feedforward_time_shift_s(fb) : 0.0;
   info.stability = s;
+  info.design = design;
   const StateSpace ku = inferential_controller_u(fb, &o.design, opt);
   if (!a.frf.empty()) {
     const FrfEstimate est = load_frf(a.frf);
@@ -94,6 +132,7 @@ void run(const Args& a, const GlobalOptions& global) {
       a.inferential ? !a.observer.empty() : !a.observer.empty() + !a.model.empty() + !a.frf.empty();
   if (sources != 1) throw UsageError("export: give exactly one of --observer, --model, --frf");
   if (a.feedforward && !a.inferential) throw UsageError("--feedforward: only with --inferential");
+  if (a.design && !a.inferential) throw UsageError("--design: only with --inferential");
   if (a.inferential && !a.model.empty() && a.frf.empty())
     throw UsageError("--inferential --model: the model is the plant outside the band of --frf");
   if (a.out.empty() == a.c_header.empty())
@@ -174,6 +213,12 @@ void setup(CLI::App& app, GlobalOptions& global) {
                 "--inferential: add setpoint acceleration feedforward from the rigid body of the "
                 "observer's model, u_ff = A (S M_inv A)⁻¹ e₀ a_ref, as a further input a_ref "
                 "(the reference acceleration at t_k + (½ + delay) Ts; docs/method.md §8)");
+  cmd->add_flag("--design", a->design,
+                "--inferential: the stage's rigid-body controllers retuned for the loop on ẑ on "
+                "the observer's model (10 Hz hood force rejected to 0.45 of the conventional "
+                "loop's, modulus margins ≥ 0.45 on both sides; docs/method.md §8), checked on "
+                "the stage's true plant; with --compensate-hz the d̂ compensation's gain sized "
+                "to keep the margins");
   cmd->add_option(
       "--prefix", a->prefix,
       "C identifier prefix of the header's arrays and <prefix>_step (default: the file's stem)");
@@ -189,6 +234,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "*/);\n"
       "  poise export --observer observer_p2.json --inferential --out controller.mat\n"
       "  poise export --observer observer_p2.json --inferential --feedforward --c controller.h\n"
+      "  poise export --observer observer_p2.json --inferential --design --out designed.json\n"
       "  -> in[] = y, r_z, a_ref (the setpoint's acceleration at t_k + (1/2 + delay) Ts)\n"
       "  poise export --observer scheduled.json --c scheduled.h\n"
       "  -> the scheduled observer: the gain tables of every design, scheduled_reset(&s, x, y)\n"

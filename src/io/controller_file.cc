@@ -5,6 +5,7 @@
 #include "json_util.h"
 #include "poise/io/export_c.h"
 #include "poise/io/frf_check_output.h"
+#include "poise/io/inferential_output.h"
 
 namespace poise {
 
@@ -17,7 +18,9 @@ json info_json(const ControllerInfo& i) {
             {"observer", i.observer},
             {"blend_hz", i.options.blend_hz},
             {"compensate_disturbance", i.options.compensate_disturbance},
-            {"compensation_hz", i.options.compensation_hz}};
+            {"compensation_hz", i.options.compensation_hz},
+            {"compensation_gain", i.options.compensation_gain}};
+  if (i.design) j["design"] = design_json(*i.design);
   if (i.options.acceleration_feedforward.size()) {
     j["acceleration_feedforward"] = to_json(i.options.acceleration_feedforward);
     j["a_ref_shift_s"] = i.feedforward_shift_s;
@@ -66,6 +69,19 @@ void save_controller(const fs::path& path, const StateSpace& k, const Controller
       w.scalar("blend_hz", info.options.blend_hz);
       w.scalar("compensate_disturbance", info.options.compensate_disturbance ? 1.0 : 0.0);
       w.scalar("compensation_hz", info.options.compensation_hz);
+      w.scalar("compensation_gain", info.options.compensation_gain);
+      if (info.design) {
+        const DofControllerShape& s = info.design->shapes[0];
+        w.scalar("design_bandwidth_hz", s.bandwidth_hz);
+        w.scalar("design_integrator_ratio", s.integrator_ratio);
+        w.scalar("design_lead_ratio", s.lead_ratio);
+        w.scalar("design_lowpass_ratio", s.lowpass_ratio);
+        Matrix notch(3, 1);
+        for (Index k = 0; k < 3; ++k)
+          notch(k, 0) = info.design->shapes[static_cast<size_t>(k)].notch_hz;
+        w.matrix("design_notch_hz", notch);
+        w.scalar("design_met", info.design->ok() ? 1.0 : 0.0);
+      }
       if (info.options.acceleration_feedforward.size()) {
         w.matrix("acceleration_feedforward", Matrix(info.options.acceleration_feedforward));
         w.scalar("a_ref_shift_s", info.feedforward_shift_s);

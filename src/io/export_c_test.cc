@@ -6,10 +6,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 
 #include "../observer/test_plant.h"
 #include "poise/control/inferential.h"
+#include "poise/control/inferential_design.h"
 #include "poise/core/error.h"
 #include "poise/core/simulate.h"
 #include "poise/io/controller_file.h"
@@ -97,22 +100,48 @@ TEST(ExportC, RefusesBadPrefixAndContinuousDesign) {
 
 // The inferential controller of the default stage with an observer on its first flexible mode,
 // blended, with the d̂ compensation and the acceleration feedforward (input a_ref), so that
-// every block of K is exercised.
-StateSpace stage_inferential_controller() {
+// every block of K is exercised; @p designed: with the rigid-body controllers designed for the
+// loop (design_inferential_loop) and the compensation's gain sized (design_compensation), as
+// `poise export --inferential --design --compensate-hz 30 --feedforward` writes it.
+struct StageController {
+  StateSpace k;
+  std::optional<InferentialDesign> design;
+};
+
+StageController stage_inferential_controller(bool designed = false) {
   const Stage stage(default_stage_config());
-  const DofFeedback fb = DofFeedback::from_stage(stage);
+  const DofFeedback base = DofFeedback::from_stage(stage);
   ObserverTuning t;
   t.r = 1e-21;
   const ObserverDesign o =
-      observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, fb.ts);
+      observer(stage.standard_plant(1), DisturbanceModel::integrator(1), t, base.ts);
   InferentialOptions opt{.blend_hz = 20.0, .compensate_disturbance = true, .compensation_hz = 50.0};
+  StageController out;
+  DofFeedback fb = base;
+  if (designed) {
+    out.design =
+        design_inferential_loop(base,
+                                {stage.dof_controller_shape(0), stage.dof_controller_shape(1),
+                                 stage.dof_controller_shape(2)},
+                                o, {.blend_hz = 20.0});
+    fb = out.design->feedback;
+    InferentialDesignSpec spec;
+    spec.compensation_hz = {30.0};
+    const CompensationDesign c = design_compensation(fb, base, o, {.blend_hz = 20.0}, spec);
+    opt = c.options;
+    opt.compensate_disturbance = true;  // every block, even where the sizing found α = 0
+  }
   opt.acceleration_feedforward = acceleration_feedforward_gain(fb, o);
-  return inferential_controller_u(fb, &o, opt);
+  out.k = inferential_controller_u(fb, &o, opt);
+  return out;
 }
 
-TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
-  const fs::path dir = test::scratch_dir("export_controller");
-  const StateSpace k = stage_inferential_controller();
+class CompiledController : public ::testing::TestWithParam<bool> {};
+
+TEST_P(CompiledController, MatchesTheLibrarysLoopSampleBySample) {
+  const fs::path dir =
+      test::scratch_dir(GetParam() ? "export_designed_controller" : "export_controller");
+  const StateSpace k = stage_inferential_controller(GetParam()).k;
   write_controller_c_header(k, dir / "controller.h");
   const Index N = 2000, ni = k.num_inputs();
   ASSERT_EQ(k.input_indices("a").size(), 1u);
@@ -158,11 +187,16 @@ TEST(ExportC, CompiledControllerMatchesTheLibrarysLoopSampleBySample) {
   compile_run_and_compare(dir, lsim(k, in), 1e-10);
 }
 
+// The conventional controllers and the designed ones (docs/method.md §8).
+INSTANTIATE_TEST_SUITE_P(Design, CompiledController, ::testing::Values(false, true));
+
 TEST(ControllerFile, JsonAndMatRoundTripAndRefusals) {
   const fs::path dir = test::scratch_dir("controller_file");
-  const StateSpace k = stage_inferential_controller();
+  const StageController sc = stage_inferential_controller(true);
+  const StateSpace& k = sc.k;
   ControllerInfo info;
   info.observer = "observer.json";
+  info.design = sc.design;
   for (const char* name : {"k.json", "k.mat"}) {
     save_controller(dir / name, k, info);
     const StateSpace back = load_controller(dir / name);
@@ -173,6 +207,15 @@ TEST(ControllerFile, JsonAndMatRoundTripAndRefusals) {
     EXPECT_EQ(back.ts(), k.ts()) << name;
     EXPECT_EQ(back.inputs(), k.inputs()) << name;
     EXPECT_EQ(back.outputs(), k.outputs()) << name;
+  }
+  // The design's shapes are recorded beside the matrices.
+  {
+    std::ifstream f(dir / "k.json");
+    const nlohmann::json j = nlohmann::json::parse(f);
+    const auto& shapes = j.at("info").at("design").at("shapes");
+    ASSERT_EQ(shapes.size(), 3u);
+    EXPECT_EQ(shapes[0].at("bandwidth_hz").get<double>(), sc.design->shapes[0].bandwidth_hz);
+    EXPECT_EQ(shapes[1].at("notch_hz").get<double>(), sc.design->shapes[1].notch_hz);
   }
   EXPECT_THROW(save_controller(dir / "k.txt", k, info), InvalidArgument);
   EXPECT_FALSE(fs::exists(dir / "k.txt"));

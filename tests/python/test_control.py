@@ -45,7 +45,7 @@ def test_constant_hood_force_conventional_against_inferential(setup):
 def test_study_summary_has_the_demo_keys(setup):
     stage, fb, plant_d, design = setup
     o = poise.InferentialStudyOptions()
-    o.run_s, o.transient_s, o.with_compensation = 1.2, 0.8, False
+    o.run_s, o.transient_s, o.with_compensation, o.with_design = 1.2, 0.8, False, False
     study = poise.study_inferential_control(stage, [("exact", design)], o)
     s = study.summary()
     assert set(s["loops"]) == {"conventional", "exact", "exact_ff"}
@@ -85,3 +85,18 @@ def test_controller_file_round_trip(setup, tmp_path):
         np.testing.assert_array_equal(back.D, k.D)
     poise.save_controller(str(tmp_path / "k.h"), k)
     assert "k_step(double state[]" in (tmp_path / "k.h").read_text()
+
+
+def test_designed_loop_from_python_keeps_the_notches_and_refuses_a_bad_spec(setup):
+    stage, fb, plant_d, design = setup
+    spec = poise.InferentialDesignSpec()
+    spec.max_evaluations = 20  # a short search: the binding, not the design (src/control tests)
+    d = poise.design_inferential_loop(stage, design, poise.InferentialOptions(blend_hz=20.0), spec)
+    assert d.evaluations == 20 and d.status in ("met", "not met")
+    assert [s.notch_hz for s in d.shapes] == list(stage.notch_hz)
+    assert len(d.feedback.controllers) == 3
+    # The figures are those of the loop built from the shapes, on the observer's model.
+    assert 0 < d.model.target_ratio and d.model.stability.modulus_margin > 0
+    spec.target_hz = -1.0
+    with pytest.raises(ValueError, match="design.target_hz"):
+        poise.design_inferential_loop(stage, design, poise.InferentialOptions(blend_hz=20.0), spec)
