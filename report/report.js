@@ -14,7 +14,12 @@
                 conventional: "conventional loop (on y)", P1_dob: "on ẑ of P1 + d̂ compensation",
                 P2_dob: "on ẑ of P2 + d̂ compensation",
                 P1_ff: "on ẑ of P1 + acceleration feedforward",
-                P2_ff: "on ẑ of P2 + acceleration feedforward" };
+                P2_ff: "on ẑ of P2 + acceleration feedforward",
+                P1_design: "on ẑ of P1, designed controllers", P2_design: "on ẑ of P2, designed controllers",
+                P1_design_dob: "on ẑ of P1, designed + sized d̂ compensation",
+                P2_design_dob: "on ẑ of P2, designed + sized d̂ compensation",
+                P1_design_ff: "on ẑ of P1, designed + acceleration feedforward",
+                P2_design_ff: "on ẑ of P2, designed + acceleration feedforward" };
   var PALETTE = ["#d62728", "#1f77b4", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
   // The estimators (or models) present in an object keyed by name: ẑ_RB first (when wanted),
   // then P1 and P2, then any others in their order; array-valued bookkeeping keys are skipped.
@@ -759,7 +764,8 @@
     explain(s, "The heave controller acts on the estimated POI height instead of the sensors' rigid-body heave: its coordinate becomes " +
                "(S y)<sub>heave</sub> + F·(ẑ − ẑ<sub>RB</sub>), the estimated local deformation at the POI added through a low-pass F, so that " +
                "the three controlled coordinates still span the rigid body and hold ẑ at its setpoint. Roll and pitch stay on the sensors, and the " +
-               "controllers keep their tuning. Each loop is checked on the true plant (all modes): its closed-loop poles and its modulus margin, " +
+               "controllers keep their tuning, except in the “designed” loops, whose three controllers (the same PI, lead, low-pass and notches) are " +
+               "retuned on the observer's model to a stated specification and then checked here like the others. Each loop is checked on the true plant (all modes): its closed-loop poles and its modulus margin, " +
                "the smallest distance of the MIMO loop to −1. The “d̂ compensation” loops also cancel the estimated hood force. The “acceleration " +
                "feedforward” loops add u<sub>ff</sub> = A (S M<sub>inv</sub> A)<sup>−1</sup> e<sub>0</sub> a<sub>ref</sub> from the observer's model: " +
                "outside the loop, so their poles and margins are those of the loop without it; they change the setpoint move only.");
@@ -797,6 +803,30 @@
                    "] (real parts; the largest entry real): the output sensitivity passes it with gain " + fmt(1 / l.modulus_margin_output) + ".");
     });
     order.forEach(function (k) { if (L[k] && L[k].stable === false) warn(s, loopName(k) + " is unstable on the true plant and was not run."); });
+    // The designed loops: the specification, the shapes found and the figures on the model.
+    order.forEach(function (k) {
+      var G = L[k] && L[k].design;
+      if (!isObj(G) || /_(dob|ff)$/.test(k)) return;
+      var sp = G.spec || {}, sh = Array.isArray(G.shapes) && G.shapes.length ? G.shapes[0] : {}, M = G.model || {};
+      var text = loopName(k) + ": designed on the observer's model to a POI response to the hood's rigid-body force at " + fmt(sp.target_hz) +
+                 " Hz of at most " + fmt(sp.target_ratio) + " of the conventional loop's, modulus margins ≥ " + fmt(sp.modulus_margin) +
+                 " on both sides, the response at " + fmt(sp.above_hz) + " Hz as small as these allow: crossover " + fmt(sh.bandwidth_hz) +
+                 " Hz, integrator ratio " + fmt(sh.integrator_ratio) + ", lead ratio " + fmt(sh.lead_ratio) + ", low-pass ratio " + fmt(sh.lowpass_ratio) +
+                 ", notches " + (Array.isArray(G.shapes) ? G.shapes.map(function (x) { return fmt(x.notch_hz); }).join(", ") : "–") +
+                 " Hz; on the model the ratio " + fmt(M.target_ratio) + " at " + fmt(sp.target_hz) + " Hz and " + fmt(M.above_ratio) + " at " +
+                 fmt(sp.above_hz) + " Hz, margins " + fmt(M.modulus_margin_input) + " · " + fmt(M.modulus_margin_output) +
+                 " (" + G.evaluations + " evaluations; specification " + G.status + ").";
+      if (G.status === "met") explain(s, text); else warn(s, text + (G.message ? " " + G.message : ""));
+    });
+    order.forEach(function (k) {
+      var C = L[k] && L[k].compensation;
+      if (!isObj(C)) return;
+      if (C.status === "met")
+        explain(s, loopName(k) + ": d̂ cancelled to a fraction " + fmt(C.gain) + " through a " + fmt(C.corner_hz) +
+                   " Hz low-pass, the largest that keeps the margins on the model (" + fmt((C.model || {}).modulus_margin_input) + " · " +
+                   fmt((C.model || {}).modulus_margin_output) + "); the full cancellation would spend the output side on the sensors' saddle pattern.");
+      else warn(s, loopName(k) + ": " + (C.message || "no d̂ compensation keeps the margins") + "; run without it.");
+    });
     order.forEach(function (k) {
       var F = L[k] && L[k].feedforward, r = (runs.setpoint || {})[k];
       if (!isObj(F)) return;

@@ -109,7 +109,7 @@ SCENARIOS = ("constant", "sine_10hz", "sine_140hz", "setpoint")
 
 def test_inferential_control_keys(summary):
     ic = summary["inferential_control"]
-    for name in LOOPS + ("P1_dob", "P2_dob", "P1_ff", "P2_ff"):
+    for name in LOOPS + ("P1_dob", "P2_dob", "P1_ff", "P2_ff", "P2_design", "P2_design_dob", "P2_design_ff"):
         loop = ic["loops"][name]
         assert isinstance(loop["stable"], bool)
         for k in ("modulus_margin", "max_abs_pole"):
@@ -198,3 +198,43 @@ def test_inferential_feedforward_removes_the_servo_lag_of_the_move(summary):
         # Away from the move the feedforward does nothing.
         assert ic["runs"]["constant"][name + "_ff"]["rms_z"] == pytest.approx(
             ic["runs"]["constant"][name]["rms_z"], rel=1e-9)
+
+
+def test_inferential_designed_loop_meets_the_issue_figures_on_the_true_plant(summary):
+    # Issue #26, items 2 and 4: the controllers designed for the loop on ẑ of P2 (on P2's model,
+    # docs/method.md §8), checked on the true plant: the 10 Hz hood force's POI error at most 1/2
+    # of the conventional loop's with modulus margins ≥ 0.4 at the plant input and output (also
+    # on the measured FRF), the constant force at most 1/10, 140 Hz no more than 1.1×, and the
+    # 2 µm move with feedforward at most 1/10 of 23.9 nm.
+    ic = summary["inferential_control"]
+    runs, loops = ic["runs"], ic["loops"]
+    for name in ("P2_design", "P2_design_dob", "P2_design_ff"):
+        loop = loops[name]
+        assert loop["stable"], name
+        assert loop["modulus_margin_input"] >= 0.4 and loop["modulus_margin_output"] >= 0.4, name
+        f = loop["frf_check"]
+        assert f["stable"] and f["modulus_margin_input"] >= 0.4 and f["modulus_margin_output"] >= 0.4, name
+        assert runs["sine_10hz"][name]["rms_z"] <= runs["sine_10hz"]["conventional"]["rms_z"] / 2, name
+        assert runs["constant"][name]["rms_z"] <= runs["constant"]["conventional"]["rms_z"] / 10, name
+        assert runs["sine_140hz"][name]["rms_z"] <= 1.1 * runs["sine_140hz"]["conventional"]["rms_z"], name
+    assert runs["setpoint"]["P2_design_ff"]["rms_z"] <= 23.9e-9 / 10
+    d = loops["P2_design"]["design"]
+    assert d["status"] == "met" and d["spec"]["target_ratio"] == 0.45 and d["spec"]["modulus_margin"] == 0.45
+    assert d["model"]["target_ratio"] <= 0.45
+    assert min(d["model"]["modulus_margin_input"], d["model"]["modulus_margin_output"]) >= 0.45
+    assert d["baseline_model"]["target_ratio"] > 0.9  # ẑ feedback with the old controllers leaves it
+    assert [s["dof"] for s in d["shapes"]] == ["heave", "roll", "pitch"]
+    assert d["evaluations"] <= 400
+
+
+def test_inferential_sized_compensation_keeps_both_margins(summary):
+    # Issue #26, item 3: d̂ compensation sized to keep the margins (its gain, not all of d̂) adds
+    # rejection at 10 Hz to the designed loop; the full cancellation's output margin is the
+    # P2_dob loop's (about 0.03).
+    ic = summary["inferential_control"]
+    loops, runs = ic["loops"], ic["runs"]
+    c = loops["P2_design_dob"]["compensation"]
+    assert c["status"] == "met" and 0 < c["gain"] < 1 and c["corner_hz"] in (20.0, 30.0, 50.0)
+    assert min(c["model"]["modulus_margin_input"], c["model"]["modulus_margin_output"]) >= 0.42
+    assert runs["sine_10hz"]["P2_design_dob"]["rms_z"] < runs["sine_10hz"]["P2_design"]["rms_z"]
+    assert loops["P2_dob"]["modulus_margin_output"] < 0.1 < 0.4 <= loops["P2_design_dob"]["modulus_margin_output"]

@@ -151,8 +151,10 @@ def main():
         if "Low and high observer gain (Fig. 5)" not in er:
             fail("error: the low- and high-gain figure (Fig. 5) is missing")
         ic = section_html(dom, "inferential") or ""
-        if ic.count("<tr") != 1 + 4 or "modulus margin" not in ic or "on ẑ of P2" not in ic:
-            fail("inferential: the table of four loops or its columns are missing")
+        if ic.count("<tr") != 1 + 5 or "modulus margin" not in ic or "on ẑ of P2" not in ic:
+            fail("inferential: the table of five loops or its columns are missing")
+        if "designed controllers" not in ic or "crossover 37.6 Hz" not in ic or "specification met" not in ic:
+            fail("inferential: the designed loop, its shape or its specification is not shown")
         if "plant input σ_min(I + KP)" not in ic or "plant output σ_min(I + PK)" not in ic:
             fail("inferential: the margins at the plant input and output are not both shown")
         if "on the measured FRF" not in ic or "Sensitivity at the plant output" not in ic:

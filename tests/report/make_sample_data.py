@@ -128,7 +128,7 @@ def metr(rms):
 
 def inferential():
     loops = {"conventional": (0.61, 42.3, 1.0), "P1": (0.59, 42.6, 0.99), "P2": (0.60, 41.1, 0.98),
-             "P2_dob": (0.29, 37.4, 0.4)}
+             "P2_dob": (0.29, 37.4, 0.4), "P2_design": (0.45, 39.4, 0.46)}
     f = np.logspace(-1, np.log10(4990), 400)
     t = np.linspace(0, 2.0, 2000)
     sens, series, metrics = {"freq_hz": f.tolist()}, {}, {}
@@ -145,7 +145,8 @@ def inferential():
             series[c]["z_error"][k] = e.tolist()
             metrics[c][k] = {"rms_z": float(np.sqrt(np.mean(e[t > 1] ** 2))), "max_abs_ma": float(np.max(np.abs(e[t > 1])))}
     # Both sides (the output side's figures of the demo: the d̂ loop's is small, with its direction).
-    out_side = {"conventional": (0.61, 42.0), "P1": (0.59, 43.0), "P2": (0.59, 41.0), "P2_dob": (0.03, 6.2)}
+    out_side = {"conventional": (0.61, 42.0), "P1": (0.59, 43.0), "P2": (0.59, 41.0), "P2_dob": (0.03, 6.2),
+                "P2_design": (0.45, 38.9)}
     sens_out = {"freq_hz": f.tolist()}
     for k, (mm, fm) in out_side.items():
         sens_out[k] = (1 / np.hypot(1 - np.exp(-(f / fm) ** 2), mm * np.exp(-np.log(f / fm) ** 2))).clip(0, 1 / mm).tolist()
@@ -159,8 +160,18 @@ def inferential():
                               "modulus_margin_input": 0.99 * mm, "modulus_margin_input_hz": fm,
                               "modulus_margin_output": 0.99 * mo, "modulus_margin_output_hz": fo,
                               "worst_case": {"input": 0.95 * mm, "input_hz": fm, "output": 0.95 * mo, "output_hz": fo}}}
-        if mo < 0.5:
+        if mo < 0.5 and k != "P2_design":
             L[k]["output_direction"] = {"re": [0.5, -0.5, 0.5, -0.5], "im": [0, 0, 0, 0]}
+    # The designed loop (docs/method.md §8): its specification, shapes and figures on the model.
+    shapes = [{"dof": d, "bandwidth_hz": 37.6, "integrator_ratio": 0.041, "lead_ratio": 4.92, "lowpass_ratio": 50.0,
+               "notch_hz": n} for d, n in (("heave", 209.9), ("roll", 299.6), ("pitch", 299.6))]
+    L["P2_design"]["design"] = {
+        "status": "met", "spec": {"target_hz": 10.0, "target_ratio": 0.45, "above_hz": 140.0, "modulus_margin": 0.45},
+        "shapes": shapes, "evaluations": 399,
+        "model": {"target_ratio": 0.446, "above_ratio": 1.0, "stable": True, "modulus_margin_input": 0.453,
+                  "modulus_margin_input_hz": 40.0, "modulus_margin_output": 0.450, "modulus_margin_output_hz": 38.9},
+        "baseline_model": {"target_ratio": 0.97, "above_ratio": 1.0, "stable": True, "modulus_margin_input": 0.596,
+                           "modulus_margin_input_hz": 41.1, "modulus_margin_output": 0.594, "modulus_margin_output_hz": 38.9}}
     return {"transient_s": 1.0, "window_s": 0.01, "sensitivity": sens, "sensitivity_output": sens_out, "runs": series,
             "metrics": metrics, "loops": L}
 
