@@ -188,6 +188,19 @@ def main():
     c = json.loads(r.stdout) if r.returncode == 0 else {}
     check(c.get("stable") is True, f"poise check of the feedforward controller: {c.get('message')}")
     refused(["export", "--observer", "observer_p2.mat", "--feedforward", "--out", "k_ff.json"], "--feedforward", ["k_ff.json"])
+    # The controllers designed for the loop on P2's ẑ (docs/method.md §8): the design recorded
+    # beside the matrices, the loop checked on the stage, the C header of the same system.
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--design", "--out", "designed.json")
+    poise("export", "--observer", "observer_p2.mat", "--inferential", "--design", "--c", "designed.h")
+    kd = json.load(open(os.path.join(out, "designed.json")))
+    dz = kd["info"].get("design", {})
+    check(dz.get("status") == "met" and len(dz.get("shapes", [])) == 3
+          and dz["shapes"][0]["bandwidth_hz"] != 30.0, f"the designed controller's design: {dz}")
+    st = kd["info"]["stability"]
+    check(st["stable"] and st["modulus_margin"] >= 0.4 and st["modulus_margin_output"] >= 0.4,
+          f"the designed loop on the stage's true plant: {st}")
+    check(kd["A"] != k["A"] and len(kd["inputs"]) == len(k["inputs"]), "designed: other controllers, the same channels")
+    refused(["export", "--observer", "observer_p2.mat", "--design", "--out", "k_d.json"], "--design", ["k_d.json"])
     p2 = json.load(open(os.path.join(out, "p2.json")))
     check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")
 
