@@ -152,6 +152,24 @@ void bind_control(py::module_& m) {
       .def_readwrite("max_evaluations", &InferentialDesignSpec::max_evaluations)
       .def_readwrite("compensation_hz", &InferentialDesignSpec::compensation_hz)
       .def_readwrite("compensation_margin", &InferentialDesignSpec::compensation_margin)
+      .def_property(
+          "force",
+          [](const InferentialDesignSpec& s) {
+            return s.force == DesignForce::kRigidBody ? "rigid_body" : "model_disturbance";
+          },
+          [](InferentialDesignSpec& s, const std::string& v) {
+            if (v == "rigid_body")
+              s.force = DesignForce::kRigidBody;
+            else if (v == "model_disturbance")
+              s.force = DesignForce::kModelDisturbance;
+            else
+              throw InvalidArgument(
+                  "design.force: expected \"rigid_body\" or "
+                  "\"model_disturbance\", got \"" +
+                  v + "\"");
+          },
+          "The hood force of ρ: \"rigid_body\" (A g_dᵀ at the actuators) or "
+          "\"model_disturbance\" (the model's d input).")
       .def("validate", &InferentialDesignSpec::validate);
 
   py::class_<DesignFigures>(m, "DesignFigures", "A loop's figures on the observer's model.")

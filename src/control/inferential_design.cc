@@ -54,9 +54,11 @@ DofFeedback shaped_feedback(const DofFeedback& baseline,
 namespace {
 
 // The observer's model without its disturbance states, sampled (ZOH) at the loop's rate:
-// u → y and u → z, with the frequencies of its lightly damped modes.
+// u → y and u → z, the first disturbance d → y and d → z when the model has it (has_d), with
+// the frequencies of its lightly damped modes.
 struct SampledModel {
-  StateSpace uy, uz;
+  StateSpace uy, uz, dy, dz;
+  bool has_d = false;
   Vector modes_hz, damping;
 };
 
@@ -72,6 +74,23 @@ SampledModel sampled_model(const ObserverDesign& obs, double ts) {
   SampledModel m;
   m.uy = c2d(StateSpace(A, B, p.Cy.leftCols(nx), Dy), ts);
   m.uz = c2d(StateSpace(A, B, p.Cz.topRows(1).leftCols(nx), Dz), ts);
+  // The plant's own d input: the augmented blocks are B̃d C_a, D̃yd C_a and D̃zd C_a (eq. (12)),
+  // so with C_a of full row rank B̃d = (B̃d C_a) C_a⁺, C_a⁺ = C_aᵀ (C_a C_aᵀ)⁻¹.
+  const Index na = p.na;
+  if (na > 0 && p.Cd.rows() >= 1 && p.A.cols() == nx + na) {
+    const Matrix Ca = p.Cd.rightCols(na);
+    const Eigen::JacobiSVD<Matrix> sv(Ca);
+    const Vector s = sv.singularValues();
+    if (s.size() == Ca.rows() && s(s.size() - 1) > 1e-12 * s(0)) {
+      const Matrix pinv = Ca.transpose() * (Ca * Ca.transpose()).inverse();
+      const Matrix Bd = (p.A.block(0, nx, nx, na) * pinv).leftCols(1);
+      const Matrix Dyd = (p.Cy.rightCols(na) * pinv).leftCols(1);
+      const Matrix Dzd = (p.Cz.topRows(1).rightCols(na) * pinv).leftCols(1);
+      m.dy = c2d(StateSpace(A, Bd, p.Cy.leftCols(nx), Dyd), ts);
+      m.dz = c2d(StateSpace(A, Bd, p.Cz.topRows(1).leftCols(nx), Dzd), ts);
+      m.has_d = true;
+    }
+  }
   // Its flexible modes (for the margin grid): complex poles, ω = |λ|, ζ = −Re λ/|λ|.
   const CVector ev = A.eigenvalues();
   std::vector<double> f, z;
@@ -117,22 +136,30 @@ void model_loop_poles(const StateSpace& P, const StateSpace& K, LoopStability& s
 // the hood's rigid-body force at the plant input and the conventional loop's z there.
 struct DesignContext {
   SampledModel model;
-  Vector grid, f2;  // the margin grid; [f_t, f_h]
-  std::vector<CMatrix> p_grid, py2, pz2;
+  bool use_d = false;  // the model's d input, else the rigid-body force w
+  Vector grid, f2;     // the margin grid; [f_t, f_h]
+  std::vector<CMatrix> p_grid, py2, pz2, pyd2, pzd2;
   Vector w;                       // A g_dᵀ
   std::array<Complex, 2> z_conv;  // the conventional loop's z at f_t, f_h
 };
 
-// z = P_zu (I − K P_yu)⁻¹ w at the two frequencies.
+// The POI's response at the two frequencies: to the model's d, z = P_zd + P_zu K (I − P_yu K)⁻¹
+// P_yd; to the rigid-body force, z = P_zu (I − K P_yu)⁻¹ w.
 std::array<Complex, 2> poi_response(const DesignContext& c, const StateSpace& kyu) {
   const FrfData gk = frequency_response(kyu, c.f2);
   std::array<Complex, 2> z{};
-  for (Index k = 0; k < 2; ++k) {
-    const CMatrix& K = gk.at(k);
-    const CMatrix& P = c.py2[static_cast<size_t>(k)];
-    const CMatrix I = CMatrix::Identity(K.rows(), K.rows());
-    const CVector up = (I - K * P).partialPivLu().solve(c.w.cast<Complex>());
-    z[static_cast<size_t>(k)] = (c.pz2[static_cast<size_t>(k)] * up)(0);
+  for (size_t k = 0; k < 2; ++k) {
+    const CMatrix& K = gk.at(static_cast<Index>(k));
+    const CMatrix& P = c.py2[k];
+    if (c.use_d) {
+      const CMatrix I = CMatrix::Identity(P.rows(), P.rows());
+      const CMatrix y = (I - P * K).partialPivLu().solve(c.pyd2[k]);
+      z[k] = (c.pzd2[k] + c.pz2[k] * K * y)(0, 0);
+    } else {
+      const CMatrix I = CMatrix::Identity(K.rows(), K.rows());
+      const CVector up = (I - K * P).partialPivLu().solve(c.w.cast<Complex>());
+      z[k] = (c.pz2[k] * up)(0);
+    }
   }
   return z;
 }
@@ -150,6 +177,11 @@ DesignContext design_context(const DofFeedback& baseline, const ObserverDesign& 
   c.p_grid = frequency_response(c.model.uy, c.grid).response();
   c.py2 = frequency_response(c.model.uy, c.f2).response();
   c.pz2 = frequency_response(c.model.uz, c.f2).response();
+  c.use_d = c.model.has_d && spec.force == DesignForce::kModelDisturbance;
+  if (c.use_d) {
+    c.pyd2 = frequency_response(c.model.dy, c.f2).response();
+    c.pzd2 = frequency_response(c.model.dz, c.f2).response();
+  }
   c.w = baseline.A * baseline.disturbance_row;
   const StateSpace k0 = inferential_controller(baseline, nullptr).select("y", "u");
   c.z_conv = poi_response(c, k0);

@@ -143,6 +143,28 @@ TEST(InferentialDesign, MeetsTheSpecOnTheModelAndHalvesThe10HzErrorOnTheTruePlan
   EXPECT_LE(true_poi_response(k, 140.0), 1.1 * true_poi_response(k0, 140.0));
 }
 
+TEST(InferentialDesign, TheModelsDisturbanceInputPredictsThe140HzRatioOfTheHoodForce) {
+  // ρ(140 Hz) of the designed loop on the model: with the rigid-body force it leaves out the
+  // hood force's local effect on the plate, with the model's d input it holds it; the plant's
+  // ratio (the hood force at its point) is nearer the second.
+  const Stage& s = default_stage();
+  const InferentialDesign& d = reduced_design();
+  const DofFeedback base = DofFeedback::from_stage(s);
+  const InferentialOptions loop{.blend_hz = 20.0};
+  InferentialDesignSpec spec;
+  spec.force = DesignForce::kModelDisturbance;
+  const DesignFigures with_d =
+      design_figures(d.feedback, base, &reduced_observer(), loop, reduced_observer(), spec);
+  spec.force = DesignForce::kRigidBody;
+  const DesignFigures rigid =
+      design_figures(d.feedback, base, &reduced_observer(), loop, reduced_observer(), spec);
+  const double plant =
+      true_poi_response(inferential_controller(d.feedback, &reduced_observer(), loop), 140.0) /
+      true_poi_response(inferential_controller(base, nullptr), 140.0);
+  EXPECT_LT(std::abs(with_d.above_ratio - plant), 0.75 * std::abs(rigid.above_ratio - plant))
+      << with_d.above_ratio << " " << rigid.above_ratio << " " << plant;
+}
+
 TEST(InferentialDesign, SizedCompensationKeepsTheMarginTheFullOneLoses) {
   const Stage& s = default_stage();
   const InferentialDesign& d = reduced_design();

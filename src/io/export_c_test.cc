@@ -108,7 +108,7 @@ struct StageController {
   std::optional<InferentialDesign> design;
 };
 
-StageController stage_inferential_controller(bool designed = false) {
+StageController build_stage_controller(bool designed) {
   const Stage stage(default_stage_config());
   const DofFeedback base = DofFeedback::from_stage(stage);
   ObserverTuning t;
@@ -134,6 +134,13 @@ StageController stage_inferential_controller(bool designed = false) {
   opt.acceleration_feedforward = acceleration_feedforward_gain(fb, o);
   out.k = inferential_controller_u(fb, &o, opt);
   return out;
+}
+
+// Each built once (the design takes about a second).
+const StageController& stage_inferential_controller(bool designed = false) {
+  static const StageController plain = build_stage_controller(false);
+  static const StageController with_design = build_stage_controller(true);
+  return designed ? with_design : plain;
 }
 
 class CompiledController : public ::testing::TestWithParam<bool> {};
@@ -192,7 +199,7 @@ INSTANTIATE_TEST_SUITE_P(Design, CompiledController, ::testing::Values(false, tr
 
 TEST(ControllerFile, JsonAndMatRoundTripAndRefusals) {
   const fs::path dir = test::scratch_dir("controller_file");
-  const StageController sc = stage_inferential_controller(true);
+  const StageController& sc = stage_inferential_controller(true);
   const StateSpace& k = sc.k;
   ControllerInfo info;
   info.observer = "observer.json";

@@ -28,10 +28,12 @@ json design_json(const InferentialDesign& d) {
   json j;
   j["status"] = design_status_name(d.status);
   if (!d.message.empty()) j["message"] = d.message;
-  j["spec"] = {{"target_hz", d.spec.target_hz},
-               {"target_ratio", d.spec.target_ratio},
-               {"above_hz", d.spec.above_hz},
-               {"modulus_margin", d.spec.modulus_margin}};
+  j["spec"] = {
+      {"target_hz", d.spec.target_hz},
+      {"target_ratio", d.spec.target_ratio},
+      {"above_hz", d.spec.above_hz},
+      {"modulus_margin", d.spec.modulus_margin},
+      {"force", d.spec.force == DesignForce::kRigidBody ? "rigid_body" : "model_disturbance"}};
   json& sh = j["shapes"];
   for (size_t k = 0; k < 3; ++k) {
     const DofControllerShape& s = d.shapes[k];

@@ -5,14 +5,16 @@
 /// own model to a stated specification; and a d̂ compensation sized so that it keeps the margins.
 ///
 /// Specification (InferentialDesignSpec). The loop is closed on the model the observer was
-/// designed on, sampled (ZOH) at the controllers' rate: P_yu, P_zu of its plant states (the
-/// disturbance-model states are left out: u does not reach them). The hood force is taken as its
-/// rigid-body effect, the actuator forces w = A g_dᵀ at the plant input, so that the POI
-/// responds with
+/// designed on, sampled (ZOH) at the controllers' rate: P_yu, P_zu (and P_yd, P_zd) of its plant
+/// states (the disturbance-model states are left out: u does not reach them). The hood force
+/// is taken as its rigid-body effect, the actuator forces w = A g_dᵀ at the plant input
+/// (DesignForce::kRigidBody, the default), so that the POI responds with
 ///
-///     z(f) = P_zu (I − K_yu P_yu)⁻¹ A g_dᵀ        (u = K_yu y, the sign inside K)
+///     z(f) = P_zu (I − K_yu P_yu)⁻¹ w        (u = K_yu y, the sign inside K),
 ///
-/// and ρ(f) = |z(f)| / |z_conv(f)| compares a loop with the conventional loop on the same model.
+/// or, with DesignForce::kModelDisturbance, as to the model's own d input,
+/// z(f) = P_zd + P_zu K_yu (I − P_yu K_yu)⁻¹ P_yd; ρ(f) = |z(f)| / |z_conv(f)| compares a loop
+/// with the conventional loop on the same model.
 /// The design minimizes ρ(above_hz) subject to
 ///
 ///     ρ(target_hz) ≤ target_ratio,
@@ -55,8 +57,20 @@
 
 namespace poise {
 
+/// The hood force in the design's POI response ρ.
+enum class DesignForce {
+  /// The model's own disturbance input d (the plant's B̃d, D̃yd, D̃zd recovered from the
+  /// augmented model with its C_a of full row rank); the rigid-body force when it has none.
+  kModelDisturbance,
+  kRigidBody,  ///< the rigid-body effect w = A g_dᵀ at the plant input
+};
+
 /// What the designed loop must meet on the observer's model (see the file comment).
 struct InferentialDesignSpec {
+  /// The force of ρ. The default is the rigid-body force: measured on the demo, the model's d
+  /// input predicts the plant's 140 Hz ratio better but the search then ends on shapes that do
+  /// worse on the plant (docs/method.md §8).
+  DesignForce force = DesignForce::kRigidBody;
   double target_hz = 10.0;       ///< f_t: the disturbance frequency to reject (Hz)
   double target_ratio = 0.45;    ///< ρ(f_t) ≤ this (the plant asks 1/2; 0.05 for the model)
   double above_hz = 140.0;       ///< f_h: above the bandwidth, ρ(f_h) is minimized (Hz)
