@@ -66,8 +66,12 @@ SampledModel sampled_model(const ObserverDesign& obs, double ts) {
   POISE_THROW_UNLESS(obs.ok(), "observer: the design failed (" + obs.message + ")");
   const AugmentedPlant& p = obs.plant;
   const Index nx = p.nx;
-  POISE_THROW_UNLESS(nx > 0 && p.A.rows() >= nx && p.Cz.rows() >= 1,
-                     "observer: expected its continuous augmented plant (A, Bu, Cy, Cz)");
+  POISE_THROW_UNLESS(
+      nx > 0 && p.A.rows() >= nx && p.Bu.rows() == p.A.rows() && p.Cy.cols() == p.A.rows(),
+      "observer: expected its continuous augmented plant (A, Bu, Cy)");
+  POISE_THROW_UNLESS(p.Cz.rows() >= 1 && p.Cz.cols() == p.A.rows(),
+                     "observer: its model has no POI output z, which the design's "
+                     "specification is stated on");
   const Matrix A = p.A.topLeftCorner(nx, nx), B = p.Bu.topRows(nx);
   const Matrix Dy = p.Dyu.size() ? p.Dyu : Matrix::Zero(p.Cy.rows(), B.cols());
   const Matrix Dz = p.Dzu.size() ? Matrix(p.Dzu.topRows(1)) : Matrix::Zero(1, B.cols());
