@@ -200,6 +200,11 @@ def main():
     check(st["stable"] and st["modulus_margin"] >= 0.4 and st["modulus_margin_output"] >= 0.4,
           f"the designed loop on the stage's true plant: {st}")
     check(kd["A"] != k["A"] and len(kd["inputs"]) == len(k["inputs"]), "designed: other controllers, the same channels")
+    r = poise("check", "--controller", "designed.json", "--frf", "frf.json", "--model", "p2.json", "--json")
+    c = json.loads(r.stdout) if r.returncode == 0 else {}
+    check(c.get("stable") is True and min(c.get("modulus_margin_input", 0), c.get("modulus_margin_output", 0)) >= 0.4,
+          f"poise check of the designed controller on the measured FRF: {c.get('message')}, "
+          f"{c.get('modulus_margin_input')}, {c.get('modulus_margin_output')}")
     refused(["export", "--observer", "observer_p2.mat", "--design", "--out", "k_d.json"], "--design", ["k_d.json"])
     p2 = json.load(open(os.path.join(out, "p2.json")))
     check(len(p2["A"]) == 8, f"P2 through MAT and back has 8 states: {len(p2['A'])}")

@@ -214,6 +214,7 @@ def test_inferential_designed_loop_meets_the_issue_figures_on_the_true_plant(sum
         assert loop["modulus_margin_input"] >= 0.4 and loop["modulus_margin_output"] >= 0.4, name
         f = loop["frf_check"]
         assert f["stable"] and f["modulus_margin_input"] >= 0.4 and f["modulus_margin_output"] >= 0.4, name
+        assert min(f["worst_case"]["input"], f["worst_case"]["output"]) >= 0.4, (name, f["worst_case"])
         assert runs["sine_10hz"][name]["rms_z"] <= runs["sine_10hz"]["conventional"]["rms_z"] / 2, name
         assert runs["constant"][name]["rms_z"] <= runs["constant"]["conventional"]["rms_z"] / 10, name
         assert runs["sine_140hz"][name]["rms_z"] <= 1.1 * runs["sine_140hz"]["conventional"]["rms_z"], name
