@@ -147,6 +147,7 @@ void bind_control(py::module_& m) {
       .def_readwrite("target_hz", &InferentialDesignSpec::target_hz)
       .def_readwrite("target_ratio", &InferentialDesignSpec::target_ratio)
       .def_readwrite("above_hz", &InferentialDesignSpec::above_hz)
+      .def_readwrite("low_hz", &InferentialDesignSpec::low_hz)
       .def_readwrite("modulus_margin", &InferentialDesignSpec::modulus_margin)
       .def_readwrite("margin_points", &InferentialDesignSpec::margin_points)
       .def_readwrite("max_evaluations", &InferentialDesignSpec::max_evaluations)
@@ -175,6 +176,7 @@ void bind_control(py::module_& m) {
   py::class_<DesignFigures>(m, "DesignFigures", "A loop's figures on the observer's model.")
       .def_readonly("target_ratio", &DesignFigures::target_ratio)
       .def_readonly("above_ratio", &DesignFigures::above_ratio)
+      .def_readonly("low_ratio", &DesignFigures::low_ratio)
       .def_readonly("stability", &DesignFigures::stability);
 
   py::class_<InferentialDesign>(m, "InferentialDesign", "The designed rigid-body controllers.")

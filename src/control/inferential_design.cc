@@ -19,6 +19,8 @@ void InferentialDesignSpec::validate() const {
   POISE_THROW_UNLESS(std::isfinite(above_hz) && above_hz > target_hz,
                      "design.above_hz: expected above target_hz (" + format_number(target_hz) +
                          " Hz), got " + format_number(above_hz));
+  POISE_THROW_UNLESS(std::isfinite(low_hz) && low_hz >= 0 && low_hz < target_hz,
+                     "design.low_hz: expected in [0, target_hz), got " + format_number(low_hz));
   POISE_THROW_UNLESS(std::isfinite(target_ratio) && target_ratio > 0,
                      "design.target_ratio: expected > 0, got " + format_number(target_ratio));
   POISE_THROW_UNLESS(
@@ -141,18 +143,18 @@ void model_loop_poles(const StateSpace& P, const StateSpace& K, LoopStability& s
 struct DesignContext {
   SampledModel model;
   bool use_d = false;  // the model's d input, else the rigid-body force w
-  Vector grid, f2;     // the margin grid; [f_t, f_h]
+  Vector grid, f2;     // the margin grid; [f_low, f_t, f_h]
   std::vector<CMatrix> p_grid, py2, pz2, pyd2, pzd2;
   Vector w;                       // A g_dᵀ
-  std::array<Complex, 2> z_conv;  // the conventional loop's z at f_t, f_h
+  std::array<Complex, 3> z_conv;  // the conventional loop's z at f_low, f_t, f_h
 };
 
-// The POI's response at the two frequencies: to the model's d, z = P_zd + P_zu K (I − P_yu K)⁻¹
+// The POI's response at the three frequencies: to the model's d, z = P_zd + P_zu K (I − P_yu K)⁻¹
 // P_yd; to the rigid-body force, z = P_zu (I − K P_yu)⁻¹ w.
-std::array<Complex, 2> poi_response(const DesignContext& c, const StateSpace& kyu) {
+std::array<Complex, 3> poi_response(const DesignContext& c, const StateSpace& kyu) {
   const FrfData gk = frequency_response(kyu, c.f2);
-  std::array<Complex, 2> z{};
-  for (size_t k = 0; k < 2; ++k) {
+  std::array<Complex, 3> z{};
+  for (size_t k = 0; k < 3; ++k) {
     const CMatrix& K = gk.at(static_cast<Index>(k));
     const CMatrix& P = c.py2[k];
     if (c.use_d) {
@@ -173,8 +175,9 @@ DesignContext design_context(const DofFeedback& baseline, const ObserverDesign& 
   DesignContext c;
   c.model = sampled_model(obs, baseline.ts);
   c.grid = margin_grid(baseline.ts, c.model.modes_hz, c.model.damping, spec.margin_points);
-  c.f2 = Vector(2);
-  c.f2 << spec.target_hz, spec.above_hz;
+  c.f2 = Vector(3);
+  // Increasing, as frequency_response asks; without low_hz its entry is only computed.
+  c.f2 << (spec.low_hz > 0 ? spec.low_hz : 0.1 * spec.target_hz), spec.target_hz, spec.above_hz;
   POISE_THROW_UNLESS(spec.above_hz < 0.5 / baseline.ts,
                      "design.above_hz: expected below the Nyquist frequency " +
                          format_number(0.5 / baseline.ts) + " Hz");
@@ -198,9 +201,10 @@ DesignFigures figures_in(const DesignContext& c, const DofFeedback& fb, const Ob
   DesignFigures d;
   model_loop_poles(c.model.uy, kyu, d.stability);
   loop_margins(c.p_grid, frequency_response(kyu, c.grid).response(), c.grid, d.stability);
-  const std::array<Complex, 2> z = poi_response(c, kyu);
-  d.target_ratio = std::abs(z[0]) / std::abs(c.z_conv[0]);
-  d.above_ratio = std::abs(z[1]) / std::abs(c.z_conv[1]);
+  const std::array<Complex, 3> z = poi_response(c, kyu);
+  d.low_ratio = std::abs(z[0]) / std::abs(c.z_conv[0]);
+  d.target_ratio = std::abs(z[1]) / std::abs(c.z_conv[1]);
+  d.above_ratio = std::abs(z[2]) / std::abs(c.z_conv[2]);
   return d;
 }
 
@@ -210,7 +214,8 @@ double margin_of(const DesignFigures& d) {
 
 // J(p) of the file comment.
 double penalized_cost(const DesignFigures& d, const InferentialDesignSpec& spec) {
-  return d.above_ratio + 20.0 * std::max(0.0, d.target_ratio - spec.target_ratio) +
+  const double low = spec.low_hz > 0 ? std::max(0.0, d.low_ratio - 1.0) : 0.0;
+  return d.above_ratio + 20.0 * std::max(0.0, d.target_ratio - spec.target_ratio) + 20.0 * low +
          20.0 * std::max(0.0, spec.modulus_margin - margin_of(d)) +
          (d.stability.stable ? 0.0 : 10.0);
 }
@@ -223,6 +228,9 @@ std::string missed(const DesignFigures& d, const InferentialDesignSpec& spec) {
   if (d.target_ratio > spec.target_ratio)
     add("ratio at " + format_number(spec.target_hz) + " Hz " + format_number(d.target_ratio, 3) +
         " above " + format_number(spec.target_ratio));
+  if (spec.low_hz > 0 && d.low_ratio > 1.0)
+    add("ratio at " + format_number(spec.low_hz) + " Hz " + format_number(d.low_ratio, 3) +
+        " above 1 (the conventional loop rejects better there)");
   if (margin_of(d) < spec.modulus_margin)
     add("modulus margin " + format_number(margin_of(d), 3) + " below " +
         format_number(spec.modulus_margin));

@@ -122,6 +122,7 @@ TEST(InferentialDesign, MeetsTheSpecOnTheModelAndHalvesThe10HzErrorOnTheTruePlan
   EXPECT_LE(d.evaluations, d.spec.max_evaluations);
   // On the model: the specification.
   EXPECT_LE(d.model.target_ratio, d.spec.target_ratio);
+  EXPECT_LE(d.model.low_ratio, 1.0);
   EXPECT_GE(d.model.stability.modulus_margin, d.spec.modulus_margin);
   EXPECT_GE(d.model.stability.modulus_margin_output, d.spec.modulus_margin);
   // The baseline controllers in the same loop: ẑ feedback alone leaves the 10 Hz error.
@@ -222,6 +223,9 @@ TEST(InferentialDesign, ReportsAMissedSpecificationAndRefusesBadSettings) {
   bad = {};
   bad.above_hz = 5.0;
   refused(bad, "design.above_hz");
+  bad = {};
+  bad.low_hz = 20.0;  // above the target
+  refused(bad, "design.low_hz");
   bad = {};
   bad.modulus_margin = 1.5;
   refused(bad, "design.modulus_margin");

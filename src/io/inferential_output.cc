@@ -16,6 +16,7 @@ constexpr double kDirectionBelow = 0.5;
 json figures_json(const DesignFigures& f) {
   return {{"target_ratio", f.target_ratio},
           {"above_ratio", f.above_ratio},
+          {"low_ratio", f.low_ratio},
           {"stable", f.stability.stable},
           {"modulus_margin_input", f.stability.modulus_margin},
           {"modulus_margin_input_hz", f.stability.modulus_margin_hz},

@@ -17,7 +17,7 @@
 /// with the conventional loop on the same model.
 /// The design minimizes ρ(above_hz) subject to
 ///
-///     ρ(target_hz) ≤ target_ratio,
+///     ρ(target_hz) ≤ target_ratio,   ρ(low_hz) ≤ 1,
 ///     σ_min(I − K_yu P_yu) ≥ modulus_margin   (plant input) and
 ///     σ_min(I − P_yu K_yu) ≥ modulus_margin   (plant output) on the margin grid,
 ///     every closed-loop pole on the model inside the unit circle.
@@ -27,8 +27,8 @@
 /// crossover f_c is the same in each loop. The parameters p = ln(f_c, integrator_ratio,
 /// lead_ratio, lowpass_ratio) are searched within bounds on the penalized cost
 ///
-///     J(p) = ρ(above) + 20 max(0, ρ(target) − target_ratio) + 20 max(0, m − min(m_i, m_o))
-///            + 10 [unstable],
+///     J(p) = ρ(above) + 20 max(0, ρ(target) − target_ratio) + 20 max(0, ρ(low) − 1)
+///            + 20 max(0, m − min(m_i, m_o)) + 10 [unstable],
 ///
 /// first on a coarse grid (f_c ∈ {1, 1.15, 1.3, 1.45} × the baseline's, integrator ratio ∈ {0.02,
 /// 0.05, 0.1}, lead ratio ∈ {4, 6, 9, 16}, low-pass ratio ∈ {5, 10, 20}), then by Nelder–Mead from
@@ -71,9 +71,12 @@ struct InferentialDesignSpec {
   /// input predicts the plant's 140 Hz ratio better but the search then ends on shapes that do
   /// worse on the plant (docs/method.md §8).
   DesignForce force = DesignForce::kRigidBody;
-  double target_hz = 10.0;       ///< f_t: the disturbance frequency to reject (Hz)
-  double target_ratio = 0.45;    ///< ρ(f_t) ≤ this (the plant asks 1/2; 0.05 for the model)
-  double above_hz = 140.0;       ///< f_h: above the bandwidth, ρ(f_h) is minimized (Hz)
+  double target_hz = 10.0;     ///< f_t: the disturbance frequency to reject (Hz)
+  double target_ratio = 0.45;  ///< ρ(f_t) ≤ this (the plant asks 1/2; 0.05 for the model)
+  double above_hz = 140.0;     ///< f_h: above the bandwidth, ρ(f_h) is minimized (Hz)
+  /// f_low: below f_t the loop rejects at least as the conventional one, ρ(f_low) ≤ 1, so that
+  /// the integral action is not traded for the 10 Hz figure (Hz; 0: no such constraint).
+  double low_hz = 1.0;
   double modulus_margin = 0.45;  ///< both sides, on the model (the plant asks 0.4)
   Index margin_points = 400;     ///< log-spaced points of the search's margin grid
   Index max_evaluations = 400;   ///< cost evaluations, grid and Nelder–Mead together
@@ -97,6 +100,7 @@ enum class DesignStatus {
 struct DesignFigures {
   double target_ratio = 0.0;  ///< ρ(target_hz)
   double above_ratio = 0.0;   ///< ρ(above_hz)
+  double low_ratio = 0.0;     ///< ρ(low_hz) (ρ(target_hz) when low_hz is 0)
   LoopStability stability;    ///< poles and both margins on the model (the search's grid)
 };
 

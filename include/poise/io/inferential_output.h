@@ -26,11 +26,11 @@ struct InferentialDocuments {
 };
 
 /// A controller design as JSON: status, message (when the model misses the specification),
-/// spec.{target_hz, target_ratio, above_hz, modulus_margin, force ("rigid_body" or
+/// spec.{target_hz, target_ratio, above_hz, low_hz, modulus_margin, force ("rigid_body" or
 /// "model_disturbance")}, shapes (heave, roll, pitch:
 /// dof, bandwidth_hz, integrator_ratio, lead_ratio, lowpass_ratio, notch_hz), model and
 /// baseline_model (the designed and the baseline controllers in the loop on the observer's
-/// model: target_ratio, above_ratio, stable, modulus_margin_input(_hz),
+/// model: target_ratio, above_ratio, low_ratio, stable, modulus_margin_input(_hz),
 /// modulus_margin_output(_hz)) and evaluations.
 nlohmann::json design_json(const InferentialDesign& design);
 
