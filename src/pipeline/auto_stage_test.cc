@@ -124,11 +124,11 @@ TEST(AutoStage, ChosenRAtTheOracleWhenTheRecordsExciteBeyondTheModes) {
   std::printf("P2 (1–1000 Hz records, %zu modes): r %.3g, oracle %.3g (ratio %.3g)\n",
               res.p2.report.modes.size(), res.r_p2.r, oracle, ratio);
   if (res.als_p2.ran)
-    std::printf("P2 (1–1000 Hz records): the redesign's innovations p %.3g, largest "
-                "autocorrelation %.3g; σ %.3g … %.3g nm\n",
-                res.als_p2.whiteness.p, res.als_p2.whiteness.max_autocorrelation,
-                res.als_p2.estimate.sigma_m.minCoeff() * 1e9,
-                res.als_p2.estimate.sigma_m.maxCoeff() * 1e9);
+    std::printf(
+        "P2 (1–1000 Hz records): the redesign's innovations p %.3g, largest "
+        "autocorrelation %.3g; σ %.3g … %.3g nm\n",
+        res.als_p2.whiteness.p, res.als_p2.whiteness.max_autocorrelation,
+        res.als_p2.estimate.sigma_m.minCoeff() * 1e9, res.als_p2.estimate.sigma_m.maxCoeff() * 1e9);
   EXPECT_GE(ratio, 0.5);
   EXPECT_LE(ratio, 2.0);
 }
