@@ -14,6 +14,7 @@ The portable build (POISE_NATIVE=OFF, the sanitizers' build) finds other modes a
 from the same records (117.7 and 205.8 Hz, without the 169 Hz one) and gives 0.505 and 0.111,
 so `make sanitize` leaves this test out (docs/hardening.md, "CI's budget"); that the chain's
 figures depend on the build's rounding is an open defect of the order search above the band.
+The one-command path (`poise auto` on the same records) gives 0.410 and 0.040 in both builds.
 
 usage: moving_test.py --poise BUILD/bin/poise --out OUT_DIR [--source SOURCE_DIR]
 """
