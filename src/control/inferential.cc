@@ -527,9 +527,14 @@ void loop_margins(const std::vector<CMatrix>& plant, const std::vector<CMatrix>&
     // I + L_i = I − K P (plant input), I + L_o = I − P K (plant output).
     const CMatrix Ii = CMatrix::Identity(K.rows(), K.rows()) - K * P;
     const CMatrix Io = CMatrix::Identity(P.rows(), P.rows()) - P * K;
-    const Vector si = Eigen::JacobiSVD<CMatrix>(Ii).singularValues();
-    const Eigen::JacobiSVD<CMatrix> so(Io, Eigen::ComputeFullU);
-    const double smin_i = si(si.size() - 1), smin_o = so.singularValues()(P.rows() - 1);
+    // σ_min from the Hermitian eigenproblem of A Aᴴ (ascending eigenvalues; the eigenvector of
+    // the smallest is A's left singular vector u_min). The margins are O(0.01–1) against
+    // σ_max = O(1–100), so the squared problem keeps them to ~1e-11, at a fraction of a complex
+    // Jacobi SVD's cost (which the design's search calls at 400 frequencies per evaluation).
+    const Eigen::SelfAdjointEigenSolver<CMatrix> ei(Ii * Ii.adjoint(), Eigen::EigenvaluesOnly);
+    const Eigen::SelfAdjointEigenSolver<CMatrix> eo(Io * Io.adjoint());
+    const double smin_i = std::sqrt(std::max(0.0, ei.eigenvalues()(0)));
+    const double smin_o = std::sqrt(std::max(0.0, eo.eigenvalues()(0)));
     s.sensitivity_max(kk) = inv(smin_i);
     s.sensitivity_output_max(kk) = inv(smin_o);
     if (smin_i < s.modulus_margin) {
@@ -540,7 +545,7 @@ void loop_margins(const std::vector<CMatrix>& plant, const std::vector<CMatrix>&
       s.modulus_margin_output = smin_o;
       s.modulus_margin_output_hz = freq_hz(kk);
       // (I + L_o)⁻¹ = V Σ⁻¹ Uᴴ: its largest gain is for the input direction u_min.
-      CVector u = so.matrixU().col(P.rows() - 1);
+      CVector u = eo.eigenvectors().col(0);
       Index big = 0;
       u.cwiseAbs().maxCoeff(&big);
       if (std::abs(u(big)) > 0) u *= std::conj(u(big)) / std::abs(u(big));
