@@ -140,10 +140,11 @@ void run_positions(const Args& a, const AutoOptions& o, const std::vector<NamedR
       {"position_model", (dir / "position_model.json").string()},
       {"scheduled_observer", (dir / "scheduled_observer.json").string()}};
   std::vector<NamedMovingValidation> runs;
-  for (const auto& [name, v] : res.moving) {
+  for (const auto& run : res.moving) {
+    const std::string& name = run.first;
     const auto it = std::find_if(records.begin(), records.end(),
                                  [&](const NamedRecord& r) { return r.name == name; });
-    runs.push_back({name, it->record, v});
+    runs.push_back({name, it->record, run.second});
   }
   std::optional<MovingDocuments> md;
   if (!runs.empty()) {
