@@ -186,8 +186,13 @@ void bind_observer(py::module_& m) {
       .def_readonly("white", &WhitenessTest::white)
       .def_readonly("max_autocorrelation", &WhitenessTest::max_autocorrelation)
       .def_readonly("band", &WhitenessTest::band);
-  m.def("observer_innovations", &observer_innovations, py::arg("design"), py::arg("u"),
-        py::arg("y"), "The innovations e(k) = y(k) − C̃y x̂⁻(k) − D̃yu u(k−1) (N×ny).");
+  m.def(
+      "observer_innovations",
+      [](const ObserverDesign& d, const Matrix& u, const Matrix& y) {
+        return observer_innovations(d, u, y);
+      },
+      py::arg("design"), py::arg("u"), py::arg("y"),
+      "The innovations e(k) = y(k) − C̃y x̂⁻(k) − D̃yu u(k−1) (N×ny).");
   m.def("estimate_noise_als", &estimate_noise_als, py::arg("design"), py::arg("innovations"),
         py::arg("options") = AlsOptions{}, py::arg("groups") = std::vector<Index>{},
         "ALS on the innovations (a list of N_i×ny arrays, one per record) of design's observer; "

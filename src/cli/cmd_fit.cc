@@ -15,6 +15,7 @@
 #include "poise/ident/position_model.h"
 #include "poise/io/position_model_file.h"
 #include "poise/io/records.h"
+#include "poise/pipeline/auto_positions.h"
 #include "tables.h"
 
 namespace poise::cli::cmd_fit {
@@ -23,32 +24,19 @@ namespace {
 // Records grouped by their `position`, one FRF per position.
 std::vector<PositionFrf> position_frfs(const std::vector<std::string>& files, Index transient,
                                        const GlobalOptions& global) {
-  std::vector<std::pair<std::array<double, 2>, std::vector<TimeRecord>>> groups;
-  for (const std::string& f : files) {
-    TimeRecord r = read_time_record(f);
-    if (!r.position)
-      throw InvalidArgument(
-          f +
-          ": the record has no `position` (x, y of the identification actuator and "
-          "sensor; docs/formats.md), which --records needs");
-    auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const auto& g) { return g.first == *r.position; });
-    if (it == groups.end()) {
-      groups.push_back({*r.position, {}});
-      it = groups.end() - 1;
-    }
-    it->second.push_back(std::move(r));
-  }
+  std::vector<NamedRecord> records;
+  for (const std::string& f : files) records.push_back({f, read_time_record(f)});
+  std::vector<const NamedRecord*> ptrs;
+  for (const NamedRecord& nr : records) ptrs.push_back(&nr);
+  const std::vector<PositionGroup> groups = group_by_position(ptrs, ", which --records needs");
   if (groups.size() < 2)
     throw InvalidArgument(
         "--records: all records are at one position; a position-dependent model needs "
         "two or more (for one position, poise frf and --frf)");
   progress(global, "estimating the FRF at " + std::to_string(groups.size()) + " positions");
-  std::vector<PositionFrf> out;
   FrfOptions fo;
   fo.transient_periods = transient;
-  for (auto& [p, recs] : groups) out.push_back({p[0], p[1], estimate_frf(recs, fo)});
-  return out;
+  return estimate_position_frfs(groups, fo).frfs;
 }
 
 void setup(CLI::App& app, GlobalOptions& global) {

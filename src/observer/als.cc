@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "poise/core/discretize.h"
+#include "internal/process_noise.h"
 #include "poise/core/error.h"
 #include "poise/linalg/lyapunov.h"
 #include "poise/linalg/nnls.h"
@@ -43,24 +43,22 @@ Matrix lagged_product(const Matrix& e, Index j) {
   return e.bottomRows(N - j).transpose() * e.topRows(N - j);
 }
 
-// Qd of the process noise Qn = Bw Q Bwᵀ + q_s Bu Buᵀ over Ts (Van Loan).
+// Qd of the process noise Qn = Bw Q Bwᵀ + q_s Bu Buᵀ over Ts, as design_observer forms it.
 Matrix van_loan(const ObserverDesign& d, const Matrix& Q, double q_s) {
-  const AugmentedPlant& a = d.plant;
-  const Index n = a.A.rows();
-  Matrix Qn = a.Bw * Q * a.Bw.transpose() + q_s * a.Bu * a.Bu.transpose();
-  Qn = 0.5 * (Qn + Qn.transpose());
-  Matrix Mb = Matrix::Zero(2 * n, 2 * n);
-  Mb.topLeftCorner(n, n) = -a.A * d.ts;
-  Mb.topRightCorner(n, n) = Qn * d.ts;
-  Mb.bottomRightCorner(n, n) = a.A.transpose() * d.ts;
-  const Matrix F = expm(Mb);
-  Matrix Qd = F.bottomRightCorner(n, n).transpose() * F.topRightCorner(n, n);
-  return 0.5 * (Qd + Qd.transpose());
+  return observer_internal::van_loan(
+             d.plant.A, observer_internal::process_noise_intensity(d.plant, Q, q_s), d.ts)
+      .Qd;
 }
 
-Matrix design_q(const ObserverDesign& d) {
-  const Index nw = d.plant.Bw.cols();
-  return d.tuning.Q.size() ? d.tuning.Q : Matrix(d.tuning.q * Matrix::Identity(nw, nw));
+Matrix design_q(const ObserverDesign& d) { return d.tuning.q_matrix(d.plant.Bw.cols()); }
+
+// The stationary covariance of the prediction error ε(k+1) = Ā ε(k) + w(k) − Ad M v(k):
+// P = Ā P Āᵀ + Qd + Ad M Rd Mᵀ Adᵀ.
+Matrix prediction_covariance(const ObserverDesign& d, const Matrix& Abar, const Matrix& Qd,
+                             const Matrix& Rd) {
+  const Matrix AM = d.Ad * d.M;
+  const Matrix S = Qd + AM * Rd * AM.transpose();
+  return solve_discrete_lyapunov(Abar, 0.5 * (S + S.transpose()));
 }
 
 // The autocovariances C₀ … C_{L−1} of the innovations for the noise (Qd, Rd) (file comment of
@@ -69,9 +67,7 @@ std::vector<Matrix> model_autocovariances(const ObserverDesign& d, const Matrix&
                                           const Matrix& Qd, const Matrix& Rd, Index L) {
   const Matrix& C = d.plant.Cy;
   const Matrix AM = d.Ad * d.M;
-  Matrix S = Qd + AM * Rd * AM.transpose();
-  S = 0.5 * (S + S.transpose());
-  const Matrix P = solve_discrete_lyapunov(Abar, S);
+  const Matrix P = prediction_covariance(d, Abar, Qd, Rd);
   std::vector<Matrix> out;
   out.push_back(C * P * C.transpose() + Rd);
   Matrix G = P * C.transpose();  // Āʲ P C̃yᵀ
@@ -108,7 +104,8 @@ void AlsOptions::validate() const {
                      "als: level must lie in (0, 1), got " + std::to_string(level));
 }
 
-Matrix observer_innovations(const ObserverDesign& d, const Matrix& u, const Matrix& y) {
+Matrix observer_innovations(const ObserverDesign& d, const Matrix& u, const Matrix& y,
+                            Matrix* z_hat) {
   require_discrete(d, "observer_innovations");
   const AugmentedPlant& a = d.plant;
   const Index n = d.num_states(), nu = d.nu(), ny = d.ny(), N = u.rows();
@@ -117,21 +114,23 @@ Matrix observer_innovations(const ObserverDesign& d, const Matrix& u, const Matr
   require_finite("observer_innovations: u", u);
   require_finite("observer_innovations: y", y);
   const Matrix ut = u.transpose(), yt = y.transpose();
-  Matrix e(ny, N);
+  Matrix e(ny, N), zt(z_hat ? d.nz() : 0, z_hat ? N : 0);
   Vector xpred = Vector::Zero(n), xhat(n), uprev = Vector::Zero(nu);
   for (Index k = 0; k < N; ++k) {
     e.col(k) = yt.col(k) - a.Cy * xpred - a.Dyu * uprev;
     xhat = xpred + d.M * e.col(k);
+    if (z_hat) zt.col(k) = a.Cz * xhat + a.Dzu * uprev;
     xpred = d.Ad * xhat + d.Bud * ut.col(k);
     uprev = ut.col(k);
   }
+  if (z_hat) *z_hat = zt.transpose();
   return e.transpose();
 }
 
 Matrix discrete_process_noise(const ObserverDesign& d, const ObserverTuning& tuning) {
   require_discrete(d, "discrete_process_noise");
   const Index nw = d.plant.Bw.cols();
-  const Matrix Q = tuning.Q.size() ? tuning.Q : Matrix(tuning.q * Matrix::Identity(nw, nw));
+  const Matrix Q = tuning.q_matrix(nw);
   require_shape("discrete_process_noise: Q", Q, nw, nw);
   return van_loan(d, Q, tuning.q_s);
 }
@@ -313,10 +312,7 @@ Matrix observer_error_covariance(const ObserverDesign& d, const Matrix& Qd, cons
   require_shape("observer_error_covariance: Qd", Qd, n, n);
   require_shape("observer_error_covariance: Rd", Rd, ny, ny);
   const Matrix IMC = Matrix::Identity(n, n) - d.M * d.plant.Cy;
-  const Matrix Abar = d.Ad * IMC;
-  const Matrix AM = d.Ad * d.M;
-  Matrix S = Qd + AM * Rd * AM.transpose();
-  const Matrix P = solve_discrete_lyapunov(Abar, 0.5 * (S + S.transpose()));
+  const Matrix P = prediction_covariance(d, d.Ad * IMC, Qd, Rd);
   Matrix Pp = IMC * P * IMC.transpose() + d.M * Rd * d.M.transpose();
   return 0.5 * (Pp + Pp.transpose());
 }

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <vector>
 
+#include "internal/process_noise.h"
 #include "poise/core/analysis.h"
 #include "poise/core/discretize.h"
 #include "poise/core/error.h"
@@ -241,6 +242,29 @@ std::string unreached_zero_modes(const AugmentedPlant& a, const Matrix& Q, doubl
 
 }  // namespace
 
+namespace observer_internal {
+
+Matrix process_noise_intensity(const AugmentedPlant& a, const Matrix& Q, double q_s) {
+  const Matrix Qn = a.Bw * Q * a.Bw.transpose() + q_s * a.Bu * a.Bu.transpose();
+  return 0.5 * (Qn + Qn.transpose());
+}
+
+DiscreteNoise van_loan(const Matrix& A, const Matrix& Qn, double ts) {
+  const Index n = A.rows();
+  Matrix Mb = Matrix::Zero(2 * n, 2 * n);
+  Mb.topLeftCorner(n, n) = -A * ts;
+  Mb.topRightCorner(n, n) = Qn * ts;
+  Mb.bottomRightCorner(n, n) = A.transpose() * ts;
+  const Matrix F = expm(Mb);
+  DiscreteNoise out;
+  out.Ad = F.bottomRightCorner(n, n).transpose();
+  out.Qd = out.Ad * F.topRightCorner(n, n);
+  out.Qd = 0.5 * (out.Qd + out.Qd.transpose());
+  return out;
+}
+
+}  // namespace observer_internal
+
 ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceModel& model,
                                const ObserverTuning& tuning, double ts) {
   POISE_THROW_UNLESS(std::isfinite(ts) && ts >= 0,
@@ -252,7 +276,7 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
   d.tuning = tuning;
   d.ts = ts;
   const AugmentedPlant& a = d.plant;
-  const Index n = a.A.rows(), ny = a.Cy.rows();
+  const Index ny = a.Cy.rows();
 
   // A disturbance channel with no path to any sensor is a design error the user must fix.
   for (Index j = 0; j < plant.nd(); ++j) {
@@ -271,9 +295,8 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
 
   const Matrix R = tuning.R.size() ? tuning.R : Matrix(tuning.r * Matrix::Identity(ny, ny));
   const Index nw = model.num_noise_inputs();
-  const Matrix Q = tuning.Q.size() ? tuning.Q : Matrix(tuning.q * Matrix::Identity(nw, nw));
-  Matrix Qn = a.Bw * Q * a.Bw.transpose() + tuning.q_s * a.Bu * a.Bu.transpose();
-  Qn = 0.5 * (Qn + Qn.transpose());
+  const Matrix Q = tuning.q_matrix(nw);
+  const Matrix Qn = observer_internal::process_noise_intensity(a, Q, tuning.q_s);
 
   // The process noise must reach every mode at s = 0 (rigid-body modes, integrators): the
   // PBH test at λ = 0 on the left null space W of A (singular vectors of A) against the
@@ -310,16 +333,10 @@ ObserverDesign design_observer(const StandardPlant& plant, const DisturbanceMode
   d.poles = d.care.closed_loop_poles;
 
   if (ts > 0) {
-    // ZOH model and Van Loan's process-noise integral:
-    // exp([[−A, Qn], [0, Aᵀ]] Ts) = [[·, F12], [0, F22]], Ad = F22ᵀ, Qd = F22ᵀ F12.
-    Matrix Mb = Matrix::Zero(2 * n, 2 * n);
-    Mb.topLeftCorner(n, n) = -a.A * ts;
-    Mb.topRightCorner(n, n) = Qn * ts;
-    Mb.bottomRightCorner(n, n) = a.A.transpose() * ts;
-    const Matrix F = expm(Mb);
-    d.Ad = F.bottomRightCorner(n, n).transpose();
-    d.Qd = d.Ad * F.topRightCorner(n, n);
-    d.Qd = 0.5 * (d.Qd + d.Qd.transpose());
+    // ZOH model and Van Loan's process-noise integral.
+    observer_internal::DiscreteNoise dn = observer_internal::van_loan(a.A, Qn, ts);
+    d.Ad = std::move(dn.Ad);
+    d.Qd = std::move(dn.Qd);
     const StateSpace zoh = c2d(StateSpace(a.A, a.Bu, a.Cy, a.Dyu), ts);
     d.Bud = zoh.B();
     const Matrix Rd = R / ts;

@@ -374,11 +374,17 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
                  std::to_string(2 * ao.lags) + " samples (periodic: 2 periods)";
     return out;
   }
-  const auto innovations = [&](const ObserverDesign& d) {
+  // The innovations of @p d on every record used, and (when @p z_hats is given) its ẑ from the
+  // same pass, whole records.
+  const auto innovations = [&](const ObserverDesign& d, std::vector<Matrix>* z_hats) {
     std::vector<Matrix> e;
-    for (const auto& [nr, sp] : use)
-      e.push_back(non_periodic_part(observer_innovations(d, nr->record.u, nr->record.y), sp,
-                                    nr->record.period));
+    for (const auto& [nr, sp] : use) {
+      Matrix zh;
+      e.push_back(non_periodic_part(
+          observer_innovations(d, nr->record.u, nr->record.y, z_hats ? &zh : nullptr), sp,
+          nr->record.period));
+      if (z_hats) z_hats->push_back(std::move(zh));
+    }
     return e;
   };
   // Records in operation (no excitation) are group 0, the actuator experiments (no disturbance
@@ -392,7 +398,7 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
     groups.push_back(any_op && !in_operation(u.first->record) ? 1 : 0);
     if (groups.back() == 0) out.q_records.push_back(u.first->name);
   }
-  const std::vector<Matrix> e = innovations(chosen);
+  const std::vector<Matrix> e = innovations(chosen, nullptr);
   out.designed_whiteness = whiteness_test(e, ao);
   out.estimate = estimate_noise_als(chosen, e, ao, groups);
   if (!out.estimate.identifiable) {
@@ -400,7 +406,8 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
     return out;
   }
   out.redesigned = observer(model, dm, als_tuning(chosen, out.estimate), chosen.ts);
-  out.whiteness = whiteness_test(innovations(out.redesigned), ao);
+  std::vector<Matrix> z_hats;
+  out.whiteness = whiteness_test(innovations(out.redesigned, &z_hats), ao);
   const Index nz = out.redesigned.nz();
   Vector sum_sq = Vector::Zero(nz);
   Index count = 0;
@@ -408,8 +415,7 @@ AutoAls noise_from_innovations(const std::vector<NamedRecord>& records, const St
     const auto& [nr, sp] = use[i];
     const TimeRecord& r = nr->record;
     if (r.z.cols() != nz || groups[i] != 0) continue;  // the records of the estimate's q
-    ObserverRuntime rt(out.redesigned);
-    const Matrix ez = non_periodic_part(r.z - rt.run(r.u, r.y).leftCols(nz), sp, r.period);
+    const Matrix ez = non_periodic_part(r.z - z_hats[i], sp, r.period);
     sum_sq += (ez.rowwise() - ez.colwise().mean()).colwise().squaredNorm().transpose();
     count += ez.rows();
     out.z_records.push_back(nr->name);

@@ -19,6 +19,43 @@ void AutoPositionsOptions::validate() const {
                      "auto: the moving records' transient must be ≥ 0 and the window > 0");
 }
 
+std::vector<PositionGroup> group_by_position(const std::vector<const NamedRecord*>& records,
+                                             const std::string& what) {
+  std::vector<PositionGroup> groups;
+  for (const NamedRecord* nr : records) {
+    POISE_THROW_UNLESS(nr->record.position.has_value(),
+                       nr->name +
+                           ": the record has no `position` (x, y of the identification actuator "
+                           "and sensor; docs/formats.md)" +
+                           what);
+    const std::array<double, 2>& p = *nr->record.position;
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const PositionGroup& g) { return g.position == p; });
+    if (it == groups.end()) {
+      groups.push_back({p, {}});
+      it = groups.end() - 1;
+    }
+    it->records.push_back(nr);
+  }
+  return groups;
+}
+
+PositionFrfs estimate_position_frfs(const std::vector<PositionGroup>& groups,
+                                    const FrfOptions& frf) {
+  PositionFrfs out;
+  for (const PositionGroup& g : groups) {
+    std::vector<TimeRecord> rs;
+    std::vector<std::string> names;
+    for (const NamedRecord* nr : g.records) {
+      rs.push_back(nr->record);
+      names.push_back(nr->name);
+    }
+    out.frfs.push_back({g.position[0], g.position[1], estimate_frf(rs, frf)});
+    out.names.push_back(std::move(names));
+  }
+  return out;
+}
+
 bool records_at_several_positions(const std::vector<NamedRecord>& records) {
   std::vector<std::array<double, 2>> seen;
   for (const NamedRecord& nr : records)
@@ -37,53 +74,33 @@ AutoPositionsResult run_auto_positions(const std::vector<NamedRecord>& records,
   };
   AutoPositionsResult res;
   // 1. The records by position, one FRF each.
-  std::vector<std::pair<std::array<double, 2>, std::vector<const NamedRecord*>>> groups;
-  std::vector<const NamedRecord*> moving;
-  for (const NamedRecord& nr : records) {
-    const TimeRecord& r = nr.record;
-    if (r.positions.size() > 0) {
-      moving.push_back(&nr);
-      continue;
-    }
-    POISE_THROW_UNLESS(r.position.has_value(),
-                       nr.name +
-                           ": the record has no `position` (x, y of the identification "
-                           "actuator and sensor) and is not a moving record; records from "
-                           "several positions need one on every record (docs/formats.md)");
-    auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const auto& g) { return g.first == *r.position; });
-    if (it == groups.end()) {
-      groups.push_back({*r.position, {}});
-      it = groups.end() - 1;
-    }
-    it->second.push_back(&nr);
-  }
+  std::vector<const NamedRecord*> placed, moving;
+  for (const NamedRecord& nr : records)
+    (nr.record.positions.size() > 0 ? moving : placed).push_back(&nr);
+  const std::vector<PositionGroup> groups = group_by_position(
+      placed,
+      " and is not a moving record; records from several positions need one on every "
+      "record");
   POISE_THROW_UNLESS(groups.size() >= 2,
                      "auto: the records are at " + std::to_string(groups.size()) +
                          " position(s); a position-dependent model needs two or more");
   say("estimating the FRF at " + std::to_string(groups.size()) + " positions");
+  PositionFrfs pf_set = estimate_position_frfs(groups, o.base.frf);
+  res.frfs = std::move(pf_set.frfs);
+  res.frf_names = std::move(pf_set.names);
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-  for (const auto& [p, recs] : groups) {
-    std::vector<TimeRecord> rs;
-    std::vector<std::string> names;
-    for (const NamedRecord* nr : recs) {
-      rs.push_back(nr->record);
-      names.push_back(nr->name);
-    }
-    res.frfs.push_back({p[0], p[1], estimate_frf(rs, o.base.frf)});
-    res.frf_names.push_back(std::move(names));
-    x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]), y0 = std::min(y0, p[1]),
-    y1 = std::max(y1, p[1]);
+  for (const PositionFrf& f : res.frfs) {
+    x0 = std::min(x0, f.x_m), x1 = std::max(x1, f.x_m);
+    y0 = std::min(y0, f.y_m), y1 = std::max(y1, f.y_m);
   }
   // 2. The chain at the position nearest to the centre.
   const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+  const auto dist = [&](const PositionFrf& f) { return std::hypot(f.x_m - cx, f.y_m - cy); };
   size_t best = 0;
-  for (size_t i = 1; i < groups.size(); ++i)
-    if (std::hypot(groups[i].first[0] - cx, groups[i].first[1] - cy) <
-        std::hypot(groups[best].first[0] - cx, groups[best].first[1] - cy))
-      best = i;
-  res.centre_position = groups[best].first;
-  for (const NamedRecord* nr : groups[best].second) res.centre_records.push_back(*nr);
+  for (size_t i = 1; i < res.frfs.size(); ++i)
+    if (dist(res.frfs[i]) < dist(res.frfs[best])) best = i;
+  res.centre_position = {res.frfs[best].x_m, res.frfs[best].y_m};
+  for (const NamedRecord* nr : groups[best].records) res.centre_records.push_back(*nr);
   say("the measured-data chain at (" + format_number(res.centre_position[0]) + ", " +
       format_number(res.centre_position[1]) + ") m, the position nearest to the centre");
   res.centre = run_auto(res.centre_records, o.base, progress);

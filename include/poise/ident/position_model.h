@@ -162,7 +162,6 @@ PositionModel fit_position_model(const std::vector<PositionFrf>& frfs,
 /// lowest line, where the nested fit places a spurious mode, and the misfit of all columns hides
 /// a mode that lives in a few; docs/method.md §9.)
 inline constexpr double kPositionModeMerge = 0.05;
-
 /// The modes that choose_position_modes chose for the shared fit, with the searches behind them.
 struct PositionOrder {
   Index centre = 0;                 ///< index of the position whose full FRF was searched

@@ -46,9 +46,11 @@
 namespace poise {
 
 /// The innovations e(k) of @p design's discrete observer on a record: u (N×nu, u(k) applied over
-/// [t_k, t_k+1)), y (N×ny); N×ny, with u(−1) = 0 and x̂⁻(0) = 0. Throws InvalidArgument for a
-/// continuous or failed design and for sizes that do not match.
-Matrix observer_innovations(const ObserverDesign& design, const Matrix& u, const Matrix& y);
+/// [t_k, t_k+1)), y (N×ny); N×ny, with u(−1) = 0 and x̂⁻(0) = 0. @p z_hat (optional) receives the
+/// same pass's ẑ(k) = C̃z x̂(k) + D̃zu u(k−1) (N×nz), the estimate ObserverRuntime::run gives.
+/// Throws InvalidArgument for a continuous or failed design and for sizes that do not match.
+Matrix observer_innovations(const ObserverDesign& design, const Matrix& u, const Matrix& y,
+                            Matrix* z_hat = nullptr);
 
 /// Options of estimate_noise_als and whiteness_test.
 struct AlsOptions {

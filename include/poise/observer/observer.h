@@ -87,6 +87,8 @@ struct ObserverTuning {
   double q_s = 1e-8;
   /// Throws InvalidArgument for r ≤ 0, q < 0, q_s < 0, wrong sizes.
   void validate(Index ny, Index nw) const;
+  /// The intensity of d* (nw×nw): Q when given, else q·I.
+  Matrix q_matrix(Index nw) const { return Q.size() ? Q : Matrix(q * Matrix::Identity(nw, nw)); }
 };
 
 /// The augmented plant of (12).

@@ -54,6 +54,26 @@ struct AutoPositionsResult {
   std::vector<std::pair<std::string, MovingValidation>> moving;
 };
 
+/// Records that share one TimeRecord::position.
+struct PositionGroup {
+  std::array<double, 2> position{};         ///< x, y (m)
+  std::vector<const NamedRecord*> records;  ///< in the order given
+};
+/// Groups @p records by TimeRecord::position, in the order the positions first appear. A record
+/// without `position` is refused by name: "NAME: the record has no `position` (…)" followed by
+/// @p what (why the caller needs it).
+std::vector<PositionGroup> group_by_position(const std::vector<const NamedRecord*>& records,
+                                             const std::string& what);
+
+/// One periodic FRF per group (estimate_frf with @p frf) and the names of the records behind it.
+struct PositionFrfs {
+  std::vector<PositionFrf> frfs;                ///< one per group
+  std::vector<std::vector<std::string>> names;  ///< the records behind each
+};
+/// Throws what estimate_frf throws.
+PositionFrfs estimate_position_frfs(const std::vector<PositionGroup>& groups,
+                                    const FrfOptions& frf);
+
 /// True when the records carry `position` at two or more distinct points (the input of
 /// run_auto_positions).
 bool records_at_several_positions(const std::vector<NamedRecord>& records);
