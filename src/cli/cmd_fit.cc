@@ -80,6 +80,9 @@ void setup(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--fmax", a->opt.f_max_hz, "Highest line used (Hz)");
   cmd->add_flag("--inverse-variance", a->opt.inverse_variance_weight,
                 "Multiply the weight by 1/(element-averaged FRF variance)");
+  cmd->add_option("--emphasis", a->opt.emphasis_exponent,
+                  "Exponent a of the default weight's low-frequency emphasis (f_1/f)^a; 0: none "
+                  "(default: 2 for inputs held by a controller, 0 for measured forces)");
   cmd->add_flag("--continuous", a->continuous,
                 "Fit the continuous model directly (default: from the FRF's input kind, the ZOH "
                 "equivalent at its fs for inputs held by the controller, continuous for measured "

@@ -112,6 +112,8 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
     fd.variance.resize(K, pm);
   }
   const double f1 = frf.freq_hz()(fd.lines[0]);
+  const double emphasis = opt.emphasis_exponent.value_or(
+      est.input_kind == InputKind::kZeroOrderHold ? 2.0 : 0.0);
   for (Index i = 0; i < K; ++i) {
     const Index k = fd.lines[static_cast<size_t>(i)];
     const double f = frf.freq_hz()(k);
@@ -120,7 +122,7 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
     require_finite("frf", g);
     fd.G.push_back(g);
     fd.Gv.row(i) = g.reshaped().transpose();
-    fd.emphasis(i) = (f1 / f) * (f1 / f);
+    fd.emphasis(i) = std::pow(f1 / f, emphasis);
     if (cov) {
       const Matrix v = frf.variance(k);
       fd.variance.row(i) = v.reshaped().transpose();
@@ -1070,6 +1072,10 @@ void FitOptions::validate() const {
   POISE_THROW_UNLESS(reweight_tolerance > 0.0, "FitOptions.reweight_tolerance: expected > 0, got " +
                                                    format_number(reweight_tolerance));
   POISE_THROW_UNLESS(tolerance > 0.0, "FitOptions.tolerance: expected > 0");
+  POISE_THROW_UNLESS(!emphasis_exponent || (std::isfinite(*emphasis_exponent) &&
+                                             *emphasis_exponent >= 0.0 && *emphasis_exponent <= 4.0),
+                     "FitOptions.emphasis_exponent: expected in [0, 4], got " +
+                         format_number(emphasis_exponent.value_or(0.0)));
   POISE_THROW_UNLESS(initial_freq_hz.size() == 0 || initial_freq_hz.size() == num_modes,
                      "FitOptions.initial_freq_hz: expected " + std::to_string(num_modes) +
                          " entries (num_modes), got " + std::to_string(initial_freq_hz.size()));

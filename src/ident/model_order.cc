@@ -143,6 +143,31 @@ bool physical(const FittedMode& m, const StabilizationDiagram& sd, const Stabili
          m.damping <= o.max_damping && std::isfinite(m.freq_hz);
 }
 
+// The spacing of the FRF's lines around @p f_hz (the larger of the gaps to its neighbours).
+double line_spacing(const FrfEstimate& frf, double f_hz) {
+  const Vector& f = frf.frf.freq_hz();
+  const Index K = f.size();
+  if (K < 2) return INFINITY;
+  const Index k = static_cast<Index>(std::lower_bound(f.data(), f.data() + K, f_hz) - f.data());
+  const Index hi = std::clamp<Index>(k, 1, K - 1);
+  double gap = f(hi) - f(hi - 1);
+  if (hi + 1 < K) gap = std::max(gap, f(hi + 1) - f(hi));
+  return gap;
+}
+
+// The damping of the diagram's mode cluster within the linking tolerance of @p m's frequency
+// (the nearest), or 0 when none is.
+double on_diagram_mode(const FittedMode& m, const StabilizationDiagram& sd,
+                       const StabilizationOptions& o) {
+  double best = INFINITY, damping = 0.0;
+  for (Index ci : sd.modes) {
+    const PoleCluster& c = sd.clusters[static_cast<size_t>(ci)];
+    const double d = std::abs(c.freq_hz - m.freq_hz);
+    if (d <= o.freq_tolerance * m.freq_hz && d < best) best = d, damping = c.damping;
+  }
+  return damping;
+}
+
 // Step 3: the structured fit from the candidates; drops modes that leave the physical band or
 // merge, and refits (at most three rounds).
 FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
@@ -172,10 +197,28 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
       return fit_at_poles(frf, fo, cand);
     }
     std::vector<FittedMode> keep;
-    Index dropped = 0;
-    for (const FittedMode& m : fit.report.modes) {
+    Index dropped = 0, held = 0;
+    for (FittedMode m : fit.report.modes) {
       const bool merged = !keep.empty() && std::abs(m.freq_hz - keep.back().freq_hz) <=
                                                o.merge_tolerance * m.freq_hz;
+      // A mode the refinement drove below the least damping, on a diagram mode: its frequency
+      // is placed but its damping is below what the lines resolve (a half-power band narrower
+      // than the line spacing). It is held at the diagram's damping rather than dropped.
+      const double diagram_damping = on_diagram_mode(m, sd, o.diagram);
+      if (!merged && m.damping < o.diagram.min_damping && diagram_damping > 0.0 &&
+          2.0 * diagram_damping * m.freq_hz < line_spacing(frf, m.freq_hz)) {
+        FittedMode h = m;
+        h.damping = std::max(diagram_damping, o.diagram.min_damping);
+        if (physical(h, sd, o.diagram, frf.fs_hz)) {
+          ++held;
+          note += (note.empty() ? "" : "; ") + std::string("held ") +
+                  format_number(m.freq_hz, 5) + " Hz at the diagram's ζ " +
+                  format_number(h.damping, 2) + " (refined ζ " + format_number(m.damping, 2) +
+                  ": below what the lines resolve)";
+          keep.push_back(h);
+          continue;
+        }
+      }
       if (!physical(m, sd, o.diagram, frf.fs_hz) || merged) {
         ++dropped;
         note += (note.empty() ? "" : "; ") + std::string("dropped ") + format_number(m.freq_hz, 5) +
@@ -185,7 +228,11 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
       }
       keep.push_back(m);
     }
-    if (dropped == 0) return fit;
+    if (dropped == 0 && held == 0) return fit;
+    if (dropped == 0) {
+      fo.num_modes = static_cast<Index>(keep.size());
+      return fit_at_poles(frf, fo, keep);
+    }
     if (keep.empty()) {
       note += (note.empty() ? "" : "; ") +
               std::string("no refined mode stayed physical: the linear fit at the diagram's poles");

@@ -10,8 +10,9 @@ scipy.optimize.least_squares on the complex FRF; no poise code).
    lines), then `poise fit --modes auto`: both resonances within 0.5 % of the reference, at most
    two extra modes in the band.
 2. pyuff's measurement.uff: three accelerance FRFs (UFF dataset 58) of an undocumented structure,
-   0–1000 Hz at 1 Hz. `poise auto --frf` (no covariance: relative misfit): every resonance the
-   reference finds within 0.5 %, at most two extra.
+   0–1000 Hz at 1 Hz. `poise fit --frf --modes auto` (no covariance: relative misfit, no
+   low-frequency emphasis for measured forces): every resonance the reference finds within
+   0.5 % in the fitted model, at most two extra.
 
 usage: realdata_test.py --poise BUILD/bin/poise --source SRC --out OUT_DIR
 """
@@ -138,17 +139,13 @@ def main():
 
     # 2. pyuff's measurement.uff: three accelerance FRFs, no covariance.
     uff = os.path.join(a.source, "tests/data/pyuff_measurement/measurement.uff")
-    # Scope, stated: without a covariance (UFF 58 has none) the structured refinement on the
-    # relative misfit drives these very lightly damped modes (ζ ≈ 2e-4) off the band and keeps
-    # two; what is checked here is the stabilization diagram's modes, which `poise fit` writes
-    # with the model (docs/identification.md, "Real data").
     r = poise("fit", "--frf", uff, "--modes", "auto", "--out", "uff_model.json")
     print(r.stderr[-3000:])
     found = []
     sp = os.path.join(a.out, "uff_model.json")
     if os.path.exists(sp):
         with open(sp) as fh:
-            found = [c["freq_hz"] for c in json.load(fh)["order_search"]["diagram"]["clusters"]]
+            found = [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
     # The reference from the file's numbers, read here as text (dataset 58: 11 header lines,
     # then real/imaginary pairs, four numbers a line).
     lines = open(uff).read().splitlines()
@@ -177,7 +174,7 @@ def main():
         ref.append(sdof_fit(fk, Hm[k], fp, half_width=0.06))
     print("pyuff reference:", ref)
     check(len(ref) >= 5, f"pyuff: the reference finds {len(ref)} resonances, expected at least 5")
-    compare("pyuff diagram", found, ref, band=(fk[0], fk[-1]), max_extra=5)
+    compare("pyuff", found, ref, band=(fk[0], fk[-1]))
 
     if failures:
         print(f"realdata: {len(failures)} failure(s)")

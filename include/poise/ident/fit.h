@@ -122,6 +122,13 @@ struct FitOptions {
   /// inverse of the element-averaged FRF variance, 1 / mean_ij var(P̂_ij(f_k)) (requires the
   /// covariance).
   bool inverse_variance_weight = false;
+  /// Exponent a of the default weight's low-frequency emphasis (f_1/f_k)^a (FitOptions::weight);
+  /// 0: none, every line by its expected error alone. Unset: 2 when the FRF's inputs are held
+  /// by a controller (FrfEstimate::input_kind zoh: the observer's model, whose low-frequency
+  /// lines matter most), 0 when they are measured forces (a modal test: every mode by its own
+  /// lines; with the emphasis a 1–1000 Hz modal FRF weights its upper modes 10⁶ below the
+  /// lowest line and the refinement loses them, docs/identification.md "Real data").
+  std::optional<double> emphasis_exponent;
   /// Only lines with f_min_hz ≤ f ≤ f_max_hz take part (≤ 0: no limit).
   double f_min_hz = 0.0;
   double f_max_hz = 0.0;  ///< upper end of the band (Hz; ≤ 0: no limit)
