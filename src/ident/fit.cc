@@ -112,8 +112,8 @@ FitData prepare(const FrfEstimate& est, const FitOptions& opt) {
     fd.variance.resize(K, pm);
   }
   const double f1 = frf.freq_hz()(fd.lines[0]);
-  const double emphasis = opt.emphasis_exponent.value_or(
-      est.input_kind == InputKind::kZeroOrderHold ? 2.0 : 0.0);
+  const double emphasis =
+      opt.emphasis_exponent.value_or(est.input_kind == InputKind::kZeroOrderHold ? 2.0 : 0.0);
   for (Index i = 0; i < K; ++i) {
     const Index k = fd.lines[static_cast<size_t>(i)];
     const double f = frf.freq_hz()(k);
@@ -1073,7 +1073,7 @@ void FitOptions::validate() const {
                                                    format_number(reweight_tolerance));
   POISE_THROW_UNLESS(tolerance > 0.0, "FitOptions.tolerance: expected > 0");
   POISE_THROW_UNLESS(!emphasis_exponent || (std::isfinite(*emphasis_exponent) &&
-                                             *emphasis_exponent >= 0.0 && *emphasis_exponent <= 4.0),
+                                            *emphasis_exponent >= 0.0 && *emphasis_exponent <= 4.0),
                      "FitOptions.emphasis_exponent: expected in [0, 4], got " +
                          format_number(emphasis_exponent.value_or(0.0)));
   POISE_THROW_UNLESS(initial_freq_hz.size() == 0 || initial_freq_hz.size() == num_modes,

@@ -211,10 +211,9 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
         h.damping = std::max(diagram_damping, o.diagram.min_damping);
         if (physical(h, sd, o.diagram, frf.fs_hz)) {
           ++held;
-          note += (note.empty() ? "" : "; ") + std::string("held ") +
-                  format_number(m.freq_hz, 5) + " Hz at the diagram's ζ " +
-                  format_number(h.damping, 2) + " (refined ζ " + format_number(m.damping, 2) +
-                  ": below what the lines resolve)";
+          note += (note.empty() ? "" : "; ") + std::string("held ") + format_number(m.freq_hz, 5) +
+                  " Hz at the diagram's ζ " + format_number(h.damping, 2) + " (refined ζ " +
+                  format_number(m.damping, 2) + ": below what the lines resolve)";
           keep.push_back(h);
           continue;
         }
