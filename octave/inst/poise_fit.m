@@ -21,6 +21,8 @@ function [sys, fit] = poise_fit(frf, varargin)
 %                         equivalent at the FRF's fs)
 %     'max_iterations'    Levenberg-Marquardt iterations (default 100)
 %     'reweight_passes'   model-error reweighting passes (default 10)
+%     'emphasis'          exponent a of the low-frequency emphasis (f_1/f)^a (default:
+%                         2 for inputs held by a controller, 0 for measured forces)
 %
 %   sys is the continuous model, inputs [u; d] and outputs [y; z]: an ss object with
 %   InputName, OutputName and the groups in InputGroup / OutputGroup where the control

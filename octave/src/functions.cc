@@ -178,8 +178,9 @@ Args fit(const Args& args) {
   require_args(fn, args, 1, "frf, 'modes', k");
   const Options o(fn, args, 1,
                   {"modes", "max_modes", "rank", "fmin", "fmax", "inverse_variance", "continuous",
-                   "max_iterations", "reweight_passes"});
+                   "max_iterations", "reweight_passes", "emphasis"});
   FitOptions opt;
+  if (o.get("emphasis")) opt.emphasis_exponent = o.number("emphasis", 2.0);
   opt.f_min_hz = o.number("fmin", opt.f_min_hz);
   opt.f_max_hz = o.number("fmax", opt.f_max_hz);
   opt.inverse_variance_weight = o.flag("inverse_variance");

@@ -228,6 +228,7 @@ void bind_ident(py::module_& m) {
       .def_readwrite("rigid_rank", &FitOptions::rigid_rank)
       .def_readwrite("weight", &FitOptions::weight)
       .def_readwrite("inverse_variance_weight", &FitOptions::inverse_variance_weight)
+      .def_readwrite("emphasis_exponent", &FitOptions::emphasis_exponent)
       .def_readwrite("f_min_hz", &FitOptions::f_min_hz)
       .def_readwrite("f_max_hz", &FitOptions::f_max_hz)
       .def_readwrite("sampled_zoh", &FitOptions::sampled_zoh)
