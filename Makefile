@@ -47,12 +47,11 @@ bench-check: configure
 
 # The whole test suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own
 # build folder (docs/hardening.md), but for the README's examples and the report in Chromium,
-# whose C++ the other CLI tests run under the sanitizers too (CI's budget), and the moving-POI
-# chain, whose figures hold in the native build only (tests/cli/moving_test.py says why).
+# whose C++ the other CLI tests run under the sanitizers too (CI's budget).
 sanitize: deps
 	@if [ ! -f build-sanitize/build.ninja ]; then cmake --preset sanitize; fi
 	cmake --build build-sanitize -j $(JOBS)
-	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS) -E '^(cli_readme|report_browser|cli_moving)$$'
+	ctest --test-dir build-sanitize --output-on-failure -j $(JOBS) -E '^(cli_readme|report_browser)$$'
 
 # The observer's tests in a portable build stepped by the reference kernels only
 # (POISE_NO_CUSTOM_KERNELS; docs/method.md §4), in its own build folder.

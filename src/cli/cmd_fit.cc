@@ -53,7 +53,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
     Index rank = -1;
     bool continuous = false;
     std::vector<std::string> records;
-    Index transient = 0;
+    Index transient = 1;  // as poise auto: poise's experiments start with one transient period
     std::string inputs, outputs, output_kind;
   };
   auto a = std::make_shared<Args>();
@@ -99,7 +99,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
                   "poles, the d- and z-entries interpolated over the position (docs/method.md §9)")
       ->expected(1, -1);
   cmd->add_option("--transient", a->transient,
-                  "With --records: periods dropped at the start of every record")
+                  "With --records: periods dropped at the start of every record (as poise auto; "
+                  "more are dropped while a record is still settling)")
       ->capture_default_str();
   cmd->add_option("-o,--out", a->out, "Output model file (.json or .mat)")->capture_default_str();
   cmd->footer(

@@ -9,12 +9,10 @@ moving record), `export --c` (the scheduled observer's C header, compiled). The 
 observer's and at most 0.1 of ẑ_RB's. Bad input is refused with exit code 2 and one line
 naming the file.
 
-Scope, stated: the figures hold in the native release build (`make test`: 0.407 and 0.040).
-The portable build (POISE_NATIVE=OFF, the sanitizers' build) finds other modes above the band
-from the same records (117.7 and 205.8 Hz, without the 169 Hz one) and gives 0.505 and 0.111,
-so `make sanitize` leaves this test out (docs/hardening.md, "CI's budget"); that the chain's
-figures depend on the build's rounding is an open defect of the order search above the band.
-The one-command path (`poise auto` on the same records) gives 0.410 and 0.040 in both builds.
+Both paths hold the figures in the native and the portable (sanitizer) build: step by step
+0.409 and 0.040 (native) and 0.410 and 0.040 (portable), `poise auto` the same. (`fit
+--records` once dropped no transient period by default and gave 0.505 and 0.111 in the portable
+build; docs/hardening.md.)
 
 usage: moving_test.py --poise BUILD/bin/poise --out OUT_DIR [--source SOURCE_DIR]
 """
