@@ -1,7 +1,7 @@
 // Writes the seed corpus of every fuzz target with the project's own writers: small but
 // complete files of each kind (a record of 3 periods of 32 samples, its FRF, a two-state model,
-// its observer, a multisine, the default configuration). Usage: fuzz_make_seeds DIR; writes
-// DIR/<reader>/seed<ext> (the corpus kept in fuzz/corpus/ was made so).
+// its observer, a multisine, the default configuration; a record with two references). Usage:
+// fuzz_make_seeds DIR; writes DIR/<reader>/seed<ext> (the corpus kept in fuzz/corpus/ was made so).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -84,6 +84,15 @@ int main(int argc, char** argv) {
   const TimeRecord r0 = record(0);
   write_time_record_mat(dir_of(root, "mat_record") / "seed.mat", r0);
   write_time_record_csv(dir_of(root, "csv_record") / "seed.csv", r0);
+  // Two references in one record (the multi-reference LPM's input): r 96 × 2, named.
+  TimeRecord r2 = r0;
+  r2.period = 0;
+  r2.excited.reset();
+  r2.r.conservativeResize(Eigen::NoChange, 2);
+  for (Index n = 0; n < r2.r.rows(); ++n) r2.r(n, 1) = std::sin(0.37 * static_cast<double>(n));
+  r2.r_channels = {{"shaker_a", "r"}, {"shaker_b", "r"}};
+  write_time_record_mat(dir_of(root, "mat_record") / "seed_references.mat", r2);
+  write_time_record_csv(dir_of(root, "csv_record") / "seed_references.csv", r2);
   FrfOptions fo;
   fo.transient_periods = 0;
   const FrfEstimate frf = estimate_frf({record(0), record(1), record(2)}, fo);

@@ -5,8 +5,8 @@ function rec = poise_read_record(file)
 %   rec = poise_read_record('exp/experiment_1_u1.csv')
 %
 %   rec is a struct with the fields of docs/formats.md: fs, period, excited (the name of the
-%   excited input), r, u, y, z, d, u_names, y_names, z_names, d_names, and position where
-%   the file has one. The file is checked as `poise frf` checks it; a bad file is refused
+%   excited input), r (N x 1, or N x nr: one column per reference), u, y, z, d, u_names,
+%   y_names, z_names, d_names, and r_names and position where the file has them. The file is checked as `poise frf` checks it; a bad file is refused
 %   with poise:InvalidArgument and a message naming the file and the variable.
 %
 %   Example:

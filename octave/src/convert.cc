@@ -209,8 +209,9 @@ TimeRecord record_from_value(const Value& s, const std::string& where) {
   }
   rec.u = matrix_field(s, "u", where, true, "N × nu actuator inputs");
   rec.y = matrix_field(s, "y", where, true, "N × ny sensor outputs");
-  rec.r =
-      matrix_field(s, "r", where, rec.period > 0, "the N × 1 excitation, required when period > 0");
+  rec.r = matrix_field(s, "r", where, rec.period > 0,
+                       "the N × 1 (or N × nr, one column per reference) excitation, required when "
+                       "period > 0");
   rec.z = matrix_field(s, "z", where, false);
   rec.d = matrix_field(s, "d", where, false);
   rec.u_channels = channels_from(names_field(s, "u_names", where), "u", rec.u.cols(), "u");
@@ -226,6 +227,9 @@ TimeRecord record_from_value(const Value& s, const std::string& where) {
   check_names("y", rec.y_channels, rec.y);
   check_names("z", rec.z_channels, rec.z);
   check_names("d", rec.d_channels, rec.d);
+  // The references' names: optional (none for the usual single r).
+  for (const std::string& n : names_field(s, "r_names", where)) rec.r_channels.push_back({n, "r"});
+  if (!rec.r_channels.empty()) check_names("r", rec.r_channels, rec.r);
   if (const Value* e = s.field("excited"); e && !e->is_empty()) {
     if (e->kind == Value::Kind::kChar) {
       rec.excited = resolve_excited(where, rec, e->text);
@@ -253,8 +257,6 @@ TimeRecord record_from_value(const Value& s, const std::string& where) {
   check_rows("r", rec.r);
   check_rows("z", rec.z);
   check_rows("d", rec.d);
-  if (rec.r.size() && rec.r.cols() != 1)
-    fail(where, "field 'r': expected samples × 1, got " + shape_string(rec.r.rows(), rec.r.cols()));
   try {
     rec.validate();
   } catch (const InvalidArgument& e) {
@@ -283,6 +285,7 @@ Value record_to_value(const TimeRecord& r) {
   s.set("y_names", Value::cellstr(names_of(r.y_channels)));
   s.set("z_names", Value::cellstr(names_of(r.z_channels)));
   s.set("d_names", Value::cellstr(names_of(r.d_channels)));
+  if (!r.r_channels.empty()) s.set("r_names", Value::cellstr(names_of(r.r_channels)));
   if (r.position) {
     Value p = Value::matrix(1, 2);
     p.re = {(*r.position)[0], (*r.position)[1]};

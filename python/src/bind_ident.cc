@@ -100,6 +100,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("y_channels", &TimeRecord::y_channels)
       .def_readwrite("z_channels", &TimeRecord::z_channels)
       .def_readwrite("d_channels", &TimeRecord::d_channels)
+      .def_readwrite("r_channels", &TimeRecord::r_channels,
+                     "Labels of the columns of r (the references; empty: not given).")
       .def_property(
           "y_kinds", [](const TimeRecord& r) { return ident_kind_words(r.y_kinds); },
           [](TimeRecord& r, const std::vector<std::string>& w) {

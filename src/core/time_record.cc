@@ -64,6 +64,7 @@ void TimeRecord::validate() const {
   labels("y", y_channels, y);
   labels("z", z_channels, z);
   labels("d", d_channels, d);
+  labels("r", r_channels, r);
   const auto kinds = [](const char* name, const std::vector<OutputKind>& k, const Matrix& m) {
     if (!k.empty() && static_cast<Index>(k.size()) != m.cols())
       throw InvalidArgument(std::string(name) + "_kind: expected " + std::to_string(m.cols()) +

@@ -68,9 +68,6 @@ void finish_record(const fs::path& file, TimeRecord& rec) {
   check_rows("r", rec.r);
   check_rows("z", rec.z);
   check_rows("d", rec.d);
-  if (rec.r.size() && rec.r.cols() != 1)
-    fail(file,
-         "variable 'r': expected samples × 1, got " + shape_string(rec.r.rows(), rec.r.cols()));
   try {
     rec.validate();
   } catch (const InvalidArgument& e) {
@@ -167,6 +164,9 @@ TimeRecord read_time_record_mat(const fs::path& path) {
   check_names("y", rec.y_channels, rec.y);
   check_names("z", rec.z_channels, rec.z);
   check_names("d", rec.d_channels, rec.d);
+  // The references' names: optional (none for the usual single r).
+  for (const std::string& name : in.names("r_names")) rec.r_channels.push_back({name, "r"});
+  if (!rec.r_channels.empty()) check_names("r", rec.r_channels, rec.r);
   if (VarPtr e = in.get("excited", false)) {
     if (e->class_type == MAT_C_CHAR) {
       rec.excited = resolve_excited(path, rec, to_string_var(path, "excited", e.get()));
@@ -283,8 +283,9 @@ TimeRecord read_time_record_csv(const fs::path& path) {
   };
   std::vector<Col> roles;
   for (const auto& c : cols) {
+    // The excitation: one plain column `r`, or one `r:<name>` per reference.
     if (c == "r") {
-      roles.push_back({'r', "r"});
+      roles.push_back({'R', "r"});
       continue;
     }
     // The position of a moving record, one column per coordinate.
@@ -293,10 +294,10 @@ TimeRecord read_time_record_csv(const fs::path& path) {
       continue;
     }
     const auto colon = c.find(':');
-    if (colon != 1 || std::string("udyz").find(c[0]) == std::string::npos)
+    if (colon != 1 || std::string("udyzr").find(c[0]) == std::string::npos)
       fail(path, "column '" + c +
                      "': expected 'r', 'position:x', 'position:y' or '<group>:<name>' with group "
-                     "u, d, y or z");
+                     "u, d, y, z or r");
     roles.push_back({c[0], c.substr(2)});
   }
   std::vector<std::vector<double>> rows;
@@ -329,7 +330,11 @@ TimeRecord read_time_record_csv(const fs::path& path) {
     return static_cast<Index>(
         std::count_if(roles.begin(), roles.end(), [g](const Col& c) { return c.group == g; }));
   };
-  if (count('r') > 1) fail(path, "column 'r': appears more than once");
+  if (count('R') > 1) fail(path, "column 'r': appears more than once");
+  if (count('R') && count('r'))
+    fail(path,
+         "column 'r' and columns 'r:<name>': one plain excitation column or one named column "
+         "per reference, not both");
   if (count('X') > 1 || count('Y') > 1) fail(path, "column 'position:x' or 'position:y': twice");
   if (count('X') != count('Y'))
     fail(path, "columns 'position:x' and 'position:y': a moving record needs both");
@@ -340,21 +345,27 @@ TimeRecord read_time_record_csv(const fs::path& path) {
   rec.positions.resize(count('X') ? N : 0, count('X') ? 2 : 0);
   if (count('u') == 0) fail(path, "missing variable 'u' (no column u:<name>)");
   if (count('y') == 0) fail(path, "missing variable 'y' (no column y:<name>)");
-  if (rec.period > 0 && count('r') == 0)
+  const Index nr = count('R') + count('r');
+  if (rec.period > 0 && nr == 0)
     fail(path, "missing variable 'r' (the excitation of a periodic record)");
-  rec.r.resize(count('r') ? N : 0, count('r') ? 1 : 0);
+  rec.r.resize(nr ? N : 0, nr);
   rec.u.resize(N, count('u'));
   rec.d.resize(count('d') ? N : 0, count('d'));
   rec.y.resize(N, count('y'));
   rec.z.resize(count('z') ? N : 0, count('z'));
-  Index iu = 0, id = 0, iy = 0, iz = 0;
+  Index iu = 0, id = 0, iy = 0, iz = 0, ir = 0;
   for (size_t c = 0; c < roles.size(); ++c) {
     Matrix* M = nullptr;
     Index j = 0;
     switch (roles[c].group) {
-      case 'r':
+      case 'R':
         M = &rec.r;
         j = 0;
+        break;
+      case 'r':
+        M = &rec.r;
+        j = ir++;
+        rec.r_channels.push_back({roles[c].name, "r"});
         break;
       case 'u':
         M = &rec.u;
@@ -420,6 +431,7 @@ void write_time_record_mat(const fs::path& path, const TimeRecord& rec, MatVersi
       w.matrix("position", Matrix(Eigen::RowVector2d((*rec.position)[0], (*rec.position)[1])));
     if (rec.positions.size()) w.matrix("position", rec.positions);
     if (rec.r.size()) w.matrix("r", rec.r);
+    if (!rec.r_channels.empty()) w.names("r_names", names_of(rec.r_channels));
     w.matrix("u", rec.u);
     w.matrix("y", rec.y);
     w.names("u_names", names_of(u));
@@ -467,9 +479,16 @@ void write_time_record_csv(const fs::path& path, const TimeRecord& rec) {
     os << "# input_kind = " << input_kind_name(rec.input_kind) << "\n";
   std::vector<std::string> head;
   std::vector<std::pair<const Matrix*, Index>> src;
-  if (rec.r.size()) {
+  // One plain `r`, or (several references, or named ones) one `r:<name>` per column.
+  if (rec.r.size() && rec.r.cols() == 1 && rec.r_channels.empty()) {
     head.push_back("r");
     src.push_back({&rec.r, 0});
+  } else if (rec.r.size()) {
+    const auto r = labels_or_default(rec.r_channels, "r", rec.r.cols());
+    for (Index j = 0; j < rec.r.cols(); ++j) {
+      head.push_back("r:" + r[static_cast<size_t>(j)].name);
+      src.push_back({&rec.r, j});
+    }
   }
   for (Index j = 0; j < rec.u.cols(); ++j) {
     head.push_back("u:" + u[static_cast<size_t>(j)].name);

@@ -62,6 +62,7 @@ void expect_same(const TimeRecord& a, const TimeRecord& b) {
   EXPECT_EQ(a.y_channels, b.y_channels);
   EXPECT_EQ(a.z_channels, b.z_channels);
   EXPECT_EQ(a.d_channels, b.d_channels);
+  EXPECT_EQ(a.r_channels, b.r_channels);
   EXPECT_EQ(a.position, b.position);
 }
 
@@ -79,6 +80,62 @@ TEST(Records, CsvRoundTrip) {
   const fs::path p = records_dir() / "rec.csv";
   write_time_record(p, r);
   expect_same(read_time_record(p), r);
+}
+
+// Several references in one record (two shakers: r N × 2, a column of zeros for one that was
+// off), named or not: read–write–read is exact in MAT (v5, v7.3) and CSV, the CSV with one
+// `r:<name>` column per reference and the plain `r` for a single unnamed one.
+TEST(Records, SeveralReferenceColumnsRoundTrip) {
+  TimeRecord r = sample_record();
+  r.period = 0;
+  r.excited.reset();
+  std::mt19937_64 g(7);
+  std::normal_distribution<double> nd;
+  r.r.resize(r.num_samples(), 3);
+  for (Index i = 0; i < r.r.size(); ++i) r.r.data()[i] = nd(g);
+  r.r.col(1).setZero();
+  const fs::path d = records_dir();
+  const auto header = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::string line;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] != '#') return line;
+    return std::string();
+  };
+  for (const bool named : {false, true}) {
+    r.r_channels.clear();
+    if (named) r.r_channels = {{"shaker_a", "r"}, {"off", "r"}, {"shaker_b", "r"}};
+    const std::string tag = named ? "named" : "unnamed";
+    for (MatVersion v : {MatVersion::kV5, MatVersion::kV73}) {
+      const fs::path p = d / ("refs_" + tag + (v == MatVersion::kV5 ? "5.mat" : "73.mat"));
+      write_time_record_mat(p, r, v);
+      const TimeRecord back = read_time_record(p);
+      expect_same(back, r);
+      write_time_record_mat(p, back, v);
+      expect_same(read_time_record(p), back);
+    }
+    const fs::path p = d / ("refs_" + tag + ".csv");
+    write_time_record(p, r);
+    EXPECT_EQ(
+        header(p).rfind(named ? "r:shaker_a,r:off,r:shaker_b,u:ux" : "r:r1,r:r2,r:r3,u:ux", 0), 0u)
+        << header(p);
+    const TimeRecord back = read_time_record(p);
+    EXPECT_EQ(back.r, r.r);
+    if (named) expect_same(back, r);
+    ASSERT_EQ(back.r_channels.size(), 3u);
+    EXPECT_EQ(back.r_channels[2].name, named ? "shaker_b" : "r3");
+    EXPECT_EQ(back.r_channels[2].group, "r");
+    write_time_record(p, back);
+    expect_same(read_time_record(p), back);
+  }
+  // One unnamed reference stays the plain column `r`.
+  const fs::path one = d / "refs_one.csv";
+  write_time_record(one, sample_record());
+  EXPECT_EQ(header(one).rfind("r,u:ux", 0), 0u) << header(one);
+  // The MAT reader takes r N × nr; names that do not match its columns are refused.
+  TimeRecord bad = r;
+  bad.r_channels = {{"a", "r"}};
+  EXPECT_THROW(write_time_record_mat(d / "refs_bad.mat", bad), InvalidArgument);
 }
 
 // A MAT-file with exactly the given variables (fs, period, u, y, r ...), written with matio.
@@ -130,9 +187,13 @@ TEST(Records, BadMatFilesAreRefusedNamingTheVariable) {
   write_raw(d / "rows.mat",
             {{"fs", fs}, {"period", per}, {"r", r}, {"u", u}, {"y", Matrix::Ones(23, 3)}});
   expect_refused(d / "rows.mat", "'y'");
+  // Several columns of r: several references (the multi-reference LPM).
   write_raw(d / "rcols.mat",
             {{"fs", fs}, {"period", per}, {"r", Matrix::Ones(24, 2)}, {"u", u}, {"y", y}});
-  expect_refused(d / "rcols.mat", "'r'");
+  EXPECT_EQ(read_time_record(d / "rcols.mat").r.cols(), 2);
+  write_raw(d / "rrows.mat",
+            {{"fs", fs}, {"period", per}, {"r", Matrix::Ones(23, 2)}, {"u", u}, {"y", y}});
+  expect_refused(d / "rrows.mat", "'r'");
   write_raw(d / "periods.mat",
             {{"fs", fs}, {"period", Matrix::Constant(1, 1, 7)}, {"r", r}, {"u", u}, {"y", y}});
   expect_refused(d / "periods.mat", "period");
@@ -185,6 +246,12 @@ TEST(Records, BadCsvFilesAreRefused) {
       write("periods.csv", "# fs_hz = 100\n# period = 2\nr,u:u1,y:y1\n1,2,3\n4,5,6\n7,8,9\n"),
       "period");
   expect_refused(write("badcol.csv", "# fs_hz = 100\nr,q:u1,y:y1\n1,2,3\n"), "q:u1");
+  expect_refused(write("rmixed.csv", "# fs_hz = 100\nr,r:a,u:u1,y:y1\n1,2,3,4\n"), "'r:<name>'");
+  expect_refused(write("rtwice.csv", "# fs_hz = 100\nr,r,u:u1,y:y1\n1,2,3,4\n"), "'r'");
+  const TimeRecord two =
+      read_time_record(write("rtwo.csv", "# fs_hz = 100\nr:a,u:u1,r:b,y:y1\n1,2,3,4\n5,6,7,8\n"));
+  EXPECT_EQ(two.r, (Matrix(2, 2) << 1, 3, 5, 7).finished());
+  EXPECT_EQ(two.r_channels, (std::vector<Channel>{{"a", "r"}, {"b", "r"}}));
   expect_refused(write("pos1.csv", "# fs_hz = 100\n# position = 0.1\nr,u:u1,y:y1\n1,2,3\n"),
                  "'position'");
   expect_refused(write("pos2.csv", "# fs_hz = 100\n# position = 0.1, y\nr,u:u1,y:y1\n1,2,3\n"),

@@ -35,7 +35,8 @@ OutputKind parse_output_kind(const std::string& word, const std::string& what);
 InputKind parse_input_kind(const std::string& word, const std::string& what);
 
 /// One experiment, sampled at fs_hz, each signal laid out samples × channels:
-/// r (excitation, N × 1 or N × nr), u (actuator inputs, N × nu), y (sensors, N × ny) and
+/// r (excitation, N × 1, or N × nr: one column per independent excitation, the references of
+/// the multi-reference LPM, estimate_frf_lpm), u (actuator inputs, N × nu), y (sensors, N × ny) and
 /// optionally z (performance outputs, N × nz) and d (disturbances, N × nd; empty when unknown).
 /// For periodic (multisine) experiments `period` is the number of samples per period
 /// (0: not periodic) and `excited` the 0-based index of the excited input among [u; d]
@@ -45,7 +46,8 @@ struct TimeRecord {
   Index period = 0;              ///< samples per period; 0: not periodic
   std::optional<Index> excited;  ///< excited input among [u; d] (0-based); nullopt: unknown
   /// @var r
-  /// Excitation, N × 1 or N × nr; empty: not recorded.
+  /// Excitation, N × 1 or N × nr (a column of zeros: that excitation was off); empty: not
+  /// recorded.
   /// @var u
   /// Actuator inputs, N × nu (N ≥ 1, nu ≥ 1); N is num_samples().
   /// @var y
@@ -63,7 +65,9 @@ struct TimeRecord {
   /// Labels of the columns of z (nz of them); empty: not given.
   /// @var d_channels
   /// Labels of the columns of d (nd of them); empty: not given.
-  std::vector<Channel> u_channels, y_channels, z_channels, d_channels;
+  /// @var r_channels
+  /// Labels of the columns of r (nr of them, group "r"); empty: not given.
+  std::vector<Channel> u_channels, y_channels, z_channels, d_channels, r_channels;
   /// Where the identification actuator d and sensor z sat on the stage (x, y in m), for
   /// experiments at several positions (a moving point of interest); unset: not given.
   std::optional<std::array<double, 2>> position;

@@ -5,7 +5,7 @@
 ///
 /// Every reader refuses, with an InvalidArgument whose message names the file and the variable:
 /// a missing variable, a non-numeric or complex one where a real one is expected, NaN or Inf,
-/// wrong sizes (rows differing from u, r not one column, names not matching the columns), a
+/// wrong sizes (rows differing from u, names not matching the columns), a
 /// record that is not a whole number of periods, an `excited` that names no input.
 /// Writers are whole-or-nothing (poise::write_file_atomic / write_file_atomic_with).
 #pragma once
@@ -27,23 +27,27 @@ enum class MatVersion { kV5, kV73 };
 
 /// Reads one experiment from a MAT-file with the variables `fs` (Hz, scalar), `period`
 /// (samples per period, scalar; 0 or absent: not periodic), `excited` (name of the excited
-/// input, or its 1-based index into [u; d]; optional), `r` (N×1), `u` (N×nu), `y` (N×ny), and
-/// optionally `z` (N×nz), `d` (N×nd) and `u_names`, `d_names`, `y_names`, `z_names` (cell arrays
-/// of strings). Numeric classes other than double are converted.
+/// input, or its 1-based index into [u; d]; optional), `r` (N×1, or N×nr: one column per
+/// reference), `u` (N×nu), `y` (N×ny), and optionally `z` (N×nz), `d` (N×nd) and `u_names`,
+/// `d_names`, `y_names`, `z_names`, `r_names` (cell arrays of strings). Numeric classes other
+/// than double are converted.
 TimeRecord read_time_record_mat(const std::filesystem::path& path);
 
 /// Reads one experiment from a CSV file: `#`-comment header lines `# fs_hz = …`,
 /// `# period = …`, `# excited = …`, then one header row of column names `r` and
-/// `<group>:<name>` (group u, d, y or z), then one row per sample (docs/formats.md).
+/// `<group>:<name>` (group u, d, y, z, or r: one column `r:<name>` per reference instead of the
+/// plain `r`), then one row per sample (docs/formats.md).
 TimeRecord read_time_record_csv(const std::filesystem::path& path);
 
 /// By extension: .mat → read_time_record_mat, .csv → read_time_record_csv.
 TimeRecord read_time_record(const std::filesystem::path& path);
 
-/// Writes the layout read_time_record_mat reads (excited as the input's name).
+/// Writes the layout read_time_record_mat reads (excited as the input's name; `r_names` when
+/// the record names its references).
 void write_time_record_mat(const std::filesystem::path& path, const TimeRecord& record,
                            MatVersion version = MatVersion::kV5);
-/// Writes the layout read_time_record_csv reads (full double precision).
+/// Writes the layout read_time_record_csv reads (full double precision; r as the plain column
+/// `r` when it is one unnamed column, else one `r:<name>` per column, named r1 … when unnamed).
 void write_time_record_csv(const std::filesystem::path& path, const TimeRecord& record);
 /// By extension (.mat or .csv).
 void write_time_record(const std::filesystem::path& path, const TimeRecord& record);
