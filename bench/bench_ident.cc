@@ -1,6 +1,7 @@
 // Benchmarks of the identification layer:
 //  - closed-loop FRF estimation from 10 periods × 10 000 samples of 5 inputs and 8 outputs
 //    (5 SIMO experiments; compare with bench/compare_ident.py, numpy's rfft-based equivalent);
+//  - the multi-reference LPM on one record of two shakers and 28 outputs (N = 8523, 8520, 8192);
 //  - the P2 fit (rank-3 rigid part + 1 mode) of the default stage's FRF (1–150 Hz, 5×5);
 //  - fits with k = 0 … 6 modes of the same FRF, and the whole model-order search
 //    (select_model_order with the defaults: nested fits k = 0 … 7 and the stabilization rules);
@@ -66,6 +67,38 @@ void BM_IdentEstimateFrf_10x10000_5in_8out(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_IdentEstimateFrf_10x10000_5in_8out)->Unit(benchmark::kMillisecond);
+
+// The multi-reference LPM on a modal test's record: two white-noise shakers driven at once in
+// one record of N samples (the DaISy steel subframe's size: N = 8523 at 1024 Hz), the measured
+// forces u = mix·r + noise, 28 outputs a fixed random mix of the forces + noise; every bin of
+// the band (N/2 lines). N = 8523 = 9·947 against 8520 and 8192: the FFT of a length with a large
+// prime factor.
+void BM_IdentEstimateFrfLpm_TwoReferences_28out(benchmark::State& state) {
+  const Index N = state.range(0);
+  std::mt19937_64 gen(5);
+  std::normal_distribution<double> nd;
+  poise::TimeRecord r;
+  r.fs_hz = 1024;
+  r.input_kind = poise::InputKind::kMeasured;
+  r.r.resize(N, 2);
+  for (Index i = 0; i < r.r.size(); ++i) r.r.data()[i] = nd(gen);
+  Matrix mix(2, 2), out(28, 2);
+  mix << 1.0, 0.3, -0.2, 1.0;
+  for (Index i = 0; i < out.size(); ++i) out.data()[i] = nd(gen);
+  r.u = r.r * mix.transpose();
+  r.y = r.u * out.transpose();
+  for (Index i = 0; i < r.u.size(); ++i) r.u.data()[i] += 1e-2 * nd(gen);
+  for (Index i = 0; i < r.y.size(); ++i) r.y.data()[i] += 1e-2 * nd(gen);
+  for (auto _ : state) {
+    auto est = poise::estimate_frf_lpm({r});
+    benchmark::DoNotOptimize(est);
+  }
+}
+BENCHMARK(BM_IdentEstimateFrfLpm_TwoReferences_28out)
+    ->Arg(8523)
+    ->Arg(8520)
+    ->Arg(8192)
+    ->Unit(benchmark::kMillisecond);
 
 const poise::FrfEstimate& stage_frf() {
   static const poise::FrfEstimate est = [] {

@@ -156,7 +156,8 @@ void bind_ident(py::module_& m) {
       .def_readwrite("line_threshold", &FrfOptions::line_threshold);
   py::class_<LpmOptions>(m, "LpmOptions")
       .def(py::init<>())
-      .def_readwrite("half_width", &LpmOptions::half_width)
+      .def_readwrite("half_width", &LpmOptions::half_width,
+                     "Window half-width n (bins); 0: automatic, max(6, smallest n with q >= 6).")
       .def_readwrite("degree", &LpmOptions::degree)
       .def_readwrite("f_min_hz", &LpmOptions::f_min_hz)
       .def_readwrite("f_max_hz", &LpmOptions::f_max_hz)
@@ -217,7 +218,8 @@ void bind_ident(py::module_& m) {
         return estimate_frf_lpm(ex, opt);
       },
       py::arg("experiments"), py::arg("options") = py::none(),
-      "Local Polynomial Method FRF from non-periodic records.");
+      "Local Polynomial Method FRF from non-periodic records, one or several references (the "
+      "non-zero columns of r) per record, m in all.");
 
   py::enum_<FitStatus>(m, "FitStatus")
       .value("CONVERGED", FitStatus::kConverged)

@@ -1,4 +1,5 @@
 // poise frf: non-parametric closed-loop FRF with 95 % bounds from experiment record files.
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -17,7 +18,8 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "frf",
       "Estimate the closed-loop FRF P = Y U^-1 line by line from SIMO experiment files "
       "(one per input of [u; d]), with covariance and 95 % bounds; periodic records by "
-      "period averaging, others by the Local Polynomial Method (--lpm).");
+      "period averaging, others by the Local Polynomial Method (--lpm), which also takes "
+      "records with several references (inputs excited together, one column of r each).");
   struct Args {
     std::vector<std::string> files;
     std::string out = "frf.json";
@@ -27,14 +29,18 @@ void setup(CLI::App& app, GlobalOptions& global) {
     std::string output_kind;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("records", a->files, "Experiment files (.mat or .csv), one per input of [u; d]")
+  cmd->add_option("records", a->files,
+                  "Experiment files (.mat or .csv), one per input of [u; d]; with --lpm the "
+                  "references (non-zero columns of r) of all files number the inputs")
       ->required();
   cmd->add_option("--transient", a->opt.transient_periods,
                   "Periods dropped at the start of each record")
       ->capture_default_str();
   cmd->add_option("--level", a->opt.level, "Confidence level of the bounds")->capture_default_str();
   cmd->add_flag("--lpm", a->lpm, "Local Polynomial Method (non-periodic records)");
-  cmd->add_option("--half-width", a->lpm_opt.half_width, "LPM: window half-width n (bins)")
+  cmd->add_option("--half-width", a->lpm_opt.half_width,
+                  "LPM: window half-width n (bins, window 2n+1); 0: automatic, max(6, the "
+                  "smallest n with q = 2n+1 - (nr+1)(R+1) >= 6) for nr references per record")
       ->capture_default_str();
   cmd->add_option("--degree", a->lpm_opt.degree, "LPM: polynomial degree R")->capture_default_str();
   cmd->add_option("--fmin", a->lpm_opt.f_min_hz, "LPM: lowest frequency (Hz)");
@@ -51,6 +57,7 @@ void setup(CLI::App& app, GlobalOptions& global) {
       "     prints the number of lines, the radius factor and the sensor noise σ per output\n"
       "     (white level of the period-to-period scatter in [fs/4, fs/2)).\n"
       "  poise frf --lpm --fmin 1 --fmax 200 --step 4 noise_*.csv --out frf_lpm.mat\n"
+      "  poise frf --lpm shakers.mat --out frf.json   (one record, r N x 2: two shakers)\n"
       "  One period (after --transient) of an odd or random-odd multisine: the noise from the\n"
       "  lines it leaves free. Accelerometers: --output-kind acceleration (FRF in m/N).");
   cmd->callback([a, &global]() {
@@ -60,6 +67,16 @@ void setup(CLI::App& app, GlobalOptions& global) {
     if (a->lpm) {
       a->lpm_opt.level = a->opt.level;
       est = estimate_frf_lpm(records, a->lpm_opt);
+      // The window the estimate used (LpmOptions::half_width 0: automatic).
+      Index refs = 1;
+      for (const TimeRecord& r : records)
+        refs = std::max(refs, static_cast<Index>(reference_columns(r).size()));
+      const Index n = a->lpm_opt.half_width > 0 ? a->lpm_opt.half_width
+                                                : lpm_half_width(refs, a->lpm_opt.degree);
+      progress(global, "LPM: half-width " + std::to_string(n) + " (window " +
+                           std::to_string(2 * n + 1) + " bins), up to " + std::to_string(refs) +
+                           " reference(s) per record, q = " + std::to_string(est.periods - 1) +
+                           " residual degrees of freedom");
     } else {
       est = estimate_frf(records, a->opt);
     }

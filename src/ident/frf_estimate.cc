@@ -109,9 +109,6 @@ Layout check_records(const std::vector<TimeRecord>& ex, bool need_period) {
                              std::to_string(L.m()) + ", got " + std::to_string(*r.excited));
   }
   POISE_THROW_UNLESS(L.nu > 0 && L.ny > 0, "experiments: records need u and y channels");
-  POISE_THROW_UNLESS(static_cast<Index>(ex.size()) == L.m(),
-                     "experiments: expected one record per input of [u; d] (" +
-                         std::to_string(L.m()) + "), got " + std::to_string(ex.size()));
   L.inputs = labels(r0.u_channels, "u", L.nu, "u");
   auto d = labels(r0.d_channels, "d", L.nd, "d");
   L.inputs.insert(L.inputs.end(), d.begin(), d.end());
@@ -142,14 +139,42 @@ std::vector<Index> noise_band_bins(Index N, const std::vector<Index>& excited) {
   return out;
 }
 
-// Stacks the per-experiment means Wbar_e (p+m) and covariances C_e ((p+m)²) of one line into
-// P̂ = Ŷ Û⁻¹ and cov(vec P̂) = Σ_e (a_e a_eᴴ) ⊗ (T C_e Tᴴ), a_e = (row e of Û⁻¹)ᵀ, T = [I, −P̂].
-void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C, Index p, Index m,
-                double freq_hz, CMatrix& P, CMatrix& cov) {
+// The periodic estimator: one record per input of [u; d], whatever its r holds (header of
+// estimate_frf); several inputs excited in fewer records is the multi-reference LPM's case.
+void require_one_record_per_input(const std::vector<TimeRecord>& ex, const Layout& L) {
+  if (static_cast<Index>(ex.size()) == L.m()) return;
+  Index refs = 0;
+  for (const TimeRecord& r : ex) refs += static_cast<Index>(reference_columns(r).size());
+  throw InvalidArgument(
+      "experiments: expected one record per input of [u; d] (" + std::to_string(L.m()) + "), got " +
+      std::to_string(ex.size()) +
+      (refs == L.m() ? " (their r hold " + std::to_string(refs) +
+                           " references: several inputs excited in one record need the "
+                           "multi-reference Local Polynomial Method, estimate_frf_lpm, poise frf "
+                           "--lpm)"
+                     : std::string()));
+}
+
+// The columns of the stack of one line that share a noise: those of one record. W (p+m × n_g)
+// holds the record's columns of [Ŷ; Û] in stack order, C ((p+m)²) the noise covariance and F
+// (n_g × n_g, Hermitian) the weights of E[δw_j δw_lᴴ] = F_jl·C (periodic: one column, F = 1).
+struct StackGroup {
+  CMatrix W, C, F;
+};
+
+// Stacks the groups of one line, in order, into P̂ = Ŷ Û⁻¹ (m columns in all) and
+//     cov(vec P̂) = Σ_g Σ_{j,l ∈ g} F_jl (a_j a_lᴴ) ⊗ (T C_g Tᴴ),
+// a_j = (row j of Û⁻¹)ᵀ, T = [I, −P̂] (header of estimate_frf_lpm, "Stacking"). To first order
+// δP = T δW Û⁻¹, so the p × p block (j1, j2) of cov is
+//     Σ_{j,l} a_j(j1) conj(a_l(j2)) T E[δw_j δw_lᴴ] Tᴴ.
+void stack_line(const std::vector<StackGroup>& groups, Index p, Index m, double freq_hz, CMatrix& P,
+                CMatrix& cov) {
   CMatrix Y(p, m), U(m, m);
-  for (Index e = 0; e < m; ++e) {
-    Y.col(e) = Wbar[static_cast<size_t>(e)].head(p);
-    U.col(e) = Wbar[static_cast<size_t>(e)].tail(m);
+  Index col = 0;
+  for (const StackGroup& g : groups) {
+    Y.middleCols(col, g.W.cols()) = g.W.topRows(p);
+    U.middleCols(col, g.W.cols()) = g.W.bottomRows(m);
+    col += g.W.cols();
   }
   Eigen::PartialPivLU<CMatrix> lu(U);
   // Reciprocal condition number of Û in the 1-norm, 1/(‖Û‖₁ ‖Û⁻¹‖₁), from the inverse itself (m
@@ -163,19 +188,33 @@ void stack_line(const std::vector<CVector>& Wbar, const std::vector<CMatrix>& C,
   if (!(rcond > 1e-13)) {
     throw ComputationError("estimate_frf: the stacked input spectra U are singular at " +
                            format_number(freq_hz) + " Hz (rcond " + format_number(rcond) +
-                           "): every input of [u; d] must be excited in one experiment");
+                           "): every input of [u; d] must be excited in one experiment (or by one "
+                           "reference of the LPM), independently of the others");
   }
   P = Y * Uinv;
   CMatrix T(p, p + m);
   T.leftCols(p).setIdentity();
   T.rightCols(m) = -P;
   cov.setZero(p * m, p * m);
-  for (Index e = 0; e < m; ++e) {
-    const CMatrix S = T * C[static_cast<size_t>(e)] * T.adjoint();
-    const CVector a = Uinv.row(e).transpose();
-    for (Index j2 = 0; j2 < m; ++j2)
-      for (Index j1 = 0; j1 < m; ++j1)
-        cov.block(p * j1, p * j2, p, p) += (a(j1) * std::conj(a(j2))) * S;
+  col = 0;
+  for (const StackGroup& g : groups) {
+    const CMatrix S = T * g.C * T.adjoint();
+    const Index ng = g.W.cols();
+    if (ng == 1 && g.F(0, 0) == Complex(1.0, 0.0)) {
+      // One column of weight 1 (the periodic estimator, the LPM with one reference): the same
+      // operations, and so the same rounding, as the formula has always had here.
+      const CVector a = Uinv.row(col).transpose();
+      for (Index j2 = 0; j2 < m; ++j2)
+        for (Index j1 = 0; j1 < m; ++j1)
+          cov.block(p * j1, p * j2, p, p) += (a(j1) * std::conj(a(j2))) * S;
+    } else {
+      // Σ_{j,l} F_jl a_j a_lᴴ = Aᵀ F conj(A), A the group's rows of Û⁻¹ (n_g × m).
+      const CMatrix A = Uinv.middleRows(col, ng);
+      const CMatrix coef = A.transpose() * g.F * A.conjugate();
+      for (Index j2 = 0; j2 < m; ++j2)
+        for (Index j1 = 0; j1 < m; ++j1) cov.block(p * j1, p * j2, p, p) += coef(j1, j2) * S;
+    }
+    col += ng;
   }
   // Hermitian to rounding.
   cov = (0.5 * (cov + cov.adjoint())).eval();
@@ -196,10 +235,12 @@ void FrfOptions::validate() const {
 }
 
 void LpmOptions::validate() const {
-  POISE_THROW_UNLESS(half_width >= 1,
-                     "LpmOptions.half_width: expected ≥ 1, got " + std::to_string(half_width));
+  POISE_THROW_UNLESS(
+      half_width >= 0,
+      "LpmOptions.half_width: expected ≥ 1 (or 0: automatic), got " + std::to_string(half_width));
   POISE_THROW_UNLESS(degree >= 0, "LpmOptions.degree: expected ≥ 0, got " + std::to_string(degree));
-  POISE_THROW_UNLESS(2 * half_width + 1 - 2 * (degree + 1) >= 1,
+  // One reference per record at least (estimate_frf_lpm checks the records' counts).
+  POISE_THROW_UNLESS(half_width == 0 || 2 * half_width + 1 - 2 * (degree + 1) >= 1,
                      "LpmOptions: 2·half_width + 1 − 2·(degree + 1) must be ≥ 1 (residual degrees "
                      "of freedom), got half_width " +
                          std::to_string(half_width) + ", degree " + std::to_string(degree));
@@ -507,10 +548,16 @@ void finish_periodic(const std::vector<TimeRecord>& experiments, const FrfOption
   const Index periods = st.periods;
   Vector freq(nl);
   std::vector<CMatrix> G(static_cast<size_t>(nl)), cov(static_cast<size_t>(nl));
+  std::vector<StackGroup> groups(static_cast<size_t>(m));
+  for (StackGroup& g : groups) g.F = CMatrix::Ones(1, 1);
   for (Index l = 0; l < nl; ++l) {
     freq(l) = static_cast<double>(bins[static_cast<size_t>(l)]) * f0;
-    stack_line(st.means[static_cast<size_t>(l)], st.covs[static_cast<size_t>(l)], p, m, freq(l),
-               G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
+    // One column per experiment, experiments independent (F = 1).
+    for (Index e = 0; e < m; ++e) {
+      groups[static_cast<size_t>(e)].W = st.means[static_cast<size_t>(l)][static_cast<size_t>(e)];
+      groups[static_cast<size_t>(e)].C = st.covs[static_cast<size_t>(l)][static_cast<size_t>(e)];
+    }
+    stack_line(groups, p, m, freq(l), G[static_cast<size_t>(l)], cov[static_cast<size_t>(l)]);
   }
   est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
   est.frf.set_covariance(std::move(cov));
@@ -545,6 +592,7 @@ void finish_kinds(const Layout& L, FrfEstimate& est) {
 FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOptions& given) {
   given.validate();
   const Layout L = check_records(experiments, true);
+  require_one_record_per_input(experiments, L);
   const Index N = experiments.front().period;
   const Index p = L.p(), m = L.m();
   // The periods to drop (header, "Steady state").
@@ -609,16 +657,18 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments, const FrfOp
 namespace {
 
 // The LPM's local model on the window of 2n+1 bins around k (shifted inside [1, kmax] at the band
-// edges): regressors K (width × npar; the reference's polynomial first when @p with_reference,
-// then the transient's), and for the signals @p W the estimate Θ and the residual E.
+// edges): regressors K (width × npar; the polynomial of each reference in @p refs first, R+1
+// columns each, then the transient's), and for the signals @p W the estimate Θ and the
+// residual E (header of estimate_frf_lpm, "Local model").
 struct LocalFit {
   CMatrix K, Theta, E;
   bool full_rank = true;
 };
 
-LocalFit local_fit(const CVector& Rk, const CMatrix& W, Index k, Index n, Index R, Index kmax,
-                   bool with_reference) {
-  const Index width = 2 * n + 1, nref = with_reference ? R + 1 : 0, npar = nref + R + 1;
+LocalFit local_fit(const std::vector<const CVector*>& refs, const CMatrix& W, Index k, Index n,
+                   Index R, Index kmax) {
+  const Index width = 2 * n + 1, nref = static_cast<Index>(refs.size()) * (R + 1),
+              npar = nref + R + 1;
   const Index start = std::clamp<Index>(k - n, 1, kmax - width + 1);
   LocalFit f;
   f.K.resize(width, npar);
@@ -626,7 +676,8 @@ LocalFit local_fit(const CVector& Rk, const CMatrix& W, Index k, Index n, Index 
     const double x = static_cast<double>(start + s - k) / static_cast<double>(n);
     double pw = 1.0;
     for (Index t = 0; t <= R; ++t) {
-      if (with_reference) f.K(s, t) = pw * Rk(start + s);
+      for (size_t j = 0; j < refs.size(); ++j)
+        f.K(s, static_cast<Index>(j) * (R + 1) + t) = pw * (*refs[j])(start + s);
       f.K(s, nref + t) = pw;
       pw *= x;
     }
@@ -650,7 +701,161 @@ Vector window_power(const CVector& Rk, Index n, Index kmax) {
   return pw;
 }
 
+// The references of every record (header of estimate_frf_lpm, "References"): the non-zero
+// columns of r, at least one per record, m in all; refused naming the records and their counts.
+std::vector<std::vector<Index>> lpm_references(const std::vector<TimeRecord>& ex, const Layout& L) {
+  std::vector<std::vector<Index>> cols;
+  Index total = 0;
+  for (size_t e = 0; e < ex.size(); ++e) {
+    cols.push_back(reference_columns(ex[e]));
+    POISE_THROW_UNLESS(!cols.back().empty(),
+                       rec_name(ex, e) +
+                           ": r: the reference is zero (every column of r is zero; "
+                           "the LPM needs at least one reference per record)");
+    total += static_cast<Index>(cols.back().size());
+  }
+  if (total != L.m()) {
+    std::ostringstream os;
+    os << "experiments: the references (the non-zero columns of r) of the records must number "
+       << "m = nu + nd = " << L.m() << " (one per input of [u; d]), got " << total << ":";
+    for (size_t e = 0; e < ex.size(); ++e)
+      os << (e ? ", " : " ") << rec_name(ex, e) << " " << cols[e].size();
+    throw InvalidArgument(os.str());
+  }
+  return cols;
+}
+
+// The FRF and noise of one record's references, per line: its columns of the stack (StackGroup;
+// C is Ĉ_V scaled by the first reference's variance factor [(KᴴK)⁻¹]_00 and F the factors
+// relative to it, so that one reference is exactly the periodic estimator's F = 1).
+bool record_line(const LocalFit& f, Index nref, Index R, Index q, StackGroup& g) {
+  if (!f.full_rank) return false;
+  const Index npar = f.K.cols(), nw = f.Theta.cols();
+  // [(KᴴK)⁻¹]_{j0,l0}, the covariance factors of the g_{j0}.
+  const CMatrix KhK = f.K.adjoint() * f.K;
+  const CMatrix KhKinv = KhK.ldlt().solve(CMatrix::Identity(npar, npar));
+  const double g00 = std::real(KhKinv(0, 0));
+  const CMatrix Cv = (f.E.adjoint() * f.E).transpose() / static_cast<double>(q);
+  g.W.resize(nw, nref);
+  g.F.resize(nref, nref);
+  for (Index j = 0; j < nref; ++j) {
+    g.W.col(j) = f.Theta.row(j * (R + 1)).transpose();
+    g.F(j, j) = std::real(KhKinv(j * (R + 1), j * (R + 1))) / g00;
+    for (Index l = 0; l < j; ++l) {
+      const Complex v =
+          0.5 * (KhKinv(j * (R + 1), l * (R + 1)) + std::conj(KhKinv(l * (R + 1), j * (R + 1))));
+      g.F(j, l) = v / g00;
+      g.F(l, j) = std::conj(v) / g00;
+    }
+  }
+  g.C = Cv * g00;
+  return true;
+}
+
+// The window of the header ("Window"): n (given, or automatic from the largest reference
+// count) and q for that count; q < 1 is refused naming n, R, the count and its record.
+struct LpmWindow {
+  Index n = 0, q = 0;
+};
+
+LpmWindow lpm_window(const std::vector<TimeRecord>& ex,
+                     const std::vector<std::vector<Index>>& ref_cols, const LpmOptions& options) {
+  size_t widest = 0;  // the record with the most references
+  for (size_t e = 0; e < ref_cols.size(); ++e)
+    if (ref_cols[e].size() > ref_cols[widest].size()) widest = e;
+  const Index nr_max = static_cast<Index>(ref_cols[widest].size());
+  const Index R = options.degree;
+  LpmWindow w;
+  w.n = options.half_width > 0 ? options.half_width : lpm_half_width(nr_max, R);
+  w.q = 2 * w.n + 1 - (nr_max + 1) * (R + 1);
+  POISE_THROW_UNLESS(
+      w.q >= 1, "LpmOptions.half_width: n = " + std::to_string(w.n) +
+                    " with degree R = " + std::to_string(R) + " and " + std::to_string(nr_max) +
+                    " references in " + rec_name(ex, widest) +
+                    " leaves q = 2n+1 − (references+1)(R+1) = " + std::to_string(w.q) +
+                    " residual degrees of freedom, expected ≥ 1 (n ≥ " +
+                    std::to_string(((nr_max + 1) * (R + 1) + 1) / 2) + ", or 0: automatic)");
+  return w;
+}
+
+// Per record and reference column: the amplitude spectrum 2R(k)/N (bins 0 … N/2), its window
+// power (window_power) and the largest of that.
+struct ReferenceSpectra {
+  std::vector<std::vector<CVector>> spectrum;
+  std::vector<std::vector<Vector>> window_power;
+  std::vector<std::vector<double>> peak;
+};
+
+ReferenceSpectra reference_spectra(const std::vector<TimeRecord>& ex,
+                                   const std::vector<std::vector<Index>>& ref_cols, Index n,
+                                   Index kmax, Eigen::FFT<double>& fft, std::vector<Complex>& buf) {
+  const Index Ns = ex.front().num_samples();
+  const double scale = 2.0 / static_cast<double>(Ns);
+  ReferenceSpectra rs;
+  rs.spectrum.resize(ex.size());
+  rs.window_power.resize(ex.size());
+  rs.peak.resize(ex.size());
+  for (size_t e = 0; e < ex.size(); ++e) {
+    for (Index c : ref_cols[e]) {
+      const Vector rr = ex[e].r.col(c);
+      fft.fwd(buf.data(), rr.data(), Ns);
+      rs.spectrum[e].push_back(scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1));
+      rs.window_power[e].push_back(window_power(rs.spectrum[e].back(), n, kmax));
+      rs.peak[e].push_back(rs.window_power[e].back().maxCoeff());
+      POISE_THROW_UNLESS(rs.peak[e].back() > 0.0,
+                         rec_name(ex, e) + ": r: reference column " + std::to_string(c + 1) +
+                             " has no power between DC and Nyquist (a constant)");
+    }
+  }
+  return rs;
+}
+
+// The lines of the band k_lo … k_hi where every reference of every record has power
+// (LpmOptions::power_threshold), every step-th of them (raised to keep at most max_lines);
+// refused naming the first record when there is none.
+std::vector<Index> lpm_lines(const std::vector<TimeRecord>& ex, const ReferenceSpectra& rs,
+                             const LpmOptions& options, Index k_lo, Index k_hi, double df) {
+  const auto has_power = [&](Index k) {
+    for (size_t e = 0; e < rs.spectrum.size(); ++e)
+      for (size_t j = 0; j < rs.spectrum[e].size(); ++j)
+        if (!(std::norm(rs.spectrum[e][j](k)) >= options.power_threshold * rs.peak[e][j]))
+          return false;
+    return true;
+  };
+  std::vector<Index> powered;
+  for (Index k = k_lo; k <= k_hi; ++k)
+    if (has_power(k)) powered.push_back(k);
+  Index step = options.step;
+  if (options.max_lines > 0)
+    step = std::max<Index>(
+        step, (static_cast<Index>(powered.size()) + options.max_lines - 1) / options.max_lines);
+  std::vector<Index> bins;
+  for (size_t i = 0; i < powered.size(); i += static_cast<size_t>(step)) bins.push_back(powered[i]);
+  POISE_THROW_UNLESS(!bins.empty(), rec_name(ex, 0) + ": the references have no power in " +
+                                        format_number(static_cast<double>(k_lo) * df) + " … " +
+                                        format_number(static_cast<double>(k_hi) * df) +
+                                        " Hz (LPM: no line to estimate)");
+  return bins;
+}
+
 }  // namespace
+
+std::vector<Index> reference_columns(const TimeRecord& record) {
+  std::vector<Index> cols;
+  for (Index c = 0; c < record.r.cols(); ++c)
+    if ((record.r.col(c).array() != 0.0).any()) cols.push_back(c);
+  return cols;
+}
+
+Index lpm_half_width(Index references, Index degree) {
+  POISE_THROW_UNLESS(references >= 1,
+                     "lpm_half_width: references: expected ≥ 1, got " + std::to_string(references));
+  POISE_THROW_UNLESS(degree >= 0,
+                     "lpm_half_width: degree: expected ≥ 0, got " + std::to_string(degree));
+  // 2n + 1 − (n_r + 1)(R + 1) ≥ 6.
+  const Index npar = (references + 1) * (degree + 1);
+  return std::max<Index>(6, (npar + 6) / 2);
+}
 
 FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
                              const LpmOptions& options) {
@@ -663,8 +868,10 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
                            std::to_string(experiments[e].num_samples()) + " samples, " +
                            rec_name(experiments, 0) + " has " + std::to_string(Ns));
   const Index p = L.p(), m = L.m(), nw = p + m;
-  const Index n = options.half_width, R = options.degree;
-  const Index width = 2 * n + 1, npar = 2 * (R + 1), q = width - npar;
+  // The references of every record (header, "References") and the window (header, "Window").
+  const std::vector<std::vector<Index>> ref_cols = lpm_references(experiments, L);
+  const LpmWindow win = lpm_window(experiments, ref_cols, options);
+  const Index n = win.n, R = options.degree, width = 2 * n + 1, q = win.q;
   const double df = L.fs / static_cast<double>(Ns);
   const Index kmax_all = (Ns - 1) / 2;  // highest bin below Nyquist
   POISE_THROW_UNLESS(kmax_all >= width, rec_name(experiments, 0) +
@@ -682,40 +889,10 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
   std::vector<Complex> buf(static_cast<size_t>(Ns / 2 + 1));
   const double scale = 2.0 / static_cast<double>(Ns);
 
-  // The references' spectra and their window power: a line is kept where every reference has
-  // power (LpmOptions::power_threshold), then every step-th of those.
-  std::vector<CVector> Rks;
-  std::vector<Vector> powers;
-  std::vector<double> peaks;
-  for (const TimeRecord& r : experiments) {
-    Vector rr = r.r.col(0);
-    for (Index c = 1; c < r.r.cols(); ++c) rr += r.r.col(c);
-    fft.fwd(buf.data(), rr.data(), Ns);
-    Rks.push_back(scale * Eigen::Map<CVector>(buf.data(), Ns / 2 + 1));
-    powers.push_back(window_power(Rks.back(), n, kmax_all));
-    peaks.push_back(powers.back().maxCoeff());
-  }
-  for (size_t e = 0; e < experiments.size(); ++e)
-    POISE_THROW_UNLESS(peaks[e] > 0.0, rec_name(experiments, e) + ": r: the reference is zero");
-  const auto has_power = [&](Index k) {
-    for (size_t e = 0; e < experiments.size(); ++e)
-      if (!(std::norm(Rks[e](k)) >= options.power_threshold * peaks[e])) return false;
-    return true;
-  };
-  std::vector<Index> powered;
-  for (Index k = k_lo; k <= k_hi; ++k)
-    if (has_power(k)) powered.push_back(k);
-  Index step = options.step;
-  if (options.max_lines > 0)
-    step = std::max<Index>(
-        step, (static_cast<Index>(powered.size()) + options.max_lines - 1) / options.max_lines);
-  std::vector<Index> bins;
-  for (size_t i = 0; i < powered.size(); i += static_cast<size_t>(step)) bins.push_back(powered[i]);
-  POISE_THROW_UNLESS(!bins.empty(), rec_name(experiments, 0) +
-                                        ": the references have no power in " +
-                                        format_number(static_cast<double>(k_lo) * df) + " … " +
-                                        format_number(static_cast<double>(k_hi) * df) +
-                                        " Hz (LPM: no line to estimate)");
+  // The references' spectra and their window power; the lines where every reference has power,
+  // every step-th of them.
+  const ReferenceSpectra rs = reference_spectra(experiments, ref_cols, n, kmax_all, fft, buf);
+  const std::vector<Index> bins = lpm_lines(experiments, rs, options, k_lo, k_hi, df);
   const Index nl = static_cast<Index>(bins.size());
 
   // The output-noise band [fs/4, fs/2): up to 512 bins evenly spread.
@@ -729,15 +906,17 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
   Vector noise_sum = Vector::Zero(p);
   double noise_count = 0.0;
 
-  std::vector<std::vector<CVector>> means(static_cast<size_t>(nl),
-                                          std::vector<CVector>(static_cast<size_t>(m)));
-  std::vector<std::vector<CMatrix>> covs(static_cast<size_t>(nl),
-                                         std::vector<CMatrix>(static_cast<size_t>(m)));
+  // Per line, the stack's columns of every record (record_line).
+  std::vector<std::vector<StackGroup>> groups(static_cast<size_t>(nl),
+                                              std::vector<StackGroup>(experiments.size()));
   std::vector<bool> usable(static_cast<size_t>(nl), true);
 
   for (size_t e = 0; e < experiments.size(); ++e) {
     const TimeRecord& r = experiments[e];
-    const CVector& Rk = Rks[e];
+    const Index ne = static_cast<Index>(rs.spectrum[e].size());
+    const Index qe = width - (ne + 1) * (R + 1);  // ≥ q
+    std::vector<const CVector*> refs;
+    for (const CVector& Rk : rs.spectrum[e]) refs.push_back(&Rk);
     CMatrix W(Ns / 2 + 1, nw);
     for (Index c = 0; c < nw; ++c) {
       fft.fwd(buf.data(), signal_column(r, L, c), Ns);
@@ -745,26 +924,21 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
     }
     for (Index l = 0; l < nl; ++l) {
       const Index k = bins[static_cast<size_t>(l)];
-      const LocalFit f = local_fit(Rk, W, k, n, R, kmax_all, true);
-      // Too few excited bins in the window to tell the reference's polynomial from the
+      // Too few excited bins in the window to tell the references' polynomials from the
       // transient's (a sparse multisine at its band edge): the line is left out.
-      if (!f.full_rank) {
+      if (!record_line(local_fit(refs, W, k, n, R, kmax_all), ne, R, qe,
+                       groups[static_cast<size_t>(l)][e]))
         usable[static_cast<size_t>(l)] = false;
-        continue;
-      }
-      // [(KᴴK)⁻¹]_00, the variance factor of g_0.
-      const CMatrix KhK = f.K.adjoint() * f.K;
-      const CMatrix KhKinv = KhK.ldlt().solve(CMatrix::Identity(npar, npar));
-      const double g00 = std::real(KhKinv(0, 0));
-      const CMatrix Cv = (f.E.adjoint() * f.E).transpose() / static_cast<double>(q);
-      means[static_cast<size_t>(l)][e] = f.Theta.row(0).transpose();
-      covs[static_cast<size_t>(l)][e] = Cv * g00;
     }
-    // Sensor noise: the residual variance of the outputs on the band (header).
+    // Sensor noise: the residual variance of the outputs on the band (header), with the
+    // references that have power there.
     for (Index k : band) {
-      const bool ref = powers[e](k) >= options.power_threshold * peaks[e];
-      LocalFit f = local_fit(Rk, W, k, n, R, kmax_all, ref);
-      if (!f.full_rank) f = local_fit(Rk, W, k, n, R, kmax_all, false);
+      std::vector<const CVector*> live;
+      for (size_t j = 0; j < refs.size(); ++j)
+        if (rs.window_power[e][j](k) >= options.power_threshold * rs.peak[e][j])
+          live.push_back(refs[j]);
+      LocalFit f = local_fit(live, W, k, n, R, kmax_all);
+      if (!f.full_rank) f = local_fit({}, W, k, n, R, kmax_all);
       const double dof = static_cast<double>(width - f.K.cols());
       for (Index i = 0; i < p; ++i) noise_sum(i) += f.E.col(i).squaredNorm() / dof;
       noise_count += 1.0;
@@ -786,15 +960,15 @@ FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
     est.warnings.push_back(
         "LPM: " + std::to_string(nl - static_cast<Index>(keep.size())) +
         " line(s) with power left out: their windows hold too few excited bins to separate the "
-        "reference's local model from the transient's");
+        "references' local models from the transient's");
   const Index nk = static_cast<Index>(keep.size());
   Vector freq(nk);
   std::vector<CMatrix> G(static_cast<size_t>(nk)), cov(static_cast<size_t>(nk));
   for (Index i = 0; i < nk; ++i) {
     const size_t l = static_cast<size_t>(keep[static_cast<size_t>(i)]);
     freq(i) = static_cast<double>(bins[l]) * df;
-    stack_line(means[l], covs[l], p, m, freq(i), G[static_cast<size_t>(i)],
-               cov[static_cast<size_t>(i)]);
+    stack_line(groups[l], p, m, freq(i), G[static_cast<size_t>(i)], cov[static_cast<size_t>(i)]);
+    groups[l].clear();  // the stack's inputs are not needed any more
   }
   est.frf = FrfData(freq, std::move(G), L.inputs, L.outputs);
   est.frf.set_covariance(std::move(cov));

@@ -1,12 +1,15 @@
 // The closed-loop FRF estimator on a small sampled loop simulated here: a free 2-sensor,
 // 2-actuator plant (heave, pitch, one flexible mode) with a disturbance input d and a
 // performance output z, under decentralized PD control. The true sampled FRF is known exactly
-// (ZOH discretization of the same plant), so coverage of the 95 % bounds can be counted.
+// (ZOH discretization of the same plant), so coverage of the 95 % bounds can be counted. The
+// multi-reference LPM on an open-loop structure excited by two shakers at once (Shakers below).
 #include "poise/ident/frf_estimate.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <string>
 #include <unsupported/Eigen/FFT>
@@ -411,6 +414,324 @@ TEST(EstimateFrf, VelocityAndAccelerationOutputsGiveDisplacementPerForce) {
   auto mixed = records;
   mixed[1].y_kinds.clear();
   EXPECT_THROW(estimate_frf(mixed), InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Multi-reference LPM: two shakers excite an open-loop structure at once, in one record.
+
+// Two lightly damped modes (35 Hz at ζ = 3 %, 110 Hz at ζ = 2 %), 2 force inputs, 3
+// displacement outputs (scaled to about 3 mm RMS), ZOH-sampled at 1024 Hz: the true FRF is that
+// of the sampled system. The shakers are driven by independent white-noise references r_1, r_2;
+// their forces pass a first-order low-pass and cross-talk (u = X·lowpass(r), X not diagonal) and
+// are measured with noise, the outputs with white sensor noise.
+struct Shakers {
+  static constexpr double kFs = 1024.0;
+  double noise_y = 5e-5;   // sensor noise σ on every y
+  double noise_u = 0.015;  // force sensor noise σ (the forces are about 0.6 N RMS)
+  StateSpace sampled;
+
+  Shakers() {
+    const double f[2] = {35.0, 110.0}, zeta[2] = {0.03, 0.02};
+    Matrix b(2, 2), c(3, 2);  // b: modes × inputs, c: outputs × modes
+    b << 1.0, 0.6, 0.5, -1.0;
+    c << 1.0, 0.8, 0.7, -0.9, -0.4, 1.2;
+    Matrix A = Matrix::Zero(4, 4), B = Matrix::Zero(4, 2), C = Matrix::Zero(3, 4);
+    for (int i = 0; i < 2; ++i) {
+      const double w = 2.0 * M_PI * f[i];
+      A(2 * i, 2 * i + 1) = 1.0;
+      A(2 * i + 1, 2 * i) = -w * w;
+      A(2 * i + 1, 2 * i + 1) = -2.0 * zeta[i] * w;
+      B.row(2 * i + 1) = b.row(i);
+      C.col(2 * i) = 1e-3 * w * w * c.col(i);
+    }
+    sampled = c2d(StateSpace(A, B, C, Matrix::Zero(3, 2)), 1.0 / kFs);
+  }
+
+  // The true (sampled) FRF at @p freq_hz, outputs y1…y3, inputs u1, u2.
+  FrfData truth(const Vector& freq_hz) const { return frequency_response(sampled, freq_hz); }
+
+  // White-noise references (N × 2) from @p seed; @p on says which shakers run (a column of
+  // zeros for one that is off).
+  static Matrix references(Index N, std::uint64_t seed, std::array<bool, 2> on = {true, true}) {
+    std::mt19937_64 g(seed);
+    std::normal_distribution<double> nd;
+    Matrix r = Matrix::Zero(N, 2);
+    for (Index k = 0; k < N; ++k)
+      for (Index j = 0; j < 2; ++j) r(k, j) = on[static_cast<size_t>(j)] ? nd(g) : 0.0;
+    return r;
+  }
+
+  // One record: references @p r, noise from @p seed.
+  TimeRecord record(const Matrix& r, std::uint64_t seed) const {
+    const Index N = r.rows();
+    std::mt19937_64 g(seed);
+    std::normal_distribution<double> nd;
+    Matrix X(2, 2);
+    X << 1.0, 0.3, -0.2, 1.0;
+    TimeRecord rec;
+    rec.fs_hz = kFs;
+    rec.r = r;
+    rec.u.resize(N, 2);
+    rec.y.resize(N, 3);
+    Vector x = Vector::Zero(4), lp = Vector::Zero(2);
+    for (Index k = 0; k < N; ++k) {
+      lp = 0.3 * lp + 0.7 * r.row(k).transpose();
+      const Vector u = X * lp;
+      const Vector y = sampled.C() * x;
+      for (Index j = 0; j < 2; ++j) rec.u(k, j) = u(j) + noise_u * nd(g);
+      for (Index i = 0; i < 3; ++i) rec.y(k, i) = y(i) + noise_y * nd(g);
+      x = sampled.A() * x + sampled.B() * u;
+    }
+    rec.u_channels = make_channels("u", 2, "u");
+    rec.y_channels = make_channels("y", 3, "y");
+    return rec;
+  }
+};
+
+LpmOptions shaker_band() {
+  LpmOptions o;
+  o.f_min_hz = 5;
+  o.f_max_hz = 250;
+  o.step = 7;
+  return o;
+}
+
+// Two independent shakers in one record: the estimate covers the true FRF (95 % discs), and over
+// several records E|δ|²/σ̂² is that of a variance estimated with q = 6 degrees of freedom,
+// q/(q − 1) = 1.2 (a covariance off by 2× gives 0.6 or 2.4), and the sensor noise is the truth.
+TEST(EstimateFrfLpm, TwoShakersInOneRecordCoverTheTrueFrf) {
+  const Shakers sh;
+  const Index N = 16384;
+  Coverage all;
+  Index records = 0;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    const TimeRecord rec = sh.record(Shakers::references(N, 100 + seed), seed);
+    const FrfEstimate est = estimate_frf_lpm({rec}, shaker_band());
+    // Automatic half-width: 2 references, R = 2: n = 7, q = 15 − 9 = 6.
+    ASSERT_EQ(est.periods, 7);
+    ASSERT_EQ(est.frf.num_inputs(), 2);
+    ASSERT_EQ(est.frf.num_outputs(), 3);
+    EXPECT_TRUE(est.warnings.empty()) << est.warnings.front();
+    const Coverage c = coverage(est, sh.truth(est.frf.freq_hz()));
+    RecordProperty("seed" + std::to_string(seed) + "_coverage", std::to_string(c.inside));
+    RecordProperty("seed" + std::to_string(seed) + "_mean_z2", std::to_string(c.mean_z2));
+    EXPECT_GT(c.inside, 0.85) << "seed " << seed;
+    EXPECT_LT(c.inside, 0.995) << "seed " << seed;
+    // The error against the FRF's level (the relative error per element is large at the
+    // anti-resonances): about 1.5 %.
+    double e2 = 0.0, g2 = 0.0;
+    const FrfData truth = sh.truth(est.frf.freq_hz());
+    for (Index k = 0; k < est.frf.num_frequencies(); ++k) {
+      e2 += (est.frf.at(k) - truth.at(k)).squaredNorm();
+      g2 += truth.at(k).squaredNorm();
+    }
+    RecordProperty("seed" + std::to_string(seed) + "_relative_error",
+                   std::to_string(std::sqrt(e2 / g2)));
+    EXPECT_LT(std::sqrt(e2 / g2), 0.04) << "seed " << seed;
+    all.inside += c.inside;
+    all.mean_z2 += c.mean_z2;
+    ++records;
+    ASSERT_EQ(est.output_noise_std.size(), 3);
+    for (Index i = 0; i < 3; ++i)
+      EXPECT_NEAR(est.output_noise_std(i) / sh.noise_y, 1.0, 0.1) << "seed " << seed << " y" << i;
+  }
+  all.inside /= static_cast<double>(records);
+  all.mean_z2 /= static_cast<double>(records);
+  RecordProperty("coverage", std::to_string(all.inside));
+  RecordProperty("mean_z2", std::to_string(all.mean_z2));
+  EXPECT_GT(all.inside, 0.92) << all.inside;
+  EXPECT_LT(all.inside, 0.98) << all.inside;
+  EXPECT_NEAR(all.mean_z2, 1.2, 0.25) << all.mean_z2;
+}
+
+// The covariance of two correlated references' columns (E[δw_j δw_lᴴ] = [(KᴴK)⁻¹]_{j0,l0} Ĉ_V)
+// against Monte Carlo: one realization of the references and forces, 200 of the sensor noise.
+// Per line, the sample covariance of vec P̂ over the draws against the mean of the estimated
+// one: the variances agree (ratio ≈ 1), and so do the correlations between the elements, which
+// are what a wrong conjugation of a cross term ([(KᴴK)⁻¹]_{l0,j0}, or a_j a_lᴴ transposed)
+// changes while leaving the variances almost as they are.
+TEST(EstimateFrfLpm, TwoReferenceCovarianceMatchesMonteCarlo) {
+  const Shakers sh;
+  const Index N = 16384, draws = 200;
+  const Matrix r = Shakers::references(N, 77);
+  LpmOptions o;
+  o.f_min_hz = 20;
+  o.f_max_hz = 150;
+  o.step = 80;                                // 5 Hz apart
+  std::vector<std::vector<CVector>> samples;  // [line][draw]: vec P̂
+  std::vector<CMatrix> predicted;             // [line]: mean estimated covariance
+  for (Index d = 0; d < draws; ++d) {
+    const FrfEstimate est =
+        estimate_frf_lpm({sh.record(r, 1000 + static_cast<std::uint64_t>(d))}, o);
+    const Index K = est.frf.num_frequencies();
+    if (d == 0) {
+      samples.assign(static_cast<size_t>(K), {});
+      predicted.assign(static_cast<size_t>(K), CMatrix::Zero(6, 6));
+    }
+    ASSERT_EQ(static_cast<size_t>(K), samples.size());
+    for (Index k = 0; k < K; ++k) {
+      const CMatrix& G = est.frf.at(k);
+      samples[static_cast<size_t>(k)].push_back(Eigen::Map<const CVector>(G.data(), G.size()));
+      predicted[static_cast<size_t>(k)] +=
+          est.frf.covariance()[static_cast<size_t>(k)] / static_cast<double>(draws);
+    }
+  }
+  double var_ratio = 0.0, corr_error = 0.0, corr_size = 0.0, n_var = 0.0, n_corr = 0.0;
+  for (size_t k = 0; k < samples.size(); ++k) {
+    CVector mean = CVector::Zero(6);
+    for (const CVector& v : samples[k]) mean += v / static_cast<double>(draws);
+    CMatrix S = CMatrix::Zero(6, 6);
+    for (const CVector& v : samples[k]) S += (v - mean) * (v - mean).adjoint();
+    S /= static_cast<double>(draws - 1);
+    const CMatrix& C = predicted[k];
+    for (Index a = 0; a < 6; ++a) {
+      var_ratio += std::real(S(a, a)) / std::real(C(a, a));
+      n_var += 1.0;
+      for (Index b = 0; b < a; ++b) {
+        const double ss = std::sqrt(std::real(S(a, a)) * std::real(S(b, b)));
+        const double cc = std::sqrt(std::real(C(a, a)) * std::real(C(b, b)));
+        corr_error += std::abs(S(a, b) / ss - C(a, b) / cc);
+        corr_size += std::abs(C(a, b) / cc);
+        n_corr += 1.0;
+      }
+    }
+  }
+  var_ratio /= n_var;
+  corr_error /= n_corr;
+  corr_size /= n_corr;
+  RecordProperty("lines", std::to_string(samples.size()));
+  RecordProperty("variance_ratio", std::to_string(var_ratio));
+  RecordProperty("correlation_error", std::to_string(corr_error));
+  RecordProperty("correlation_size", std::to_string(corr_size));
+  EXPECT_NEAR(var_ratio, 1.0, 0.1);
+  // Sampling error of a correlation from 200 draws: about 0.06 on average.
+  EXPECT_LT(corr_error, 0.1) << "mean |ρ| " << corr_size;
+  EXPECT_GT(corr_size, 0.2);  // the correlations are there to be checked
+}
+
+// The same structure measured as two records, one shaker running in each (the other's column of
+// r zero, so ignored), gives the FRF of the one record with both running to within the bounds.
+TEST(EstimateFrfLpm, TwoRecordsOfOneShakerAgreeWithOneRecordOfTwo) {
+  const Shakers sh;
+  const Index N = 16384;
+  const LpmOptions o = shaker_band();
+  const FrfEstimate both = estimate_frf_lpm({sh.record(Shakers::references(N, 5), 51)}, o);
+  const FrfEstimate apart =
+      estimate_frf_lpm({sh.record(Shakers::references(N, 6, {true, false}), 61),
+                        sh.record(Shakers::references(N, 7, {false, true}), 71)},
+                       o);
+  EXPECT_EQ(apart.periods, 13 - 6 + 1);  // one reference per record: n = 6
+  ASSERT_EQ(both.frf.num_frequencies(), apart.frf.num_frequencies());
+  // The difference of two independent estimates: variance var_1 + var_2, disc radius with the
+  // smaller degrees of freedom.
+  const double factor = confidence_radius_factor(std::min(both.periods, apart.periods));
+  double inside = 0.0, z2 = 0.0, n = 0.0;
+  for (Index k = 0; k < both.frf.num_frequencies(); ++k) {
+    ASSERT_EQ(both.frf.freq_hz()(k), apart.frf.freq_hz()(k));
+    const Matrix var = both.frf.variance(k) + apart.frf.variance(k);
+    const CMatrix d = both.frf.at(k) - apart.frf.at(k);
+    for (Index i = 0; i < d.size(); ++i) {
+      inside += std::abs(d(i)) <= factor * std::sqrt(var(i)) ? 1.0 : 0.0;
+      z2 += std::norm(d(i)) / var(i);
+      n += 1.0;
+    }
+  }
+  RecordProperty("share_inside", std::to_string(inside / n));
+  RecordProperty("mean_z2", std::to_string(z2 / n));
+  // About 1.15 for variances with 6 and 7 degrees of freedom; a covariance off by 2× gives
+  // 0.55 or 2.3.
+  EXPECT_GT(inside / n, 0.9);
+  EXPECT_GT(z2 / n, 0.75);
+  EXPECT_LT(z2 / n, 1.6);
+}
+
+// A reference column of zeros is ignored: the record with r = [r1, 0, r2] gives exactly what
+// [r1, r2] gives.
+TEST(EstimateFrfLpm, ZeroReferenceColumnIsIgnored) {
+  const Shakers sh;
+  const Index N = 4096;
+  const TimeRecord rec = sh.record(Shakers::references(N, 9), 91);
+  TimeRecord padded = rec;
+  padded.r.resize(N, 3);
+  padded.r << rec.r.col(0), Vector::Zero(N), rec.r.col(1);
+  EXPECT_EQ(reference_columns(padded), (std::vector<Index>{0, 2}));
+  LpmOptions o = shaker_band();
+  o.step = 20;
+  const FrfEstimate a = estimate_frf_lpm({rec}, o), b = estimate_frf_lpm({padded}, o);
+  ASSERT_EQ(a.frf.num_frequencies(), b.frf.num_frequencies());
+  for (Index k = 0; k < a.frf.num_frequencies(); ++k) {
+    EXPECT_EQ(a.frf.at(k), b.frf.at(k)) << k;
+    EXPECT_EQ(a.frf.covariance()[static_cast<size_t>(k)],
+              b.frf.covariance()[static_cast<size_t>(k)])
+        << k;
+  }
+  EXPECT_EQ(a.output_noise_std, b.output_noise_std);
+}
+
+// References that do not number the inputs are refused naming the records and their counts; a
+// given half-width too narrow for the references is refused naming n, R and the count.
+TEST(EstimateFrfLpm, RefusesReferenceCountsAndWindowsThatDoNotFit) {
+  const Shakers sh;
+  const Index N = 4096;
+  TimeRecord one = sh.record(Shakers::references(N, 3, {true, false}), 31);
+  one.source = "lab/shaker_a.csv";
+  try {
+    estimate_frf_lpm({one});
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("m = nu + nd = 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("got 1: lab/shaker_a.csv 1"), std::string::npos) << what;
+  }
+  TimeRecord both = sh.record(Shakers::references(N, 4), 41);
+  both.source = "lab/both.mat";
+  try {
+    estimate_frf_lpm({both, one});
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("got 3: lab/both.mat 2, lab/shaker_a.csv 1"), std::string::npos) << what;
+  }
+  // The periodic estimator says where several references in one record belong.
+  TimeRecord periodic = both;
+  periodic.period = 1024;
+  try {
+    estimate_frf({periodic});
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("estimate_frf_lpm"), std::string::npos) << e.what();
+  }
+  // Every column zero: no reference.
+  TimeRecord off = both;
+  off.r.setZero();
+  try {
+    estimate_frf_lpm({off});
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("lab/both.mat: r: the reference is zero", 0), 0u)
+        << e.what();
+  }
+  // n = 4, R = 2, two references: q = 9 − 9 = 0.
+  LpmOptions o = shaker_band();
+  o.half_width = 4;
+  try {
+    estimate_frf_lpm({both}, o);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("n = 4"), std::string::npos) << what;
+    EXPECT_NE(what.find("R = 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("2 references in lab/both.mat"), std::string::npos) << what;
+    EXPECT_NE(what.find("q = 2n+1 − (references+1)(R+1) = 0"), std::string::npos) << what;
+  }
+  o.half_width = 5;  // q = 2: used as given
+  EXPECT_EQ(estimate_frf_lpm({both}, o).periods, 3);
+  EXPECT_EQ(lpm_half_width(1, 2), 6);
+  EXPECT_EQ(lpm_half_width(2, 2), 7);
+  EXPECT_EQ(lpm_half_width(3, 2), 9);
+  EXPECT_EQ(lpm_half_width(1, 0), 6);
+  EXPECT_EQ(lpm_half_width(4, 1), 8);  // 17 − 10 = 7 ≥ 6, 15 − 10 = 5 < 6
+  EXPECT_THROW(lpm_half_width(0, 2), InvalidArgument);
 }
 
 }  // namespace

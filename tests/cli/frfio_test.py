@@ -2,7 +2,8 @@
 """Real records and FRFs measured elsewhere through the `poise` binary: one period of an odd
 multisine (and the refusal of one period of a full one, naming the file), accelerometer records
 (the FRF in displacement per force, the same as from the displacements), records without a
-period through `poise auto` (the LPM, r by the RMS criterion), UFF dataset 58 written and read
+period through `poise auto` (the LPM, r by the RMS criterion), one record of two shakers
+driven at once through `poise frf --lpm` (two references, MAT and CSV), UFF dataset 58 written and read
 by `poise fit` and `poise auto --frf` (the identification alone, the skipped steps said), a MAT
 FRF measured elsewhere, and bad files (a truncated UFF file, an FRF whose sizes do not match):
 exit code 2, one line on stderr naming the file and what is wrong.
@@ -19,6 +20,7 @@ import sys
 
 import numpy as np
 import scipy.io
+import scipy.signal
 
 failures = []
 
@@ -162,6 +164,62 @@ def main():
     lines = s.get("frf", {}).get("lines", 0)
     check(0 < lines <= 100, f"the LPM reports only the excited lines (1-100 Hz): {lines}")
     check("fit basis: the ZOH equivalent at 10000 Hz" in r.stderr, "auto prints the fit basis")
+
+    # --- Two shakers at once in one record: poise frf --lpm with two references -------------
+    # An open-loop structure (modes at 35 and 110 Hz), ZOH-sampled at 1024 Hz; both shakers
+    # driven by independent white noise (r N x 2), their forces low-passed with cross-talk and
+    # measured with noise, three displacement sensors with noise.
+    fs, N = 1024.0, 16384
+    A = np.zeros((4, 4)); B = np.zeros((4, 2)); C = np.zeros((3, 4))
+    for i, (f0, z0) in enumerate([(35.0, 0.03), (110.0, 0.02)]):
+        w = 2 * np.pi * f0
+        A[2 * i, 2 * i + 1] = 1.0
+        A[2 * i + 1, 2 * i], A[2 * i + 1, 2 * i + 1] = -w * w, -2 * z0 * w
+        B[2 * i + 1] = [[1.0, 0.6], [0.5, -1.0]][i]
+        C[:, 2 * i] = 1e-3 * w * w * np.array([[1.0, 0.8], [0.7, -0.9], [-0.4, 1.2]])[:, i]
+    Ad, Bd, Cd, _, _ = scipy.signal.cont2discrete((A, B, C, np.zeros((3, 2))), 1 / fs, "zoh")
+    rng = np.random.default_rng(3)
+    ref = rng.standard_normal((N, 2))
+    force = scipy.signal.lfilter([0.7], [1.0, -0.3], ref, axis=0) @ np.array([[1.0, 0.3], [-0.2, 1.0]]).T
+    x, disp = np.zeros(4), np.zeros((N, 3))
+    for k in range(N):
+        disp[k] = Cd @ x
+        x = Ad @ x + Bd @ force[k]
+    u = force + 0.015 * rng.standard_normal((N, 2))
+    y = disp + 5e-5 * rng.standard_normal((N, 3))
+    rec = {"fs": fs, "period": 0.0, "r": ref, "u": u, "y": y, "r_names": np.array(["shaker_a", "shaker_b"], dtype=object),
+           "u_names": np.array(["f1", "f2"], dtype=object), "y_names": np.array(["a1", "a2", "a3"], dtype=object)}
+    scipy.io.savemat(os.path.join(out, "shakers.mat"), rec)
+    band = ["--fmin", "5", "--fmax", "250", "--step", "7"]
+    r = poise("frf", "--lpm", "shakers.mat", *band, "--out", "frf_shakers.json")
+    check("half-width 7" in r.stderr and "2 reference(s)" in r.stderr and "q = 6" in r.stderr,
+          f"the LPM says its window for two references: {r.stderr}")
+    fsh = json.load(open(os.path.join(out, "frf_shakers.json"))) if r.returncode == 0 else {}
+    g = np.array(fsh.get("response", []))
+    check(g.shape[1:] == (3, 2, 2) and fsh.get("variance_source") == "local_polynomial"
+          and fsh.get("periods") == 7, f"frf_shakers.json: {g.shape}, {fsh.get('variance_source')}, {fsh.get('periods')}")
+    if g.ndim == 4:
+        g = g[..., 0] + 1j * g[..., 1]
+        zk = np.exp(2j * np.pi * np.array(fsh["freq_hz"]) / fs)
+        truth = np.array([Cd @ np.linalg.solve(z * np.eye(4) - Ad, Bd) for z in zk])
+        inside = np.mean(np.abs(g - truth) <= np.array(fsh["bound"]))
+        check(0.85 < inside < 0.995, f"two shakers in one record: the true FRF inside the 95 % bounds on {inside:.3f} of the pairs")
+        print(f"two shakers, one record: {len(zk)} lines, true FRF inside the bounds on {inside:.3f}")
+    # The same record as CSV (one r:<name> column per reference) gives the same FRF.
+    header = ["# fs_hz = 1024", "# period = 0"]
+    write_csv_record(os.path.join(out, "shakers.csv"), header,
+                     ["r:shaker_a", "r:shaker_b", "u:f1", "u:f2", "y:a1", "y:a2", "y:a3"], np.hstack([ref, u, y]))
+    poise("-q", "frf", "--lpm", "shakers.csv", *band, "--out", "frf_shakers_csv.json")
+    fcsv = json.load(open(os.path.join(out, "frf_shakers_csv.json"))) if os.path.exists(os.path.join(out, "frf_shakers_csv.json")) else {}
+    check(fcsv.get("response") == fsh.get("response"), "the CSV record with r:<name> columns gives the MAT record's FRF")
+    # One shaker off (its column of r zero): one reference for two inputs, refused by the file.
+    off = dict(rec)
+    off["r"] = np.hstack([ref[:, :1], np.zeros((N, 1))])
+    scipy.io.savemat(os.path.join(out, "shaker_off.mat"), off)
+    refused(["frf", "--lpm", "shaker_off.mat", *band, "--out", "frf_off.json"],
+            ["shaker_off.mat 1", "m = nu + nd = 2", "got 1"], outputs=["frf_off.json"])
+    refused(["frf", "--lpm", "shakers.mat", "--half-width", "4", "--out", "frf_off.json"],
+            ["n = 4", "R = 2", "2 references", "shakers.mat"], outputs=["frf_off.json"])
 
     # --- UFF dataset 58: written by poise frf, fitted by poise fit and poise auto --frf ------
     poise("-q", "frf", *odd, "--out", "frf.uff")

@@ -135,3 +135,38 @@ def test_cli_chain():
         bad = run("frf", files[0], "--out", "x.json")  # one record for five inputs
         assert bad.returncode == 2 and "experiments" in bad.stderr
         assert not os.path.exists(os.path.join(d, "x.json"))
+
+
+def test_two_references_in_one_record():
+    """Two shakers driven at once (r N x 2) through the multi-reference LPM, and the references'
+    names through a CSV file."""
+    fs, n = 1024.0, 8192
+    rng = np.random.default_rng(4)
+    ref = rng.standard_normal((n, 2))
+    # A static 3 x 2 structure seen through a one-sample delay: P(z) = G z^-1.
+    G = np.array([[1.0, 0.5], [-0.3, 2.0], [0.7, 0.1]])
+    u = ref @ np.array([[1.0, 0.2], [-0.1, 1.0]]).T
+    y = np.vstack([np.zeros((1, 3)), u[:-1] @ G.T]) + 1e-3 * rng.standard_normal((n, 3))
+    rec = poise.TimeRecord()
+    rec.fs_hz, rec.r, rec.u, rec.y = fs, ref, u, y
+    rec.r_channels = [poise.Channel("shaker_a", "r"), poise.Channel("shaker_b", "r")]
+    opt = poise.LpmOptions()
+    opt.f_min_hz, opt.f_max_hz, opt.step = 10, 400, 50
+    est = poise.estimate_frf_lpm([rec], opt)
+    assert est.periods == 7  # automatic half-width 7 for two references: q = 6
+    f = np.asarray(est.frf.freq_hz)
+    truth = G[:, :, None] * np.exp(-2j * np.pi * f / fs)[None, None, :]
+    inside = np.mean(np.abs(est.frf.response - truth) <= est.bounds)
+    assert 0.85 < inside < 0.995, inside
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "shakers.csv")
+        poise.write_time_record(p, rec)
+        with open(p) as fh:
+            assert "r:shaker_a,r:shaker_b,u:u1" in fh.read()
+        back = poise.read_time_record(p)
+        np.testing.assert_array_equal(back.r, ref)
+        assert [c.name for c in back.r_channels] == ["shaker_a", "shaker_b"]
+    one = poise.TimeRecord()
+    one.fs_hz, one.r, one.u, one.y = fs, ref[:, :1], u, y
+    with pytest.raises(ValueError, match="m = nu \\+ nd = 2"):
+        poise.estimate_frf_lpm([one], opt)

@@ -28,7 +28,10 @@
 /// whose variance is estimated from P periods). [1] §2.5, §7.2.
 ///
 /// The excited lines are found from the excitation r of each record (bins where |R(k)| exceeds
-/// 1e-6 of its largest line); every experiment must excite the same lines.
+/// 1e-6 of its largest line; with several columns, of their sum); every experiment must excite
+/// the same lines. The periodic estimator takes one record per input of [u; d] whatever r holds:
+/// a record with several excited inputs is one column of the stack; several inputs excited
+/// together in fewer records than inputs is the multi-reference LPM's case (estimate_frf_lpm).
 ///
 /// Output noise (estimate_frf). The period-to-period scatter of the outputs away from the excited
 /// lines also gives the sensor noise σ_i of every output channel (per sample, in the output's
@@ -144,7 +147,10 @@ struct FrfOptions {
 
 /// Options of the Local Polynomial Method.
 struct LpmOptions {
-  Index half_width = 6;   ///< n: the window holds the 2n+1 bins k−n … k+n
+  /// n: the window holds the 2n+1 bins k−n … k+n. 0: automatic, max(6, the smallest n with
+  /// q = 2n+1 − (n_r+1)(R+1) ≥ 6) for the largest reference count n_r of a record (6 for one
+  /// reference and R = 2; 7 for two, 9 for three). A given n is used as given.
+  Index half_width = 0;
   Index degree = 2;       ///< R: polynomial degree of the local FRF and transient models
   double f_min_hz = 0.0;  ///< band of the returned lines (0 / ≤ 0: from the first usable bin)
   double f_max_hz = 0.0;  ///< (≤ 0: up to fs/2)
@@ -153,9 +159,9 @@ struct LpmOptions {
   /// limit.
   Index max_lines = 0;
   double level = 0.95;  ///< confidence level of the bounds, in (0, 1)
-  /// Lines are returned only where every experiment's reference has power: |R_e(k)|² at least
-  /// power_threshold times the largest window-averaged |R_e|² (the mean over 2n+1 bins) of
-  /// that reference. In (0, 1).
+  /// Lines are returned only where every reference of every record has power: |R_j(k)|² at
+  /// least power_threshold times the largest window-averaged |R_j|² (the mean over 2n+1 bins) of
+  /// that reference column. In (0, 1).
   double power_threshold = 1e-6;
   /// Throws InvalidArgument naming the field when an option is out of range.
   void validate() const;
@@ -167,7 +173,8 @@ struct FrfEstimate {
   /// groups, the (p·m)×(p·m) covariance of vec P̂ per line.
   FrfData frf;
   /// Number of periods averaged (periodic estimator), or the residual degrees of freedom
-  /// q = 2n+1 − 2(R+1) of the local models plus 1 (LPM), i.e. the P of the radius factor.
+  /// q = 2n+1 − (n_r+1)(R+1) of the local models plus 1 (LPM; n_r the largest reference count
+  /// of a record), i.e. the P of the radius factor.
   Index periods = 0;
   /// Leading periods dropped from every record (periodic estimator): FrfOptions::transient_periods,
   /// or more when FrfOptions::settle found the records still settling.
@@ -211,13 +218,13 @@ struct FrfEstimate {
 /// The periodic closed-loop estimator described in the file comment.
 ///
 /// @p experiments: one record per input of [u; d], each with period N > 0, fs_hz, excitation
-/// r (N_s × 1), u (N_s × nu), y (N_s × ny), optional z (N_s × nz) and d (N_s × nd; all-zero
-/// columns allowed, missing d means nd = 0), a whole number of periods, and (optionally) the
-/// 0-based index `excited` of the excited input. All records must share fs, N, the channel
-/// counts, the channel labels, the output kinds and the input kind. The number of records must
-/// equal m = nu + nd so that Û is square. At least transient_periods + 1 periods per record;
-/// with exactly one after the transient the variance comes from the free lines (file comment,
-/// "One period").
+/// r (N_s × 1; N_s × nr: the excited lines from the sum of its columns), u (N_s × nu), y
+/// (N_s × ny), optional z (N_s × nz) and d (N_s × nd; all-zero columns allowed, missing d means
+/// nd = 0), a whole number of periods, and (optionally) the 0-based index `excited` of the
+/// excited input. All records must share fs, N, the channel counts, the channel labels, the
+/// output kinds and the input kind. The number of records must equal m = nu + nd so that Û is
+/// square. At least transient_periods + 1 periods per record; with exactly one after the
+/// transient the variance comes from the free lines (file comment, "One period").
 ///
 /// Throws InvalidArgument naming the record (its TimeRecord::source, the file, when set) and
 /// field for inconsistent records; a singular
@@ -233,30 +240,70 @@ FrfEstimate estimate_frf(const std::vector<TimeRecord>& experiments,
 /// line at 0 Hz would be divided by zero.
 void to_displacement(FrfEstimate& est, const std::vector<OutputKind>& kinds);
 
-/// Local Polynomial Method for non-periodic (e.g. random-noise) excitation [2].
+/// Local Polynomial Method for non-periodic (e.g. random-noise) excitation [2], with one or
+/// several references per record.
 ///
-/// Per experiment e with reference r_e and each bin k of the band, the signals W = [y; z; u; d]
-/// are modelled on the window k + s, s = −n … n, as
+/// References. The references of record e are the columns of its r that are not identically
+/// zero, R_{e,1} … R_{e,n_e} (a zero column, e.g. a shaker that was off, is ignored); the
+/// references of all records together must number m = nu + nd (one record per input with one
+/// reference each, or one record in which all inputs are excited by independent signals, or any
+/// mix). The references must be independent signals (e.g. the generator signals of shakers
+/// driven by independent noise); the measured inputs u, d are among the modelled signals. The
+/// measured forces themselves may serve as references (r = u) when their noise is small: their
+/// noise then biases P̂ as in the H1 estimator.
 ///
-///     W(k+s) = Σ_{t=0}^{R} g_t s^t · R_e(k+s) + Σ_{t=0}^{R} τ_t s^t + V(k+s),
+/// Local model. Per record and each bin k of the band, the signals W = [y; z; u; d] (n_w of
+/// them) are modelled on the window k + s, s = −n … n, as ([2])
 ///
-/// (the second sum the leakage/transient term), solved by least squares (the same 2(R+1)
-/// regressors for every signal). g_0 is the reference-to-signal FRF G_We(k); the residuals give
-/// the noise covariance Ĉ_V = VᴴV/q with q = 2n+1 − 2(R+1) degrees of freedom, and
-/// cov(G_We) = Ĉ_V·[(KᴴK)⁻¹]_00. The columns G_We are then stacked and solved and the
-/// covariance propagated exactly as in the periodic estimator (P̂ = Ŷ Û⁻¹). Working through the
-/// reference avoids the bias of using the noisy closed-loop inputs as regressors.
+///     W(k+s) = Σ_{j=1}^{n_e} Σ_{t=0}^{R} g_{jt} s^t · R_{e,j}(k+s) + Σ_{t=0}^{R} τ_t s^t + V(k+s),
 ///
-/// Only lines where every reference has power are returned (LpmOptions::power_threshold); a
-/// band without such a line is refused. The sensor noise output_noise_std comes from the
-/// residual covariance of the same local models on (up to 512 evenly spread) bins of
-/// [fs/4, fs/2): for white noise of variance σ² the amplitude spectrum 2X/N has E|V|² = 4σ²/N,
-/// so σ̂² = N/4 · mean_k Ĉ_V,ii(k) (with the reference regressors where the reference has
-/// power there, the polynomial alone elsewhere).
+/// (the second sum the leakage/transient term), solved by least squares with the same
+/// n_par = (n_e+1)(R+1) regressors K (2n+1 × n_par) for every signal. g_{j0} is the
+/// reference-to-signal FRF of reference j, the n_w-vector w_j (a column of G_W, n_w × n_e);
+/// the residuals E (2n+1 × n_w) give the noise covariance Ĉ_V = (EᴴE)ᵀ/q with
+/// q = 2n+1 − n_par degrees of freedom, and the columns of one record are correlated,
 ///
-/// All records must have the same length, fs and channels; `period` is ignored.
-/// Requires q ≥ 1.
+///     E[δw_j δw_lᴴ] = [(KᴴK)⁻¹]_{j0,l0} · Ĉ_V
+///
+/// (j0 the column of g_{j0} in K), while those of different records are independent.
+///
+/// Stacking. The columns w_j of all records, in record order and within a record in the order
+/// of its references, are stacked as Ŷ = [y-part] (p × m) and Û = [u-part] (m × m), and
+/// P̂ = Ŷ Û⁻¹. To first order δP = T δW Û⁻¹ with T = [I_p, −P̂], so with a_j = (row j of Û⁻¹)ᵀ
+///
+///     cov(vec P̂) = Σ_e Σ_{j,l ∈ record e} [(KᴴK)⁻¹]_{j0,l0} (a_j a_lᴴ) ⊗ (T Ĉ_V,e Tᴴ),
+///
+/// which for one reference per record is the periodic estimator's formula. Working through the
+/// references avoids the bias of using the noisy (closed-loop) inputs as regressors.
+///
+/// Window. half_width 0 (the default) chooses n = max(6, smallest n with q ≥ 6) for the largest
+/// n_e, so that several references keep as many residual degrees of freedom as one; the radius
+/// factor is that of q + 1 periods with q of that largest n_e (records with fewer references
+/// have more degrees of freedom: their bounds are then slightly conservative). A given n with
+/// q < 1 is refused naming n, R and the reference count.
+///
+/// Only lines where every reference of every record has power are returned
+/// (LpmOptions::power_threshold); a band without such a line is refused. The sensor noise
+/// output_noise_std comes from the residual covariance of the same local models on (up to 512
+/// evenly spread) bins of [fs/4, fs/2): for white noise of variance σ² the amplitude spectrum
+/// 2X/N has E|V|² = 4σ²/N, so σ̂² = N/4 · mean_k Ĉ_V,ii(k) (with the regressors of the
+/// references that have power there, the polynomial alone where none has).
+///
+/// All records must have the same length, fs and channels; `period` and `excited` are ignored.
+/// Throws InvalidArgument naming the records and their reference counts when the references do
+/// not number m, naming a record whose r has no reference (every column zero) or a reference
+/// without power below Nyquist, and for q < 1.
 FrfEstimate estimate_frf_lpm(const std::vector<TimeRecord>& experiments,
                              const LpmOptions& options = {});
+
+/// The half-width n that LpmOptions::half_width = 0 chooses for records with at most
+/// @p references references and polynomial degree @p degree: max(6, the smallest n with
+/// 2n+1 − (references+1)(degree+1) ≥ 6). Throws InvalidArgument for references < 1 or
+/// degree < 0.
+Index lpm_half_width(Index references, Index degree);
+
+/// The columns of @p record's r that are not identically zero (its references, for
+/// estimate_frf_lpm), in order.
+std::vector<Index> reference_columns(const TimeRecord& record);
 
 }  // namespace poise
