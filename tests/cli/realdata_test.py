@@ -13,6 +13,12 @@ scipy.optimize.least_squares on the complex FRF; no poise code).
    0–1000 Hz at 1 Hz. `poise fit --frf --modes auto` (no covariance: relative misfit, no
    low-frequency emphasis for measured forces): every resonance the reference finds within
    0.5 % in the fitted model, at most two extra.
+3. DaISy 96-013, a steel subframe: two simultaneous white-noise shaker forces (measured) and 28
+   accelerometers, one record of 8523 samples at 1024 Hz. `poise frf --lpm` with both forces as
+   the references of one record (the multi-reference LPM), then `poise fit --modes auto`: every
+   mode of an independent input-output subspace identification (PO-MOESP in numpy, poles
+   stable over orders 30–70) in 10–500 Hz (DaISy's stated range; 15 modes) within 0.5 %, at
+   most two extra.
 
 usage: realdata_test.py --poise BUILD/bin/poise --source SRC --out OUT_DIR
 """
@@ -78,6 +84,41 @@ def peaks(f, mag, fmin, fmax, prominence=4.0):
         if db[i] - max(db[lo], db[hi]) >= prominence:
             out.append(f[i])
     return out
+
+
+def subspace_modes(u, y, fs, band, block_rows=24, orders=(30, 40, 50, 60, 70)):
+    """The modes of an input-output subspace identification (PO-MOESP: Verhaegen 1994; the LQ
+    factor of the block Hankel matrices [U_f; U_p; Y_p; Y_f], the SVD of the part of Y_f that the
+    past explains beyond U_f, A from the shift invariance of the observability matrix), at
+    several orders: the poles in @p band with 0 < ζ < 5 % that recur within 0.2 % at every order
+    from the second on. numpy only."""
+    u = u / u.std(0)
+    y = y / y.std(0)
+    N, m = u.shape
+    p = y.shape[1]
+    i = block_rows
+    j = N - 2 * i + 1
+
+    def hank(x, start):
+        return np.vstack([x[start + q:start + q + j].T for q in range(i)])
+
+    H = np.vstack([hank(u, i), hank(u, 0), hank(y, 0), hank(y, i)])
+    L = np.linalg.qr(H.T, mode="r").T
+    a0, b0 = m * i, m * i + (m + p) * i
+    U, S, _ = np.linalg.svd(L[b0:, a0:b0], full_matrices=False)
+    per_order = []
+    for n in orders:
+        G = U[:, :n] * np.sqrt(S[:n])
+        A = np.linalg.lstsq(G[:-p], G[p:], rcond=None)[0]
+        lam = np.log(np.linalg.eigvals(A).astype(complex)) * fs
+        lam = lam[lam.imag > 0]
+        f, z = np.abs(lam) / (2 * np.pi), -lam.real / np.abs(lam)
+        per_order.append(sorted(f[(f >= band[0]) & (f <= band[1]) & (z > 0) & (z < 0.05)]))
+    stable = []
+    for f0 in per_order[-1]:
+        if all(any(abs(f - f0) <= 2e-3 * f0 for f in fo) for fo in per_order[1:]):
+            stable.append(f0)
+    return stable
 
 
 def compare(label, found, reference, tol=0.005, max_extra=2, band=None):
@@ -175,6 +216,30 @@ def main():
     print("pyuff reference:", ref)
     check(len(ref) >= 5, f"pyuff: the reference finds {len(ref)} resonances, expected at least 5")
     compare("pyuff", found, ref, band=(fk[0], fk[-1]))
+
+    # 3. The steel subframe: two shakers at once, 28 accelerometers, one non-periodic record.
+    from scipy.io import loadmat, savemat
+    sf = loadmat(os.path.join(a.source, "tests/data/daisy_steel_subframe/flexibleStructure.mat"))
+    sf = sf["flexibleStructure"]
+    u, y = sf[:, :2] - sf[:, :2].mean(0), sf[:, 2:] - sf[:, 2:].mean(0)
+    rec = os.path.join(a.out, "subframe.mat")
+    savemat(rec, {"fs": 1024.0, "period": 0.0, "r": u, "u": u, "y": y,
+                  "u_names": np.array(["f1", "f2"], dtype=object),
+                  "y_kind": "acceleration", "input_kind": "measured"})
+    band = (10.0, 500.0)  # DaISy: "Frequency Range: 10-512 Hz"
+    poise("frf", "--lpm", rec, "--fmin", str(band[0]), "--fmax", str(band[1]),
+          "--out", "subframe_frf.mat")
+    r = poise("fit", "--frf", "subframe_frf.mat", "--modes", "auto", "--out", "subframe_model.json")
+    print(r.stderr[-3000:])
+    found = []
+    sp = os.path.join(a.out, "subframe_model.json")
+    if os.path.exists(sp):
+        with open(sp) as fh:
+            found = [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
+    ref = subspace_modes(u, y, 1024.0, band)
+    print("subframe reference (PO-MOESP):", ref)
+    check(len(ref) >= 14, f"subframe: the subspace reference finds {len(ref)} modes, expected ≥ 14")
+    compare("subframe", found, ref, band=band)
 
     if failures:
         print(f"realdata: {len(failures)} failure(s)")
