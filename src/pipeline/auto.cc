@@ -21,6 +21,20 @@ std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records,
   POISE_THROW_UNLESS(!records.empty(), "auto: no records");
   const TimeRecord& r0 = records.front().record;
   const Index m = r0.u.cols() + r0.d.cols();
+  // The LPM also takes one record whose references (the non-zero columns of r) are all m
+  // inputs at once, e.g. shakers driven together (the multi-reference LPM), when no set of
+  // records names one excited input each.
+  if (!periodic) {
+    std::vector<bool> named(static_cast<size_t>(m), false);
+    for (const NamedRecord& nr : records)
+      if (nr.record.excited && *nr.record.excited >= 0 && *nr.record.excited < m)
+        named[static_cast<size_t>(*nr.record.excited)] = true;
+    if (std::find(named.begin(), named.end(), false) != named.end())
+      for (const NamedRecord& nr : records)
+        if (!nr.record.excited && nr.record.r.rows() == nr.record.num_samples() &&
+            static_cast<Index>(reference_columns(nr.record).size()) == m)
+          return {&nr};
+  }
   std::vector<const NamedRecord*> set(static_cast<size_t>(m), nullptr);
   for (const NamedRecord& nr : records) {
     const TimeRecord& r = nr.record;
@@ -32,7 +46,11 @@ std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records,
                        std::string("auto: no ") + (periodic ? "periodic " : "") +
                            "record excites input " + std::to_string(e) + " of [u; d] (" +
                            std::to_string(m) + " inputs; each needs one record with " +
-                           (periodic ? "`period` > 0 and " : "") + "`excited`)");
+                           (periodic ? "`period` > 0 and " : "") + "`excited`" +
+                           (periodic ? std::string()
+                                     : ", or one record with all " + std::to_string(m) +
+                                           " inputs as the columns of its r") +
+                           ")");
   return set;
 }
 
@@ -469,6 +487,15 @@ AutoResult run_auto(const std::vector<NamedRecord>& records, const AutoOptions& 
                   [](OutputKind k) { return k != OutputKind::kDisplacement; })) {
     res.identification_only = true;
     res.skipped = skipped_steps("the records' outputs are not all displacements");
+    return res;
+  }
+  // No d: the disturbance observer has no disturbance input to estimate (a modal test's
+  // shakers are all u).
+  if (res.p1.model.nd() == 0) {
+    res.identification_only = true;
+    res.skipped = skipped_steps(
+        "the records have no d (the disturbance input the observer estimates: a MAT variable "
+        "'d' or CSV columns 'd:NAME', docs/formats.md)");
     return res;
   }
   // 3. Noise.

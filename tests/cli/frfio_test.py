@@ -212,6 +212,21 @@ def main():
     poise("-q", "frf", "--lpm", "shakers.csv", *band, "--out", "frf_shakers_csv.json")
     fcsv = json.load(open(os.path.join(out, "frf_shakers_csv.json"))) if os.path.exists(os.path.join(out, "frf_shakers_csv.json")) else {}
     check(fcsv.get("response") == fsh.get("response"), "the CSV record with r:<name> columns gives the MAT record's FRF")
+    # poise auto on the one record of both shakers (with a POI sensor z, no d): the FRF by the
+    # multi-reference LPM from that record alone, the modes from the data, the identification
+    # only (no d for the observer to estimate), the reason said.
+    rec_z = dict(rec)
+    rec_z["z"] = 0.5 * (y[:, :1] + y[:, 1:2])
+    scipy.io.savemat(os.path.join(out, "shakers_z.mat"), rec_z)
+    r = poise("auto", "shakers_z.mat", "--out", "auto_shakers")
+    s = json.load(open(os.path.join(out, "auto_shakers", "summary.json"))) if r.returncode == 0 else {}
+    check(s.get("frf", {}).get("method") == "lpm" and s.get("frf", {}).get("records") == ["shakers_z"]
+          and s.get("identification_only") is True and "no d" in " ".join(s.get("skipped", [])),
+          f"auto on one two-shaker record: {s.get('frf')}, skipped {s.get('skipped')}")
+    p2f = os.path.join(out, "auto_shakers", "p2.json")
+    modes = [m["freq_hz"] for m in json.load(open(p2f))["fit"]["modes"]] if os.path.exists(p2f) else []
+    check(len(modes) == 2 and abs(modes[0] - 35.0) < 0.005 * 35.0 and abs(modes[1] - 110.0) < 0.005 * 110.0,
+          f"auto on one two-shaker record: the modes 35 and 110 Hz within 0.5 %: {modes}")
     # One shaker off (its column of r zero): one reference for two inputs, refused by the file.
     off = dict(rec)
     off["r"] = np.hstack([ref[:, :1], np.zeros((N, 1))])
