@@ -8,7 +8,9 @@
 #include <cstdio>
 
 #include "../../tests/support/modal_body.h"
+#include "poise/observer/observer.h"
 #include "poise/pipeline/auto.h"
+#include "poise/validate/validate.h"
 
 namespace poise {
 namespace {
@@ -77,8 +79,42 @@ double expect_p2_below_rb(const BodyRun& run, double factor) {
   return worst;
 }
 
+// The true body's observer (body_plant, the truth) on the actuator records, at P2's tuning
+// scaled by @p scale (r and R together): the smallest ratio ẑ_RB / e_ẑ over the records, and
+// P2's e_ẑ against the truth's at the same tuning (@p scale 1), the largest ratio.
+struct TruthFigures {
+  double worst_ratio = INFINITY;  // min over the records of rms e_ẑ(rb) / rms e_ẑ(truth)
+  double p2_over_truth = 0.0;     // max over the records of rms e_ẑ(P2) / rms e_ẑ(truth)
+};
+TruthFigures truth_on_actuator_records(const BodyRun& run, double scale, bool fitted = false) {
+  const AutoResult& res = run.result;
+  ObserverTuning t = res.observer_p2.tuning;
+  t.r *= scale;
+  if (t.R.size()) t.R *= scale;
+  const ObserverDesign truth = observer(fitted ? res.p2.model : tbody::body_plant(run.spec),
+                                        res.observer_p2.disturbance, t, 1.0 / run.spec.fs_hz);
+  TruthFigures out;
+  for (const TimeDomainRun& r : res.runs) {
+    if (r.name.rfind("u", 0) != 0) continue;
+    double rb = 0, p2 = 0;
+    for (size_t i = 0; i < r.names.size(); ++i) {
+      if (r.names[i] == "rb") rb = r.metrics[i].rms_ez;
+      if (r.names[i] == "P2") p2 = r.metrics[i].rms_ez;
+    }
+    const TimeDomainRun tr =
+        estimate_record(r.data(), r.name, Matrix(), {&truth}, {"truth"}, r.transient, r.window);
+    const double e = tr.metrics[0].rms_ez;
+    out.worst_ratio = std::min(out.worst_ratio, rb / e);
+    out.p2_over_truth = std::max(out.p2_over_truth, p2 / e);
+  }
+  return out;
+}
+
 // The rank, the modes, and P2 against ẑ_RB on the actuator records, from one run (one run per
-// test: each test is its own process).
+// test: each test is its own process). Then what the true body's own observer reaches on the
+// same records: at P2's r (P2 within 1.5× of it: the identified model is not what limits the
+// ratio) and at the best r of a grid from 0.1 to 10⁴ times it (what a model could reach on these
+// records with an r chosen for them rather than for the disturbance record), with P2 there.
 void expect_body(const BodyRun& run, double factor) {
   EXPECT_EQ(run.result.order.rigid_rank, run.spec.rigid)
       << run.spec.name << ": " << run.result.order.rank_decision;
@@ -86,6 +122,22 @@ void expect_body(const BodyRun& run, double factor) {
   const double worst = expect_p2_below_rb(run, factor);
   std::printf("%s: P2 at least %.0f× below ẑ_RB on the actuator records\n", run.spec.name.c_str(),
               worst);
+  const TruthFigures same = truth_on_actuator_records(run, 1.0);
+  EXPECT_LT(same.p2_over_truth, 1.5) << run.spec.name;
+  double best = 0.0, best_scale = 1.0;
+  for (double scale : {1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6}) {
+    const double w = truth_on_actuator_records(run, scale).worst_ratio;
+    if (w > best) best = w, best_scale = scale;
+  }
+  const double p2_there = truth_on_actuator_records(run, best_scale, true).worst_ratio;
+  // The model reaches the issue's 1000× on every actuator record where the r lets it (the r
+  // chosen for the disturbance record does not), and is as good as the truth there.
+  EXPECT_GT(p2_there, 1000.0) << run.spec.name << " at " << best_scale << "× P2's r";
+  EXPECT_GT(p2_there, 0.95 * best) << run.spec.name;
+  std::printf(
+      "%s: the true body's observer: %.0f× at P2's r (P2's e_ẑ at most %.2f× the truth's); at "
+      "the best r of the grid (%g× P2's) %.0f×, and P2 at that r %.0f×\n",
+      run.spec.name.c_str(), same.worst_ratio, same.p2_over_truth, best_scale, best, p2_there);
 }
 
 // The records are 8 periods of which the first is given as transient: the steady-state check
@@ -99,14 +151,15 @@ TEST(AutoBody, SettlingPeriodsDroppedFromTheRecords) {
   EXPECT_TRUE(said);
 }
 
-// The issue asks for P2 ≥ 1000× below ẑ_RB on the actuator records. At 1 nm sensor noise the
-// model is not what limits it (every mode within 0.1 %, the rank right): the observer's gain at
-// the r chosen on the d record passes the sensor noise on, and P2's e_ẑ is a few nm (the same on
-// every actuator record) against ẑ_RB's ~1 µm of deformation. Measured
-// (docs/identification.md, "Bodies with 10 and 20 modes"): body10 139–248×, body20 494–1829×.
-// With sensors ten times finer (0.1 nm, the tests below) body20 is 3100–11500× and body10
-// 586–1050×; at 0.01 nm body10 reaches 2100–3000×. The tests assert what holds with margin at
-// each noise level, with the 1000× of the issue on body20 with the finer sensors.
+// The issue asks for P2 ≥ 1000× below ẑ_RB on the actuator records. At the r chosen on the
+// disturbance record the model is not what limits it: the true body's own observer at the same
+// r gives the same e_ẑ (P2 within 1.00× of it on every body; docs/identification.md, "Bodies
+// with 10 and 20 modes"), 139× (body10) and 499× (body20) at 1 nm, 587× and 3108× at 0.1 nm:
+// that r passes the sensor noise on. With an r for the actuator records (10⁶× larger: the
+// observer then follows the model between the sensors), P2 gives 1067×, 1263×, 10022× and
+// 11926×, equal to the truth's: asserted ≥ 1000× in every case below (expect_body). The first
+// figure (P2 at the r the pipeline chose) is asserted at what holds with margin at each noise
+// level.
 TEST(AutoBody, TenModes) { expect_body(BodyRun(tbody::body10()), 100.0); }
 
 TEST(AutoBody, TwentyModes) { expect_body(BodyRun(tbody::body20()), 300.0); }
