@@ -148,6 +148,16 @@ def main():
         check(r.returncode == 0, f"poise {' '.join(argv)}: exit {r.returncode}: {r.stderr[-1500:]}")
         return r
 
+    def fitted_modes(frf, model):
+        """`poise fit --frf FRF --modes auto`: the fitted model's mode frequencies (Hz)."""
+        r = poise("fit", "--frf", frf, "--modes", "auto", "--out", model)
+        print(r.stderr[-3000:])
+        path = os.path.join(a.out, model)
+        if not os.path.exists(path):
+            return []
+        with open(path) as fh:
+            return [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
+
     # 1. The robot arm: one period of an odd multisine.
     d = np.loadtxt(os.path.join(a.source, "tests/data/daisy_robot_arm/robot_arm.dat"))
     u, y = d[:, 0], d[:, 1]
@@ -165,12 +175,7 @@ def main():
         for k in range(N):
             fh.write("%.17g,%.17g,%.17g\n" % (r_exc[k], u[k], y[k]))
     poise("frf", rec, "--transient", "0", "--out", "arm_frf.json")
-    r = poise("fit", "--frf", "arm_frf.json", "--modes", "auto", "--out", "arm_model.json")
-    print(r.stderr[-3000:])
-    found = []
-    if os.path.exists(os.path.join(a.out, "arm_model.json")):
-        with open(os.path.join(a.out, "arm_model.json")) as fh:
-            found = [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
+    found = fitted_modes("arm_frf.json", "arm_model.json")
     # The reference: the one period's DFT on the excited (odd) lines, H = Y/U (accelerance).
     f_e, H_e = fb[exc], (Y / U)[exc]
     ref = [sdof_fit(f_e, H_e, fp) for fp in peaks(f_e, np.abs(H_e), f_e[2], f_e[-3], prominence=10.0)]
@@ -180,13 +185,7 @@ def main():
 
     # 2. pyuff's measurement.uff: three accelerance FRFs, no covariance.
     uff = os.path.join(a.source, "tests/data/pyuff_measurement/measurement.uff")
-    r = poise("fit", "--frf", uff, "--modes", "auto", "--out", "uff_model.json")
-    print(r.stderr[-3000:])
-    found = []
-    sp = os.path.join(a.out, "uff_model.json")
-    if os.path.exists(sp):
-        with open(sp) as fh:
-            found = [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
+    found = fitted_modes(uff, "uff_model.json")
     # The reference from the file's numbers, read here as text (dataset 58: 11 header lines,
     # then real/imaginary pairs, four numbers a line).
     lines = open(uff).read().splitlines()
@@ -229,13 +228,7 @@ def main():
     band = (10.0, 500.0)  # DaISy: "Frequency Range: 10-512 Hz"
     poise("frf", "--lpm", rec, "--fmin", str(band[0]), "--fmax", str(band[1]),
           "--out", "subframe_frf.mat")
-    r = poise("fit", "--frf", "subframe_frf.mat", "--modes", "auto", "--out", "subframe_model.json")
-    print(r.stderr[-3000:])
-    found = []
-    sp = os.path.join(a.out, "subframe_model.json")
-    if os.path.exists(sp):
-        with open(sp) as fh:
-            found = [m["freq_hz"] for m in json.load(fh)["fit"]["modes"]]
+    found = fitted_modes("subframe_frf.mat", "subframe_model.json")
     ref = subspace_modes(u, y, 1024.0, band)
     print("subframe reference (PO-MOESP):", ref)
     check(len(ref) >= 14, f"subframe: the subspace reference finds {len(ref)} modes, expected ≥ 14")
