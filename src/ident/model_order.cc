@@ -428,6 +428,30 @@ OrderSearchResult select_model_order(const FrfEstimate& frf, const OrderSearchOp
     }
   }
   res.chosen_modes = static_cast<Index>(res.chosen().report.modes.size());
+  // 3c. The other basis (ZOH against continuous): the linear fits in both at the diagram's
+  // poles, which no basis chose (the refined poles would favour the basis they were refined
+  // in); when the other's χ² is below max_cost_ratio of the chosen one's, the fit says so.
+  if (frf.fs_hz > 0.0 && !cand.empty()) {
+    FitOptions same = o.fit;
+    same.rigid_rank = res.rigid_rank;
+    same.num_modes = static_cast<Index>(cand.size());
+    same.reweight_passes = 0;
+    FitOptions other = same;
+    other.sampled_zoh = !same.sampled_zoh;
+    try {
+      const double here = normalized_fit_cost(frf, fit_at_poles(frf, same, cand).model, same);
+      const double there = normalized_fit_cost(frf, fit_at_poles(frf, other, cand).model, other);
+      if (there < o.max_cost_ratio * here) {
+        const char* name = other.sampled_zoh ? "the ZOH equivalent (inputs held by a controller)"
+                                             : "continuous (measured inputs)";
+        res.fits.back().report.warnings.push_back(
+            std::string("the other basis, ") + name +
+            ", fits decisively better at the diagram's poles: χ² " + format_number(there, 3) +
+            " against " + format_number(here, 3) + "; check the records' input_kind");
+      }
+    } catch (const std::exception&) {
+    }
+  }
   // 4. The table.
   for (const FitResult& f : res.fits) res.table.push_back(row(frf, o, res.diagram, f));
   res.table.front().verdict = "P1: rigid body + compliance";

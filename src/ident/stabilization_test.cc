@@ -168,5 +168,26 @@ TEST(OrderSearch, ClosePairOnOneChannelNeedsFineLines) {
   EXPECT_EQ(fine.near_pair, 2);
 }
 
+// The other basis: a ZOH-sampled FRF fitted in the continuous basis gets a warning that the
+// ZOH equivalent fits decisively better (and says to check input_kind); fitted in its own basis,
+// none.
+TEST(OrderSearch, SaysWhenTheOtherBasisFitsDecisivelyBetter) {
+  tbody::BodySpec s = tbody::body10();
+  s.freq_hz = {80.0, 200.0};
+  s.damping = {0.01, 0.01};
+  const FrfEstimate est = body_frf(s, 1e-3);
+  const auto warned = [](const OrderSearchResult& r) {
+    for (const std::string& w : r.chosen().report.warnings)
+      if (w.find("the other basis, the ZOH equivalent") != std::string::npos &&
+          w.find("input_kind") != std::string::npos)
+        return true;
+    return false;
+  };
+  OrderSearchOptions o;
+  EXPECT_FALSE(warned(select_model_order(est, o)));
+  o.fit.sampled_zoh = false;
+  EXPECT_TRUE(warned(select_model_order(est, o)));
+}
+
 }  // namespace
 }  // namespace poise
