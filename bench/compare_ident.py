@@ -73,12 +73,14 @@ bench = os.path.join(args.build, "bin", "poise_bench")
 poise_ms = float("nan")
 fit_ms = float("nan")
 if os.path.exists(bench):
-    out = subprocess.run([bench, "--benchmark_filter=BM_Ident(EstimateFrf|FitP2)",
+    # The periodic estimator's benchmark by its exact name (BM_IdentEstimateFrfLpm_* share the
+    # prefix).
+    out = subprocess.run([bench, "--benchmark_filter=BM_Ident(EstimateFrf_10x10000_5in_8out|FitP2)",
                           "--benchmark_format=json"], capture_output=True, text=True, check=True)
     data = json.loads(out.stdout)
     for b in data["benchmarks"]:
         unit = {"ms": 1.0, "us": 1e-3, "ns": 1e-6, "s": 1e3}[b["time_unit"]]
-        if b["name"].startswith("BM_IdentEstimateFrf"):
+        if b["name"].startswith("BM_IdentEstimateFrf_10x10000_5in_8out"):
             poise_ms = b["cpu_time"] * unit
         if b["name"].startswith("BM_IdentFitP2"):
             fit_ms = b["cpu_time"] * unit
