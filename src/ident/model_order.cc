@@ -197,6 +197,7 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
       return fit_at_poles(frf, fo, cand);
     }
     std::vector<FittedMode> keep;
+    std::vector<bool> is_held;
     Index dropped = 0, held = 0;
     for (FittedMode m : fit.report.modes) {
       const bool merged = !keep.empty() && std::abs(m.freq_hz - keep.back().freq_hz) <=
@@ -215,6 +216,7 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
                   " Hz at the diagram's ζ " + format_number(h.damping, 2) + " (refined ζ " +
                   format_number(m.damping, 2) + ": below what the lines resolve)";
           keep.push_back(h);
+          is_held.push_back(true);
           continue;
         }
       }
@@ -226,8 +228,40 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
         continue;
       }
       keep.push_back(m);
+      is_held.push_back(false);
     }
     if (dropped == 0 && held == 0) return fit;
+    // A held mode must earn its place: the linear fit at the poles with it against without it,
+    // kept when χ² falls to max_cost_ratio or below (a spurious chain that the refinement
+    // damped away does not; the unresolved peak of a real resonance does).
+    for (size_t i = 0; held > 0 && i < keep.size();) {
+      if (!is_held[i]) {
+        ++i;
+        continue;
+      }
+      std::vector<FittedMode> without = keep;
+      without.erase(without.begin() + static_cast<std::ptrdiff_t>(i));
+      double with_cost = INFINITY, without_cost = 0.0;
+      try {
+        FitOptions a = fo, b = fo;
+        a.num_modes = static_cast<Index>(keep.size());
+        b.num_modes = static_cast<Index>(without.size());
+        with_cost = normalized_fit_cost(frf, fit_at_poles(frf, a, keep).model, a);
+        without_cost = normalized_fit_cost(frf, fit_at_poles(frf, b, without).model, b);
+      } catch (const std::exception&) {
+      }
+      if (with_cost <= o.max_cost_ratio * without_cost) {
+        ++i;
+        continue;
+      }
+      note += (note.empty() ? "" : "; ") + std::string("dropped the held ") +
+              format_number(keep[i].freq_hz, 5) + " Hz: χ² " + format_number(with_cost, 3) +
+              " with it against " + format_number(without_cost, 3) + " without";
+      keep.erase(keep.begin() + static_cast<std::ptrdiff_t>(i));
+      is_held.erase(is_held.begin() + static_cast<std::ptrdiff_t>(i));
+      --held;
+      ++dropped;
+    }
     if (dropped == 0) {
       fo.num_modes = static_cast<Index>(keep.size());
       return fit_at_poles(frf, fo, keep);
