@@ -199,7 +199,7 @@ FitResult refine(const FrfEstimate& frf, const OrderSearchOptions& o,
     std::vector<FittedMode> keep;
     std::vector<bool> is_held;
     Index dropped = 0, held = 0;
-    for (FittedMode m : fit.report.modes) {
+    for (const FittedMode& m : fit.report.modes) {
       const bool merged = !keep.empty() && std::abs(m.freq_hz - keep.back().freq_hz) <=
                                                o.merge_tolerance * m.freq_hz;
       // A mode the refinement drove below the least damping, on a diagram mode: its frequency

@@ -21,26 +21,19 @@ std::vector<const NamedRecord*> frf_set(const std::vector<NamedRecord>& records,
   POISE_THROW_UNLESS(!records.empty(), "auto: no records");
   const TimeRecord& r0 = records.front().record;
   const Index m = r0.u.cols() + r0.d.cols();
-  // The LPM also takes one record whose references (the non-zero columns of r) are all m
-  // inputs at once, e.g. shakers driven together (the multi-reference LPM), when no set of
-  // records names one excited input each.
-  if (!periodic) {
-    std::vector<bool> named(static_cast<size_t>(m), false);
-    for (const NamedRecord& nr : records)
-      if (nr.record.excited && *nr.record.excited >= 0 && *nr.record.excited < m)
-        named[static_cast<size_t>(*nr.record.excited)] = true;
-    if (std::find(named.begin(), named.end(), false) != named.end())
-      for (const NamedRecord& nr : records)
-        if (!nr.record.excited && nr.record.r.rows() == nr.record.num_samples() &&
-            static_cast<Index>(reference_columns(nr.record).size()) == m)
-          return {&nr};
-  }
   std::vector<const NamedRecord*> set(static_cast<size_t>(m), nullptr);
   for (const NamedRecord& nr : records) {
     const TimeRecord& r = nr.record;
     if ((periodic && r.period <= 0) || !r.excited || *r.excited < 0 || *r.excited >= m) continue;
     if (!set[static_cast<size_t>(*r.excited)]) set[static_cast<size_t>(*r.excited)] = &nr;
   }
+  // Without one record per input, the LPM also takes one record whose references (the non-zero
+  // columns of r) are all m inputs at once, e.g. shakers driven together.
+  if (!periodic && std::find(set.begin(), set.end(), nullptr) != set.end())
+    for (const NamedRecord& nr : records)
+      if (!nr.record.excited && nr.record.r.rows() == nr.record.num_samples() &&
+          static_cast<Index>(reference_columns(nr.record).size()) == m)
+        return {&nr};
   for (Index e = 0; e < m; ++e)
     POISE_THROW_UNLESS(set[static_cast<size_t>(e)],
                        std::string("auto: no ") + (periodic ? "periodic " : "") +
